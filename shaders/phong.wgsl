@@ -1,0 +1,130 @@
+// The lighting model of phong, in one place.
+//
+// Per fragment, for every light, exactly as the original program:
+//   ambient  = La * Ka
+//   diffuse  = Ld * Kd * max(N.L, 0)
+//   specular = Ls * Ks * pow(max(R.V, 0), shininess),  R = reflect(-L, N)
+// summed over lights, plus the emission Ke. A diffuse texture multiplies Ka and Kd. Surfaces are
+// two-sided: seen from behind, the normal is turned toward the viewer.
+
+const MAX_LIGHTS: u32 = 16u;
+
+struct Light {
+    // xyz: position (w = 1) or the direction the light travels (w = 0).
+    position: vec4<f32>,
+    ambient: vec4<f32>,
+    diffuse: vec4<f32>,
+    specular: vec4<f32>,
+    // Constant, linear, quadratic falloff; w = 1 when falloff applies.
+    attenuation: vec4<f32>,
+}
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    // x: how many of `lights` are in use.
+    light_count: vec4<u32>,
+    lights: array<Light, MAX_LIGHTS>,
+}
+
+struct Object {
+    model: mat4x4<f32>,
+    // Inverse-transpose of the model's 3x3, as columns (w unused).
+    normal_matrix: mat3x3<f32>,
+    ambient: vec4<f32>,
+    diffuse: vec4<f32>,
+    // w: the Phong exponent.
+    specular: vec4<f32>,
+    emission: vec4<f32>,
+    // x: 1 when the model matrix mirrors, so front faces wind the other way on screen.
+    flags: vec4<u32>,
+}
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(1) @binding(0) var<uniform> object: Object;
+@group(2) @binding(0) var diffuse_map: texture_2d<f32>;
+@group(2) @binding(1) var diffuse_sampler: sampler;
+
+struct VertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+}
+
+struct VertexOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+}
+
+@vertex
+fn vs_main(in: VertexInput) -> VertexOutput {
+    let world = object.model * vec4<f32>(in.position, 1.0);
+    var out: VertexOutput;
+    out.clip = globals.view_proj * world;
+    out.world_position = world.xyz;
+    out.normal = object.normal_matrix * in.normal;
+    out.uv = in.uv;
+    return out;
+}
+
+// normalize() of a zero vector is NaN; a fallback keeps every pixel finite.
+fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let length_squared = dot(v, v);
+    if (length_squared > 1e-30 && length_squared < 1e30) {
+        return v * inverseSqrt(length_squared);
+    }
+    return fallback;
+}
+
+// pow(0, 0) is undefined in WGSL; the Phong term takes it as 1.
+fn phong_power(base: f32, exponent: f32) -> f32 {
+    if (exponent == 0.0) {
+        return 1.0;
+    }
+    return pow(base, exponent);
+}
+
+fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
+    let view = safe_normalize(globals.eye.xyz - position, vec3<f32>(0.0, 0.0, 1.0));
+    var normal = safe_normalize(interpolated_normal, view);
+    let facing_viewer = front_facing != (object.flags.x == 1u);
+    if (!facing_viewer) {
+        normal = -normal;
+    }
+    let ka = object.ambient.rgb * tint;
+    let kd = object.diffuse.rgb * tint;
+    var colour = object.emission.rgb;
+    for (var i = 0u; i < globals.light_count.x; i = i + 1u) {
+        let light = globals.lights[i];
+        var to_light = -light.position.xyz;
+        var falloff = 1.0;
+        if (light.position.w == 1.0) {
+            to_light = light.position.xyz - position;
+            if (light.attenuation.w == 1.0) {
+                let d = length(to_light);
+                falloff = 1.0 / max(light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d, 1e-30);
+            }
+        }
+        // A light exactly on the surface has no direction: take the normal's, fully lit.
+        let l = safe_normalize(to_light, normal);
+        let r = reflect(-l, normal);
+        let ambient = light.ambient.rgb * ka;
+        let diffuse = light.diffuse.rgb * kd * max(dot(normal, l), 0.0);
+        let specular = light.specular.rgb * object.specular.rgb * phong_power(max(dot(r, view), 0.0), object.specular.w);
+        colour += (ambient + diffuse + specular) * falloff;
+    }
+    return vec4<f32>(colour, 1.0);
+}
+
+@fragment
+fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return shade(in.world_position, in.normal, front_facing, vec3<f32>(1.0));
+}
+
+@fragment
+fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let tint = textureSample(diffuse_map, diffuse_sampler, in.uv).rgb;
+    return shade(in.world_position, in.normal, front_facing, tint);
+}

@@ -1,0 +1,87 @@
+//! Triangle meshes as plain CPU data, ready to copy into a vertex buffer.
+
+use glam::Vec3;
+
+/// One mesh vertex. `#[repr(C)]` so the renderer can hand the slice to the GPU as it is; the
+/// matching vertex layout lives in `render::pipeline`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    /// Unit length, always: the loader replaces missing, zero or NaN normals.
+    pub normal: [f32; 3],
+    /// Texture coordinates with v pointing down the image (OBJ's v is flipped on load).
+    pub uv: [f32; 2],
+}
+
+/// An indexed triangle list.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshData {
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+    /// Whether any vertex carries real texture coordinates.
+    pub has_uvs: bool,
+}
+
+impl MeshData {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Axis-aligned bounds of the vertices, `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.vertices.iter().fold(None, |bounds, v| {
+            let p = Vec3::from(v.position);
+            Some(match bounds {
+                None => (p, p),
+                Some((lo, hi)) => (lo.min(p), hi.max(p)),
+            })
+        })
+    }
+
+    /// A unit cube centred on the origin with outward face normals: the light marker.
+    pub fn cube(half_extent: f32) -> Self {
+        let mut mesh = MeshData::default();
+        for axis in 0..3 {
+            for sign in [-1.0f32, 1.0] {
+                let mut normal = [0.0; 3];
+                normal[axis] = sign;
+                let (u_axis, v_axis) = ((axis + 1) % 3, (axis + 2) % 3);
+                let base = mesh.vertices.len() as u32;
+                for (du, dv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                    let mut position = [0.0; 3];
+                    position[axis] = sign * half_extent;
+                    position[u_axis] = du * half_extent;
+                    position[v_axis] = dv * half_extent * sign;
+                    mesh.vertices.push(Vertex {
+                        position,
+                        normal,
+                        uv: [(du + 1.0) / 2.0, (dv + 1.0) / 2.0],
+                    });
+                }
+                mesh.indices
+                    .extend([0, 1, 2, 0, 2, 3].into_iter().map(|i| base + i));
+            }
+        }
+        mesh
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_winding_matches_its_normals() {
+        let cube = MeshData::cube(0.5);
+        assert_eq!(cube.triangle_count(), 12);
+        for triangle in cube.indices.chunks(3) {
+            let [a, b, c] =
+                [0, 1, 2].map(|i| Vec3::from(cube.vertices[triangle[i] as usize].position));
+            let geometric = (b - a).cross(c - a).normalize();
+            let stored = Vec3::from(cube.vertices[triangle[0] as usize].normal);
+            assert!(geometric.dot(stored) > 0.999, "{geometric} vs {stored}");
+        }
+        assert_eq!(cube.bounds(), Some((Vec3::splat(-0.5), Vec3::splat(0.5))));
+    }
+}

@@ -1,0 +1,115 @@
+//! MTL material libraries, parsed by `tobj`, turned into [`Material`]s.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::source;
+use crate::error::InputError;
+use crate::material::Material;
+
+/// The MTL defaults for what a material leaves out (those of the MTL specification, except
+/// Ks, which is 0 so a material without `Ks` has no highlight rather than a white one).
+const DEFAULT_AMBIENT: Vec3 = Vec3::splat(0.2);
+const DEFAULT_DIFFUSE: Vec3 = Vec3::splat(0.8);
+const DEFAULT_SHININESS: f32 = 1.0;
+
+/// Materials by name. Texture paths are resolved against `texture_folder` (the OBJ's folder).
+pub fn load_mtl(
+    path: &Path,
+    texture_folder: &Path,
+) -> Result<HashMap<String, Material>, InputError> {
+    let bytes = source::read_bytes(path)
+        .map_err(|e| InputError::new(path, format!("cannot read MTL file: {e}")))?;
+    let (materials, _) = tobj::load_mtl_buf(&mut bytes.as_slice())
+        .map_err(|e| InputError::new(path, format!("malformed MTL file: {e}")))?;
+    materials
+        .into_iter()
+        .map(|m| {
+            let rgb = |v: Option<[f32; 3]>| v.map(Vec3::from);
+            let material = Material {
+                ambient: rgb(m.ambient).unwrap_or(DEFAULT_AMBIENT),
+                diffuse: rgb(m.diffuse).unwrap_or(DEFAULT_DIFFUSE),
+                specular: rgb(m.specular).unwrap_or(Vec3::ZERO),
+                shininess: m.shininess.unwrap_or(DEFAULT_SHININESS),
+                emission: rgb(m.emissive).unwrap_or(Vec3::ZERO),
+                diffuse_texture: m
+                    .diffuse_texture
+                    .as_deref()
+                    .and_then(texture_file_name)
+                    .map(|name| texture_folder.join(name)),
+                name: m.name.trim().to_string(),
+            };
+            let values = [
+                material.ambient,
+                material.diffuse,
+                material.specular,
+                material.emission,
+            ];
+            if values
+                .iter()
+                .any(|v| !v.is_finite() || v.min_element() < 0.0)
+                || !(material.shininess.is_finite() && material.shininess >= 0.0)
+            {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "material '{}' has a negative or non-finite colour or shininess",
+                        material.name
+                    ),
+                ));
+            }
+            Ok((material.name.clone(), material))
+        })
+        .collect()
+}
+
+/// `map_Kd` may carry options before (or, in some exporters, after) the file name:
+/// `-o 1 1 1 -clamp on wood.png`. The name is the first token that is neither an option nor one
+/// of its arguments, with the rest of the line kept so names may hold spaces.
+fn texture_file_name(value: &str) -> Option<String> {
+    let tokens: Vec<&str> = value.split_whitespace().collect();
+    let mut i = 0;
+    while i < tokens.len() && tokens[i].starts_with('-') {
+        i += 1 + option_argument_count(tokens[i]);
+    }
+    let name: Vec<&str> = tokens
+        .get(i..)?
+        .iter()
+        .take_while(|t| !t.starts_with('-'))
+        .copied()
+        .collect();
+    (!name.is_empty()).then(|| name.join(" "))
+}
+
+fn option_argument_count(option: &str) -> usize {
+    match option {
+        "-o" | "-s" | "-t" => 3,
+        "-mm" => 2,
+        _ => 1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texture_names_skip_options_and_keep_spaces() {
+        assert_eq!(texture_file_name("wood.png").as_deref(), Some("wood.png"));
+        assert_eq!(
+            texture_file_name("-o 1 1 1 -clamp on wood.png").as_deref(),
+            Some("wood.png")
+        );
+        assert_eq!(
+            texture_file_name("texture 01.png").as_deref(),
+            Some("texture 01.png")
+        );
+        assert_eq!(
+            texture_file_name("bump.png -bm 2").as_deref(),
+            Some("bump.png")
+        );
+        assert_eq!(texture_file_name("-clamp on"), None);
+    }
+}

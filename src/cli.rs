@@ -1,0 +1,273 @@
+//! The `phong` command line: argument parsing and one small function per subcommand.
+//!
+//! Owns what the user types and what is printed back, and the exit codes: 0 success, 2 bad
+//! input (a scene or asset problem, or bad arguments), 1 anything else (no graphics device, an
+//! unwritable output). The work itself lives in the library modules.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use bevy_ecs::prelude::*;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::assets::{self, LoadedScene, source};
+use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface, Transform};
+use crate::error::Problems;
+use crate::material;
+use crate::render::{self, RenderSettings};
+use crate::scene::ColorMode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "phong",
+    version,
+    about = "A Phong scene engine: RON scenes of OBJ parts, drawn with wgpu"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene to a PNG (the built-in Cornell box when no scene is given).
+    Render {
+        /// The scene file (RON).
+        scene: Option<PathBuf>,
+        /// Where to write the image [default: the scene's stem + .png, in the current folder].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[arg(long, default_value_t = 800)]
+        width: u32,
+        #[arg(long, default_value_t = 600)]
+        height: u32,
+        /// Samples per pixel: 1 or 4.
+        #[arg(long, default_value_t = 4)]
+        msaa: u32,
+        /// The scene time to render, in seconds (a still scene looks the same at every time).
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Override the scene's colour pipeline.
+        #[arg(long, value_enum)]
+        color: Option<ColorArg>,
+    },
+    /// Print one line per entity (name, triangles, material and where it came from) and the
+    /// lights.
+    Inspect { scene: Option<PathBuf> },
+    /// Load everything a scene names and print every problem; exit 0 when good, 2 when not.
+    Check { scene: Option<PathBuf> },
+    /// Print the 24 material presets.
+    Materials,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ColorArg {
+    /// Lit values straight to 8 bits, as the original program.
+    Direct,
+    /// sRGB textures decoded, output encoded.
+    Srgb,
+}
+
+/// Why a command failed, which decides the exit code.
+enum Failure {
+    Input(Problems),
+    Other(String),
+}
+
+impl From<Problems> for Failure {
+    fn from(p: Problems) -> Self {
+        Self::Input(p)
+    }
+}
+
+pub fn run(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            msaa,
+            time,
+            color,
+        } => render_command(
+            scene,
+            output,
+            RenderSettings {
+                width,
+                height,
+                msaa,
+            },
+            time,
+            color,
+        ),
+        Command::Inspect { scene } => load(scene.as_deref())
+            .map(|s| print!("{}", inspect(&s)))
+            .map_err(Failure::from),
+        Command::Check { scene } => check_command(scene.as_deref()),
+        Command::Materials => {
+            print!("{}", materials_table());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(problems)) => {
+            eprintln!("{problems}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn scene_path(scene: Option<&Path>) -> PathBuf {
+    scene.map_or_else(source::builtin_scene_path, Path::to_path_buf)
+}
+
+fn load(scene: Option<&Path>) -> Result<LoadedScene, Problems> {
+    let loaded = assets::load_scene(&scene_path(scene))?;
+    for warning in &loaded.warnings {
+        log::warn!("{warning}");
+    }
+    Ok(loaded)
+}
+
+fn render_command(
+    scene: Option<PathBuf>,
+    output: Option<PathBuf>,
+    settings: RenderSettings,
+    time: f64,
+    color: Option<ColorArg>,
+) -> Result<(), Failure> {
+    let bad_argument = |message: String| {
+        Failure::Input(Problems(vec![crate::error::InputError::new(
+            Path::new("phong render"),
+            message,
+        )]))
+    };
+    settings
+        .validate()
+        .map_err(|e| bad_argument(e.to_string()))?;
+    if !(time.is_finite() && time >= 0.0) {
+        return Err(bad_argument(format!(
+            "--time {time} must be a finite number of seconds, 0 or more"
+        )));
+    }
+    let mut loaded = load(scene.as_deref())?;
+    if let Some(color) = color {
+        loaded.desc.color = match color {
+            ColorArg::Direct => ColorMode::Direct,
+            ColorArg::Srgb => ColorMode::Srgb,
+        };
+    }
+    let output = output.unwrap_or_else(|| {
+        let stem = loaded
+            .path
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy();
+        PathBuf::from(format!("{stem}.png"))
+    });
+    let image =
+        render::render_scene(&loaded, settings).map_err(|e| Failure::Other(e.to_string()))?;
+    image
+        .save(&output)
+        .map_err(|e| Failure::Other(format!("cannot write {}: {e}", output.display())))?;
+    println!(
+        "wrote {} ({}x{})",
+        output.display(),
+        settings.width,
+        settings.height
+    );
+    Ok(())
+}
+
+fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
+    let loaded = load(scene)?;
+    let triangles: usize = loaded
+        .objects
+        .iter()
+        .flat_map(|o| &o.parts)
+        .map(|p| p.mesh.triangle_count())
+        .sum();
+    println!(
+        "{}: ok ({} objects, {} parts, {triangles} triangles, {} lights, {} warnings)",
+        loaded.path.display(),
+        loaded.objects.len(),
+        loaded.objects.iter().map(|o| o.parts.len()).sum::<usize>(),
+        loaded.desc.lights.len(),
+        loaded.warnings.len(),
+    );
+    Ok(())
+}
+
+/// One line per drawn entity, then the lights, read from the World the scene spawns.
+pub fn inspect(scene: &LoadedScene) -> String {
+    let mut world = World::new();
+    crate::ecs::spawn::spawn_scene(&mut world, scene);
+    let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
+    let mut out = format!("scene {}\n", scene.path.display());
+    let _ = writeln!(
+        out,
+        "{:<22} {:<16} {:>9}  {:<18} source",
+        "entity", "object", "triangles", "material"
+    );
+    let mut parts = world.query_filtered::<(&Name, Option<&PartOf>, &MeshId, &Surface), Without<crate::ecs::components::LightMarker>>();
+    for (name, object, mesh, surface) in parts.iter(&world) {
+        let _ = writeln!(
+            out,
+            "{:<22} {:<16} {:>9}  {:<18} {}",
+            name.as_str(),
+            object.map_or("", |o| o.0.as_str()),
+            meshes[mesh.0 as usize].triangle_count(),
+            surface.material.name,
+            surface.source
+        );
+    }
+    let mut lights = world.query::<(&Name, &Light, &Transform)>();
+    let _ = writeln!(out, "lights");
+    for (name, light, transform) in lights.iter(&world) {
+        let place = match light.kind {
+            LightKind::Point { attenuation } => format!(
+                "point at {}, attenuation {}",
+                transform.translation,
+                attenuation.map_or("none".to_string(), |a| a.to_string())
+            ),
+            LightKind::Directional { direction } => format!("directional along {direction}"),
+        };
+        let _ = writeln!(
+            out,
+            "  {}: {place}, ambient {}, diffuse {}, specular {}",
+            name.as_str(),
+            light.ambient,
+            light.diffuse,
+            light.specular
+        );
+    }
+    out
+}
+
+/// The presets with their numbers, as `phong materials` prints them.
+pub fn materials_table() -> String {
+    let mut out = format!(
+        "{:<15} {:<26} {:<26} {:<26} {:>9}\n",
+        "preset", "ambient", "diffuse", "specular", "shininess"
+    );
+    let rgb = |v: glam::Vec3| format!("{:.4} {:.4} {:.4}", v.x, v.y, v.z);
+    for m in material::presets() {
+        let _ = writeln!(
+            out,
+            "{:<15} {:<26} {:<26} {:<26} {:>9.3}",
+            m.name,
+            rgb(m.ambient),
+            rgb(m.diffuse),
+            rgb(m.specular),
+            m.shininess
+        );
+    }
+    out
+}

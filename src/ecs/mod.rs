@@ -1,0 +1,34 @@
+//! The World: components (plain data), spawning a loaded scene into entities, and the systems
+//! that keep derived data current.
+//!
+//! Owns entity data and its change flow. It reads loaded assets but never files, and knows
+//! nothing of wgpu: the renderer adds its own systems after these.
+
+pub mod components;
+pub mod spawn;
+pub mod systems;
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::ScheduleLabel;
+
+/// The schedule run once per frame.
+#[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Frame;
+
+/// Systems that derive the data the renderer reads, in order.
+#[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Propagate;
+
+/// The frame schedule with the scene systems in it.
+pub fn frame_schedule() -> Schedule {
+    let mut schedule = Schedule::new(Frame);
+    schedule.add_systems(
+        (
+            systems::follow_light_markers,
+            systems::update_world_matrices,
+        )
+            .chain()
+            .in_set(Propagate),
+    );
+    schedule
+}

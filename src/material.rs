@@ -1,0 +1,193 @@
+//! The Phong material and the 24 classic OpenGL presets.
+//!
+//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, diffuse texture) and the preset
+//! table, which is `assets/materials.tsv` (the original program's table) compiled in. It knows
+//! nothing of files other than that table, of the World or of wgpu.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use glam::Vec3;
+
+/// The preset table exactly as the original program shipped it: name, Ka, Kd, Ks, shininess as
+/// a fraction of 128.
+const PRESET_TABLE: &str = include_str!("../assets/materials.tsv");
+
+/// The classic table stores shininess as a fraction; the Phong exponent is that times 128.
+pub const SHININESS_SCALE: f32 = 128.0;
+
+/// A Phong surface. Colours are linear factors in 0..=1 (emission may exceed 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    /// The Phong exponent (already multiplied by 128 for presets).
+    pub shininess: f32,
+    pub emission: Vec3,
+    /// An image multiplying Ka and Kd, resolved to a path by the loader.
+    pub diffuse_texture: Option<PathBuf>,
+}
+
+impl Material {
+    /// What a part gets when nothing names a material: a plain mid grey, like a missing `usemtl`
+    /// in most viewers.
+    pub fn fallback() -> Self {
+        Self {
+            name: "default".into(),
+            ambient: Vec3::splat(0.2),
+            diffuse: Vec3::splat(0.8),
+            specular: Vec3::ZERO,
+            shininess: 1.0,
+            emission: Vec3::ZERO,
+            diffuse_texture: None,
+        }
+    }
+
+    /// A surface that shows only `colour`, whatever the lights: used for the light markers.
+    pub fn unlit(name: &str, colour: Vec3) -> Self {
+        Self {
+            name: name.into(),
+            ambient: Vec3::ZERO,
+            diffuse: Vec3::ZERO,
+            specular: Vec3::ZERO,
+            shininess: 1.0,
+            emission: colour,
+            diffuse_texture: None,
+        }
+    }
+}
+
+/// The 24 presets in table order.
+pub fn presets() -> &'static [Material] {
+    static PRESETS: OnceLock<Vec<Material>> = OnceLock::new();
+    PRESETS.get_or_init(|| parse_preset_table(PRESET_TABLE))
+}
+
+fn parse_preset_table(table: &str) -> Vec<Material> {
+    table
+        .lines()
+        .filter(|line| !line.trim().is_empty())
+        .map(|line| {
+            let mut columns = line.split('\t');
+            let name = columns.next().expect("preset row has a name").trim();
+            let numbers: Vec<f32> = columns
+                .map(|c| c.trim().parse().expect("preset table holds numbers"))
+                .collect();
+            assert_eq!(numbers.len(), 10, "preset {name} needs 10 numbers");
+            let rgb = |i: usize| Vec3::new(numbers[i], numbers[i + 1], numbers[i + 2]);
+            Material {
+                name: name.to_string(),
+                ambient: rgb(0),
+                diffuse: rgb(3),
+                specular: rgb(6),
+                shininess: numbers[9] * SHININESS_SCALE,
+                emission: Vec3::ZERO,
+                diffuse_texture: None,
+            }
+        })
+        .collect()
+}
+
+/// Names compare with case, spaces, underscores and hyphens ignored: `Red_Plastic` is
+/// `red plastic`.
+fn canonical(name: &str) -> String {
+    name.chars()
+        .filter(|c| !matches!(c, ' ' | '_' | '-' | '\t'))
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+/// An unknown preset name, with the nearest known one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown material preset '{name}' (did you mean {suggestion}?)")]
+pub struct UnknownPreset {
+    pub name: String,
+    pub suggestion: String,
+}
+
+/// Looks a preset up by name, forgiving case, spaces and underscores.
+pub fn preset(name: &str) -> Result<&'static Material, UnknownPreset> {
+    let wanted = canonical(name);
+    presets()
+        .iter()
+        .find(|m| canonical(&m.name) == wanted)
+        .ok_or_else(|| UnknownPreset {
+            name: name.to_string(),
+            suggestion: presets()
+                .iter()
+                .min_by_key(|m| strsim::levenshtein(&canonical(&m.name), &wanted))
+                .map(|m| m.name.clone())
+                .unwrap_or_default(),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_has_the_24_classic_presets() {
+        let names: Vec<&str> = presets().iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names.len(), 24);
+        for expected in [
+            "emerald",
+            "jade",
+            "obsidian",
+            "pearl",
+            "ruby",
+            "turquoise",
+            "brass",
+            "bronze",
+            "chrome",
+            "copper",
+            "gold",
+            "silver",
+            "black plastic",
+            "cyan plastic",
+            "green plastic",
+            "red plastic",
+            "white plastic",
+            "yellow plastic",
+            "black rubber",
+            "cyan rubber",
+            "green rubber",
+            "red rubber",
+            "white rubber",
+            "yellow rubber",
+        ] {
+            assert!(names.contains(&expected), "missing {expected}");
+        }
+    }
+
+    #[test]
+    fn shininess_is_the_table_fraction_times_128() {
+        assert_eq!(preset("gold").unwrap().shininess, 0.4 * 128.0);
+        assert_eq!(preset("black plastic").unwrap().shininess, 32.0);
+        assert_eq!(preset("yellow rubber").unwrap().shininess, 10.0);
+        let ruby = preset("ruby").unwrap();
+        assert_eq!(ruby.ambient, Vec3::new(0.1745, 0.01175, 0.01175));
+        assert_eq!(ruby.diffuse, Vec3::new(0.61424, 0.04136, 0.04136));
+        assert_eq!(ruby.specular, Vec3::new(0.727811, 0.626959, 0.626959));
+    }
+
+    #[test]
+    fn names_match_ignoring_case_spaces_and_underscores() {
+        let expected = preset("red plastic").unwrap();
+        for spelling in ["red_plastic", "Red Plastic", "REDPLASTIC", "red-plastic"] {
+            assert_eq!(preset(spelling).unwrap(), expected, "{spelling}");
+        }
+    }
+
+    #[test]
+    fn unknown_names_suggest_the_nearest_preset() {
+        let err = preset("rubi").unwrap_err();
+        assert_eq!(err.suggestion, "ruby");
+        assert_eq!(
+            err.to_string(),
+            "unknown material preset 'rubi' (did you mean ruby?)"
+        );
+        assert_eq!(preset("gould").unwrap_err().suggestion, "gold");
+    }
+}

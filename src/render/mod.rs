@@ -1,0 +1,138 @@
+//! Rendering: device setup, the Phong pass, offscreen targets and readback.
+//!
+//! Reads components and resources of the World and owns every wgpu object. It never opens a
+//! file: what it draws arrives through `ecs`.
+
+pub mod gpu;
+pub mod gpu_types;
+pub mod offscreen;
+pub mod phong;
+
+use bevy_ecs::prelude::*;
+use image::RgbaImage;
+
+use crate::assets::LoadedScene;
+use crate::ecs::{self, Propagate};
+pub use gpu::Gpu;
+pub use offscreen::OffscreenTarget;
+pub use phong::{PhongRenderer, TargetFormat};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no graphics adapter found: {0} (on a machine without a GPU, install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)"
+    )]
+    NoAdapter(String),
+    #[error("the graphics device failed: {0}")]
+    Device(String),
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Size and antialiasing of a render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel: 1 or 4, the counts every adapter supports.
+    pub msaa: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            width: 800,
+            height: 600,
+            msaa: 4,
+        }
+    }
+}
+
+impl RenderSettings {
+    pub fn validate(&self) -> Result<(), RenderError> {
+        if ![1, 4].contains(&self.msaa) {
+            return Err(RenderError::Settings(format!(
+                "--msaa {} is not supported: use 1 or 4",
+                self.msaa
+            )));
+        }
+        if self.width == 0 || self.height == 0 || self.width > 16384 || self.height > 16384 {
+            return Err(RenderError::Settings(format!(
+                "{}x{} is not a usable size: width and height must be 1..=16384",
+                self.width, self.height
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Adds the upload systems after the scene's own, so they see this frame's changes.
+pub fn add_systems(schedule: &mut Schedule) {
+    schedule.add_systems(
+        (
+            phong::upload_meshes,
+            phong::upload_textures,
+            phong::upload_objects,
+        )
+            .after(Propagate),
+    );
+}
+
+/// A World holding a scene, ready to draw: the entities, the renderer resource and the frame
+/// schedule.
+pub struct SceneRenderer {
+    pub gpu: Gpu,
+    pub world: World,
+    pub schedule: Schedule,
+    target: OffscreenTarget,
+}
+
+impl SceneRenderer {
+    pub fn new(
+        gpu: Gpu,
+        scene: &LoadedScene,
+        settings: RenderSettings,
+    ) -> Result<Self, RenderError> {
+        settings.validate()?;
+        let mut world = World::new();
+        ecs::spawn::spawn_scene(&mut world, scene);
+        let format = TargetFormat::for_mode(scene.desc.color, settings.msaa);
+        world.insert_resource(PhongRenderer::new(
+            &gpu.device,
+            &gpu.queue,
+            format,
+            scene.desc.color,
+        ));
+        let mut schedule = ecs::frame_schedule();
+        add_systems(&mut schedule);
+        let target = OffscreenTarget::new(&gpu.device, format, (settings.width, settings.height));
+        Ok(Self {
+            gpu,
+            world,
+            schedule,
+            target,
+        })
+    }
+
+    /// Runs one frame of systems, draws, and returns the pixels.
+    pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
+        self.schedule.run(&mut self.world);
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        let (color, resolve, depth) = self.target.views();
+        let size = self.target.size;
+        self.world
+            .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                renderer.draw(world, &mut encoder, color, resolve, depth, size);
+            });
+        self.target
+            .read_back(&self.gpu.device, &self.gpu.queue, encoder)
+    }
+}
+
+/// Renders a loaded scene once on a fresh headless device.
+pub fn render_scene(
+    scene: &LoadedScene,
+    settings: RenderSettings,
+) -> Result<RgbaImage, RenderError> {
+    SceneRenderer::new(Gpu::headless()?, scene, settings)?.render()
+}

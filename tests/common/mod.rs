@@ -1,0 +1,82 @@
+//! Helpers shared by the integration tests: scenes written into a temp folder, rendering, and
+//! pixel access.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+use phong::assets::{self, LoadedScene};
+use phong::render::{self, RenderSettings};
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A temp folder holding the given files.
+pub fn folder_with(files: &[(&str, &str)]) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temp folder");
+    for (name, text) in files {
+        let path = dir.path().join(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
+    }
+    dir
+}
+
+pub fn load(path: &Path) -> LoadedScene {
+    match assets::load_scene(path) {
+        Ok(scene) => scene,
+        Err(problems) => panic!("{problems}"),
+    }
+}
+
+pub fn render(scene: &LoadedScene, width: u32, height: u32, msaa: u32) -> RgbaImage {
+    render::render_scene(
+        scene,
+        RenderSettings {
+            width,
+            height,
+            msaa,
+        },
+    )
+    .expect("render")
+}
+
+/// A pixel as 0..=1 floats.
+pub fn pixel(image: &RgbaImage, x: u32, y: u32) -> [f64; 3] {
+    let p = image.get_pixel(x, y).0;
+    [p[0], p[1], p[2]].map(|c| f64::from(c) / 255.0)
+}
+
+/// A pixel at a fraction of the image's width and height.
+pub fn pixel_at(image: &RgbaImage, fx: f64, fy: f64) -> [f64; 3] {
+    let x = (fx * f64::from(image.width())) as u32;
+    let y = (fy * f64::from(image.height())) as u32;
+    pixel(image, x, y)
+}
+
+/// Asserts every channel within `tolerance` of the expected value.
+pub fn assert_close(actual: [f64; 3], expected: [f64; 3], tolerance: f64, what: &str) {
+    for c in 0..3 {
+        assert!(
+            (actual[c] - expected[c]).abs() <= tolerance,
+            "{what}: channel {c} is {:.4}, expected {:.4} (±{tolerance:.4}); pixel {actual:.4?} vs {expected:.4?}",
+            actual[c],
+            expected[c]
+        );
+    }
+}
+
+/// A unit quad in the z = 0 plane, facing +z (counter-clockwise seen from +z), with UVs.
+pub const QUAD_OBJ: &str = "\
+v -1 -1 0
+v 1 -1 0
+v 1 1 0
+v -1 1 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+g quad
+f 1/1 2/2 3/3 4/4
+";
