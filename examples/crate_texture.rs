@@ -30,10 +30,11 @@ fn main() {
             (x as f32 + 0.5) / SIZE as f32,
             (y as f32 + 0.5) / SIZE as f32,
         );
-        let in_frame = u < FRAME || u > 1.0 - FRAME || v < FRAME || v > 1.0 - FRAME;
+        let inside = |t: f32| (FRAME..=1.0 - FRAME).contains(&t);
+        let in_frame = !inside(u) || !inside(v);
         let on_brace = (u - v).abs() < FRAME * 0.7 && !in_frame;
         let rgb = if in_frame {
-            let horizontal = v < FRAME || v > 1.0 - FRAME;
+            let horizontal = !inside(v);
             wood(u, v, if horizontal { 100 } else { 200 }, !horizontal).map(|c| c * 0.75)
         } else if on_brace {
             wood(u + v, u - v, 300, false).map(|c| c * 0.9)

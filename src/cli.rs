@@ -257,7 +257,8 @@ pub fn materials_table() -> String {
         "{:<15} {:<26} {:<26} {:<26} {:>9}\n",
         "preset", "ambient", "diffuse", "specular", "shininess"
     );
-    let rgb = |v: glam::Vec3| format!("{:.4} {:.4} {:.4}", v.x, v.y, v.z);
+    // Shortest exact form, so the table's own digits come back (0.01175, not 0.0117).
+    let rgb = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
     for m in material::presets() {
         let _ = writeln!(
             out,

@@ -20,18 +20,24 @@ const CORNELL_PARTS: [(&str, usize, usize); 8] = [
     ("light", 1, 2),
 ];
 
-fn parts_of(path: &Path) -> Vec<(String, usize, usize, Option<String>, Option<String>)> {
+struct PartSummary {
+    name: String,
+    faces: usize,
+    triangles: usize,
+    usemtl: Option<String>,
+    preset: Option<String>,
+}
+
+fn parts_of(path: &Path) -> Vec<PartSummary> {
     let file = obj::load_obj(path).expect("loads");
     file.parts
         .iter()
-        .map(|p| {
-            (
-                p.name.clone(),
-                p.face_count,
-                p.mesh.triangle_count(),
-                p.usemtl.as_ref().map(|m| m.0.clone()),
-                p.preset.as_ref().map(|m| m.name.clone()),
-            )
+        .map(|p| PartSummary {
+            name: p.name.clone(),
+            faces: p.face_count,
+            triangles: p.mesh.triangle_count(),
+            usemtl: p.usemtl.as_ref().map(|m| m.0.clone()),
+            preset: p.preset.as_ref().map(|m| m.name.clone()),
         })
         .collect()
 }
@@ -39,22 +45,22 @@ fn parts_of(path: &Path) -> Vec<(String, usize, usize, Option<String>, Option<St
 #[test]
 fn mcguire_cornell_box_gives_the_eight_parts_with_their_own_faces_and_materials() {
     let parts = parts_of(&repo().join("assets/cornell_box/CornellBox-Original.obj"));
-    assert_eq!(parts.len(), 8, "{parts:?}");
-    for ((name, faces, triangles, usemtl, preset), expected) in parts.iter().zip(CORNELL_PARTS) {
-        assert_eq!((name.as_str(), *faces, *triangles), expected);
+    assert_eq!(parts.len(), 8);
+    for (part, expected) in parts.iter().zip(CORNELL_PARTS) {
+        assert_eq!((part.name.as_str(), part.faces, part.triangles), expected);
         assert_eq!(
-            usemtl.as_deref(),
+            part.usemtl.as_deref(),
             Some(expected.0),
             "each part uses the MTL material of its name"
         );
-        assert_eq!(*preset, None);
+        assert_eq!(part.preset, None);
     }
 }
 
 #[test]
 fn seed_cornell_box_gives_the_same_parts_and_its_material_lines_pick_presets() {
     let parts = parts_of(&repo().join("assets/seed/CornellBox-Original.obj"));
-    let names: Vec<&str> = parts.iter().map(|p| p.0.as_str()).collect();
+    let names: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
         names,
         CORNELL_PARTS.map(|p| p.0),
@@ -62,7 +68,7 @@ fn seed_cornell_box_gives_the_same_parts_and_its_material_lines_pick_presets() {
     );
     let presets: Vec<(&str, Option<&str>)> = parts
         .iter()
-        .map(|p| (p.0.as_str(), p.4.as_deref()))
+        .map(|p| (p.name.as_str(), p.preset.as_deref()))
         .collect();
     assert_eq!(
         presets,
@@ -78,7 +84,7 @@ fn seed_cornell_box_gives_the_same_parts_and_its_material_lines_pick_presets() {
         ]
     );
     // The seed's short box has 5 faces (no bottom), its tall box 5 too.
-    let faces: Vec<usize> = parts.iter().map(|p| p.1).collect();
+    let faces: Vec<usize> = parts.iter().map(|p| p.faces).collect();
     assert_eq!(faces, [1, 1, 1, 1, 1, 5, 5, 1]);
 }
 

@@ -139,7 +139,10 @@ impl Loader<'_> {
             }
         };
         self.warnings.extend(obj_file.warnings);
+        let problems_before = self.problems.len();
         let libraries = self.material_libraries(&obj_path, &obj_file.material_libraries);
+        // A library that failed to load is already reported; its materials are not missing too.
+        let libraries_complete = self.problems.len() == problems_before;
         let name = desc.name.clone().unwrap_or_else(|| {
             obj_path
                 .file_stem()
@@ -167,8 +170,15 @@ impl Loader<'_> {
             .into_iter()
             .filter_map(|part| {
                 let choice = desc.parts.get(&part.name).or(desc.material.as_ref());
-                let (material, material_source) =
-                    self.material(index, &name, &obj_path, &part, choice, &libraries)?;
+                let (material, material_source) = self.material(
+                    index,
+                    &name,
+                    &obj_path,
+                    &part,
+                    choice,
+                    &libraries,
+                    libraries_complete,
+                )?;
                 let texture = material
                     .diffuse_texture
                     .as_deref()
@@ -234,6 +244,7 @@ impl Loader<'_> {
         part: &ObjPart,
         choice: Option<&MaterialDesc>,
         libraries: &HashMap<String, (Material, PathBuf)>,
+        libraries_complete: bool,
     ) -> Option<(Material, MaterialSource)> {
         let scene_error = |message: String| {
             InputError::new(
@@ -266,20 +277,26 @@ impl Loader<'_> {
             MaterialDesc::Mtl => match (&part.preset, &part.usemtl) {
                 (Some(preset), _) => material::preset(&preset.name)
                     .map(|m| {
-                        let source = MaterialSource::ObjPresetLine { obj: obj_path.to_path_buf(), line: preset.line };
+                        let source = MaterialSource::ObjPresetLine {
+                            obj: obj_path.to_path_buf(),
+                            line: preset.line,
+                        };
                         (m.clone(), source)
                     })
                     .map_err(|e| InputError::at_line(obj_path, preset.line, e.to_string())),
-                (None, Some((name, line))) => libraries
-                    .get(name)
-                    .map(|(m, file)| (m.clone(), MaterialSource::Mtl(file.clone())))
-                    .ok_or_else(|| {
-                        InputError::at_line(
-                            obj_path,
-                            *line,
-                            format!("usemtl '{name}': no material of that name in the file's mtllib libraries"),
-                        )
-                    }),
+                (None, Some((name, line))) => match libraries.get(name) {
+                    Some((m, file)) => Ok((m.clone(), MaterialSource::Mtl(file.clone()))),
+                    None if !libraries_complete => {
+                        Ok((Material::fallback(), MaterialSource::Fallback))
+                    }
+                    None => Err(InputError::at_line(
+                        obj_path,
+                        *line,
+                        format!(
+                            "usemtl '{name}': no material of that name in the file's mtllib libraries"
+                        ),
+                    )),
+                },
                 (None, None) => Ok((Material::fallback(), MaterialSource::Fallback)),
             },
         };

@@ -22,8 +22,17 @@ pub fn load_mtl(
 ) -> Result<HashMap<String, Material>, InputError> {
     let bytes = source::read_bytes(path)
         .map_err(|e| InputError::new(path, format!("cannot read MTL file: {e}")))?;
-    let (materials, _) = tobj::load_mtl_buf(&mut bytes.as_slice())
-        .map_err(|e| InputError::new(path, format!("malformed MTL file: {e}")))?;
+    let (materials, _) = tobj::load_mtl_buf(&mut bytes.as_slice()).map_err(|e| {
+        // tobj does not say where; the usual culprit is a colour or number that does not parse.
+        match bad_number_line(&String::from_utf8_lossy(&bytes)) {
+            Some((line, statement)) => InputError::at_line(
+                path,
+                line,
+                format!("malformed MTL file: '{statement}' needs numbers"),
+            ),
+            None => InputError::new(path, format!("malformed MTL file: {e}")),
+        }
+    })?;
     materials
         .into_iter()
         .map(|m| {
@@ -63,6 +72,20 @@ pub fn load_mtl(
             Ok((material.name.clone(), material))
         })
         .collect()
+}
+
+/// The first numeric statement whose arguments are not all numbers, with its 1-based line.
+fn bad_number_line(text: &str) -> Option<(usize, String)> {
+    const NUMERIC: [&str; 10] = ["Ka", "Kd", "Ks", "Ke", "Kt", "Tf", "Ns", "Ni", "d", "Tr"];
+    text.lines().enumerate().find_map(|(i, line)| {
+        let statement = line.split('#').next().unwrap_or("").trim();
+        let mut tokens = statement.split_whitespace();
+        let keyword = tokens.next()?;
+        let numeric = NUMERIC.contains(&keyword);
+        let bad =
+            numeric && tokens.any(|t| t.parse::<f32>().is_err() && t != "spectral" && t != "xyz");
+        bad.then(|| (i + 1, statement.to_string()))
+    })
 }
 
 /// `map_Kd` may carry options before (or, in some exporters, after) the file name:

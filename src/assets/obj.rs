@@ -637,6 +637,14 @@ mod tests {
         for v in &obj.parts[0].mesh.vertices {
             assert_eq!(v.normal, [0.0, 0.0, 1.0]);
         }
+        let warnings: Vec<String> = obj.warnings.iter().map(|w| w.to_string()).collect();
+        assert_eq!(
+            warnings,
+            [
+                "test.obj:7: zero or non-finite normal replaced by the face normal",
+                "test.obj:8: face has no area; dropped"
+            ]
+        );
     }
 
     #[test]

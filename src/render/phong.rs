@@ -520,6 +520,9 @@ impl ObjectSlots {
     }
 }
 
+/// Entities whose uniform slot is out of date.
+type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>)>;
+
 /// Uploads meshes the renderer has not seen (all of them after a reload replaces the list).
 pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
     if meshes.is_changed() {
@@ -538,10 +541,7 @@ pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textur
 /// slots of entities that went away. The buffer grows by doubling, copying what it held.
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,
-    changed: Query<
-        (Entity, &WorldMatrices, &Surface),
-        Or<(Changed<WorldMatrices>, Changed<Surface>)>,
-    >,
+    changed: Query<(Entity, &WorldMatrices, &Surface), ObjectChanged>,
     mut removed: RemovedComponents<MeshId>,
 ) {
     let renderer = &mut *renderer;

@@ -1,0 +1,295 @@
+//! The `phong` binary as a user meets it: outputs, exit codes, and the errors bad input gets.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::{QUAD_OBJ, folder_with};
+
+fn phong(cwd: &Path, args: &[&str]) -> Output {
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run phong");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !stderr.contains("panicked"),
+        "phong {args:?} panicked:\n{stderr}"
+    );
+    output
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Runs a command that must fail on bad input: exit code 2 and every `expected` in stderr.
+fn assert_input_error(cwd: &Path, args: &[&str], expected: &[&str]) {
+    let output = phong(cwd, args);
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "phong {args:?}:\n{text}");
+    for e in expected {
+        assert!(text.contains(e), "phong {args:?}: missing {e:?} in\n{text}");
+    }
+}
+
+const GOOD_SCENE: &str = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+    lights: [Point(position: (0, 0, 2))],
+    objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])";
+
+#[test]
+fn render_without_arguments_writes_the_built_in_cornell_box_here() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = phong(dir.path(), &["render", "--width", "80", "--height", "60"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let image = image::open(dir.path().join("cornell_box.png")).unwrap();
+    assert_eq!((image.width(), image.height()), (80, 60));
+}
+
+#[test]
+fn render_names_the_output_after_the_scene_or_takes_dash_o() {
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("my_scene.ron", GOOD_SCENE)]);
+    let output = phong(
+        dir.path(),
+        &[
+            "render",
+            "my_scene.ron",
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--msaa",
+            "1",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(dir.path().join("my_scene.png").exists());
+    let output = phong(
+        dir.path(),
+        &[
+            "render",
+            "my_scene.ron",
+            "-o",
+            "other.png",
+            "--width",
+            "40",
+            "--height",
+            "30",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(dir.path().join("other.png").exists());
+}
+
+#[test]
+fn bad_arguments_are_input_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_input_error(
+        dir.path(),
+        &["render", "--msaa", "2"],
+        &["--msaa 2 is not supported: use 1 or 4"],
+    );
+    assert_input_error(
+        dir.path(),
+        &["render", "--width", "0"],
+        &["0x600 is not a usable size"],
+    );
+    assert_input_error(
+        dir.path(),
+        &["render", "--time", "NaN"],
+        &["--time NaN must be a finite number"],
+    );
+}
+
+#[test]
+fn a_missing_scene_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_input_error(
+        dir.path(),
+        &["render", "nowhere.ron"],
+        &["nowhere.ron: cannot read scene file"],
+    );
+}
+
+#[test]
+fn malformed_ron_names_line_and_column() {
+    let dir = folder_with(&[(
+        "broken.ron",
+        "Scene(\n  camera: (eye: (0, 0, 3), target: (0, 0, 0)),\n  lights: [Point(position: (0, 0))],\n)",
+    )]);
+    assert_input_error(dir.path(), &["check", "broken.ron"], &["broken.ron:3:"]);
+}
+
+#[test]
+fn malformed_obj_names_its_line() {
+    let dir = folder_with(&[
+        ("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n"),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"bad.obj\")])",
+        ),
+    ]);
+    assert_input_error(
+        dir.path(),
+        &["render", "scene.ron"],
+        &["bad.obj:3: face vertex '3': vertex index 3 is out of range (2 defined so far)"],
+    );
+}
+
+#[test]
+fn malformed_mtl_and_missing_mtl_are_named() {
+    let dir = folder_with(&[
+        ("a.obj", &format!("mtllib a.mtl\nusemtl red\n{QUAD_OBJ}")),
+        ("a.mtl", "newmtl red\nKd 1 zero 0\n"),
+        ("b.obj", &format!("mtllib nothing.mtl\n{QUAD_OBJ}")),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"a.obj\"), (obj: \"b.obj\")])",
+        ),
+    ]);
+    assert_input_error(
+        dir.path(),
+        &["check", "scene.ron"],
+        &[
+            "a.mtl:2: malformed MTL file: 'Kd 1 zero 0' needs numbers",
+            "b.obj:1: mtllib: no material library could be loaded (nothing.mtl: cannot read MTL file",
+        ],
+    );
+}
+
+#[test]
+fn a_missing_texture_names_the_file_and_the_material() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+                objects: [(obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"wood.png\"))])",
+        ),
+    ]);
+    assert_input_error(
+        dir.path(),
+        &["render", "scene.ron"],
+        &[
+            "wood.png: cannot read texture",
+            "diffuse texture of material 'quad/quad'",
+        ],
+    );
+}
+
+#[test]
+fn an_unknown_preset_suggests_the_nearest() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        ("seed.obj", &format!("{QUAD_OBJ}material rubi\n")),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+                objects: [(obj: \"quad.obj\", material: Preset(\"goldd\")), (obj: \"seed.obj\")])",
+        ),
+    ]);
+    assert_input_error(
+        dir.path(),
+        &["check", "scene.ron"],
+        &[
+            "unknown material preset 'goldd' (did you mean gold?)",
+            "seed.obj:11: unknown material preset 'rubi' (did you mean ruby?)",
+        ],
+    );
+}
+
+#[test]
+fn a_part_override_for_a_part_that_does_not_exist_lists_the_parts() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+                objects: [(obj: \"quad.obj\", parts: {\"qaud\": Preset(\"gold\")})])",
+        ),
+    ]);
+    assert_input_error(
+        dir.path(),
+        &["check", "scene.ron"],
+        &["no part named 'qaud'", "(its parts: quad)"],
+    );
+}
+
+#[test]
+fn nan_in_a_scene_is_refused_with_the_field() {
+    let dir = folder_with(&[(
+        "scene.ron",
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, NaN, 1))])",
+    )]);
+    assert_input_error(
+        dir.path(),
+        &["render", "scene.ron"],
+        &["scene.ron: lights[0].position [0.0, NaN, 1.0] is not finite"],
+    );
+}
+
+#[test]
+fn check_passes_a_good_scene_and_lists_every_problem_of_a_bad_one() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        ("good.ron", GOOD_SCENE),
+        (
+            "bad.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+                objects: [(obj: \"missing.obj\"), (obj: \"quad.obj\", material: Preset(\"unobtainium\")), (obj: \"gone.obj\")])",
+        ),
+    ]);
+    let output = phong(dir.path(), &["check", "good.ron"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stdout(&output).contains("good.ron: ok (1 objects, 1 parts, 2 triangles, 1 lights"),
+        "{}",
+        stdout(&output)
+    );
+    let output = phong(dir.path(), &["check", "bad.ron"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert_eq!(
+        stderr(&output).matches("error: ").count(),
+        3,
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn inspect_lists_entities_with_materials_and_their_sources() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = phong(dir.path(), &["inspect"]);
+    assert!(output.status.success());
+    let text = stdout(&output);
+    let line = |name: &str| {
+        text.lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap_or_else(|| panic!("no line for {name} in\n{text}"))
+            .to_string()
+    };
+    assert!(line("tallBox").contains("12  gold") && line("tallBox").contains("preset, scene file"));
+    assert!(line("leftWall").contains("leftWall") && line("leftWall").contains("MTL"));
+    assert!(text.contains("light 0: point at [0, 1.5, 0.9]"), "{text}");
+    let seed = common::repo().join("scenes/seed_cornell_box.ron");
+    let text = stdout(&phong(dir.path(), &["inspect", seed.to_str().unwrap()]));
+    assert!(text.contains("preset, `material` line"), "{text}");
+}
+
+#[test]
+fn materials_prints_the_24_presets_with_their_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = stdout(&phong(dir.path(), &["materials"]));
+    assert_eq!(text.lines().count(), 25);
+    let ruby = text.lines().find(|l| l.starts_with("ruby")).unwrap();
+    assert!(
+        ruby.contains("0.1745 0.01175 0.01175") && ruby.trim_end().ends_with("76.800"),
+        "{ruby}"
+    );
+}

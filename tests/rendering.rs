@@ -1,0 +1,386 @@
+//! Rendering on the software adapter, checked against the Phong formula worked in f64, and the
+//! built-in Cornell box checked by regions.
+
+mod common;
+
+use common::{QUAD_OBJ, assert_close, folder_with, load, pixel, pixel_at, render};
+use glam::DVec3;
+use phong::assets::source::builtin_scene_path;
+use phong::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
+
+const ONE_LEVEL: f64 = 1.0 / 255.0;
+const SIZE: u32 = 101;
+const FOV_Y: f64 = 60.0;
+
+struct Lit {
+    ka: [f64; 3],
+    kd: [f64; 3],
+    ks: [f64; 3],
+    shininess: f64,
+    la: f64,
+    ld: f64,
+    ls: f64,
+}
+
+const QUAD_MATERIAL: Lit = Lit {
+    ka: [0.2, 0.4, 0.6],
+    kd: [0.5, 0.3, 0.2],
+    ks: [0.3, 0.2, 0.1],
+    shininess: 16.0,
+    la: 0.5,
+    ld: 0.6,
+    ls: 0.5,
+};
+
+/// A scene of the unit quad with [`QUAD_MATERIAL`], one point light and a camera on the z axis.
+fn quad_scene(eye_z: f64, light: [f64; 3], transform: &str, extra_light_fields: &str) -> String {
+    let m = QUAD_MATERIAL;
+    format!(
+        "Scene(
+            camera: (eye: (0, 0, {eye_z}), target: (0, 0, 0), fov_y: {FOV_Y}),
+            background: (0, 0, 0),
+            lights: [Point(position: ({}, {}, {}), ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}),
+                           specular: ({ls}, {ls}, {ls}), {extra_light_fields})],
+            objects: [(obj: \"quad.obj\", transform: ({transform}),
+                       material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))],
+        )",
+        light[0],
+        light[1],
+        light[2],
+        tuple(m.ka),
+        tuple(m.kd),
+        tuple(m.ks),
+        m.shininess,
+        la = m.la,
+        ld = m.ld,
+        ls = m.ls,
+    )
+}
+
+fn tuple([x, y, z]: [f64; 3]) -> String {
+    format!("({x}, {y}, {z})")
+}
+
+fn render_quad_scene(scene: &str, msaa: u32) -> image::RgbaImage {
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", scene)]);
+    render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, msaa)
+}
+
+/// The seed's Phong sum for one point light, in f64.
+fn phong(m: &Lit, position: DVec3, normal: DVec3, eye: DVec3, light: DVec3) -> [f64; 3] {
+    let n = normal.normalize();
+    let l = (light - position).normalize();
+    let v = (eye - position).normalize();
+    let r = -l - 2.0 * n.dot(-l) * n;
+    let diffuse = n.dot(l).max(0.0);
+    let specular = r.dot(v).max(0.0).powf(m.shininess);
+    [0, 1, 2].map(|c| m.la * m.ka[c] + m.ld * m.kd[c] * diffuse + m.ls * m.ks[c] * specular)
+}
+
+/// Where the ray through the centre of pixel (x, y) meets the plane z = 0, for a camera on the
+/// z axis looking at the origin.
+fn hit_on_quad_plane(eye_z: f64, x: u32, y: u32) -> DVec3 {
+    let half = (FOV_Y.to_radians() / 2.0).tan();
+    let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(SIZE) - 1.0;
+    let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(SIZE);
+    // Looking at the origin from +z, screen right is +x; from -z it is -x. The image is square.
+    let right = eye_z.signum();
+    let direction = DVec3::new(right * ndc_x * half, ndc_y * half, -eye_z.signum());
+    let eye = DVec3::new(0.0, 0.0, eye_z);
+    eye + direction * (-eye_z / direction.z)
+}
+
+#[test]
+fn centre_pixel_is_ambient_plus_diffuse_plus_specular() {
+    let image = render_quad_scene(&quad_scene(2.0, [0.0, 0.0, 1.0], "", "marker: false"), 1);
+    let m = QUAD_MATERIAL;
+    let expected = [0, 1, 2].map(|c| m.la * m.ka[c] + m.ld * m.kd[c] + m.ls * m.ks[c]);
+    assert_close(
+        pixel(&image, SIZE / 2, SIZE / 2),
+        expected,
+        ONE_LEVEL,
+        "centre",
+    );
+}
+
+#[test]
+fn off_axis_pixels_match_the_formula_for_their_n_l_and_v() {
+    let eye_z = 2.0;
+    let light = DVec3::new(0.4, -0.3, 0.8);
+    let image = render_quad_scene(&quad_scene(eye_z, light.to_array(), "", "marker: false"), 1);
+    for (x, y) in [(30, 30), (70, 40), (45, 65), (62, 62), (50, 20)] {
+        let hit = hit_on_quad_plane(eye_z, x, y);
+        assert!(
+            hit.x.abs() < 1.0 && hit.y.abs() < 1.0,
+            "pixel ({x}, {y}) is off the quad"
+        );
+        let expected = phong(
+            &QUAD_MATERIAL,
+            hit,
+            DVec3::Z,
+            DVec3::new(0.0, 0.0, eye_z),
+            light,
+        );
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            ONE_LEVEL,
+            &format!("pixel ({x}, {y}) at {hit}"),
+        );
+    }
+}
+
+#[test]
+fn back_faces_are_lit_with_the_normal_turned_toward_the_viewer() {
+    // Camera and light behind the quad: lit exactly as the front is from the front.
+    let image = render_quad_scene(&quad_scene(-2.0, [0.0, 0.0, -1.0], "", "marker: false"), 1);
+    let m = QUAD_MATERIAL;
+    let full = [0, 1, 2].map(|c| m.la * m.ka[c] + m.ld * m.kd[c] + m.ls * m.ks[c]);
+    assert_close(
+        pixel(&image, SIZE / 2, SIZE / 2),
+        full,
+        ONE_LEVEL,
+        "back face, light behind",
+    );
+    // Camera behind, light in front: the turned normal faces away from the light, ambient only.
+    let image = render_quad_scene(&quad_scene(-2.0, [0.0, 0.0, 1.0], "", "marker: false"), 1);
+    let ambient = [0, 1, 2].map(|c| m.la * m.ka[c]);
+    assert_close(
+        pixel(&image, SIZE / 2, SIZE / 2),
+        ambient,
+        ONE_LEVEL,
+        "back face, light in front",
+    );
+}
+
+#[test]
+fn mirroring_keeps_the_front_face_lit_as_front() {
+    let image = render_quad_scene(
+        &quad_scene(2.0, [0.0, 0.0, 1.0], "scale: (-1, 1, 1)", "marker: false"),
+        1,
+    );
+    let m = QUAD_MATERIAL;
+    let full = [0, 1, 2].map(|c| m.la * m.ka[c] + m.ld * m.kd[c] + m.ls * m.ks[c]);
+    assert_close(
+        pixel(&image, SIZE / 2, SIZE / 2),
+        full,
+        ONE_LEVEL,
+        "mirrored quad",
+    );
+}
+
+#[test]
+fn non_uniform_scale_and_rotation_light_through_the_normal_matrix() {
+    // The quad turned 30 degrees about y and stretched along x: still a plane through the
+    // origin, whose normal is the rotated z axis.
+    let eye_z = 2.0;
+    let light = DVec3::new(0.0, 0.0, 1.0);
+    let transform = "rotate: (axis: (0, 1, 0), degrees: 30), scale: (3, 1, 0.5)";
+    let image = render_quad_scene(
+        &quad_scene(eye_z, light.to_array(), transform, "marker: false"),
+        1,
+    );
+    let normal = DVec3::new(30f64.to_radians().sin(), 0.0, 30f64.to_radians().cos());
+    let eye = DVec3::new(0.0, 0.0, eye_z);
+    for (x, y) in [(50, 50), (40, 60), (60, 35)] {
+        let ray = hit_on_quad_plane(eye_z, x, y) - eye;
+        let hit = eye + ray * (-(eye.dot(normal)) / ray.dot(normal));
+        let expected = phong(&QUAD_MATERIAL, hit, normal, eye, light);
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            ONE_LEVEL,
+            &format!("pixel ({x}, {y})"),
+        );
+    }
+}
+
+#[test]
+fn msaa_4_gives_the_same_interior_colour() {
+    let scene = quad_scene(2.0, [0.0, 0.0, 1.0], "", "marker: false");
+    let one = render_quad_scene(&scene, 1);
+    let four = render_quad_scene(&scene, 4);
+    assert_close(
+        pixel(&four, 50, 50),
+        pixel(&one, 50, 50),
+        ONE_LEVEL,
+        "centre at 4x",
+    );
+}
+
+#[test]
+fn the_light_marker_is_drawn_unlit_in_the_light_colour() {
+    let scene = quad_scene(2.0, [0.0, 0.0, 1.0], "", "marker: true");
+    let image = render_quad_scene(&scene, 1);
+    // The marker sits between camera and quad; the light's brightest term is its diffuse 0.6
+    // against specular 0.5.
+    assert_close(pixel(&image, 50, 50), [0.6; 3], ONE_LEVEL, "marker");
+}
+
+#[test]
+fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0)), background: (0.2, 0.2, 0.2),
+                lights: [Point(position: (0, 0, 1), marker: false)],
+                objects: [
+                    (name: \"flat\", obj: \"quad.obj\", transform: (scale: (0, 1, 1)), material: Preset(\"ruby\")),
+                    (name: \"ok\", obj: \"quad.obj\", transform: (translate: (0, 0, -5), scale: (10, 10, 1)), material: Inline(diffuse: (0, 1, 0))),
+                ])",
+        ),
+    ]);
+    let image = render(&load(&dir.path().join("scene.ron")), 64, 64, 1);
+    let centre = pixel(&image, 32, 32);
+    assert!(
+        centre[1] > 0.05 && centre[0] < ONE_LEVEL,
+        "the far quad shows: {centre:?}"
+    );
+}
+
+#[test]
+fn a_diffuse_texture_multiplies_ambient_and_diffuse() {
+    // 4x4 texture: red, green, blue, white quadrants (top left, top right, bottom left,
+    // bottom right as seen from the front with OBJ's v up).
+    let mut texture = image::RgbaImage::new(4, 4);
+    for (x, y, p) in texture.enumerate_pixels_mut() {
+        *p = match (x < 2, y < 2) {
+            (true, true) => image::Rgba([200, 0, 0, 255]),
+            (false, true) => image::Rgba([0, 200, 0, 255]),
+            (true, false) => image::Rgba([0, 0, 200, 255]),
+            (false, false) => image::Rgba([200, 200, 200, 255]),
+        };
+    }
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: 60),
+                lights: [Point(position: (0, 0, 50), ambient: (0.2, 0.2, 0.2), diffuse: (0.6, 0.6, 0.6), specular: (0, 0, 0), marker: false)],
+                objects: [(obj: \"quad.obj\", material: Inline(ambient: (1, 1, 1), diffuse: (1, 1, 1), texture: \"checker.png\"))])",
+        ),
+    ]);
+    texture.save(dir.path().join("checker.png")).unwrap();
+    let image = render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1);
+    let lit = 0.2 + 0.6; // the light is far along the normal: N·L is 1 to within 1e-4
+    let level = 200.0 / 255.0 * lit;
+    assert_close(
+        pixel(&image, 38, 38),
+        [level, 0.0, 0.0],
+        2.0 * ONE_LEVEL,
+        "top left",
+    );
+    assert_close(
+        pixel(&image, 62, 38),
+        [0.0, level, 0.0],
+        2.0 * ONE_LEVEL,
+        "top right",
+    );
+    assert_close(
+        pixel(&image, 38, 62),
+        [0.0, 0.0, level],
+        2.0 * ONE_LEVEL,
+        "bottom left",
+    );
+    assert_close(
+        pixel(&image, 62, 62),
+        [level; 3],
+        2.0 * ONE_LEVEL,
+        "bottom right",
+    );
+}
+
+#[test]
+fn srgb_mode_encodes_the_output() {
+    let dir = folder_with(&[(
+        "scene.ron",
+        "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0)), background: (0.5, 0.2, 0.0), color: Srgb)",
+    )]);
+    let image = render(&load(&dir.path().join("scene.ron")), 8, 8, 1);
+    let encode = |c: f64| {
+        if c <= 0.0031308 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    assert_close(
+        pixel(&image, 4, 4),
+        [encode(0.5), encode(0.2), 0.0],
+        ONE_LEVEL,
+        "background",
+    );
+}
+
+#[test]
+fn built_in_cornell_box_regions_have_their_colours_and_no_nan_pixels() {
+    let scene = load(&builtin_scene_path());
+    let image = render(&scene, 400, 300, 4);
+    let dominant =
+        |p: [f64; 3], channel: usize| (0..3).all(|c| c == channel || p[channel] > 2.0 * p[c]);
+    let left = pixel_at(&image, 0.18, 0.5);
+    assert!(dominant(left, 0), "left wall red: {left:?}");
+    let right = pixel_at(&image, 0.82, 0.5);
+    assert!(dominant(right, 1), "right wall green: {right:?}");
+    let short_box = pixel_at(&image, 0.60, 0.85);
+    assert!(dominant(short_box, 0), "short box ruby: {short_box:?}");
+    let tall_box = pixel_at(&image, 0.43, 0.55);
+    assert!(
+        tall_box[0] > 1.5 * tall_box[2] && tall_box[1] > 1.2 * tall_box[2] && tall_box[0] > 0.2,
+        "tall box gold: {tall_box:?}"
+    );
+    let light = pixel_at(&image, 0.5, 0.15);
+    assert!(
+        light.iter().all(|c| *c > 0.98),
+        "light quad glows: {light:?}"
+    );
+    // NaN reaches an 8-bit target as 0. Every surface in the box has some ambient, so no pixel
+    // inside the box's frame may be pure black.
+    let (w, h) = (image.width(), image.height());
+    for y in (h / 10)..(h * 9 / 10) {
+        for x in (w * 3 / 20)..(w * 17 / 20) {
+            let p = image.get_pixel(x, y).0;
+            assert!(p[..3] != [0, 0, 0], "black (NaN?) pixel at ({x}, {y})");
+        }
+    }
+}
+
+#[test]
+fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
+    let scene = load(&builtin_scene_path());
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings {
+            width: 32,
+            height: 24,
+            msaa: 1,
+        },
+    )
+    .unwrap();
+    renderer.render().unwrap();
+    let phong = renderer.world.resource::<PhongRenderer>();
+    assert!(!phong.has_texture_resources());
+    assert_eq!(phong.pipeline_count(), 1);
+
+    let crates = load(&common::repo().join("scenes/textured_crates.ron"));
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &crates,
+        RenderSettings {
+            width: 32,
+            height: 24,
+            msaa: 1,
+        },
+    )
+    .unwrap();
+    renderer.render().unwrap();
+    let phong = renderer.world.resource::<PhongRenderer>();
+    assert!(phong.has_texture_resources());
+    assert_eq!(
+        phong.pipeline_count(),
+        2,
+        "textured crates and the untextured light marker"
+    );
+}
