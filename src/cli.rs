@@ -25,8 +25,9 @@ use crate::scene::ColorMode;
     about = "A Phong scene engine: RON scenes of OBJ parts, drawn with wgpu"
 )]
 pub struct Cli {
+    /// Without a command, phong opens the built-in Cornell box in a window.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -45,12 +46,31 @@ pub enum Command {
         /// Samples per pixel: 1 or 4.
         #[arg(long, default_value_t = 4)]
         msaa: u32,
-        /// The scene time to render, in seconds (a still scene looks the same at every time).
+        /// The scene time to render, in seconds: the same moment the viewer shows at that time.
         #[arg(long, default_value_t = 0.0)]
         time: f64,
         /// Override the scene's colour pipeline.
         #[arg(long, value_enum)]
         color: Option<ColorArg>,
+    },
+    /// Open a scene in a window (the built-in Cornell box when no scene is given), with an
+    /// orbit camera, animation, and hot reload of the scene file and its assets.
+    #[command(after_help = format!("Controls: {}", crate::viewer::CONTROLS))]
+    View {
+        scene: Option<PathBuf>,
+        #[arg(long, default_value_t = 800)]
+        width: u32,
+        #[arg(long, default_value_t = 600)]
+        height: u32,
+        /// Samples per pixel: 1 or 4.
+        #[arg(long, default_value_t = 4)]
+        msaa: u32,
+        /// Render this many frames (1/60 s of scene time each), then exit.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// With --frames, save the last frame to this PNG.
+        #[arg(long, requires = "frames")]
+        screenshot: Option<PathBuf>,
     },
     /// Print one line per entity (name, triangles, material and where it came from) and the
     /// lights.
@@ -82,7 +102,29 @@ impl From<Problems> for Failure {
 }
 
 pub fn run(cli: Cli) -> ExitCode {
-    let result = match cli.command {
+    let command = cli.command.unwrap_or(Command::View {
+        scene: None,
+        width: 800,
+        height: 600,
+        msaa: 4,
+        frames: None,
+        screenshot: None,
+    });
+    let result = match command {
+        Command::View {
+            scene,
+            width,
+            height,
+            msaa,
+            frames,
+            screenshot,
+        } => view_command(crate::viewer::ViewOptions {
+            scene: scene_path(scene.as_deref()),
+            size: (width, height),
+            msaa,
+            frames,
+            screenshot,
+        }),
         Command::Render {
             scene,
             output,
@@ -124,6 +166,14 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// A command-line value that cannot work: reported like bad input, naming the command.
+fn bad_argument(command: &str, message: String) -> Failure {
+    Failure::Input(Problems(vec![crate::error::InputError::new(
+        Path::new(&format!("phong {command}")),
+        message,
+    )]))
+}
+
 fn scene_path(scene: Option<&Path>) -> PathBuf {
     scene.map_or_else(source::builtin_scene_path, Path::to_path_buf)
 }
@@ -143,19 +193,14 @@ fn render_command(
     time: f64,
     color: Option<ColorArg>,
 ) -> Result<(), Failure> {
-    let bad_argument = |message: String| {
-        Failure::Input(Problems(vec![crate::error::InputError::new(
-            Path::new("phong render"),
-            message,
-        )]))
-    };
     settings
         .validate()
-        .map_err(|e| bad_argument(e.to_string()))?;
+        .map_err(|e| bad_argument("render", e.to_string()))?;
     if !(time.is_finite() && time >= 0.0) {
-        return Err(bad_argument(format!(
-            "--time {time} must be a finite number of seconds, 0 or more"
-        )));
+        return Err(bad_argument(
+            "render",
+            format!("--time {time} must be a finite number of seconds, 0 or more"),
+        ));
     }
     let mut loaded = load(scene.as_deref())?;
     if let Some(color) = color {
@@ -172,8 +217,8 @@ fn render_command(
             .to_string_lossy();
         PathBuf::from(format!("{stem}.png"))
     });
-    let image =
-        render::render_scene(&loaded, settings).map_err(|e| Failure::Other(e.to_string()))?;
+    let image = render::render_scene_at(&loaded, settings, time)
+        .map_err(|e| Failure::Other(e.to_string()))?;
     image
         .save(&output)
         .map_err(|e| Failure::Other(format!("cannot write {}: {e}", output.display())))?;
@@ -184,6 +229,18 @@ fn render_command(
         settings.height
     );
     Ok(())
+}
+
+fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
+    let settings = RenderSettings {
+        width: options.size.0,
+        height: options.size.1,
+        msaa: options.msaa,
+    };
+    settings
+        .validate()
+        .map_err(|e| bad_argument("view", e.to_string()))?;
+    crate::viewer::run(options).map_err(|e| Failure::Other(e.to_string()))
 }
 
 fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
@@ -208,7 +265,7 @@ fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
 /// One line per drawn entity, then the lights, read from the World the scene spawns.
 pub fn inspect(scene: &LoadedScene) -> String {
     let mut world = World::new();
-    crate::ecs::spawn::spawn_scene(&mut world, scene);
+    crate::ecs::spawn::sync_scene(&mut world, scene);
     let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
     let mut out = format!("scene {}\n", scene.path.display());
     let _ = writeln!(

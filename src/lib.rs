@@ -5,10 +5,14 @@
 //! Data flows one way: [`scene`] (the file format) → [`assets`] (files read, materials decided)
 //! → [`ecs`] (entities and systems) → [`render`] (GPU).
 
+pub mod animation;
 pub mod assets;
+pub mod camera;
 pub mod cli;
 pub mod ecs;
 pub mod error;
 pub mod material;
+pub mod reload;
 pub mod render;
 pub mod scene;
+pub mod viewer;

@@ -39,6 +39,26 @@ impl MeshData {
         })
     }
 
+    /// Axis-aligned bounds of the vertices after `model`, from the eight corners of the local
+    /// bounds.
+    pub fn bounds_under(&self, model: glam::Mat4) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.bounds()?;
+        let corners = (0..8).map(|i| {
+            let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
+            model.transform_point3(Vec3::new(
+                pick(1, lo.x, hi.x),
+                pick(2, lo.y, hi.y),
+                pick(4, lo.z, hi.z),
+            ))
+        });
+        corners.fold(None, |bounds, p| {
+            Some(match bounds {
+                None => (p, p),
+                Some((lo, hi)) => (lo.min(p), hi.max(p)),
+            })
+        })
+    }
+
     /// A unit cube centred on the origin with outward face normals: the light marker.
     pub fn cube(half_extent: f32) -> Self {
         let mut mesh = MeshData::default();

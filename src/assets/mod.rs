@@ -10,11 +10,12 @@ pub mod obj;
 pub mod source;
 pub mod texture;
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use crate::animation::Animation;
 use crate::error::{InputError, Problems};
 use crate::material::{self, Material};
 use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc, TransformDesc};
@@ -26,6 +27,8 @@ use texture::TextureImage;
 #[derive(Clone, Debug)]
 pub struct LoadedScene {
     pub path: PathBuf,
+    /// Every file the scene is made of, the scene file first: what hot reload watches.
+    pub files: Vec<PathBuf>,
     pub desc: SceneDesc,
     pub objects: Vec<LoadedObject>,
     /// Images in first-use order; parts refer to them by index.
@@ -36,7 +39,11 @@ pub struct LoadedScene {
 #[derive(Clone, Debug)]
 pub struct LoadedObject {
     pub name: String,
+    /// Unique among the scene's objects: the name, with its index when names repeat.
+    pub key: String,
     pub transform: TransformDesc,
+    pub animations: Vec<Animation>,
+    pub part_animations: BTreeMap<String, Vec<Animation>>,
     pub parts: Vec<LoadedPart>,
 }
 
@@ -80,35 +87,91 @@ impl fmt::Display for MaterialSource {
     }
 }
 
+/// Parsed files by path, each with a hash of the bytes it was parsed from: a reload parses
+/// again only files whose content changed, and unchanged ones keep their identity (the same
+/// `Arc`), which tells the renderer it has them already.
+#[derive(Default)]
+pub struct AssetCache {
+    objs: HashMap<PathBuf, (u64, Arc<obj::ObjFile>)>,
+    mtls: HashMap<PathBuf, (u64, Arc<HashMap<String, Material>>)>,
+    textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
+}
+
+fn content_hash(bytes: &[u8]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut hasher);
+    hasher.finish()
+}
+
+/// Looks `path` up in `cache`, parsing its bytes with `parse` when new or changed.
+fn cached<T>(
+    cache: &mut HashMap<PathBuf, (u64, Arc<T>)>,
+    path: &Path,
+    bytes: &[u8],
+    parse: impl FnOnce(&[u8]) -> Result<T, InputError>,
+) -> Result<Arc<T>, InputError> {
+    let hash = content_hash(bytes);
+    if let Some((known, value)) = cache.get(path)
+        && *known == hash
+    {
+        return Ok(value.clone());
+    }
+    let value = Arc::new(parse(bytes)?);
+    cache.insert(path.to_path_buf(), (hash, value.clone()));
+    Ok(value)
+}
+
 /// Reads a scene file and everything it names.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
+    load_scene_cached(path, &mut AssetCache::default())
+}
+
+/// Like [`load_scene`], parsing only what changed since `cache` last saw it.
+pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
     let desc = scene::load_scene_desc(path)?;
-    load_scene_assets(desc, path)
+    load_scene_assets_cached(desc, path, cache)
 }
 
 /// Reads what a parsed description names, relative to `scene_path`. Problems in one object do
 /// not stop the others from being checked: all of them are returned together.
 pub fn load_scene_assets(desc: SceneDesc, scene_path: &Path) -> Result<LoadedScene, Problems> {
+    load_scene_assets_cached(desc, scene_path, &mut AssetCache::default())
+}
+
+pub fn load_scene_assets_cached(
+    desc: SceneDesc,
+    scene_path: &Path,
+    cache: &mut AssetCache,
+) -> Result<LoadedScene, Problems> {
     let scene_folder = scene_path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut loader = Loader {
         scene_path,
         scene_folder,
+        cache,
+        files: vec![scene_path.to_path_buf()],
         texture_index: HashMap::new(),
         textures: Vec::new(),
         problems: Vec::new(),
         warnings: Vec::new(),
     };
-    let objects = desc
+    let mut objects: Vec<LoadedObject> = desc
         .objects
         .iter()
         .enumerate()
         .filter_map(|(i, object)| loader.object(i, object))
         .collect();
+    for i in 0..objects.len() {
+        if objects.iter().filter(|o| o.name == objects[i].name).count() > 1 {
+            objects[i].key = format!("{}#{i}", objects[i].name);
+        }
+    }
     if !loader.problems.is_empty() {
         return Err(Problems(loader.problems));
     }
     Ok(LoadedScene {
         path: scene_path.to_path_buf(),
+        files: loader.files,
         desc,
         objects,
         textures: loader.textures,
@@ -119,6 +182,8 @@ pub fn load_scene_assets(desc: SceneDesc, scene_path: &Path) -> Result<LoadedSce
 struct Loader<'a> {
     scene_path: &'a Path,
     scene_folder: PathBuf,
+    cache: &'a mut AssetCache,
+    files: Vec<PathBuf>,
     texture_index: HashMap<PathBuf, usize>,
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
@@ -128,17 +193,23 @@ struct Loader<'a> {
 impl Loader<'_> {
     fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
         let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
-        let obj_file = match source::read_text(&obj_path)
+        self.files.push(obj_path.clone());
+        let obj_file = match source::read_bytes(&obj_path)
             .map_err(|e| InputError::new(&obj_path, format!("cannot read OBJ file: {e}")))
-            .and_then(|text| obj::parse_obj(&text, &obj_path))
-        {
+            .and_then(|bytes| {
+                cached(&mut self.cache.objs, &obj_path, &bytes, |bytes| {
+                    let text = std::str::from_utf8(bytes)
+                        .map_err(|_| InputError::new(&obj_path, "OBJ file is not UTF-8 text"))?;
+                    obj::parse_obj(text, &obj_path)
+                })
+            }) {
             Ok(file) => file,
             Err(e) => {
                 self.problems.push(e);
                 return None;
             }
         };
-        self.warnings.extend(obj_file.warnings);
+        self.warnings.extend(obj_file.warnings.iter().cloned());
         let problems_before = self.problems.len();
         let libraries = self.material_libraries(&obj_path, &obj_file.material_libraries);
         // A library that failed to load is already reported; its materials are not missing too.
@@ -148,7 +219,7 @@ impl Loader<'_> {
                 .file_stem()
                 .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
         });
-        for part_name in desc.parts.keys() {
+        for part_name in desc.parts.keys().chain(desc.part_animations.keys()) {
             if !obj_file.parts.iter().any(|p| &p.name == part_name) {
                 let known: Vec<&str> = obj_file.parts.iter().map(|p| p.name.as_str()).collect();
                 self.problems.push(InputError::new(
@@ -167,14 +238,14 @@ impl Loader<'_> {
         }
         let parts = obj_file
             .parts
-            .into_iter()
+            .iter()
             .filter_map(|part| {
                 let choice = desc.parts.get(&part.name).or(desc.material.as_ref());
                 let (material, material_source) = self.material(
                     index,
                     &name,
                     &obj_path,
-                    &part,
+                    part,
                     choice,
                     &libraries,
                     libraries_complete,
@@ -184,9 +255,9 @@ impl Loader<'_> {
                     .as_deref()
                     .and_then(|path| self.texture(path, &material.name));
                 Some(LoadedPart {
-                    name: part.name,
+                    name: part.name.clone(),
                     face_count: part.face_count,
-                    mesh: Arc::new(part.mesh),
+                    mesh: part.mesh.clone(),
                     material,
                     material_source,
                     texture,
@@ -194,8 +265,11 @@ impl Loader<'_> {
             })
             .collect();
         Some(LoadedObject {
+            key: name.clone(),
             name,
             transform: desc.transform.clone(),
+            animations: desc.animations.clone(),
+            part_animations: desc.part_animations.clone(),
             parts,
         })
     }
@@ -213,11 +287,21 @@ impl Loader<'_> {
             let mut loaded_any = false;
             let mut last_error = None;
             for file in &library.files {
-                match mtl::load_mtl(file, folder) {
+                self.files.push(file.clone());
+                let loaded = source::read_bytes(file)
+                    .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
+                    .and_then(|bytes| {
+                        cached(&mut self.cache.mtls, file, &bytes, |bytes| {
+                            mtl::parse_mtl(bytes, file, folder)
+                        })
+                    });
+                match loaded {
                     Ok(found) => {
                         loaded_any = true;
-                        for (name, material) in found {
-                            materials.entry(name).or_insert((material, file.clone()));
+                        for (name, material) in found.iter() {
+                            materials
+                                .entry(name.clone())
+                                .or_insert_with(|| (material.clone(), file.clone()));
                         }
                     }
                     Err(e) => last_error = Some(e),
@@ -307,9 +391,17 @@ impl Loader<'_> {
         if let Some(&index) = self.texture_index.get(path) {
             return Some(index);
         }
-        match texture::load_texture(path) {
+        self.files.push(path.to_path_buf());
+        let loaded = source::read_bytes(path)
+            .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))
+            .and_then(|bytes| {
+                cached(&mut self.cache.textures, path, &bytes, |bytes| {
+                    texture::decode_texture(bytes, path)
+                })
+            });
+        match loaded {
             Ok(image) => {
-                self.textures.push(Arc::new(image));
+                self.textures.push(image);
                 self.texture_index
                     .insert(path.to_path_buf(), self.textures.len() - 1);
                 Some(self.textures.len() - 1)

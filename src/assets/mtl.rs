@@ -5,7 +5,6 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::source;
 use crate::error::InputError;
 use crate::material::Material;
 
@@ -15,16 +14,16 @@ const DEFAULT_AMBIENT: Vec3 = Vec3::splat(0.2);
 const DEFAULT_DIFFUSE: Vec3 = Vec3::splat(0.8);
 const DEFAULT_SHININESS: f32 = 1.0;
 
-/// Materials by name. Texture paths are resolved against `texture_folder` (the OBJ's folder).
-pub fn load_mtl(
+/// Materials by name from MTL bytes; `path` names the file in errors. Texture paths are
+/// resolved against `texture_folder` (the OBJ's folder).
+pub fn parse_mtl(
+    bytes: &[u8],
     path: &Path,
     texture_folder: &Path,
 ) -> Result<HashMap<String, Material>, InputError> {
-    let bytes = source::read_bytes(path)
-        .map_err(|e| InputError::new(path, format!("cannot read MTL file: {e}")))?;
-    let (materials, _) = tobj::load_mtl_buf(&mut bytes.as_slice()).map_err(|e| {
+    let (materials, _) = tobj::load_mtl_buf(&mut &bytes[..]).map_err(|e| {
         // tobj does not say where; the usual culprit is a colour or number that does not parse.
-        match bad_number_line(&String::from_utf8_lossy(&bytes)) {
+        match bad_number_line(&String::from_utf8_lossy(bytes)) {
             Some((line, statement)) => InputError::at_line(
                 path,
                 line,

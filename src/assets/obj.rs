@@ -30,6 +30,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 
@@ -67,7 +68,8 @@ pub struct ObjPart {
     pub preset: Option<PresetLine>,
     /// Polygons as written in the file (before the fan split), not counting dropped ones.
     pub face_count: usize,
-    pub mesh: MeshData,
+    /// Shared, so a reload that finds the file unchanged hands the renderer the same mesh.
+    pub mesh: Arc<MeshData>,
 }
 
 /// Reads and parses one OBJ file.
@@ -320,7 +322,7 @@ impl<'a> Reader<'a> {
                     usemtl: run.usemtl.clone(),
                     preset: run.preset.clone(),
                     face_count: 0,
-                    mesh: MeshData::default(),
+                    mesh: Arc::default(),
                 });
                 builders.push(MeshBuilder::default());
                 parts.len() - 1
@@ -350,7 +352,7 @@ impl<'a> Reader<'a> {
             }
         }
         for (part, builder) in parts.iter_mut().zip(builders) {
-            part.mesh = builder.mesh;
+            part.mesh = Arc::new(builder.mesh);
         }
         parts.retain(|part| part.face_count > 0);
         ObjFile {

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use super::source;
 use crate::error::InputError;
 
 /// Decoded pixels, rows top to bottom.
@@ -13,10 +12,9 @@ pub struct TextureImage {
     pub rgba: Vec<u8>,
 }
 
-pub fn load_texture(path: &Path) -> Result<TextureImage, InputError> {
-    let bytes = source::read_bytes(path)
-        .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))?;
-    let image = image::load_from_memory(&bytes)
+/// Decodes an encoded image (PNG, JPEG); `path` names it in errors.
+pub fn decode_texture(bytes: &[u8], path: &Path) -> Result<TextureImage, InputError> {
+    let image = image::load_from_memory(bytes)
         .map_err(|e| InputError::new(path, format!("cannot decode texture: {e}")))?
         .into_rgba8();
     Ok(TextureImage {

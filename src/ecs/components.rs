@@ -5,11 +5,17 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::{Mat3, Mat4, Quat, Vec3};
 
+use crate::animation::Animation;
 use crate::assets::MaterialSource;
 use crate::assets::mesh::MeshData;
 use crate::assets::texture::TextureImage;
 use crate::material::Material;
 use crate::scene::ColorMode;
+
+/// Which description in the scene file an entity comes from ("cornell box/tallBox", "light 0"):
+/// a reload updates the entity with the same key in place.
+#[derive(Component, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SceneKey(pub String);
 
 /// The scene object a part was loaded from.
 #[derive(Component, Clone, Debug, PartialEq, Eq)]
@@ -171,6 +177,25 @@ impl Camera {
             self.far,
         )
     }
+}
+
+/// The camera as the scene file describes it; the live [`Camera`] may have been moved by the
+/// user since.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct SceneCamera(pub Camera);
+
+/// Animations of an entity, applied in order to `base` at the scene time.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct Animated {
+    pub base: Transform,
+    pub animations: Vec<Animation>,
+}
+
+/// The scene time in seconds. Kept in f64 so that a long run does not lose precision: each
+/// animation wraps it by its own period before anything becomes f32.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneClock {
+    pub seconds: f64,
 }
 
 /// Every mesh of the scene, shared by the parts that use it; the renderer uploads each once.

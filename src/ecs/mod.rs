@@ -24,6 +24,7 @@ pub fn frame_schedule() -> Schedule {
     let mut schedule = Schedule::new(Frame);
     schedule.add_systems(
         (
+            systems::animate.run_if(any_with_component::<components::Animated>),
             systems::follow_light_markers,
             systems::update_world_matrices,
         )

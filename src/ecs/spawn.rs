@@ -1,5 +1,8 @@
-//! A loaded scene → entities: one per part, light, light marker, and the camera.
+//! A loaded scene → entities: one per part, light, light marker, and the camera. The same
+//! function fills an empty World and brings a running one up to date after a reload, touching
+//! only what differs, so change detection uploads only what changed.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
@@ -9,54 +12,85 @@ use super::components::*;
 use crate::assets::mesh::MeshData;
 use crate::assets::{LoadedScene, MaterialSource};
 use crate::material::Material;
-use crate::scene::{LightDesc, TransformDesc};
+use crate::scene::{CameraDesc, LightDesc, TransformDesc};
 
 /// The marker cube's half size as a share of the scene's bounding-box diagonal, so it reads the
 /// same in a scene one unit or one kilometre across.
 const MARKER_SIZE_SHARE: f32 = 0.01;
 
-/// Fills an empty World with the scene.
-pub fn spawn_scene(world: &mut World, scene: &LoadedScene) {
-    let desc = &scene.desc;
-    world.insert_resource(SceneLook {
-        background: desc.background.into(),
-        color: desc.color,
-    });
-    let camera = &desc.camera;
-    world.spawn((
-        Name::new("camera"),
-        Camera {
-            eye: camera.eye.into(),
-            target: camera.target.into(),
-            up: camera.up.into(),
-            fov_y_degrees: camera.fov_y,
-            near: camera.near,
-            far: camera.far,
-        },
-    ));
+/// What a sync did, for the reload log.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SyncReport {
+    pub spawned: usize,
+    pub updated: usize,
+    pub despawned: usize,
+    /// The scene file's camera changed: the viewer then leaves the user's view for it.
+    pub camera_changed: bool,
+}
 
-    let mut meshes = Vec::new();
+/// The components one scene entity should have; `None` means it should not have that one.
+#[derive(Default)]
+struct Desired {
+    name: String,
+    part_of: Option<PartOf>,
+    transform: Option<Transform>,
+    mesh: Option<MeshId>,
+    surface: Option<Surface>,
+    light: Option<Light>,
+    marker_of: Option<String>,
+    animated: Option<Animated>,
+}
+
+/// Makes the World hold exactly the scene: spawns what is new, updates what changed, despawns
+/// what went away. Resources (meshes, textures, look, clock) are replaced only when different.
+pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
+    let desc = &scene.desc;
+    let mut report = SyncReport::default();
+    set_resource(
+        world,
+        SceneLook {
+            background: desc.background.into(),
+            color: desc.color,
+        },
+    );
+    if !world.contains_resource::<SceneClock>() {
+        world.insert_resource(SceneClock::default());
+    }
+    report.camera_changed = sync_camera(world, &desc.camera);
+
+    let mut meshes: Vec<Arc<MeshData>> = Vec::new();
+    let mut desired: Vec<(String, Desired)> = Vec::new();
     let mut bounds: Option<(Vec3, Vec3)> = None;
     for object in &scene.objects {
         let transform = transform_from_desc(&object.transform);
         for part in &object.parts {
-            if let Some((lo, hi)) = part.mesh.bounds() {
-                let model = transform.matrix();
-                let (a, b) = (model.transform_point3(lo), model.transform_point3(hi));
-                let (lo, hi) = (a.min(b), a.max(b));
+            if let Some((lo, hi)) = part.mesh.bounds_under(transform.matrix()) {
                 bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
             }
-            meshes.push(part.mesh.clone());
-            world.spawn((
-                Name::new(part.name.clone()),
-                PartOf(object.name.clone()),
-                transform,
-                WorldMatrices::of(&transform),
-                MeshId(meshes.len() as u32 - 1),
-                Surface {
-                    material: part.material.clone(),
-                    texture: part.texture.map(|t| TextureId(t as u32)),
-                    source: part.material_source.clone(),
+            let mesh = mesh_id(&mut meshes, &part.mesh);
+            let animations: Vec<_> = object
+                .animations
+                .iter()
+                .chain(object.part_animations.get(&part.name).into_iter().flatten())
+                .cloned()
+                .collect();
+            desired.push((
+                format!("{}/{}", object.key, part.name),
+                Desired {
+                    name: part.name.clone(),
+                    part_of: Some(PartOf(object.name.clone())),
+                    transform: Some(transform),
+                    mesh: Some(mesh),
+                    surface: Some(Surface {
+                        material: part.material.clone(),
+                        texture: part.texture.map(|t| TextureId(t as u32)),
+                        source: part.material_source.clone(),
+                    }),
+                    animated: (!animations.is_empty()).then_some(Animated {
+                        base: transform,
+                        animations,
+                    }),
+                    ..Desired::default()
                 },
             ));
         }
@@ -72,38 +106,219 @@ pub fn spawn_scene(world: &mut World, scene: &LoadedScene) {
     });
     let mut marker_mesh = None;
     for (i, light) in desc.lights.iter().enumerate() {
-        let (component, position, marker) = light_from_desc(light);
+        let (component, position, marker, animations) = light_from_desc(light);
         let transform = Transform::from_translation(position);
-        let light_entity = world
-            .spawn((Name::new(format!("light {i}")), component, transform))
-            .id();
+        let key = format!("light {i}");
+        let animated = (!animations.is_empty()).then(|| Animated {
+            base: transform,
+            animations: animations.to_vec(),
+        });
         if marker {
-            let mesh = *marker_mesh.get_or_insert_with(|| {
-                meshes.push(Arc::new(MeshData::cube(1.0)));
-                MeshId(meshes.len() as u32 - 1)
-            });
-            let marker_transform = Transform {
-                scale: Vec3::splat(marker_half_size),
-                ..transform
-            };
-            world.spawn((
-                Name::new(format!("light {i} marker")),
-                LightMarker {
-                    light: light_entity,
-                },
-                marker_transform,
-                WorldMatrices::of(&marker_transform),
-                mesh,
-                Surface {
-                    material: Material::unlit("light marker", marker_colour(&component)),
-                    texture: None,
-                    source: MaterialSource::Fallback,
+            let mesh = *marker_mesh.get_or_insert_with(|| mesh_id(&mut meshes, marker_cube()));
+            desired.push((
+                format!("{key} marker"),
+                Desired {
+                    name: format!("{key} marker"),
+                    transform: Some(Transform {
+                        scale: Vec3::splat(marker_half_size),
+                        ..transform
+                    }),
+                    mesh: Some(mesh),
+                    surface: Some(Surface {
+                        material: Material::unlit("light marker", marker_colour(&component)),
+                        texture: None,
+                        source: MaterialSource::Fallback,
+                    }),
+                    marker_of: Some(key.clone()),
+                    ..Desired::default()
                 },
             ));
         }
+        desired.push((
+            key.clone(),
+            Desired {
+                name: key,
+                transform: Some(transform),
+                light: Some(component),
+                animated,
+                ..Desired::default()
+            },
+        ));
     }
-    world.insert_resource(Meshes(meshes));
-    world.insert_resource(Textures(scene.textures.clone()));
+    set_meshes(world, meshes);
+    set_textures(world, &scene.textures);
+
+    // Lights first, so markers can name the entity they follow.
+    desired.sort_by_key(|(_, d)| d.marker_of.is_some());
+    let mut existing: HashMap<String, Entity> = world
+        .query::<(Entity, &SceneKey)>()
+        .iter(world)
+        .map(|(e, k)| (k.0.clone(), e))
+        .collect();
+    let mut entity_of_key: HashMap<String, Entity> = HashMap::new();
+    for (key, wanted) in desired {
+        let entity = match existing.remove(&key) {
+            Some(entity) => {
+                if apply(world, entity, wanted, &entity_of_key) {
+                    report.updated += 1;
+                }
+                entity
+            }
+            None => {
+                let entity = world.spawn(SceneKey(key.clone())).id();
+                apply(world, entity, wanted, &entity_of_key);
+                report.spawned += 1;
+                entity
+            }
+        };
+        entity_of_key.insert(key, entity);
+    }
+    for (_, entity) in existing.into_iter().filter(|(key, _)| key != CAMERA_KEY) {
+        world.despawn(entity);
+        report.despawned += 1;
+    }
+    report
+}
+
+const CAMERA_KEY: &str = "camera";
+
+/// One cube for every marker of every reload, so a reload never uploads it again.
+fn marker_cube() -> &'static Arc<MeshData> {
+    static CUBE: std::sync::OnceLock<Arc<MeshData>> = std::sync::OnceLock::new();
+    CUBE.get_or_init(|| Arc::new(MeshData::cube(1.0)))
+}
+
+/// Spawns the camera, or moves it to the scene's camera when the scene file's camera changed.
+fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
+    let camera = Camera {
+        eye: desc.eye.into(),
+        target: desc.target.into(),
+        up: desc.up.into(),
+        fov_y_degrees: desc.fov_y,
+        near: desc.near,
+        far: desc.far,
+    };
+    let mut cameras = world.query::<(&mut SceneCamera, &mut Camera)>();
+    match cameras.iter_mut(world).next() {
+        Some((mut scene_camera, mut live)) => {
+            if scene_camera.0 == camera {
+                return false;
+            }
+            scene_camera.0 = camera;
+            *live = camera;
+            true
+        }
+        None => {
+            world.spawn((
+                SceneKey(CAMERA_KEY.into()),
+                Name::new("camera"),
+                camera,
+                SceneCamera(camera),
+            ));
+            false
+        }
+    }
+}
+
+/// Gives `entity` exactly the wanted components; returns whether anything changed.
+fn apply(
+    world: &mut World,
+    entity: Entity,
+    wanted: Desired,
+    entity_of_key: &HashMap<String, Entity>,
+) -> bool {
+    let marker = wanted
+        .marker_of
+        .as_ref()
+        .and_then(|key| entity_of_key.get(key))
+        .map(|&light| LightMarker { light });
+    let matrices = wanted.transform.as_ref().map(WorldMatrices::of);
+    let mut changed = set(world, entity, Some(Name::new(wanted.name)));
+    changed |= set(world, entity, wanted.part_of);
+    changed |= set(world, entity, wanted.transform);
+    if changed_or_missing::<WorldMatrices>(world, entity, matrices.as_ref()) {
+        set(world, entity, matrices);
+    }
+    changed |= set(world, entity, wanted.mesh);
+    changed |= set(world, entity, wanted.surface);
+    changed |= set(world, entity, wanted.light);
+    changed |= set(world, entity, marker);
+    changed |= set(world, entity, wanted.animated);
+    changed
+}
+
+fn changed_or_missing<C: Component + PartialEq>(
+    world: &World,
+    entity: Entity,
+    wanted: Option<&C>,
+) -> bool {
+    world.get::<C>(entity) != wanted
+}
+
+/// Inserts, replaces or removes one component, only when it differs, so unchanged components
+/// keep their change ticks.
+fn set<C: Component + PartialEq>(world: &mut World, entity: Entity, wanted: Option<C>) -> bool {
+    let current = world.get::<C>(entity);
+    if current == wanted.as_ref() {
+        return false;
+    }
+    let mut entity = world.entity_mut(entity);
+    match wanted {
+        Some(component) => {
+            entity.insert(component);
+        }
+        None => {
+            entity.remove::<C>();
+        }
+    }
+    true
+}
+
+fn set_resource<R: Resource + PartialEq>(world: &mut World, value: R) {
+    if world.get_resource::<R>() != Some(&value) {
+        world.insert_resource(value);
+    }
+}
+
+/// Meshes are identified by their `Arc`: an unchanged file keeps its mesh objects, so the list
+/// (and the renderer's copy of it) stays the same.
+fn set_meshes(world: &mut World, meshes: Vec<Arc<MeshData>>) {
+    let same = world.get_resource::<Meshes>().is_some_and(|current| {
+        current.0.len() == meshes.len()
+            && current
+                .0
+                .iter()
+                .zip(&meshes)
+                .all(|(a, b)| Arc::ptr_eq(a, b))
+    });
+    if !same {
+        world.insert_resource(Meshes(meshes));
+    }
+}
+
+fn set_textures(world: &mut World, textures: &[Arc<crate::assets::texture::TextureImage>]) {
+    let same = world.get_resource::<Textures>().is_some_and(|current| {
+        current.0.len() == textures.len()
+            && current
+                .0
+                .iter()
+                .zip(textures)
+                .all(|(a, b)| Arc::ptr_eq(a, b))
+    });
+    if !same {
+        world.insert_resource(Textures(textures.to_vec()));
+    }
+}
+
+fn mesh_id(meshes: &mut Vec<Arc<MeshData>>, mesh: &Arc<MeshData>) -> MeshId {
+    let index = meshes
+        .iter()
+        .position(|m| Arc::ptr_eq(m, mesh))
+        .unwrap_or_else(|| {
+            meshes.push(mesh.clone());
+            meshes.len() - 1
+        });
+    MeshId(index as u32)
 }
 
 pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
@@ -125,8 +340,8 @@ pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
     }
 }
 
-/// The light component, its position, and whether it wants a marker.
-fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool) {
+/// The light component, its position, whether it wants a marker, and its animations.
+fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool, &[crate::animation::Animation]) {
     match desc {
         LightDesc::Point(p) => (
             Light {
@@ -139,6 +354,7 @@ fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool) {
             },
             p.position.into(),
             p.marker,
+            &p.animations,
         ),
         LightDesc::Directional(d) => (
             Light {
@@ -151,6 +367,7 @@ fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool) {
             },
             Vec3::ZERO,
             false,
+            &[],
         ),
     }
 }

@@ -14,7 +14,7 @@ use image::RgbaImage;
 use crate::assets::LoadedScene;
 use crate::ecs::{self, Propagate};
 pub use gpu::Gpu;
-pub use offscreen::OffscreenTarget;
+pub use offscreen::{Attachments, OffscreenTarget, read_texture};
 pub use phong::{PhongRenderer, TargetFormat};
 
 #[derive(Debug, thiserror::Error)]
@@ -95,7 +95,7 @@ impl SceneRenderer {
     ) -> Result<Self, RenderError> {
         settings.validate()?;
         let mut world = World::new();
-        ecs::spawn::spawn_scene(&mut world, scene);
+        ecs::spawn::sync_scene(&mut world, scene);
         let format = TargetFormat::for_mode(scene.desc.color, settings.msaa);
         world.insert_resource(PhongRenderer::new(
             &gpu.device,
@@ -114,12 +114,19 @@ impl SceneRenderer {
         })
     }
 
+    /// Sets the scene time the next frame shows.
+    pub fn set_time(&mut self, seconds: f64) {
+        self.world
+            .resource_mut::<crate::ecs::components::SceneClock>()
+            .seconds = seconds;
+    }
+
     /// Runs one frame of systems, draws, and returns the pixels.
     pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
         self.schedule.run(&mut self.world);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let (color, resolve, depth) = self.target.views();
-        let size = self.target.size;
+        let size = self.target.attachments.size;
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
                 renderer.draw(world, &mut encoder, color, resolve, depth, size);
@@ -129,10 +136,21 @@ impl SceneRenderer {
     }
 }
 
-/// Renders a loaded scene once on a fresh headless device.
+/// Renders a loaded scene once, at scene time zero, on a fresh headless device.
 pub fn render_scene(
     scene: &LoadedScene,
     settings: RenderSettings,
 ) -> Result<RgbaImage, RenderError> {
-    SceneRenderer::new(Gpu::headless()?, scene, settings)?.render()
+    render_scene_at(scene, settings, 0.0)
+}
+
+/// Renders a loaded scene once, at `seconds` of scene time, on a fresh headless device.
+pub fn render_scene_at(
+    scene: &LoadedScene,
+    settings: RenderSettings,
+    seconds: f64,
+) -> Result<RgbaImage, RenderError> {
+    let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;
+    renderer.set_time(seconds);
+    renderer.render()
 }

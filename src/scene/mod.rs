@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::animation::Animation;
 use crate::assets::source;
 use crate::error::{InputError, Problems};
 
@@ -84,6 +85,9 @@ pub struct PointLightDesc {
     /// Draw a small unlit cube where the light is.
     #[serde(default = "default_true")]
     pub marker: bool,
+    /// Applied in order to the light's position.
+    #[serde(default)]
+    pub animations: Vec<Animation>,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -115,6 +119,12 @@ pub struct ObjectDesc {
     /// Materials for single parts, by part name; these win over `material`.
     #[serde(default)]
     pub parts: BTreeMap<String, MaterialDesc>,
+    /// Applied in order to the whole object's transform.
+    #[serde(default)]
+    pub animations: Vec<Animation>,
+    /// Applied to single parts, by part name, after the object's own.
+    #[serde(default)]
+    pub part_animations: BTreeMap<String, Vec<Animation>>,
 }
 
 /// Composed as the original program did with glm: translate · rotate · scale.
@@ -244,6 +254,7 @@ pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> 
 /// Every reason the description cannot be drawn, each naming the field.
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
     let mut problems = Vec::new();
+    let mut problems_of_animations = Vec::new();
     let mut check = |ok: bool, message: String| {
         if !ok {
             problems.push(message);
@@ -320,6 +331,11 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                         ),
                     );
                 }
+                check_animations(
+                    &mut problems_of_animations,
+                    &format!("lights[{i}].animations"),
+                    &p.animations,
+                );
                 ("point", [p.ambient, p.diffuse, p.specular])
             }
             LightDesc::Directional(d) => {
@@ -361,6 +377,18 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                 format!("{at} transform.rotate.axis is zero: a rotation needs an axis"),
             );
         }
+        check_animations(
+            &mut problems_of_animations,
+            &format!("{at} animations"),
+            &object.animations,
+        );
+        for (part, animations) in &object.part_animations {
+            check_animations(
+                &mut problems_of_animations,
+                &format!("{at} part_animations[\"{part}\"]"),
+                animations,
+            );
+        }
         let materials = object
             .material
             .iter()
@@ -394,7 +422,19 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             }
         }
     }
+    problems.extend(problems_of_animations);
     problems
+}
+
+fn check_animations(problems: &mut Vec<String>, at: &str, animations: &[Animation]) {
+    for (i, animation) in animations.iter().enumerate() {
+        problems.extend(
+            animation
+                .validate()
+                .into_iter()
+                .map(|p| format!("{at}[{i}]: {p}")),
+        );
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,931 @@
+//! The interactive viewer's camera controller: orbit, pan, zoom, fly, frame-all and reset, and
+//! the smoothing that eases the shown camera toward where the input put it.
+//!
+//! Pure math: it knows nothing of winit, the World or wgpu. Each frame the viewer turns window
+//! events into a [`CameraInput`], calls [`CameraController::update`], and writes
+//! [`CameraController::eye`], [`CameraController::target`] and [`CameraController::up`] into the
+//! scene's `Camera` component.
+//!
+//! Poses are kept in f64 although the `Camera` is f32: exponential smoothing in f32 stalls a few
+//! ulps short of its goal when the target is far from the origin relative to the distance, and a
+//! camera that never settles keeps the viewer redrawing forever.
+
+use std::f64::consts::{FRAC_PI_2, LN_2, PI, TAU};
+
+use glam::{DVec3, Vec2, Vec3};
+
+/// What the user did since the last update, in window terms.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraInput {
+    /// Pixels dragged with the left button (x right, y down).
+    pub orbit_drag: Vec2,
+    /// Pixels dragged with the right or middle button (x right, y down).
+    pub pan_drag: Vec2,
+    /// Mouse-wheel lines; positive zooms in.
+    pub zoom_steps: f32,
+    /// Movement keys held: x right, y up, z forward, each -1..=1.
+    pub fly_move: Vec3,
+    pub frame_all: bool,
+    pub reset: bool,
+    pub toggle_fly: bool,
+}
+
+impl CameraInput {
+    /// A non-finite value (a driver glitch, a delta divided by a zero-length frame) counts as no
+    /// input, so nothing downstream ever sees NaN or infinity.
+    fn sanitized(&self) -> Self {
+        Self {
+            orbit_drag: if self.orbit_drag.is_finite() {
+                self.orbit_drag
+            } else {
+                Vec2::ZERO
+            },
+            pan_drag: if self.pan_drag.is_finite() {
+                self.pan_drag
+            } else {
+                Vec2::ZERO
+            },
+            zoom_steps: if self.zoom_steps.is_finite() {
+                self.zoom_steps
+            } else {
+                0.0
+            },
+            // Holding two keys at once must not fly faster than holding one.
+            fly_move: if self.fly_move.is_finite() {
+                self.fly_move
+                    .clamp(Vec3::NEG_ONE, Vec3::ONE)
+                    .clamp_length_max(1.0)
+            } else {
+                Vec3::ZERO
+            },
+            ..*self
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CameraMode {
+    /// Drags turn the camera about the target.
+    #[default]
+    Orbit,
+    /// Drags turn the view about the eye; the movement keys move the eye.
+    Fly,
+}
+
+/// What the controller needs to know about the window and the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewInfo {
+    pub fov_y_degrees: f32,
+    /// Width over height.
+    pub aspect: f32,
+    pub viewport_height_px: f32,
+    /// The scene's axis-aligned bounds as (min, max); `None` for an empty scene.
+    pub scene_bounds: Option<(Vec3, Vec3)>,
+}
+
+impl ViewInfo {
+    fn tan_half_fov_y(&self) -> Option<f64> {
+        let fov = f64::from(self.fov_y_degrees);
+        (fov > 0.0 && fov < 180.0).then(|| (fov.to_radians() / 2.0).tan())
+    }
+
+    /// The height one pixel covers at `distance` from the eye.
+    fn pixel_height_at(&self, distance: f64) -> Option<f64> {
+        let viewport_height = f64::from(self.viewport_height_px);
+        let tan_half_fov_y = self.tan_half_fov_y()?;
+        (viewport_height > 0.0).then(|| 2.0 * distance * tan_half_fov_y / viewport_height)
+    }
+
+    /// The smaller of the vertical and horizontal half-angles of the view, in radians.
+    fn narrowest_half_fov(&self) -> Option<f64> {
+        let tan_half_y = self.tan_half_fov_y()?;
+        let aspect = f64::from(self.aspect);
+        (aspect > 0.0 && aspect.is_finite()).then(|| tan_half_y.min(tan_half_y * aspect).atan())
+    }
+
+    /// Centre and radius of the sphere through the corners of the scene bounds.
+    fn bounding_sphere(&self) -> Option<(DVec3, f64)> {
+        let (min, max) = self.scene_bounds?;
+        let (min, max) = (min.as_dvec3(), max.as_dvec3());
+        (min.is_finite() && max.is_finite() && min.cmple(max).all())
+            .then(|| ((min + max) / 2.0, (max - min).length() / 2.0))
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings {
+    pub orbit_radians_per_pixel: f64,
+    /// Target movement per drag, in visible heights (at the target's distance) per viewport
+    /// height: 1 keeps the point under the cursor under it.
+    pub pan_speed: f64,
+    /// What the distance is multiplied by per wheel line, so zoom is exponential in distance.
+    pub zoom_per_step: f64,
+    pub min_distance: f64,
+    pub max_distance: f64,
+    /// Just short of a quarter turn, so the view never flips over the poles.
+    pub pitch_limit_radians: f64,
+    /// How long the shown camera takes to cover half the way to the goal; 0 snaps.
+    pub smoothing_half_life_seconds: f64,
+    /// Fly speed in scene radii (the bounding sphere's, or the home distance without bounds),
+    /// so a room and a city take the same time to cross.
+    pub fly_radii_per_second: f64,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        Self {
+            orbit_radians_per_pixel: 0.005,
+            pan_speed: 1.0,
+            zoom_per_step: 0.9,
+            min_distance: 0.01,
+            max_distance: 1e5,
+            pitch_limit_radians: 89f64.to_radians(),
+            smoothing_half_life_seconds: 0.08,
+            fly_radii_per_second: 1.0,
+        }
+    }
+}
+
+/// A camera pose about a target: the eye sits `distance` behind `target` along the view
+/// direction, which is turned `yaw` radians about the up axis from the initial view and
+/// `pitch` radians above the horizontal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitPose {
+    pub target: DVec3,
+    pub yaw: f64,
+    pub pitch: f64,
+    pub distance: f64,
+}
+
+/// The directions yaw and pitch are measured in: `front` is the horizontal direction at yaw 0,
+/// `left = up × front` the one a positive yaw turns toward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct UpBasis {
+    up: DVec3,
+    front: DVec3,
+    left: DVec3,
+}
+
+impl UpBasis {
+    fn forward(&self, yaw: f64, pitch: f64) -> DVec3 {
+        let horizontal = self.front * yaw.cos() + self.left * yaw.sin();
+        horizontal * pitch.cos() + self.up * pitch.sin()
+    }
+
+    /// forward × up, normalised; written out so it stays exact however steep the pitch.
+    fn right(&self, yaw: f64) -> DVec3 {
+        self.front * yaw.sin() - self.left * yaw.cos()
+    }
+}
+
+/// The pose's view directions: right, up on screen, forward.
+struct ViewAxes {
+    right: DVec3,
+    up: DVec3,
+    forward: DVec3,
+}
+
+/// The steepest pitch any setting may ask for: the view must never be parallel to up.
+const MAX_PITCH: f64 = FRAC_PI_2 - 1e-3;
+/// The smallest distance any setting may ask for: eye and target must stay apart.
+const SMALLEST_DISTANCE: f64 = 1e-6;
+/// How close the eye may come to the target per unit of the target's distance from the origin.
+/// The `Camera` is f32, so both points are rounded: this keeps them apart, and the view tilted
+/// by less than the pitch margin above (√3·2⁻²³ of a coordinate over 2⁻¹² of it: 8.5e-4 rad).
+const SMALLEST_DISTANCE_PER_UNIT_FROM_ORIGIN: f64 = 1.0 / 4096.0;
+/// How far from the origin the target may go and the farthest the eye may sit from it: beyond
+/// any scene, and small enough that a look-at matrix always sees finite, distinct points.
+const WORLD_LIMIT: f64 = 1e9;
+/// The longest frame fly movement is applied over: a stalled frame (a breakpoint, a suspended
+/// laptop) must not fling the camera across the world.
+const MAX_FLY_STEP_SECONDS: f64 = 0.25;
+/// How close the shown camera must be to the goal to be snapped onto it, in radians or
+/// fractions of the distance: far below a pixel in any window a viewer shows.
+const SETTLE_TOLERANCE: f64 = 1e-5;
+
+pub struct CameraController {
+    settings: ControllerSettings,
+    basis: UpBasis,
+    mode: CameraMode,
+    home: OrbitPose,
+    /// Where the input has put the camera.
+    goal: OrbitPose,
+    /// Where the camera is shown, easing toward `goal`.
+    current: OrbitPose,
+}
+
+impl CameraController {
+    pub fn new(eye: Vec3, target: Vec3, up: Vec3) -> Self {
+        Self::with_settings(eye, target, up, ControllerSettings::default())
+    }
+
+    /// Home is the given pose (with its pitch and distance limited by the settings); a zero up
+    /// means +Y, and an eye on the target looks along the horizontal.
+    pub fn with_settings(eye: Vec3, target: Vec3, up: Vec3, settings: ControllerSettings) -> Self {
+        let (eye, target) = (eye.as_dvec3(), target.as_dvec3());
+        let up = up.as_dvec3().try_normalize().unwrap_or(DVec3::Y);
+        let to_target = target - eye;
+        let forward = to_target
+            .try_normalize()
+            .unwrap_or_else(|| up.any_orthonormal_vector());
+        let front = (forward - up * forward.dot(up))
+            .try_normalize()
+            .unwrap_or_else(|| up.any_orthonormal_vector());
+        let pose = OrbitPose {
+            target,
+            yaw: 0.0,
+            pitch: forward.dot(up).clamp(-1.0, 1.0).asin(),
+            distance: to_target.length(),
+        };
+        let mut controller = Self {
+            settings,
+            basis: UpBasis {
+                up,
+                front,
+                left: up.cross(front),
+            },
+            mode: CameraMode::Orbit,
+            home: pose,
+            goal: pose,
+            current: pose,
+        };
+        controller.home = controller.constrained(pose);
+        controller.goal = controller.home;
+        controller.current = controller.home;
+        controller
+    }
+
+    /// Applies the input to the goal, then eases the shown camera toward it over `dt` seconds;
+    /// a negative or NaN `dt` counts as 0.
+    pub fn update(&mut self, input: &CameraInput, dt: f64, view: &ViewInfo) {
+        let dt = if dt > 0.0 { dt } else { 0.0 };
+        self.apply(&input.sanitized(), dt, view);
+        self.smooth(dt);
+    }
+
+    pub fn eye(&self) -> Vec3 {
+        self.eye_of(&self.current).as_vec3()
+    }
+
+    pub fn target(&self) -> Vec3 {
+        self.current.target.as_vec3()
+    }
+
+    /// The scene camera's up, normalised.
+    pub fn up(&self) -> Vec3 {
+        self.basis.up.as_vec3()
+    }
+
+    /// The shown pose.
+    pub fn pose(&self) -> OrbitPose {
+        self.current
+    }
+
+    pub fn mode(&self) -> CameraMode {
+        self.mode
+    }
+
+    /// The shown camera has reached the goal: until the next input, the viewer need not redraw.
+    pub fn is_settled(&self) -> bool {
+        self.current == self.goal
+    }
+
+    fn apply(&mut self, input: &CameraInput, dt: f64, view: &ViewInfo) {
+        if input.toggle_fly {
+            self.mode = match self.mode {
+                CameraMode::Orbit => CameraMode::Fly,
+                CameraMode::Fly => CameraMode::Orbit,
+            };
+        }
+        if input.reset {
+            self.goal = self.home;
+            self.mode = CameraMode::Orbit;
+        }
+        if input.frame_all {
+            self.frame_all(view);
+        }
+        self.turn(input.orbit_drag);
+        self.pan(input.pan_drag, view);
+        self.zoom(input.zoom_steps);
+        if self.mode == CameraMode::Fly {
+            self.fly(input.fly_move, dt, view);
+        }
+        self.goal = self.constrained(self.goal);
+    }
+
+    /// Fits the bounding sphere in the view, keeping the direction the camera looks in.
+    fn frame_all(&mut self, view: &ViewInfo) {
+        let (Some((centre, radius)), Some(half_fov)) =
+            (view.bounding_sphere(), view.narrowest_half_fov())
+        else {
+            return;
+        };
+        self.goal.target = centre;
+        // The eye's tangents to the sphere then run along the edge of the narrower fov; a point
+        // (radius 0) ends up at the minimum distance.
+        self.goal.distance = radius / half_fov.sin();
+    }
+
+    /// Drag right turns the view right and drag down turns it down: in orbit the camera swings
+    /// the other way round the target, so the scene turns with the mouse; in fly the view
+    /// follows the mouse as in a first-person game.
+    fn turn(&mut self, drag: Vec2) {
+        // Skipped when still, so fly mode's eye round trip cannot creep the target.
+        if drag == Vec2::ZERO {
+            return;
+        }
+        let eye = self.eye_of(&self.goal);
+        let speed = self.settings.orbit_radians_per_pixel;
+        let turned = self.constrained(OrbitPose {
+            yaw: self.goal.yaw - f64::from(drag.x) * speed,
+            pitch: self.goal.pitch - f64::from(drag.y) * speed,
+            ..self.goal
+        });
+        self.goal = match self.mode {
+            CameraMode::Orbit => turned,
+            CameraMode::Fly => OrbitPose {
+                target: eye + self.basis.forward(turned.yaw, turned.pitch) * turned.distance,
+                ..turned
+            },
+        };
+    }
+
+    fn pan(&mut self, drag: Vec2, view: &ViewInfo) {
+        let Some(pixel_height) = view.pixel_height_at(self.goal.distance) else {
+            return;
+        };
+        let units_per_pixel = pixel_height * self.settings.pan_speed;
+        let axes = self.axes(&self.goal);
+        // The scene follows the cursor, so the camera moves against it; screen y points down.
+        self.goal.target +=
+            (axes.up * f64::from(drag.y) - axes.right * f64::from(drag.x)) * units_per_pixel;
+    }
+
+    fn zoom(&mut self, steps: f32) {
+        // Overflow to infinity or underflow to 0 is fine: `constrained` clamps it.
+        let scaled = self.goal.distance * self.settings.zoom_per_step.powf(f64::from(steps));
+        if !scaled.is_nan() {
+            self.goal.distance = scaled;
+        }
+    }
+
+    fn fly(&mut self, movement: Vec3, dt: f64, view: &ViewInfo) {
+        let scene_radius = match view.bounding_sphere() {
+            Some((_, radius)) if radius > 0.0 => radius,
+            _ => self.home.distance,
+        };
+        let axes = self.axes(&self.goal);
+        let movement = movement.as_dvec3();
+        let direction = axes.right * movement.x + axes.up * movement.y + axes.forward * movement.z;
+        self.goal.target += direction
+            * self.settings.fly_radii_per_second
+            * scene_radius
+            * dt.min(MAX_FLY_STEP_SECONDS);
+    }
+
+    /// Eases `current` toward `goal` by the exact exponential decay of the gap, so the path does
+    /// not depend on the frame rate: two frames of dt/2 land where one frame of dt does.
+    fn smooth(&mut self, dt: f64) {
+        if dt == 0.0 || self.current == self.goal {
+            return;
+        }
+        let half_life = self.settings.smoothing_half_life_seconds;
+        let remaining = if half_life > 0.0 {
+            (-dt * LN_2 / half_life).exp()
+        } else {
+            0.0
+        };
+        if remaining == 0.0 {
+            self.current = self.goal;
+            return;
+        }
+        let (goal, current) = (self.goal, self.current);
+        // Written from the goal back, so the result never passes it.
+        let approach = |goal: f64, gap: f64| goal - gap * remaining;
+        let yaw = wrap_angle(approach(goal.yaw, wrap_angle(goal.yaw - current.yaw)));
+        let pitch = approach(goal.pitch, goal.pitch - current.pitch);
+        // Zoom is exponential in distance, so distance eases in log space.
+        let distance = goal.distance * (current.distance / goal.distance).powf(remaining);
+        let target = match self.mode {
+            CameraMode::Orbit => goal.target - (goal.target - current.target) * remaining,
+            // Fly turns about the eye, so the eye is what eases and the target hangs off it.
+            CameraMode::Fly => {
+                let goal_eye = self.eye_of(&goal);
+                let eye = goal_eye - (goal_eye - self.eye_of(&current)) * remaining;
+                eye + self.basis.forward(yaw, pitch) * distance
+            }
+        };
+        // Easing a long pan from close in, the target leaves the origin faster than the distance
+        // grows: the shown pose must keep the f32 margin too.
+        let next = self.constrained(OrbitPose {
+            target,
+            yaw,
+            pitch,
+            distance,
+        });
+        self.current = if within_settle_tolerance(&next, &goal) {
+            goal
+        } else {
+            next
+        };
+    }
+
+    /// The pose limited to what the settings allow and a look-at matrix can take.
+    #[expect(
+        clippy::manual_clamp,
+        reason = "`max` then `min`, unlike `clamp`, neither panics on odd settings nor passes NaN through"
+    )]
+    fn constrained(&self, pose: OrbitPose) -> OrbitPose {
+        let pitch_limit = self.settings.pitch_limit_radians.min(MAX_PITCH).max(0.0);
+        let target = pose
+            .target
+            .map(|coordinate| coordinate.max(-WORLD_LIMIT).min(WORLD_LIMIT));
+        let min_distance = self
+            .settings
+            .min_distance
+            .max(SMALLEST_DISTANCE)
+            .max(target.abs().max_element() * SMALLEST_DISTANCE_PER_UNIT_FROM_ORIGIN);
+        let max_distance = self
+            .settings
+            .max_distance
+            .min(WORLD_LIMIT)
+            .max(min_distance);
+        OrbitPose {
+            target,
+            yaw: wrap_angle(pose.yaw),
+            pitch: pose.pitch.max(-pitch_limit).min(pitch_limit),
+            distance: pose.distance.max(min_distance).min(max_distance),
+        }
+    }
+
+    fn eye_of(&self, pose: &OrbitPose) -> DVec3 {
+        pose.target - self.basis.forward(pose.yaw, pose.pitch) * pose.distance
+    }
+
+    fn axes(&self, pose: &OrbitPose) -> ViewAxes {
+        let forward = self.basis.forward(pose.yaw, pose.pitch);
+        let right = self.basis.right(pose.yaw);
+        ViewAxes {
+            right,
+            up: right.cross(forward),
+            forward,
+        }
+    }
+}
+
+/// The same direction as `angle`, within ±π: yaw keeps its precision however far the user
+/// spins, and smoothing takes the short way round. Leaves an angle already in range untouched,
+/// so constraining a pose twice changes nothing.
+fn wrap_angle(angle: f64) -> f64 {
+    if angle.abs() <= PI {
+        angle
+    } else if angle.is_finite() {
+        let turned = angle.rem_euclid(TAU);
+        if turned > PI { turned - TAU } else { turned }
+    } else {
+        0.0
+    }
+}
+
+fn within_settle_tolerance(pose: &OrbitPose, goal: &OrbitPose) -> bool {
+    wrap_angle(pose.yaw - goal.yaw).abs() <= SETTLE_TOLERANCE
+        && (pose.pitch - goal.pitch).abs() <= SETTLE_TOLERANCE
+        && (pose.distance / goal.distance).ln().abs() <= SETTLE_TOLERANCE
+        && pose.target.distance(goal.target) <= SETTLE_TOLERANCE * goal.distance
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HALF_LIFE: f64 = 0.08;
+
+    fn view() -> ViewInfo {
+        ViewInfo {
+            fov_y_degrees: 60.0,
+            aspect: 1.5,
+            viewport_height_px: 600.0,
+            scene_bounds: None,
+        }
+    }
+
+    fn snapping() -> ControllerSettings {
+        ControllerSettings {
+            smoothing_half_life_seconds: 0.0,
+            ..ControllerSettings::default()
+        }
+    }
+
+    /// Looking down -Z at the origin from 5 units away, +Y up, no smoothing.
+    fn snapping_controller() -> CameraController {
+        CameraController::with_settings(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, snapping())
+    }
+
+    fn assert_near(actual: DVec3, expected: DVec3, tolerance: f64) {
+        assert!(
+            actual.distance(expected) <= tolerance,
+            "{actual} is not within {tolerance} of {expected}"
+        );
+    }
+
+    fn orbit(x: f32, y: f32) -> CameraInput {
+        CameraInput {
+            orbit_drag: Vec2::new(x, y),
+            ..CameraInput::default()
+        }
+    }
+
+    /// What a look-at matrix needs: finite, distinct points, a view not parallel to up.
+    fn assert_drawable(controller: &CameraController) {
+        let (eye, target, up) = (controller.eye(), controller.target(), controller.up());
+        assert!(eye.is_finite() && target.is_finite(), "{eye} {target}");
+        assert_ne!(eye, target);
+        let forward = (target - eye).normalize();
+        assert!(
+            forward.dot(up).abs() < 0.99999,
+            "{forward} is parallel to {up}"
+        );
+        assert!(glam::camera::rh::view::look_at_mat4(eye, target, up).is_finite());
+    }
+
+    #[test]
+    fn orbit_drag_turns_by_the_expected_angles_about_a_fixed_target() {
+        let mut camera = snapping_controller();
+        camera.update(&orbit(100.0, 50.0), 1.0 / 60.0, &view());
+        let pose = camera.pose();
+        assert!((pose.yaw - -0.5).abs() < 1e-12, "{}", pose.yaw);
+        assert!((pose.pitch - -0.25).abs() < 1e-12, "{}", pose.pitch);
+        assert_eq!(pose.distance, 5.0);
+        assert_eq!(pose.target, DVec3::ZERO);
+        // Dragging right and down swings the camera left and up round the target, so the
+        // scene turns with the mouse and is seen from above.
+        let (yaw, pitch) = (0.5f64, 0.25f64);
+        let expected = DVec3::new(
+            -yaw.sin() * pitch.cos(),
+            pitch.sin(),
+            yaw.cos() * pitch.cos(),
+        ) * 5.0;
+        assert_near(camera.eye().as_dvec3(), expected, 1e-6);
+        assert_eq!(camera.target(), Vec3::ZERO);
+    }
+
+    #[test]
+    fn pitch_stops_at_the_limit_and_the_eye_never_crosses_the_pole() {
+        let limit = snapping().pitch_limit_radians;
+        let mut camera = snapping_controller();
+        for _ in 0..20 {
+            camera.update(&orbit(0.0, 100.0), 1.0 / 60.0, &view());
+            assert!(camera.pose().pitch >= -limit);
+            // Still on the side it started on, +Z, however far the drag went.
+            assert!(camera.eye().z > 0.0, "{}", camera.eye());
+        }
+        assert_eq!(camera.pose().pitch, -limit);
+        camera.update(&orbit(0.0, -1e9), 1.0 / 60.0, &view());
+        assert_eq!(camera.pose().pitch, limit);
+        let forward = (camera.target() - camera.eye()).normalize().as_dvec3();
+        assert!((forward.dot(DVec3::Y) - limit.sin()).abs() < 1e-6);
+        assert!(camera.eye().z > 0.0 && camera.eye().y < 0.0);
+        assert_drawable(&camera);
+    }
+
+    #[test]
+    fn a_pan_across_the_viewport_moves_the_target_by_the_visible_height() {
+        let mut camera = snapping_controller();
+        let visible_height = 2.0 * 5.0 * 30f64.to_radians().tan();
+        let pan = |x, y| CameraInput {
+            pan_drag: Vec2::new(x, y),
+            ..CameraInput::default()
+        };
+        // Dragging down pulls the scene down, so the camera rises.
+        camera.update(&pan(0.0, 600.0), 1.0 / 60.0, &view());
+        assert_near(camera.pose().target, DVec3::Y * visible_height, 1e-12);
+        assert_near(
+            camera.eye().as_dvec3(),
+            DVec3::new(0.0, visible_height, 5.0),
+            1e-6,
+        );
+        assert_eq!(camera.pose().distance, 5.0);
+        // Dragging right by half the height pulls the scene right, so the camera goes left.
+        camera.update(&pan(300.0, 0.0), 1.0 / 60.0, &view());
+        assert_near(
+            camera.pose().target,
+            DVec3::new(-visible_height / 2.0, visible_height, 0.0),
+            1e-12,
+        );
+    }
+
+    #[test]
+    fn zoom_is_exponential_in_distance_and_clamps_at_both_ends() {
+        let settings = snapping();
+        let mut camera = snapping_controller();
+        let zoom = |steps| CameraInput {
+            zoom_steps: steps,
+            ..CameraInput::default()
+        };
+        camera.update(&zoom(3.0), 1.0 / 60.0, &view());
+        assert!((camera.pose().distance - 5.0 * 0.9f64.powi(3)).abs() < 1e-12);
+        camera.update(&zoom(-5.0), 1.0 / 60.0, &view());
+        assert!((camera.pose().distance - 5.0 / 0.9f64.powi(2)).abs() < 1e-12);
+        camera.update(&zoom(1e6), 1.0 / 60.0, &view());
+        assert_eq!(camera.pose().distance, settings.min_distance);
+        assert_drawable(&camera);
+        camera.update(&zoom(-1e6), 1.0 / 60.0, &view());
+        assert_eq!(camera.pose().distance, settings.max_distance);
+        assert_drawable(&camera);
+        assert_eq!(camera.pose().target, DVec3::ZERO);
+    }
+
+    #[test]
+    fn frame_all_centres_the_bounds_and_fits_their_sphere_in_the_narrower_fov() {
+        let frame = CameraInput {
+            frame_all: true,
+            ..CameraInput::default()
+        };
+        let unit_box = Some((Vec3::ZERO, Vec3::ONE));
+        let radius = 3f64.sqrt() / 2.0;
+        for (aspect, narrow_half_fov) in [
+            (1.5, 30f64.to_radians()),
+            (0.5, (30f64.to_radians().tan() * 0.5).atan()),
+        ] {
+            let mut camera = snapping_controller();
+            camera.update(&orbit(40.0, 30.0), 1.0 / 60.0, &view());
+            let turned = camera.pose();
+            let view = ViewInfo {
+                aspect,
+                scene_bounds: unit_box,
+                ..view()
+            };
+            camera.update(&frame, 1.0 / 60.0, &view);
+            let pose = camera.pose();
+            assert_eq!(pose.target, DVec3::splat(0.5));
+            assert_eq!((pose.yaw, pose.pitch), (turned.yaw, turned.pitch));
+            // The sphere's tangent from the eye runs exactly along the edge of the view.
+            let tangent_angle = (radius / pose.distance).asin();
+            assert!(
+                (tangent_angle - narrow_half_fov).abs() < 1e-12,
+                "aspect {aspect}"
+            );
+        }
+
+        let mut camera = snapping_controller();
+        camera.update(&frame, 1.0 / 60.0, &view());
+        assert_eq!(camera.pose(), camera.home, "no bounds, no change");
+        let point = ViewInfo {
+            scene_bounds: Some((Vec3::ONE, Vec3::ONE)),
+            ..view()
+        };
+        camera.update(&frame, 1.0 / 60.0, &point);
+        assert_eq!(camera.pose().target, DVec3::ONE);
+        assert_eq!(camera.pose().distance, snapping().min_distance);
+        assert_drawable(&camera);
+    }
+
+    #[test]
+    fn reset_returns_home_in_orbit_mode() {
+        let mut camera = snapping_controller();
+        let (eye, target) = (camera.eye(), camera.target());
+        let everything = CameraInput {
+            orbit_drag: Vec2::new(120.0, -40.0),
+            pan_drag: Vec2::new(30.0, 70.0),
+            zoom_steps: 4.0,
+            toggle_fly: true,
+            ..CameraInput::default()
+        };
+        camera.update(&everything, 1.0 / 60.0, &view());
+        assert_eq!(camera.mode(), CameraMode::Fly);
+        assert_ne!(camera.eye(), eye);
+        let reset = CameraInput {
+            reset: true,
+            ..CameraInput::default()
+        };
+        camera.update(&reset, 1.0 / 60.0, &view());
+        assert_eq!(camera.mode(), CameraMode::Orbit);
+        assert_eq!(camera.pose(), camera.home);
+        assert_eq!((camera.eye(), camera.target()), (eye, target));
+    }
+
+    /// A controller with default smoothing whose goal has just been turned 1 radian, panned
+    /// and zoomed, with the shown camera not yet moved.
+    fn smoothing_controller(mode: CameraMode) -> CameraController {
+        let mut camera = CameraController::new(Vec3::new(1.0, 2.0, 5.0), Vec3::ONE, Vec3::Y);
+        let input = CameraInput {
+            orbit_drag: Vec2::new(200.0, 40.0),
+            pan_drag: Vec2::new(-50.0, 80.0),
+            zoom_steps: -3.0,
+            toggle_fly: mode == CameraMode::Fly,
+            ..CameraInput::default()
+        };
+        let start = camera.pose();
+        camera.update(&input, 0.0, &view());
+        assert_eq!(
+            camera.pose(),
+            start,
+            "dt = 0 leaves the shown camera where it was"
+        );
+        assert!(!camera.is_settled());
+        camera
+    }
+
+    #[test]
+    fn smoothing_covers_the_closed_form_fraction_of_the_way_each_frame() {
+        let mut camera = smoothing_controller(CameraMode::Orbit);
+        let (start, goal) = (camera.current, camera.goal);
+        camera.update(&CameraInput::default(), 1.0 / 60.0, &view());
+        let covered = 1.0 - (-LN_2 / 60.0 / HALF_LIFE).exp();
+        let pose = camera.pose();
+        assert!((pose.yaw - (start.yaw + (goal.yaw - start.yaw) * covered)).abs() < 1e-12);
+        assert!((pose.pitch - (start.pitch + (goal.pitch - start.pitch) * covered)).abs() < 1e-12);
+        assert_near(pose.target, start.target.lerp(goal.target, covered), 1e-12);
+        let log_distance = start.distance.ln() + (goal.distance / start.distance).ln() * covered;
+        assert!((pose.distance.ln() - log_distance).abs() < 1e-12);
+        assert!(!camera.is_settled());
+
+        for long_frame in [10.0, 1e9, f64::INFINITY] {
+            let mut camera = smoothing_controller(CameraMode::Orbit);
+            camera.update(&CameraInput::default(), long_frame, &view());
+            assert_eq!(camera.pose(), camera.goal, "dt {long_frame}");
+            assert!(camera.is_settled());
+        }
+    }
+
+    #[test]
+    fn smoothing_settles_at_a_high_frame_rate_far_from_the_origin() {
+        let far = Vec3::new(1000.0, 0.0, 0.0);
+        let mut camera = CameraController::new(far + Vec3::Z, far, Vec3::Y);
+        camera.update(&orbit(300.0, 100.0), 0.0, &view());
+        let frames = (1..=240 * 3)
+            .find(|_| {
+                camera.update(&CameraInput::default(), 1.0 / 240.0, &view());
+                camera.is_settled()
+            })
+            .expect("settled within 3 s");
+        // log2(1.5 rad / 1e-5) half-lives of 0.08 s is about 1.4 s.
+        assert!((300..=360).contains(&frames), "{frames} frames");
+        assert_eq!(camera.pose(), camera.goal);
+    }
+
+    #[test]
+    fn two_half_frames_land_where_one_whole_frame_does() {
+        for mode in [CameraMode::Orbit, CameraMode::Fly] {
+            let mut whole = smoothing_controller(mode);
+            let mut halves = smoothing_controller(mode);
+            whole.update(&CameraInput::default(), 1.0 / 30.0, &view());
+            halves.update(&CameraInput::default(), 1.0 / 60.0, &view());
+            halves.update(&CameraInput::default(), 1.0 / 60.0, &view());
+            let (a, b) = (whole.pose(), halves.pose());
+            assert!((a.yaw - b.yaw).abs() < 1e-9, "{mode:?}");
+            assert!((a.pitch - b.pitch).abs() < 1e-9, "{mode:?}");
+            assert!((a.distance - b.distance).abs() < 1e-9, "{mode:?}");
+            assert_near(a.target, b.target, 1e-9);
+            assert_near(whole.eye().as_dvec3(), halves.eye().as_dvec3(), 1e-5);
+        }
+    }
+
+    #[test]
+    fn fly_moves_the_eye_along_the_view_and_turns_about_it() {
+        let settings = ControllerSettings {
+            fly_radii_per_second: 2.0,
+            ..snapping()
+        };
+        let mut camera = CameraController::with_settings(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::ZERO,
+            Vec3::Y,
+            settings,
+        );
+        let toggle = CameraInput {
+            toggle_fly: true,
+            ..CameraInput::default()
+        };
+        camera.update(&toggle, 1.0 / 60.0, &view());
+        assert_eq!(camera.mode(), CameraMode::Fly);
+
+        let forward = CameraInput {
+            fly_move: Vec3::Z,
+            ..CameraInput::default()
+        };
+        let bounds = ViewInfo {
+            scene_bounds: Some((Vec3::splat(-1.0), Vec3::splat(1.0))),
+            ..view()
+        };
+        camera.update(&forward, 0.1, &bounds);
+        let travelled = 2.0 * 3f64.sqrt() * 0.1;
+        assert_near(
+            camera.eye().as_dvec3(),
+            DVec3::new(0.0, 0.0, 5.0 - travelled),
+            1e-6,
+        );
+        assert_near(
+            camera.pose().target,
+            DVec3::new(0.0, 0.0, -travelled),
+            1e-12,
+        );
+
+        // Turning right a quarter turn: the eye stays, the target swings to its right.
+        let eye = camera.eye();
+        let quarter_turn = (FRAC_PI_2 / settings.orbit_radians_per_pixel) as f32;
+        camera.update(&orbit(quarter_turn, 0.0), 1.0 / 60.0, &bounds);
+        assert_near(camera.eye().as_dvec3(), eye.as_dvec3(), 1e-6);
+        assert_near(
+            camera.target().as_dvec3(),
+            eye.as_dvec3() + DVec3::X * 5.0,
+            1e-5,
+        );
+
+        let (eye, target) = (camera.eye(), camera.target());
+        camera.update(&toggle, 1.0 / 60.0, &bounds);
+        assert_eq!(camera.mode(), CameraMode::Orbit);
+        assert_eq!((camera.eye(), camera.target()), (eye, target));
+        camera.update(&forward, 0.1, &bounds);
+        assert_eq!(camera.eye(), eye, "movement keys do nothing in orbit");
+    }
+
+    #[test]
+    fn a_z_up_scene_orbits_about_z() {
+        let mut camera = CameraController::with_settings(
+            Vec3::new(0.0, -5.0, 1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, 3.0),
+            snapping(),
+        );
+        assert_eq!(camera.up(), Vec3::Z);
+        camera.update(&orbit(100.0, 0.0), 1.0 / 60.0, &view());
+        let expected = DVec3::new(-5.0 * 0.5f64.sin(), -5.0 * 0.5f64.cos(), 1.0);
+        assert_near(camera.eye().as_dvec3(), expected, 1e-6);
+        camera.update(&orbit(0.0, 100.0), 1.0 / 60.0, &view());
+        assert!(camera.eye().z > 1.0, "dragging down lifts the eye along +Z");
+        camera.update(&orbit(0.0, 1e9), 1.0 / 60.0, &view());
+        assert_drawable(&camera);
+    }
+
+    #[test]
+    fn nan_and_huge_input_keep_the_camera_drawable() {
+        let degenerate = [
+            (Vec3::ONE, Vec3::ONE, Vec3::Y),
+            (Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO, Vec3::Y),
+            (Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::ZERO),
+        ];
+        let huge = [
+            orbit(1e30, -1e30),
+            orbit(f32::NAN, 0.0),
+            orbit(f32::MAX, f32::INFINITY),
+            CameraInput {
+                pan_drag: Vec2::splat(f32::MAX),
+                zoom_steps: 1e6,
+                ..CameraInput::default()
+            },
+            CameraInput {
+                pan_drag: Vec2::new(f32::NAN, 1.0),
+                zoom_steps: -1e6,
+                fly_move: Vec3::splat(1e30),
+                toggle_fly: true,
+                ..CameraInput::default()
+            },
+            CameraInput {
+                zoom_steps: f32::NAN,
+                fly_move: Vec3::new(f32::NAN, 1.0, 1.0),
+                frame_all: true,
+                ..CameraInput::default()
+            },
+            CameraInput::default(),
+        ];
+        let views = [
+            view(),
+            ViewInfo {
+                fov_y_degrees: f32::NAN,
+                aspect: 0.0,
+                viewport_height_px: 0.0,
+                scene_bounds: Some((Vec3::splat(f32::NAN), Vec3::ONE)),
+            },
+            ViewInfo {
+                fov_y_degrees: 180.0,
+                aspect: f32::INFINITY,
+                viewport_height_px: 1e-30,
+                scene_bounds: Some((Vec3::splat(-1e30), Vec3::splat(1e30))),
+            },
+        ];
+        for (eye, target, up) in degenerate {
+            let mut camera = CameraController::new(eye, target, up);
+            assert_drawable(&camera);
+            for view in &views {
+                for input in &huge {
+                    for dt in [f64::NAN, -1.0, 0.0, 1.0 / 60.0, 1e9] {
+                        camera.update(input, dt, view);
+                        assert_drawable(&camera);
+                        assert!(camera.pose().yaw.abs() <= PI);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nan_or_negative_dt_leaves_the_shown_camera_unchanged() {
+        let mut camera = smoothing_controller(CameraMode::Orbit);
+        let start = camera.pose();
+        for dt in [f64::NAN, -1.0, f64::NEG_INFINITY] {
+            camera.update(&CameraInput::default(), dt, &view());
+            assert_eq!(camera.pose(), start, "dt {dt}");
+        }
+    }
+}

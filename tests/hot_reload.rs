@@ -1,0 +1,239 @@
+//! Hot reload with the real file watcher, in a temp folder: edits to the scene, its OBJ and its
+//! texture reach the World; broken edits keep the last good scene and report the error.
+
+mod common;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+use common::{QUAD_OBJ, folder_with};
+use phong::ecs::components::{Camera, MeshId, Meshes, Surface, Textures};
+use phong::material;
+use phong::reload::{ReloadOutcome, Reloader};
+
+const WITHIN: Duration = Duration::from_secs(1);
+
+fn scene(preset: &str, eye_z: f32) -> String {
+    format!(
+        "Scene(camera: (eye: (0, 0, {eye_z}), target: (0, 0, 0)),
+            lights: [Point(position: (0, 0, 2))],
+            objects: [
+                (name: \"quad\", obj: \"quad.obj\", material: Preset(\"{preset}\")),
+                (name: \"crate\", obj: \"crate.obj\"),
+            ])"
+    )
+}
+
+const CRATE_MTL: &str = "newmtl wood\nKa 1 1 1\nKd 1 1 1\nmap_Kd wood.png\n";
+
+fn crate_obj() -> String {
+    format!("mtllib crate.mtl\nusemtl wood\n{QUAD_OBJ}")
+}
+
+fn write_png(path: &Path, rgb: [u8; 3]) {
+    image::RgbaImage::from_pixel(4, 4, image::Rgba([rgb[0], rgb[1], rgb[2], 255]))
+        .save(path)
+        .unwrap();
+}
+
+/// Writes by temp file and rename, as many editors save.
+fn save_like_an_editor(path: &Path, text: &str) {
+    let temp = path.with_extension("tmp~");
+    std::fs::write(&temp, text).unwrap();
+    std::fs::rename(&temp, path).unwrap();
+}
+
+/// Waits for reloads until one satisfies `done`, failing after [`WITHIN`].
+fn reload_until(
+    reloader: &mut Reloader,
+    world: &mut World,
+    what: &str,
+    done: impl Fn(&ReloadOutcome, &mut World) -> bool,
+) -> Duration {
+    let started = Instant::now();
+    while let Some(left) = WITHIN.checked_sub(started.elapsed()) {
+        if let Some(outcome) = reloader.wait(world, left)
+            && done(&outcome, world)
+        {
+            return started.elapsed();
+        }
+    }
+    panic!("{what}: not seen within {WITHIN:?}");
+}
+
+fn quad_surface(world: &mut World) -> (Entity, Surface) {
+    let mut query = world.query::<(Entity, &Name, &Surface)>();
+    query
+        .iter(world)
+        .find(|(_, name, s)| name.as_str() == "quad" && s.texture.is_none())
+        .map(|(e, _, s)| (e, s.clone()))
+        .expect("the quad part")
+}
+
+fn triangles_of(world: &mut World, part: &str) -> usize {
+    let meshes = world.resource::<Meshes>().0.clone();
+    let mut query = world.query::<(&Name, &MeshId, &Surface)>();
+    query
+        .iter(world)
+        .find(|(name, _, s)| name.as_str() == part && s.texture.is_some())
+        .map(|(_, mesh, _)| meshes[mesh.0 as usize].triangle_count())
+        .unwrap()
+}
+
+#[test]
+fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
+    let dir = folder_with(&[
+        ("scene.ron", &scene("ruby", 3.0)),
+        ("quad.obj", QUAD_OBJ),
+        ("crate.obj", &crate_obj()),
+        ("crate.mtl", CRATE_MTL),
+    ]);
+    write_png(&dir.path().join("wood.png"), [200, 100, 50]);
+    let scene_path = dir.path().join("scene.ron");
+    let mut world = World::new();
+    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    assert!(reloader.error().is_none(), "{:?}", reloader.error());
+    let (quad, surface) = quad_surface(&mut world);
+    assert_eq!(&surface.material, material::preset("ruby").unwrap());
+    let meshes_before = world.resource::<Meshes>().0.clone();
+
+    // The user moved the camera; a material edit must leave it where it is.
+    let moved = {
+        let mut cameras = world.query::<&mut Camera>();
+        let mut camera = cameras.single_mut(&mut world).unwrap();
+        camera.eye = glam::Vec3::new(5.0, 5.0, 5.0);
+        *camera
+    };
+
+    // 1. A material edit: the same entity gets the new material, within a second.
+    std::fs::write(&scene_path, scene("gold", 3.0)).unwrap();
+    let took = reload_until(&mut reloader, &mut world, "material change", |_, world| {
+        quad_surface(world).1.material == *material::preset("gold").unwrap()
+    });
+    assert!(took < WITHIN);
+    assert_eq!(
+        quad_surface(&mut world).0,
+        quad,
+        "updated in place, not respawned"
+    );
+    let meshes_after = &world.resource::<Meshes>().0;
+    assert!(
+        meshes_before
+            .iter()
+            .zip(meshes_after)
+            .all(|(a, b)| Arc::ptr_eq(a, b)),
+        "unchanged OBJ files are not parsed again, so no mesh is uploaded again"
+    );
+    let mut cameras = world.query::<&Camera>();
+    assert_eq!(*cameras.single(&world).unwrap(), moved);
+
+    // 2. Broken RON: the error names the place, the old scene stays.
+    save_like_an_editor(
+        &scene_path,
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),\n  objects: [(obj: \"quad.obj\",]\n)",
+    );
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "broken RON reported",
+        |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("scene.ron:2:")),
+    );
+    assert!(reloader.error().is_some());
+    assert_eq!(quad_surface(&mut world), (quad, quad_surface(&mut world).1));
+    assert_eq!(
+        quad_surface(&mut world).1.material,
+        *material::preset("gold").unwrap()
+    );
+
+    // 3. Fixed again: it reloads, and editing the scene's camera moves the camera.
+    save_like_an_editor(&scene_path, &scene("jade", 4.0));
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "fixed scene",
+        |outcome, world| {
+            matches!(outcome, ReloadOutcome::Applied { report, .. } if report.camera_changed)
+                && quad_surface(world).1.material == *material::preset("jade").unwrap()
+        },
+    );
+    assert!(reloader.error().is_none());
+    let mut cameras = world.query::<&Camera>();
+    assert_eq!(
+        cameras.single(&world).unwrap().eye,
+        glam::Vec3::new(0.0, 0.0, 4.0)
+    );
+
+    // 4. The OBJ changes: its mesh is rebuilt.
+    assert_eq!(triangles_of(&mut world, "quad"), 2);
+    std::fs::write(
+        dir.path().join("crate.obj"),
+        format!("{}f 1/1 2/2 3/3\n", crate_obj()),
+    )
+    .unwrap();
+    reload_until(&mut reloader, &mut world, "mesh rebuilt", |_, world| {
+        triangles_of(world, "quad") == 3
+    });
+
+    // 5. The texture changes: the image is replaced.
+    let texture_before = world.resource::<Textures>().0[0].clone();
+    assert_eq!(&texture_before.rgba[..3], &[200, 100, 50]);
+    write_png(&dir.path().join("wood.png"), [10, 20, 30]);
+    reload_until(&mut reloader, &mut world, "texture replaced", |_, world| {
+        world.resource::<Textures>().0[0].rgba[..3] == [10, 20, 30]
+    });
+
+    // 6. A missing texture is an error; the old texture stays until the file is back.
+    std::fs::remove_file(dir.path().join("wood.png")).unwrap();
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "missing texture reported",
+        |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("wood.png: cannot read texture")),
+    );
+    assert_eq!(world.resource::<Textures>().0[0].rgba[..3], [10, 20, 30]);
+    write_png(&dir.path().join("wood.png"), [1, 2, 3]);
+    reload_until(&mut reloader, &mut world, "texture back", |outcome, _| {
+        matches!(outcome, ReloadOutcome::Applied { .. })
+    });
+    assert!(reloader.error().is_none());
+}
+
+#[test]
+fn a_scene_broken_at_launch_loads_once_it_is_fixed() {
+    let dir = folder_with(&[(
+        "scene.ron",
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\")])",
+    )]);
+    let scene_path = dir.path().join("scene.ron");
+    let mut world = World::new();
+    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    let error = reloader.error().expect("the OBJ is missing").to_string();
+    assert!(error.contains("quad.obj: cannot read OBJ file"), "{error}");
+    assert!(world.query::<&Surface>().iter(&world).next().is_none());
+
+    // Creating the missing OBJ is enough: its folder is watched although it never loaded.
+    std::fs::write(dir.path().join("quad.obj"), QUAD_OBJ).unwrap();
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "load once fixed",
+        |outcome, _| matches!(outcome, ReloadOutcome::Applied { .. }),
+    );
+    assert_eq!(world.query::<&Surface>().iter(&world).count(), 1);
+
+    // Removing an object despawns its entities.
+    std::fs::write(
+        &scene_path,
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)))",
+    )
+    .unwrap();
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "object removed",
+        |outcome, _| matches!(outcome, ReloadOutcome::Applied { report, .. } if report.despawned == 1),
+    );
+    assert_eq!(world.query::<&Surface>().iter(&world).count(), 0);
+}

@@ -1,0 +1,114 @@
+//! The real window under X: `phong view --frames N --screenshot` gives the image `phong render`
+//! gives for the same moment. Uses the display in `DISPLAY`, or starts its own Xvfb; without
+//! either it says so and passes, except under CI (`CI` set), where a missing display fails.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// An X server this test started, stopped when dropped.
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The display to use, and the server to keep alive while using it.
+fn display() -> Option<(String, Option<Xvfb>)> {
+    if let Ok(display) = std::env::var("DISPLAY") {
+        return Some((display, None));
+    }
+    let number = 90 + std::process::id() % 100;
+    let child = Command::new("Xvfb")
+        .args([
+            &format!(":{number}"),
+            "-screen",
+            "0",
+            "1024x768x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let server = Xvfb(child);
+    let socket = format!("/tmp/.X11-unix/X{number}");
+    let started = Instant::now();
+    while !Path::new(&socket).exists() {
+        if started.elapsed() > Duration::from_secs(10) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some((format!(":{number}"), Some(server)))
+}
+
+fn phong(display: &str, args: &[&str]) {
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .expect("run phong");
+    assert!(
+        output.status.success(),
+        "phong {args:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// The share of pixels that differ by more than `levels` in any channel.
+fn share_off_by_more_than(a: &image::RgbaImage, b: &image::RgbaImage, levels: u8) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let off = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| p.0[c].abs_diff(q.0[c]) > levels))
+        .count();
+    off as f64 / f64::from(a.width() * a.height())
+}
+
+#[test]
+fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
+    let Some((display, _server)) = display() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide Xvfb for the window test"
+        );
+        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    let animated = common::repo().join("scenes/animated_cornell_box.ron");
+    let animated = animated.to_str().unwrap();
+    // 30 frames at 1/60 s each: the last one shows 29/60 s.
+    let moment = format!("{}", 29.0 / 60.0);
+    let size = ["--width", "320", "--height", "240"];
+    for (scene, time) in [(None, "0"), (Some(animated), moment.as_str())] {
+        let mut view = vec!["view"];
+        view.extend(scene);
+        view.extend(size);
+        let (window_png, headless_png) = (out("window.png"), out("headless.png"));
+        view.extend(["--frames", "30", "--screenshot", &window_png]);
+        phong(&display, &view);
+        let mut render = vec!["render"];
+        render.extend(scene);
+        render.extend(size);
+        render.extend(["--time", time, "-o", &headless_png]);
+        phong(&display, &render);
+        let window = image::open(&window_png).unwrap().into_rgba8();
+        let headless = image::open(&headless_png).unwrap().into_rgba8();
+        let off = share_off_by_more_than(&window, &headless, 2);
+        assert!(
+            off < 0.001,
+            "{scene:?}: {:.3} % of pixels differ by more than 2 levels",
+            off * 100.0
+        );
+    }
+}
