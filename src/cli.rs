@@ -79,6 +79,23 @@ pub enum Command {
     Check { scene: Option<PathBuf> },
     /// Print the 24 material presets.
     Materials,
+    /// Measure and print a table: `reload` times file edit → change applied → frame drawn.
+    Bench {
+        #[arg(value_enum)]
+        what: BenchKind,
+        /// The OBJ to load (its folder's files are copied to a temp folder) [default: the
+        /// built-in Cornell box].
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// Edits of each kind.
+        #[arg(long, default_value_t = 20)]
+        edits: usize,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BenchKind {
+    Reload,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -148,6 +165,13 @@ pub fn run(cli: Cli) -> ExitCode {
             .map(|s| print!("{}", inspect(&s)))
             .map_err(Failure::from),
         Command::Check { scene } => check_command(scene.as_deref()),
+        Command::Bench {
+            what: BenchKind::Reload,
+            obj,
+            edits,
+        } => crate::bench::reload_latency(obj.as_deref(), edits.max(1))
+            .map(|table| print!("{table}"))
+            .map_err(|e| Failure::Other(e.to_string())),
         Command::Materials => {
             print!("{}", materials_table());
             Ok(())

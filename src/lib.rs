@@ -7,6 +7,7 @@
 
 pub mod animation;
 pub mod assets;
+pub mod bench;
 pub mod camera;
 pub mod cli;
 pub mod ecs;

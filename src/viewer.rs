@@ -59,6 +59,15 @@ struct FilesChanged;
 
 /// Opens the window and runs until it closes.
 pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
+    if cfg!(target_os = "linux")
+        && ["DISPLAY", "WAYLAND_DISPLAY"]
+            .iter()
+            .all(|v| std::env::var_os(v).is_none())
+    {
+        return Err(ViewerError::NoDisplay(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset)".into(),
+        ));
+    }
     let event_loop = EventLoop::<FilesChanged>::with_user_event()
         .build()
         .map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
@@ -261,6 +270,8 @@ struct Running {
     gpu: Gpu,
     attachments: Attachments,
     target: TargetFormat,
+    color_mode: ColorMode,
+    msaa: u32,
     world: World,
     schedule: bevy_ecs::schedule::Schedule,
     reloader: Reloader,
@@ -312,21 +323,7 @@ impl Running {
             .map_or(ColorMode::Direct, |l| l.color);
         let size = window.inner_size();
         let config = surface_config(&surface, &gpu, color_mode, size)?;
-        let sample_count = if options.msaa > 1
-            && gpu
-                .adapter
-                .get_texture_format_features(config.format)
-                .flags
-                .sample_count_supported(options.msaa)
-        {
-            options.msaa
-        } else {
-            1
-        };
-        let target = TargetFormat {
-            color: config.format,
-            sample_count,
-        };
+        let target = target_format(&gpu, config.format, options.msaa);
         world.insert_resource(PhongRenderer::new(
             &gpu.device,
             &gpu.queue,
@@ -347,6 +344,8 @@ impl Running {
             config,
             gpu,
             target,
+            color_mode,
+            msaa: options.msaa,
             world,
             schedule,
             reloader,
@@ -432,6 +431,9 @@ impl Running {
                 if report.camera_changed {
                     self.controller = controller_for(&mut self.world);
                 }
+                if let Err(e) = self.follow_color_mode() {
+                    eprintln!("error: {e}");
+                }
             }
             ReloadOutcome::Failed(problems) => {
                 eprintln!("{problems}\n(keeping the last good scene)")
@@ -439,6 +441,30 @@ impl Running {
         }
         self.update_title();
         self.window.request_redraw();
+    }
+
+    /// A reload that switched between the direct and the sRGB pipeline needs another surface
+    /// format, and so a new renderer (which takes everything from the World afresh).
+    fn follow_color_mode(&mut self) -> Result<(), ViewerError> {
+        let mode = self.world.resource::<SceneLook>().color;
+        if mode == self.color_mode {
+            return Ok(());
+        }
+        self.config = surface_config(&self.surface, &self.gpu, mode, self.window.inner_size())?;
+        self.target = target_format(&self.gpu, self.config.format, self.msaa);
+        self.attachments = Attachments::new(
+            &self.gpu.device,
+            self.target,
+            (self.config.width, self.config.height),
+        );
+        self.world.insert_resource(PhongRenderer::new(
+            &self.gpu.device,
+            &self.gpu.queue,
+            self.target,
+            mode,
+        ));
+        self.color_mode = mode;
+        Ok(())
     }
 
     fn update_title(&self) {
@@ -603,6 +629,19 @@ fn controller_for(world: &mut World) -> CameraController {
         far: 100.0,
     });
     CameraController::new(camera.eye, camera.target, camera.up)
+}
+
+/// The pass's target for a surface format, at the asked sample count where the format allows.
+fn target_format(gpu: &Gpu, color: wgpu::TextureFormat, msaa: u32) -> TargetFormat {
+    let supported = gpu
+        .adapter
+        .get_texture_format_features(color)
+        .flags
+        .sample_count_supported(msaa);
+    TargetFormat {
+        color,
+        sample_count: if msaa > 1 && supported { msaa } else { 1 },
+    }
 }
 
 /// The surface format matching the colour mode: a plain 8-bit one for the original program's

@@ -384,3 +384,45 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
         "textured crates and the untextured light marker"
     );
 }
+
+#[test]
+fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
+    let settings = RenderSettings {
+        width: 32,
+        height: 24,
+        msaa: 1,
+    };
+    let animated = load(&common::repo().join("scenes/animated_cornell_box.ron"));
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &animated, settings).unwrap();
+    let stats = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().upload_stats();
+    renderer.render().unwrap();
+    let first = stats(&renderer);
+    // 8 box parts and the light marker; 8 part meshes and the marker cube.
+    assert_eq!(
+        (first.object_slots, first.meshes, first.textures),
+        (9, 9, 0)
+    );
+    renderer.render().unwrap();
+    assert_eq!(stats(&renderer), first, "nothing changed, nothing uploaded");
+    renderer.set_time(1.0);
+    renderer.render().unwrap();
+    let moved = stats(&renderer);
+    assert_eq!(
+        moved.object_slots - first.object_slots,
+        3,
+        "tall box, short box and the light marker moved"
+    );
+    assert_eq!(moved.meshes, first.meshes);
+
+    let still = load(&builtin_scene_path());
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &still, settings).unwrap();
+    renderer.render().unwrap();
+    let first = stats(&renderer);
+    renderer.set_time(100.0);
+    renderer.render().unwrap();
+    assert_eq!(
+        stats(&renderer),
+        first,
+        "a still scene does nothing when time moves"
+    );
+}

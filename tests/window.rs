@@ -23,7 +23,11 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     if let Ok(display) = std::env::var("DISPLAY") {
         return Some((display, None));
     }
-    let number = 90 + std::process::id() % 100;
+    // Tests run in parallel, each with its own server.
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let number = 100
+        + (std::process::id() % 100) * 10
+        + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let child = Command::new("Xvfb")
         .args([
             &format!(":{number}"),
@@ -47,6 +51,44 @@ fn display() -> Option<(String, Option<Xvfb>)> {
         std::thread::sleep(Duration::from_millis(50));
     }
     Some((format!(":{number}"), Some(server)))
+}
+
+/// User plus system CPU seconds a process has used so far.
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The fields after the command name, which is in parentheses and may hold spaces.
+    let fields: Vec<&str> = stat
+        .rsplit_once(')')
+        .unwrap()
+        .1
+        .split_whitespace()
+        .collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+/// CPU seconds the viewer uses over two seconds, once it has started.
+fn viewer_cpu_over_two_seconds(display: &str, scene: Option<&str>) -> f64 {
+    let mut args = vec!["view", "--width", "320", "--height", "240"];
+    args.extend(scene);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(&args)
+        .env("DISPLAY", display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the viewer exited early"
+    );
+    let before = cpu_seconds(child.id());
+    std::thread::sleep(Duration::from_secs(2));
+    let used = cpu_seconds(child.id()) - before;
+    let _ = child.kill();
+    let _ = child.wait();
+    used
 }
 
 fn phong(display: &str, args: &[&str]) {
@@ -111,4 +153,27 @@ fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
             off * 100.0
         );
     }
+}
+
+#[test]
+fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
+    let Some((display, _server)) = display() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide Xvfb for the window test"
+        );
+        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+        return;
+    };
+    let idle = viewer_cpu_over_two_seconds(&display, None);
+    assert!(
+        idle < 0.1,
+        "a still scene with no input used {idle:.2} s of CPU in 2 s"
+    );
+    let animated = common::repo().join("scenes/animated_cornell_box.ron");
+    let busy = viewer_cpu_over_two_seconds(&display, animated.to_str());
+    assert!(
+        busy > 5.0 * idle.max(0.02),
+        "an animated scene used only {busy:.2} s of CPU in 2 s"
+    );
 }

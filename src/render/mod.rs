@@ -93,15 +93,27 @@ impl SceneRenderer {
         scene: &LoadedScene,
         settings: RenderSettings,
     ) -> Result<Self, RenderError> {
-        settings.validate()?;
         let mut world = World::new();
         ecs::spawn::sync_scene(&mut world, scene);
-        let format = TargetFormat::for_mode(scene.desc.color, settings.msaa);
+        Self::with_world(gpu, world, settings)
+    }
+
+    /// Draws a World that already holds a scene (one kept current by hot reload, say).
+    pub fn with_world(
+        gpu: Gpu,
+        mut world: World,
+        settings: RenderSettings,
+    ) -> Result<Self, RenderError> {
+        settings.validate()?;
+        let color_mode = world
+            .get_resource::<crate::ecs::components::SceneLook>()
+            .map_or_else(Default::default, |look| look.color);
+        let format = TargetFormat::for_mode(color_mode, settings.msaa);
         world.insert_resource(PhongRenderer::new(
             &gpu.device,
             &gpu.queue,
             format,
-            scene.desc.color,
+            color_mode,
         ));
         let mut schedule = ecs::frame_schedule();
         add_systems(&mut schedule);

@@ -56,6 +56,15 @@ enum Variant {
     Textured,
 }
 
+/// How much the renderer has copied to the GPU since it was made: what tests and benchmarks
+/// read to tell that unchanged data is not uploaded again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UploadStats {
+    pub meshes: u64,
+    pub textures: u64,
+    pub object_slots: u64,
+}
+
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
 /// change flags.
 #[derive(Resource)]
@@ -75,6 +84,7 @@ pub struct PhongRenderer {
     textures: Vec<(Arc<TextureImage>, wgpu::BindGroup)>,
     meshes: Vec<GpuMesh>,
     pipelines: HashMap<Variant, wgpu::RenderPipeline>,
+    stats: UploadStats,
 }
 
 /// The per-entity uniform buffer and which entity owns which slot.
@@ -149,6 +159,7 @@ impl PhongRenderer {
             textures: Vec::new(),
             meshes: Vec::new(),
             pipelines: HashMap::new(),
+            stats: UploadStats::default(),
         }
     }
 
@@ -159,6 +170,10 @@ impl PhongRenderer {
     /// How many pipelines exist: one per variant the scene has drawn.
     pub fn pipeline_count(&self) -> usize {
         self.pipelines.len()
+    }
+
+    pub fn upload_stats(&self) -> UploadStats {
+        self.stats
     }
 
     /// Whether any texture has been uploaded or its bind group layout built.
@@ -194,6 +209,7 @@ impl PhongRenderer {
                     }),
                 index_count: mesh.indices.len() as u32,
             };
+            self.stats.meshes += 1;
             if i < self.meshes.len() {
                 self.meshes[i] = upload;
             } else {
@@ -213,6 +229,7 @@ impl PhongRenderer {
                 continue;
             }
             let bind_group = self.upload_texture(image);
+            self.stats.textures += 1;
             if i < self.textures.len() {
                 self.textures[i] = (image.clone(), bind_group);
             } else {
@@ -524,15 +541,17 @@ impl ObjectSlots {
 type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>)>;
 
 /// Uploads meshes the renderer has not seen (all of them after a reload replaces the list).
+/// A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
+/// everything.
 pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
-    if meshes.is_changed() {
+    if meshes.is_changed() || renderer.is_added() {
         renderer.sync_meshes(&meshes);
     }
 }
 
 /// Uploads textures the renderer has not seen; an untextured scene has none and builds nothing.
 pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textures>) {
-    if textures.is_changed() && !textures.0.is_empty() {
+    if (textures.is_changed() || renderer.is_added()) && !textures.0.is_empty() {
         renderer.sync_textures(&textures);
     }
 }
@@ -542,8 +561,10 @@ pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textur
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,
     changed: Query<(Entity, &WorldMatrices, &Surface), ObjectChanged>,
+    all: Query<(Entity, &WorldMatrices, &Surface)>,
     mut removed: RemovedComponents<MeshId>,
 ) {
+    let everything = renderer.is_added();
     let renderer = &mut *renderer;
     let objects = &mut renderer.objects;
     for entity in removed.read() {
@@ -551,7 +572,13 @@ pub fn upload_objects(
             objects.free.push(slot);
         }
     }
-    for (entity, matrices, surface) in &changed {
+    // One of the two, chosen without a boxed iterator: `take(0)` stops before the first item.
+    let limit = |on: bool| if on { usize::MAX } else { 0 };
+    let to_write = all
+        .iter()
+        .take(limit(everything))
+        .chain(changed.iter().take(limit(!everything)));
+    for (entity, matrices, surface) in to_write {
         let Ok(matrices) = &matrices.0 else {
             continue;
         };
@@ -572,6 +599,7 @@ pub fn upload_objects(
             );
         }
         let raw = ObjectRaw::new(matrices, surface);
+        renderer.stats.object_slots += 1;
         renderer.queue.write_buffer(
             &objects.buffer,
             u64::from(slot) * u64::from(objects.stride),

@@ -1,0 +1,177 @@
+//! `phong bench`: measurements printed as tables, each next to a baseline taken in the same run
+//! on the same machine, so the figures read as ratios rather than absolute promises.
+//!
+//! Owns the measuring loops; the work measured is the engine's own (the real file watcher, the
+//! reloader, the renderer).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+
+use crate::reload::{ReloadOutcome, Reloader};
+use crate::render::{Gpu, RenderSettings, SceneRenderer};
+
+/// Latencies of one kind of edit, in milliseconds.
+struct Series {
+    name: String,
+    samples: Vec<f64>,
+}
+
+impl Series {
+    fn percentile(&self, p: f64) -> f64 {
+        let mut sorted = self.samples.clone();
+        sorted.sort_by(f64::total_cmp);
+        let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
+        sorted[rank]
+    }
+}
+
+/// Reload latency: for each edit, the time from the file write to the first frame that shows
+/// it (the frame's pixels read back, so the GPU has finished). The baseline is the same frame
+/// with no edit. `obj` is the mesh to load (the built-in Cornell box when `None`); its folder's
+/// files are copied to a temp folder, which the real watcher then watches.
+pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
+    let dir = tempfile::tempdir()?;
+    let (obj_name, shown) = match obj {
+        Some(obj) => (
+            copy_folder_files(obj, dir.path())?,
+            obj.display().to_string(),
+        ),
+        None => (
+            copy_builtin_cornell_box(dir.path())?,
+            "built-in Cornell box".to_string(),
+        ),
+    };
+    let scene_path = dir.path().join("scene.ron");
+    let scene = |preset: &str| {
+        format!(
+            "Scene(camera: (eye: (0, 1, 4), target: (0, 1, 0)), lights: [Point(position: (0, 1.5, 1))],
+                objects: [(obj: {obj_name:?}, material: Preset({preset:?}))])"
+        )
+    };
+    std::fs::write(&scene_path, scene("gold"))?;
+
+    let mut world = World::new();
+    let load_started = Instant::now();
+    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    let first_load = load_started.elapsed();
+    if let Some(problems) = reloader.error() {
+        anyhow::bail!("{problems}");
+    }
+    let triangles: usize = reloader
+        .scene()
+        .map(|s| {
+            s.objects
+                .iter()
+                .flat_map(|o| &o.parts)
+                .map(|p| p.mesh.triangle_count())
+                .sum()
+        })
+        .unwrap_or(0);
+    let settings = RenderSettings {
+        width: 800,
+        height: 600,
+        msaa: 4,
+    };
+    let mut renderer = SceneRenderer::with_world(Gpu::headless()?, world, settings)?;
+    renderer.render()?;
+
+    let mut baseline = Series {
+        name: "frame, no edit (baseline)".into(),
+        samples: Vec::new(),
+    };
+    for _ in 0..edits {
+        let started = Instant::now();
+        renderer.render()?;
+        baseline.samples.push(ms(started.elapsed()));
+    }
+    let mut scene_edits = Series {
+        name: "scene file: material edit".into(),
+        samples: Vec::new(),
+    };
+    for i in 0..edits {
+        let started = Instant::now();
+        std::fs::write(&scene_path, scene(if i % 2 == 0 { "ruby" } else { "gold" }))?;
+        wait_applied(&mut reloader, &mut renderer.world)?;
+        renderer.render()?;
+        scene_edits.samples.push(ms(started.elapsed()));
+    }
+    let mut obj_edits = Series {
+        name: "OBJ file: edit, parsed again".into(),
+        samples: Vec::new(),
+    };
+    let obj_path = dir.path().join(&obj_name);
+    let obj_text = std::fs::read_to_string(&obj_path)?;
+    for i in 0..edits {
+        let started = Instant::now();
+        std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n"))?;
+        wait_applied(&mut reloader, &mut renderer.world)?;
+        renderer.render()?;
+        obj_edits.samples.push(ms(started.elapsed()));
+    }
+
+    let mut table = format!(
+        "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
+         first load {:.1} ms; watcher debounce {} ms is part of every edit below\n\n\
+         | what | n | p50 ms | p95 ms | p50 / baseline |\n| --- | ---: | ---: | ---: | ---: |\n",
+        shown,
+        renderer.gpu.describe(),
+        ms(first_load),
+        crate::reload::DEBOUNCE.as_millis(),
+    );
+    let base = baseline.percentile(50.0);
+    for series in [&baseline, &scene_edits, &obj_edits] {
+        let _ = writeln!(
+            table,
+            "| {} | {} | {:.1} | {:.1} | {:.1} |",
+            series.name,
+            series.samples.len(),
+            series.percentile(50.0),
+            series.percentile(95.0),
+            series.percentile(50.0) / base
+        );
+    }
+    Ok(table)
+}
+
+fn ms(duration: Duration) -> f64 {
+    duration.as_secs_f64() * 1e3
+}
+
+fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+        match reloader.wait(world, left) {
+            Some(ReloadOutcome::Applied { .. }) => return Ok(()),
+            Some(ReloadOutcome::Failed(problems)) => anyhow::bail!("{problems}"),
+            None => {}
+        }
+    }
+    anyhow::bail!("no reload within 30 s")
+}
+
+/// Writes the built-in Cornell box's OBJ and MTL into `to`; returns the OBJ's name.
+fn copy_builtin_cornell_box(to: &Path) -> anyhow::Result<PathBuf> {
+    let folder = Path::new(crate::assets::source::BUILTIN_ROOT).join("assets/cornell_box");
+    for name in ["CornellBox-Original.obj", "CornellBox-Original.mtl"] {
+        std::fs::write(
+            to.join(name),
+            crate::assets::source::read_bytes(&folder.join(name))?,
+        )?;
+    }
+    Ok(PathBuf::from("CornellBox-Original.obj"))
+}
+
+/// Copies the plain files beside `obj` (its MTL and textures) into `to`; returns the OBJ's name.
+fn copy_folder_files(obj: &Path, to: &Path) -> anyhow::Result<PathBuf> {
+    let folder = obj.parent().unwrap_or(Path::new("."));
+    for entry in std::fs::read_dir(folder)? {
+        let path = entry?.path();
+        if path.is_file() {
+            std::fs::copy(&path, to.join(path.file_name().unwrap_or_default()))?;
+        }
+    }
+    Ok(PathBuf::from(obj.file_name().unwrap_or_default()))
+}
