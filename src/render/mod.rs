@@ -74,6 +74,7 @@ pub fn add_systems(schedule: &mut Schedule) {
             phong::upload_textures,
             phong::upload_objects,
         )
+            .chain()
             .after(Propagate),
     );
 }

@@ -85,6 +85,9 @@ pub struct PhongRenderer {
     meshes: Vec<GpuMesh>,
     pipelines: HashMap<Variant, wgpu::RenderPipeline>,
     stats: UploadStats,
+    /// Made since the last upload: the next one takes everything in the World, not just what
+    /// changed (a resource's own added flag does not survive `World::resource_scope`).
+    fresh: bool,
 }
 
 /// The per-entity uniform buffer and which entity owns which slot.
@@ -160,6 +163,7 @@ impl PhongRenderer {
             meshes: Vec::new(),
             pipelines: HashMap::new(),
             stats: UploadStats::default(),
+            fresh: true,
         }
     }
 
@@ -544,27 +548,28 @@ type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>)>;
 /// A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
 /// everything.
 pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
-    if meshes.is_changed() || renderer.is_added() {
+    if meshes.is_changed() || renderer.fresh {
         renderer.sync_meshes(&meshes);
     }
 }
 
 /// Uploads textures the renderer has not seen; an untextured scene has none and builds nothing.
 pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textures>) {
-    if (textures.is_changed() || renderer.is_added()) && !textures.0.is_empty() {
+    if (textures.is_changed() || renderer.fresh) && !textures.0.is_empty() {
         renderer.sync_textures(&textures);
     }
 }
 
 /// Writes the uniform slot of every entity whose matrices or material changed, and frees the
-/// slots of entities that went away. The buffer grows by doubling, copying what it held.
+/// slots of entities that went away. Runs after the mesh and texture uploads, which read
+/// `fresh` before this clears it. The buffer grows by doubling, copying what it held.
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,
     changed: Query<(Entity, &WorldMatrices, &Surface), ObjectChanged>,
     all: Query<(Entity, &WorldMatrices, &Surface)>,
     mut removed: RemovedComponents<MeshId>,
 ) {
-    let everything = renderer.is_added();
+    let everything = std::mem::take(&mut renderer.fresh);
     let renderer = &mut *renderer;
     let objects = &mut renderer.objects;
     for entity in removed.read() {
