@@ -16,6 +16,7 @@ use notify_debouncer_full::notify::{EventKind, RecursiveMode};
 use notify_debouncer_full::{DebounceEventResult, Debouncer, RecommendedCache, new_debouncer};
 
 use crate::assets::{self, AssetCache, LoadedScene, source};
+use crate::ecs::components::{Camera, CameraRig};
 use crate::ecs::spawn::{SyncReport, sync_scene};
 use crate::error::Problems;
 
@@ -128,6 +129,87 @@ pub enum ReloadOutcome {
     },
     /// The edit is broken: the World still holds the last good scene.
     Failed(Problems),
+}
+
+impl std::fmt::Display for ReloadOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Applied {
+                changed_files,
+                report,
+                took,
+            } => {
+                let files: Vec<String> = changed_files
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect();
+                write!(
+                    f,
+                    "reloaded {} in {:.1} ms: {} spawned, {} updated, {} despawned",
+                    files.join(", "),
+                    took.as_secs_f64() * 1e3,
+                    report.spawned,
+                    report.updated,
+                    report.despawned
+                )?;
+                if report.camera_changed {
+                    write!(f, "; the view moved to the scene's new camera")?;
+                }
+                Ok(())
+            }
+            Self::Failed(problems) => write!(f, "{problems}\n(keeping the last good scene)"),
+        }
+    }
+}
+
+/// The reloader as a resource of the World it keeps current, for [`apply_reload`]. The mutex
+/// only makes it `Sync`: the watcher's channel is not, and one system uses it at a time.
+#[derive(Resource)]
+pub struct HotReload {
+    reloader: std::sync::Mutex<Reloader>,
+    /// What the last frame's reload did, for the viewer to show; taken by [`Self::take_outcome`].
+    outcome: Option<ReloadOutcome>,
+}
+
+impl HotReload {
+    pub fn new(reloader: Reloader) -> Self {
+        Self {
+            reloader: std::sync::Mutex::new(reloader),
+            outcome: None,
+        }
+    }
+
+    pub fn take_outcome(&mut self) -> Option<ReloadOutcome> {
+        self.outcome.take()
+    }
+
+    /// The problems of the newest version of the scene, while it is broken.
+    pub fn error(&mut self) -> Option<Problems> {
+        self.reloader.get_mut().ok()?.error().cloned()
+    }
+}
+
+/// Applies file changes to the World; a reload that edits the scene's camera gives the camera
+/// rig that camera, so the camera system that follows starts from it.
+pub fn apply_reload(world: &mut World) {
+    world.resource_scope(|world, mut hot: Mut<HotReload>| {
+        let Ok(reloader) = hot.reloader.get_mut() else {
+            return;
+        };
+        let Some(outcome) = reloader.poll(world) else {
+            return;
+        };
+        if let ReloadOutcome::Applied { report, .. } = &outcome
+            && report.camera_changed
+        {
+            let camera = world.query::<&Camera>().iter(world).next().copied();
+            if let (Some(camera), true) = (camera, world.contains_resource::<CameraRig>()) {
+                world.insert_resource(CameraRig::from_camera(&camera));
+            }
+        }
+        log::info!("{outcome}");
+        hot.outcome = Some(outcome);
+    });
 }
 
 /// Keeps a World in step with a scene file and its assets.

@@ -17,10 +17,10 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy}
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use crate::camera::{CameraController, CameraInput, ViewInfo};
-use crate::ecs::components::{Animated, Camera, SceneClock, SceneLook};
-use crate::ecs::systems::scene_bounds;
-use crate::reload::{ReloadOutcome, Reloader};
+use crate::camera::CameraInput;
+use crate::ecs::Interact;
+use crate::ecs::components::{Animated, Camera, CameraRig, FrameInput, Playback, SceneLook};
+use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 use crate::render::{self, Attachments, Gpu, OffscreenTarget, PhongRenderer, TargetFormat};
 use crate::scene::ColorMode;
 
@@ -106,8 +106,9 @@ impl ApplicationHandler<FilesChanged> for App {
     }
 
     fn user_event(&mut self, _: &ActiveEventLoop, _: FilesChanged) {
-        if let Some(running) = &mut self.running {
-            running.apply_reload();
+        // The reload itself runs in the next frame's schedule.
+        if let Some(running) = &self.running {
+            running.window.request_redraw();
         }
     }
 
@@ -272,14 +273,11 @@ struct Running {
     target: TargetFormat,
     color_mode: ColorMode,
     msaa: u32,
+    /// The scene, with the camera rig, playback and hot reload as resources.
     world: World,
     schedule: bevy_ecs::schedule::Schedule,
-    reloader: Reloader,
-    controller: CameraController,
     input: Input,
     scene_name: String,
-    paused: bool,
-    speed: f64,
     show_help: bool,
     last_frame: Option<Instant>,
     frames_drawn: u32,
@@ -318,11 +316,16 @@ impl Running {
         if let Some(problems) = reloader.error() {
             eprintln!("{problems}");
         }
+        world.insert_resource(HotReload::new(reloader));
+        world.insert_resource(Playback::default());
+        world.insert_resource(FrameInput::default());
+        if let Some(camera) = world.query::<&Camera>().iter(&world).next().copied() {
+            world.insert_resource(CameraRig::from_camera(&camera));
+        }
         let color_mode = world
             .get_resource::<SceneLook>()
             .map_or(ColorMode::Direct, |l| l.color);
-        let size = window.inner_size();
-        let config = surface_config(&surface, &gpu, color_mode, size)?;
+        let config = surface_config(&surface, &gpu, color_mode, window.inner_size())?;
         let target = target_format(&gpu, config.format, options.msaa);
         world.insert_resource(PhongRenderer::new(
             &gpu.device,
@@ -331,8 +334,9 @@ impl Running {
             color_mode,
         ));
         let mut schedule = crate::ecs::frame_schedule();
+        schedule.add_systems(apply_reload.before(Interact));
+        crate::ecs::add_interactive_systems(&mut schedule);
         render::add_systems(&mut schedule);
-        let controller = controller_for(&mut world);
         let scene_name = options
             .scene
             .file_name()
@@ -348,12 +352,8 @@ impl Running {
             msaa: options.msaa,
             world,
             schedule,
-            reloader,
-            controller,
             input: Input::default(),
             scene_name,
-            paused: false,
-            speed: 1.0,
             show_help: false,
             last_frame: None,
             frames_drawn: 0,
@@ -361,7 +361,7 @@ impl Running {
             screenshot: options.screenshot.clone(),
             screenshots_taken: 0,
         };
-        running.update_title();
+        running.update_title(None);
         running.window.request_redraw();
         Ok(running)
     }
@@ -379,68 +379,30 @@ impl Running {
         self.window.request_redraw();
     }
 
-    fn animated(&mut self) -> bool {
-        self.world
-            .query_filtered::<(), With<Animated>>()
-            .iter(&self.world)
-            .next()
-            .is_some()
-    }
-
     /// Whether the next frame must come without waiting for input: a scripted run, moving
     /// animation, or a camera still gliding to where the user sent it.
     fn wants_frames(&mut self) -> bool {
-        self.frames.is_some()
-            || (!self.paused && self.animated())
-            || !self.controller.is_settled()
-            || self.input.fly_move() != Vec3::ZERO
+        let playing = !self.world.resource::<Playback>().paused
+            && self
+                .world
+                .query_filtered::<(), With<Animated>>()
+                .iter(&self.world)
+                .next()
+                .is_some();
+        let gliding = self
+            .world
+            .get_resource::<CameraRig>()
+            .is_some_and(|rig| !rig.0.is_settled());
+        self.frames.is_some() || playing || gliding || self.input.fly_move() != Vec3::ZERO
     }
 
-    fn apply_reload(&mut self) {
-        let Some(outcome) = self.reloader.poll(&mut self.world) else {
-            return;
-        };
-        match outcome {
-            ReloadOutcome::Applied {
-                changed_files,
-                report,
-                took,
-            } => {
-                let files: Vec<String> = changed_files
-                    .iter()
-                    .map(|f| f.display().to_string())
-                    .collect();
-                log::info!(
-                    "reloaded in {:.1} ms ({}): {} spawned, {} updated, {} despawned{}",
-                    took.as_secs_f64() * 1e3,
-                    files.join(", "),
-                    report.spawned,
-                    report.updated,
-                    report.despawned,
-                    if report.camera_changed {
-                        ", camera from the scene file"
-                    } else {
-                        ""
-                    }
-                );
-                eprintln!(
-                    "reloaded {} in {:.1} ms",
-                    files.join(", "),
-                    took.as_secs_f64() * 1e3
-                );
-                if report.camera_changed {
-                    self.controller = controller_for(&mut self.world);
-                }
-                if let Err(e) = self.follow_color_mode() {
-                    eprintln!("error: {e}");
-                }
-            }
-            ReloadOutcome::Failed(problems) => {
-                eprintln!("{problems}\n(keeping the last good scene)")
-            }
-        }
-        self.update_title();
-        self.window.request_redraw();
+    /// After a frame's reload: report it, and follow a change of colour pipeline.
+    fn after_reload(&mut self, outcome: &ReloadOutcome) -> Result<(), ViewerError> {
+        eprintln!("{outcome}");
+        self.follow_color_mode()?;
+        let error = self.world.resource_mut::<HotReload>().error();
+        self.update_title(error.as_ref());
+        Ok(())
     }
 
     /// A reload that switched between the direct and the sRGB pipeline needs another surface
@@ -467,20 +429,16 @@ impl Running {
         Ok(())
     }
 
-    fn update_title(&self) {
+    fn update_title(&self, error: Option<&crate::error::Problems>) {
+        let playback = self.world.resource::<Playback>();
         let mut title = format!("phong — {}", self.scene_name);
-        if self.paused {
+        if playback.paused {
             title.push_str(" — paused");
         }
-        if self.speed != 1.0 {
-            title.push_str(&format!(" — time ×{}", self.speed));
+        if playback.speed != 1.0 {
+            title.push_str(&format!(" — time ×{}", playback.speed));
         }
-        if let Some(problems) = self.reloader.error() {
-            let first = problems
-                .0
-                .first()
-                .map(ToString::to_string)
-                .unwrap_or_default();
+        if let Some(first) = error.and_then(|p| p.0.first()) {
             title.push_str(&format!(" — ERROR: {first}"));
         }
         if self.show_help {
@@ -493,31 +451,39 @@ impl Running {
 
     fn frame(&mut self) -> Result<FrameResult, ViewerError> {
         let now = Instant::now();
+        // The first frame shows time zero, like `phong render --time 0`.
         let dt = match (self.frames, self.last_frame) {
-            (Some(_), _) => SCRIPTED_FRAME_SECONDS,
+            (_, None) => 0.0,
+            (Some(_), Some(_)) => SCRIPTED_FRAME_SECONDS,
             (None, Some(last)) => now.duration_since(last).as_secs_f64(),
-            (None, None) => 0.0,
         };
         self.last_frame = Some(now);
         let (camera_input, commands) = self.input.take();
         let mut screenshot_now = false;
-        for command in commands {
+        for command in &commands {
+            let mut playback = self.world.resource_mut::<Playback>();
             match command {
-                Command::TogglePause => self.paused = !self.paused,
-                Command::Slower => self.speed /= 2.0,
-                Command::Faster => self.speed *= 2.0,
+                Command::TogglePause => playback.paused = !playback.paused,
+                Command::Slower => playback.speed /= 2.0,
+                Command::Faster => playback.speed *= 2.0,
                 Command::Screenshot => screenshot_now = true,
                 Command::ToggleHelp => self.show_help = !self.show_help,
                 Command::Quit => {}
             }
-            self.update_title();
         }
-        // The first frame shows time zero, like `phong render --time 0`.
-        if !self.paused && self.frames_drawn > 0 && self.animated() {
-            self.world.resource_mut::<SceneClock>().seconds += dt * self.speed;
+        if !commands.is_empty() {
+            let error = self.world.resource_mut::<HotReload>().error();
+            self.update_title(error.as_ref());
         }
-        self.move_camera(&camera_input, dt);
+        *self.world.resource_mut::<FrameInput>() = FrameInput {
+            camera: camera_input,
+            dt,
+            viewport: (self.config.width, self.config.height),
+        };
         self.schedule.run(&mut self.world);
+        if let Some(outcome) = self.world.resource_mut::<HotReload>().take_outcome() {
+            self.after_reload(&outcome)?;
+        }
 
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(frame)
@@ -590,45 +556,6 @@ impl Running {
             });
         Ok(offscreen.read_back(device, queue, encoder)?)
     }
-
-    fn move_camera(&mut self, input: &CameraInput, dt: f64) {
-        let bounds = if input.frame_all {
-            scene_bounds(&mut self.world)
-        } else {
-            None
-        };
-        let mut cameras = self.world.query::<&mut Camera>();
-        let Some(mut camera) = cameras.iter_mut(&mut self.world).next() else {
-            return;
-        };
-        let view = ViewInfo {
-            fov_y_degrees: camera.fov_y_degrees,
-            aspect: self.config.width as f32 / self.config.height.max(1) as f32,
-            viewport_height_px: self.config.height as f32,
-            scene_bounds: bounds,
-        };
-        self.controller.update(input, dt, &view);
-        let moved = Camera {
-            eye: self.controller.eye(),
-            target: self.controller.target(),
-            up: self.controller.up(),
-            ..*camera
-        };
-        camera.set_if_neq(moved);
-    }
-}
-
-fn controller_for(world: &mut World) -> CameraController {
-    let mut cameras = world.query::<&Camera>();
-    let camera = cameras.iter(world).next().copied().unwrap_or(Camera {
-        eye: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y_degrees: 45.0,
-        near: 0.1,
-        far: 100.0,
-    });
-    CameraController::new(camera.eye, camera.target, camera.up)
 }
 
 /// The pass's target for a surface format, at the asked sample count where the format allows.

@@ -293,3 +293,21 @@ fn materials_prints_the_24_presets_with_their_numbers() {
         "{ruby}"
     );
 }
+
+#[test]
+fn view_without_a_display_points_to_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--frames", "1"])
+        .current_dir(dir.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let text = stderr(&output);
+    assert!(
+        text.contains("cannot open a window: no display") && text.contains("use `phong render`"),
+        "{text}"
+    );
+}

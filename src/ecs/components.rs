@@ -198,6 +198,46 @@ pub struct SceneClock {
     pub seconds: f64,
 }
 
+/// What the user did since the last frame and how long that frame took: written by the viewer
+/// before each run of the frame schedule.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameInput {
+    pub camera: crate::camera::CameraInput,
+    pub dt: f64,
+    pub viewport: (u32, u32),
+}
+
+/// Whether scene time runs, and how fast.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct Playback {
+    pub paused: bool,
+    pub speed: f64,
+}
+
+impl Default for Playback {
+    fn default() -> Self {
+        Self {
+            paused: false,
+            speed: 1.0,
+        }
+    }
+}
+
+/// The interactive camera, which the camera system turns input into views with.
+#[derive(Resource)]
+pub struct CameraRig(pub crate::camera::CameraController);
+
+impl CameraRig {
+    /// A rig starting from the scene's camera.
+    pub fn from_camera(camera: &Camera) -> Self {
+        Self(crate::camera::CameraController::new(
+            camera.eye,
+            camera.target,
+            camera.up,
+        ))
+    }
+}
+
 /// Every mesh of the scene, shared by the parts that use it; the renderer uploads each once.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Meshes(pub Vec<Arc<MeshData>>);

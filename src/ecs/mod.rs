@@ -19,6 +19,26 @@ pub struct Frame;
 #[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Propagate;
 
+/// Systems that turn the frame's input into camera and clock changes, before [`Propagate`].
+#[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Interact;
+
+/// Adds the interactive systems (camera and clock); the viewer runs them, `phong render` does
+/// not. They run only where their resources exist, the clock only in animated scenes.
+pub fn add_interactive_systems(schedule: &mut Schedule) {
+    schedule.add_systems(
+        (
+            systems::move_camera.run_if(resource_exists::<components::CameraRig>),
+            systems::advance_clock
+                .run_if(resource_exists::<components::Playback>)
+                .run_if(any_with_component::<components::Animated>),
+        )
+            .chain()
+            .in_set(Interact)
+            .before(Propagate),
+    );
+}
+
 /// The frame schedule with the scene systems in it.
 pub fn frame_schedule() -> Schedule {
     let mut schedule = Schedule::new(Frame);

@@ -44,15 +44,52 @@ pub fn update_world_matrices(
     }
 }
 
-/// The world-space bounds of every drawn part (light markers left out), for framing the view.
-pub fn scene_bounds(world: &mut World) -> Option<(glam::Vec3, glam::Vec3)> {
-    let meshes = world.get_resource::<Meshes>()?.0.clone();
-    let mut parts = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
-    parts
-        .iter(world)
-        .filter_map(|(mesh, matrices)| {
-            let model = matrices.0.as_ref().ok()?.model;
-            meshes.get(mesh.0 as usize)?.bounds_under(model)
-        })
-        .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))
+/// Scene time runs with the frame time, unless paused.
+pub fn advance_clock(
+    input: Res<FrameInput>,
+    playback: Res<Playback>,
+    mut clock: ResMut<SceneClock>,
+) {
+    if !playback.paused && input.dt > 0.0 {
+        clock.seconds += input.dt * playback.speed;
+    }
+}
+
+/// The user's input moves the camera through the rig; F frames every drawn part.
+pub fn move_camera(
+    input: Res<FrameInput>,
+    mut rig: ResMut<CameraRig>,
+    mut cameras: Query<&mut Camera>,
+    meshes: Res<Meshes>,
+    parts: Query<(&MeshId, &WorldMatrices), Without<LightMarker>>,
+) {
+    let Ok(mut camera) = cameras.single_mut() else {
+        return;
+    };
+    let scene_bounds = if input.camera.frame_all {
+        parts
+            .iter()
+            .filter_map(|(mesh, matrices)| {
+                let model = matrices.0.as_ref().ok()?.model;
+                meshes.0.get(mesh.0 as usize)?.bounds_under(model)
+            })
+            .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))
+    } else {
+        None
+    };
+    let (width, height) = input.viewport;
+    let view = crate::camera::ViewInfo {
+        fov_y_degrees: camera.fov_y_degrees,
+        aspect: width as f32 / height.max(1) as f32,
+        viewport_height_px: height as f32,
+        scene_bounds,
+    };
+    rig.0.update(&input.camera, input.dt, &view);
+    let moved = Camera {
+        eye: rig.0.eye(),
+        target: rig.0.target(),
+        up: rig.0.up(),
+        ..*camera
+    };
+    camera.set_if_neq(moved);
 }
