@@ -5,7 +5,8 @@
 //   diffuse  = Ld * Kd * max(N.L, 0)
 //   specular = Ls * Ks * pow(max(R.V, 0), shininess),  R = reflect(-L, N)
 // summed over lights, plus the emission Ke. A diffuse texture multiplies Ka and Kd. Surfaces are
-// two-sided: seen from behind, the normal is turned toward the viewer.
+// two-sided: seen from behind, the normal is turned toward the viewer. Per fragment by default;
+// the vs_gouraud entry points evaluate the same terms per vertex instead.
 
 const MAX_LIGHTS: u32 = 16u;
 
@@ -86,16 +87,14 @@ fn phong_power(base: f32, exponent: f32) -> f32 {
     return pow(base, exponent);
 }
 
-fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
-    let view = safe_normalize(globals.eye.xyz - position, vec3<f32>(0.0, 0.0, 1.0));
-    var normal = safe_normalize(interpolated_normal, view);
-    let facing_viewer = front_facing != (object.flags.x == 1u);
-    if (!facing_viewer) {
-        normal = -normal;
-    }
-    let ka = object.ambient.rgb * tint;
-    let kd = object.diffuse.rgb * tint;
-    var colour = object.emission.rgb;
+// The lit terms before texture and emission: the texture tints ambient + diffuse, not specular.
+struct Terms {
+    ambient_diffuse: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms {
+    var terms = Terms(vec3<f32>(0.0), vec3<f32>(0.0));
     for (var i = 0u; i < globals.light_count.x; i = i + 1u) {
         let light = globals.lights[i];
         var to_light = -light.position.xyz;
@@ -110,12 +109,32 @@ fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool
         // A light exactly on the surface has no direction: take the normal's, fully lit.
         let l = safe_normalize(to_light, normal);
         let r = reflect(-l, normal);
-        let ambient = light.ambient.rgb * ka;
-        let diffuse = light.diffuse.rgb * kd * max(dot(normal, l), 0.0);
+        let ambient = light.ambient.rgb * object.ambient.rgb;
+        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0);
         let specular = light.specular.rgb * object.specular.rgb * phong_power(max(dot(r, view), 0.0), object.specular.w);
-        colour += (ambient + diffuse + specular) * falloff;
+        terms.ambient_diffuse += (ambient + diffuse) * falloff;
+        terms.specular += specular * falloff;
     }
-    return vec4<f32>(colour, 1.0);
+    return terms;
+}
+
+fn view_direction(position: vec3<f32>) -> vec3<f32> {
+    return safe_normalize(globals.eye.xyz - position, vec3<f32>(0.0, 0.0, 1.0));
+}
+
+// Front faces wind counter-clockwise; a mirroring model matrix turns that around on screen.
+fn facing_viewer(front_facing: bool) -> bool {
+    return front_facing != (object.flags.x == 1u);
+}
+
+fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
+    let view = view_direction(position);
+    var normal = safe_normalize(interpolated_normal, view);
+    if (!facing_viewer(front_facing)) {
+        normal = -normal;
+    }
+    let terms = light_terms(position, normal, view);
+    return vec4<f32>(object.emission.rgb + terms.ambient_diffuse * tint + terms.specular, 1.0);
 }
 
 @fragment
@@ -127,4 +146,53 @@ fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) ->
 fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let tint = textureSample(diffuse_map, diffuse_sampler, in.uv).rgb;
     return shade(in.world_position, in.normal, front_facing, tint);
+}
+
+// Per-vertex (Gouraud) lighting: the same terms at each vertex, for both sides of the surface,
+// interpolated across the triangle; the fragment only picks a side and applies the texture.
+struct GouraudOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) front_ambient_diffuse: vec3<f32>,
+    @location(1) front_specular: vec3<f32>,
+    @location(2) back_ambient_diffuse: vec3<f32>,
+    @location(3) back_specular: vec3<f32>,
+    @location(4) uv: vec2<f32>,
+}
+
+@vertex
+fn vs_gouraud(in: VertexInput) -> GouraudOutput {
+    let world = object.model * vec4<f32>(in.position, 1.0);
+    let view = view_direction(world.xyz);
+    let normal = safe_normalize(object.normal_matrix * in.normal, view);
+    let front = light_terms(world.xyz, normal, view);
+    let back = light_terms(world.xyz, -normal, view);
+    var out: GouraudOutput;
+    out.clip = globals.view_proj * world;
+    out.front_ambient_diffuse = front.ambient_diffuse;
+    out.front_specular = front.specular;
+    out.back_ambient_diffuse = back.ambient_diffuse;
+    out.back_specular = back.specular;
+    out.uv = in.uv;
+    return out;
+}
+
+fn shade_gouraud(in: GouraudOutput, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
+    var ambient_diffuse = in.back_ambient_diffuse;
+    var specular = in.back_specular;
+    if (facing_viewer(front_facing)) {
+        ambient_diffuse = in.front_ambient_diffuse;
+        specular = in.front_specular;
+    }
+    return vec4<f32>(object.emission.rgb + ambient_diffuse * tint + specular, 1.0);
+}
+
+@fragment
+fn fs_gouraud_untextured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return shade_gouraud(in, front_facing, vec3<f32>(1.0));
+}
+
+@fragment
+fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let tint = textureSample(diffuse_map, diffuse_sampler, in.uv).rgb;
+    return shade_gouraud(in, front_facing, tint);
 }

@@ -70,11 +70,7 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
                 .sum()
         })
         .unwrap_or(0);
-    let settings = RenderSettings {
-        width: 800,
-        height: 600,
-        msaa: 4,
-    };
+    let settings = RenderSettings::sized(800, 600, 4);
     let mut renderer = SceneRenderer::with_world(Gpu::headless()?, world, settings)?;
     renderer.render()?;
 

@@ -52,6 +52,9 @@ pub enum Command {
         /// Override the scene's colour pipeline.
         #[arg(long, value_enum)]
         color: Option<ColorArg>,
+        /// Where the Phong terms are evaluated.
+        #[arg(long, value_enum, default_value_t = LightingArg::PerFragment)]
+        lighting: LightingArg,
     },
     /// Open a scene in a window (the built-in Cornell box when no scene is given), with an
     /// orbit camera, animation, and hot reload of the scene file and its assets.
@@ -79,6 +82,20 @@ pub enum Command {
     Check { scene: Option<PathBuf> },
     /// Print the 24 material presets.
     Materials,
+    /// Measure error against run time (GPU ladder against the f64 reference), drift against
+    /// run time and camera smoothing; write them as Markdown, CSV and an SVG plot.
+    Report {
+        scene: Option<PathBuf>,
+        /// Where to write report.md, ladder.csv and error_vs_time.svg.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Small sizes and few frames: seconds instead of minutes.
+        #[arg(long)]
+        quick: bool,
+        /// Run the stability suite instead: one row per extreme case; exit 2 if any fails.
+        #[arg(long)]
+        stability: bool,
+    },
     /// Measure and print a table: `reload` times file edit → change applied → frame drawn.
     Bench {
         #[arg(value_enum)]
@@ -96,6 +113,14 @@ pub enum Command {
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum BenchKind {
     Reload,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum LightingArg {
+    /// Per fragment, as the original program.
+    PerFragment,
+    /// Per vertex (Gouraud): lit at the vertices, interpolated.
+    PerVertex,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -150,13 +175,16 @@ pub fn run(cli: Cli) -> ExitCode {
             msaa,
             time,
             color,
+            lighting,
         } => render_command(
             scene,
             output,
             RenderSettings {
-                width,
-                height,
-                msaa,
+                lighting: match lighting {
+                    LightingArg::PerFragment => render::Lighting::PerFragment,
+                    LightingArg::PerVertex => render::Lighting::PerVertex,
+                },
+                ..RenderSettings::sized(width, height, msaa)
             },
             time,
             color,
@@ -172,6 +200,18 @@ pub fn run(cli: Cli) -> ExitCode {
         } => crate::bench::reload_latency(obj.as_deref(), edits.max(1))
             .map(|table| print!("{table}"))
             .map_err(|e| Failure::Other(e.to_string())),
+        Command::Report {
+            scene,
+            out,
+            quick,
+            stability,
+        } => {
+            if stability {
+                stability_command()
+            } else {
+                report_command(scene.as_deref(), &out, quick)
+            }
+        }
         Command::Materials => {
             print!("{}", materials_table());
             Ok(())
@@ -256,15 +296,61 @@ fn render_command(
 }
 
 fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
-    let settings = RenderSettings {
-        width: options.size.0,
-        height: options.size.1,
-        msaa: options.msaa,
-    };
+    let settings = RenderSettings::sized(options.size.0, options.size.1, options.msaa);
     settings
         .validate()
         .map_err(|e| bad_argument("view", e.to_string()))?;
     crate::viewer::run(options).map_err(|e| Failure::Other(e.to_string()))
+}
+
+fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), Failure> {
+    let loaded = load(scene)?;
+    let plan = if quick {
+        crate::report::LadderPlan::quick()
+    } else {
+        crate::report::LadderPlan::full()
+    };
+    let rungs =
+        crate::report::error_ladder(&loaded, &plan).map_err(|e| Failure::Other(e.to_string()))?;
+    let markdown = format!(
+        "# phong report: {}\n\n{}\n{}\n{}",
+        loaded.path.display(),
+        crate::report::ladder_markdown(&rungs, plan.truth_samples_per_axis),
+        crate::report::drift_markdown(&loaded),
+        crate::report::smoothing_markdown()
+    );
+    let write = |name: &str, text: &str| {
+        std::fs::write(out.join(name), text)
+            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", out.join(name).display())))
+    };
+    std::fs::create_dir_all(out)
+        .map_err(|e| Failure::Other(format!("cannot create {}: {e}", out.display())))?;
+    write("report.md", &markdown)?;
+    write("ladder.csv", &crate::report::ladder_csv(&rungs))?;
+    crate::report::plot_ladder(&rungs, &out.join("error_vs_time.svg")).map_err(Failure::Other)?;
+    println!(
+        "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg",
+        out.display()
+    );
+    Ok(())
+}
+
+fn stability_command() -> Result<(), Failure> {
+    let results: Vec<_> = crate::report::stability::cases()
+        .iter()
+        .map(crate::report::stability::run)
+        .collect();
+    print!("{}", crate::report::stability::markdown(&results));
+    let failed = results.iter().filter(|r| !r.passed).count();
+    if failed == 0 {
+        println!("\n{} passed, 0 failed", results.len());
+        Ok(())
+    } else {
+        Err(Failure::Other(format!(
+            "{failed} of {} stability cases failed",
+            results.len()
+        )))
+    }
 }
 
 fn check_command(scene: Option<&Path>) -> Result<(), Failure> {

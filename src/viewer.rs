@@ -28,8 +28,9 @@ use crate::scene::ColorMode;
 pub const CONTROLS: &str = "left-drag orbit · right/middle-drag pan · wheel zoom · F frame all · R reset view · \
 Space pause · [ ] slower/faster · P screenshot · Tab fly mode (WASD, Q/E down/up, drag to look) · H help · Esc quit";
 
-/// Scene time per frame when `--frames` is given, so scripted runs are reproducible.
-pub const SCRIPTED_FRAME_SECONDS: f64 = 1.0 / 60.0;
+/// Frames per second of scene time when `--frames` is given, so scripted runs are
+/// reproducible: frame k shows k / 60 s, as `phong render --time` does.
+pub const SCRIPTED_FRAMES_PER_SECOND: f64 = 60.0;
 
 #[derive(Clone, Debug)]
 pub struct ViewOptions {
@@ -279,6 +280,8 @@ struct Running {
     input: Input,
     scene_name: String,
     show_help: bool,
+    /// When the first frame was drawn: scene time is worked from the time since.
+    first_frame: Option<Instant>,
     last_frame: Option<Instant>,
     frames_drawn: u32,
     frames: Option<u32>,
@@ -355,6 +358,7 @@ impl Running {
             input: Input::default(),
             scene_name,
             show_help: false,
+            first_frame: None,
             last_frame: None,
             frames_drawn: 0,
             frames: options.frames,
@@ -382,7 +386,7 @@ impl Running {
     /// Whether the next frame must come without waiting for input: a scripted run, moving
     /// animation, or a camera still gliding to where the user sent it.
     fn wants_frames(&mut self) -> bool {
-        let playing = !self.world.resource::<Playback>().paused
+        let playing = !self.world.resource::<Playback>().is_paused()
             && self
                 .world
                 .query_filtered::<(), With<Animated>>()
@@ -432,11 +436,11 @@ impl Running {
     fn update_title(&self, error: Option<&crate::error::Problems>) {
         let playback = self.world.resource::<Playback>();
         let mut title = format!("phong — {}", self.scene_name);
-        if playback.paused {
+        if playback.is_paused() {
             title.push_str(" — paused");
         }
-        if playback.speed != 1.0 {
-            title.push_str(&format!(" — time ×{}", playback.speed));
+        if playback.speed() != 1.0 {
+            title.push_str(&format!(" — time ×{}", playback.speed()));
         }
         if let Some(first) = error.and_then(|p| p.0.first()) {
             title.push_str(&format!(" — ERROR: {first}"));
@@ -452,20 +456,25 @@ impl Running {
     fn frame(&mut self) -> Result<FrameResult, ViewerError> {
         let now = Instant::now();
         // The first frame shows time zero, like `phong render --time 0`.
+        let elapsed = now.duration_since(*self.first_frame.get_or_insert(now));
         let dt = match (self.frames, self.last_frame) {
             (_, None) => 0.0,
-            (Some(_), Some(_)) => SCRIPTED_FRAME_SECONDS,
+            (Some(_), Some(_)) => 1.0 / SCRIPTED_FRAMES_PER_SECOND,
             (None, Some(last)) => now.duration_since(last).as_secs_f64(),
         };
         self.last_frame = Some(now);
+        // Counted in frames drawn, so a frame the surface dropped does not skip a moment.
+        let scripted_time = self
+            .frames
+            .map(|_| f64::from(self.frames_drawn) / SCRIPTED_FRAMES_PER_SECOND);
         let (camera_input, commands) = self.input.take();
         let mut screenshot_now = false;
         for command in &commands {
             let mut playback = self.world.resource_mut::<Playback>();
             match command {
-                Command::TogglePause => playback.paused = !playback.paused,
-                Command::Slower => playback.speed /= 2.0,
-                Command::Faster => playback.speed *= 2.0,
+                Command::TogglePause => playback.toggle_pause(elapsed),
+                Command::Slower => playback.scale_speed(elapsed, 0.5),
+                Command::Faster => playback.scale_speed(elapsed, 2.0),
                 Command::Screenshot => screenshot_now = true,
                 Command::ToggleHelp => self.show_help = !self.show_help,
                 Command::Quit => {}
@@ -478,6 +487,8 @@ impl Running {
         *self.world.resource_mut::<FrameInput>() = FrameInput {
             camera: camera_input,
             dt,
+            elapsed,
+            scripted_time,
             viewport: (self.config.width, self.config.height),
         };
         self.schedule.run(&mut self.world);

@@ -352,11 +352,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     let mut renderer = SceneRenderer::new(
         Gpu::headless().unwrap(),
         &scene,
-        RenderSettings {
-            width: 32,
-            height: 24,
-            msaa: 1,
-        },
+        RenderSettings::sized(32, 24, 1),
     )
     .unwrap();
     renderer.render().unwrap();
@@ -368,11 +364,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     let mut renderer = SceneRenderer::new(
         Gpu::headless().unwrap(),
         &crates,
-        RenderSettings {
-            width: 32,
-            height: 24,
-            msaa: 1,
-        },
+        RenderSettings::sized(32, 24, 1),
     )
     .unwrap();
     renderer.render().unwrap();
@@ -387,11 +379,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
 
 #[test]
 fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
-    let settings = RenderSettings {
-        width: 32,
-        height: 24,
-        msaa: 1,
-    };
+    let settings = RenderSettings::sized(32, 24, 1);
     let animated = load(&common::repo().join("scenes/animated_cornell_box.ron"));
     let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &animated, settings).unwrap();
     let stats = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().upload_stats();

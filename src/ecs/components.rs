@@ -1,6 +1,7 @@
 //! Components and resources: plain data, no behaviour beyond small derived values.
 
 use std::sync::Arc;
+use std::time::Duration;
 
 use bevy_ecs::prelude::*;
 use glam::{Mat3, Mat4, Quat, Vec3};
@@ -168,13 +169,15 @@ impl Camera {
         glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
     }
 
-    /// wgpu's clip space has depth 0..1, which is the DirectX convention.
+    /// wgpu's clip space has depth 0..1 (the DirectX convention). Depth is reversed, near at 1
+    /// and far at 0, by passing the planes swapped: with a float depth buffer that spreads its
+    /// precision evenly in log distance, so near 1e-6 with far 1e9 still sorts surfaces.
     pub fn projection(&self, aspect: f32) -> Mat4 {
         glam::camera::rh::proj::directx::perspective(
             self.fov_y_degrees.to_radians(),
             aspect,
-            self.near,
             self.far,
+            self.near,
         )
     }
 }
@@ -198,28 +201,99 @@ pub struct SceneClock {
     pub seconds: f64,
 }
 
-/// What the user did since the last frame and how long that frame took: written by the viewer
-/// before each run of the frame schedule.
+/// What the user did since the last frame and where the frame is in time: written by the
+/// viewer before each run of the frame schedule.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameInput {
     pub camera: crate::camera::CameraInput,
+    /// How long the last frame took, which the camera glides over.
     pub dt: f64,
+    /// Monotonic time since the viewer's first frame. Integer nanoseconds, so the scene time
+    /// worked from it stays exact however long the viewer runs, where a sum of frame times
+    /// would drift.
+    pub elapsed: Duration,
+    /// The scene time a scripted run (`--frames`) shows this frame, worked from the frame's
+    /// number alone so that it is reproducible; it overrides `elapsed`, pause and speed.
+    pub scripted_time: Option<f64>,
     pub viewport: (u32, u32),
 }
 
-/// Whether scene time runs, and how fast.
+/// Whether scene time runs, and how fast. Scene time is a closed form of elapsed time from an
+/// anchor, the moment of the last pause, resume or speed change, so a year of frames adds no
+/// rounding: scene = anchor scene time + (elapsed − anchor elapsed) · speed while playing.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct Playback {
-    pub paused: bool,
-    pub speed: f64,
+    paused: bool,
+    speed: f64,
+    anchor_elapsed: Duration,
+    anchor_scene_seconds: f64,
 }
 
 impl Default for Playback {
+    /// Playing at normal speed from scene time 0 at elapsed 0.
     fn default() -> Self {
         Self {
             paused: false,
             speed: 1.0,
+            anchor_elapsed: Duration::ZERO,
+            anchor_scene_seconds: 0.0,
         }
+    }
+}
+
+impl Playback {
+    pub fn is_paused(&self) -> bool {
+        self.paused
+    }
+
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// The scene time at `elapsed`. An elapsed time before the anchor, which a monotonic clock
+    /// never gives, shows the anchor rather than running time backwards.
+    pub fn scene_seconds(&self, elapsed: Duration) -> f64 {
+        if self.paused {
+            return self.anchor_scene_seconds;
+        }
+        let since_anchor = elapsed.saturating_sub(self.anchor_elapsed);
+        self.anchor_scene_seconds + since_anchor.as_secs_f64() * self.speed
+    }
+
+    /// Stops scene time at what it is at `now`.
+    pub fn pause(&mut self, now: Duration) {
+        self.anchor_at(now);
+        self.paused = true;
+    }
+
+    /// Runs scene time on from where it stopped: the pause takes no scene time.
+    pub fn resume(&mut self, now: Duration) {
+        self.anchor_at(now);
+        self.paused = false;
+    }
+
+    pub fn toggle_pause(&mut self, now: Duration) {
+        if self.paused {
+            self.resume(now);
+        } else {
+            self.pause(now);
+        }
+    }
+
+    /// Multiplies the speed from `now` on; the scene time at `now` stays what it was. A speed
+    /// that would round to 0 or overflow is refused: time could never run again, or would be
+    /// infinite.
+    pub fn scale_speed(&mut self, now: Duration, factor: f64) {
+        let speed = self.speed * factor;
+        if speed.is_normal() {
+            self.anchor_at(now);
+            self.speed = speed;
+        }
+    }
+
+    fn anchor_at(&mut self, now: Duration) {
+        self.anchor_scene_seconds = self.scene_seconds(now);
+        self.anchor_elapsed = now;
     }
 }
 

@@ -44,15 +44,17 @@ pub fn update_world_matrices(
     }
 }
 
-/// Scene time runs with the frame time, unless paused.
+/// Scene time follows the frame's elapsed time through the playback anchor, or the scripted
+/// time. Written only when it moves, so a paused scene is not animated again.
 pub fn advance_clock(
     input: Res<FrameInput>,
     playback: Res<Playback>,
     mut clock: ResMut<SceneClock>,
 ) {
-    if !playback.paused && input.dt > 0.0 {
-        clock.seconds += input.dt * playback.speed;
-    }
+    let seconds = input
+        .scripted_time
+        .unwrap_or_else(|| playback.scene_seconds(input.elapsed));
+    clock.set_if_neq(SceneClock { seconds });
 }
 
 /// The user's input moves the camera through the rig; F frames every drawn part.

@@ -15,7 +15,7 @@ use crate::assets::LoadedScene;
 use crate::ecs::{self, Propagate};
 pub use gpu::Gpu;
 pub use offscreen::{Attachments, OffscreenTarget, read_texture};
-pub use phong::{PhongRenderer, TargetFormat};
+pub use phong::{Lighting, PhongRenderer, TargetFormat, UploadStats};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -36,19 +36,26 @@ pub struct RenderSettings {
     pub height: u32,
     /// Samples per pixel: 1 or 4, the counts every adapter supports.
     pub msaa: u32,
+    pub lighting: Lighting,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self {
-            width: 800,
-            height: 600,
-            msaa: 4,
-        }
+        Self::sized(800, 600, 4)
     }
 }
 
 impl RenderSettings {
+    /// Per-fragment lighting at the given size and sample count.
+    pub fn sized(width: u32, height: u32, msaa: u32) -> Self {
+        Self {
+            width,
+            height,
+            msaa,
+            lighting: Lighting::PerFragment,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), RenderError> {
         if ![1, 4].contains(&self.msaa) {
             return Err(RenderError::Settings(format!(
@@ -102,20 +109,50 @@ impl SceneRenderer {
     /// Draws a World that already holds a scene (one kept current by hot reload, say).
     pub fn with_world(
         gpu: Gpu,
-        mut world: World,
+        world: World,
         settings: RenderSettings,
     ) -> Result<Self, RenderError> {
         settings.validate()?;
-        let color_mode = world
+        let format = TargetFormat::for_mode(Self::color_mode(&world), settings.msaa);
+        Self::build(gpu, world, settings, format)
+    }
+
+    /// Draws into a 32-bit float target with no clamping, so every NaN, infinity or value past
+    /// 1 a frame computes can be read back: what the stability suite inspects.
+    pub fn probing(
+        gpu: Gpu,
+        scene: &LoadedScene,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, RenderError> {
+        let settings = RenderSettings::sized(width, height, 1);
+        settings.validate()?;
+        let mut world = World::new();
+        ecs::spawn::sync_scene(&mut world, scene);
+        let format = TargetFormat {
+            color: wgpu::TextureFormat::Rgba32Float,
+            sample_count: 1,
+        };
+        Self::build(gpu, world, settings, format)
+    }
+
+    fn color_mode(world: &World) -> crate::scene::ColorMode {
+        world
             .get_resource::<crate::ecs::components::SceneLook>()
-            .map_or_else(Default::default, |look| look.color);
-        let format = TargetFormat::for_mode(color_mode, settings.msaa);
-        world.insert_resource(PhongRenderer::new(
-            &gpu.device,
-            &gpu.queue,
-            format,
-            color_mode,
-        ));
+            .map_or_else(Default::default, |look| look.color)
+    }
+
+    fn build(
+        gpu: Gpu,
+        mut world: World,
+        settings: RenderSettings,
+        format: TargetFormat,
+    ) -> Result<Self, RenderError> {
+        let color_mode = Self::color_mode(&world);
+        world.insert_resource(
+            PhongRenderer::new(&gpu.device, &gpu.queue, format, color_mode)
+                .with_lighting(settings.lighting),
+        );
         let mut schedule = ecs::frame_schedule();
         add_systems(&mut schedule);
         let target = OffscreenTarget::new(&gpu.device, format, (settings.width, settings.height));
@@ -134,8 +171,8 @@ impl SceneRenderer {
             .seconds = seconds;
     }
 
-    /// Runs one frame of systems, draws, and returns the pixels.
-    pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
+    /// Runs one frame of systems and records its draw.
+    fn record_frame(&mut self) -> wgpu::CommandEncoder {
         self.schedule.run(&mut self.world);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let (color, resolve, depth) = self.target.views();
@@ -144,8 +181,34 @@ impl SceneRenderer {
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
                 renderer.draw(world, &mut encoder, color, resolve, depth, size);
             });
+        encoder
+    }
+
+    /// Draws one frame and waits until the GPU is done, reading nothing back: the frame time
+    /// the report measures (wall time of systems + record + submit + wait).
+    pub fn draw_and_wait(&mut self) -> Result<std::time::Duration, RenderError> {
+        let started = std::time::Instant::now();
+        let encoder = self.record_frame();
+        self.gpu.queue.submit([encoder.finish()]);
+        self.gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(started.elapsed())
+    }
+
+    /// Draws one frame and returns its pixels.
+    pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
+        let encoder = self.record_frame();
         self.target
             .read_back(&self.gpu.device, &self.gpu.queue, encoder)
+    }
+
+    /// Draws one frame of a [`Self::probing`] renderer and returns its unclamped pixels.
+    pub fn render_float(&mut self) -> Result<Vec<[f32; 4]>, RenderError> {
+        let encoder = self.record_frame();
+        self.target
+            .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)
     }
 }
 

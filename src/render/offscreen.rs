@@ -120,17 +120,52 @@ impl OffscreenTarget {
     ) -> Result<RgbaImage, RenderError> {
         read_texture(device, queue, encoder, &self.resolved)
     }
+
+    /// Copies an `Rgba32Float` target to the CPU after `encoder`'s work, unclamped.
+    pub fn read_back_float(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: wgpu::CommandEncoder,
+    ) -> Result<Vec<[f32; 4]>, RenderError> {
+        assert_eq!(self.resolved.format(), wgpu::TextureFormat::Rgba32Float);
+        let bytes = read_texture_bytes(device, queue, encoder, &self.resolved, 16)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
 }
 
 /// Copies a single-sample 8-bit RGBA or BGRA texture to the CPU after `encoder`'s work, as RGBA.
 pub fn read_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
-    mut encoder: wgpu::CommandEncoder,
+    encoder: wgpu::CommandEncoder,
     texture: &wgpu::Texture,
 ) -> Result<RgbaImage, RenderError> {
+    let mut pixels = read_texture_bytes(device, queue, encoder, texture, 4)?;
+    if matches!(
+        texture.format(),
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    ) {
+        for pixel in pixels.chunks_exact_mut(4) {
+            pixel.swap(0, 2);
+        }
+    }
+    Ok(
+        RgbaImage::from_raw(texture.width(), texture.height(), pixels)
+            .expect("the buffer holds width x height pixels"),
+    )
+}
+
+/// The texture's rows, tightly packed, after `encoder`'s work.
+fn read_texture_bytes(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    mut encoder: wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    bytes_per_pixel: u32,
+) -> Result<Vec<u8>, RenderError> {
     let (width, height) = (texture.width(), texture.height());
-    let row_bytes = width * 4;
+    let row_bytes = width * bytes_per_pixel;
     let padded_row = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
@@ -165,13 +200,5 @@ pub fn read_texture(
     }
     drop(mapped);
     buffer.unmap();
-    if matches!(
-        texture.format(),
-        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
-    ) {
-        for pixel in pixels.chunks_exact_mut(4) {
-            pixel.swap(0, 2);
-        }
-    }
-    Ok(RgbaImage::from_raw(width, height, pixels).expect("the buffer holds width x height pixels"))
+    Ok(pixels)
 }

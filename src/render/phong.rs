@@ -56,6 +56,16 @@ enum Variant {
     Textured,
 }
 
+/// Where the Phong terms are evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Lighting {
+    /// Per fragment, as the original program's shader: the default.
+    #[default]
+    PerFragment,
+    /// Per vertex (Gouraud), interpolated across triangles: cheaper, and blurs highlights.
+    PerVertex,
+}
+
 /// How much the renderer has copied to the GPU since it was made: what tests and benchmarks
 /// read to tell that unchanged data is not uploaded again.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -73,6 +83,7 @@ pub struct PhongRenderer {
     queue: wgpu::Queue,
     target: TargetFormat,
     color_mode: ColorMode,
+    lighting: Lighting,
     shader: wgpu::ShaderModule,
     globals_layout: wgpu::BindGroupLayout,
     globals_buffer: wgpu::Buffer,
@@ -151,6 +162,7 @@ impl PhongRenderer {
             queue: queue.clone(),
             target,
             color_mode,
+            lighting: Lighting::default(),
             shader,
             globals_layout,
             globals_buffer,
@@ -169,6 +181,13 @@ impl PhongRenderer {
 
     pub fn target(&self) -> TargetFormat {
         self.target
+    }
+
+    /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
+    pub fn with_lighting(mut self, lighting: Lighting) -> Self {
+        self.lighting = lighting;
+        self.pipelines.clear();
+        self
     }
 
     /// How many pipelines exist: one per variant the scene has drawn.
@@ -329,16 +348,18 @@ impl PhongRenderer {
             },
             immediate_size: 0,
         });
-        let fragment_entry = match variant {
-            Variant::Untextured => "fs_untextured",
-            Variant::Textured => "fs_textured",
+        let (vertex_entry, fragment_entry) = match (self.lighting, variant) {
+            (Lighting::PerFragment, Variant::Untextured) => ("vs_main", "fs_untextured"),
+            (Lighting::PerFragment, Variant::Textured) => ("vs_main", "fs_textured"),
+            (Lighting::PerVertex, Variant::Untextured) => ("vs_gouraud", "fs_gouraud_untextured"),
+            (Lighting::PerVertex, Variant::Textured) => ("vs_gouraud", "fs_gouraud_textured"),
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(fragment_entry),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module: &self.shader,
-                entry_point: Some("vs_main"),
+                entry_point: Some(vertex_entry),
                 compilation_options: Default::default(),
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -356,7 +377,8 @@ impl PhongRenderer {
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                // Reversed Z (near at depth 1, far at 0): see `Camera::projection`.
+                depth_compare: Some(wgpu::CompareFunction::Greater),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
@@ -447,7 +469,7 @@ impl PhongRenderer {
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: depth,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: wgpu::LoadOp::Clear(0.0),
                     store: wgpu::StoreOp::Discard,
                 }),
                 stencil_ops: None,

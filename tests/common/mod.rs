@@ -31,15 +31,7 @@ pub fn load(path: &Path) -> LoadedScene {
 }
 
 pub fn render(scene: &LoadedScene, width: u32, height: u32, msaa: u32) -> RgbaImage {
-    render::render_scene(
-        scene,
-        RenderSettings {
-            width,
-            height,
-            msaa,
-        },
-    )
-    .expect("render")
+    render::render_scene(scene, RenderSettings::sized(width, height, msaa)).expect("render")
 }
 
 /// A pixel as 0..=1 floats.

@@ -1,0 +1,558 @@
+//! The ground truth: a CPU rasterizer in f64 of exactly the model the GPU path draws (same
+//! camera and projection, triangles and normals, Phong terms, lights, attenuation, emission,
+//! two-sided rule and bilinear texture sampling) with N×N supersampling per pixel.
+//!
+//! It reads the same World the renderer reads (components and resources) and shares no code
+//! with the wgpu path or the shader, so agreeing with it is an independent check of both.
+//! Tiles of the image are rendered in parallel with rayon.
+
+use glam::{DMat3, DVec2, DVec3, DVec4};
+use rayon::prelude::*;
+
+use bevy_ecs::prelude::*;
+
+use crate::assets::texture::TextureImage;
+use crate::ecs::components::*;
+use crate::scene::ColorMode;
+
+/// Size and supersampling of a reference render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReferenceSettings {
+    pub width: u32,
+    pub height: u32,
+    /// N: each pixel averages N×N samples on a regular grid (N = 1 samples the pixel centre).
+    pub samples_per_axis: u32,
+}
+
+/// Final pixel values in 0..=1 (clamped per sample like an 8-bit target, and in the scene's
+/// colour mode), plus which pixels lie on a silhouette.
+#[derive(Clone, Debug)]
+pub struct ReferenceImage {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[f64; 3]>,
+    /// Pixels whose samples see more than one surface (an entity or the background), grown by
+    /// one pixel: where rasterizers may legitimately disagree on coverage.
+    pub edges: Vec<bool>,
+}
+
+impl ReferenceImage {
+    pub fn pixel(&self, x: u32, y: u32) -> [f64; 3] {
+        self.pixels[(y * self.width + x) as usize]
+    }
+}
+
+const TILE: u32 = 32;
+
+/// Renders what the World holds now (run the frame schedule first, so matrices are current).
+pub fn render_reference(world: &mut World, settings: ReferenceSettings) -> ReferenceImage {
+    let scene = SceneSnapshot::gather(world, settings);
+    let (w, h) = (settings.width, settings.height);
+    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
+        .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
+        .collect();
+    let rendered: Vec<Tile> = tiles
+        .par_iter()
+        .map(|&(x0, y0)| scene.render_tile(x0, y0))
+        .collect();
+    let mut pixels = vec![[0.0; 3]; (w * h) as usize];
+    let mut mixed = vec![false; (w * h) as usize];
+    for tile in rendered {
+        for (i, (colour, is_mixed)) in tile.pixels.into_iter().enumerate() {
+            let (x, y) = (
+                tile.x0 + i as u32 % tile.width,
+                tile.y0 + i as u32 / tile.width,
+            );
+            pixels[(y * w + x) as usize] = colour;
+            mixed[(y * w + x) as usize] = is_mixed;
+        }
+    }
+    let edges = grow(&mixed, w, h);
+    ReferenceImage {
+        width: w,
+        height: h,
+        pixels,
+        edges,
+    }
+}
+
+/// Marks each pixel with a marked neighbour (8-connected) too.
+fn grow(marked: &[bool], w: u32, h: u32) -> Vec<bool> {
+    let at = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && marked[(y * i64::from(w) + x) as usize]
+    };
+    (0..h as i64)
+        .flat_map(|y| (0..w as i64).map(move |x| (x, y)))
+        .map(|(x, y)| (-1..=1).any(|dy| (-1..=1).any(|dx| at(x + dx, y + dy))))
+        .collect()
+}
+
+struct Light {
+    /// Position for point lights, the direction travelled for directional ones.
+    vector: DVec3,
+    point: bool,
+    attenuation: Option<DVec3>,
+    ambient: DVec3,
+    diffuse: DVec3,
+    specular: DVec3,
+}
+
+struct Material {
+    ambient: DVec3,
+    diffuse: DVec3,
+    specular: DVec3,
+    shininess: f64,
+    emission: DVec3,
+    texture: Option<usize>,
+    mirrored: bool,
+}
+
+/// A triangle corner after the vertex stage.
+#[derive(Clone, Copy)]
+struct Corner {
+    clip: DVec4,
+    world: DVec3,
+    normal: DVec3,
+    uv: DVec2,
+}
+
+impl Corner {
+    fn lerp(&self, other: &Corner, t: f64) -> Corner {
+        Corner {
+            clip: self.clip.lerp(other.clip, t),
+            world: self.world.lerp(other.world, t),
+            normal: self.normal.lerp(other.normal, t),
+            uv: self.uv.lerp(other.uv, t),
+        }
+    }
+}
+
+/// A clipped triangle in screen space, ready to rasterize.
+struct ScreenTriangle {
+    /// Pixel coordinates (y down), NDC depth, and 1/w per corner.
+    screen: [DVec3; 3],
+    inverse_w: [f64; 3],
+    corners: [Corner; 3],
+    front_facing: bool,
+    surface: usize,
+    material: usize,
+    min: DVec2,
+    max: DVec2,
+}
+
+/// Everything the reference needs from the World, in f64.
+struct SceneSnapshot {
+    settings: ReferenceSettings,
+    eye: DVec3,
+    background: DVec3,
+    color: ColorMode,
+    lights: Vec<Light>,
+    materials: Vec<Material>,
+    textures: Vec<std::sync::Arc<TextureImage>>,
+    triangles: Vec<ScreenTriangle>,
+}
+
+struct Tile {
+    x0: u32,
+    y0: u32,
+    width: u32,
+    pixels: Vec<([f64; 3], bool)>,
+}
+
+/// What the nearest surface at one sample is.
+#[derive(Clone, Copy)]
+struct Hit {
+    depth: f64,
+    triangle: usize,
+    weights: [f64; 3],
+}
+
+const BACKGROUND: usize = usize::MAX;
+
+impl SceneSnapshot {
+    fn gather(world: &mut World, settings: ReferenceSettings) -> Self {
+        let camera = *world
+            .query::<&Camera>()
+            .iter(world)
+            .next()
+            .expect("a scene has a camera");
+        let look = *world.resource::<SceneLook>();
+        let meshes = world.resource::<Meshes>().0.clone();
+        let textures = world
+            .get_resource::<Textures>()
+            .map(|t| t.0.clone())
+            .unwrap_or_default();
+        let lights = world
+            .query::<(&crate::ecs::components::Light, &Transform)>()
+            .iter(world)
+            .map(|(light, transform)| {
+                let (vector, point, attenuation) = match light.kind {
+                    LightKind::Point { attenuation } => (
+                        transform.translation.as_dvec3(),
+                        true,
+                        attenuation.map(|a| a.as_dvec3()),
+                    ),
+                    LightKind::Directional { direction } => (direction.as_dvec3(), false, None),
+                };
+                Light {
+                    vector,
+                    point,
+                    attenuation,
+                    ambient: light.ambient.as_dvec3(),
+                    diffuse: light.diffuse.as_dvec3(),
+                    specular: light.specular.as_dvec3(),
+                }
+            })
+            .collect();
+        let eye = camera.eye.as_dvec3();
+        let aspect = f64::from(settings.width) / f64::from(settings.height);
+        let view_proj = glam::dcamera::rh::proj::directx::perspective(
+            f64::from(camera.fov_y_degrees).to_radians(),
+            aspect,
+            f64::from(camera.near),
+            f64::from(camera.far),
+        ) * glam::dcamera::rh::view::look_at_mat4(
+            eye,
+            camera.target.as_dvec3(),
+            camera.up.as_dvec3(),
+        );
+
+        let mut materials = Vec::new();
+        let mut triangles = Vec::new();
+        let mut drawn = world.query::<(&MeshId, &WorldMatrices, &Surface)>();
+        for (surface_index, (mesh, matrices, surface)) in drawn.iter(world).enumerate() {
+            let Ok(matrices) = matrices.0 else { continue };
+            let model = matrices.model.as_dmat4();
+            let normal_matrix = DMat3::from_mat4(model).inverse().transpose();
+            let m = &surface.material;
+            materials.push(Material {
+                ambient: m.ambient.as_dvec3(),
+                diffuse: m.diffuse.as_dvec3(),
+                specular: m.specular.as_dvec3(),
+                shininess: f64::from(m.shininess),
+                emission: m.emission.as_dvec3(),
+                texture: surface.texture.map(|t| t.0 as usize),
+                mirrored: normal_matrix.determinant() < 0.0,
+            });
+            let material = materials.len() - 1;
+            let mesh = &meshes[mesh.0 as usize];
+            let corner = |index: u32| {
+                let v = &mesh.vertices[index as usize];
+                let world = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
+                Corner {
+                    clip: view_proj * world.extend(1.0),
+                    world,
+                    normal: normal_matrix * glam::Vec3::from(v.normal).as_dvec3(),
+                    uv: glam::Vec2::from(v.uv).as_dvec2(),
+                }
+            };
+            for t in mesh.indices.chunks_exact(3) {
+                let polygon = clip([corner(t[0]), corner(t[1]), corner(t[2])]);
+                for i in 1..polygon.len().saturating_sub(1) {
+                    if let Some(triangle) = to_screen(
+                        [polygon[0], polygon[i], polygon[i + 1]],
+                        settings,
+                        surface_index,
+                        material,
+                    ) {
+                        triangles.push(triangle);
+                    }
+                }
+            }
+        }
+        Self {
+            settings,
+            eye,
+            background: look.background.as_dvec3(),
+            color: look.color,
+            lights,
+            materials,
+            textures,
+            triangles,
+        }
+    }
+
+    fn render_tile(&self, x0: u32, y0: u32) -> Tile {
+        let ReferenceSettings {
+            width,
+            height,
+            samples_per_axis: n,
+        } = self.settings;
+        let (tw, th) = ((width - x0).min(TILE), (height - y0).min(TILE));
+        let (lo, hi) = (
+            DVec2::new(f64::from(x0), f64::from(y0)),
+            DVec2::new(f64::from(x0 + tw), f64::from(y0 + th)),
+        );
+        let candidates: Vec<usize> = (0..self.triangles.len())
+            .filter(|&i| {
+                let t = &self.triangles[i];
+                t.max.x >= lo.x && t.min.x <= hi.x && t.max.y >= lo.y && t.min.y <= hi.y
+            })
+            .collect();
+        let samples = (n * n) as usize;
+        let mut hits: Vec<Option<Hit>> = vec![None; (tw * th) as usize * samples];
+        for &index in &candidates {
+            self.rasterize(index, x0, y0, tw, th, &mut hits);
+        }
+        let pixels = hits
+            .chunks(samples)
+            .map(|pixel_hits| {
+                let mut sum = DVec3::ZERO;
+                let first =
+                    pixel_hits[0].map_or(BACKGROUND, |h| self.triangles[h.triangle].surface);
+                let mut mixed = false;
+                for hit in pixel_hits {
+                    let surface = hit.map_or(BACKGROUND, |h| self.triangles[h.triangle].surface);
+                    mixed |= surface != first;
+                    let colour = hit.map_or(self.background, |h| self.shade(&h));
+                    // An 8-bit target clamps each sample before the resolve averages them.
+                    sum += colour.clamp(DVec3::ZERO, DVec3::ONE);
+                }
+                let mean = sum / samples as f64;
+                let out = match self.color {
+                    ColorMode::Direct => mean,
+                    ColorMode::Srgb => DVec3::new(
+                        srgb_encode(mean.x),
+                        srgb_encode(mean.y),
+                        srgb_encode(mean.z),
+                    ),
+                };
+                (out.to_array(), mixed)
+            })
+            .collect();
+        Tile {
+            x0,
+            y0,
+            width: tw,
+            pixels,
+        }
+    }
+
+    fn rasterize(
+        &self,
+        index: usize,
+        x0: u32,
+        y0: u32,
+        tw: u32,
+        th: u32,
+        hits: &mut [Option<Hit>],
+    ) {
+        let t = &self.triangles[index];
+        let n = self.settings.samples_per_axis;
+        let [a, b, c] = t.screen;
+        let area = edge(a, b, c);
+        let first_x = (t.min.x.floor() as i64).max(i64::from(x0));
+        let last_x = (t.max.x.ceil() as i64).min(i64::from(x0 + tw) - 1);
+        let first_y = (t.min.y.floor() as i64).max(i64::from(y0));
+        let last_y = (t.max.y.ceil() as i64).min(i64::from(y0 + th) - 1);
+        for py in first_y..=last_y {
+            for px in first_x..=last_x {
+                for sy in 0..n {
+                    for sx in 0..n {
+                        let p = DVec3::new(
+                            px as f64 + (f64::from(sx) + 0.5) / f64::from(n),
+                            py as f64 + (f64::from(sy) + 0.5) / f64::from(n),
+                            0.0,
+                        );
+                        let l = [
+                            edge(b, c, p) / area,
+                            edge(c, a, p) / area,
+                            edge(a, b, p) / area,
+                        ];
+                        if l.iter().any(|&v| v < 0.0) {
+                            continue;
+                        }
+                        let depth = l[0] * a.z + l[1] * b.z + l[2] * c.z;
+                        let slot = (((py - i64::from(y0)) * i64::from(tw) + (px - i64::from(x0)))
+                            as usize)
+                            * (n * n) as usize
+                            + (sy * n + sx) as usize;
+                        if hits[slot].is_some_and(|h| h.depth <= depth) {
+                            continue;
+                        }
+                        // Perspective-correct weights: interpolate attribute/w, then divide.
+                        let p = [
+                            l[0] * t.inverse_w[0],
+                            l[1] * t.inverse_w[1],
+                            l[2] * t.inverse_w[2],
+                        ];
+                        let total = p[0] + p[1] + p[2];
+                        hits[slot] = Some(Hit {
+                            depth,
+                            triangle: index,
+                            weights: [p[0] / total, p[1] / total, p[2] / total],
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The shader's lighting, in f64.
+    fn shade(&self, hit: &Hit) -> DVec3 {
+        let t = &self.triangles[hit.triangle];
+        let m = &self.materials[t.material];
+        let w = hit.weights;
+        let blend = |f: fn(&Corner) -> DVec3| {
+            w[0] * f(&t.corners[0]) + w[1] * f(&t.corners[1]) + w[2] * f(&t.corners[2])
+        };
+        let position = blend(|c| c.world);
+        let view = safe_normalize(self.eye - position, DVec3::Z);
+        let mut normal = safe_normalize(blend(|c| c.normal), view);
+        if t.front_facing == m.mirrored {
+            normal = -normal;
+        }
+        let uv = w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
+        let tint = m.texture.map_or(DVec3::ONE, |i| self.sample_texture(i, uv));
+        let mut ambient_diffuse = DVec3::ZERO;
+        let mut specular = DVec3::ZERO;
+        for light in &self.lights {
+            let (to_light, falloff) = if light.point {
+                let to_light = light.vector - position;
+                let falloff = light.attenuation.map_or(1.0, |a| {
+                    let d = to_light.length();
+                    1.0 / (a.x + a.y * d + a.z * d * d).max(1e-30)
+                });
+                (to_light, falloff)
+            } else {
+                (-light.vector, 1.0)
+            };
+            let l = safe_normalize(to_light, normal);
+            let r = -l - 2.0 * normal.dot(-l) * normal;
+            let n_dot_l = normal.dot(l).max(0.0);
+            let r_dot_v = r.dot(view).max(0.0);
+            let power = if m.shininess == 0.0 {
+                1.0
+            } else {
+                r_dot_v.powf(m.shininess)
+            };
+            ambient_diffuse +=
+                (light.ambient * m.ambient + light.diffuse * m.diffuse * n_dot_l) * falloff;
+            specular += light.specular * m.specular * power * falloff;
+        }
+        m.emission + ambient_diffuse * tint + specular
+    }
+
+    /// Bilinear filtering with repeat, as the GPU sampler; sRGB textures are decoded first.
+    fn sample_texture(&self, index: usize, uv: DVec2) -> DVec3 {
+        let image = &self.textures[index];
+        let (w, h) = (i64::from(image.width), i64::from(image.height));
+        let x = uv.x * w as f64 - 0.5;
+        let y = uv.y * h as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let texel = |tx: i64, ty: i64| {
+            let (tx, ty) = (tx.rem_euclid(w), ty.rem_euclid(h));
+            let i = ((ty * w + tx) * 4) as usize;
+            let channel = |c: usize| {
+                let v = f64::from(image.rgba[i + c]) / 255.0;
+                match self.color {
+                    ColorMode::Direct => v,
+                    ColorMode::Srgb => srgb_decode(v),
+                }
+            };
+            DVec3::new(channel(0), channel(1), channel(2))
+        };
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
+        let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
+        top.lerp(bottom, fy)
+    }
+}
+
+/// Twice the signed area of (a, b, p) in pixel space.
+fn edge(a: DVec3, b: DVec3, p: DVec3) -> f64 {
+    (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)
+}
+
+fn safe_normalize(v: DVec3, fallback: DVec3) -> DVec3 {
+    let length_squared = v.length_squared();
+    if length_squared > 1e-30 && length_squared < 1e30 {
+        v / length_squared.sqrt()
+    } else {
+        fallback
+    }
+}
+
+/// Clips a triangle to the near (z ≥ 0) and far (z ≤ w) planes of wgpu's clip space.
+fn clip(triangle: [Corner; 3]) -> Vec<Corner> {
+    let mut polygon = triangle.to_vec();
+    for plane in [|c: &Corner| c.clip.z, |c: &Corner| c.clip.w - c.clip.z] {
+        let mut out = Vec::with_capacity(polygon.len() + 1);
+        for (i, current) in polygon.iter().enumerate() {
+            let next = &polygon[(i + 1) % polygon.len()];
+            let (dc, dn) = (plane(current), plane(next));
+            if dc >= 0.0 {
+                out.push(*current);
+            }
+            if (dc >= 0.0) != (dn >= 0.0) {
+                out.push(current.lerp(next, dc / (dc - dn)));
+            }
+        }
+        polygon = out;
+        if polygon.len() < 3 {
+            return Vec::new();
+        }
+    }
+    polygon
+}
+
+fn to_screen(
+    corners: [Corner; 3],
+    settings: ReferenceSettings,
+    surface: usize,
+    material: usize,
+) -> Option<ScreenTriangle> {
+    let (w, h) = (f64::from(settings.width), f64::from(settings.height));
+    let mut screen = [DVec3::ZERO; 3];
+    let mut inverse_w = [0.0; 3];
+    for (i, c) in corners.iter().enumerate() {
+        if c.clip.w <= 0.0 {
+            return None;
+        }
+        let ndc = c.clip.truncate() / c.clip.w;
+        screen[i] = DVec3::new((ndc.x + 1.0) * 0.5 * w, (1.0 - ndc.y) * 0.5 * h, ndc.z);
+        inverse_w[i] = 1.0 / c.clip.w;
+    }
+    let area = edge(screen[0], screen[1], screen[2]);
+    if area == 0.0 || !area.is_finite() {
+        return None;
+    }
+    let min = screen
+        .iter()
+        .fold(DVec2::splat(f64::INFINITY), |m, p| m.min(p.truncate()));
+    let max = screen
+        .iter()
+        .fold(DVec2::splat(f64::NEG_INFINITY), |m, p| m.max(p.truncate()));
+    Some(ScreenTriangle {
+        screen,
+        inverse_w,
+        corners,
+        // Counter-clockwise in NDC (y up) is clockwise in pixel space (y down).
+        front_facing: area < 0.0,
+        surface,
+        material,
+        min,
+        max,
+    })
+}
+
+pub fn srgb_encode(linear: f64) -> f64 {
+    if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+pub fn srgb_decode(encoded: f64) -> f64 {
+    if encoded <= 0.040_45 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}

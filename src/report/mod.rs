@@ -1,0 +1,368 @@
+//! `phong report`: how far the GPU image is from the f64 reference for the time it takes, how
+//! animated values drift as a run gets long, and the stability suite.
+//!
+//! Owns the measuring and the tables (Markdown, CSV, an SVG plot). The renders are the engine's
+//! own: `render` for the GPU, `reference` for the ground truth.
+
+pub mod drift;
+pub mod stability;
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+
+use crate::assets::LoadedScene;
+use crate::ecs::components::Animated;
+use crate::reference::{ReferenceImage, ReferenceSettings, render_reference};
+use crate::render::{Gpu, Lighting, RenderError, RenderSettings, SceneRenderer};
+
+/// How much to measure: the full ladder by hand, a small one in tests.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LadderPlan {
+    pub sizes: Vec<(u32, u32)>,
+    /// N of the N×N-sample reference everything is compared with.
+    pub truth_samples_per_axis: u32,
+    /// Timed frames per GPU rung, after warm-up; the median is reported.
+    pub frames: usize,
+}
+
+impl LadderPlan {
+    pub fn full() -> Self {
+        Self {
+            sizes: vec![(400, 300), (800, 600)],
+            truth_samples_per_axis: 8,
+            frames: 30,
+        }
+    }
+
+    pub fn quick() -> Self {
+        Self {
+            sizes: vec![(80, 60), (160, 120)],
+            truth_samples_per_axis: 8,
+            frames: 3,
+        }
+    }
+}
+
+/// Error of one image against the reference, over all channels of the pixels considered.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorStats {
+    pub rmse: f64,
+    /// 20·log10(1 / RMSE), with 1 the full range; infinite for identical images.
+    pub psnr_db: f64,
+    pub max_abs: f64,
+    /// Pixels with any channel off by more than one 8-bit level.
+    pub share_over_one_level: f64,
+}
+
+impl ErrorStats {
+    /// Compares `image` with `truth` over the pixels `include` accepts.
+    pub fn between(
+        image: &[[f64; 3]],
+        truth: &ReferenceImage,
+        include: impl Fn(usize) -> bool,
+    ) -> Self {
+        let (mut squared, mut max_abs, mut over, mut count) = (0.0, 0.0f64, 0usize, 0usize);
+        for (i, (pixel, expected)) in image.iter().zip(&truth.pixels).enumerate() {
+            if !include(i) {
+                continue;
+            }
+            let mut off = false;
+            for c in 0..3 {
+                let e = (pixel[c] - expected[c]).abs();
+                squared += e * e;
+                max_abs = max_abs.max(e);
+                off |= e > 1.0 / 255.0 + 1e-9;
+            }
+            over += usize::from(off);
+            count += 1;
+        }
+        let rmse = (squared / (3 * count.max(1)) as f64).sqrt();
+        Self {
+            rmse,
+            psnr_db: -20.0 * rmse.log10(),
+            max_abs,
+            share_over_one_level: over as f64 / count.max(1) as f64,
+        }
+    }
+}
+
+/// One rung of the ladder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rung {
+    pub renderer: String,
+    pub size: (u32, u32),
+    pub setting: String,
+    pub median_ms: f64,
+    pub whole: ErrorStats,
+    pub edges_masked: ErrorStats,
+}
+
+/// Renders the scene on the GPU at every setting and on the reference at 1, 4 and 16 samples
+/// per pixel, each size against a reference of `truth_samples_per_axis`² samples.
+pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>, RenderError> {
+    let mut rungs = Vec::new();
+    for &size in &plan.sizes {
+        let mut truth_world = SceneRenderer::new(
+            Gpu::headless()?,
+            scene,
+            RenderSettings::sized(size.0, size.1, 1),
+        )?;
+        truth_world.render()?;
+        let truth = render_reference(
+            &mut truth_world.world,
+            ReferenceSettings {
+                width: size.0,
+                height: size.1,
+                samples_per_axis: plan.truth_samples_per_axis,
+            },
+        );
+        let masked = |i: usize| !truth.edges[i];
+        for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
+            for msaa in [1, 4] {
+                let settings = RenderSettings {
+                    lighting,
+                    ..RenderSettings::sized(size.0, size.1, msaa)
+                };
+                let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;
+                for _ in 0..3 {
+                    renderer.render()?;
+                }
+                let mut times = Vec::with_capacity(plan.frames);
+                for _ in 0..plan.frames {
+                    times.push(renderer.draw_and_wait()?);
+                }
+                let image: Vec<[f64; 3]> = renderer
+                    .render()?
+                    .pixels()
+                    .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+                    .collect();
+                let lighting_name = match lighting {
+                    Lighting::PerFragment => "per-fragment",
+                    Lighting::PerVertex => "per-vertex",
+                };
+                rungs.push(Rung {
+                    renderer: format!("GPU ({})", renderer.gpu.describe()),
+                    size,
+                    setting: format!("MSAA {msaa}, {lighting_name}"),
+                    median_ms: median_ms(times),
+                    whole: ErrorStats::between(&image, &truth, |_| true),
+                    edges_masked: ErrorStats::between(&image, &truth, masked),
+                });
+            }
+        }
+        for samples_per_axis in [1, 2, 4] {
+            let settings = ReferenceSettings {
+                width: size.0,
+                height: size.1,
+                samples_per_axis,
+            };
+            let mut times = Vec::new();
+            let mut image = None;
+            for _ in 0..3 {
+                let started = Instant::now();
+                image = Some(render_reference(&mut truth_world.world, settings));
+                times.push(started.elapsed());
+            }
+            let image = image.expect("rendered three times");
+            rungs.push(Rung {
+                renderer: "reference (f64 CPU)".into(),
+                size,
+                setting: format!("{} spp", samples_per_axis * samples_per_axis),
+                median_ms: median_ms(times),
+                whole: ErrorStats::between(&image.pixels, &truth, |_| true),
+                edges_masked: ErrorStats::between(&image.pixels, &truth, masked),
+            });
+        }
+    }
+    Ok(rungs)
+}
+
+fn median_ms(mut times: Vec<Duration>) -> f64 {
+    times.sort();
+    times[times.len() / 2].as_secs_f64() * 1e3
+}
+
+fn db(value: f64) -> String {
+    if value.is_finite() {
+        format!("{value:.1}")
+    } else {
+        "∞".into()
+    }
+}
+
+pub fn ladder_markdown(rungs: &[Rung], truth_samples_per_axis: u32) -> String {
+    let mut out = format!(
+        "Error against run time: every image against the f64 reference at {} samples per pixel.\n\
+         PSNR and RMSE over all pixels, then with silhouette pixels masked out.\n\n\
+         | renderer | size | setting | median ms | RMSE | PSNR dB | max abs | > 1/255 | masked RMSE | masked PSNR dB | masked max abs | masked > 1/255 |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        truth_samples_per_axis * truth_samples_per_axis
+    );
+    for r in rungs {
+        let _ = writeln!(
+            out,
+            "| {} | {}x{} | {} | {:.2} | {:.5} | {} | {:.4} | {:.2} % | {:.5} | {} | {:.4} | {:.2} % |",
+            r.renderer,
+            r.size.0,
+            r.size.1,
+            r.setting,
+            r.median_ms,
+            r.whole.rmse,
+            db(r.whole.psnr_db),
+            r.whole.max_abs,
+            100.0 * r.whole.share_over_one_level,
+            r.edges_masked.rmse,
+            db(r.edges_masked.psnr_db),
+            r.edges_masked.max_abs,
+            100.0 * r.edges_masked.share_over_one_level,
+        );
+    }
+    out
+}
+
+pub fn ladder_csv(rungs: &[Rung]) -> String {
+    let mut out = String::from(
+        "renderer,width,height,setting,median_ms,rmse,psnr_db,max_abs,share_over_one_level,masked_rmse,masked_psnr_db,masked_max_abs,masked_share_over_one_level\n",
+    );
+    for r in rungs {
+        let _ = writeln!(
+            out,
+            "\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}",
+            r.renderer,
+            r.size.0,
+            r.size.1,
+            r.setting,
+            r.median_ms,
+            r.whole.rmse,
+            r.whole.psnr_db,
+            r.whole.max_abs,
+            r.whole.share_over_one_level,
+            r.edges_masked.rmse,
+            r.edges_masked.psnr_db,
+            r.edges_masked.max_abs,
+            r.edges_masked.share_over_one_level,
+        );
+    }
+    out
+}
+
+/// Error against time on log-log axes, one point per rung, GPU and reference apart.
+pub fn plot_ladder(rungs: &[Rung], path: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let positive = |v: f64| v.max(1e-6);
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for r in rungs {
+        let (x, y) = (positive(r.median_ms), positive(r.whole.rmse));
+        (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
+    }
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    let fail = |e: &dyn std::fmt::Display| e.to_string();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("error against run time (whole frame)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (x_lo / 1.5..x_hi * 1.5).log_scale(),
+            (y_lo / 1.5..y_hi * 1.5).log_scale(),
+        )
+        .map_err(|e| fail(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("median time per frame (ms)")
+        .y_desc("RMSE against the reference")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    for (is_gpu, colour) in [(true, BLUE), (false, RED)] {
+        let points: Vec<(f64, f64, String)> = rungs
+            .iter()
+            .filter(|r| r.renderer.starts_with("GPU") == is_gpu)
+            .map(|r| {
+                (
+                    positive(r.median_ms),
+                    positive(r.whole.rmse),
+                    format!("{}x{} {}", r.size.0, r.size.1, r.setting),
+                )
+            })
+            .collect();
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|(x, y, _)| Circle::new((*x, *y), 5, colour.filled())),
+            )
+            .map_err(|e| fail(&e))?
+            .label(if is_gpu { "GPU" } else { "f64 reference" })
+            .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|(x, y, label)| Text::new(label.clone(), (*x, *y), ("sans-serif", 11))),
+            )
+            .map_err(|e| fail(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+/// The drift table for every animated entity of the scene.
+pub fn drift_markdown(scene: &LoadedScene) -> String {
+    let mut world = World::new();
+    crate::ecs::spawn::sync_scene(&mut world, scene);
+    let entities: Vec<(String, Animated)> = world
+        .query::<(&Name, &Animated)>()
+        .iter(&world)
+        .map(|(n, a)| (n.as_str().to_string(), a.clone()))
+        .collect();
+    let mut out = String::from(
+        "Drift against run time: the engine's pose of every animated entity against the closed form in f64.\n\n",
+    );
+    if entities.is_empty() {
+        out.push_str("The scene has no animations.\n");
+        return out;
+    }
+    out.push_str("| horizon | worst position error (relative) | worst rotation error (rad) | naive f32 time, position error |\n| --- | ---: | ---: | ---: |\n");
+    for row in drift::animation_drift(&entities) {
+        let _ = writeln!(
+            out,
+            "| {} | {:.2e} | {:.2e} | {:.2e} |",
+            row.horizon,
+            row.worst_position_error,
+            row.worst_rotation_error_radians,
+            row.naive_f32_position_error
+        );
+    }
+    out
+}
+
+/// The camera smoothing table.
+pub fn smoothing_markdown() -> String {
+    let mut out = String::from(
+        "Camera smoothing for frame times from 0 to 10 s, 1 s of simulated time: the share of the way still to go against the closed form.\n\n\
+         | frame time s | steps | remaining | closed form | overshoot | finite |\n| ---: | ---: | ---: | ---: | ---: | --- |\n",
+    );
+    for row in drift::camera_smoothing_stability() {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.6e} | {:.6e} | {:.1e} | {} |",
+            row.dt,
+            row.steps,
+            row.remaining_after_one_second,
+            row.closed_form,
+            row.overshoot,
+            row.finite
+        );
+    }
+    out
+}

@@ -1,0 +1,82 @@
+//! The f64 reference renderer against hand-worked values, and the GPU against the reference.
+
+mod common;
+
+use common::{QUAD_OBJ, folder_with, load};
+use phong::assets::source::builtin_scene_path;
+use phong::reference::{ReferenceSettings, render_reference};
+use phong::render::{Gpu, RenderSettings, SceneRenderer};
+use phong::report::ErrorStats;
+
+fn reference_of(
+    scene: &phong::assets::LoadedScene,
+    width: u32,
+    height: u32,
+    n: u32,
+) -> phong::reference::ReferenceImage {
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        scene,
+        RenderSettings::sized(width, height, 1),
+    )
+    .unwrap();
+    renderer.render().unwrap();
+    render_reference(
+        &mut renderer.world,
+        ReferenceSettings {
+            width,
+            height,
+            samples_per_axis: n,
+        },
+    )
+}
+
+#[test]
+fn reference_matches_the_hand_worked_phong_sum() {
+    let scene = "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: 60), background: (0, 0, 0),
+        lights: [Point(position: (0, 0, 1), ambient: (0.5, 0.5, 0.5), diffuse: (0.6, 0.6, 0.6), specular: (0.5, 0.5, 0.5), marker: false)],
+        objects: [(obj: \"quad.obj\", material: Inline(ambient: (0.2, 0.4, 0.6), diffuse: (0.5, 0.3, 0.2), specular: (0.3, 0.2, 0.1), shininess: 16))])";
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", scene)]);
+    let image = reference_of(&load(&dir.path().join("scene.ron")), 101, 101, 1);
+    let expected = [
+        0.5 * 0.2 + 0.6 * 0.5 + 0.5 * 0.3,
+        0.5 * 0.4 + 0.6 * 0.3 + 0.5 * 0.2,
+        0.5 * 0.6 + 0.6 * 0.2 + 0.5 * 0.1,
+    ];
+    let centre = image.pixel(50, 50);
+    // The scene's numbers are f32 (0.2f32 is 0.2 + 3e-9): that, not the f64 arithmetic, sets
+    // the tolerance.
+    for c in 0..3 {
+        assert!(
+            (centre[c] - expected[c]).abs() < 1e-6,
+            "{centre:?} vs {expected:?}"
+        );
+    }
+    // Off the quad: background, and no silhouette in the middle of it.
+    assert_eq!(image.pixel(0, 0), [0.0; 3]);
+    assert!(!image.edges[(50 * 101 + 50) as usize]);
+}
+
+#[test]
+fn gpu_at_msaa_4_is_within_40_db_of_the_reference_and_50_db_off_the_edges() {
+    let scene = load(&builtin_scene_path());
+    let (w, h) = (200, 150);
+    let truth = reference_of(&scene, w, h, 8);
+    let mut gpu = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = gpu
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let whole = ErrorStats::between(&image, &truth, |_| true);
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    eprintln!("whole {whole:?}\nmasked {masked:?}");
+    assert!(whole.psnr_db >= 40.0, "{whole:?}");
+    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+}
