@@ -508,11 +508,10 @@ impl Running {
         };
         let output = frame.texture.create_view(&Default::default());
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        let (color, resolve, depth) = self.attachments.views(&output);
-        let size = self.attachments.size;
+        let views = self.attachments.views(&output);
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                renderer.draw(world, &mut encoder, color, resolve, depth, size);
+                renderer.draw(world, &mut encoder, views);
             });
         self.frames_drawn += 1;
         let last_scripted = self.frames.is_some_and(|n| self.frames_drawn >= n);
@@ -559,11 +558,10 @@ impl Running {
             )?);
         }
         let offscreen = OffscreenTarget::new(device, self.target, self.attachments.size);
-        let (color, resolve, depth) = offscreen.views();
-        let size = self.attachments.size;
+        let views = offscreen.views();
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                renderer.draw(world, &mut encoder, color, resolve, depth, size);
+                renderer.draw(world, &mut encoder, views);
             });
         Ok(offscreen.read_back(device, queue, encoder)?)
     }

@@ -49,6 +49,8 @@ impl Gpu {
             // Everything the adapter offers: software adapters have smaller limits than the
             // WebGPU defaults, and the renderer sizes its buffers from these.
             required_limits: adapter.limits(),
+            // Only the report reads them; asked for where the adapter has them.
+            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;
@@ -63,6 +65,12 @@ impl Gpu {
             device,
             queue,
         })
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
     /// "llvmpipe (Vulkan)" and the like, for logs and reports.

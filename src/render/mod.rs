@@ -14,7 +14,7 @@ use image::RgbaImage;
 use crate::assets::LoadedScene;
 use crate::ecs::{self, Propagate};
 pub use gpu::Gpu;
-pub use offscreen::{Attachments, OffscreenTarget, read_texture};
+pub use offscreen::{Attachments, FrameViews, OffscreenTarget, read_texture};
 pub use phong::{Lighting, PhongRenderer, TargetFormat, UploadStats};
 
 #[derive(Debug, thiserror::Error)]
@@ -171,44 +171,119 @@ impl SceneRenderer {
             .seconds = seconds;
     }
 
-    /// Runs one frame of systems and records its draw.
-    fn record_frame(&mut self) -> wgpu::CommandEncoder {
+    /// Runs one frame of systems and records its draw, with timestamps around the pass when
+    /// `timer` is given.
+    fn record_frame(&mut self, timer: Option<&GpuTimer>) -> wgpu::CommandEncoder {
         self.schedule.run(&mut self.world);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        let (color, resolve, depth) = self.target.views();
-        let size = self.target.attachments.size;
+        let views = FrameViews {
+            timestamps: timer.map(|t| &t.queries),
+            ..self.target.views()
+        };
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                renderer.draw(world, &mut encoder, color, resolve, depth, size);
+                renderer.draw(world, &mut encoder, views);
             });
+        if let Some(timer) = timer {
+            timer.resolve(&mut encoder);
+        }
         encoder
     }
 
-    /// Draws one frame and waits until the GPU is done, reading nothing back: the frame time
-    /// the report measures (wall time of systems + record + submit + wait).
-    pub fn draw_and_wait(&mut self) -> Result<std::time::Duration, RenderError> {
+    /// Draws one frame and waits until the GPU is done, reading no pixels back: what the
+    /// report times. The GPU time comes from timestamp queries where the adapter has them.
+    pub fn draw_and_wait(&mut self) -> Result<FrameTiming, RenderError> {
+        let timer = self.gpu.has_timestamps().then(|| GpuTimer::new(&self.gpu));
         let started = std::time::Instant::now();
-        let encoder = self.record_frame();
+        let encoder = self.record_frame(timer.as_ref());
         self.gpu.queue.submit([encoder.finish()]);
         self.gpu
             .device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Device(e.to_string()))?;
-        Ok(started.elapsed())
+        let wall = started.elapsed();
+        let gpu = timer.map(|t| t.read(&self.gpu)).transpose()?;
+        Ok(FrameTiming { wall, gpu })
     }
 
     /// Draws one frame and returns its pixels.
     pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
-        let encoder = self.record_frame();
+        let encoder = self.record_frame(None);
         self.target
             .read_back(&self.gpu.device, &self.gpu.queue, encoder)
     }
 
     /// Draws one frame of a [`Self::probing`] renderer and returns its unclamped pixels.
     pub fn render_float(&mut self) -> Result<Vec<[f32; 4]>, RenderError> {
-        let encoder = self.record_frame();
+        let encoder = self.record_frame(None);
         self.target
             .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)
+    }
+}
+
+/// How long one frame took: wall time of systems + record + submit + wait, and the pass's own
+/// GPU time where the adapter has timestamp queries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameTiming {
+    pub wall: std::time::Duration,
+    pub gpu: Option<std::time::Duration>,
+}
+
+/// Two timestamps around the Phong pass, resolved into a buffer the CPU can read.
+struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+    readable: wgpu::Buffer,
+}
+
+impl GpuTimer {
+    fn new(gpu: &Gpu) -> Self {
+        let buffer = |label, usage| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            queries: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolved: buffer(
+                "timestamps",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            readable: buffer(
+                "timestamps (readable)",
+                wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            ),
+        }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.readable, 0, 16);
+    }
+
+    fn read(&self, gpu: &Gpu) -> Result<std::time::Duration, RenderError> {
+        let slice = self.readable.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        let ticks: [u64; 2] = {
+            let mapped = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Device(e.to_string()))?;
+            bytemuck::pod_read_unaligned(&mapped[..16])
+        };
+        self.readable.unmap();
+        let nanos =
+            ticks[1].saturating_sub(ticks[0]) as f64 * f64::from(gpu.queue.get_timestamp_period());
+        Ok(std::time::Duration::from_nanos(nanos as u64))
     }
 }
 

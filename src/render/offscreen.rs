@@ -66,21 +66,33 @@ impl Attachments {
         }
     }
 
-    /// The view to draw into, the view it resolves to (if multisampled), and depth, for a frame
-    /// whose result lands in `output`.
-    pub fn views<'a>(
-        &'a self,
-        output: &'a wgpu::TextureView,
-    ) -> (
-        &'a wgpu::TextureView,
-        Option<&'a wgpu::TextureView>,
-        &'a wgpu::TextureView,
-    ) {
-        match &self.multisampled {
-            Some(ms) => (ms, Some(output), &self.depth),
-            None => (output, None, &self.depth),
+    /// Where a frame whose result lands in `output` draws.
+    pub fn views<'a>(&'a self, output: &'a wgpu::TextureView) -> FrameViews<'a> {
+        let (color, resolve) = match &self.multisampled {
+            Some(ms) => (ms, Some(output)),
+            None => (output, None),
+        };
+        FrameViews {
+            color,
+            resolve,
+            depth: &self.depth,
+            size: self.size,
+            timestamps: None,
         }
     }
+}
+
+/// What one draw of the Phong pass writes to.
+#[derive(Clone, Copy)]
+pub struct FrameViews<'a> {
+    /// The view drawn into (multisampled where asked).
+    pub color: &'a wgpu::TextureView,
+    /// The single-sample view `color` resolves to, when multisampled.
+    pub resolve: Option<&'a wgpu::TextureView>,
+    pub depth: &'a wgpu::TextureView,
+    pub size: (u32, u32),
+    /// Where to write GPU timestamps at the start and end of the pass (indices 0 and 1).
+    pub timestamps: Option<&'a wgpu::QuerySet>,
 }
 
 /// A frame's attachments plus a texture to read the result back from.
@@ -101,13 +113,7 @@ impl OffscreenTarget {
         }
     }
 
-    pub fn views(
-        &self,
-    ) -> (
-        &wgpu::TextureView,
-        Option<&wgpu::TextureView>,
-        &wgpu::TextureView,
-    ) {
+    pub fn views(&self) -> FrameViews<'_> {
         self.attachments.views(&self.resolved_view)
     }
 

@@ -12,6 +12,7 @@ use bevy_ecs::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::gpu_types::{GlobalsRaw, ObjectRaw};
+use super::offscreen::FrameViews;
 use crate::assets::mesh::{MeshData, Vertex};
 use crate::assets::texture::TextureImage;
 use crate::ecs::components::*;
@@ -401,17 +402,14 @@ impl PhongRenderer {
         })
     }
 
-    /// Records the pass into `encoder`. `color` and `depth` match [`Self::target`]; `resolve` is
-    /// the single-sample view when `color` is multisampled.
+    /// Records the pass into `encoder`; `frame`'s views match [`Self::target`].
     pub fn draw(
         &mut self,
         world: &mut World,
         encoder: &mut wgpu::CommandEncoder,
-        color: &wgpu::TextureView,
-        resolve: Option<&wgpu::TextureView>,
-        depth: &wgpu::TextureView,
-        size: (u32, u32),
+        frame: FrameViews<'_>,
     ) {
+        let size = frame.size;
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let camera = *world
             .query::<&Camera>()
@@ -453,9 +451,9 @@ impl PhongRenderer {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("phong"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
+                view: frame.color,
                 depth_slice: None,
-                resolve_target: resolve,
+                resolve_target: frame.resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color {
                         r: background.x.into(),
@@ -467,14 +465,20 @@ impl PhongRenderer {
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
+                view: frame.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(0.0),
                     store: wgpu::StoreOp::Discard,
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: frame
+                .timestamps
+                .map(|query_set| wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
             occlusion_query_set: None,
             multiview_mask: None,
         });

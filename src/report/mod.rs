@@ -131,8 +131,16 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>,
                     renderer.render()?;
                 }
                 let mut times = Vec::with_capacity(plan.frames);
+                let mut clock = "wall";
                 for _ in 0..plan.frames {
-                    times.push(renderer.draw_and_wait()?);
+                    let timing = renderer.draw_and_wait()?;
+                    times.push(match timing.gpu {
+                        Some(gpu) => {
+                            clock = "GPU timestamps";
+                            gpu
+                        }
+                        None => timing.wall,
+                    });
                 }
                 let image: Vec<[f64; 3]> = renderer
                     .render()?
@@ -144,7 +152,7 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>,
                     Lighting::PerVertex => "per-vertex",
                 };
                 rungs.push(Rung {
-                    renderer: format!("GPU ({})", renderer.gpu.describe()),
+                    renderer: format!("GPU ({}; {clock})", renderer.gpu.describe()),
                     size,
                     setting: format!("MSAA {msaa}, {lighting_name}"),
                     median_ms: median_ms(times),

@@ -118,8 +118,10 @@ fn probe(
     for (name, text) in files.iter().chain([&("scene.ron", scene)]) {
         std::fs::write(dir.path().join(name), text).map_err(|e| e.to_string())?;
     }
-    let loaded =
-        assets::load_scene(&dir.path().join("scene.ron")).map_err(|p| format!("refused: {p}"))?;
+    // Errors name files relative to the case's folder, which is temporary.
+    let folder = format!("{}/", dir.path().display());
+    let loaded = assets::load_scene(&dir.path().join("scene.ron"))
+        .map_err(|p| format!("refused: {p}").replace(&folder, ""))?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let mut renderer =
         SceneRenderer::probing(gpu, &loaded, size.0, size.1).map_err(|e| e.to_string())?;
