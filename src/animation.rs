@@ -96,11 +96,17 @@ pub enum Repeat {
 
 /// `base` with each animation applied in order at `time` seconds.
 pub fn apply(animations: &[Animation], base: &Transform, time: f64) -> Transform {
-    let mut pose = Pose::from(base);
+    apply_exact(animations, base, time).into()
+}
+
+/// Like [`apply`], with the pose kept in f64: the closed form the engine's f32 result is
+/// rounded from, which the drift report measures against.
+pub fn apply_exact(animations: &[Animation], base: &Transform, time: f64) -> ExactPose {
+    let mut pose = ExactPose::from(base);
     for animation in animations {
         animation.apply_to(&mut pose, time);
     }
-    pose.into()
+    pose
 }
 
 impl Animation {
@@ -174,7 +180,7 @@ impl Animation {
         problems
     }
 
-    fn apply_to(&self, pose: &mut Pose, time: f64) {
+    fn apply_to(&self, pose: &mut ExactPose, time: f64) {
         match self {
             Animation::Orbit {
                 center,
@@ -293,7 +299,7 @@ impl Keyframes {
         problems
     }
 
-    fn apply_to(&self, pose: &mut Pose, time: f64) {
+    fn apply_to(&self, pose: &mut ExactPose, time: f64) {
         let (from, to, s) = self.segment(time);
         if let Some(translations) = &self.translations {
             pose.translation = dvec(&translations[from]).lerp(dvec(&translations[to]), s);
@@ -349,14 +355,15 @@ fn cycle_angle(time: f64, period: f64, phase_degrees: f64) -> f64 {
     TAU * (time.rem_euclid(period) / period) + phase_degrees.to_radians()
 }
 
-/// A [`Transform`] while animations are applied to it.
-struct Pose {
-    translation: DVec3,
-    rotation: DQuat,
-    scale: DVec3,
+/// A [`Transform`] in f64, while animations are applied to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactPose {
+    pub translation: DVec3,
+    pub rotation: DQuat,
+    pub scale: DVec3,
 }
 
-impl From<&Transform> for Pose {
+impl From<&Transform> for ExactPose {
     fn from(transform: &Transform) -> Self {
         Self {
             translation: transform.translation.as_dvec3(),
@@ -366,8 +373,8 @@ impl From<&Transform> for Pose {
     }
 }
 
-impl From<Pose> for Transform {
-    fn from(pose: Pose) -> Self {
+impl From<ExactPose> for Transform {
+    fn from(pose: ExactPose) -> Self {
         Self {
             translation: pose.translation.as_vec3(),
             rotation: pose.rotation.as_quat(),

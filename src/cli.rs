@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use bevy_ecs::prelude::*;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::assets::{self, LoadedScene, source};
 use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface, Transform};
@@ -39,13 +39,8 @@ pub enum Command {
         /// Where to write the image [default: the scene's stem + .png, in the current folder].
         #[arg(short, long)]
         output: Option<PathBuf>,
-        #[arg(long, default_value_t = 800)]
-        width: u32,
-        #[arg(long, default_value_t = 600)]
-        height: u32,
-        /// Samples per pixel: 1 or 4.
-        #[arg(long, default_value_t = 4)]
-        msaa: u32,
+        #[command(flatten)]
+        frame: FrameArgs,
         /// The scene time to render, in seconds: the same moment the viewer shows at that time.
         #[arg(long, default_value_t = 0.0)]
         time: f64,
@@ -61,13 +56,8 @@ pub enum Command {
     #[command(after_help = format!("Controls: {}", crate::viewer::CONTROLS))]
     View {
         scene: Option<PathBuf>,
-        #[arg(long, default_value_t = 800)]
-        width: u32,
-        #[arg(long, default_value_t = 600)]
-        height: u32,
-        /// Samples per pixel: 1 or 4.
-        #[arg(long, default_value_t = 4)]
-        msaa: u32,
+        #[command(flatten)]
+        frame: FrameArgs,
         /// Render this many frames (1/60 s of scene time each), then exit.
         #[arg(long)]
         frames: Option<u32>,
@@ -115,6 +105,24 @@ pub enum BenchKind {
     Reload,
 }
 
+/// Image size and antialiasing, shared by `render` and `view`.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct FrameArgs {
+    #[arg(long, default_value_t = 800)]
+    pub width: u32,
+    #[arg(long, default_value_t = 600)]
+    pub height: u32,
+    /// Samples per pixel: 1 or 4.
+    #[arg(long, default_value_t = 4)]
+    pub msaa: u32,
+}
+
+impl FrameArgs {
+    fn settings(&self) -> RenderSettings {
+        RenderSettings::sized(self.width, self.height, self.msaa)
+    }
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum LightingArg {
     /// Per fragment, as the original program.
@@ -144,35 +152,29 @@ impl From<Problems> for Failure {
 }
 
 pub fn run(cli: Cli) -> ExitCode {
-    let command = cli.command.unwrap_or(Command::View {
-        scene: None,
-        width: 800,
-        height: 600,
-        msaa: 4,
-        frames: None,
-        screenshot: None,
+    // No command is `phong view`, with its defaults.
+    let command = cli.command.unwrap_or_else(|| {
+        Cli::parse_from(["phong", "view"])
+            .command
+            .expect("`phong view` parses")
     });
     let result = match command {
         Command::View {
             scene,
-            width,
-            height,
-            msaa,
+            frame,
             frames,
             screenshot,
         } => view_command(crate::viewer::ViewOptions {
             scene: scene_path(scene.as_deref()),
-            size: (width, height),
-            msaa,
+            size: (frame.width, frame.height),
+            msaa: frame.msaa,
             frames,
             screenshot,
         }),
         Command::Render {
             scene,
             output,
-            width,
-            height,
-            msaa,
+            frame,
             time,
             color,
             lighting,
@@ -184,7 +186,7 @@ pub fn run(cli: Cli) -> ExitCode {
                     LightingArg::PerFragment => render::Lighting::PerFragment,
                     LightingArg::PerVertex => render::Lighting::PerVertex,
                 },
-                ..RenderSettings::sized(width, height, msaa)
+                ..frame.settings()
             },
             time,
             color,

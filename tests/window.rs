@@ -67,10 +67,13 @@ fn cpu_seconds(pid: u32) -> f64 {
     ticks / 100.0
 }
 
-/// CPU seconds the viewer uses over two seconds, once it has started.
+/// CPU seconds the viewer uses over two seconds, once it has started. Without a scene it is
+/// started as a new user would, with no arguments at all.
 fn viewer_cpu_over_two_seconds(display: &str, scene: Option<&str>) -> f64 {
-    let mut args = vec!["view", "--width", "320", "--height", "240"];
-    args.extend(scene);
+    let args = match scene {
+        Some(scene) => vec!["view", "--width", "320", "--height", "240", scene],
+        None => vec![],
+    };
     let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(&args)
         .env("DISPLAY", display)

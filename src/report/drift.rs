@@ -3,9 +3,10 @@
 //!
 //! Pure functions of the animations and the camera controller: no wgpu, no files. The engine
 //! side goes through the viewer's own clock ([`Playback`]) and [`animation::apply`], so the
-//! report measures what a viewer shows; the exact side is worked here in f64, apart from them.
+//! report measures what a viewer shows; the exact side is the same closed form kept in f64 at
+//! the exact time ([`animation::apply_exact`]). The naive side shows what wrapping saves.
 
-use std::f64::consts::{LN_2, TAU};
+use std::f64::consts::LN_2;
 use std::time::Duration;
 
 use glam::{DQuat, DVec3, Quat, Vec2, Vec3};
@@ -57,7 +58,7 @@ pub fn animation_drift(entities: &[(String, Animated)]) -> Vec<DriftRow> {
             };
             for (_, animated) in entities {
                 let shown = animation::apply(&animated.animations, &animated.base, shown_seconds);
-                let exact = ExactPose::of(animated, seconds);
+                let exact = animation::apply_exact(&animated.animations, &animated.base, seconds);
                 let scale = motion_scale(&animated.animations);
                 row.worst_position_error = worse(
                     row.worst_position_error,
@@ -181,88 +182,6 @@ fn remaining_shares(start: &OrbitPose, goal: &OrbitPose, pose: &OrbitPose) -> [f
     ]
 }
 
-/// An entity's pose worked in f64 from the scene file's numbers.
-struct ExactPose {
-    translation: DVec3,
-    rotation: DQuat,
-    scale: DVec3,
-}
-
-impl ExactPose {
-    /// The closed forms of the animation module's documentation, in order, at `time`.
-    fn of(animated: &Animated, time: f64) -> Self {
-        let mut pose = Self::from(&animated.base);
-        for animation in &animated.animations {
-            match animation {
-                Animation::Orbit {
-                    center,
-                    axis,
-                    radius,
-                    period,
-                    phase_degrees,
-                } => {
-                    let axis = unit(axis);
-                    let start = axis.any_orthonormal_vector();
-                    let angle = exact_angle(time, *period, *phase_degrees);
-                    // start ⟂ axis, so turning it by the angle is this (Rodrigues).
-                    let turned = start * angle.cos() + axis.cross(start) * angle.sin();
-                    pose.translation = dvec(center) + turned * f64::from(*radius);
-                }
-                Animation::Spin {
-                    axis,
-                    period,
-                    phase_degrees,
-                } => {
-                    let angle = exact_angle(time, *period, *phase_degrees);
-                    pose.rotation = DQuat::from_axis_angle(unit(axis), angle) * pose.rotation;
-                }
-                Animation::Oscillate {
-                    direction,
-                    amplitude,
-                    period,
-                    phase_degrees,
-                } => {
-                    let angle = exact_angle(time, *period, *phase_degrees);
-                    pose.translation += unit(direction) * f64::from(*amplitude) * angle.sin();
-                }
-                // Keyframes have no closed form beyond interpolating their own f32 keys, which
-                // is what the engine does: its value at the exact time stands for the exact
-                // one, so for them the report measures the clock alone.
-                Animation::Keyframes(_) => {
-                    let keyed =
-                        animation::apply(std::slice::from_ref(animation), &pose.rounded(), time);
-                    pose = Self::from(&keyed);
-                }
-            }
-        }
-        pose
-    }
-
-    fn rounded(&self) -> Transform {
-        Transform {
-            translation: self.translation.as_vec3(),
-            rotation: self.rotation.as_quat(),
-            scale: self.scale.as_vec3(),
-        }
-    }
-}
-
-impl From<&Transform> for ExactPose {
-    fn from(transform: &Transform) -> Self {
-        Self {
-            translation: transform.translation.as_dvec3(),
-            rotation: transform.rotation.as_dquat(),
-            scale: transform.scale.as_dvec3(),
-        }
-    }
-}
-
-/// The cycle's angle with the period's remainder taken first: the remainder is exact in
-/// floating point, so this holds at any time.
-fn exact_angle(time: f64, period: f64, phase_degrees: f64) -> f64 {
-    TAU * (time.rem_euclid(period) / period) + phase_degrees.to_radians()
-}
-
 /// The translation as a program keeping time in f32 would work it.
 fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
     let time = time as f32;
@@ -340,14 +259,6 @@ fn worse(a: f64, b: f64) -> f64 {
     } else {
         a.max(b)
     }
-}
-
-fn dvec(v: &[f32; 3]) -> DVec3 {
-    DVec3::from_array(v.map(f64::from))
-}
-
-fn unit(v: &[f32; 3]) -> DVec3 {
-    dvec(v).normalize()
 }
 
 #[cfg(test)]
@@ -433,7 +344,7 @@ mod tests {
     }
 
     #[test]
-    fn keyframes_are_measured_against_their_own_evaluation() {
+    fn keyframes_drift_only_by_the_final_rounding_to_f32() {
         let keys = Animation::Keyframes(animation::Keyframes {
             times: vec![0.0, 0.3, 1.1],
             translations: Some(vec![[0.0; 3], [1.0, 2.0, 3.0], [-1.0, 0.5, 2.0]]),
@@ -444,8 +355,8 @@ mod tests {
         });
         let entities = [("keys".to_string(), animated(Transform::default(), keys))];
         for row in animation_drift(&entities) {
-            assert_eq!(row.worst_position_error, 0.0, "{row:?}");
-            assert_eq!(row.worst_rotation_error_radians, 0.0, "{row:?}");
+            assert!(row.worst_position_error < 1e-7, "{row:?}");
+            assert!(row.worst_rotation_error_radians < 1e-7, "{row:?}");
         }
     }
 
