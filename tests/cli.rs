@@ -311,3 +311,29 @@ fn view_without_a_display_points_to_render() {
         "{text}"
     );
 }
+
+#[test]
+fn an_oversized_or_undecodable_texture_is_refused_before_the_gpu_sees_it() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        ("broken.png", "not a png"),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [
+                (obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"wide.png\")),
+                (obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"broken.png\")),
+            ])",
+        ),
+    ]);
+    image::RgbaImage::new(8193, 1)
+        .save(dir.path().join("wide.png"))
+        .unwrap();
+    assert_input_error(
+        dir.path(),
+        &["check", "scene.ron"],
+        &[
+            "wide.png: texture is 8193x1: each side must be 1..=8192 pixels",
+            "broken.png: cannot decode texture",
+        ],
+    );
+}

@@ -129,11 +129,27 @@ impl SceneRenderer {
         settings.validate()?;
         let mut world = World::new();
         ecs::spawn::sync_scene(&mut world, scene);
-        let format = TargetFormat {
-            color: wgpu::TextureFormat::Rgba32Float,
-            sample_count: 1,
-        };
-        Self::build(gpu, world, settings, format)
+        let color = wgpu::TextureFormat::Rgba32Float;
+        let usages = gpu
+            .adapter
+            .get_texture_format_features(color)
+            .allowed_usages;
+        if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC)
+        {
+            return Err(RenderError::Settings(format!(
+                "{} cannot render into 32-bit float targets, which the stability suite reads; use Vulkan (lavapipe: apt-get install mesa-vulkan-drivers)",
+                gpu.describe()
+            )));
+        }
+        Self::build(
+            gpu,
+            world,
+            settings,
+            TargetFormat {
+                color,
+                sample_count: 1,
+            },
+        )
     }
 
     fn color_mode(world: &World) -> crate::scene::ColorMode {
