@@ -180,3 +180,140 @@ fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
         "an animated scene used only {busy:.2} s of CPU in 2 s"
     );
 }
+
+/// Runs `xdotool` against the display; `None` when it is not installed.
+fn xdotool(display: &str, args: &[&str]) -> Option<String> {
+    let output = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .ok()?;
+    Some(String::from_utf8_lossy(&output.stdout).trim().to_string())
+}
+
+#[test]
+fn resizing_hiding_real_input_screenshots_and_esc_work() {
+    let Some((display, _server)) = display() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide Xvfb for the window test"
+        );
+        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+        return;
+    };
+    if xdotool(&display, &["version"]).is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide xdotool for the window test"
+        );
+        eprintln!("skipped: no xdotool");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "320", "--height", "240"])
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id().to_string();
+    let started = Instant::now();
+    let window = loop {
+        let found = xdotool(&display, &["search", "--pid", &pid]).unwrap_or_default();
+        if let Some(id) = found.lines().next() {
+            break id.to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "no window appeared"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    for size in [["200", "150"], ["1", "1"], ["3000", "2000"], ["640", "480"]] {
+        xdotool(&display, &["windowsize", &window, size[0], size[1]]);
+        std::thread::sleep(Duration::from_millis(400));
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the viewer died at {size:?}"
+        );
+    }
+    // Hidden and shown again, as minimising does where a window manager runs.
+    xdotool(&display, &["windowunmap", &window]);
+    std::thread::sleep(Duration::from_millis(400));
+    xdotool(&display, &["windowmap", &window]);
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the viewer died when hidden"
+    );
+    // Real input (XTEST) into the focused window: winit ignores synthetic events. P saves a
+    // screenshot; a left-drag orbits; P again; the two must differ.
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    let screenshot = |n: u32| {
+        xdotool(&display, &["key", "p"]);
+        let path = dir.path().join(format!("phong-screenshot-{n}.png"));
+        let started = Instant::now();
+        while image::open(&path).is_err() {
+            assert!(
+                started.elapsed() < Duration::from_secs(10),
+                "no {}",
+                path.display()
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        image::open(&path).unwrap().into_rgba8()
+    };
+    let before = screenshot(1);
+    assert_eq!(
+        before.dimensions(),
+        (640, 480),
+        "the screenshot has the window's new size"
+    );
+    xdotool(
+        &display,
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "200",
+            "240",
+            "mousedown",
+            "1",
+        ],
+    );
+    xdotool(
+        &display,
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "320",
+            "240",
+            "mouseup",
+            "1",
+        ],
+    );
+    std::thread::sleep(Duration::from_millis(800));
+    let after = screenshot(2);
+    let changed = share_off_by_more_than(&before, &after, 2);
+    assert!(
+        changed > 0.2,
+        "a drag moved only {:.1} % of the pixels",
+        changed * 100.0
+    );
+    xdotool(&display, &["key", "Escape"]);
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            panic!("Esc did not quit the viewer");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status:?}");
+}
