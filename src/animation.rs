@@ -31,12 +31,17 @@ pub enum Animation {
         #[serde(default)]
         phase_degrees: f64,
     },
-    /// Turns about axis through the object's own origin: rotation = Q(axis, θ) · rotation.
+    /// Turns about `axis` through `pivot`, a point of the object's own space (its origin by
+    /// default): rotation = Q(axis, θ) · rotation, and the translation swings so the pivot
+    /// stays put. Parts of one OBJ share the file's origin, so a part spins in place about its
+    /// own centre given as the pivot.
     Spin {
         axis: [f32; 3],
         period: f64,
         #[serde(default)]
         phase_degrees: f64,
+        #[serde(default)]
+        pivot: [f32; 3],
     },
     /// translation += normalize(direction) · amplitude · sin(θ).
     Oscillate {
@@ -144,10 +149,15 @@ impl Animation {
                 axis,
                 period,
                 phase_degrees,
+                pivot,
             } => {
                 check(
                     finite_non_zero(axis),
                     format!("Spin.axis {axis:?} must be finite and non-zero"),
+                );
+                check(
+                    pivot.iter().all(|v| v.is_finite()),
+                    format!("Spin.pivot {pivot:?} is not finite"),
                 );
                 ("Spin", *period, *phase_degrees)
             }
@@ -198,9 +208,13 @@ impl Animation {
                 axis,
                 period,
                 phase_degrees,
+                pivot,
             } => {
                 let angle = cycle_angle(time, *period, *phase_degrees);
-                pose.rotation = DQuat::from_axis_angle(unit(axis), angle) * pose.rotation;
+                let turn = DQuat::from_axis_angle(unit(axis), angle);
+                let pivot = pose.translation + pose.rotation * (pose.scale * dvec(pivot));
+                pose.translation = pivot + turn * (pose.translation - pivot);
+                pose.rotation = turn * pose.rotation;
             }
             Animation::Oscillate {
                 direction,
@@ -406,6 +420,33 @@ mod tests {
 
     use super::*;
 
+    #[test]
+    fn spin_about_a_pivot_keeps_the_pivot_in_place() {
+        let base = Transform {
+            translation: glam::Vec3::new(2.0, 0.0, 0.0),
+            scale: glam::Vec3::splat(2.0),
+            ..Transform::default()
+        };
+        let spin = Animation::Spin {
+            axis: [0.0, 1.0, 0.0],
+            period: 4.0,
+            phase_degrees: 0.0,
+            pivot: [1.0, 0.0, 0.0],
+        };
+        let turned = apply(&[spin], &base, 1.0);
+        let pivot = glam::Vec3::new(1.0, 0.0, 0.0);
+        let before = base.matrix().transform_point3(pivot);
+        let after = turned.matrix().transform_point3(pivot);
+        assert!((after - before).length() < 1e-6, "{before} -> {after}");
+        // A quarter turn about y carries the object's origin from 2 units left of the pivot
+        // to 2 units in front of it.
+        let origin = turned.matrix().transform_point3(glam::Vec3::ZERO);
+        assert!(
+            (origin - glam::Vec3::new(4.0, 0.0, 2.0)).length() < 1e-6,
+            "{origin}"
+        );
+    }
+
     fn parse(text: &str) -> Result<Animation, ron::error::SpannedError> {
         // The scene parser's options: a scene file reads exactly so.
         ron::Options::default()
@@ -445,6 +486,7 @@ mod tests {
             axis: [0.0, 1.0, 0.0],
             period,
             phase_degrees: 0.0,
+            pivot: [0.0; 3],
         }
     }
 
@@ -517,6 +559,7 @@ mod tests {
             axis: [0.0, 3.0, 0.0],
             period: 8.0,
             phase_degrees: 0.0,
+            pivot: [0.0; 3],
         };
         let turned = apply(&[spin], &base, 1.0);
         let angle = std::f64::consts::FRAC_PI_4;
@@ -726,6 +769,7 @@ mod tests {
                     axis: [0.0, f32::NAN, 1.0],
                     period: f64::INFINITY,
                     phase_degrees: 0.0,
+                    pivot: [0.0; 3],
                 },
                 vec![
                     "Spin.axis [0.0, NaN, 1.0] must be finite and non-zero",
@@ -811,6 +855,7 @@ mod tests {
                 axis: [0.0, 0.0, 1.0],
                 period: 2.0,
                 phase_degrees: 45.0,
+                pivot: [0.0; 3],
             }
         );
         assert_eq!(

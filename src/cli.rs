@@ -11,12 +11,13 @@ use std::process::ExitCode;
 use bevy_ecs::prelude::*;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use crate::assets::{self, LoadedScene, source};
+use crate::assets::{self, LoadedScene};
 use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface, Transform};
 use crate::error::Problems;
 use crate::material;
 use crate::render::{self, RenderSettings};
 use crate::scene::ColorMode;
+use crate::source;
 
 #[derive(Parser, Debug)]
 #[command(

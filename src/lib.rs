@@ -18,4 +18,5 @@ pub mod reload;
 pub mod render;
 pub mod report;
 pub mod scene;
+pub mod source;
 pub mod viewer;

@@ -15,10 +15,11 @@ use bevy_ecs::prelude::*;
 use notify_debouncer_full::notify::{EventKind, RecursiveMode};
 use notify_debouncer_full::{DebounceEventResult, Debouncer, RecommendedCache, new_debouncer};
 
-use crate::assets::{self, AssetCache, LoadedScene, source};
+use crate::assets::{self, AssetCache, LoadedScene};
 use crate::ecs::components::{Camera, CameraRig};
 use crate::ecs::spawn::{SyncReport, sync_scene};
 use crate::error::Problems;
+use crate::source;
 
 /// How long a file must be quiet before its change is taken: editors write in bursts.
 pub const DEBOUNCE: Duration = Duration::from_millis(50);
@@ -189,7 +190,7 @@ impl HotReload {
     }
 }
 
-/// Applies file changes to the World; a reload that edits the scene's camera gives the camera
+/// Applies file changes to the World; a reload that sets the scene's camera gives the camera
 /// rig that camera, so the camera system that follows starts from it.
 pub fn apply_reload(world: &mut World) {
     world.resource_scope(|world, mut hot: Mut<HotReload>| {
@@ -202,8 +203,8 @@ pub fn apply_reload(world: &mut World) {
         if let ReloadOutcome::Applied { report, .. } = &outcome
             && report.camera_changed
         {
-            let camera = world.query::<&Camera>().iter(world).next().copied();
-            if let (Some(camera), true) = (camera, world.contains_resource::<CameraRig>()) {
+            // Also the first camera of a scene that was broken at launch.
+            if let Some(camera) = world.query::<&Camera>().iter(world).next().copied() {
                 world.insert_resource(CameraRig::from_camera(&camera));
             }
         }
@@ -291,14 +292,16 @@ impl Reloader {
         outcome
     }
 
-    /// Watches the scene file, every file of the last good version, and every file the broken
-    /// version complained about (a missing texture starts to count once it appears).
+    /// Watches the scene file, every file of the last good version, every file the newest
+    /// version read, and every file it complained about (a missing texture starts to count once
+    /// it appears).
     fn rewatch(&mut self) {
         let Some(watcher) = &mut self.watcher else {
             return;
         };
         let mut files = vec![self.scene_path.clone()];
         files.extend(self.last_good.iter().flat_map(|s| s.files.iter().cloned()));
+        files.extend(self.cache.last_files().iter().cloned());
         files.extend(
             self.error
                 .iter()

@@ -19,7 +19,9 @@ use winit::window::{Window, WindowId};
 
 use crate::camera::CameraInput;
 use crate::ecs::Interact;
-use crate::ecs::components::{Animated, Camera, CameraRig, FrameInput, Playback, SceneLook};
+use crate::ecs::components::{
+    Animated, Camera, CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures,
+};
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 use crate::render::{self, Attachments, Gpu, OffscreenTarget, PhongRenderer, TargetFormat};
 use crate::scene::ColorMode;
@@ -312,7 +314,12 @@ impl Running {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
+        // What the first frames show if the scene is broken at launch: the background, until
+        // a fixed version loads.
         let mut world = World::new();
+        world.insert_resource(SceneLook::default());
+        world.insert_resource(Meshes::default());
+        world.insert_resource(Textures::default());
         let reloader = Reloader::start(&options.scene, &mut world, move || {
             let _ = proxy.send_event(FilesChanged);
         });
@@ -375,11 +382,16 @@ impl Running {
         if size.width == 0 || size.height == 0 {
             return;
         }
-        self.config.width = size.width;
-        self.config.height = size.height;
+        // A window larger than the device's largest texture is drawn at that size, stretched.
+        let largest = self.gpu.device.limits().max_texture_dimension_2d;
+        self.config.width = size.width.min(largest);
+        self.config.height = size.height.min(largest);
         self.surface.configure(&self.gpu.device, &self.config);
-        self.attachments =
-            Attachments::new(&self.gpu.device, self.target, (size.width, size.height));
+        self.attachments = Attachments::new(
+            &self.gpu.device,
+            self.target,
+            (self.config.width, self.config.height),
+        );
         self.window.request_redraw();
     }
 
@@ -403,18 +415,26 @@ impl Running {
     /// After a frame's reload: report it, and follow a change of colour pipeline.
     fn after_reload(&mut self, outcome: &ReloadOutcome) -> Result<(), ViewerError> {
         eprintln!("{outcome}");
-        self.follow_color_mode()?;
+        if self.follow_color_mode()? {
+            // The new renderer has nothing yet: this frame's uploads must run again for it,
+            // with the frame's input already spent.
+            let mut input = self.world.resource_mut::<FrameInput>();
+            input.camera = CameraInput::default();
+            input.dt = 0.0;
+            self.schedule.run(&mut self.world);
+        }
         let error = self.world.resource_mut::<HotReload>().error();
         self.update_title(error.as_ref());
         Ok(())
     }
 
     /// A reload that switched between the direct and the sRGB pipeline needs another surface
-    /// format, and so a new renderer (which takes everything from the World afresh).
-    fn follow_color_mode(&mut self) -> Result<(), ViewerError> {
+    /// format, and so a new renderer (which takes everything from the World afresh); returns
+    /// whether it made one.
+    fn follow_color_mode(&mut self) -> Result<bool, ViewerError> {
         let mode = self.world.resource::<SceneLook>().color;
         if mode == self.color_mode {
-            return Ok(());
+            return Ok(false);
         }
         self.config = surface_config(&self.surface, &self.gpu, mode, self.window.inner_size())?;
         self.target = target_format(&self.gpu, self.config.format, self.msaa);
@@ -430,7 +450,7 @@ impl Running {
             mode,
         ));
         self.color_mode = mode;
-        Ok(())
+        Ok(true)
     }
 
     fn update_title(&self, error: Option<&crate::error::Problems>) {
@@ -534,6 +554,8 @@ impl Running {
         }
         self.window.pre_present_notify();
         self.gpu.queue.present(frame);
+        // Removal events are read within the frame they happen; without this they pile up.
+        self.world.clear_trackers();
         Ok(if last_scripted {
             FrameResult::Done
         } else {

@@ -237,3 +237,54 @@ fn a_scene_broken_at_launch_loads_once_it_is_fixed() {
     );
     assert_eq!(world.query::<&Surface>().iter(&world).count(), 0);
 }
+
+/// Parts that share a name (a group split by material) keep one entity each across reloads.
+#[test]
+fn reloading_keeps_one_entity_per_part_when_part_names_repeat() {
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\ng a\nusemtl red\nf 1 2 3\nusemtl blue\nf 1 3 4\n";
+    let dir = folder_with(&[
+        ("split.obj", obj),
+        ("m.mtl", "newmtl red\nKd 1 0 0\nnewmtl blue\nKd 0 0 1\n"),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"split.obj\")])",
+        ),
+    ]);
+    let scene = common::load(&dir.path().join("scene.ron"));
+    let mut world = World::new();
+    phong::ecs::spawn::sync_scene(&mut world, &scene);
+    let parts = |world: &mut World| world.query::<&Surface>().iter(world).count();
+    assert_eq!(parts(&mut world), 2);
+    let report = phong::ecs::spawn::sync_scene(&mut world, &scene);
+    assert_eq!(
+        (report.spawned, report.despawned, report.updated),
+        (0, 0, 0)
+    );
+    assert_eq!(parts(&mut world), 2, "no ghost entity");
+}
+
+/// A reload while the clock stands still leaves animated entities where the clock says.
+#[test]
+fn reloading_at_a_standing_clock_keeps_animated_poses() {
+    let scene = common::load(&common::repo().join("scenes/animated_cornell_box.ron"));
+    let mut world = World::new();
+    phong::ecs::spawn::sync_scene(&mut world, &scene);
+    world
+        .resource_mut::<phong::ecs::components::SceneClock>()
+        .seconds = 1.5;
+    let mut schedule = phong::ecs::frame_schedule();
+    schedule.run(&mut world);
+    let light = |world: &mut World| {
+        world
+            .query::<(&Name, &phong::ecs::components::Transform)>()
+            .iter(world)
+            .find(|(n, _)| n.as_str() == "light 0")
+            .map(|(_, t)| *t)
+            .unwrap()
+    };
+    let posed = light(&mut world);
+    let report = phong::ecs::spawn::sync_scene(&mut world, &scene);
+    schedule.run(&mut world);
+    assert_eq!(light(&mut world), posed);
+    assert_eq!(report.updated, 0, "an unchanged scene updates nothing");
+}

@@ -20,6 +20,11 @@ const CORNELL_PARTS: [(&str, usize, usize); 8] = [
     ("light", 1, 2),
 ];
 
+fn read_obj(path: &Path) -> obj::ObjFile {
+    let text = std::fs::read_to_string(path).unwrap();
+    obj::parse_obj(&text, path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 struct PartSummary {
     name: String,
     faces: usize,
@@ -29,7 +34,7 @@ struct PartSummary {
 }
 
 fn parts_of(path: &Path) -> Vec<PartSummary> {
-    let file = obj::load_obj(path).expect("loads");
+    let file = read_obj(path);
     file.parts
         .iter()
         .map(|p| PartSummary {
@@ -90,7 +95,7 @@ fn seed_cornell_box_gives_the_same_parts_and_its_material_lines_pick_presets() {
 
 #[test]
 fn built_in_scene_applies_the_demo_materials_and_keeps_mtl_colours() {
-    let scene = load(&phong::assets::source::builtin_scene_path());
+    let scene = load(&phong::source::builtin_scene_path());
     let parts = &scene.objects[0].parts;
     let by_name = |name: &str| parts.iter().find(|p| p.name == name).unwrap();
     assert_eq!(
@@ -274,7 +279,7 @@ fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
 
 #[test]
 fn tobj_cornell_box_with_objects_and_two_mtllibs_loads_by_object_name() {
-    let file = obj::load_obj(&repo().join("tests/fixtures/tobj/obj/cornell_box.obj")).unwrap();
+    let file = read_obj(&repo().join("tests/fixtures/tobj/obj/cornell_box.obj"));
     let names: Vec<&str> = file.parts.iter().map(|p| p.name.as_str()).collect();
     assert!(
         names.contains(&"short_block") && names.contains(&"floor"),

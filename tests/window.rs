@@ -181,6 +181,41 @@ fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
     );
 }
 
+/// The X window of a viewer process, once it has one.
+fn window_of(display: &str, child: &std::process::Child) -> String {
+    let pid = child.id().to_string();
+    let started = Instant::now();
+    loop {
+        let found = xdotool(display, &["search", "--pid", &pid]).unwrap_or_default();
+        if let Some(id) = found.lines().next() {
+            return id.to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "no window appeared"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Presses P in the focused viewer and returns the n-th screenshot it writes into `dir`.
+fn screenshot(display: &str, dir: &Path, n: u32) -> image::RgbaImage {
+    xdotool(display, &["key", "p"]);
+    let path = dir.join(format!("phong-screenshot-{n}.png"));
+    let started = Instant::now();
+    loop {
+        if let Ok(image) = image::open(&path) {
+            return image.into_rgba8();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "no {}",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 /// Runs `xdotool` against the display; `None` when it is not installed.
 fn xdotool(display: &str, args: &[&str]) -> Option<String> {
     let output = Command::new("xdotool")
@@ -218,19 +253,7 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let pid = child.id().to_string();
-    let started = Instant::now();
-    let window = loop {
-        let found = xdotool(&display, &["search", "--pid", &pid]).unwrap_or_default();
-        if let Some(id) = found.lines().next() {
-            break id.to_string();
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(20),
-            "no window appeared"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let window = window_of(&display, &child);
     for size in [["200", "150"], ["1", "1"], ["3000", "2000"], ["640", "480"]] {
         xdotool(&display, &["windowsize", &window, size[0], size[1]]);
         std::thread::sleep(Duration::from_millis(400));
@@ -251,20 +274,7 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
     // Real input (XTEST) into the focused window: winit ignores synthetic events. P saves a
     // screenshot; a left-drag orbits; P again; the two must differ.
     xdotool(&display, &["windowfocus", "--sync", &window]);
-    let screenshot = |n: u32| {
-        xdotool(&display, &["key", "p"]);
-        let path = dir.path().join(format!("phong-screenshot-{n}.png"));
-        let started = Instant::now();
-        while image::open(&path).is_err() {
-            assert!(
-                started.elapsed() < Duration::from_secs(10),
-                "no {}",
-                path.display()
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        image::open(&path).unwrap().into_rgba8()
-    };
+    let screenshot = |n: u32| screenshot(&display, dir.path(), n);
     let before = screenshot(1);
     assert_eq!(
         before.dimensions(),
@@ -316,4 +326,85 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
         std::thread::sleep(Duration::from_millis(50));
     };
     assert!(status.success(), "{status:?}");
+}
+
+#[test]
+fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
+    let Some((display, _server)) = display() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide Xvfb for the window test"
+        );
+        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+        return;
+    };
+    if xdotool(&display, &["version"]).is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide xdotool for the window test"
+        );
+        eprintln!("skipped: no xdotool");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.ron");
+    std::fs::write(&scene, "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\")])").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "160", "--height", "120", "scene.ron"])
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let window = window_of(&display, &child);
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    let lit = |image: &image::RgbaImage| image.pixels().filter(|p| p.0[0] > 40).count();
+    let broken = screenshot(&display, dir.path(), 1);
+    assert_eq!(lit(&broken), 0, "a broken scene shows only the background");
+    std::fs::write(
+        dir.path().join("quad.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let fixed = screenshot(&display, dir.path(), 2);
+    assert!(
+        lit(&fixed) > 1000,
+        "the fixed scene shows: {} lit pixels",
+        lit(&fixed)
+    );
+    xdotool(
+        &display,
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "40",
+            "60",
+            "mousedown",
+            "1",
+        ],
+    );
+    xdotool(
+        &display,
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "100",
+            "60",
+            "mouseup",
+            "1",
+        ],
+    );
+    std::thread::sleep(Duration::from_millis(800));
+    let orbited = screenshot(&display, dir.path(), 3);
+    assert!(
+        share_off_by_more_than(&fixed, &orbited, 2) > 0.05,
+        "the camera rig works after the late load"
+    );
+    assert!(child.try_wait().unwrap().is_none(), "the viewer is alive");
+    let _ = child.kill();
+    let _ = child.wait();
 }

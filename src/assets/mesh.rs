@@ -3,7 +3,7 @@
 use glam::Vec3;
 
 /// One mesh vertex. `#[repr(C)]` so the renderer can hand the slice to the GPU as it is; the
-/// matching vertex layout lives in `render::pipeline`.
+/// matching vertex layout lives in `render::phong`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {

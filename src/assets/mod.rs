@@ -7,7 +7,6 @@
 pub mod mesh;
 pub mod mtl;
 pub mod obj;
-pub mod source;
 pub mod texture;
 
 use std::collections::{BTreeMap, HashMap};
@@ -19,6 +18,7 @@ use crate::animation::Animation;
 use crate::error::{InputError, Problems};
 use crate::material::{self, Material};
 use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc, TransformDesc};
+use crate::source;
 use mesh::MeshData;
 use obj::ObjPart;
 use texture::TextureImage;
@@ -95,6 +95,15 @@ pub struct AssetCache {
     objs: HashMap<PathBuf, (u64, Arc<obj::ObjFile>)>,
     mtls: HashMap<PathBuf, (u64, Arc<HashMap<String, Material>>)>,
     textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
+    last_files: Vec<PathBuf>,
+}
+
+impl AssetCache {
+    /// Every file the last load through this cache read or tried to read, the scene file
+    /// first: also after a failed load, whose fixed files hot reload must then notice.
+    pub fn last_files(&self) -> &[PathBuf] {
+        &self.last_files
+    }
 }
 
 fn content_hash(bytes: &[u8]) -> u64 {
@@ -129,6 +138,7 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
 
 /// Like [`load_scene`], parsing only what changed since `cache` last saw it.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
+    cache.last_files = vec![path.to_path_buf()];
     let desc = scene::load_scene_desc(path)?;
     load_scene_assets_cached(desc, path, cache)
 }
@@ -166,6 +176,7 @@ pub fn load_scene_assets_cached(
             objects[i].key = format!("{}#{i}", objects[i].name);
         }
     }
+    loader.cache.last_files.clone_from(&loader.files);
     if !loader.problems.is_empty() {
         return Err(Problems(loader.problems));
     }
@@ -292,16 +303,20 @@ impl Loader<'_> {
                     .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
                     .and_then(|bytes| {
                         cached(&mut self.cache.mtls, file, &bytes, |bytes| {
-                            mtl::parse_mtl(bytes, file, folder)
+                            mtl::parse_mtl(bytes, file)
                         })
                     });
                 match loaded {
                     Ok(found) => {
                         loaded_any = true;
                         for (name, material) in found.iter() {
-                            materials
-                                .entry(name.clone())
-                                .or_insert_with(|| (material.clone(), file.clone()));
+                            materials.entry(name.clone()).or_insert_with(|| {
+                                let mut material = material.clone();
+                                material.diffuse_texture = material
+                                    .diffuse_texture
+                                    .map(|t| source::normalize(&folder.join(t)));
+                                (material, file.clone())
+                            });
                         }
                     }
                     Err(e) => last_error = Some(e),

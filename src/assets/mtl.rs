@@ -14,13 +14,10 @@ const DEFAULT_AMBIENT: Vec3 = Vec3::splat(0.2);
 const DEFAULT_DIFFUSE: Vec3 = Vec3::splat(0.8);
 const DEFAULT_SHININESS: f32 = 1.0;
 
-/// Materials by name from MTL bytes; `path` names the file in errors. Texture paths are
-/// resolved against `texture_folder` (the OBJ's folder).
-pub fn parse_mtl(
-    bytes: &[u8],
-    path: &Path,
-    texture_folder: &Path,
-) -> Result<HashMap<String, Material>, InputError> {
+/// Materials by name from MTL bytes; `path` names the file in errors. Texture file names stay
+/// as written: they are relative to the OBJ that uses the library, which the caller resolves
+/// (one MTL may serve OBJs in several folders, and is parsed once for all of them).
+pub fn parse_mtl(bytes: &[u8], path: &Path) -> Result<HashMap<String, Material>, InputError> {
     let (materials, _) = tobj::load_mtl_buf(&mut &bytes[..]).map_err(|e| {
         // tobj does not say where; the usual culprit is a colour or number that does not parse.
         match bad_number_line(&String::from_utf8_lossy(bytes)) {
@@ -46,7 +43,7 @@ pub fn parse_mtl(
                     .diffuse_texture
                     .as_deref()
                     .and_then(texture_file_name)
-                    .map(|name| texture_folder.join(name)),
+                    .map(std::path::PathBuf::from),
                 name: m.name.trim().to_string(),
             };
             let values = [

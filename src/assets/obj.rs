@@ -72,13 +72,6 @@ pub struct ObjPart {
     pub mesh: Arc<MeshData>,
 }
 
-/// Reads and parses one OBJ file.
-pub fn load_obj(path: &Path) -> Result<ObjFile, InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))?;
-    parse_obj(&text, path)
-}
-
 /// Parses OBJ text; `path` names the file in errors, gives unnamed faces its stem and is the
 /// folder `mtllib` paths are resolved against.
 pub fn parse_obj(text: &str, path: &Path) -> Result<ObjFile, InputError> {

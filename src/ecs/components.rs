@@ -302,12 +302,20 @@ impl Playback {
 pub struct CameraRig(pub crate::camera::CameraController);
 
 impl CameraRig {
-    /// A rig starting from the scene's camera.
+    /// A rig starting from the scene's camera, its zoom range set by the scene's own scale
+    /// (1e-4 to 1e4 times the camera's distance), so a scene 1e-7 across zooms like one 1 across.
     pub fn from_camera(camera: &Camera) -> Self {
-        Self(crate::camera::CameraController::new(
+        let distance = f64::from((camera.eye - camera.target).length());
+        let settings = crate::camera::ControllerSettings {
+            min_distance: distance * 1e-4,
+            max_distance: distance * 1e4,
+            ..Default::default()
+        };
+        Self(crate::camera::CameraController::with_settings(
             camera.eye,
             camera.target,
             camera.up,
+            settings,
         ))
     }
 }
@@ -325,6 +333,16 @@ pub struct Textures(pub Vec<Arc<TextureImage>>);
 pub struct SceneLook {
     pub background: Vec3,
     pub color: ColorMode,
+}
+
+/// What a World shows before any scene has loaded (one broken at launch).
+impl Default for SceneLook {
+    fn default() -> Self {
+        Self {
+            background: crate::scene::DEFAULT_BACKGROUND.into(),
+            color: ColorMode::default(),
+        }
+    }
 }
 
 #[cfg(test)]

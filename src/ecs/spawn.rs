@@ -24,7 +24,8 @@ pub struct SyncReport {
     pub spawned: usize,
     pub updated: usize,
     pub despawned: usize,
-    /// The scene file's camera changed: the viewer then leaves the user's view for it.
+    /// The World's camera was set from the scene file (the first load, or an edit of its
+    /// camera): the viewer then leaves the user's view for it.
     pub camera_changed: bool,
 }
 
@@ -61,10 +62,19 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
     let mut meshes: Vec<Arc<MeshData>> = Vec::new();
     let mut desired: Vec<(String, Desired)> = Vec::new();
     let mut bounds: Option<(Vec3, Vec3)> = None;
+    let clock = world.resource::<SceneClock>().seconds;
     for object in &scene.objects {
-        let transform = transform_from_desc(&object.transform);
+        let base = transform_from_desc(&object.transform);
+        // A group split by material gives parts of one name: each still needs its own key.
+        let mut repeats: HashMap<&str, usize> = HashMap::new();
         for part in &object.parts {
-            if let Some((lo, hi)) = part.mesh.bounds_under(transform.matrix()) {
+            let repeat = repeats.entry(part.name.as_str()).or_default();
+            let key = match *repeat {
+                0 => format!("{}/{}", object.key, part.name),
+                n => format!("{}/{}#{n}", object.key, part.name),
+            };
+            *repeat += 1;
+            if let Some((lo, hi)) = part.mesh.bounds_under(base.matrix()) {
                 bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
             }
             let mesh = mesh_id(&mut meshes, &part.mesh);
@@ -74,8 +84,9 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
                 .chain(object.part_animations.get(&part.name).into_iter().flatten())
                 .cloned()
                 .collect();
+            let (transform, animated) = posed(base, animations, clock);
             desired.push((
-                format!("{}/{}", object.key, part.name),
+                key,
                 Desired {
                     name: part.name.clone(),
                     part_of: Some(PartOf(object.name.clone())),
@@ -86,10 +97,7 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
                         texture: part.texture.map(|t| TextureId(t as u32)),
                         source: part.material_source.clone(),
                     }),
-                    animated: (!animations.is_empty()).then_some(Animated {
-                        base: transform,
-                        animations,
-                    }),
+                    animated,
                     ..Desired::default()
                 },
             ));
@@ -107,12 +115,12 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
     let mut marker_mesh = None;
     for (i, light) in desc.lights.iter().enumerate() {
         let (component, position, marker, animations) = light_from_desc(light);
-        let transform = Transform::from_translation(position);
+        let (transform, animated) = posed(
+            Transform::from_translation(position),
+            animations.to_vec(),
+            clock,
+        );
         let key = format!("light {i}");
-        let animated = (!animations.is_empty()).then(|| Animated {
-            base: transform,
-            animations: animations.to_vec(),
-        });
         if marker {
             let mesh = *marker_mesh.get_or_insert_with(|| mesh_id(&mut meshes, marker_cube()));
             desired.push((
@@ -182,13 +190,28 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
 
 const CAMERA_KEY: &str = "camera";
 
+/// The transform an entity shows now, and its animations: a reload while the clock stands
+/// (paused, or at any moment) must not snap animated entities back to their first pose.
+fn posed(
+    base: Transform,
+    animations: Vec<crate::animation::Animation>,
+    clock: f64,
+) -> (Transform, Option<Animated>) {
+    if animations.is_empty() {
+        return (base, None);
+    }
+    let now = crate::animation::apply(&animations, &base, clock);
+    (now, Some(Animated { base, animations }))
+}
+
 /// One cube for every marker of every reload, so a reload never uploads it again.
 fn marker_cube() -> &'static Arc<MeshData> {
     static CUBE: std::sync::OnceLock<Arc<MeshData>> = std::sync::OnceLock::new();
     CUBE.get_or_init(|| Arc::new(MeshData::cube(1.0)))
 }
 
-/// Spawns the camera, or moves it to the scene's camera when the scene file's camera changed.
+/// Spawns the camera, or moves it to the scene's camera when the scene file's camera changed;
+/// returns whether the World's camera now is the scene file's.
 fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
     let camera = Camera {
         eye: desc.eye.into(),
@@ -215,7 +238,7 @@ fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
                 camera,
                 SceneCamera(camera),
             ));
-            false
+            true
         }
     }
 }

@@ -31,13 +31,17 @@ pub fn follow_light_markers(
 }
 
 /// Model and normal matrices follow changed transforms; a transform that cannot be drawn is
-/// reported once, when it becomes so.
+/// reported once, when it becomes so (or arrives so).
 pub fn update_world_matrices(
     mut parts: Query<(&Name, &Transform, &mut WorldMatrices), Changed<Transform>>,
 ) {
     for (name, transform, mut matrices) in &mut parts {
         let updated = WorldMatrices::of(transform);
-        if let (Err(why), Ok(_)) = (updated.0, matrices.0) {
+        // Spawning already stored the result, so a part that is singular from the start is
+        // told apart by being new.
+        if let Err(why) = updated.0
+            && (matrices.0.is_ok() || matrices.is_added())
+        {
             log::warn!("'{name}' is not drawn: {why}");
         }
         matrices.set_if_neq(updated);

@@ -164,6 +164,15 @@ impl SceneRenderer {
         settings: RenderSettings,
         format: TargetFormat,
     ) -> Result<Self, RenderError> {
+        let largest = gpu.device.limits().max_texture_dimension_2d;
+        if settings.width > largest || settings.height > largest {
+            return Err(RenderError::Settings(format!(
+                "{}x{} is larger than {} can render: at most {largest} a side",
+                settings.width,
+                settings.height,
+                gpu.describe()
+            )));
+        }
         let color_mode = Self::color_mode(&world);
         world.insert_resource(
             PhongRenderer::new(&gpu.device, &gpu.queue, format, color_mode)

@@ -32,14 +32,19 @@ pub struct TargetFormat {
 impl TargetFormat {
     /// The colour format for a scene's colour mode: an sRGB target encodes on write.
     pub fn for_mode(mode: ColorMode, sample_count: u32) -> Self {
-        let color = match mode {
-            ColorMode::Direct => wgpu::TextureFormat::Rgba8Unorm,
-            ColorMode::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
-        };
         Self {
-            color,
+            color: eight_bit_format(mode),
             sample_count,
         }
+    }
+}
+
+/// The 8-bit format of targets and textures in a colour mode: sRGB formats decode on read
+/// and encode on write, plain ones pass values through.
+fn eight_bit_format(mode: ColorMode) -> wgpu::TextureFormat {
+    match mode {
+        ColorMode::Direct => wgpu::TextureFormat::Rgba8Unorm,
+        ColorMode::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
     }
 }
 
@@ -180,10 +185,6 @@ impl PhongRenderer {
         }
     }
 
-    pub fn target(&self) -> TargetFormat {
-        self.target
-    }
-
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
     pub fn with_lighting(mut self, lighting: Lighting) -> Self {
         self.lighting = lighting;
@@ -263,10 +264,7 @@ impl PhongRenderer {
     }
 
     fn upload_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
-        let format = match self.color_mode {
-            ColorMode::Direct => wgpu::TextureFormat::Rgba8Unorm,
-            ColorMode::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
-        };
+        let format = eight_bit_format(self.color_mode);
         let texture = self.device.create_texture_with_data(
             &self.queue,
             &wgpu::TextureDescriptor {
@@ -411,24 +409,23 @@ impl PhongRenderer {
     ) {
         let size = frame.size;
         let aspect = size.0 as f32 / size.1.max(1) as f32;
-        let camera = *world
-            .query::<&Camera>()
-            .iter(world)
-            .next()
-            .expect("a scene always spawns a camera");
-        let mut lights = world.query::<(&Light, &Transform)>();
-        let globals = GlobalsRaw::new(
-            &camera,
-            aspect,
-            lights.iter(world).map(|(l, t)| (l, t.translation)),
-        );
-        self.queue
-            .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
+        // Without a camera (no scene has loaded yet) the frame is the background alone.
+        let camera = world.query::<&Camera>().iter(world).next().copied();
+        if let Some(camera) = &camera {
+            let mut lights = world.query::<(&Light, &Transform)>();
+            let globals = GlobalsRaw::new(
+                camera,
+                aspect,
+                lights.iter(world).map(|(l, t)| (l, t.translation)),
+            );
+            self.queue
+                .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
+        }
 
         let mut draws: Vec<(Variant, Option<u32>, u32, u32)> = world
             .query::<(Entity, &MeshId, &WorldMatrices, &Surface)>()
             .iter(world)
-            .filter(|(_, _, matrices, _)| matrices.0.is_ok())
+            .filter(|(_, _, matrices, _)| camera.is_some() && matrices.0.is_ok())
             .filter_map(|(entity, mesh, _, surface)| {
                 let slot = *self.objects.slot_of.get(&entity)?;
                 let texture = surface.texture.map(|t| t.0);
@@ -447,7 +444,11 @@ impl PhongRenderer {
             }
         }
 
-        let background = world.resource::<SceneLook>().background;
+        let background = world
+            .get_resource::<SceneLook>()
+            .copied()
+            .unwrap_or_default()
+            .background;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("phong"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {

@@ -303,6 +303,7 @@ mod tests {
                                 axis: [1.0, 2.0, 2.0],
                                 period,
                                 phase_degrees: 0.0,
+                                pivot: [0.0; 3],
                             },
                         ),
                     ),

@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::animation::Animation;
-use crate::assets::source;
 use crate::error::{InputError, Problems};
+use crate::source;
 
 /// The most lights a scene may hold; the shader's light array has this many slots.
 pub const MAX_LIGHTS: usize = 16;
@@ -185,8 +185,11 @@ pub struct InlineMaterial {
     pub texture: Option<PathBuf>,
 }
 
+/// The original program's clear colour.
+pub const DEFAULT_BACKGROUND: Rgb = [0.05; 3];
+
 fn default_background() -> Rgb {
-    [0.05; 3]
+    DEFAULT_BACKGROUND
 }
 fn default_up() -> Vec3Desc {
     [0.0, 1.0, 0.0]
@@ -340,9 +343,9 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             }
             LightDesc::Directional(d) => {
                 check(
-                    finite(&d.direction) && d.direction != [0.0; 3],
+                    has_direction(d.direction),
                     format!(
-                        "lights[{i}].direction {:?} must be finite and non-zero",
+                        "lights[{i}].direction {:?} must be finite and long enough to have a direction",
                         d.direction
                     ),
                 );
@@ -373,8 +376,10 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                 format!("{at} transform.rotate {rotation:?} is not finite"),
             );
             check(
-                rotation.axis != [0.0; 3] || rotation.degrees == 0.0,
-                format!("{at} transform.rotate.axis is zero: a rotation needs an axis"),
+                has_direction(rotation.axis) || rotation.degrees == 0.0,
+                format!(
+                    "{at} transform.rotate.axis is zero (or too short to normalize): a rotation needs an axis"
+                ),
             );
         }
         check_animations(
@@ -424,6 +429,12 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
     }
     problems.extend(problems_of_animations);
     problems
+}
+
+/// Whether normalizing in f32 gives a unit vector (1e-30 does not: its length squared
+/// underflows).
+fn has_direction(v: Vec3Desc) -> bool {
+    glam::Vec3::from(v).try_normalize().is_some()
 }
 
 fn check_animations(problems: &mut Vec<String>, at: &str, animations: &[Animation]) {
