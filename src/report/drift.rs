@@ -34,7 +34,7 @@ pub struct DriftRow {
     pub horizon: &'static str,
     pub seconds: f64,
     /// |p_engine − p_exact| / max(|p_exact|, scale), where scale is the entity's largest orbit
-    /// radius or oscillation amplitude, and at least 1e-6.
+    /// radius, oscillation amplitude or spin pivot distance, and at least 1e-6.
     pub worst_position_error: f64,
     /// The angle of the rotation from the exact orientation to the engine's.
     pub worst_rotation_error_radians: f64,
@@ -189,6 +189,8 @@ fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
         std::f32::consts::TAU * time / period as f32 + (phase_degrees as f32).to_radians()
     };
     let mut translation = animated.base.translation;
+    let mut rotation = animated.base.rotation;
+    let scale = animated.base.scale;
     for animation in &animated.animations {
         match animation {
             Animation::Orbit {
@@ -213,15 +215,32 @@ fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
                 let angle = naive_angle(*period, *phase_degrees);
                 translation += Vec3::from(*direction).normalize() * *amplitude * angle.sin();
             }
-            // Turns about the object's own origin: the translation stays.
-            Animation::Spin { .. } => {}
+            Animation::Spin {
+                axis,
+                period,
+                phase_degrees,
+                pivot,
+            } => {
+                let turn = Quat::from_axis_angle(
+                    Vec3::from(*axis).normalize(),
+                    naive_angle(*period, *phase_degrees),
+                );
+                let pivot = translation + rotation * (scale * Vec3::from(*pivot));
+                translation = pivot + turn * (translation - pivot);
+                rotation = turn * rotation;
+            }
             Animation::Keyframes(_) => {
-                translation = animation::apply(
+                let keyed = animation::apply(
                     std::slice::from_ref(animation),
-                    &Transform::from_translation(translation),
+                    &Transform {
+                        translation,
+                        rotation,
+                        scale,
+                    },
                     f64::from(time),
-                )
-                .translation;
+                );
+                translation = keyed.translation;
+                rotation = keyed.rotation;
             }
         }
     }
@@ -236,7 +255,9 @@ fn motion_scale(animations: &[Animation]) -> f64 {
         .map(|animation| match animation {
             Animation::Orbit { radius, .. } => f64::from(radius.abs()),
             Animation::Oscillate { amplitude, .. } => f64::from(amplitude.abs()),
-            Animation::Spin { .. } | Animation::Keyframes(_) => 0.0,
+            // A pivot away from the origin swings the translation on a circle that wide.
+            Animation::Spin { pivot, .. } => DVec3::from_array(pivot.map(f64::from)).length(),
+            Animation::Keyframes(_) => 0.0,
         })
         .fold(1e-6, f64::max)
 }
