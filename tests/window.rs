@@ -12,8 +12,12 @@ use std::time::{Duration, Instant};
 struct Xvfb(Child);
 
 impl Drop for Xvfb {
+    /// SIGTERM, so the server removes its lock and socket (SIGKILL would leave them behind).
     fn drop(&mut self) {
-        let _ = self.0.kill();
+        let terminated = Command::new("kill").arg(self.0.id().to_string()).status();
+        if !terminated.is_ok_and(|s| s.success()) {
+            let _ = self.0.kill();
+        }
         let _ = self.0.wait();
     }
 }
@@ -23,34 +27,43 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     if let Ok(display) = std::env::var("DISPLAY") {
         return Some((display, None));
     }
-    // Tests run in parallel, each with its own server.
+    // Tests run in parallel, each with its own server; a number another server holds is
+    // skipped (that server's socket would look ready, then vanish with its owner).
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let number = 100
-        + (std::process::id() % 100) * 10
-        + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let child = Command::new("Xvfb")
-        .args([
-            &format!(":{number}"),
-            "-screen",
-            "0",
-            "1024x768x24",
-            "-nolisten",
-            "tcp",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .ok()?;
-    let server = Xvfb(child);
-    let socket = format!("/tmp/.X11-unix/X{number}");
-    let started = Instant::now();
-    while !Path::new(&socket).exists() {
-        if started.elapsed() > Duration::from_secs(10) {
-            return None;
+    for _ in 0..20 {
+        let number = 100
+            + (std::process::id() % 100) * 10
+            + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if Path::new(&format!("/tmp/.X{number}-lock")).exists() {
+            continue;
         }
-        std::thread::sleep(Duration::from_millis(50));
+        let child = Command::new("Xvfb")
+            .args([
+                &format!(":{number}"),
+                "-screen",
+                "0",
+                "1024x768x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut server = Xvfb(child);
+        let socket = format!("/tmp/.X11-unix/X{number}");
+        let started = Instant::now();
+        while !Path::new(&socket).exists() && server.0.try_wait().ok()?.is_none() {
+            if started.elapsed() > Duration::from_secs(10) {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if server.0.try_wait().ok()?.is_none() {
+            return Some((format!(":{number}"), Some(server)));
+        }
     }
-    Some((format!(":{number}"), Some(server)))
+    None
 }
 
 /// User plus system CPU seconds a process has used so far.
@@ -78,14 +91,15 @@ fn viewer_cpu_over_two_seconds(display: &str, scene: Option<&str>) -> f64 {
         .args(&args)
         .env("DISPLAY", display)
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(2500));
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "the viewer exited early"
-    );
+    if let Some(status) = child.try_wait().unwrap() {
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+        panic!("the viewer exited early ({status}):\n{stderr}");
+    }
     let before = cpu_seconds(child.id());
     std::thread::sleep(Duration::from_secs(2));
     let used = cpu_seconds(child.id()) - before;
@@ -182,13 +196,20 @@ fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
 }
 
 /// The X window of a viewer process, once it has one.
-fn window_of(display: &str, child: &std::process::Child) -> String {
+fn window_of(display: &str, child: &mut std::process::Child) -> String {
     let pid = child.id().to_string();
     let started = Instant::now();
     loop {
         let found = xdotool(display, &["search", "--pid", &pid]).unwrap_or_default();
         if let Some(id) = found.lines().next() {
             return id.to_string();
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut stderr = String::new();
+            if let Some(mut pipe) = child.stderr.take() {
+                std::io::Read::read_to_string(&mut pipe, &mut stderr).unwrap();
+            }
+            panic!("the viewer exited ({status}) before showing a window:\n{stderr}");
         }
         assert!(
             started.elapsed() < Duration::from_secs(20),
@@ -253,7 +274,7 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let window = window_of(&display, &child);
+    let window = window_of(&display, &mut child);
     for size in [["200", "150"], ["1", "1"], ["3000", "2000"], ["640", "480"]] {
         xdotool(&display, &["windowsize", &window, size[0], size[1]]);
         std::thread::sleep(Duration::from_millis(400));
@@ -354,10 +375,10 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
         .current_dir(dir.path())
         .env("DISPLAY", &display)
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let window = window_of(&display, &child);
+    let window = window_of(&display, &mut child);
     xdotool(&display, &["windowfocus", "--sync", &window]);
     let lit = |image: &image::RgbaImage| image.pixels().filter(|p| p.0[0] > 40).count();
     let broken = screenshot(&display, dir.path(), 1);
