@@ -66,6 +66,29 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     None
 }
 
+#[derive(PartialEq)]
+enum Needs {
+    Display,
+    Xdotool,
+}
+
+/// The display for one test and the server behind it; `None` (after saying why) when this
+/// machine cannot run the test, which CI must be able to.
+fn session(needs: Needs) -> Option<(String, Option<Xvfb>)> {
+    let in_ci = std::env::var_os("CI").is_some();
+    let Some(session) = display() else {
+        assert!(!in_ci, "CI must provide Xvfb for the window tests");
+        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+        return None;
+    };
+    if needs == Needs::Xdotool && xdotool(&session.0, &["version"]).is_none() {
+        assert!(!in_ci, "CI must provide xdotool for the window tests");
+        eprintln!("skipped: no xdotool");
+        return None;
+    }
+    Some(session)
+}
+
 /// User plus system CPU seconds a process has used so far.
 fn cpu_seconds(pid: u32) -> f64 {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
@@ -134,12 +157,7 @@ fn share_off_by_more_than(a: &image::RgbaImage, b: &image::RgbaImage, levels: u8
 
 #[test]
 fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
-    let Some((display, _server)) = display() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide Xvfb for the window test"
-        );
-        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+    let Some((display, _server)) = session(Needs::Display) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -174,12 +192,7 @@ fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
 
 #[test]
 fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
-    let Some((display, _server)) = display() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide Xvfb for the window test"
-        );
-        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+    let Some((display, _server)) = session(Needs::Display) else {
         return;
     };
     let idle = viewer_cpu_over_two_seconds(&display, None);
@@ -249,22 +262,9 @@ fn xdotool(display: &str, args: &[&str]) -> Option<String> {
 
 #[test]
 fn resizing_hiding_real_input_screenshots_and_esc_work() {
-    let Some((display, _server)) = display() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide Xvfb for the window test"
-        );
-        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+    let Some((display, _server)) = session(Needs::Xdotool) else {
         return;
     };
-    if xdotool(&display, &["version"]).is_none() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide xdotool for the window test"
-        );
-        eprintln!("skipped: no xdotool");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(["view", "--width", "320", "--height", "240"])
@@ -351,22 +351,9 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
 
 #[test]
 fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
-    let Some((display, _server)) = display() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide Xvfb for the window test"
-        );
-        eprintln!("skipped: no DISPLAY and no Xvfb to start");
+    let Some((display, _server)) = session(Needs::Xdotool) else {
         return;
     };
-    if xdotool(&display, &["version"]).is_none() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide xdotool for the window test"
-        );
-        eprintln!("skipped: no xdotool");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.ron");
     std::fs::write(&scene, "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\")])").unwrap();
