@@ -93,6 +93,8 @@ pub struct SceneRenderer {
     pub world: World,
     pub schedule: Schedule,
     target: OffscreenTarget,
+    /// Made on the first timed frame where the adapter has timestamps, then reused.
+    timer: Option<GpuTimer>,
 }
 
 impl SceneRenderer {
@@ -186,6 +188,7 @@ impl SceneRenderer {
             world,
             schedule,
             target,
+            timer: None,
         })
     }
 
@@ -218,7 +221,11 @@ impl SceneRenderer {
     /// Draws one frame and waits until the GPU is done, reading no pixels back: what the
     /// report times. The GPU time comes from timestamp queries where the adapter has them.
     pub fn draw_and_wait(&mut self) -> Result<FrameTiming, RenderError> {
-        let timer = self.gpu.has_timestamps().then(|| GpuTimer::new(&self.gpu));
+        if self.timer.is_none() && self.gpu.has_timestamps() {
+            self.timer = Some(GpuTimer::new(&self.gpu));
+        }
+        // Out of `self` while the frame borrows it, and back after.
+        let timer = self.timer.take();
         let started = std::time::Instant::now();
         let encoder = self.record_frame(timer.as_ref());
         self.gpu.queue.submit([encoder.finish()]);
@@ -227,7 +234,8 @@ impl SceneRenderer {
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Device(e.to_string()))?;
         let wall = started.elapsed();
-        let gpu = timer.map(|t| t.read(&self.gpu)).transpose()?;
+        let gpu = timer.as_ref().map(|t| t.read(&self.gpu)).transpose()?;
+        self.timer = timer;
         Ok(FrameTiming { wall, gpu })
     }
 
