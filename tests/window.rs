@@ -250,6 +250,38 @@ fn screenshot(display: &str, dir: &Path, n: u32) -> image::RgbaImage {
     }
 }
 
+/// Presses the left button at `from` in the window, moves to `to` and lets go (XTEST input).
+fn left_drag(display: &str, window: &str, from: (u32, u32), to: (u32, u32)) {
+    let (from, to) = (
+        [from.0.to_string(), from.1.to_string()],
+        [to.0.to_string(), to.1.to_string()],
+    );
+    xdotool(
+        display,
+        &[
+            "mousemove",
+            "--window",
+            window,
+            &from[0],
+            &from[1],
+            "mousedown",
+            "1",
+        ],
+    );
+    xdotool(
+        display,
+        &[
+            "mousemove",
+            "--window",
+            window,
+            &to[0],
+            &to[1],
+            "mouseup",
+            "1",
+        ],
+    );
+}
+
 /// Runs `xdotool` against the display; `None` when it is not installed.
 fn xdotool(display: &str, args: &[&str]) -> Option<String> {
     let output = Command::new("xdotool")
@@ -302,30 +334,7 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
         (640, 480),
         "the screenshot has the window's new size"
     );
-    xdotool(
-        &display,
-        &[
-            "mousemove",
-            "--window",
-            &window,
-            "200",
-            "240",
-            "mousedown",
-            "1",
-        ],
-    );
-    xdotool(
-        &display,
-        &[
-            "mousemove",
-            "--window",
-            &window,
-            "320",
-            "240",
-            "mouseup",
-            "1",
-        ],
-    );
+    left_drag(&display, &window, (200, 240), (320, 240));
     std::thread::sleep(Duration::from_millis(800));
     let after = screenshot(2);
     let changed = share_off_by_more_than(&before, &after, 2);
@@ -382,30 +391,7 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
         "the fixed scene shows: {} lit pixels",
         lit(&fixed)
     );
-    xdotool(
-        &display,
-        &[
-            "mousemove",
-            "--window",
-            &window,
-            "40",
-            "60",
-            "mousedown",
-            "1",
-        ],
-    );
-    xdotool(
-        &display,
-        &[
-            "mousemove",
-            "--window",
-            &window,
-            "100",
-            "60",
-            "mouseup",
-            "1",
-        ],
-    );
+    left_drag(&display, &window, (40, 60), (100, 60));
     std::thread::sleep(Duration::from_millis(800));
     let orbited = screenshot(&display, dir.path(), 3);
     assert!(
