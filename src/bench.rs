@@ -150,11 +150,11 @@ fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()
 
 /// Writes the built-in Cornell box's OBJ and MTL into `to`; returns the OBJ's name.
 fn copy_builtin_cornell_box(to: &Path) -> anyhow::Result<PathBuf> {
-    let folder = Path::new(crate::source::BUILTIN_ROOT).join("assets/cornell_box");
+    let folder = Path::new(crate::assets::source::BUILTIN_ROOT).join("assets/cornell_box");
     for name in ["CornellBox-Original.obj", "CornellBox-Original.mtl"] {
         std::fs::write(
             to.join(name),
-            crate::source::read_bytes(&folder.join(name))?,
+            crate::assets::source::read_bytes(&folder.join(name))?,
         )?;
     }
     Ok(PathBuf::from("CornellBox-Original.obj"))

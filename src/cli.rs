@@ -11,13 +11,14 @@ use std::process::ExitCode;
 use bevy_ecs::prelude::*;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::assets::source;
 use crate::assets::{self, LoadedScene};
-use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface, Transform};
-use crate::error::Problems;
-use crate::material;
+use crate::core::color::ColorMode;
+use crate::core::error::Problems;
+use crate::core::material;
+use crate::core::transform::Transform;
+use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface};
 use crate::render::{self, RenderSettings};
-use crate::scene::ColorMode;
-use crate::source;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -235,7 +236,7 @@ pub fn run(cli: Cli) -> ExitCode {
 
 /// A command-line value that cannot work: reported like bad input, naming the command.
 fn bad_argument(command: &str, message: String) -> Failure {
-    Failure::Input(Problems(vec![crate::error::InputError::new(
+    Failure::Input(Problems(vec![crate::core::error::InputError::new(
         Path::new(&format!("phong {command}")),
         message,
     )]))
@@ -378,7 +379,7 @@ fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
 /// One line per drawn entity, then the lights, read from the World the scene spawns.
 pub fn inspect(scene: &LoadedScene) -> String {
     let mut world = World::new();
-    crate::ecs::spawn::sync_scene(&mut world, scene);
+    crate::ecs::sync::sync_scene(&mut world, scene);
     let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
     let mut out = format!("scene {}\n", scene.path.display());
     let _ = writeln!(

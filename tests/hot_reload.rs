@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 use common::{QUAD_OBJ, folder_with};
+use phong::core::material;
 use phong::ecs::components::{Camera, MeshId, Meshes, Surface, Textures};
-use phong::material;
 use phong::reload::{ReloadOutcome, Reloader};
 
 const WITHIN: Duration = Duration::from_secs(1);
@@ -252,10 +252,10 @@ fn reloading_keeps_one_entity_per_part_when_part_names_repeat() {
     ]);
     let scene = common::load(&dir.path().join("scene.ron"));
     let mut world = World::new();
-    phong::ecs::spawn::sync_scene(&mut world, &scene);
+    phong::ecs::sync::sync_scene(&mut world, &scene);
     let parts = |world: &mut World| world.query::<&Surface>().iter(world).count();
     assert_eq!(parts(&mut world), 2);
-    let report = phong::ecs::spawn::sync_scene(&mut world, &scene);
+    let report = phong::ecs::sync::sync_scene(&mut world, &scene);
     assert_eq!(
         (report.spawned, report.despawned, report.updated),
         (0, 0, 0)
@@ -268,7 +268,7 @@ fn reloading_keeps_one_entity_per_part_when_part_names_repeat() {
 fn reloading_at_a_standing_clock_keeps_animated_poses() {
     let scene = common::load(&common::repo().join("scenes/animated_cornell_box.ron"));
     let mut world = World::new();
-    phong::ecs::spawn::sync_scene(&mut world, &scene);
+    phong::ecs::sync::sync_scene(&mut world, &scene);
     world
         .resource_mut::<phong::ecs::components::SceneClock>()
         .seconds = 1.5;
@@ -276,14 +276,14 @@ fn reloading_at_a_standing_clock_keeps_animated_poses() {
     schedule.run(&mut world);
     let light = |world: &mut World| {
         world
-            .query::<(&Name, &phong::ecs::components::Transform)>()
+            .query::<(&Name, &phong::core::transform::Transform)>()
             .iter(world)
             .find(|(n, _)| n.as_str() == "light 0")
             .map(|(_, t)| *t)
             .unwrap()
     };
     let posed = light(&mut world);
-    let report = phong::ecs::spawn::sync_scene(&mut world, &scene);
+    let report = phong::ecs::sync::sync_scene(&mut world, &scene);
     schedule.run(&mut world);
     assert_eq!(light(&mut world), posed);
     assert_eq!(report.updated, 0, "an unchanged scene updates nothing");

@@ -6,8 +6,9 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{folder_with, load, repo};
-use phong::assets::{self, MaterialSource, obj};
-use phong::material;
+use phong::assets::{self, obj};
+use phong::core::material;
+use phong::core::material::MaterialSource;
 
 const CORNELL_PARTS: [(&str, usize, usize); 8] = [
     ("floor", 1, 2),
@@ -95,7 +96,7 @@ fn seed_cornell_box_gives_the_same_parts_and_its_material_lines_pick_presets() {
 
 #[test]
 fn built_in_scene_applies_the_demo_materials_and_keeps_mtl_colours() {
-    let scene = load(&phong::source::builtin_scene_path());
+    let scene = load(&phong::assets::source::builtin_scene_path());
     let parts = &scene.objects[0].parts;
     let by_name = |name: &str| parts.iter().find(|p| p.name == name).unwrap();
     assert_eq!(

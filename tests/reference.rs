@@ -3,10 +3,10 @@
 mod common;
 
 use common::{QUAD_OBJ, folder_with, load};
+use phong::assets::source::builtin_scene_path;
 use phong::reference::{ReferenceSettings, render_reference};
 use phong::render::{Gpu, RenderSettings, SceneRenderer};
 use phong::report::ErrorStats;
-use phong::source::builtin_scene_path;
 
 fn reference_of(
     scene: &phong::assets::LoadedScene,

@@ -5,8 +5,8 @@ mod common;
 
 use common::{QUAD_OBJ, assert_close, folder_with, load, pixel, pixel_at, render};
 use glam::DVec3;
+use phong::assets::source::builtin_scene_path;
 use phong::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
-use phong::source::builtin_scene_path;
 
 const ONE_LEVEL: f64 = 1.0 / 255.0;
 const SIZE: u32 = 101;

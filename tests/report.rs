@@ -47,7 +47,7 @@ fn the_quick_report_on_the_built_in_scene_writes_its_tables_and_plot() {
 
 #[test]
 fn the_ladder_converges_and_msaa_4_beats_msaa_1() {
-    let scene = common::load(&phong::source::builtin_scene_path());
+    let scene = common::load(&phong::assets::source::builtin_scene_path());
     let plan = phong::report::LadderPlan {
         sizes: vec![(160, 120)],
         truth_samples_per_axis: 8,

@@ -6,9 +6,9 @@ use std::time::Duration;
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
-use phong::camera::CameraInput;
+use phong::core::camera::CameraInput;
 use phong::ecs::components::{Camera, CameraRig, FrameInput, Playback, SceneClock};
-use phong::ecs::{Interact, add_interactive_systems, frame_schedule, spawn::sync_scene};
+use phong::ecs::{Interact, add_interactive_systems, frame_schedule, sync::sync_scene};
 
 fn world_of(scene: &str) -> (World, Schedule) {
     let mut world = World::new();
@@ -117,7 +117,7 @@ fn the_clock_follows_elapsed_time_unless_paused_and_only_in_animated_scenes() {
     assert_eq!(clock(&world), 1.5);
     let light = |world: &mut World| {
         world
-            .query::<(&Name, &phong::ecs::components::Transform)>()
+            .query::<(&Name, &phong::core::transform::Transform)>()
             .iter(world)
             .find(|(n, _)| n.as_str() == "light 0")
             .unwrap()

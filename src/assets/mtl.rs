@@ -5,8 +5,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use crate::error::InputError;
-use crate::material::Material;
+use crate::core::error::InputError;
+use crate::core::material::Material;
 
 /// The MTL defaults for what a material leaves out (those of the MTL specification, except
 /// Ks, which is 0 so a material without `Ks` has no highlight rather than a white one).

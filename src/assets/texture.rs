@@ -2,15 +2,8 @@
 
 use std::path::Path;
 
-use crate::error::InputError;
-
-/// Decoded pixels, rows top to bottom.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TextureImage {
-    pub width: u32,
-    pub height: u32,
-    pub rgba: Vec<u8>,
-}
+use crate::core::error::InputError;
+use crate::core::texture::TextureImage;
 
 /// The largest texture side every WebGPU adapter accepts (`max_texture_dimension_2d`).
 pub const MAX_SIDE: u32 = 8192;

@@ -4,14 +4,15 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use bevy_ecs::prelude::*;
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{Mat4, Vec3};
 
-use crate::animation::Animation;
-use crate::assets::MaterialSource;
-use crate::assets::mesh::MeshData;
-use crate::assets::texture::TextureImage;
-use crate::material::Material;
-use crate::scene::ColorMode;
+use crate::core::animation::Animation;
+use crate::core::camera::{CameraController, CameraInput, ControllerSettings};
+use crate::core::color::ColorMode;
+use crate::core::material::{Material, MaterialSource};
+use crate::core::mesh::MeshData;
+use crate::core::texture::TextureImage;
+use crate::core::transform::{DrawMatrices, SingularTransform, Transform};
 
 /// Which description in the scene file an entity comes from ("cornell box/tallBox", "light 0"):
 /// a reload updates the entity with the same key in place.
@@ -22,38 +23,6 @@ pub struct SceneKey(pub String);
 #[derive(Component, Clone, Debug, PartialEq, Eq)]
 pub struct PartOf(pub String);
 
-/// Scale, then rotate, then translate: the model matrix is T·R·S, as the original program built
-/// it with glm.
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Transform {
-    pub translation: Vec3,
-    pub rotation: Quat,
-    pub scale: Vec3,
-}
-
-impl Default for Transform {
-    fn default() -> Self {
-        Self {
-            translation: Vec3::ZERO,
-            rotation: Quat::IDENTITY,
-            scale: Vec3::ONE,
-        }
-    }
-}
-
-impl Transform {
-    pub fn from_translation(translation: Vec3) -> Self {
-        Self {
-            translation,
-            ..Self::default()
-        }
-    }
-
-    pub fn matrix(&self) -> Mat4 {
-        Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
-    }
-}
-
 /// The matrices the renderer draws a part with, derived from [`Transform`] when it changes; an
 /// error for a transform that cannot be drawn, which the renderer then skips.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
@@ -62,55 +31,6 @@ pub struct WorldMatrices(pub Result<DrawMatrices, SingularTransform>);
 impl WorldMatrices {
     pub fn of(transform: &Transform) -> Self {
         Self(DrawMatrices::from_model(transform.matrix()))
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DrawMatrices {
-    pub model: Mat4,
-    /// Inverse-transpose of the model matrix's 3x3, scaled so its largest entry is 1 (normals
-    /// are normalised after it, so only its direction matters and tiny scales cannot overflow).
-    pub normal: Mat3,
-    /// The model matrix flips handedness (an odd number of negative scales): front faces wind
-    /// the other way on screen.
-    pub mirrored: bool,
-}
-
-/// Why a transform cannot be drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum SingularTransform {
-    #[error("the model matrix is not finite")]
-    NotFinite,
-    #[error("the model matrix is singular (a zero or near-zero scale): normals are undefined")]
-    Singular,
-}
-
-impl DrawMatrices {
-    /// How flat the 3x3 part may be, as |det| over the product of its column lengths (1 for a
-    /// rotation times any scale, 0 when a scale is zero), before normals are called undefined.
-    const MIN_VOLUME_RATIO: f64 = 1e-9;
-
-    pub fn from_model(model: Mat4) -> Result<Self, SingularTransform> {
-        if !model.is_finite() {
-            return Err(SingularTransform::NotFinite);
-        }
-        let linear = Mat3::from_mat4(model).as_dmat3();
-        let det = linear.determinant();
-        let column_product =
-            linear.x_axis.length() * linear.y_axis.length() * linear.z_axis.length();
-        if !(column_product > 0.0 && det.abs() / column_product > Self::MIN_VOLUME_RATIO) {
-            return Err(SingularTransform::Singular);
-        }
-        let normal = linear.inverse().transpose();
-        let largest = normal
-            .to_cols_array()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        Ok(Self {
-            model,
-            normal: (normal * (1.0 / largest)).as_mat3(),
-            mirrored: det < 0.0,
-        })
     }
 }
 
@@ -205,7 +125,7 @@ pub struct SceneClock {
 /// viewer before each run of the frame schedule.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameInput {
-    pub camera: crate::camera::CameraInput,
+    pub camera: CameraInput,
     /// How long the last frame took, which the camera glides over.
     pub dt: f64,
     /// Monotonic time since the viewer's first frame. Integer nanoseconds, so the scene time
@@ -299,19 +219,19 @@ impl Playback {
 
 /// The interactive camera, which the camera system turns input into views with.
 #[derive(Resource)]
-pub struct CameraRig(pub crate::camera::CameraController);
+pub struct CameraRig(pub CameraController);
 
 impl CameraRig {
     /// A rig starting from the scene's camera, its zoom range set by the scene's own scale
     /// (1e-4 to 1e4 times the camera's distance), so a scene 1e-7 across zooms like one 1 across.
     pub fn from_camera(camera: &Camera) -> Self {
         let distance = f64::from((camera.eye - camera.target).length());
-        let settings = crate::camera::ControllerSettings {
+        let settings = ControllerSettings {
             min_distance: distance * 1e-4,
             max_distance: distance * 1e4,
             ..Default::default()
         };
-        Self(crate::camera::CameraController::with_settings(
+        Self(CameraController::with_settings(
             camera.eye,
             camera.target,
             camera.up,
@@ -341,79 +261,6 @@ impl Default for SceneLook {
         Self {
             background: crate::scene::DEFAULT_BACKGROUND.into(),
             color: ColorMode::default(),
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn transformed_normal(m: &DrawMatrices, n: Vec3) -> Vec3 {
-        (m.normal * n).normalize()
-    }
-
-    #[test]
-    fn normal_matrix_keeps_normals_perpendicular_under_non_uniform_scale() {
-        let transform = Transform {
-            scale: Vec3::new(4.0, 1.0, 0.5),
-            rotation: Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7),
-            translation: Vec3::new(1.0, -2.0, 3.0),
-        };
-        let m = DrawMatrices::from_model(transform.matrix()).unwrap();
-        assert!(!m.mirrored);
-        // The plane x + y + z = 0 holds the tangents t1, t2 and has normal (1, 1, 1).
-        let (t1, t2, n) = (
-            Vec3::new(1.0, -1.0, 0.0),
-            Vec3::new(0.0, 1.0, -1.0),
-            Vec3::ONE,
-        );
-        let world_n = transformed_normal(&m, n);
-        for t in [t1, t2] {
-            let world_t = m.model.transform_vector3(t).normalize();
-            assert!(world_n.dot(world_t).abs() < 1e-6, "{world_n} · {world_t}");
-        }
-    }
-
-    #[test]
-    fn negative_scale_mirrors_and_keeps_the_outward_normal() {
-        let mirror = Transform {
-            scale: Vec3::new(-1.0, 1.0, 1.0),
-            ..Transform::default()
-        };
-        let m = DrawMatrices::from_model(mirror.matrix()).unwrap();
-        assert!(m.mirrored);
-        // A face pointing +x now points -x: its normal must follow the geometry.
-        assert!((transformed_normal(&m, Vec3::X) - Vec3::NEG_X).length() < 1e-6);
-        let twice = Transform {
-            scale: Vec3::new(-1.0, -2.0, 1.0),
-            ..Transform::default()
-        };
-        assert!(!DrawMatrices::from_model(twice.matrix()).unwrap().mirrored);
-    }
-
-    #[test]
-    fn singular_and_nan_transforms_are_refused_tiny_and_huge_scales_are_not() {
-        let flat = Transform {
-            scale: Vec3::new(1.0, 0.0, 1.0),
-            ..Transform::default()
-        };
-        assert_eq!(
-            DrawMatrices::from_model(flat.matrix()),
-            Err(SingularTransform::Singular)
-        );
-        assert_eq!(
-            DrawMatrices::from_model(Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0))),
-            Err(SingularTransform::NotFinite)
-        );
-        for s in [1e-7, 1e7] {
-            let scaled = Transform {
-                scale: Vec3::splat(s),
-                ..Transform::default()
-            };
-            let m = DrawMatrices::from_model(scaled.matrix()).unwrap();
-            assert!(m.normal.is_finite());
-            assert!((transformed_normal(&m, Vec3::Y) - Vec3::Y).length() < 1e-6);
         }
     }
 }

@@ -1,15 +1,24 @@
-//! The World: components (plain data), spawning a loaded scene into entities, and the systems
-//! that keep derived data current.
+//! The World: components (plain data), bringing a World in step with a loaded scene, and the
+//! systems that keep derived data current.
 //!
 //! Owns entity data and its change flow. It reads loaded assets but never files, and knows
 //! nothing of wgpu: the renderer adds its own systems after these.
 
 pub mod components;
-pub mod spawn;
+pub mod sync;
 pub mod systems;
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;
+
+use crate::assets::LoadedScene;
+
+/// A new World holding `scene`.
+pub fn scene_world(scene: &LoadedScene) -> World {
+    let mut world = World::new();
+    sync::sync_scene(&mut world, scene);
+    world
+}
 
 /// The schedule run once per frame.
 #[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]

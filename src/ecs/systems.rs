@@ -3,13 +3,16 @@
 use bevy_ecs::prelude::*;
 
 use super::components::*;
+use crate::core::animation;
+use crate::core::camera::ViewInfo;
+use crate::core::transform::Transform;
 
 /// Animated entities take their pose at the scene time. Runs only in scenes with animations,
 /// and does work only when the clock moved (or an animation was edited).
 pub fn animate(clock: Res<SceneClock>, mut animated: Query<(Ref<Animated>, &mut Transform)>) {
     for (animation, mut transform) in &mut animated {
         if clock.is_changed() || animation.is_changed() {
-            transform.set_if_neq(crate::animation::apply(
+            transform.set_if_neq(animation::apply(
                 &animation.animations,
                 &animation.base,
                 clock.seconds,
@@ -84,7 +87,7 @@ pub fn move_camera(
         None
     };
     let (width, height) = input.viewport;
-    let view = crate::camera::ViewInfo {
+    let view = ViewInfo {
         fov_y_degrees: camera.fov_y_degrees,
         aspect: width as f32 / height.max(1) as f32,
         viewport_height_px: height as f32,

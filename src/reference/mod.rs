@@ -12,9 +12,10 @@ use rayon::prelude::*;
 
 use bevy_ecs::prelude::*;
 
-use crate::assets::texture::TextureImage;
+use crate::core::color::ColorMode;
+use crate::core::texture::TextureImage;
+use crate::core::transform::Transform;
 use crate::ecs::components::*;
-use crate::scene::ColorMode;
 
 /// Size and supersampling of a reference render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

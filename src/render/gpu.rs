@@ -1,6 +1,6 @@
 //! Device setup: one wgpu instance, adapter, device and queue.
 
-use crate::render::RenderError;
+use super::RenderError;
 
 /// The GPU (or the software adapter standing in for one).
 pub struct Gpu {

@@ -3,7 +3,8 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::ecs::components::{Camera, DrawMatrices, Light, LightKind, Surface};
+use crate::core::transform::DrawMatrices;
+use crate::ecs::components::{Camera, Light, LightKind, Surface};
 use crate::scene::MAX_LIGHTS;
 
 #[repr(C)]

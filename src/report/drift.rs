@@ -11,9 +11,10 @@ use std::time::Duration;
 
 use glam::{DQuat, DVec3, Quat, Vec2, Vec3};
 
-use crate::animation::{self, Animation};
-use crate::camera::{CameraController, CameraInput, ControllerSettings, OrbitPose, ViewInfo};
-use crate::ecs::components::{Animated, Playback, Transform};
+use crate::core::animation::{self, Animation};
+use crate::core::camera::{CameraController, CameraInput, ControllerSettings, OrbitPose, ViewInfo};
+use crate::core::transform::Transform;
+use crate::ecs::components::{Animated, Playback};
 
 /// The run times the report looks at, from a second to a year.
 pub const HORIZONS: [(&str, f64); 6] = [
@@ -193,39 +194,24 @@ fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
     let scale = animated.base.scale;
     for animation in &animated.animations {
         match animation {
-            Animation::Orbit {
-                center,
-                axis,
-                radius,
-                period,
-                phase_degrees,
-            } => {
-                let axis = Vec3::from(*axis).normalize();
+            Animation::Orbit(orbit) => {
+                let axis = Vec3::from(orbit.axis).normalize();
                 let start = axis.any_orthonormal_vector();
-                let angle = naive_angle(*period, *phase_degrees);
+                let angle = naive_angle(orbit.period, orbit.phase_degrees);
                 let turned = start * angle.cos() + axis.cross(start) * angle.sin();
-                translation = Vec3::from(*center) + turned * *radius;
+                translation = Vec3::from(orbit.center) + turned * orbit.radius;
             }
-            Animation::Oscillate {
-                direction,
-                amplitude,
-                period,
-                phase_degrees,
-            } => {
-                let angle = naive_angle(*period, *phase_degrees);
-                translation += Vec3::from(*direction).normalize() * *amplitude * angle.sin();
+            Animation::Oscillate(oscillate) => {
+                let angle = naive_angle(oscillate.period, oscillate.phase_degrees);
+                translation +=
+                    Vec3::from(oscillate.direction).normalize() * oscillate.amplitude * angle.sin();
             }
-            Animation::Spin {
-                axis,
-                period,
-                phase_degrees,
-                pivot,
-            } => {
+            Animation::Spin(spin) => {
                 let turn = Quat::from_axis_angle(
-                    Vec3::from(*axis).normalize(),
-                    naive_angle(*period, *phase_degrees),
+                    Vec3::from(spin.axis).normalize(),
+                    naive_angle(spin.period, spin.phase_degrees),
                 );
-                let pivot = translation + rotation * (scale * Vec3::from(*pivot));
+                let pivot = translation + rotation * (scale * Vec3::from(spin.pivot));
                 translation = pivot + turn * (translation - pivot);
                 rotation = turn * rotation;
             }
@@ -253,10 +239,10 @@ fn motion_scale(animations: &[Animation]) -> f64 {
     animations
         .iter()
         .map(|animation| match animation {
-            Animation::Orbit { radius, .. } => f64::from(radius.abs()),
-            Animation::Oscillate { amplitude, .. } => f64::from(amplitude.abs()),
+            Animation::Orbit(orbit) => orbit.reach(),
+            Animation::Oscillate(oscillate) => oscillate.reach(),
             // A pivot away from the origin swings the translation on a circle that wide.
-            Animation::Spin { pivot, .. } => DVec3::from_array(pivot.map(f64::from)).length(),
+            Animation::Spin(spin) => spin.reach(),
             Animation::Keyframes(_) => 0.0,
         })
         .fold(1e-6, f64::max)
@@ -285,6 +271,7 @@ fn worse(a: f64, b: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::animation::{Orbit, Oscillate, Spin};
 
     fn animated(base: Transform, animation: Animation) -> Animated {
         Animated {
@@ -304,13 +291,13 @@ mod tests {
                         format!("orbit {period}"),
                         animated(
                             Transform::default(),
-                            Animation::Orbit {
+                            Animation::Orbit(Orbit {
                                 center: [0.0, 1.0, 0.0],
                                 axis: [0.0, 1.0, 0.0],
                                 radius: 0.5,
                                 period,
                                 phase_degrees: 0.0,
-                            },
+                            }),
                         ),
                     ),
                     (
@@ -320,24 +307,24 @@ mod tests {
                                 rotation: Quat::from_rotation_x(0.3),
                                 ..Transform::default()
                             },
-                            Animation::Spin {
+                            Animation::Spin(Spin {
                                 axis: [1.0, 2.0, 2.0],
                                 period,
                                 phase_degrees: 0.0,
                                 pivot: [0.0; 3],
-                            },
+                            }),
                         ),
                     ),
                     (
                         format!("oscillate {period}"),
                         animated(
                             Transform::from_translation(Vec3::new(1.0, 2.0, 3.0)),
-                            Animation::Oscillate {
+                            Animation::Oscillate(Oscillate {
                                 direction: [0.0, 0.0, 2.0],
                                 amplitude: 0.25,
                                 period,
                                 phase_degrees: 30.0,
-                            },
+                            }),
                         ),
                     ),
                 ]

@@ -327,7 +327,7 @@ pub fn plot_ladder(rungs: &[Rung], path: &Path) -> Result<(), String> {
 /// The drift table for every animated entity of the scene.
 pub fn drift_markdown(scene: &LoadedScene) -> String {
     let mut world = World::new();
-    crate::ecs::spawn::sync_scene(&mut world, scene);
+    crate::ecs::sync::sync_scene(&mut world, scene);
     let entities: Vec<(String, Animated)> = world
         .query::<(&Name, &Animated)>()
         .iter(&world)

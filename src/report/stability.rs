@@ -9,7 +9,8 @@ use std::fmt::Write as _;
 use bevy_ecs::prelude::*;
 
 use crate::assets;
-use crate::ecs::components::{Camera, Light, Transform, WorldMatrices};
+use crate::core::transform::Transform;
+use crate::ecs::components::{Camera, Light, WorldMatrices};
 use crate::render::{Gpu, SceneRenderer};
 
 /// One extreme input and what the engine must do with it.
@@ -520,7 +521,7 @@ pub fn cases() -> Vec<Case> {
             name: "camera smoothing with frame times 0 and 10 s",
             handling: "exact exponential decay: dt = 0 leaves the view, a huge dt lands on the goal, never past it",
             run: || {
-                use crate::camera::{CameraController, CameraInput, ViewInfo};
+                use crate::core::camera::{CameraController, CameraInput, ViewInfo};
                 let view = ViewInfo {
                     fov_y_degrees: 45.0,
                     aspect: 1.0,

@@ -1,17 +1,21 @@
 //! The scene file format: plain serde types for RON, parsing with file:line:col errors, and the
 //! checks a description must pass before anything is loaded from it.
 //!
-//! Owns what a scene *says*. It does not open OBJ, MTL or image files (that is `assets`), and it
-//! knows nothing of the World or of wgpu. The format is documented in `docs/scene-format.md`.
+//! Owns what a scene *says*, as text in and a description out: it opens no file (reading the
+//! scene and the OBJ, MTL and image files it names is `assets`' job), and knows nothing of the
+//! World or of wgpu. The format is documented in `docs/scene-format.md`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::animation::Animation;
-use crate::error::{InputError, Problems};
-use crate::source;
+mod validate;
+
+use crate::core::animation::Animation;
+use crate::core::color::ColorMode;
+use crate::core::error::{InputError, Problems};
+pub use validate::validate;
 
 /// The most lights a scene may hold; the shader's light array has this many slots.
 pub const MAX_LIGHTS: usize = 16;
@@ -32,17 +36,6 @@ pub struct SceneDesc {
     pub lights: Vec<LightDesc>,
     #[serde(default)]
     pub objects: Vec<ObjectDesc>,
-}
-
-/// How lit values become pixels.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-pub enum ColorMode {
-    /// The original program's look: lit values written straight to an 8-bit target, textures
-    /// used as stored, no gamma anywhere.
-    #[default]
-    Direct,
-    /// Lighting in linear light: textures decoded from sRGB, the output encoded to sRGB.
-    Srgb,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -221,14 +214,6 @@ fn default_scale() -> Vec3Desc {
 fn default_shininess() -> f32 {
     32.0
 }
-
-/// Reads, parses and validates a scene file.
-pub fn load_scene_desc(path: &Path) -> Result<SceneDesc, Problems> {
-    let text = source::read_text(path)
-        .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
-    parse_scene_desc(&text, path)
-}
-
 /// Parses and validates scene text; `path` names the file in errors.
 pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> {
     let options = ron::Options::default().with_default_extension(
@@ -251,200 +236,6 @@ pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> 
                 .map(|message| InputError::new(path, message))
                 .collect(),
         ))
-    }
-}
-
-/// Every reason the description cannot be drawn, each naming the field.
-pub fn validate(desc: &SceneDesc) -> Vec<String> {
-    let mut problems = Vec::new();
-    let mut problems_of_animations = Vec::new();
-    let mut check = |ok: bool, message: String| {
-        if !ok {
-            problems.push(message);
-        }
-    };
-    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
-    let non_negative = |v: &[f32]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
-
-    let camera = &desc.camera;
-    for (field, value) in [
-        ("eye", camera.eye),
-        ("target", camera.target),
-        ("up", camera.up),
-    ] {
-        check(
-            finite(&value),
-            format!("camera.{field} {value:?} is not finite"),
-        );
-    }
-    check(
-        camera.eye != camera.target,
-        "camera.eye equals camera.target: the view has no direction".into(),
-    );
-    let forward = glam::Vec3::from(camera.target) - glam::Vec3::from(camera.eye);
-    check(
-        forward.cross(glam::Vec3::from(camera.up)).length_squared()
-            > 1e-12 * forward.length_squared(),
-        "camera.up is zero or parallel to the view direction".into(),
-    );
-    check(
-        camera.fov_y > 0.0 && camera.fov_y < 180.0,
-        format!(
-            "camera.fov_y {} must lie strictly between 0 and 180 degrees",
-            camera.fov_y
-        ),
-    );
-    check(
-        camera.near > 0.0 && camera.near.is_finite(),
-        format!("camera.near {} must be positive", camera.near),
-    );
-    check(
-        camera.far > camera.near && camera.far.is_finite(),
-        format!(
-            "camera.far {} must be finite and beyond near ({})",
-            camera.far, camera.near
-        ),
-    );
-    check(
-        non_negative(&desc.background),
-        format!(
-            "background {:?} must be finite and non-negative",
-            desc.background
-        ),
-    );
-    check(
-        desc.lights.len() <= MAX_LIGHTS,
-        format!(
-            "the scene has {} lights; at most {MAX_LIGHTS} are supported",
-            desc.lights.len()
-        ),
-    );
-    for (i, light) in desc.lights.iter().enumerate() {
-        let (kind, colours) = match light {
-            LightDesc::Point(p) => {
-                check(
-                    finite(&p.position),
-                    format!("lights[{i}].position {:?} is not finite", p.position),
-                );
-                if let Some(attenuation) = p.attenuation {
-                    check(
-                        non_negative(&attenuation) && attenuation.iter().any(|x| *x > 0.0),
-                        format!(
-                            "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
-                        ),
-                    );
-                }
-                check_animations(
-                    &mut problems_of_animations,
-                    &format!("lights[{i}].animations"),
-                    &p.animations,
-                );
-                ("point", [p.ambient, p.diffuse, p.specular])
-            }
-            LightDesc::Directional(d) => {
-                check(
-                    has_direction(d.direction),
-                    format!(
-                        "lights[{i}].direction {:?} must be finite and long enough to have a direction",
-                        d.direction
-                    ),
-                );
-                ("directional", [d.ambient, d.diffuse, d.specular])
-            }
-        };
-        for (term, colour) in ["ambient", "diffuse", "specular"].iter().zip(colours) {
-            check(
-                non_negative(&colour),
-                format!("lights[{i}] ({kind}) {term} {colour:?} must be finite and non-negative"),
-            );
-        }
-    }
-    for (i, object) in desc.objects.iter().enumerate() {
-        let at = format!("objects[{i}] ({})", object.obj.display());
-        let t = &object.transform;
-        check(
-            finite(&t.translate),
-            format!("{at} transform.translate {:?} is not finite", t.translate),
-        );
-        check(
-            finite(&t.scale),
-            format!("{at} transform.scale {:?} is not finite", t.scale),
-        );
-        if let Some(rotation) = &t.rotate {
-            check(
-                finite(&rotation.axis) && rotation.degrees.is_finite(),
-                format!("{at} transform.rotate {rotation:?} is not finite"),
-            );
-            check(
-                has_direction(rotation.axis) || rotation.degrees == 0.0,
-                format!(
-                    "{at} transform.rotate.axis is zero (or too short to normalize): a rotation needs an axis"
-                ),
-            );
-        }
-        check_animations(
-            &mut problems_of_animations,
-            &format!("{at} animations"),
-            &object.animations,
-        );
-        for (part, animations) in &object.part_animations {
-            check_animations(
-                &mut problems_of_animations,
-                &format!("{at} part_animations[\"{part}\"]"),
-                animations,
-            );
-        }
-        let materials = object
-            .material
-            .iter()
-            .map(|m| ("material".to_string(), m))
-            .chain(
-                object
-                    .parts
-                    .iter()
-                    .map(|(part, m)| (format!("parts[\"{part}\"]"), m)),
-            );
-        for (field, material) in materials {
-            if let MaterialDesc::Inline(m) = material {
-                for (term, colour) in [
-                    ("ambient", m.ambient),
-                    ("diffuse", m.diffuse),
-                    ("specular", m.specular),
-                    ("emission", m.emission),
-                ] {
-                    check(
-                        non_negative(&colour),
-                        format!("{at} {field} {term} {colour:?} must be finite and non-negative"),
-                    );
-                }
-                check(
-                    m.shininess.is_finite() && m.shininess >= 0.0,
-                    format!(
-                        "{at} {field} shininess {} must be finite and non-negative",
-                        m.shininess
-                    ),
-                );
-            }
-        }
-    }
-    problems.extend(problems_of_animations);
-    problems
-}
-
-/// Whether normalizing in f32 gives a unit vector (1e-30 does not: its length squared
-/// underflows).
-fn has_direction(v: Vec3Desc) -> bool {
-    glam::Vec3::from(v).try_normalize().is_some()
-}
-
-fn check_animations(problems: &mut Vec<String>, at: &str, animations: &[Animation]) {
-    for (i, animation) in animations.iter().enumerate() {
-        problems.extend(
-            animation
-                .validate()
-                .into_iter()
-                .map(|p| format!("{at}[{i}]: {p}")),
-        );
     }
 }
 

@@ -9,9 +9,12 @@ use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
 
 use super::components::*;
-use crate::assets::mesh::MeshData;
-use crate::assets::{LoadedScene, MaterialSource};
-use crate::material::Material;
+use crate::assets::LoadedScene;
+use crate::core::animation::{self, Animation};
+use crate::core::material::{Material, MaterialSource};
+use crate::core::mesh::MeshData;
+use crate::core::texture::TextureImage;
+use crate::core::transform::Transform;
 use crate::scene::{CameraDesc, LightDesc, TransformDesc};
 
 /// The marker cube's half size as a share of the scene's bounding-box diagonal, so it reads the
@@ -45,53 +48,73 @@ struct Desired {
 /// Makes the World hold exactly the scene: spawns what is new, updates what changed, despawns
 /// what went away. Resources (meshes, textures, look, clock) are replaced only when different.
 pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
-    let desc = &scene.desc;
-    let mut report = SyncReport::default();
     set_resource(
         world,
         SceneLook {
-            background: desc.background.into(),
-            color: desc.color,
+            background: scene.desc.background.into(),
+            color: scene.desc.color,
         },
     );
     if !world.contains_resource::<SceneClock>() {
         world.insert_resource(SceneClock::default());
     }
-    report.camera_changed = sync_camera(world, &desc.camera);
+    let camera_changed = sync_camera(world, &scene.desc.camera);
+    let plan = Plan::of(scene, world.resource::<SceneClock>().seconds);
+    set_meshes(world, plan.meshes.list);
+    set_textures(world, &scene.textures);
+    SyncReport {
+        camera_changed,
+        ..apply_plan(world, plan.entities)
+    }
+}
 
-    let mut meshes: Vec<Arc<MeshData>> = Vec::new();
-    let mut desired: Vec<(String, Desired)> = Vec::new();
-    let mut bounds: Option<(Vec3, Vec3)> = None;
-    let clock = world.resource::<SceneClock>().seconds;
-    for object in &scene.objects {
-        let base = transform_from_desc(&object.transform);
-        // A group split by material gives parts of one name: each still needs its own key.
-        let mut repeats: HashMap<&str, usize> = HashMap::new();
-        for part in &object.parts {
-            let repeat = repeats.entry(part.name.as_str()).or_default();
-            let key = match *repeat {
-                0 => format!("{}/{}", object.key, part.name),
-                n => format!("{}/{}#{n}", object.key, part.name),
-            };
-            *repeat += 1;
-            if let Some((lo, hi)) = part.mesh.bounds_under(base.matrix()) {
-                bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
-            }
-            let mesh = mesh_id(&mut meshes, &part.mesh);
-            let animations: Vec<_> = object
-                .animations
-                .iter()
-                .chain(object.part_animations.get(&part.name).into_iter().flatten())
-                .cloned()
-                .collect();
-            let (transform, animated) = posed(base, animations, clock);
-            desired.push((
-                key,
-                Desired {
+/// Every entity the scene asks for, by key, and the meshes they draw.
+struct Plan {
+    entities: Vec<(String, Desired)>,
+    meshes: MeshList,
+}
+
+impl Plan {
+    /// `clock` is the scene time now: animated entities are planned at their current pose.
+    fn of(scene: &LoadedScene, clock: f64) -> Self {
+        let mut plan = Plan {
+            entities: Vec::new(),
+            meshes: MeshList::default(),
+        };
+        let bounds = plan.add_parts(scene, clock);
+        plan.add_lights(&scene.desc.lights, marker_half_size(bounds), clock);
+        plan
+    }
+
+    /// One entity per part; returns the bounds of every part, for sizing the light markers.
+    fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(Vec3, Vec3)> {
+        let mut bounds: Option<(Vec3, Vec3)> = None;
+        for object in &scene.objects {
+            let base = transform_from_desc(&object.transform);
+            // A group split by material gives parts of one name: each still needs its own key.
+            let mut repeats: HashMap<&str, usize> = HashMap::new();
+            for part in &object.parts {
+                let repeat = repeats.entry(part.name.as_str()).or_default();
+                let key = match *repeat {
+                    0 => format!("{}/{}", object.key, part.name),
+                    n => format!("{}/{}#{n}", object.key, part.name),
+                };
+                *repeat += 1;
+                if let Some((lo, hi)) = part.mesh.bounds_under(base.matrix()) {
+                    bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
+                }
+                let animations: Vec<_> = object
+                    .animations
+                    .iter()
+                    .chain(object.part_animations.get(&part.name).into_iter().flatten())
+                    .cloned()
+                    .collect();
+                let (transform, animated) = posed(base, animations, clock);
+                let desired = Desired {
                     name: part.name.clone(),
                     part_of: Some(PartOf(object.name.clone())),
                     transform: Some(transform),
-                    mesh: Some(mesh),
+                    mesh: Some(self.meshes.id(&part.mesh)),
                     surface: Some(Surface {
                         material: part.material.clone(),
                         texture: part.texture.map(|t| TextureId(t as u32)),
@@ -99,39 +122,31 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
                     }),
                     animated,
                     ..Desired::default()
-                },
-            ));
+                };
+                self.entities.push((key, desired));
+            }
         }
+        bounds
     }
 
-    let marker_half_size = bounds.map_or(0.05, |(lo, hi)| {
-        let size = MARKER_SIZE_SHARE * (hi - lo).length();
-        if size.is_finite() && size > 0.0 {
-            size
-        } else {
-            0.05
-        }
-    });
-    let mut marker_mesh = None;
-    for (i, light) in desc.lights.iter().enumerate() {
-        let (component, position, marker, animations) = light_from_desc(light);
-        let (transform, animated) = posed(
-            Transform::from_translation(position),
-            animations.to_vec(),
-            clock,
-        );
-        let key = format!("light {i}");
-        if marker {
-            let mesh = *marker_mesh.get_or_insert_with(|| mesh_id(&mut meshes, marker_cube()));
-            desired.push((
-                format!("{key} marker"),
-                Desired {
+    /// One entity per light, and a marker cube beside each point light that wants one.
+    fn add_lights(&mut self, lights: &[LightDesc], marker_half_size: f32, clock: f64) {
+        for (i, light) in lights.iter().enumerate() {
+            let (component, position, marker, animations) = light_from_desc(light);
+            let (transform, animated) = posed(
+                Transform::from_translation(position),
+                animations.to_vec(),
+                clock,
+            );
+            let key = format!("light {i}");
+            if marker {
+                let desired = Desired {
                     name: format!("{key} marker"),
                     transform: Some(Transform {
                         scale: Vec3::splat(marker_half_size),
                         ..transform
                     }),
-                    mesh: Some(mesh),
+                    mesh: Some(self.meshes.id(marker_cube())),
                     surface: Some(Surface {
                         material: Material::unlit("light marker", marker_colour(&component)),
                         texture: None,
@@ -139,32 +154,64 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
                     }),
                     marker_of: Some(key.clone()),
                     ..Desired::default()
-                },
-            ));
-        }
-        desired.push((
-            key.clone(),
-            Desired {
-                name: key,
+                };
+                self.entities.push((format!("{key} marker"), desired));
+            }
+            let desired = Desired {
+                name: key.clone(),
                 transform: Some(transform),
                 light: Some(component),
                 animated,
                 ..Desired::default()
-            },
-        ));
+            };
+            self.entities.push((key, desired));
+        }
     }
-    set_meshes(world, meshes);
-    set_textures(world, &scene.textures);
+}
 
+/// The meshes a plan draws, each once, in first-use order.
+#[derive(Default)]
+struct MeshList {
+    list: Vec<Arc<MeshData>>,
+    /// Meshes are told apart by their `Arc`'s address: the same file part is the same mesh.
+    id_of: HashMap<*const MeshData, MeshId>,
+}
+
+impl MeshList {
+    fn id(&mut self, mesh: &Arc<MeshData>) -> MeshId {
+        *self.id_of.entry(Arc::as_ptr(mesh)).or_insert_with(|| {
+            self.list.push(mesh.clone());
+            MeshId(self.list.len() as u32 - 1)
+        })
+    }
+}
+
+/// The marker cube's half size: a share of the scene's bounding-box diagonal.
+fn marker_half_size(bounds: Option<(Vec3, Vec3)>) -> f32 {
+    const FALLBACK: f32 = 0.05;
+    bounds.map_or(FALLBACK, |(lo, hi)| {
+        let size = MARKER_SIZE_SHARE * (hi - lo).length();
+        if size.is_finite() && size > 0.0 {
+            size
+        } else {
+            FALLBACK
+        }
+    })
+}
+
+/// Brings the World's scene entities in line with `entities`: updates those whose key exists,
+/// spawns the rest, and despawns every scene entity no longer asked for.
+fn apply_plan(world: &mut World, mut entities: Vec<(String, Desired)>) -> SyncReport {
+    let mut report = SyncReport::default();
     // Lights first, so markers can name the entity they follow.
-    desired.sort_by_key(|(_, d)| d.marker_of.is_some());
+    entities.sort_by_key(|(_, d)| d.marker_of.is_some());
     let mut existing: HashMap<String, Entity> = world
         .query::<(Entity, &SceneKey)>()
         .iter(world)
         .map(|(e, k)| (k.0.clone(), e))
         .collect();
     let mut entity_of_key: HashMap<String, Entity> = HashMap::new();
-    for (key, wanted) in desired {
+    for (key, wanted) in entities {
         let entity = match existing.remove(&key) {
             Some(entity) => {
                 if apply(world, entity, wanted, &entity_of_key) {
@@ -192,15 +239,11 @@ const CAMERA_KEY: &str = "camera";
 
 /// The transform an entity shows now, and its animations: a reload while the clock stands
 /// (paused, or at any moment) must not snap animated entities back to their first pose.
-fn posed(
-    base: Transform,
-    animations: Vec<crate::animation::Animation>,
-    clock: f64,
-) -> (Transform, Option<Animated>) {
+fn posed(base: Transform, animations: Vec<Animation>, clock: f64) -> (Transform, Option<Animated>) {
     if animations.is_empty() {
         return (base, None);
     }
-    let now = crate::animation::apply(&animations, &base, clock);
+    let now = animation::apply(&animations, &base, clock);
     (now, Some(Animated { base, animations }))
 }
 
@@ -303,45 +346,28 @@ fn set_resource<R: Resource + PartialEq>(world: &mut World, value: R) {
     }
 }
 
-/// Meshes are identified by their `Arc`: an unchanged file keeps its mesh objects, so the list
-/// (and the renderer's copy of it) stays the same.
+/// Meshes and images are identified by their `Arc`: an unchanged file keeps its objects, so the
+/// list (and the renderer's copy of it) stays the same.
 fn set_meshes(world: &mut World, meshes: Vec<Arc<MeshData>>) {
-    let same = world.get_resource::<Meshes>().is_some_and(|current| {
-        current.0.len() == meshes.len()
-            && current
-                .0
-                .iter()
-                .zip(&meshes)
-                .all(|(a, b)| Arc::ptr_eq(a, b))
-    });
-    if !same {
+    if !world
+        .get_resource::<Meshes>()
+        .is_some_and(|current| same_arcs(&current.0, &meshes))
+    {
         world.insert_resource(Meshes(meshes));
     }
 }
 
-fn set_textures(world: &mut World, textures: &[Arc<crate::assets::texture::TextureImage>]) {
-    let same = world.get_resource::<Textures>().is_some_and(|current| {
-        current.0.len() == textures.len()
-            && current
-                .0
-                .iter()
-                .zip(textures)
-                .all(|(a, b)| Arc::ptr_eq(a, b))
-    });
-    if !same {
+fn set_textures(world: &mut World, textures: &[Arc<TextureImage>]) {
+    if !world
+        .get_resource::<Textures>()
+        .is_some_and(|current| same_arcs(&current.0, textures))
+    {
         world.insert_resource(Textures(textures.to_vec()));
     }
 }
 
-fn mesh_id(meshes: &mut Vec<Arc<MeshData>>, mesh: &Arc<MeshData>) -> MeshId {
-    let index = meshes
-        .iter()
-        .position(|m| Arc::ptr_eq(m, mesh))
-        .unwrap_or_else(|| {
-            meshes.push(mesh.clone());
-            meshes.len() - 1
-        });
-    MeshId(index as u32)
+fn same_arcs<T>(a: &[Arc<T>], b: &[Arc<T>]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(a, b)| Arc::ptr_eq(a, b))
 }
 
 pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
@@ -364,7 +390,7 @@ pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
 }
 
 /// The light component, its position, whether it wants a marker, and its animations.
-fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool, &[crate::animation::Animation]) {
+fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool, &[Animation]) {
     match desc {
         LightDesc::Point(p) => (
             Light {

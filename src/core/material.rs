@@ -1,9 +1,10 @@
 //! The Phong material and the 24 classic OpenGL presets.
 //!
-//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, diffuse texture) and the preset
-//! table, which is `assets/materials.tsv` (the original program's table) compiled in. It knows
-//! nothing of files other than that table, of the World or of wgpu.
+//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, diffuse texture), where a part's
+//! material was decided, and the preset table, which is `assets/materials.tsv` (the original
+//! program's table) compiled in.
 
+use std::fmt;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -11,7 +12,7 @@ use glam::Vec3;
 
 /// The preset table exactly as the original program shipped it: name, Ka, Kd, Ks, shininess as
 /// a fraction of 128.
-const PRESET_TABLE: &str = include_str!("../assets/materials.tsv");
+const PRESET_TABLE: &str = include_str!("../../assets/materials.tsv");
 
 /// The classic table stores shininess as a fraction; the Phong exponent is that times 128.
 pub const SHININESS_SCALE: f32 = 128.0;
@@ -55,6 +56,35 @@ impl Material {
             shininess: 1.0,
             emission: colour,
             diffuse_texture: None,
+        }
+    }
+}
+
+/// Where a part's material was decided, as `inspect` reports it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MaterialSource {
+    /// `usemtl` naming a material of an MTL file.
+    Mtl(PathBuf),
+    /// A `material PRESET` line in the OBJ file.
+    ObjPresetLine { obj: PathBuf, line: usize },
+    /// `Preset(..)` in the scene file.
+    ScenePreset,
+    /// `Inline(..)` in the scene file.
+    Inline,
+    /// Nothing named a material.
+    Fallback,
+}
+
+impl fmt::Display for MaterialSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Mtl(path) => write!(f, "MTL {}", path.display()),
+            Self::ObjPresetLine { obj, line } => {
+                write!(f, "preset, `material` line {}:{line}", obj.display())
+            }
+            Self::ScenePreset => write!(f, "preset, scene file"),
+            Self::Inline => write!(f, "inline, scene file"),
+            Self::Fallback => write!(f, "default (none named)"),
         }
     }
 }

@@ -18,15 +18,15 @@ pub fn builtin_scene_path() -> PathBuf {
 const EMBEDDED: &[(&str, &[u8])] = &[
     (
         "scenes/cornell_box.ron",
-        include_bytes!("../scenes/cornell_box.ron"),
+        include_bytes!("../../scenes/cornell_box.ron"),
     ),
     (
         "assets/cornell_box/CornellBox-Original.obj",
-        include_bytes!("../assets/cornell_box/CornellBox-Original.obj"),
+        include_bytes!("../../assets/cornell_box/CornellBox-Original.obj"),
     ),
     (
         "assets/cornell_box/CornellBox-Original.mtl",
-        include_bytes!("../assets/cornell_box/CornellBox-Original.mtl"),
+        include_bytes!("../../assets/cornell_box/CornellBox-Original.mtl"),
     ),
 ];
 

@@ -1,189 +1,13 @@
-//! The interactive viewer's camera controller: orbit, pan, zoom, fly, frame-all and reset, and
-//! the smoothing that eases the shown camera toward where the input put it.
-//!
-//! Pure math: it knows nothing of winit, the World or wgpu. Each frame the viewer turns window
-//! events into a [`CameraInput`], calls [`CameraController::update`], and writes
-//! [`CameraController::eye`], [`CameraController::target`] and [`CameraController::up`] into the
-//! scene's `Camera` component.
-//!
-//! Poses are kept in f64 although the `Camera` is f32: exponential smoothing in f32 stalls a few
-//! ulps short of its goal when the target is far from the origin relative to the distance, and a
-//! camera that never settles keeps the viewer redrawing forever.
+//! The state machine that turns [`CameraInput`] into poses: orbit, pan, zoom, fly, frame-all and
+//! reset change the goal; the shown pose glides toward it by exact exponential decay.
 
-use std::f64::consts::{FRAC_PI_2, LN_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, LN_2};
 
 use glam::{DVec3, Vec2, Vec3};
 
-/// What the user did since the last update, in window terms.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CameraInput {
-    /// Pixels dragged with the left button (x right, y down).
-    pub orbit_drag: Vec2,
-    /// Pixels dragged with the right or middle button (x right, y down).
-    pub pan_drag: Vec2,
-    /// Mouse-wheel lines; positive zooms in.
-    pub zoom_steps: f32,
-    /// Movement keys held: x right, y up, z forward, each -1..=1.
-    pub fly_move: Vec3,
-    pub frame_all: bool,
-    pub reset: bool,
-    pub toggle_fly: bool,
-}
-
-impl CameraInput {
-    /// A non-finite value (a driver glitch, a delta divided by a zero-length frame) counts as no
-    /// input, so nothing downstream ever sees NaN or infinity.
-    fn sanitized(&self) -> Self {
-        Self {
-            orbit_drag: if self.orbit_drag.is_finite() {
-                self.orbit_drag
-            } else {
-                Vec2::ZERO
-            },
-            pan_drag: if self.pan_drag.is_finite() {
-                self.pan_drag
-            } else {
-                Vec2::ZERO
-            },
-            zoom_steps: if self.zoom_steps.is_finite() {
-                self.zoom_steps
-            } else {
-                0.0
-            },
-            // Holding two keys at once must not fly faster than holding one.
-            fly_move: if self.fly_move.is_finite() {
-                self.fly_move
-                    .clamp(Vec3::NEG_ONE, Vec3::ONE)
-                    .clamp_length_max(1.0)
-            } else {
-                Vec3::ZERO
-            },
-            ..*self
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum CameraMode {
-    /// Drags turn the camera about the target.
-    #[default]
-    Orbit,
-    /// Drags turn the view about the eye; the movement keys move the eye.
-    Fly,
-}
-
-/// What the controller needs to know about the window and the scene.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ViewInfo {
-    pub fov_y_degrees: f32,
-    /// Width over height.
-    pub aspect: f32,
-    pub viewport_height_px: f32,
-    /// The scene's axis-aligned bounds as (min, max); `None` for an empty scene.
-    pub scene_bounds: Option<(Vec3, Vec3)>,
-}
-
-impl ViewInfo {
-    fn tan_half_fov_y(&self) -> Option<f64> {
-        let fov = f64::from(self.fov_y_degrees);
-        (fov > 0.0 && fov < 180.0).then(|| (fov.to_radians() / 2.0).tan())
-    }
-
-    /// The height one pixel covers at `distance` from the eye.
-    fn pixel_height_at(&self, distance: f64) -> Option<f64> {
-        let viewport_height = f64::from(self.viewport_height_px);
-        let tan_half_fov_y = self.tan_half_fov_y()?;
-        (viewport_height > 0.0).then(|| 2.0 * distance * tan_half_fov_y / viewport_height)
-    }
-
-    /// The smaller of the vertical and horizontal half-angles of the view, in radians.
-    fn narrowest_half_fov(&self) -> Option<f64> {
-        let tan_half_y = self.tan_half_fov_y()?;
-        let aspect = f64::from(self.aspect);
-        (aspect > 0.0 && aspect.is_finite()).then(|| tan_half_y.min(tan_half_y * aspect).atan())
-    }
-
-    /// Centre and radius of the sphere through the corners of the scene bounds.
-    fn bounding_sphere(&self) -> Option<(DVec3, f64)> {
-        let (min, max) = self.scene_bounds?;
-        let (min, max) = (min.as_dvec3(), max.as_dvec3());
-        (min.is_finite() && max.is_finite() && min.cmple(max).all())
-            .then(|| ((min + max) / 2.0, (max - min).length() / 2.0))
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerSettings {
-    pub orbit_radians_per_pixel: f64,
-    /// Target movement per drag, in visible heights (at the target's distance) per viewport
-    /// height: 1 keeps the point under the cursor under it.
-    pub pan_speed: f64,
-    /// What the distance is multiplied by per wheel line, so zoom is exponential in distance.
-    pub zoom_per_step: f64,
-    pub min_distance: f64,
-    pub max_distance: f64,
-    /// Just short of a quarter turn, so the view never flips over the poles.
-    pub pitch_limit_radians: f64,
-    /// How long the shown camera takes to cover half the way to the goal; 0 snaps.
-    pub smoothing_half_life_seconds: f64,
-    /// Fly speed in scene radii (the bounding sphere's, or the home distance without bounds),
-    /// so a room and a city take the same time to cross.
-    pub fly_radii_per_second: f64,
-}
-
-impl Default for ControllerSettings {
-    fn default() -> Self {
-        Self {
-            orbit_radians_per_pixel: 0.005,
-            pan_speed: 1.0,
-            zoom_per_step: 0.9,
-            min_distance: 0.01,
-            max_distance: 1e5,
-            pitch_limit_radians: 89f64.to_radians(),
-            smoothing_half_life_seconds: 0.08,
-            fly_radii_per_second: 1.0,
-        }
-    }
-}
-
-/// A camera pose about a target: the eye sits `distance` behind `target` along the view
-/// direction, which is turned `yaw` radians about the up axis from the initial view and
-/// `pitch` radians above the horizontal.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OrbitPose {
-    pub target: DVec3,
-    pub yaw: f64,
-    pub pitch: f64,
-    pub distance: f64,
-}
-
-/// The directions yaw and pitch are measured in: `front` is the horizontal direction at yaw 0,
-/// `left = up × front` the one a positive yaw turns toward.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct UpBasis {
-    up: DVec3,
-    front: DVec3,
-    left: DVec3,
-}
-
-impl UpBasis {
-    fn forward(&self, yaw: f64, pitch: f64) -> DVec3 {
-        let horizontal = self.front * yaw.cos() + self.left * yaw.sin();
-        horizontal * pitch.cos() + self.up * pitch.sin()
-    }
-
-    /// forward × up, normalised; written out so it stays exact however steep the pitch.
-    fn right(&self, yaw: f64) -> DVec3 {
-        self.front * yaw.sin() - self.left * yaw.cos()
-    }
-}
-
-/// The pose's view directions: right, up on screen, forward.
-struct ViewAxes {
-    right: DVec3,
-    up: DVec3,
-    forward: DVec3,
-}
+use super::input::{CameraInput, CameraMode};
+use super::settings::ControllerSettings;
+use super::view::{OrbitPose, UpBasis, ViewInfo, wrap_angle};
 
 /// The steepest pitch any setting may ask for: the view must never be parallel to up.
 const MAX_PITCH: f64 = FRAC_PI_2 - 1e-3;
@@ -264,7 +88,7 @@ impl CameraController {
     }
 
     pub fn eye(&self) -> Vec3 {
-        self.eye_of(&self.current).as_vec3()
+        self.basis.eye_of(&self.current).as_vec3()
     }
 
     pub fn target(&self) -> Vec3 {
@@ -334,7 +158,7 @@ impl CameraController {
         if drag == Vec2::ZERO {
             return;
         }
-        let eye = self.eye_of(&self.goal);
+        let eye = self.basis.eye_of(&self.goal);
         let speed = self.settings.orbit_radians_per_pixel;
         let turned = self.constrained(OrbitPose {
             yaw: self.goal.yaw - f64::from(drag.x) * speed,
@@ -355,7 +179,7 @@ impl CameraController {
             return;
         };
         let units_per_pixel = pixel_height * self.settings.pan_speed;
-        let axes = self.axes(&self.goal);
+        let axes = self.basis.axes(&self.goal);
         // The scene follows the cursor, so the camera moves against it; screen y points down.
         self.goal.target +=
             (axes.up * f64::from(drag.y) - axes.right * f64::from(drag.x)) * units_per_pixel;
@@ -374,7 +198,7 @@ impl CameraController {
             Some((_, radius)) if radius > 0.0 => radius,
             _ => self.home.distance,
         };
-        let axes = self.axes(&self.goal);
+        let axes = self.basis.axes(&self.goal);
         let movement = movement.as_dvec3();
         let direction = axes.right * movement.x + axes.up * movement.y + axes.forward * movement.z;
         self.goal.target += direction
@@ -410,8 +234,8 @@ impl CameraController {
             CameraMode::Orbit => goal.target - (goal.target - current.target) * remaining,
             // Fly turns about the eye, so the eye is what eases and the target hangs off it.
             CameraMode::Fly => {
-                let goal_eye = self.eye_of(&goal);
-                let eye = goal_eye - (goal_eye - self.eye_of(&current)) * remaining;
+                let goal_eye = self.basis.eye_of(&goal);
+                let eye = goal_eye - (goal_eye - self.basis.eye_of(&current)) * remaining;
                 eye + self.basis.forward(yaw, pitch) * distance
             }
         };
@@ -457,34 +281,6 @@ impl CameraController {
             distance: pose.distance.max(min_distance).min(max_distance),
         }
     }
-
-    fn eye_of(&self, pose: &OrbitPose) -> DVec3 {
-        pose.target - self.basis.forward(pose.yaw, pose.pitch) * pose.distance
-    }
-
-    fn axes(&self, pose: &OrbitPose) -> ViewAxes {
-        let forward = self.basis.forward(pose.yaw, pose.pitch);
-        let right = self.basis.right(pose.yaw);
-        ViewAxes {
-            right,
-            up: right.cross(forward),
-            forward,
-        }
-    }
-}
-
-/// The same direction as `angle`, within ±π: yaw keeps its precision however far the user
-/// spins, and smoothing takes the short way round. Leaves an angle already in range untouched,
-/// so constraining a pose twice changes nothing.
-fn wrap_angle(angle: f64) -> f64 {
-    if angle.abs() <= PI {
-        angle
-    } else if angle.is_finite() {
-        let turned = angle.rem_euclid(TAU);
-        if turned > PI { turned - TAU } else { turned }
-    } else {
-        0.0
-    }
 }
 
 fn within_settle_tolerance(pose: &OrbitPose, goal: &OrbitPose) -> bool {
@@ -496,6 +292,8 @@ fn within_settle_tolerance(pose: &OrbitPose, goal: &OrbitPose) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::PI;
+
     use super::*;
 
     const HALF_LIFE: f64 = 0.08;

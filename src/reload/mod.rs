@@ -1,124 +1,23 @@
 //! Hot reload: watching every file a scene is made of and bringing the World up to date when one
 //! changes, keeping the last good scene when an edit is broken.
 //!
-//! Owns the file watcher (notify, debounced; folders are watched so editors that save by rename
-//! or temp file still count) and the reload policy. Parsing stays in `assets` (through its
-//! content-keyed cache, so only changed files are parsed again) and applying stays in
-//! `ecs::spawn`; it never touches wgpu or windows.
+//! Owns the file watcher (`watcher`) and the reload policy. Parsing stays in `assets` (through
+//! its content-keyed cache, so only changed files are parsed again) and applying stays in
+//! `ecs::sync`; it never touches wgpu or windows.
 
-use std::collections::HashSet;
+mod watcher;
+
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
-use notify_debouncer_full::notify::{EventKind, RecursiveMode};
-use notify_debouncer_full::{DebounceEventResult, Debouncer, RecommendedCache, new_debouncer};
 
-use crate::assets::{self, AssetCache, LoadedScene};
+use crate::assets::{self, AssetCache, LoadedScene, source};
+use crate::core::error::Problems;
 use crate::ecs::components::{Camera, CameraRig};
-use crate::ecs::spawn::{SyncReport, sync_scene};
-use crate::error::Problems;
-use crate::source;
-
-/// How long a file must be quiet before its change is taken: editors write in bursts.
-pub const DEBOUNCE: Duration = Duration::from_millis(50);
-
-/// Watches the folders of a set of files and reports which of those files changed.
-pub struct SceneWatcher {
-    debouncer: Debouncer<notify_debouncer_full::notify::RecommendedWatcher, RecommendedCache>,
-    events: mpsc::Receiver<Vec<PathBuf>>,
-    folders: HashSet<PathBuf>,
-    files: HashSet<PathBuf>,
-}
-
-impl SceneWatcher {
-    /// `wake` is called from the watcher's thread after each burst of changes (the viewer
-    /// passes its event-loop proxy, so it can sleep until something happens).
-    pub fn new(wake: impl Fn() + Send + 'static) -> notify_debouncer_full::notify::Result<Self> {
-        let (sender, events) = mpsc::channel();
-        let debouncer = new_debouncer(DEBOUNCE, None, move |result: DebounceEventResult| {
-            let Ok(events) = result else { return };
-            let paths: Vec<PathBuf> = events
-                .iter()
-                .filter(|e| !matches!(e.kind, EventKind::Access(_)))
-                .flat_map(|e| e.paths.iter().cloned())
-                .collect();
-            if !paths.is_empty() && sender.send(paths).is_ok() {
-                wake();
-            }
-        })?;
-        Ok(Self {
-            debouncer,
-            events,
-            folders: HashSet::new(),
-            files: HashSet::new(),
-        })
-    }
-
-    /// Watches exactly these files (built-in ones cannot change and are skipped).
-    pub fn watch(&mut self, files: impl IntoIterator<Item = PathBuf>) {
-        self.files = files
-            .into_iter()
-            .filter(|f| !source::is_builtin(f))
-            .map(|f| absolute(&f))
-            .collect();
-        let folders: HashSet<PathBuf> = self
-            .files
-            .iter()
-            .filter_map(|f| f.parent().map(Path::to_path_buf))
-            .collect();
-        for gone in self.folders.difference(&folders) {
-            let _ = self.debouncer.unwatch(gone);
-        }
-        for folder in folders.difference(&self.folders) {
-            if let Err(e) = self.debouncer.watch(folder, RecursiveMode::NonRecursive) {
-                log::warn!("cannot watch {}: {e}", folder.display());
-            }
-        }
-        self.folders = folders;
-    }
-
-    /// The watched files that changed since the last call, without waiting.
-    pub fn changed(&self) -> Vec<PathBuf> {
-        self.collect(self.events.try_iter())
-    }
-
-    /// Like [`Self::changed`], waiting up to `timeout` for a first change.
-    pub fn wait_changed(&self, timeout: Duration) -> Vec<PathBuf> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let Some(left) = deadline.checked_duration_since(Instant::now()) else {
-                return Vec::new();
-            };
-            match self.events.recv_timeout(left) {
-                Ok(first) => {
-                    let changed =
-                        self.collect(std::iter::once(first).chain(self.events.try_iter()));
-                    if !changed.is_empty() {
-                        return changed;
-                    }
-                }
-                Err(_) => return Vec::new(),
-            }
-        }
-    }
-
-    fn collect(&self, batches: impl Iterator<Item = Vec<PathBuf>>) -> Vec<PathBuf> {
-        let mut changed: Vec<PathBuf> = batches
-            .flatten()
-            .map(|p| absolute(&p))
-            .filter(|p| self.files.contains(p))
-            .collect();
-        changed.sort();
-        changed.dedup();
-        changed
-    }
-}
-
-fn absolute(path: &Path) -> PathBuf {
-    source::normalize(&std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
-}
+use crate::ecs::sync::{SyncReport, sync_scene};
+pub use watcher::DEBOUNCE;
+use watcher::SceneWatcher;
 
 /// What one reload did.
 #[derive(Debug)]
@@ -163,11 +62,10 @@ impl std::fmt::Display for ReloadOutcome {
     }
 }
 
-/// The reloader as a resource of the World it keeps current, for [`apply_reload`]. The mutex
-/// only makes it `Sync`: the watcher's channel is not, and one system uses it at a time.
-#[derive(Resource)]
+/// The reloader as non-send data of the World it keeps current, for [`apply_reload`]: the
+/// watcher's channel is not `Sync`, and the reload runs on the frame's own thread.
 pub struct HotReload {
-    reloader: std::sync::Mutex<Reloader>,
+    reloader: Reloader,
     /// What the last frame's reload did, for the viewer to show; taken by [`Self::take_outcome`].
     outcome: Option<ReloadOutcome>,
 }
@@ -175,7 +73,7 @@ pub struct HotReload {
 impl HotReload {
     pub fn new(reloader: Reloader) -> Self {
         Self {
-            reloader: std::sync::Mutex::new(reloader),
+            reloader,
             outcome: None,
         }
     }
@@ -185,21 +83,18 @@ impl HotReload {
     }
 
     /// The problems of the newest version of the scene, while it is broken.
-    pub fn error(&mut self) -> Option<Problems> {
-        self.reloader.get_mut().ok()?.error().cloned()
+    pub fn error(&self) -> Option<&Problems> {
+        self.reloader.error()
     }
 }
 
 /// Applies file changes to the World; a reload that sets the scene's camera gives the camera
 /// rig that camera, so the camera system that follows starts from it.
 pub fn apply_reload(world: &mut World) {
-    world.resource_scope(|world, mut hot: Mut<HotReload>| {
-        let Ok(reloader) = hot.reloader.get_mut() else {
-            return;
-        };
-        let Some(outcome) = reloader.poll(world) else {
-            return;
-        };
+    let Some(mut hot) = world.remove_non_send::<HotReload>() else {
+        return;
+    };
+    if let Some(outcome) = hot.reloader.poll(world) {
         if let ReloadOutcome::Applied { report, .. } = &outcome
             && report.camera_changed
         {
@@ -210,7 +105,8 @@ pub fn apply_reload(world: &mut World) {
         }
         log::info!("{outcome}");
         hot.outcome = Some(outcome);
-    });
+    }
+    world.insert_non_send(hot);
 }
 
 /// Keeps a World in step with a scene file and its assets.

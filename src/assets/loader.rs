@@ -1,0 +1,309 @@
+//! The walk over a scene's objects: each OBJ read (through the cache), its material libraries
+//! and textures found, and every part's material decided. Problems are collected, not returned
+//! at the first, so `phong check` can list them all.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::cache::{AssetCache, cached};
+use super::obj::{self, ObjPart};
+use super::{LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
+use crate::core::error::{InputError, Problems};
+use crate::core::material::{self, Material, MaterialSource};
+use crate::core::texture::TextureImage;
+use crate::scene::{MaterialDesc, ObjectDesc, SceneDesc};
+
+/// Reads what `desc` names, relative to `scene_path`, through `cache`.
+pub(super) fn load(
+    desc: SceneDesc,
+    scene_path: &Path,
+    cache: &mut AssetCache,
+) -> Result<LoadedScene, Problems> {
+    let scene_folder = scene_path.parent().unwrap_or(Path::new("")).to_path_buf();
+    let mut loader = Loader {
+        scene_path,
+        scene_folder,
+        cache,
+        files: vec![scene_path.to_path_buf()],
+        texture_index: HashMap::new(),
+        textures: Vec::new(),
+        problems: Vec::new(),
+        warnings: Vec::new(),
+    };
+    let mut objects: Vec<LoadedObject> = desc
+        .objects
+        .iter()
+        .enumerate()
+        .filter_map(|(i, object)| loader.object(i, object))
+        .collect();
+    give_repeated_names_their_index(&mut objects);
+    loader.cache.last_files.clone_from(&loader.files);
+    if !loader.problems.is_empty() {
+        return Err(Problems(loader.problems));
+    }
+    Ok(LoadedScene {
+        path: scene_path.to_path_buf(),
+        files: loader.files,
+        desc,
+        objects,
+        textures: loader.textures,
+        warnings: loader.warnings,
+    })
+}
+
+/// Objects that share a name get keys with their index, so each stays its own entity.
+fn give_repeated_names_their_index(objects: &mut [LoadedObject]) {
+    let mut count: HashMap<String, usize> = HashMap::new();
+    for object in objects.iter() {
+        *count.entry(object.name.clone()).or_default() += 1;
+    }
+    for (i, object) in objects.iter_mut().enumerate() {
+        if count[&object.name] > 1 {
+            object.key = format!("{}#{i}", object.name);
+        }
+    }
+}
+
+struct Loader<'a> {
+    scene_path: &'a Path,
+    scene_folder: PathBuf,
+    cache: &'a mut AssetCache,
+    files: Vec<PathBuf>,
+    texture_index: HashMap<PathBuf, usize>,
+    textures: Vec<Arc<TextureImage>>,
+    problems: Vec<InputError>,
+    warnings: Vec<InputError>,
+}
+
+impl Loader<'_> {
+    fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
+        let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
+        self.files.push(obj_path.clone());
+        let obj_file = match source::read_bytes(&obj_path)
+            .map_err(|e| InputError::new(&obj_path, format!("cannot read OBJ file: {e}")))
+            .and_then(|bytes| {
+                cached(&mut self.cache.objs, &obj_path, &bytes, |bytes| {
+                    let text = std::str::from_utf8(bytes)
+                        .map_err(|_| InputError::new(&obj_path, "OBJ file is not UTF-8 text"))?;
+                    obj::parse_obj(text, &obj_path)
+                })
+            }) {
+            Ok(file) => file,
+            Err(e) => {
+                self.problems.push(e);
+                return None;
+            }
+        };
+        self.warnings.extend(obj_file.warnings.iter().cloned());
+        let problems_before = self.problems.len();
+        let libraries = self.material_libraries(&obj_path, &obj_file.material_libraries);
+        // A library that failed to load is already reported; its materials are not missing too.
+        let libraries_complete = self.problems.len() == problems_before;
+        let name = desc.name.clone().unwrap_or_else(|| {
+            obj_path
+                .file_stem()
+                .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
+        });
+        for part_name in desc.parts.keys().chain(desc.part_animations.keys()) {
+            if !obj_file.parts.iter().any(|p| &p.name == part_name) {
+                let known: Vec<&str> = obj_file.parts.iter().map(|p| p.name.as_str()).collect();
+                self.problems.push(InputError::new(
+                    self.scene_path,
+                    format!(
+                        "objects[{index}] ({name}): no part named '{part_name}' in {} (its parts: {})",
+                        obj_path.display(),
+                        known.join(", ")
+                    ),
+                ));
+            }
+        }
+        if obj_file.parts.is_empty() {
+            self.warnings
+                .push(InputError::new(&obj_path, "no faces: nothing to draw"));
+        }
+        let parts = obj_file
+            .parts
+            .iter()
+            .filter_map(|part| {
+                let choice = desc.parts.get(&part.name).or(desc.material.as_ref());
+                let (material, material_source) = self.material(
+                    index,
+                    &name,
+                    &obj_path,
+                    part,
+                    choice,
+                    &libraries,
+                    libraries_complete,
+                )?;
+                let texture = material
+                    .diffuse_texture
+                    .as_deref()
+                    .and_then(|path| self.texture(path, &material.name));
+                Some(LoadedPart {
+                    name: part.name.clone(),
+                    face_count: part.face_count,
+                    mesh: part.mesh.clone(),
+                    material,
+                    material_source,
+                    texture,
+                })
+            })
+            .collect();
+        Some(LoadedObject {
+            key: name.clone(),
+            name,
+            transform: desc.transform.clone(),
+            animations: desc.animations.clone(),
+            part_animations: desc.part_animations.clone(),
+            parts,
+        })
+    }
+
+    /// Every material defined by the OBJ's `mtllib` lines, by name; the first definition wins.
+    /// A line listing several files needs one of them to exist, as in tinyobjloader.
+    fn material_libraries(
+        &mut self,
+        obj_path: &Path,
+        libraries: &[obj::MaterialLibrary],
+    ) -> HashMap<String, (Material, PathBuf)> {
+        let folder = obj_path.parent().unwrap_or(Path::new(""));
+        let mut materials = HashMap::new();
+        for library in libraries {
+            let mut loaded_any = false;
+            let mut last_error = None;
+            for file in &library.files {
+                self.files.push(file.clone());
+                let loaded = source::read_bytes(file)
+                    .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
+                    .and_then(|bytes| {
+                        cached(&mut self.cache.mtls, file, &bytes, |bytes| {
+                            mtl::parse_mtl(bytes, file)
+                        })
+                    });
+                match loaded {
+                    Ok(found) => {
+                        loaded_any = true;
+                        for (name, material) in found.iter() {
+                            materials.entry(name.clone()).or_insert_with(|| {
+                                let mut material = material.clone();
+                                material.diffuse_texture = material
+                                    .diffuse_texture
+                                    .map(|t| source::normalize(&folder.join(t)));
+                                (material, file.clone())
+                            });
+                        }
+                    }
+                    Err(e) => last_error = Some(e),
+                }
+            }
+            if !loaded_any {
+                let reason = last_error.map_or_else(String::new, |e| e.to_string());
+                self.problems.push(InputError::at_line(
+                    obj_path,
+                    library.line,
+                    format!("mtllib: no material library could be loaded ({reason})"),
+                ));
+            }
+        }
+        materials
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn material(
+        &mut self,
+        index: usize,
+        object_name: &str,
+        obj_path: &Path,
+        part: &ObjPart,
+        choice: Option<&MaterialDesc>,
+        libraries: &HashMap<String, (Material, PathBuf)>,
+        libraries_complete: bool,
+    ) -> Option<(Material, MaterialSource)> {
+        let scene_error = |message: String| {
+            InputError::new(
+                self.scene_path,
+                format!(
+                    "objects[{index}] ({object_name}), part '{}': {message}",
+                    part.name
+                ),
+            )
+        };
+        let result = match choice.unwrap_or(&MaterialDesc::Mtl) {
+            MaterialDesc::Preset(name) => material::preset(name)
+                .map(|m| (m.clone(), MaterialSource::ScenePreset))
+                .map_err(|e| scene_error(e.to_string())),
+            MaterialDesc::Inline(inline) => Ok((
+                Material {
+                    name: format!("{object_name}/{}", part.name),
+                    ambient: inline.ambient.into(),
+                    diffuse: inline.diffuse.into(),
+                    specular: inline.specular.into(),
+                    shininess: inline.shininess,
+                    emission: inline.emission.into(),
+                    diffuse_texture: inline
+                        .texture
+                        .as_ref()
+                        .map(|t| source::normalize(&self.scene_folder.join(t))),
+                },
+                MaterialSource::Inline,
+            )),
+            MaterialDesc::Mtl => match (&part.preset, &part.usemtl) {
+                (Some(preset), _) => material::preset(&preset.name)
+                    .map(|m| {
+                        let source = MaterialSource::ObjPresetLine {
+                            obj: obj_path.to_path_buf(),
+                            line: preset.line,
+                        };
+                        (m.clone(), source)
+                    })
+                    .map_err(|e| InputError::at_line(obj_path, preset.line, e.to_string())),
+                (None, Some((name, line))) => match libraries.get(name) {
+                    Some((m, file)) => Ok((m.clone(), MaterialSource::Mtl(file.clone()))),
+                    None if !libraries_complete => {
+                        Ok((Material::fallback(), MaterialSource::Fallback))
+                    }
+                    None => Err(InputError::at_line(
+                        obj_path,
+                        *line,
+                        format!(
+                            "usemtl '{name}': no material of that name in the file's mtllib libraries"
+                        ),
+                    )),
+                },
+                (None, None) => Ok((Material::fallback(), MaterialSource::Fallback)),
+            },
+        };
+        result.map_err(|e| self.problems.push(e)).ok()
+    }
+
+    fn texture(&mut self, path: &Path, material_name: &str) -> Option<usize> {
+        if let Some(&index) = self.texture_index.get(path) {
+            return Some(index);
+        }
+        self.files.push(path.to_path_buf());
+        let loaded = source::read_bytes(path)
+            .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))
+            .and_then(|bytes| {
+                cached(&mut self.cache.textures, path, &bytes, |bytes| {
+                    texture::decode_texture(bytes, path)
+                })
+            });
+        match loaded {
+            Ok(image) => {
+                self.textures.push(image);
+                self.texture_index
+                    .insert(path.to_path_buf(), self.textures.len() - 1);
+                Some(self.textures.len() - 1)
+            }
+            Err(mut e) => {
+                e.message = format!(
+                    "{} (diffuse texture of material '{material_name}')",
+                    e.message
+                );
+                self.problems.push(e);
+                None
+            }
+        }
+    }
+}

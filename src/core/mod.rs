@@ -1,0 +1,16 @@
+//! Plain types and maths every other layer shares: transforms and draw matrices, materials and
+//! where they came from, mesh data, texture images, the colour mode, animation curves, the
+//! camera controller, and input errors.
+//!
+//! The bottom layer: it imports nothing else of phong, holds no files, no World and no GPU
+//! objects, so every type here can be built and tested on its own (the spirit of rend3's
+//! `rend3-types`). `Transform` derives bevy_ecs's `Component`, which gives it no behaviour.
+
+pub mod animation;
+pub mod camera;
+pub mod color;
+pub mod error;
+pub mod material;
+pub mod mesh;
+pub mod texture;
+pub mod transform;

@@ -1,0 +1,214 @@
+//! The Phong render pass: GPU copies of meshes, textures and per-entity uniforms, kept current by
+//! systems that upload only what changed (`uploads`), the pipelines (`pipelines`), and the
+//! draw that reads them.
+//!
+//! Per-entity data lives in one uniform buffer, one slot per entity (its size rounded up to the
+//! adapter's uniform offset alignment), bound at a dynamic offset: a frame allocates no buffer
+//! and no bind group.
+
+mod pipelines;
+mod uploads;
+
+use std::sync::Arc;
+
+use bevy_ecs::prelude::*;
+
+use super::gpu_types::{GlobalsRaw, ObjectRaw};
+use super::target::{FrameViews, TargetFormat};
+use crate::core::color::ColorMode;
+use crate::core::mesh::MeshData;
+use crate::core::texture::TextureImage;
+use crate::core::transform::Transform;
+use crate::ecs::components::{Camera, Light, MeshId, SceneLook, Surface, WorldMatrices};
+pub use pipelines::Lighting;
+use pipelines::{Pipelines, Variant};
+use uploads::{GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
+pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
+
+/// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
+/// change flags.
+#[derive(Resource)]
+pub struct PhongRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    color_mode: ColorMode,
+    pipelines: Pipelines,
+    globals_buffer: wgpu::Buffer,
+    globals_bind_group: wgpu::BindGroup,
+    objects: ObjectSlots,
+    sampler: Option<wgpu::Sampler>,
+    textures: Vec<(Arc<TextureImage>, wgpu::BindGroup)>,
+    meshes: Vec<(Arc<MeshData>, GpuMesh)>,
+    stats: UploadStats,
+    /// Made since the last upload: the next one takes everything in the World, not just what
+    /// changed (a resource's own added flag does not survive `World::resource_scope`).
+    fresh: bool,
+}
+
+impl PhongRenderer {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: TargetFormat,
+        color_mode: ColorMode,
+    ) -> Self {
+        let pipelines = Pipelines::new(device, target);
+        let globals_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<GlobalsRaw>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &pipelines.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals_buffer.as_entire_binding(),
+            }],
+        });
+        let stride = (std::mem::size_of::<ObjectRaw>() as u32)
+            .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment);
+        let objects = ObjectSlots::new(
+            device,
+            &pipelines.object_layout,
+            stride,
+            INITIAL_OBJECT_SLOTS,
+        );
+        Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            color_mode,
+            pipelines,
+            globals_buffer,
+            globals_bind_group,
+            objects,
+            sampler: None,
+            textures: Vec::new(),
+            meshes: Vec::new(),
+            stats: UploadStats::default(),
+            fresh: true,
+        }
+    }
+
+    /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
+    pub fn with_lighting(mut self, lighting: Lighting) -> Self {
+        self.pipelines.set_lighting(lighting);
+        self
+    }
+
+    /// How many pipelines exist: one per variant the scene has drawn.
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.count()
+    }
+
+    pub fn upload_stats(&self) -> UploadStats {
+        self.stats
+    }
+
+    /// Whether any texture has been uploaded or its bind group layout built.
+    pub fn has_texture_resources(&self) -> bool {
+        self.pipelines.has_texture_layout() || !self.textures.is_empty()
+    }
+
+    /// Records the pass into `encoder`; `frame` must match the target the renderer was made for.
+    pub fn draw(
+        &mut self,
+        world: &mut World,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: FrameViews<'_>,
+    ) {
+        let size = frame.size;
+        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        // Without a camera (no scene has loaded yet) the frame is the background alone.
+        let camera = world.query::<&Camera>().iter(world).next().copied();
+        if let Some(camera) = &camera {
+            let mut lights = world.query::<(&Light, &Transform)>();
+            let globals = GlobalsRaw::new(
+                camera,
+                aspect,
+                lights.iter(world).map(|(l, t)| (l, t.translation)),
+            );
+            self.queue
+                .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
+        }
+
+        let mut draws: Vec<(Variant, Option<u32>, u32, u32)> = world
+            .query::<(Entity, &MeshId, &WorldMatrices, &Surface)>()
+            .iter(world)
+            .filter(|(_, _, matrices, _)| camera.is_some() && matrices.0.is_ok())
+            .filter_map(|(entity, mesh, _, surface)| {
+                let slot = *self.objects.slot_of.get(&entity)?;
+                let texture = surface.texture.map(|t| t.0);
+                let variant = if texture.is_some() {
+                    Variant::Textured
+                } else {
+                    Variant::Untextured
+                };
+                Some((variant, texture, mesh.0, slot))
+            })
+            .collect();
+        draws.sort_unstable();
+        for variant in [Variant::Untextured, Variant::Textured] {
+            if draws.iter().any(|d| d.0 == variant) {
+                self.pipelines.prepare(&self.device, variant);
+            }
+        }
+
+        let background = world
+            .get_resource::<SceneLook>()
+            .copied()
+            .unwrap_or_default()
+            .background;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("phong"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: frame.color,
+                depth_slice: None,
+                resolve_target: frame.resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: background.x.into(),
+                        g: background.y.into(),
+                        b: background.z.into(),
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: frame.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: frame
+                .timestamps
+                .map(|query_set| wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.globals_bind_group, &[]);
+        let mut bound: Option<(Variant, Option<u32>)> = None;
+        for (variant, texture, mesh, slot) in draws {
+            if bound.map(|b| b.0) != Some(variant) {
+                pass.set_pipeline(self.pipelines.get(variant));
+            }
+            if let Some(t) = texture.filter(|_| bound != Some((variant, texture))) {
+                pass.set_bind_group(2, &self.textures[t as usize].1, &[]);
+            }
+            bound = Some((variant, texture));
+            let mesh = &self.meshes[mesh as usize].1;
+            pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        }
+    }
+}

@@ -1,0 +1,286 @@
+//! Keeping the GPU copies current: the systems that upload meshes, textures and per-entity
+//! uniform slots, each only for what changed (or everything, for a renderer just made).
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use bevy_ecs::prelude::*;
+use wgpu::util::DeviceExt;
+
+use super::PhongRenderer;
+use crate::core::mesh::MeshData;
+use crate::core::texture::TextureImage;
+use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
+use crate::render::gpu_types::ObjectRaw;
+use crate::render::target::eight_bit_format;
+
+/// How many entity slots the uniform buffer starts with; it doubles as needed.
+pub(super) const INITIAL_OBJECT_SLOTS: u32 = 64;
+
+/// How much the renderer has copied to the GPU since it was made: what tests and benchmarks
+/// read to tell that unchanged data is not uploaded again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UploadStats {
+    pub meshes: u64,
+    pub textures: u64,
+    pub object_slots: u64,
+}
+
+pub(super) struct GpuMesh {
+    pub vertices: wgpu::Buffer,
+    pub indices: wgpu::Buffer,
+    pub index_count: u32,
+}
+
+/// The per-entity uniform buffer and which entity owns which slot.
+pub(super) struct ObjectSlots {
+    pub stride: u32,
+    capacity: u32,
+    buffer: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+    pub slot_of: HashMap<Entity, u32>,
+    free: Vec<u32>,
+}
+
+impl ObjectSlots {
+    pub fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        stride: u32,
+        capacity: u32,
+    ) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("objects"),
+            size: u64::from(stride) * u64::from(capacity),
+            usage: wgpu::BufferUsages::UNIFORM
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("objects"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectRaw>() as u64),
+                }),
+            }],
+        });
+        Self {
+            stride,
+            capacity,
+            buffer,
+            bind_group,
+            slot_of: HashMap::new(),
+            free: Vec::new(),
+        }
+    }
+
+    /// The slot `entity` owns, given one (a freed one first) if it has none.
+    fn slot(&mut self, entity: Entity) -> u32 {
+        if let Some(&slot) = self.slot_of.get(&entity) {
+            return slot;
+        }
+        let slot = self.free.pop().unwrap_or(self.slot_of.len() as u32);
+        self.slot_of.insert(entity, slot);
+        slot
+    }
+
+    fn release(&mut self, entity: Entity) {
+        if let Some(slot) = self.slot_of.remove(&entity) {
+            self.free.push(slot);
+        }
+    }
+
+    /// Makes room for slot `needed - 1` by doubling, copying what the buffer held.
+    fn grow(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        layout: &wgpu::BindGroupLayout,
+        needed: u32,
+    ) {
+        let capacity = needed.next_power_of_two().max(self.capacity * 2);
+        let grown = ObjectSlots::new(device, layout, self.stride, capacity);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.buffer, 0, &grown.buffer, 0, self.buffer.size());
+        queue.submit([encoder.finish()]);
+        self.capacity = grown.capacity;
+        self.buffer = grown.buffer;
+        self.bind_group = grown.bind_group;
+    }
+}
+
+/// Brings `uploaded` in step with `wanted`, by position: an entry whose `Arc` is already there
+/// is kept, any other is made by `upload`. Returns how many were uploaded.
+fn sync_by_identity<T, G>(
+    uploaded: &mut Vec<(Arc<T>, G)>,
+    wanted: &[Arc<T>],
+    mut upload: impl FnMut(&T) -> G,
+) -> u64 {
+    uploaded.truncate(wanted.len());
+    let mut count = 0;
+    for (i, item) in wanted.iter().enumerate() {
+        if uploaded
+            .get(i)
+            .is_some_and(|(known, _)| Arc::ptr_eq(known, item))
+        {
+            continue;
+        }
+        let entry = (item.clone(), upload(item));
+        count += 1;
+        if i < uploaded.len() {
+            uploaded[i] = entry;
+        } else {
+            uploaded.push(entry);
+        }
+    }
+    count
+}
+
+impl PhongRenderer {
+    fn sync_meshes(&mut self, meshes: &Meshes) {
+        let device = &self.device;
+        self.stats.meshes += sync_by_identity(&mut self.meshes, &meshes.0, |mesh| {
+            upload_mesh(device, mesh)
+        });
+    }
+
+    fn sync_textures(&mut self, textures: &Textures) {
+        let mut uploaded = std::mem::take(&mut self.textures);
+        self.stats.textures += sync_by_identity(&mut uploaded, &textures.0, |image| {
+            self.upload_texture(image)
+        });
+        self.textures = uploaded;
+    }
+
+    fn upload_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
+        let texture = self.device.create_texture_with_data(
+            &self.queue,
+            &wgpu::TextureDescriptor {
+                label: Some("diffuse texture"),
+                size: wgpu::Extent3d {
+                    width: image.width,
+                    height: image.height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: eight_bit_format(self.color_mode),
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &image.rgba,
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let device = &self.device;
+        let sampler = self.sampler.get_or_insert_with(|| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("diffuse sampler"),
+                address_mode_u: wgpu::AddressMode::Repeat,
+                address_mode_v: wgpu::AddressMode::Repeat,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            })
+        });
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("diffuse texture"),
+            layout: self.pipelines.texture_layout(device),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(sampler),
+                },
+            ],
+        })
+    }
+}
+
+fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
+    GpuMesh {
+        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh vertices"),
+            contents: bytemuck::cast_slice(&mesh.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh indices"),
+            contents: bytemuck::cast_slice(&mesh.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        }),
+        index_count: mesh.indices.len() as u32,
+    }
+}
+
+/// Entities whose uniform slot is out of date.
+type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>)>;
+
+/// Uploads meshes the renderer has not seen (all of them after a reload replaces the list).
+/// A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
+/// everything.
+pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
+    if meshes.is_changed() || renderer.fresh {
+        renderer.sync_meshes(&meshes);
+    }
+}
+
+/// Uploads textures the renderer has not seen; an untextured scene has none and builds nothing.
+pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textures>) {
+    if (textures.is_changed() || renderer.fresh) && !textures.0.is_empty() {
+        renderer.sync_textures(&textures);
+    }
+}
+
+/// Writes the uniform slot of every entity whose matrices or material changed, and frees the
+/// slots of entities that went away. Runs after the mesh and texture uploads, which read
+/// `fresh` before this clears it.
+pub fn upload_objects(
+    mut renderer: ResMut<PhongRenderer>,
+    changed: Query<(Entity, &WorldMatrices, &Surface), ObjectChanged>,
+    all: Query<(Entity, &WorldMatrices, &Surface)>,
+    mut removed: RemovedComponents<MeshId>,
+) {
+    let everything = std::mem::take(&mut renderer.fresh);
+    let renderer = &mut *renderer;
+    let objects = &mut renderer.objects;
+    for entity in removed.read() {
+        objects.release(entity);
+    }
+    // One of the two, chosen without a boxed iterator: `take(0)` stops before the first item.
+    let limit = |on: bool| if on { usize::MAX } else { 0 };
+    let to_write = all
+        .iter()
+        .take(limit(everything))
+        .chain(changed.iter().take(limit(!everything)));
+    for (entity, matrices, surface) in to_write {
+        let Ok(matrices) = &matrices.0 else {
+            continue;
+        };
+        let slot = objects.slot(entity);
+        if slot >= objects.capacity {
+            objects.grow(
+                &renderer.device,
+                &renderer.queue,
+                &renderer.pipelines.object_layout,
+                slot + 1,
+            );
+        }
+        let raw = ObjectRaw::new(matrices, surface);
+        renderer.stats.object_slots += 1;
+        renderer.queue.write_buffer(
+            &objects.buffer,
+            u64::from(slot) * u64::from(objects.stride),
+            bytemuck::bytes_of(&raw),
+        );
+    }
+}

@@ -1,0 +1,207 @@
+//! A World holding a scene with the renderer and the frame schedule beside it: what `phong
+//! render`, the report and the tests draw with, headless.
+
+use bevy_ecs::prelude::*;
+use image::RgbaImage;
+
+use super::timer::GpuTimer;
+use super::{
+    FrameViews, Gpu, OffscreenTarget, PhongRenderer, RenderError, RenderSettings, TargetFormat,
+    add_systems,
+};
+use crate::assets::LoadedScene;
+use crate::core::color::ColorMode;
+use crate::ecs::{
+    self,
+    components::{SceneClock, SceneLook},
+};
+
+/// A World holding a scene, ready to draw: the entities, the renderer resource and the frame
+/// schedule.
+pub struct SceneRenderer {
+    pub gpu: Gpu,
+    pub world: World,
+    pub schedule: Schedule,
+    target: OffscreenTarget,
+    /// Made on the first timed frame where the adapter has timestamps, then reused.
+    timer: Option<GpuTimer>,
+}
+
+impl SceneRenderer {
+    pub fn new(
+        gpu: Gpu,
+        scene: &LoadedScene,
+        settings: RenderSettings,
+    ) -> Result<Self, RenderError> {
+        Self::with_world(gpu, ecs::scene_world(scene), settings)
+    }
+
+    /// Draws a World that already holds a scene (one kept current by hot reload, say).
+    pub fn with_world(
+        gpu: Gpu,
+        world: World,
+        settings: RenderSettings,
+    ) -> Result<Self, RenderError> {
+        settings.validate()?;
+        let format = TargetFormat::for_mode(Self::color_mode(&world), settings.msaa);
+        Self::build(gpu, world, settings, format)
+    }
+
+    /// Draws into a 32-bit float target with no clamping, so every NaN, infinity or value past
+    /// 1 a frame computes can be read back: what the stability suite inspects.
+    pub fn probing(
+        gpu: Gpu,
+        scene: &LoadedScene,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, RenderError> {
+        let settings = RenderSettings::sized(width, height, 1);
+        settings.validate()?;
+        let world = ecs::scene_world(scene);
+        let color = wgpu::TextureFormat::Rgba32Float;
+        let usages = gpu
+            .adapter
+            .get_texture_format_features(color)
+            .allowed_usages;
+        if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC)
+        {
+            return Err(RenderError::Settings(format!(
+                "{} cannot render into 32-bit float targets, which the stability suite reads; use Vulkan (lavapipe: apt-get install mesa-vulkan-drivers)",
+                gpu.describe()
+            )));
+        }
+        Self::build(
+            gpu,
+            world,
+            settings,
+            TargetFormat {
+                color,
+                sample_count: 1,
+            },
+        )
+    }
+
+    fn color_mode(world: &World) -> ColorMode {
+        world
+            .get_resource::<SceneLook>()
+            .map_or_else(Default::default, |look| look.color)
+    }
+
+    fn build(
+        gpu: Gpu,
+        mut world: World,
+        settings: RenderSettings,
+        format: TargetFormat,
+    ) -> Result<Self, RenderError> {
+        let largest = gpu.device.limits().max_texture_dimension_2d;
+        if settings.width > largest || settings.height > largest {
+            return Err(RenderError::Settings(format!(
+                "{}x{} is larger than {} can render: at most {largest} a side",
+                settings.width,
+                settings.height,
+                gpu.describe()
+            )));
+        }
+        let color_mode = Self::color_mode(&world);
+        world.insert_resource(
+            PhongRenderer::new(&gpu.device, &gpu.queue, format, color_mode)
+                .with_lighting(settings.lighting),
+        );
+        let mut schedule = ecs::frame_schedule();
+        add_systems(&mut schedule);
+        let target = OffscreenTarget::new(&gpu.device, format, (settings.width, settings.height));
+        Ok(Self {
+            gpu,
+            world,
+            schedule,
+            target,
+            timer: None,
+        })
+    }
+
+    /// Sets the scene time the next frame shows.
+    pub fn set_time(&mut self, seconds: f64) {
+        self.world.resource_mut::<SceneClock>().seconds = seconds;
+    }
+
+    /// Runs one frame of systems and records its draw, with timestamps around the pass when
+    /// `timer` is given.
+    fn record_frame(&mut self, timer: Option<&GpuTimer>) -> wgpu::CommandEncoder {
+        self.schedule.run(&mut self.world);
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        let views = FrameViews {
+            timestamps: timer.map(|t| &t.queries),
+            ..self.target.views()
+        };
+        self.world
+            .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                renderer.draw(world, &mut encoder, views);
+            });
+        if let Some(timer) = timer {
+            timer.resolve(&mut encoder);
+        }
+        encoder
+    }
+
+    /// Draws one frame and waits until the GPU is done, reading no pixels back: what the
+    /// report times. The GPU time comes from timestamp queries where the adapter has them.
+    pub fn draw_and_wait(&mut self) -> Result<FrameTiming, RenderError> {
+        if self.timer.is_none() && self.gpu.has_timestamps() {
+            self.timer = Some(GpuTimer::new(&self.gpu));
+        }
+        // Out of `self` while the frame borrows it, and back after.
+        let timer = self.timer.take();
+        let started = std::time::Instant::now();
+        let encoder = self.record_frame(timer.as_ref());
+        self.gpu.queue.submit([encoder.finish()]);
+        self.gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        let wall = started.elapsed();
+        let gpu = timer.as_ref().map(|t| t.read(&self.gpu)).transpose()?;
+        self.timer = timer;
+        Ok(FrameTiming { wall, gpu })
+    }
+
+    /// Draws one frame and returns its pixels.
+    pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
+        let encoder = self.record_frame(None);
+        self.target
+            .read_back(&self.gpu.device, &self.gpu.queue, encoder)
+    }
+
+    /// Draws one frame of a [`Self::probing`] renderer and returns its unclamped pixels.
+    pub fn render_float(&mut self) -> Result<Vec<[f32; 4]>, RenderError> {
+        let encoder = self.record_frame(None);
+        self.target
+            .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)
+    }
+}
+
+/// How long one frame took: wall time of systems + record + submit + wait, and the pass's own
+/// GPU time where the adapter has timestamp queries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameTiming {
+    pub wall: std::time::Duration,
+    pub gpu: Option<std::time::Duration>,
+}
+
+/// Renders a loaded scene once, at scene time zero, on a fresh headless device.
+pub fn render_scene(
+    scene: &LoadedScene,
+    settings: RenderSettings,
+) -> Result<RgbaImage, RenderError> {
+    render_scene_at(scene, settings, 0.0)
+}
+
+/// Renders a loaded scene once, at `seconds` of scene time, on a fresh headless device.
+pub fn render_scene_at(
+    scene: &LoadedScene,
+    settings: RenderSettings,
+    seconds: f64,
+) -> Result<RgbaImage, RenderError> {
+    let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;
+    renderer.set_time(seconds);
+    renderer.render()
+}

@@ -1,0 +1,146 @@
+//! The interactive window: winit's event loop, input, the animation clock, hot reload, and
+//! presenting the Phong pass to a surface.
+//!
+//! The only module that knows about windows. It runs the same World, schedule and renderer as
+//! `phong render`; what it adds is input, time and files changing underneath. Split as wgpu's
+//! example framework splits a window app: `surface` wraps the window's surface, `input`
+//! turns winit events into the frame's input, `app` holds the state a frame works on, and this
+//! file is the event adapter.
+
+mod app;
+mod input;
+mod surface;
+
+use std::path::PathBuf;
+
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
+use winit::window::WindowId;
+
+use crate::render;
+use app::{FrameResult, Viewer};
+use input::Command;
+
+/// The keys, as `--help`, the README and the H key show them.
+pub const CONTROLS: &str = "left-drag orbit · right/middle-drag pan · wheel zoom · F frame all · R reset view · \
+Space pause · [ ] slower/faster · P screenshot · Tab fly mode (WASD, Q/E down/up, drag to look) · H help · Esc quit";
+
+/// Frames per second of scene time when `--frames` is given, so scripted runs are
+/// reproducible: frame k shows k / 60 s, as `phong render --time` does.
+pub const SCRIPTED_FRAMES_PER_SECOND: f64 = 60.0;
+
+#[derive(Clone, Debug)]
+pub struct ViewOptions {
+    pub scene: PathBuf,
+    pub size: (u32, u32),
+    pub msaa: u32,
+    /// Render this many frames, then exit (with `screenshot`, saving the last one).
+    pub frames: Option<u32>,
+    pub screenshot: Option<PathBuf>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ViewerError {
+    #[error(
+        "cannot open a window: {0}. Without a display, use `phong render` to write a PNG instead"
+    )]
+    NoDisplay(String),
+    #[error("{0}")]
+    Render(#[from] render::RenderError),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Sent by the file watcher's thread to wake the sleeping event loop.
+#[derive(Debug, Clone, Copy)]
+struct FilesChanged;
+
+/// Opens the window and runs until it closes.
+pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
+    if cfg!(target_os = "linux")
+        && ["DISPLAY", "WAYLAND_DISPLAY"]
+            .iter()
+            .all(|v| std::env::var_os(v).is_none())
+    {
+        return Err(ViewerError::NoDisplay(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset)".into(),
+        ));
+    }
+    let event_loop = EventLoop::<FilesChanged>::with_user_event()
+        .build()
+        .map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Wait);
+    let mut app = App {
+        proxy: event_loop.create_proxy(),
+        options,
+        viewer: None,
+        failure: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| ViewerError::Other(e.to_string()))?;
+    app.failure.map_or(Ok(()), Err)
+}
+
+struct App {
+    proxy: EventLoopProxy<FilesChanged>,
+    options: ViewOptions,
+    viewer: Option<Viewer>,
+    failure: Option<ViewerError>,
+}
+
+impl ApplicationHandler<FilesChanged> for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.viewer.is_some() {
+            return;
+        }
+        match Viewer::new(event_loop, &self.options, self.proxy.clone()) {
+            Ok(viewer) => self.viewer = Some(viewer),
+            Err(e) => {
+                self.failure = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn user_event(&mut self, _: &ActiveEventLoop, _: FilesChanged) {
+        // The reload itself runs in the next frame's schedule.
+        if let Some(viewer) = &self.viewer {
+            viewer.window().request_redraw();
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        let Some(viewer) = &mut self.viewer else {
+            return;
+        };
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => viewer.resize(size),
+            WindowEvent::RedrawRequested => match viewer.frame() {
+                Ok(FrameResult::Continue) => {}
+                Ok(FrameResult::Done) => event_loop.exit(),
+                Err(e) => {
+                    self.failure = Some(e);
+                    event_loop.exit();
+                }
+            },
+            other => {
+                if viewer.input.handle(&other) == Some(Command::Quit) {
+                    event_loop.exit();
+                } else {
+                    viewer.window().request_redraw();
+                }
+            }
+        }
+    }
+
+    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
+        if let Some(viewer) = &mut self.viewer
+            && viewer.wants_frames()
+        {
+            viewer.window().request_redraw();
+        }
+    }
+}
