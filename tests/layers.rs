@@ -5,7 +5,9 @@
 //! The paths a file names are read from its code (comments left out): `crate::x` and, in nested
 //! files, `super::` chains that climb to the crate root.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 /// Lowest first; a module may use the modules of the layers before its own.
 const LAYERS: &[&[&str]] = &[
@@ -41,21 +43,6 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
 
 fn layer_of(module: &str) -> Option<usize> {
     LAYERS.iter().position(|layer| layer.contains(&module))
-}
-
-/// Every `.rs` file under `folder`.
-fn rust_files(folder: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(folder).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            files.extend(rust_files(&path));
-        } else if path.extension().is_some_and(|e| e == "rs") {
-            files.push(path);
-        }
-    }
-    files.sort();
-    files
 }
 
 /// The module path of a file under `src/` (`render/phong/uploads.rs` → render, phong, uploads).
@@ -112,7 +99,7 @@ fn every_module_uses_only_the_layers_below_it() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut violations = Vec::new();
     let mut unplaced = Vec::new();
-    for file in rust_files(&src) {
+    for file in common::files_under(&src, "rs") {
         let relative = file.strip_prefix(&src).unwrap().to_path_buf();
         let path = module_path(&relative);
         let Some(top) = path.first().cloned() else {

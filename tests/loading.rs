@@ -3,7 +3,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::{folder_with, load, repo};
 use phong::assets::{self, obj};
@@ -180,26 +180,12 @@ fn textured_crates_scene_loads_one_shared_texture() {
     );
 }
 
-fn obj_files_under(folder: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(folder).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            files.extend(obj_files_under(&path));
-        } else if path.extension().is_some_and(|e| e == "obj") {
-            files.push(path);
-        }
-    }
-    files.sort();
-    files
-}
-
 /// Every model of the two peer loaders' test suites, each as the one object of a scene: it
 /// loads, or it is refused with an error naming the file — and nothing panics.
 #[test]
 fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
     let fixtures = repo().join("tests/fixtures");
-    let files = obj_files_under(&fixtures);
+    let files = common::files_under(&fixtures, "obj");
     assert!(files.len() >= 45, "found {}", files.len());
     let (mut loaded, mut refused) = (Vec::new(), Vec::new());
     for file in &files {

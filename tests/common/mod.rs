@@ -23,6 +23,21 @@ pub fn folder_with(files: &[(&str, &str)]) -> tempfile::TempDir {
     dir
 }
 
+/// Every file under `folder` (in its subfolders too) whose name ends in `.{extension}`, sorted.
+pub fn files_under(folder: &Path, extension: &str) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(folder).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(files_under(&path, extension));
+        } else if path.extension().is_some_and(|e| e == extension) {
+            files.push(path);
+        }
+    }
+    files.sort();
+    files
+}
+
 pub fn load(path: &Path) -> LoadedScene {
     match assets::load_scene(path) {
         Ok(scene) => scene,
