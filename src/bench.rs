@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
+use crate::assets::source::FileKind;
 use crate::reload::{ReloadOutcome, Reloader};
 use crate::render::{Gpu, RenderSettings, SceneRenderer};
 
@@ -154,7 +155,7 @@ fn copy_builtin_cornell_box(to: &Path) -> anyhow::Result<PathBuf> {
     for name in ["CornellBox-Original.obj", "CornellBox-Original.mtl"] {
         std::fs::write(
             to.join(name),
-            crate::assets::source::read_bytes(&folder.join(name))?,
+            crate::assets::source::read_bytes(&folder.join(name), FileKind::Obj)?,
         )?;
     }
     Ok(PathBuf::from("CornellBox-Original.obj"))

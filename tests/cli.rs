@@ -157,7 +157,7 @@ fn malformed_mtl_and_missing_mtl_are_named() {
         dir.path(),
         &["check", "scene.ron"],
         &[
-            "a.mtl:2: malformed MTL file: 'Kd 1 zero 0' needs numbers",
+            "a.mtl:2: Kd component 'zero' is not a number",
             "b.obj:1: mtllib: no material library could be loaded (nothing.mtl: cannot read MTL file",
         ],
     );

@@ -9,6 +9,7 @@ use common::{folder_with, load, repo};
 use phong::assets::{self, obj};
 use phong::core::material;
 use phong::core::material::MaterialSource;
+use phong::scene::Groups;
 
 const CORNELL_PARTS: [(&str, usize, usize); 8] = [
     ("floor", 1, 2),
@@ -22,8 +23,8 @@ const CORNELL_PARTS: [(&str, usize, usize); 8] = [
 ];
 
 fn read_obj(path: &Path) -> obj::ObjFile {
-    let text = std::fs::read_to_string(path).unwrap();
-    obj::parse_obj(&text, path).unwrap_or_else(|e| panic!("{e}"))
+    let bytes = std::fs::read(path).unwrap();
+    obj::parse_obj(&bytes, path, Groups::Auto).unwrap_or_else(|e| panic!("{e}"))
 }
 
 struct PartSummary {
@@ -46,6 +47,20 @@ fn parts_of(path: &Path) -> Vec<PartSummary> {
             preset: p.preset.as_ref().map(|m| m.name.clone()),
         })
         .collect()
+}
+
+#[test]
+fn both_cornell_boxes_are_recognised_as_closing_their_groups() {
+    for (file, line) in [
+        ("assets/cornell_box/CornellBox-Original.obj", 157),
+        ("assets/seed/CornellBox-Original.obj", 145),
+    ] {
+        assert_eq!(
+            read_obj(&repo().join(file)).reading,
+            obj::Reading::ClosingDetected { line },
+            "{file}: its `g tallBox` follows the box's faces and gets none"
+        );
+    }
 }
 
 #[test]

@@ -11,9 +11,14 @@ use std::time::{Duration, Instant};
 /// An X server this test started, stopped when dropped.
 struct Xvfb(Child);
 
+/// Held while a server starts or stops. A server that is stopping removes its socket file after
+/// its lock, so a server starting meanwhile could take the freed number and lose its socket.
+static SERVER_CHANGES: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 impl Drop for Xvfb {
     /// SIGTERM, so the server removes its lock and socket (SIGKILL would leave them behind).
     fn drop(&mut self) {
+        let _changing = SERVER_CHANGES.lock();
         let terminated = Command::new("kill").arg(self.0.id().to_string()).status();
         if !terminated.is_ok_and(|s| s.success()) {
             let _ = self.0.kill();
@@ -27,43 +32,30 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     if let Ok(display) = std::env::var("DISPLAY") {
         return Some((display, None));
     }
-    // Tests run in parallel, each with its own server; a number another server holds is
-    // skipped (that server's socket would look ready, then vanish with its owner).
-    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    for _ in 0..20 {
-        let number = 100
-            + (std::process::id() % 100) * 10
-            + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        if Path::new(&format!("/tmp/.X{number}-lock")).exists() {
-            continue;
-        }
-        let child = Command::new("Xvfb")
-            .args([
-                &format!(":{number}"),
-                "-screen",
-                "0",
-                "1024x768x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .ok()?;
-        let mut server = Xvfb(child);
-        let socket = format!("/tmp/.X11-unix/X{number}");
-        let started = Instant::now();
-        while !Path::new(&socket).exists() && server.0.try_wait().ok()?.is_none() {
-            if started.elapsed() > Duration::from_secs(10) {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        if server.0.try_wait().ok()?.is_none() {
-            return Some((format!(":{number}"), Some(server)));
-        }
-    }
-    None
+    // Tests run in parallel, each with its own server. `-displayfd` lets Xvfb pick a free
+    // display number itself and write it once it accepts connections, so no test guesses a
+    // number another server holds or connects before the server listens.
+    let _changing = SERVER_CHANGES.lock();
+    let mut child = Command::new("Xvfb")
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1024x768x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let stdout = child.stdout.take()?;
+    let server = Xvfb(child);
+    let mut number = String::new();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut number).ok()?;
+    let number = number.trim();
+    (!number.is_empty()).then(|| (format!(":{number}"), Some(server)))
 }
 
 #[derive(PartialEq)]

@@ -2,17 +2,18 @@
 //! and textures found, and every part's material decided. Problems are collected, not returned
 //! at the first, so `phong check` can list them all.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::cache::{AssetCache, cached};
-use super::obj::{self, ObjPart};
-use super::{LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
+use super::obj::{self, ObjFile, ObjPart};
+use super::source::FileKind;
+use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, Material, MaterialSource};
 use crate::core::texture::TextureImage;
-use crate::scene::{MaterialDesc, ObjectDesc, SceneDesc};
+use crate::scene::{Groups, MaterialDesc, ObjectDesc, SceneDesc};
 
 /// Reads what `desc` names, relative to `scene_path`, through `cache`.
 pub(super) fn load(
@@ -26,6 +27,9 @@ pub(super) fn load(
         scene_folder,
         cache,
         files: vec![scene_path.to_path_buf()],
+        listed: HashSet::from([scene_path.to_path_buf()]),
+        objs: HashMap::new(),
+        libraries: HashMap::new(),
         texture_index: HashMap::new(),
         textures: Vec::new(),
         problems: Vec::new(),
@@ -70,6 +74,12 @@ struct Loader<'a> {
     scene_folder: PathBuf,
     cache: &'a mut AssetCache,
     files: Vec<PathBuf>,
+    /// What `files` holds, so a file many objects share is listed (and watched) once.
+    listed: HashSet<PathBuf>,
+    /// Each OBJ read so far in this load, with its material libraries: a scene of a thousand
+    /// copies of one model reads it once.
+    objs: HashMap<(PathBuf, Groups), Result<Arc<ObjFile>, InputError>>,
+    libraries: HashMap<PathBuf, Libraries>,
     texture_index: HashMap<PathBuf, usize>,
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
@@ -77,29 +87,32 @@ struct Loader<'a> {
 }
 
 impl Loader<'_> {
+    fn list(&mut self, file: &Path) {
+        if self.listed.insert(file.to_path_buf()) {
+            self.files.push(file.to_path_buf());
+        }
+    }
+
     fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
         let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
-        self.files.push(obj_path.clone());
-        let obj_file = match source::read_bytes(&obj_path)
-            .map_err(|e| InputError::new(&obj_path, format!("cannot read OBJ file: {e}")))
-            .and_then(|bytes| {
-                cached(&mut self.cache.objs, &obj_path, &bytes, |bytes| {
-                    let text = std::str::from_utf8(bytes)
-                        .map_err(|_| InputError::new(&obj_path, "OBJ file is not UTF-8 text"))?;
-                    obj::parse_obj(text, &obj_path)
-                })
-            }) {
+        if obj_path == source::normalize(self.scene_path) {
+            self.problems.push(InputError::new(
+                self.scene_path,
+                format!("objects[{index}].obj names the scene file itself: name an OBJ file"),
+            ));
+            return None;
+        }
+        let obj_file = match self.obj_file(&obj_path, desc.groups) {
             Ok(file) => file,
             Err(e) => {
                 self.problems.push(e);
                 return None;
             }
         };
-        self.warnings.extend(obj_file.warnings.iter().cloned());
-        let problems_before = self.problems.len();
-        let libraries = self.material_libraries(&obj_path, &obj_file.material_libraries);
+        let libraries = self.libraries_of(&obj_path, &obj_file.material_libraries);
         // A library that failed to load is already reported; its materials are not missing too.
-        let libraries_complete = self.problems.len() == problems_before;
+        let libraries_complete = libraries.complete;
+        let libraries = libraries.materials;
         let name = desc.name.clone().unwrap_or_else(|| {
             obj_path
                 .file_stem()
@@ -117,10 +130,6 @@ impl Loader<'_> {
                     ),
                 ));
             }
-        }
-        if obj_file.parts.is_empty() {
-            self.warnings
-                .push(InputError::new(&obj_path, "no faces: nothing to draw"));
         }
         let parts = obj_file
             .parts
@@ -153,11 +162,55 @@ impl Loader<'_> {
         Some(LoadedObject {
             key: name.clone(),
             name,
+            reading: obj_file.reading,
             transform: desc.transform.clone(),
             animations: desc.animations.clone(),
             part_animations: desc.part_animations.clone(),
             parts,
         })
+    }
+
+    /// The OBJ at `path` read the `groups` way: from this load's own list when another object
+    /// named it already, else through the cache. Its warnings are reported once.
+    fn obj_file(&mut self, path: &Path, groups: Groups) -> Result<Arc<ObjFile>, InputError> {
+        let key = (path.to_path_buf(), groups);
+        if let Some(known) = self.objs.get(&key) {
+            return known.clone();
+        }
+        self.list(path);
+        let limits = self.cache.limits;
+        let read = source::read_bytes(path, FileKind::Obj)
+            .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))
+            .and_then(|bytes| {
+                cached(&mut self.cache.objs, &key, &bytes, |bytes| {
+                    obj::parse_obj(bytes, path, groups)
+                })
+            })
+            .and_then(|file| check_part_sizes(&file, path, &limits).map(|()| file));
+        if let Ok(file) = &read {
+            self.warnings.extend(file.warnings.iter().cloned());
+            if file.parts.is_empty() {
+                self.warnings
+                    .push(InputError::new(path, "no faces: nothing to draw"));
+            }
+        }
+        self.objs.insert(key, read.clone());
+        read
+    }
+
+    /// The materials of an OBJ's libraries, read once per OBJ in a load.
+    fn libraries_of(&mut self, obj_path: &Path, libraries: &[obj::MaterialLibrary]) -> Libraries {
+        if let Some(known) = self.libraries.get(obj_path) {
+            return known.clone();
+        }
+        let problems_before = self.problems.len();
+        let materials = self.material_libraries(obj_path, libraries);
+        let found = Libraries {
+            materials: Arc::new(materials),
+            complete: self.problems.len() == problems_before,
+        };
+        self.libraries.insert(obj_path.to_path_buf(), found.clone());
+        found
     }
 
     /// Every material defined by the OBJ's `mtllib` lines, by name; the first definition wins.
@@ -173,8 +226,8 @@ impl Loader<'_> {
             let mut loaded_any = false;
             let mut last_error = None;
             for file in &library.files {
-                self.files.push(file.clone());
-                let loaded = source::read_bytes(file)
+                self.list(file);
+                let loaded = source::read_bytes(file, FileKind::Mtl)
                     .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
                     .and_then(|bytes| {
                         cached(&mut self.cache.mtls, file, &bytes, |bytes| {
@@ -184,7 +237,8 @@ impl Loader<'_> {
                 match loaded {
                     Ok(found) => {
                         loaded_any = true;
-                        for (name, material) in found.iter() {
+                        self.warnings.extend(found.warnings.iter().cloned());
+                        for (name, material) in found.materials.iter() {
                             materials.entry(name.clone()).or_insert_with(|| {
                                 let mut material = material.clone();
                                 material.diffuse_texture = material
@@ -281,13 +335,17 @@ impl Loader<'_> {
         if let Some(&index) = self.texture_index.get(path) {
             return Some(index);
         }
-        self.files.push(path.to_path_buf());
-        let loaded = source::read_bytes(path)
+        self.list(path);
+        let limits = self.cache.limits;
+        let loaded = source::read_bytes(path, FileKind::Texture)
             .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))
             .and_then(|bytes| {
-                cached(&mut self.cache.textures, path, &bytes, |bytes| {
-                    texture::decode_texture(bytes, path)
-                })
+                cached(
+                    &mut self.cache.textures,
+                    &path.to_path_buf(),
+                    &bytes,
+                    |bytes| texture::decode_texture(bytes, path, &limits),
+                )
             });
         match loaded {
             Ok(image) => {
@@ -306,4 +364,32 @@ impl Loader<'_> {
             }
         }
     }
+}
+
+/// The materials of one OBJ's `mtllib` lines, by name, with the file each came from.
+#[derive(Clone)]
+struct Libraries {
+    materials: Arc<HashMap<String, (Material, PathBuf)>>,
+    /// Every library loaded: a material missing from them is then the OBJ's own mistake.
+    complete: bool,
+}
+
+/// Every part of `file` fits the graphics device's buffers.
+fn check_part_sizes(file: &ObjFile, path: &Path, limits: &Limits) -> Result<(), InputError> {
+    for part in &file.parts {
+        let bytes = part.mesh.vertex_bytes().max(part.mesh.index_bytes());
+        if bytes > limits.max_buffer_bytes {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "part '{}' needs a {bytes}-byte buffer ({} vertices, {} triangles); the graphics device holds at most {} bytes in one",
+                    part.name,
+                    part.mesh.vertices.len(),
+                    part.mesh.triangle_count(),
+                    limits.max_buffer_bytes
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

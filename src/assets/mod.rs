@@ -6,6 +6,7 @@
 //! returns into entities.
 
 mod cache;
+mod lines;
 mod loader;
 pub mod mtl;
 pub mod obj;
@@ -23,6 +24,27 @@ use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::scene::{self, SceneDesc, TransformDesc};
 pub use cache::AssetCache;
+pub use obj::Reading;
+
+/// What the graphics device can hold, checked at load so that an asset too large for it is
+/// refused with its file named, before anything is decoded or uploaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// The longest texture side, in pixels.
+    pub max_texture_side: u32,
+    /// The largest buffer, in bytes: one part's vertices or indices must fit in one.
+    pub max_buffer_bytes: u64,
+}
+
+impl Default for Limits {
+    /// What every WebGPU device offers: the limits to check against without a device at hand.
+    fn default() -> Self {
+        Self {
+            max_texture_side: 8192,
+            max_buffer_bytes: 256 << 20,
+        }
+    }
+}
 
 /// A scene with every file it names read and every material decided.
 #[derive(Clone, Debug)]
@@ -42,6 +64,8 @@ pub struct LoadedObject {
     pub name: String,
     /// Unique among the scene's objects: the name, with its index when names repeat.
     pub key: String,
+    /// How the OBJ's `g` lines were read.
+    pub reading: Reading,
     pub transform: TransformDesc,
     pub animations: Vec<Animation>,
     pub part_animations: BTreeMap<String, Vec<Animation>>,
@@ -73,9 +97,13 @@ pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedSc
 
 /// Reads, parses and validates a scene file, naming nothing else.
 pub fn load_scene_desc(path: &Path) -> Result<SceneDesc, Problems> {
-    let text = source::read_text(path)
+    let bytes = source::read_bytes(path, source::FileKind::Scene)
         .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
-    scene::parse_scene_desc(&text, path)
+    let text = source::utf8(&bytes).map_err(|e| InputError {
+        column: Some(e.byte),
+        ..InputError::at_line(path, e.line, "the scene file is not UTF-8 text")
+    })?;
+    scene::parse_scene_desc(text, path)
 }
 
 /// Reads what a parsed description names, relative to `scene_path`. Problems in one object do

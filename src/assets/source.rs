@@ -2,9 +2,12 @@
 //! binary so that `phong render` works from any folder.
 //!
 //! Every loader reads through here; paths under [`BUILTIN_ROOT`] are answered from the embedded
-//! files, named by their place in the repository.
+//! files, named by their place in the repository. Only regular files are read (a folder, a
+//! FIFO or a device is refused before it is opened, so none can hang or flood the reader), and
+//! no more than the [`FileKind`]'s limit.
 
-use std::io;
+use std::fmt;
+use std::io::{self, Read};
 use std::path::{Component, Path, PathBuf};
 
 /// The folder the built-in files appear to live in.
@@ -30,6 +33,64 @@ const EMBEDDED: &[(&str, &[u8])] = &[
     ),
 ];
 
+/// What a file is read as, which sets how large it may be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    Scene,
+    Obj,
+    Mtl,
+    Texture,
+}
+
+impl FileKind {
+    /// The largest file of this kind phong reads: far beyond any real scene, and small enough
+    /// that a mistaken path (a disk image, a log) is refused before it fills memory.
+    pub fn max_bytes(self) -> u64 {
+        const MIB: u64 = 1 << 20;
+        match self {
+            FileKind::Scene => 16 * MIB,
+            FileKind::Obj => 2048 * MIB,
+            FileKind::Mtl => 64 * MIB,
+            FileKind::Texture => 512 * MIB,
+        }
+    }
+}
+
+/// Why a file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("the path is empty")]
+    EmptyPath,
+    #[error("no such file")]
+    NotFound,
+    #[error("{0}, not a regular file")]
+    NotRegular(&'static str),
+    #[error("the file is {} and larger than the {} phong reads at most from one", Size(*.size), Size(*.limit))]
+    TooLarge { size: u64, limit: u64 },
+    #[error("{0}")]
+    Io(io::Error),
+}
+
+/// Byte counts as people read them.
+struct Size(u64);
+
+impl fmt::Display for Size {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        const UNITS: [&str; 4] = ["bytes", "KiB", "MiB", "GiB"];
+        let mut value = self.0 as f64;
+        let mut unit = 0;
+        while value >= 1024.0 && unit + 1 < UNITS.len() {
+            value /= 1024.0;
+            unit += 1;
+        }
+        if unit == 0 {
+            write!(f, "{} bytes", self.0)
+        } else {
+            write!(f, "{value:.1} {}", UNITS[unit])
+        }
+    }
+}
+
 /// True for paths that name an embedded file's folder tree rather than the disk.
 pub fn is_builtin(path: &Path) -> bool {
     path.starts_with(BUILTIN_ROOT)
@@ -51,10 +112,23 @@ pub fn normalize(path: &Path) -> PathBuf {
     out
 }
 
-pub fn read_bytes(path: &Path) -> io::Result<Vec<u8>> {
-    if !is_builtin(path) {
-        return std::fs::read(path);
+/// The bytes of a regular file of at most `kind`'s size, a leading UTF-8 byte-order mark left
+/// out.
+pub fn read_bytes(path: &Path, kind: FileKind) -> Result<Vec<u8>, ReadError> {
+    let mut bytes = if is_builtin(path) {
+        read_builtin(path)?
+    } else {
+        read_regular_file(path, kind.max_bytes())?
+    };
+    if bytes.starts_with(BOM) {
+        bytes.drain(..BOM.len());
     }
+    Ok(bytes)
+}
+
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+fn read_builtin(path: &Path) -> Result<Vec<u8>, ReadError> {
     let normalized = normalize(path);
     let inner = normalized
         .strip_prefix(BUILTIN_ROOT)
@@ -63,12 +137,101 @@ pub fn read_bytes(path: &Path) -> io::Result<Vec<u8>> {
         .iter()
         .find(|(name, _)| Path::new(name) == inner)
         .map(|(_, bytes)| bytes.to_vec())
-        .ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "not among the built-in files"))
+        .ok_or(ReadError::NotFound)
 }
 
-pub fn read_text(path: &Path) -> io::Result<String> {
-    String::from_utf8(read_bytes(path)?)
-        .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "file is not UTF-8 text"))
+fn read_regular_file(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    if path.as_os_str().is_empty() {
+        return Err(ReadError::EmptyPath);
+    }
+    // Checked before opening: opening a FIFO for reading waits for a writer.
+    let metadata = std::fs::metadata(path).map_err(io_error)?;
+    check_regular(&metadata)?;
+    let file = std::fs::File::open(path).map_err(io_error)?;
+    // Checked again on what was opened, in case the path changed in between.
+    let metadata = file.metadata().map_err(io_error)?;
+    check_regular(&metadata)?;
+    if metadata.len() > limit {
+        return Err(ReadError::TooLarge {
+            size: metadata.len(),
+            limit,
+        });
+    }
+    let mut bytes = Vec::with_capacity(metadata.len() as usize);
+    // A file that grows while it is read stops at the limit too.
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_error)?;
+    if bytes.len() as u64 > limit {
+        return Err(ReadError::TooLarge {
+            size: bytes.len() as u64,
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+fn check_regular(metadata: &std::fs::Metadata) -> Result<(), ReadError> {
+    let file_type = metadata.file_type();
+    if file_type.is_file() {
+        return Ok(());
+    }
+    Err(ReadError::NotRegular(if file_type.is_dir() {
+        "a folder"
+    } else {
+        special_file_kind(&file_type)
+    }))
+}
+
+#[cfg(unix)]
+fn special_file_kind(file_type: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if file_type.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if file_type.is_char_device() || file_type.is_block_device() {
+        "a device"
+    } else if file_type.is_socket() {
+        "a socket"
+    } else {
+        "a special file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_file_kind(_: &std::fs::FileType) -> &'static str {
+    "a special file"
+}
+
+fn io_error(error: io::Error) -> ReadError {
+    match error.kind() {
+        io::ErrorKind::NotFound => ReadError::NotFound,
+        _ => ReadError::Io(error),
+    }
+}
+
+/// Text that is not UTF-8, with where the first bad byte sits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the text is not UTF-8: byte {byte} of line {line} cannot be read")]
+pub struct NotUtf8 {
+    /// 1-based.
+    pub line: usize,
+    /// 1-based, counted in bytes from the start of the line.
+    pub byte: usize,
+}
+
+/// `bytes` as text, or where the first byte that is not UTF-8 sits.
+pub fn utf8(bytes: &[u8]) -> Result<&str, NotUtf8> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let before = &bytes[..e.valid_up_to()];
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        NotUtf8 {
+            line: before.iter().filter(|&&b| b == b'\n').count() + 1,
+            byte: e.valid_up_to() - line_start + 1,
+        }
+    })
 }
 
 #[cfg(test)]
@@ -81,14 +244,12 @@ mod tests {
             .parent()
             .unwrap()
             .join("../assets/cornell_box/CornellBox-Original.obj");
-        let text = read_text(&obj).unwrap();
-        assert!(text.contains("g shortBox"));
-        assert_eq!(
-            read_bytes(Path::new("<builtin>/nothing.obj"))
-                .unwrap_err()
-                .kind(),
-            io::ErrorKind::NotFound
-        );
+        let bytes = read_bytes(&obj, FileKind::Obj).unwrap();
+        assert!(utf8(&bytes).unwrap().contains("g shortBox"));
+        assert!(matches!(
+            read_bytes(Path::new("<builtin>/nothing.obj"), FileKind::Obj),
+            Err(ReadError::NotFound)
+        ));
     }
 
     #[test]
@@ -97,5 +258,37 @@ mod tests {
             let on_disk = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
             assert_eq!(&on_disk, bytes, "{name}");
         }
+    }
+
+    #[test]
+    fn only_regular_files_are_read() {
+        let folder = std::env::temp_dir();
+        let error = read_bytes(&folder, FileKind::Scene).unwrap_err();
+        assert_eq!(error.to_string(), "a folder, not a regular file");
+        #[cfg(unix)]
+        {
+            let error = read_bytes(Path::new("/dev/zero"), FileKind::Obj).unwrap_err();
+            assert_eq!(error.to_string(), "a device, not a regular file");
+        }
+        let error = read_bytes(Path::new(""), FileKind::Obj).unwrap_err();
+        assert_eq!(error.to_string(), "the path is empty");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_left_out_and_bad_bytes_are_placed() {
+        let dir = std::env::temp_dir().join(format!("phong-source-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bom.ron");
+        std::fs::write(&path, b"\xEF\xBB\xBF(a)").unwrap();
+        assert_eq!(read_bytes(&path, FileKind::Scene).unwrap(), b"(a)");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(utf8(b"ok\nab\xE9c\n"), Err(NotUtf8 { line: 2, byte: 3 }));
+    }
+
+    #[test]
+    fn sizes_read_as_people_write_them() {
+        assert_eq!(Size(512).to_string(), "512 bytes");
+        assert_eq!(Size(16 << 20).to_string(), "16.0 MiB");
+        assert_eq!(Size(3 << 30).to_string(), "3.0 GiB");
     }
 }

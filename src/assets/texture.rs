@@ -1,27 +1,45 @@
-//! Diffuse texture images, decoded to RGBA8 by `image`.
+//! Diffuse texture images, decoded to RGBA8 by `image` under the device's limits: the size is
+//! read from the image's header and refused before any pixel is decoded.
 
+use std::io::Cursor;
 use std::path::Path;
 
+use super::Limits;
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
 
-/// The largest texture side every WebGPU adapter accepts (`max_texture_dimension_2d`).
-pub const MAX_SIDE: u32 = 8192;
-
 /// Decodes an encoded image (PNG, JPEG); `path` names it in errors.
-pub fn decode_texture(bytes: &[u8], path: &Path) -> Result<TextureImage, InputError> {
-    let image = image::load_from_memory(bytes)
-        .map_err(|e| InputError::new(path, format!("cannot decode texture: {e}")))?
-        .into_rgba8();
-    let (width, height) = image.dimensions();
-    if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
-        return Err(InputError::new(
-            path,
-            format!(
-                "texture is {width}x{height}: each side must be 1..={MAX_SIDE} pixels (the WebGPU limit every adapter meets)"
-            ),
-        ));
+pub fn decode_texture(
+    bytes: &[u8],
+    path: &Path,
+    limits: &Limits,
+) -> Result<TextureImage, InputError> {
+    let error = |message: String| InputError::new(path, message);
+    let side = limits.max_texture_side;
+    let reader = || {
+        image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| error(format!("cannot read texture: {e}")))
+    };
+    let (width, height) = reader()?
+        .into_dimensions()
+        .map_err(|e| error(format!("cannot decode texture: {e}")))?;
+    if width == 0 || height == 0 || width > side || height > side {
+        return Err(error(format!(
+            "texture is {width}x{height}: each side must be 1..={side} pixels (the graphics device's limit)"
+        )));
     }
+    let mut decode_limits = image::Limits::default();
+    decode_limits.max_image_width = Some(side);
+    decode_limits.max_image_height = Some(side);
+    // The decoded image and its RGBA copy, with room for a decoder's own buffers.
+    decode_limits.max_alloc = Some(u64::from(width) * u64::from(height) * 16 + (64 << 20));
+    let mut reader = reader()?;
+    reader.limits(decode_limits);
+    let image = reader
+        .decode()
+        .map_err(|e| error(format!("cannot decode texture: {e}")))?
+        .into_rgba8();
     Ok(TextureImage {
         width: image.width(),
         height: image.height(),

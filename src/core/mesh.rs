@@ -28,6 +28,24 @@ impl MeshData {
         self.indices.len() / 3
     }
 
+    /// The size of the vertex buffer this mesh needs.
+    pub fn vertex_bytes(&self) -> u64 {
+        (self.vertices.len() * std::mem::size_of::<Vertex>()) as u64
+    }
+
+    /// The size of the index buffer this mesh needs.
+    pub fn index_bytes(&self) -> u64 {
+        (self.indices.len() * std::mem::size_of::<u32>()) as u64
+    }
+
+    /// Adds `other`'s triangles after this mesh's own.
+    pub fn append(&mut self, other: MeshData) {
+        let base = self.vertices.len() as u32;
+        self.vertices.extend(other.vertices);
+        self.indices.extend(other.indices.iter().map(|i| i + base));
+        self.has_uvs |= other.has_uvs;
+    }
+
     /// Axis-aligned bounds of the vertices, `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.vertices.iter().fold(None, |bounds, v| {

@@ -104,6 +104,9 @@ pub struct ObjectDesc {
     pub name: Option<String>,
     /// The OBJ file, relative to the scene file.
     pub obj: PathBuf,
+    /// How the OBJ's `g` lines name its parts.
+    #[serde(default)]
+    pub groups: Groups,
     #[serde(default)]
     pub transform: TransformDesc,
     /// A material for every part of the object.
@@ -118,6 +121,20 @@ pub struct ObjectDesc {
     /// Applied to single parts, by part name, after the object's own.
     #[serde(default)]
     pub part_animations: BTreeMap<String, Vec<Animation>>,
+}
+
+/// How an OBJ file's `g` lines name its parts (the rules are in `assets::obj`'s naming).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, Hash)]
+pub enum Groups {
+    /// Standard, unless the file carries the closing convention's sign: a `g` right after faces
+    /// that gets no faces of its own. `inspect` says which was used.
+    #[default]
+    Auto,
+    /// `g NAME` opens a group for the faces after it, as tobj, tinyobjloader and Blender read it.
+    Standard,
+    /// `g NAME` names the faces read before it, as the original program read it (and McGuire's
+    /// material-named groups).
+    Closing,
 }
 
 /// Composed as the original program did with glm: translate · rotate · scale.

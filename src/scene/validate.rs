@@ -111,6 +111,10 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
     }
     for (i, object) in desc.objects.iter().enumerate() {
         let at = format!("objects[{i}] ({})", object.obj.display());
+        check(
+            !object.obj.as_os_str().is_empty(),
+            format!("objects[{i}].obj is empty: name an OBJ file, relative to the scene file"),
+        );
         let t = &object.transform;
         check(
             finite(&t.translate),

@@ -8,18 +8,20 @@ use glam::{DVec3, Vec3};
 use super::{Attributes, Corner};
 use crate::core::mesh::{MeshData, Vertex};
 
-/// Fan-splits faces into one part's mesh, sharing vertices that agree in every attribute.
+/// Fan-splits faces into one run's mesh. Vertices with a normal from the file are shared where
+/// position, texture coordinate and normal all agree; a face lit by its own normal gets vertices
+/// of its own, which no other face could share, so they are not looked up at all.
 #[derive(Default)]
 pub(super) struct MeshBuilder {
     pub mesh: MeshData,
-    /// (position, uv, normal source) → vertex index. The normal source is a file normal's index,
-    /// or the face number with bit 32 set where the face normal is used.
-    vertex_of: HashMap<(u32, u32, u64), u32>,
-    faces_seen: u64,
+    /// (position, uv or [`NO_UV`], file normal) → vertex index.
+    vertex_of: HashMap<(u32, u32, u32), u32>,
+    /// One face's corner positions and vertex indices, kept to spare an allocation per face.
+    positions: Vec<Vec3>,
+    indices: Vec<u32>,
 }
 
 const NO_UV: u32 = u32::MAX;
-const FACE_NORMAL_TAG: u64 = 1 << 32;
 
 pub(super) enum FaceOutcome {
     Added,
@@ -28,51 +30,54 @@ pub(super) enum FaceOutcome {
 }
 
 impl MeshBuilder {
+    /// Adds one polygon. Vertex indices cannot overflow u32: an OBJ file is at most 2 GiB (see
+    /// `FileKind::max_bytes`) and every corner takes at least two bytes of it.
     pub fn add_face(&mut self, attributes: &Attributes, corners: &[Corner]) -> FaceOutcome {
-        self.faces_seen += 1;
-        let positions: Vec<Vec3> = corners
-            .iter()
-            .map(|c| attributes.positions[c.position as usize])
-            .collect();
-        let Some(face_normal) = newell_normal(&positions) else {
+        self.positions.clear();
+        self.positions.extend(
+            corners
+                .iter()
+                .map(|c| attributes.positions[c.position as usize]),
+        );
+        let Some(face_normal) = newell_normal(&self.positions) else {
             return FaceOutcome::NoArea;
         };
         let mut repaired_normal = false;
-        let indices: Vec<u32> = corners
-            .iter()
-            .map(|corner| {
-                let file_normal = corner
-                    .normal
-                    .map(|n| attributes.normals[n as usize])
-                    .filter(|n| n.is_finite() && n.length_squared() > 0.0);
-                if corner.normal.is_some() && file_normal.is_none() {
-                    repaired_normal = true;
+        self.indices.clear();
+        for corner in corners {
+            let file_normal = corner.normal.and_then(|n| {
+                let normal = attributes.normals[n as usize];
+                (normal.is_finite() && normal.length_squared() > 0.0).then_some((n, normal))
+            });
+            repaired_normal |= corner.normal.is_some() && file_normal.is_none();
+            let vertex = |normal: Vec3| Vertex {
+                position: attributes.positions[corner.position as usize].to_array(),
+                normal: normal.to_array(),
+                uv: corner.uv.map_or([0.0, 0.0], |i| {
+                    let [u, v] = attributes.uvs[i as usize];
+                    [u, 1.0 - v]
+                }),
+            };
+            self.mesh.has_uvs |= corner.uv.is_some();
+            let vertices = &mut self.mesh.vertices;
+            let index = match file_normal {
+                Some((n, normal)) => {
+                    let key = (corner.position, corner.uv.unwrap_or(NO_UV), n);
+                    *self.vertex_of.entry(key).or_insert_with(|| {
+                        vertices.push(vertex(normal.normalize()));
+                        (vertices.len() - 1) as u32
+                    })
                 }
-                let (normal, normal_key) = match file_normal {
-                    Some(n) => (n.normalize(), u64::from(corner.normal.unwrap_or_default())),
-                    None => (face_normal, FACE_NORMAL_TAG | self.faces_seen),
-                };
-                let uv_index = corner.uv.unwrap_or(NO_UV);
-                let key = (corner.position, uv_index, normal_key);
-                *self.vertex_of.entry(key).or_insert_with(|| {
-                    let uv = corner.uv.map_or([0.0, 0.0], |i| {
-                        let [u, v] = attributes.uvs[i as usize];
-                        [u, 1.0 - v]
-                    });
-                    self.mesh.has_uvs |= corner.uv.is_some();
-                    self.mesh.vertices.push(Vertex {
-                        position: attributes.positions[corner.position as usize].to_array(),
-                        normal: normal.to_array(),
-                        uv,
-                    });
-                    (self.mesh.vertices.len() - 1) as u32
-                })
-            })
-            .collect();
-        for i in 1..indices.len() - 1 {
-            self.mesh
-                .indices
-                .extend([indices[0], indices[i], indices[i + 1]]);
+                None => {
+                    vertices.push(vertex(face_normal));
+                    (vertices.len() - 1) as u32
+                }
+            };
+            self.indices.push(index);
+        }
+        for i in 1..self.indices.len() - 1 {
+            let (first, a, b) = (self.indices[0], self.indices[i], self.indices[i + 1]);
+            self.mesh.indices.extend([first, a, b]);
         }
         if repaired_normal {
             FaceOutcome::NormalRepaired

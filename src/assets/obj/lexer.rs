@@ -1,9 +1,11 @@
-//! OBJ text → statements: one per line, comments and blank lines skipped, numbers parsed, and
-//! every error a message for the caller to give its line. It keeps no state between lines: what
-//! an index refers to, and which part a face belongs to, are decided by the reader and the
-//! naming policy.
+//! OBJ lines → statements, by the line rules OBJ and MTL share (`assets::lines`): numbers
+//! parsed, names checked to be UTF-8, every error a message with the byte it points at. It keeps
+//! no state between lines: what an index refers to, and which part a face belongs to, are
+//! decided by the reader and the naming policy. Nothing is allocated per line but names.
 
 use glam::Vec3;
+
+use crate::assets::lines::{LineError, floats, name, numbers, split_keyword, tokens};
 
 /// One line of an OBJ file that matters to the triangles drawn.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,87 +14,98 @@ pub(super) enum Statement<'a> {
     TexCoord([f32; 2]),
     /// Bad normals are repaired when a face uses them, so NaN is allowed here.
     Normal(Vec3),
-    Face(Vec<RawCorner<'a>>),
-    /// `g NAME`; several names are joined by one space, none is "default".
-    Group(String),
+    /// The corners as written; [`corners`] reads them.
+    Face(&'a [u8]),
+    /// `g NAME` ("default" when no name is given).
+    Group(&'a str),
     /// `o NAME`.
-    Object(String),
+    Object(&'a str),
     UseMtl(&'a str),
     /// File names as written; `\ ` escapes a space inside a name.
     MtlLib(Vec<String>),
     /// The original program's `material PRESET`.
     Preset(&'a str),
+    /// Any other statement, by its keyword: smoothing groups, lines, points, free-form
+    /// geometry, extensions, or words that are not OBJ at all.
+    Other(&'a [u8]),
 }
 
 /// One corner of a face as written: 1-based indices, or negative ones counting back.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct RawCorner<'a> {
     /// The corner as written (`3/1/2`), for messages.
-    pub token: &'a str,
-    pub position: &'a str,
-    pub uv: Option<&'a str>,
-    pub normal: Option<&'a str>,
+    pub token: &'a [u8],
+    pub position: i64,
+    pub uv: Option<i64>,
+    pub normal: Option<i64>,
 }
 
-/// The lines of `text` with their 1-based numbers, comments cut and whitespace trimmed, empty
-/// ones left out.
-pub(super) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines().enumerate().filter_map(|(index, raw)| {
-        let content = raw.split('#').next().unwrap_or("").trim();
-        (!content.is_empty()).then_some((index + 1, content))
-    })
-}
-
-/// Reads one trimmed, non-empty line; `None` for statements that do not affect the triangles
-/// (smoothing groups, lines, points, free-form geometry, vendor extensions).
-pub(super) fn statement(content: &str) -> Result<Option<Statement<'_>>, String> {
-    let (keyword, rest) = match content.split_once(char::is_whitespace) {
-        Some((keyword, rest)) => (keyword, rest.trim()),
-        None => (content, ""),
-    };
-    Ok(Some(match keyword {
-        "v" => {
-            let [x, y, z] = parse_floats::<3>(rest, "vertex")?;
+/// Reads one trimmed, non-empty, non-comment line.
+pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
+    let (keyword, rest) = split_keyword(line);
+    Ok(match keyword {
+        b"v" => {
+            let [x, y, z] = floats::<3>(rest, "vertex")?;
             Statement::Position(Vec3::new(x, y, z))
         }
-        "vt" => {
-            let uv = parse_floats::<2>(rest, "texture coordinate")
-                .or_else(|_| parse_floats::<1>(rest, "texture coordinate").map(|[u]| [u, 0.0]))?;
+        b"vt" => {
+            let uv = floats::<2>(rest, "texture coordinate")
+                .or_else(|_| floats::<1>(rest, "texture coordinate").map(|[u]| [u, 0.0]))?;
             Statement::TexCoord(uv)
         }
-        "vn" => {
-            let [x, y, z] = parse_numbers::<3>(rest, "normal")?;
+        b"vn" => {
+            let [x, y, z] = numbers::<3>(rest, "normal")?;
             Statement::Normal(Vec3::new(x, y, z))
         }
-        "f" => Statement::Face(
-            rest.split_whitespace()
-                .map(raw_corner)
-                .collect::<Result<_, _>>()?,
-        ),
-        "g" => Statement::Group(group_name(rest)),
-        "o" => Statement::Object(group_name(rest)),
-        "usemtl" if rest.is_empty() => return Err("usemtl needs a material name".into()),
-        "usemtl" => Statement::UseMtl(rest),
-        "mtllib" => {
-            let files = split_escaped(rest);
+        b"f" => Statement::Face(rest),
+        b"g" if rest.is_empty() => Statement::Group("default"),
+        b"g" => Statement::Group(name(line, rest)?),
+        b"o" => Statement::Object(name(line, rest)?),
+        b"usemtl" if rest.is_empty() => return Err("usemtl needs a material name".into()),
+        b"usemtl" => Statement::UseMtl(name(line, rest)?),
+        b"mtllib" => {
+            let files = split_escaped(name(line, rest)?);
             if files.is_empty() {
                 return Err("mtllib needs a file name".into());
             }
             Statement::MtlLib(files)
         }
-        "material" if rest.is_empty() => return Err("material needs a preset name".into()),
-        "material" => Statement::Preset(rest),
-        _ => return Ok(None),
-    }))
+        b"material" if rest.is_empty() => return Err("material needs a preset name".into()),
+        b"material" => Statement::Preset(name(line, rest)?),
+        _ => Statement::Other(keyword),
+    })
 }
 
-fn raw_corner(token: &str) -> Result<RawCorner<'_>, String> {
-    let mut fields = token.split('/');
-    let position = fields.next().unwrap_or("");
-    let uv = fields.next().filter(|s| !s.is_empty());
-    let normal = fields.next().filter(|s| !s.is_empty());
+/// The corners of a face's `rest`.
+pub(super) fn corners(rest: &[u8]) -> impl Iterator<Item = Result<RawCorner<'_>, String>> {
+    tokens(rest).map(raw_corner)
+}
+
+fn raw_corner(token: &[u8]) -> Result<RawCorner<'_>, String> {
+    let mut fields = token.split(|&b| b == b'/');
+    let index = |field: &[u8], what: &str| -> Result<i64, String> {
+        parse_index(field).ok_or_else(|| {
+            format!(
+                "face vertex '{}': {what} index '{}' is not an integer",
+                String::from_utf8_lossy(token),
+                String::from_utf8_lossy(field)
+            )
+        })
+    };
+    let position = index(fields.next().unwrap_or(b""), "vertex")?;
+    let uv = match fields.next() {
+        Some(field) if !field.is_empty() => Some(index(field, "texture coordinate")?),
+        _ => None,
+    };
+    let normal = match fields.next() {
+        Some(field) if !field.is_empty() => Some(index(field, "normal")?),
+        _ => None,
+    };
     if fields.next().is_some() {
-        return Err(format!("face vertex '{token}' has more than 3 indices"));
+        return Err(format!(
+            "face vertex '{}' has more than 3 indices",
+            String::from_utf8_lossy(token)
+        ));
     }
     Ok(RawCorner {
         token,
@@ -102,12 +115,24 @@ fn raw_corner(token: &str) -> Result<RawCorner<'_>, String> {
     })
 }
 
-fn group_name(rest: &str) -> String {
-    if rest.is_empty() {
-        "default".into()
-    } else {
-        rest.split_whitespace().collect::<Vec<_>>().join(" ")
+/// An optionally signed decimal integer of at most 18 digits (no overflow possible).
+fn parse_index(field: &[u8]) -> Option<i64> {
+    let (negative, digits) = match field.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
+        _ => (false, field),
+    };
+    if digits.is_empty() || digits.len() > 18 {
+        return None;
     }
+    let mut value: i64 = 0;
+    for &digit in digits {
+        if !digit.is_ascii_digit() {
+            return None;
+        }
+        value = value * 10 + i64::from(digit - b'0');
+    }
+    Some(if negative { -value } else { value })
 }
 
 /// File names in an `mtllib` line, where `\ ` escapes a space inside a name.
@@ -135,30 +160,6 @@ fn split_escaped(rest: &str) -> Vec<String> {
     names
 }
 
-/// Parses the first N numbers of a statement, which may carry more (`v x y z w`, vertex colours).
-fn parse_numbers<const N: usize>(rest: &str, what: &str) -> Result<[f32; N], String> {
-    let mut values = [0.0; N];
-    let mut tokens = rest.split_whitespace();
-    for (i, value) in values.iter_mut().enumerate() {
-        let token = tokens
-            .next()
-            .ok_or_else(|| format!("{what} needs {N} numbers, found {i}"))?;
-        *value = token
-            .parse()
-            .map_err(|_| format!("{what} component '{token}' is not a number"))?;
-    }
-    Ok(values)
-}
-
-/// Like [`parse_numbers`], and refuses NaN and infinity.
-fn parse_floats<const N: usize>(rest: &str, what: &str) -> Result<[f32; N], String> {
-    let values = parse_numbers::<N>(rest, what)?;
-    match values.iter().find(|v| !v.is_finite()) {
-        Some(bad) => Err(format!("{what} component {bad} is not finite")),
-        None => Ok(values),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,39 +167,58 @@ mod tests {
     #[test]
     fn statements_read_their_numbers_and_names() {
         assert_eq!(
-            statement("v 1 2 3 0.5").unwrap(),
-            Some(Statement::Position(Vec3::new(1.0, 2.0, 3.0)))
+            statement(b"v 1 2 3 0.5").unwrap(),
+            Statement::Position(Vec3::new(1.0, 2.0, 3.0))
         );
         assert_eq!(
-            statement("vt 0.25").unwrap(),
-            Some(Statement::TexCoord([0.25, 0.0]))
+            statement(b"vt 0.25").unwrap(),
+            Statement::TexCoord([0.25, 0.0])
         );
         assert_eq!(
-            statement("g  left   wall ").unwrap(),
-            Some(Statement::Group("left wall".into()))
+            statement(b"g  left wall").unwrap(),
+            Statement::Group("left wall")
         );
+        assert_eq!(statement(b"g").unwrap(), Statement::Group("default"));
         assert_eq!(
-            statement("g").unwrap(),
-            Some(Statement::Group("default".into()))
+            statement(b"usemtl Material #25").unwrap(),
+            Statement::UseMtl("Material #25")
         );
-        assert_eq!(statement("s off").unwrap(), None);
-        let Some(Statement::Face(corners)) = statement("f 1/2/3 -1//2 4").unwrap() else {
+        assert_eq!(statement(b"s off").unwrap(), Statement::Other(b"s"));
+        let Statement::Face(rest) = statement(b"f 1/2/3 -1//2 4 # a quad").unwrap() else {
             panic!("a face");
         };
+        let read: Vec<_> = corners(rest).map(Result::unwrap).collect();
         assert_eq!(
-            corners[1],
-            RawCorner {
-                token: "-1//2",
-                position: "-1",
-                uv: None,
-                normal: Some("2")
-            }
+            read,
+            [
+                RawCorner {
+                    token: b"1/2/3",
+                    position: 1,
+                    uv: Some(2),
+                    normal: Some(3)
+                },
+                RawCorner {
+                    token: b"-1//2",
+                    position: -1,
+                    uv: None,
+                    normal: Some(2)
+                },
+                RawCorner {
+                    token: b"4",
+                    position: 4,
+                    uv: None,
+                    normal: None
+                },
+            ]
         );
     }
 
     #[test]
-    fn comments_and_blank_lines_are_skipped_with_line_numbers_kept() {
-        let read: Vec<_> = lines("# head\n\nv 0 0 0 # tail\n  \ng a\n").collect();
-        assert_eq!(read, [(3, "v 0 0 0"), (5, "g a")]);
+    fn indices_are_plain_integers() {
+        assert_eq!(parse_index(b"-12"), Some(-12));
+        assert_eq!(parse_index(b"+3"), Some(3));
+        for bad in [&b""[..], b"-", b"1.5", b"1e3", b"9999999999999999999", b"x"] {
+            assert_eq!(parse_index(bad), None, "{bad:?}");
+        }
     }
 }

@@ -1,16 +1,17 @@
 //! Wavefront OBJ → named parts of triangles, in three steps: `lexer` reads each line into a
-//! statement, `naming` decides which part every face belongs to, and `builder` turns each
-//! part's faces into a mesh.
+//! statement, `naming` decides which part every run of faces belongs to, and `builder` turns
+//! the faces into meshes as they are read.
 //!
-//! The statements are read here rather than through `tobj` because the part rule depends on
-//! *where* each `g` line sits among the faces, the original program's `material PRESET` line is
-//! not OBJ, and errors must name their line: `tobj` keeps none of the three. MTL files, which
-//! need none of that, go through `tobj` (see [`super::mtl`]).
+//! The statements are read here rather than through `tobj` because parts depend on *where* each
+//! `g` line sits among the faces (two conventions meet in real files, see `naming`), the original
+//! program's `material PRESET` line is not OBJ, errors must name their line and byte, and one
+//! byte that is not UTF-8 (in a comment, say) must not cost the whole file: `tobj` does none of
+//! these.
 //!
 //! # Parts
-//! A part is a run of faces with one name and one material; it becomes one entity. The naming
-//! rules are in `naming`. Faces that never get a name take the file's stem. Runs with the same
-//! name, material and preset are merged into one part.
+//! A part is a run of faces with one name and one material; it becomes one entity. Faces that
+//! never get a name take the file's stem. Runs with the same name, material and preset are
+//! merged into one part.
 //!
 //! # Geometry
 //! Polygons become triangle fans (first vertex with each following pair). A face without normals
@@ -18,32 +19,40 @@
 //! right for concave and slightly non-planar polygons; zero, NaN and infinite normals in the file
 //! are replaced by it too. Faces with no area (the Newell normal vanishes) are dropped with a
 //! warning: they cover no pixel and have no direction to light.
+//!
+//! # Memory
+//! Faces go straight into their run's mesh as they are read; nothing per face is kept beside
+//! the mesh, so a file costs its bytes, its vertex attributes and the meshes it yields.
 
 mod builder;
 mod lexer;
 mod naming;
 
 use std::collections::HashMap;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::assets::lines::{self, LineError};
 use crate::core::error::InputError;
 use crate::core::mesh::MeshData;
+use crate::scene::Groups;
 use builder::{FaceOutcome, MeshBuilder};
 use lexer::{RawCorner, Statement};
-use naming::GroupNaming;
+use naming::Event;
+pub use naming::Reading;
 
 /// What one OBJ file holds.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ObjFile {
     pub parts: Vec<ObjPart>,
     /// Each `mtllib` line: the files it lists, resolved against the OBJ's folder.
     pub material_libraries: Vec<MaterialLibrary>,
     /// Things worth telling the user that do not stop the load.
     pub warnings: Vec<InputError>,
+    /// How its `g` lines were read.
+    pub reading: Reading,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -71,19 +80,32 @@ pub struct ObjPart {
     pub mesh: Arc<MeshData>,
 }
 
-/// Parses OBJ text; `path` names the file in errors, gives unnamed faces its stem and is the
-/// folder `mtllib` paths are resolved against.
-pub fn parse_obj(text: &str, path: &Path) -> Result<ObjFile, InputError> {
+/// Parses OBJ bytes; `path` names the file in errors, gives unnamed faces its stem and is the
+/// folder `mtllib` paths are resolved against; `groups` chooses how `g` lines are read.
+pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, InputError> {
     let mut reader = Reader::new(path);
-    for (line, content) in lexer::lines(text) {
+    let mut first_line = None;
+    for (line, content) in lines::lines(bytes) {
+        first_line.get_or_insert((line, content));
         lexer::statement(content)
-            .and_then(|statement| match statement {
-                Some(statement) => reader.statement(statement, line),
-                None => Ok(()),
-            })
-            .map_err(|message| InputError::at_line(path, line, message))?;
+            .and_then(|statement| reader.statement(statement, line))
+            .map_err(|e| InputError {
+                column: e.byte,
+                ..InputError::at_line(path, line, e.message)
+            })?;
     }
-    Ok(reader.finish())
+    if let Some((line, content)) = first_line.filter(|_| reader.statements_known == 0) {
+        let (keyword, _) = lines::split_keyword(content);
+        return Err(InputError::at_line(
+            path,
+            line,
+            format!(
+                "'{}' is not an OBJ statement, and no line of the file is one: this is not an OBJ file",
+                String::from_utf8_lossy(keyword)
+            ),
+        ));
+    }
+    Ok(reader.finish(groups))
 }
 
 /// One corner of a face: indices into the file's attribute lists, already resolved to 0-based.
@@ -102,20 +124,59 @@ struct Attributes {
     normals: Vec<Vec3>,
 }
 
-/// A face as read: the run it belongs to, its corners in [`Reader::corners`], its line.
-struct FaceRecord {
-    run: usize,
-    corners: Range<usize>,
-    line: usize,
+/// Consecutive faces with no naming statement between them, built as they are read.
+#[derive(Default)]
+struct Run {
+    builder: MeshBuilder,
+    face_count: usize,
 }
+
+/// OBJ statements phong reads past: they draw no triangles, but they mark a file as OBJ.
+const OTHER_OBJ_STATEMENTS: &[&[u8]] = &[
+    b"s",
+    b"l",
+    b"p",
+    b"vp",
+    b"cstype",
+    b"deg",
+    b"bmat",
+    b"step",
+    b"curv",
+    b"curv2",
+    b"surf",
+    b"parm",
+    b"trim",
+    b"hole",
+    b"scrv",
+    b"sp",
+    b"end",
+    b"con",
+    b"mg",
+    b"bevel",
+    b"c_interp",
+    b"d_interp",
+    b"lod",
+    b"usemap",
+    b"maplib",
+    b"shadow_obj",
+    b"trace_obj",
+    b"ctech",
+    b"stech",
+];
 
 struct Reader<'a> {
     path: &'a Path,
     attributes: Attributes,
-    naming: GroupNaming,
-    faces: Vec<FaceRecord>,
+    events: Vec<Event>,
+    runs: Vec<Run>,
+    /// The last naming-relevant line was a face: the next face joins its run.
+    in_run: bool,
+    /// The corners of the face being read, kept to spare an allocation per face.
     corners: Vec<Corner>,
     material_libraries: Vec<MaterialLibrary>,
+    warnings: Vec<InputError>,
+    /// Lines that were OBJ statements, known or read past.
+    statements_known: usize,
 }
 
 impl<'a> Reader<'a> {
@@ -123,22 +184,34 @@ impl<'a> Reader<'a> {
         Self {
             path,
             attributes: Attributes::default(),
-            naming: GroupNaming::default(),
-            faces: Vec::new(),
+            events: Vec::new(),
+            runs: Vec::new(),
+            in_run: false,
             corners: Vec::new(),
             material_libraries: Vec::new(),
+            warnings: Vec::new(),
+            statements_known: 0,
         }
     }
 
-    fn statement(&mut self, statement: Statement<'_>, line: usize) -> Result<(), String> {
+    fn statement(&mut self, statement: Statement<'_>, line: usize) -> Result<(), LineError> {
+        self.statements_known += 1;
         match statement {
             Statement::Position(p) => self.attributes.positions.push(p),
             Statement::TexCoord(uv) => self.attributes.uvs.push(uv),
             Statement::Normal(n) => self.attributes.normals.push(n),
-            Statement::Face(corners) => self.face(&corners, line)?,
-            Statement::Group(name) => self.naming.group(name),
-            Statement::Object(name) => self.naming.object(name),
-            Statement::UseMtl(name) => self.naming.use_material(name, line),
+            Statement::Face(rest) => self.face(rest, line)?,
+            Statement::Group(name) => self.event(Event::Group {
+                name: name.to_string(),
+                line,
+            }),
+            Statement::Object(name) => self.event(Event::Object {
+                name: name.to_string(),
+            }),
+            Statement::UseMtl(name) => self.event(Event::UseMtl {
+                name: name.to_string(),
+                line,
+            }),
             Statement::MtlLib(files) => {
                 let folder = self.path.parent().unwrap_or(Path::new(""));
                 self.material_libraries.push(MaterialLibrary {
@@ -146,128 +219,150 @@ impl<'a> Reader<'a> {
                     files: files.iter().map(|f| folder.join(f)).collect(),
                 });
             }
-            Statement::Preset(name) => self.naming.preset(PresetLine {
-                name: name.to_string(),
-                line,
-            })?,
+            Statement::Preset(name) => {
+                if self.runs.is_empty() {
+                    return Err(
+                        "material line before any face: it names the preset of the faces read before it"
+                            .into(),
+                    );
+                }
+                self.event(Event::Preset(PresetLine {
+                    name: name.to_string(),
+                    line,
+                }));
+            }
+            Statement::Other(keyword) => {
+                if !OTHER_OBJ_STATEMENTS.contains(&keyword) {
+                    self.statements_known -= 1;
+                }
+            }
         }
         Ok(())
     }
 
-    fn face(&mut self, corners: &[RawCorner<'_>], line: usize) -> Result<(), String> {
+    fn event(&mut self, event: Event) {
+        self.events.push(event);
+        self.in_run = false;
+    }
+
+    fn face(&mut self, rest: &[u8], line: usize) -> Result<(), LineError> {
+        let mut corners = std::mem::take(&mut self.corners);
+        corners.clear();
+        for corner in lexer::corners(rest) {
+            corners.push(self.resolve(corner?)?);
+        }
         if corners.len() < 3 {
             return Err(format!(
                 "a face needs at least 3 vertices, this one has {}",
                 corners.len()
-            ));
+            )
+            .into());
         }
-        let start = self.corners.len();
-        for corner in corners {
-            let resolved = self.resolve(corner)?;
-            self.corners.push(resolved);
+        if !self.in_run {
+            self.events.push(Event::Faces {
+                run: self.runs.len(),
+            });
+            self.runs.push(Run::default());
+            self.in_run = true;
         }
-        self.faces.push(FaceRecord {
-            run: self.naming.face(),
-            corners: start..self.corners.len(),
-            line,
-        });
+        let run = self.runs.last_mut().expect("a run was just ensured");
+        let warning = match run.builder.add_face(&self.attributes, &corners) {
+            FaceOutcome::Added => None,
+            FaceOutcome::NormalRepaired => {
+                Some("zero or non-finite normal replaced by the face normal")
+            }
+            FaceOutcome::NoArea => Some("face has no area; dropped"),
+        };
+        if !matches!(warning, Some(w) if w.ends_with("dropped")) {
+            run.face_count += 1;
+        }
+        if let Some(warning) = warning {
+            self.warnings
+                .push(InputError::at_line(self.path, line, warning));
+        }
+        self.corners = corners;
         Ok(())
     }
 
-    fn resolve(&self, corner: &RawCorner<'_>) -> Result<Corner, String> {
+    fn resolve(&self, corner: RawCorner<'_>) -> Result<Corner, String> {
         let counts = &self.attributes;
-        let token = corner.token;
+        let resolve = |index: i64, count: usize, what: &str| {
+            resolve_index(index, count, what).map_err(|problem| {
+                format!(
+                    "face vertex '{}': {problem}",
+                    String::from_utf8_lossy(corner.token)
+                )
+            })
+        };
         Ok(Corner {
-            position: resolve_index(corner.position, counts.positions.len(), "vertex", token)?,
+            position: resolve(corner.position, counts.positions.len(), "vertex")?,
             uv: corner
                 .uv
-                .map(|s| resolve_index(s, counts.uvs.len(), "texture coordinate", token))
+                .map(|i| resolve(i, counts.uvs.len(), "texture coordinate"))
                 .transpose()?,
             normal: corner
                 .normal
-                .map(|s| resolve_index(s, counts.normals.len(), "normal", token))
+                .map(|i| resolve(i, counts.normals.len(), "normal"))
                 .transpose()?,
         })
     }
 
-    fn finish(self) -> ObjFile {
+    fn finish(self, groups: Groups) -> ObjFile {
         let stem = self
             .path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "unnamed".into());
+        let reading = naming::reading(groups, &self.events);
+        let labels = naming::label_runs(&self.events, self.runs.len(), reading);
         let mut parts: Vec<ObjPart> = Vec::new();
+        let mut meshes: Vec<MeshData> = Vec::new();
         let mut part_of_key: HashMap<(String, Option<String>, Option<String>), usize> =
             HashMap::new();
-        let part_of_run: Vec<usize> = self
-            .naming
-            .finish()
-            .into_iter()
-            .map(|label| {
-                let name = label.group.unwrap_or_else(|| stem.clone());
-                let key = (
-                    name.clone(),
-                    label.usemtl.as_ref().map(|m| m.0.clone()),
-                    label.preset.as_ref().map(|p| p.name.clone()),
-                );
-                *part_of_key.entry(key).or_insert_with(|| {
-                    parts.push(ObjPart {
-                        name,
-                        usemtl: label.usemtl,
-                        preset: label.preset,
-                        face_count: 0,
-                        mesh: Arc::default(),
-                    });
-                    parts.len() - 1
-                })
-            })
-            .collect();
-        let mut builders: Vec<MeshBuilder> = std::iter::repeat_with(MeshBuilder::default)
-            .take(parts.len())
-            .collect();
-        let mut warnings = Vec::new();
-        for face in &self.faces {
-            let part = part_of_run[face.run];
-            let corners = &self.corners[face.corners.clone()];
-            match builders[part].add_face(&self.attributes, corners) {
-                FaceOutcome::Added => {}
-                FaceOutcome::NormalRepaired => warnings.push(InputError::at_line(
-                    self.path,
-                    face.line,
-                    "zero or non-finite normal replaced by the face normal",
-                )),
-                FaceOutcome::NoArea => {
-                    warnings.push(InputError::at_line(
-                        self.path,
-                        face.line,
-                        "face has no area; dropped",
-                    ));
-                    continue;
-                }
+        for (label, run) in labels.into_iter().zip(self.runs) {
+            let name = label.group.unwrap_or_else(|| stem.clone());
+            let key = (
+                name.clone(),
+                label.usemtl.as_ref().map(|m| m.0.clone()),
+                label.preset.as_ref().map(|p| p.name.clone()),
+            );
+            let index = *part_of_key.entry(key).or_insert_with(|| {
+                parts.push(ObjPart {
+                    name,
+                    usemtl: label.usemtl,
+                    preset: label.preset,
+                    face_count: 0,
+                    mesh: Arc::default(),
+                });
+                meshes.push(MeshData::default());
+                parts.len() - 1
+            });
+            parts[index].face_count += run.face_count;
+            if meshes[index].vertices.is_empty() {
+                meshes[index] = run.builder.mesh;
+            } else {
+                meshes[index].append(run.builder.mesh);
             }
-            parts[part].face_count += 1;
         }
-        for (part, builder) in parts.iter_mut().zip(builders) {
-            part.mesh = Arc::new(builder.mesh);
+        for (part, mesh) in parts.iter_mut().zip(meshes) {
+            part.mesh = Arc::new(mesh);
         }
         parts.retain(|part| part.face_count > 0);
         ObjFile {
             parts,
             material_libraries: self.material_libraries,
-            warnings,
+            warnings: self.warnings,
+            reading,
         }
     }
 }
 
 /// OBJ indices are 1-based, or negative to count back from the latest element.
-fn resolve_index(text: &str, count: usize, what: &str, token: &str) -> Result<u32, String> {
-    let index: i64 = text
-        .parse()
-        .map_err(|_| format!("face vertex '{token}': {what} index '{text}' is not an integer"))?;
+fn resolve_index(index: i64, count: usize, what: &str) -> Result<u32, String> {
     let resolved = match index {
         0 => {
             return Err(format!(
-                "face vertex '{token}': {what} index 0 is invalid (OBJ indices start at 1)"
+                "{what} index 0 is invalid (OBJ indices start at 1)"
             ));
         }
         i if i > 0 => i - 1,
@@ -275,7 +370,7 @@ fn resolve_index(text: &str, count: usize, what: &str, token: &str) -> Result<u3
     };
     if resolved < 0 || resolved >= count as i64 {
         return Err(format!(
-            "face vertex '{token}': {what} index {index} is out of range ({count} defined so far)"
+            "{what} index {index} is out of range ({count} defined so far)"
         ));
     }
     Ok(resolved as u32)
@@ -285,37 +380,91 @@ fn resolve_index(text: &str, count: usize, what: &str, token: &str) -> Result<u3
 mod tests {
     use super::*;
 
+    fn parse_as(text: &str, groups: Groups) -> ObjFile {
+        parse_obj(text.as_bytes(), Path::new("test.obj"), groups).expect("parses")
+    }
+
     fn parse(text: &str) -> ObjFile {
-        parse_obj(text, Path::new("test.obj")).expect("parses")
+        parse_as(text, Groups::Auto)
     }
 
     fn names(obj: &ObjFile) -> Vec<&str> {
         obj.parts.iter().map(|p| p.name.as_str()).collect()
     }
 
+    /// Part name, material and face count, as tobj's models give them.
+    fn summary(obj: &ObjFile) -> Vec<(&str, Option<&str>, usize)> {
+        obj.parts
+            .iter()
+            .map(|p| {
+                let material = p.usemtl.as_ref().map(|(m, _)| m.as_str());
+                (p.name.as_str(), material, p.face_count)
+            })
+            .collect()
+    }
+
     const QUAD: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
 
     #[test]
-    fn trailing_group_names_the_faces_before_it() {
-        let obj = parse(&format!("{QUAD}f 1 2 3\ng first\nf 1 3 4\ng second\n"));
-        assert_eq!(names(&obj), ["first", "second"]);
-    }
-
-    #[test]
-    fn leading_group_names_the_faces_after_it() {
-        let obj = parse(&format!("{QUAD}g first\nf 1 2 3\ng second\nf 1 3 4\n"));
-        assert_eq!(names(&obj), ["first", "second"]);
-    }
-
-    #[test]
-    fn multi_material_group_keeps_its_name_unless_the_next_group_matches_the_material() {
-        let standard = parse(&format!(
-            "{QUAD}g a\nusemtl m1\nf 1 2 3\nusemtl m2\nf 1 3 4\ng b\nf 1 2 4\n"
+    fn standard_files_read_as_tobj_reads_them() {
+        // Faces before any group, then groups that name the faces after them.
+        let obj = parse(&format!(
+            "{QUAD}f 1 2 3\ng body\nf 1 3 4\nf 1 2 4\ng head\nf 1 2 3\nf 1 3 4\nf 2 3 4\n"
         ));
+        assert_eq!(obj.reading, Reading::Standard);
+        assert_eq!(
+            summary(&obj),
+            [("test", None, 1), ("body", None, 2), ("head", None, 3)]
+        );
+        // A material switch inside a group, then a group named like the material.
+        let house = parse(&format!(
+            "{QUAD}g house\nusemtl walls\nf 1 2 3\nusemtl roof\nf 1 3 4\ng roof\nusemtl roof\nf 1 2 4\nf 2 3 4\n"
+        ));
+        assert_eq!(
+            summary(&house),
+            [
+                ("house", Some("walls"), 1),
+                ("house", Some("roof"), 1),
+                ("roof", Some("roof"), 2)
+            ]
+        );
+    }
+
+    #[test]
+    fn trailing_groups_name_the_faces_before_them_when_asked_or_signed() {
+        let text = format!("{QUAD}f 1 2 3\ng first\nf 1 3 4\ng second\n");
+        assert_eq!(
+            names(&parse_as(&text, Groups::Closing)),
+            ["first", "second"]
+        );
+        // `g second` follows faces and gets none: the closing sign.
+        let detected = parse(&text);
+        assert_eq!(detected.reading, Reading::ClosingDetected { line: 8 });
+        assert_eq!(names(&detected), ["first", "second"]);
+        assert_eq!(names(&parse_as(&text, Groups::Standard)), ["test", "first"]);
+    }
+
+    #[test]
+    fn leading_group_names_the_faces_after_it_in_both_readings() {
+        let text = format!("{QUAD}g first\nf 1 2 3\ng second\nf 1 3 4\n");
+        for groups in [Groups::Auto, Groups::Standard, Groups::Closing] {
+            assert_eq!(names(&parse_as(&text, groups)), ["first", "second"]);
+        }
+    }
+
+    #[test]
+    fn closing_groups_take_their_name_from_a_matching_material() {
+        let standard = parse_as(
+            &format!("{QUAD}g a\nusemtl m1\nf 1 2 3\nusemtl m2\nf 1 3 4\ng b\nf 1 2 4\n"),
+            Groups::Closing,
+        );
         assert_eq!(names(&standard), ["a", "a", "b"]);
-        let mcguire = parse(&format!(
-            "{QUAD}g a\nusemtl a\nf 1 2 3\nusemtl box\nf 1 3 4\ng box\nusemtl tall\nf 1 2 4\ng tall\n"
-        ));
+        let mcguire = parse_as(
+            &format!(
+                "{QUAD}g a\nusemtl a\nf 1 2 3\nusemtl box\nf 1 3 4\ng box\nusemtl tall\nf 1 2 4\ng tall\n"
+            ),
+            Groups::Closing,
+        );
         assert_eq!(names(&mcguire), ["a", "box", "tall"]);
     }
 
@@ -396,7 +545,7 @@ mod tests {
             ("material gold\n", 1, "material line before any face"),
         ];
         for (text, line, message) in cases {
-            let err = parse_obj(text, Path::new("bad.obj")).unwrap_err();
+            let err = parse_obj(text.as_bytes(), Path::new("bad.obj"), Groups::Auto).unwrap_err();
             assert_eq!(err.line, Some(line), "{text:?}");
             assert!(err.message.contains(message), "{text:?}: {}", err.message);
             assert!(err.to_string().starts_with(&format!("bad.obj:{line}: ")));

@@ -1,0 +1,121 @@
+//! The line rules OBJ and MTL files share: lines and comments, keywords, numbers and names.
+//!
+//! One rule for `#`: a line whose first character is `#` is a comment; in a statement of
+//! numbers or indices a token starting with `#` ends it; a name (of a group, a material, a file)
+//! runs to the end of the line, so `usemtl Material #25` names "Material #25", as 3ds Max writes
+//! it and tobj reads it. Lines are bytes: one that is not UTF-8 costs only a name it is in, and
+//! the error says which byte.
+
+/// A problem on one line: what is wrong and, where it points at one, the 1-based byte.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct LineError {
+    pub message: String,
+    pub byte: Option<usize>,
+}
+
+impl From<String> for LineError {
+    fn from(message: String) -> Self {
+        Self {
+            message,
+            byte: None,
+        }
+    }
+}
+
+impl From<&str> for LineError {
+    fn from(message: &str) -> Self {
+        message.to_string().into()
+    }
+}
+
+/// The lines of `bytes` with their 1-based numbers, trimmed, with blank and comment lines left
+/// out. `\r\n` endings are read like `\n`.
+pub(super) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
+    bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter_map(|(index, raw)| {
+            let content = raw.trim_ascii();
+            (!content.is_empty() && content[0] != b'#').then_some((index + 1, content))
+        })
+}
+
+/// The first word of a trimmed line, and the rest, trimmed.
+pub(super) fn split_keyword(line: &[u8]) -> (&[u8], &[u8]) {
+    match line.iter().position(u8::is_ascii_whitespace) {
+        Some(end) => (&line[..end], line[end..].trim_ascii_start()),
+        None => (line, &[]),
+    }
+}
+
+/// The tokens of a statement of numbers or indices, up to a `#` that starts a comment.
+pub(super) fn tokens(rest: &[u8]) -> impl Iterator<Item = &[u8]> {
+    rest.split(u8::is_ascii_whitespace)
+        .filter(|t| !t.is_empty())
+        .take_while(|t| t[0] != b'#')
+}
+
+/// A name that runs to the end of the line, as text; `line` is the whole line, so a byte that
+/// is not UTF-8 can be placed in it.
+pub(super) fn name<'a>(line: &'a [u8], rest: &'a [u8]) -> Result<&'a str, LineError> {
+    std::str::from_utf8(rest).map_err(|e| {
+        let offset = rest.as_ptr() as usize - line.as_ptr() as usize;
+        LineError {
+            message: format!(
+                "the name is not UTF-8 text (byte 0x{:02X})",
+                rest[e.valid_up_to()]
+            ),
+            byte: Some(offset + e.valid_up_to() + 1),
+        }
+    })
+}
+
+/// Parses the first N numbers of a statement, which may carry more (`v x y z w`, vertex colours).
+pub(super) fn numbers<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N], String> {
+    let mut values = [0.0; N];
+    let mut tokens = tokens(rest);
+    for (i, value) in values.iter_mut().enumerate() {
+        let token = tokens
+            .next()
+            .ok_or_else(|| format!("{what} needs {N} numbers, found {i}"))?;
+        *value = number(token).ok_or_else(|| {
+            format!(
+                "{what} component '{}' is not a number",
+                String::from_utf8_lossy(token)
+            )
+        })?;
+    }
+    Ok(values)
+}
+
+/// Like [`numbers`], and refuses NaN and infinity.
+pub(super) fn floats<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N], String> {
+    let values = numbers::<N>(rest, what)?;
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(bad) => Err(format!("{what} component {bad} is not finite")),
+        None => Ok(values),
+    }
+}
+
+/// One decimal number, as Rust's `f32` parser reads it (so `1e5`, `.5`, `-0`, `inf`, `nan`).
+pub(super) fn number(token: &[u8]) -> Option<f32> {
+    std::str::from_utf8(token).ok()?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comments_and_blank_lines_are_skipped_with_line_numbers_kept() {
+        let read: Vec<_> = lines(b"# head\r\n\nv 0 0 0 # tail\r\n  \ng a\n").collect();
+        assert_eq!(read, [(3, &b"v 0 0 0 # tail"[..]), (5, &b"g a"[..])]);
+    }
+
+    #[test]
+    fn a_name_that_is_not_utf8_names_its_byte() {
+        let error = name(b"usemtl caf\xE9", &b"usemtl caf\xE9"[7..]).unwrap_err();
+        assert_eq!(error.byte, Some(11));
+        assert_eq!(error.message, "the name is not UTF-8 text (byte 0xE9)");
+    }
+}
