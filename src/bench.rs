@@ -56,7 +56,8 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
 
     let mut world = World::new();
     let load_started = Instant::now();
-    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    let gpu = Gpu::headless()?;
+    let mut reloader = Reloader::start(&scene_path, gpu.asset_limits(), &mut world, || {});
     let first_load = load_started.elapsed();
     if let Some(problems) = reloader.error() {
         anyhow::bail!("{problems}");
@@ -72,7 +73,7 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         })
         .unwrap_or(0);
     let settings = RenderSettings::sized(800, 600, 4);
-    let mut renderer = SceneRenderer::with_world(Gpu::headless()?, world, settings)?;
+    let mut renderer = SceneRenderer::with_world(gpu, world, settings)?;
     renderer.render()?;
 
     let mut baseline = Series {

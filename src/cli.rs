@@ -12,13 +12,13 @@ use bevy_ecs::prelude::*;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::assets::source;
-use crate::assets::{self, LoadedScene};
+use crate::assets::{self, AssetCache, Limits, LoadedScene, Reading};
 use crate::core::color::ColorMode;
 use crate::core::error::Problems;
 use crate::core::material;
 use crate::core::transform::Transform;
 use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface};
-use crate::render::{self, RenderSettings};
+use crate::render::{self, Gpu, RenderSettings, SceneRenderer};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -193,7 +193,7 @@ pub fn run(cli: Cli) -> ExitCode {
             time,
             color,
         ),
-        Command::Inspect { scene } => load(scene.as_deref())
+        Command::Inspect { scene } => load(scene.as_deref(), device_limits())
             .map(|s| print!("{}", inspect(&s)))
             .map_err(Failure::from),
         Command::Check { scene } => check_command(scene.as_deref()),
@@ -246,12 +246,25 @@ fn scene_path(scene: Option<&Path>) -> PathBuf {
     scene.map_or_else(source::builtin_scene_path, Path::to_path_buf)
 }
 
-fn load(scene: Option<&Path>) -> Result<LoadedScene, Problems> {
-    let loaded = assets::load_scene(&scene_path(scene))?;
+/// Loads a scene, checking its assets against `limits`.
+fn load(scene: Option<&Path>, limits: Limits) -> Result<LoadedScene, Problems> {
+    let loaded = assets::load_scene_cached(&scene_path(scene), &mut AssetCache::new(limits))?;
     for warning in &loaded.warnings {
         log::warn!("{warning}");
     }
     Ok(loaded)
+}
+
+/// The limits of this machine's graphics device, or every WebGPU device's where there is none:
+/// what `check` and `inspect` hold assets to.
+fn device_limits() -> Limits {
+    Gpu::headless().map_or_else(
+        |e| {
+            log::info!("checking against WebGPU's default limits: {e}");
+            Limits::default()
+        },
+        |gpu| gpu.asset_limits(),
+    )
 }
 
 fn render_command(
@@ -270,7 +283,8 @@ fn render_command(
             format!("--time {time} must be a finite number of seconds, 0 or more"),
         ));
     }
-    let mut loaded = load(scene.as_deref())?;
+    let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
+    let mut loaded = load(scene.as_deref(), gpu.asset_limits())?;
     if let Some(color) = color {
         loaded.desc.color = match color {
             ColorArg::Direct => ColorMode::Direct,
@@ -285,7 +299,11 @@ fn render_command(
             .to_string_lossy();
         PathBuf::from(format!("{stem}.png"))
     });
-    let image = render::render_scene_at(&loaded, settings, time)
+    let image = SceneRenderer::new(gpu, &loaded, settings)
+        .and_then(|mut renderer| {
+            renderer.set_time(time);
+            renderer.render()
+        })
         .map_err(|e| Failure::Other(e.to_string()))?;
     image
         .save(&output)
@@ -308,7 +326,7 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
 }
 
 fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), Failure> {
-    let loaded = load(scene)?;
+    let loaded = load(scene, Limits::default())?;
     let plan = if quick {
         crate::report::LadderPlan::quick()
     } else {
@@ -358,7 +376,7 @@ fn stability_command() -> Result<(), Failure> {
 }
 
 fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
-    let loaded = load(scene)?;
+    let loaded = load(scene, device_limits())?;
     let triangles: usize = loaded
         .objects
         .iter()
@@ -378,10 +396,25 @@ fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
 
 /// One line per drawn entity, then the lights, read from the World the scene spawns.
 pub fn inspect(scene: &LoadedScene) -> String {
-    let mut world = World::new();
-    crate::ecs::sync::sync_scene(&mut world, scene);
+    let mut world = crate::ecs::scene_world(scene);
     let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
-    let mut out = format!("scene {}\n", scene.path.display());
+    let mut out = format!("scene {}\nobjects\n", scene.path.display());
+    for object in &scene.objects {
+        let groups = match object.reading {
+            Reading::Standard => "standard".to_string(),
+            Reading::Closing => "closing (the scene says so)".to_string(),
+            Reading::ClosingDetected { line } => format!(
+                "closing (detected: the `g` on line {line} follows faces and gets none of its own; `groups: Standard` reads it as tobj does)"
+            ),
+        };
+        let _ = writeln!(
+            out,
+            "  {}: {}, {} parts, groups read {groups}",
+            object.name,
+            object.obj.display(),
+            object.parts.len()
+        );
+    }
     let _ = writeln!(
         out,
         "{:<22} {:<16} {:>9}  {:<18} source",

@@ -11,6 +11,7 @@ fn phong(cwd: &Path, args: &[&str]) -> Output {
     let output = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(args)
         .current_dir(cwd)
+        .env("XDG_RUNTIME_DIR", common::runtime_dir())
         .output()
         .expect("run phong");
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -325,14 +326,15 @@ fn an_oversized_or_undecodable_texture_is_refused_before_the_gpu_sees_it() {
             ])",
         ),
     ]);
-    image::RgbaImage::new(8193, 1)
+    // Wider than any graphics device's textures.
+    image::RgbaImage::new(100_000, 1)
         .save(dir.path().join("wide.png"))
         .unwrap();
     assert_input_error(
         dir.path(),
         &["check", "scene.ron"],
         &[
-            "wide.png: texture is 8193x1: each side must be 1..=8192 pixels",
+            "wide.png: texture is 100000x1: each side must be 1..=",
             "broken.png: cannot decode texture",
         ],
     );

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 use common::{QUAD_OBJ, folder_with};
+use phong::assets::Limits;
 use phong::core::material;
 use phong::ecs::components::{Camera, MeshId, Meshes, Surface, Textures};
 use phong::reload::{ReloadOutcome, Reloader};
@@ -93,7 +94,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     write_png(&dir.path().join("wood.png"), [200, 100, 50]);
     let scene_path = dir.path().join("scene.ron");
     let mut world = World::new();
-    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    let mut reloader = Reloader::start(&scene_path, Limits::default(), &mut world, || {});
     assert!(reloader.error().is_none(), "{:?}", reloader.error());
     let (quad, surface) = quad_surface(&mut world);
     assert_eq!(&surface.material, material::preset("ruby").unwrap());
@@ -208,7 +209,7 @@ fn a_scene_broken_at_launch_loads_once_it_is_fixed() {
     )]);
     let scene_path = dir.path().join("scene.ron");
     let mut world = World::new();
-    let mut reloader = Reloader::start(&scene_path, &mut world, || {});
+    let mut reloader = Reloader::start(&scene_path, Limits::default(), &mut world, || {});
     let error = reloader.error().expect("the OBJ is missing").to_string();
     assert!(error.contains("quad.obj: cannot read OBJ file"), "{error}");
     assert!(world.query::<&Surface>().iter(&world).next().is_none());

@@ -162,6 +162,7 @@ impl Loader<'_> {
         Some(LoadedObject {
             key: name.clone(),
             name,
+            obj: obj_path,
             reading: obj_file.reading,
             transform: desc.transform.clone(),
             animations: desc.animations.clone(),

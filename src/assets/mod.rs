@@ -62,6 +62,8 @@ pub struct LoadedScene {
 #[derive(Clone, Debug)]
 pub struct LoadedObject {
     pub name: String,
+    /// The OBJ file, resolved against the scene's folder.
+    pub obj: PathBuf,
     /// Unique among the scene's objects: the name, with its index when names repeat.
     pub key: String,
     /// How the OBJ's `g` lines were read.

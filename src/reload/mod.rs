@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
-use crate::assets::{self, AssetCache, LoadedScene, source};
+use crate::assets::{self, AssetCache, Limits, LoadedScene, source};
 use crate::core::error::Problems;
 use crate::ecs::components::{Camera, CameraRig};
 use crate::ecs::sync::{SyncReport, sync_scene};
@@ -121,7 +121,12 @@ pub struct Reloader {
 impl Reloader {
     /// Loads the scene into `world` and starts watching it. A scene broken at launch is watched
     /// all the same, and loads as soon as an edit fixes it.
-    pub fn start(scene_path: &Path, world: &mut World, wake: impl Fn() + Send + 'static) -> Self {
+    pub fn start(
+        scene_path: &Path,
+        limits: Limits,
+        world: &mut World,
+        wake: impl Fn() + Send + 'static,
+    ) -> Self {
         let watcher = if source::is_builtin(scene_path) {
             None
         } else {
@@ -131,7 +136,7 @@ impl Reloader {
         };
         let mut reloader = Self {
             scene_path: scene_path.to_path_buf(),
-            cache: AssetCache::default(),
+            cache: AssetCache::new(limits),
             watcher,
             last_good: None,
             error: None,

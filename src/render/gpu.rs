@@ -1,13 +1,26 @@
-//! Device setup: one wgpu instance, adapter, device and queue.
+//! Device setup: one wgpu instance, adapter, device and queue, and where the device's own
+//! errors go.
+//!
+//! wgpu's default for an error nothing catches is a panic. Here every such error (and the loss
+//! of the device) is kept instead, for the renderer to report as a [`RenderError`] and the
+//! viewer to show while it keeps its last good frame.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 use super::RenderError;
+use crate::assets::Limits;
 
-/// The GPU (or the software adapter standing in for one).
+/// The GPU (or the software adapter standing in for one). Cloning it shares the device: every
+/// renderer of a process can draw with one.
+#[derive(Clone)]
 pub struct Gpu {
     pub instance: wgpu::Instance,
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    errors: Arc<Mutex<Vec<String>>>,
+    lost: Arc<AtomicBool>,
 }
 
 impl Gpu {
@@ -15,8 +28,15 @@ impl Gpu {
     /// without it Vulkan (and Metal, DX12) is tried first and GL only when none answers, which
     /// also spares the logs the EGL probing noise on machines that have Vulkan.
     pub fn headless() -> Result<Self, RenderError> {
-        let chosen = wgpu::Backends::from_env();
-        let attempts = match chosen {
+        Self::headless_limited(|adapter| adapter.limits())
+    }
+
+    /// Like [`Self::headless`], with the device's limits chosen from the adapter's: what tests
+    /// use to stand in for a smaller GPU.
+    pub fn headless_limited(
+        limits: impl Fn(&wgpu::Adapter) -> wgpu::Limits,
+    ) -> Result<Self, RenderError> {
+        let attempts = match wgpu::Backends::from_env() {
             Some(backends) => vec![backends],
             None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
         };
@@ -24,7 +44,7 @@ impl Gpu {
         for backends in attempts {
             let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
             descriptor.backends = backends;
-            match Self::with_instance(wgpu::Instance::new(descriptor), None) {
+            match Self::request(wgpu::Instance::new(descriptor), None, &limits) {
                 Ok(gpu) => return Ok(gpu),
                 Err(e) => last_error = e,
             }
@@ -37,6 +57,14 @@ impl Gpu {
         instance: wgpu::Instance,
         surface: Option<&wgpu::Surface<'_>>,
     ) -> Result<Self, RenderError> {
+        Self::request(instance, surface, &|adapter| adapter.limits())
+    }
+
+    fn request(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+        limits: &dyn Fn(&wgpu::Adapter) -> wgpu::Limits,
+    ) -> Result<Self, RenderError> {
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
@@ -46,9 +74,9 @@ impl Gpu {
         .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("phong device"),
-            // Everything the adapter offers: software adapters have smaller limits than the
-            // WebGPU defaults, and the renderer sizes its buffers from these.
-            required_limits: adapter.limits(),
+            // Everything the adapter offers by default: software adapters have smaller limits
+            // than the WebGPU defaults, and the renderer sizes its buffers from these.
+            required_limits: limits(&adapter),
             // Only the report reads them; asked for where the adapter has them.
             required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             ..Default::default()
@@ -59,12 +87,52 @@ impl Gpu {
             adapter.get_info().name,
             adapter.get_info().backend
         );
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
+            push(&sink, error.to_string());
+        }));
+        let sink = errors.clone();
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            flag.store(true, Ordering::SeqCst);
+            if reason != wgpu::DeviceLostReason::Destroyed {
+                push(&sink, format!("the graphics device was lost: {message}"));
+            }
+        });
         Ok(Self {
             instance,
             adapter,
             device,
             queue,
+            errors,
+            lost,
         })
+    }
+
+    /// The device's errors since the last call: validation failures nothing caught, running
+    /// out of memory, the device lost.
+    pub fn take_errors(&self) -> Vec<String> {
+        self.errors
+            .lock()
+            .map(|mut errors| std::mem::take(&mut *errors))
+            .unwrap_or_default()
+    }
+
+    /// Whether the device is gone (its driver reset, or it was destroyed): nothing more can be
+    /// drawn with it.
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
+    }
+
+    /// What assets must fit to be drawn on this device.
+    pub fn asset_limits(&self) -> Limits {
+        let limits = self.device.limits();
+        Limits {
+            max_texture_side: limits.max_texture_dimension_2d,
+            max_buffer_bytes: limits.max_buffer_size,
+        }
     }
 
     pub fn has_timestamps(&self) -> bool {
@@ -77,5 +145,59 @@ impl Gpu {
     pub fn describe(&self) -> String {
         let info = self.adapter.get_info();
         format!("{} ({:?})", info.name, info.backend)
+    }
+
+    /// Runs `work` with the device's validation and out-of-memory errors caught, and returns
+    /// what it made, or the first error it caused.
+    pub fn scoped<T>(&self, work: impl FnOnce() -> T) -> Result<T, String> {
+        let out_of_memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let made = work();
+        let validation = pollster::block_on(validation.pop());
+        let out_of_memory = pollster::block_on(out_of_memory.pop());
+        match validation.or(out_of_memory) {
+            None => Ok(made),
+            Some(error) => Err(error.to_string()),
+        }
+    }
+}
+
+fn push(errors: &Mutex<Vec<String>>, message: String) {
+    log::error!("{message}");
+    if let Ok(mut errors) = errors.lock() {
+        errors.push(message);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_nothing_catches_are_kept_not_panicked_on() {
+        let Ok(gpu) = Gpu::headless() else {
+            eprintln!("skipped: no graphics adapter");
+            return;
+        };
+        // A buffer mapped for reading cannot also be a vertex buffer: a validation error.
+        let _invalid = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("invalid on purpose"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::VERTEX,
+            mapped_at_creation: false,
+        });
+        let errors = gpu.take_errors();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(gpu.take_errors().is_empty(), "taken errors are not reported twice");
+        let caught = gpu.scoped(|| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("invalid on purpose"),
+                size: 16,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::VERTEX,
+                mapped_at_creation: false,
+            })
+        });
+        assert!(caught.is_err());
+        assert!(gpu.take_errors().is_empty(), "a scope keeps its error to itself");
     }
 }

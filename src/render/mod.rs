@@ -30,6 +30,10 @@ pub enum RenderError {
     NoAdapter(String),
     #[error("the graphics device failed: {0}")]
     Device(String),
+    /// Something the device refused or could not hold while drawing; what else there was to
+    /// draw is still drawn.
+    #[error("the graphics device could not draw everything: {0}")]
+    Gpu(String),
     #[error("{0}")]
     Settings(String),
 }

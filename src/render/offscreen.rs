@@ -44,24 +44,37 @@ impl OffscreenTarget {
         queue: &wgpu::Queue,
         encoder: wgpu::CommandEncoder,
     ) -> Result<Vec<[f32; 4]>, RenderError> {
-        assert_eq!(self.resolved.format(), wgpu::TextureFormat::Rgba32Float);
+        if self.resolved.format() != wgpu::TextureFormat::Rgba32Float {
+            return Err(RenderError::Settings(format!(
+                "only Rgba32Float targets are read back unclamped, not {:?}",
+                self.resolved.format()
+            )));
+        }
         let bytes = read_texture_bytes(device, queue, encoder, &self.resolved, 16)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 }
 
 /// Copies a single-sample 8-bit RGBA or BGRA texture to the CPU after `encoder`'s work, as RGBA.
+/// Any other format is refused: its pixels are not four bytes of colour.
 pub fn read_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     encoder: wgpu::CommandEncoder,
     texture: &wgpu::Texture,
 ) -> Result<RgbaImage, RenderError> {
+    use wgpu::TextureFormat::{Bgra8Unorm, Bgra8UnormSrgb, Rgba8Unorm, Rgba8UnormSrgb};
+    let swap_red_and_blue = match texture.format() {
+        Rgba8Unorm | Rgba8UnormSrgb => false,
+        Bgra8Unorm | Bgra8UnormSrgb => true,
+        other => {
+            return Err(RenderError::Settings(format!(
+                "images in the {other:?} format cannot be read back as 8-bit RGBA"
+            )));
+        }
+    };
     let mut pixels = read_texture_bytes(device, queue, encoder, texture, 4)?;
-    if matches!(
-        texture.format(),
-        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
-    ) {
+    if swap_red_and_blue {
         for pixel in pixels.chunks_exact_mut(4) {
             pixel.swap(0, 2);
         }

@@ -104,8 +104,7 @@ impl SceneRenderer {
         }
         let color_mode = Self::color_mode(&world);
         world.insert_resource(
-            PhongRenderer::new(&gpu.device, &gpu.queue, format, color_mode)
-                .with_lighting(settings.lighting),
+            PhongRenderer::new(&gpu, format, color_mode)?.with_lighting(settings.lighting),
         );
         let mut schedule = ecs::frame_schedule();
         add_systems(&mut schedule);
@@ -161,21 +160,39 @@ impl SceneRenderer {
         let wall = started.elapsed();
         let gpu = timer.as_ref().map(|t| t.read(&self.gpu)).transpose()?;
         self.timer = timer;
+        self.check()?;
         Ok(FrameTiming { wall, gpu })
     }
 
     /// Draws one frame and returns its pixels.
     pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
         let encoder = self.record_frame(None);
-        self.target
-            .read_back(&self.gpu.device, &self.gpu.queue, encoder)
+        let image = self
+            .target
+            .read_back(&self.gpu.device, &self.gpu.queue, encoder)?;
+        self.check()?;
+        Ok(image)
     }
 
     /// Draws one frame of a [`Self::probing`] renderer and returns its unclamped pixels.
     pub fn render_float(&mut self) -> Result<Vec<[f32; 4]>, RenderError> {
         let encoder = self.record_frame(None);
-        self.target
-            .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)
+        let pixels = self
+            .target
+            .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)?;
+        self.check()?;
+        Ok(pixels)
+    }
+
+    /// Fails with what the device refused or reported during the frame just drawn.
+    fn check(&mut self) -> Result<(), RenderError> {
+        let mut problems = self.world.resource_mut::<PhongRenderer>().take_problems();
+        problems.extend(self.gpu.take_errors());
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(RenderError::Gpu(problems.join("; ")))
+        }
     }
 }
 

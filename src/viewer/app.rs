@@ -17,6 +17,7 @@ use winit::window::Window;
 use super::input::{Command, FrameClock, Input};
 use super::surface::{Acquired, WindowSurface};
 use super::{CONTROLS, FilesChanged, ViewOptions, ViewerError};
+use crate::assets::Limits;
 use crate::core::camera::CameraInput;
 use crate::core::color::ColorMode;
 use crate::core::error::Problems;
@@ -25,7 +26,7 @@ use crate::ecs::components::{
     Animated, Camera, CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures,
 };
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
-use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer};
+use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer, RenderError};
 
 pub(super) enum FrameResult {
     Continue,
@@ -51,6 +52,8 @@ pub(super) struct Viewer {
     /// P was pressed: the next presented frame is saved.
     screenshot_pending: bool,
     screenshots_taken: u32,
+    /// The latest thing the graphics device refused, shown in the title.
+    device_problem: Option<String>,
 }
 
 impl Viewer {
@@ -76,7 +79,7 @@ impl Viewer {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
-        let world = scene_world(&options.scene, proxy);
+        let world = scene_world(&options.scene, gpu.asset_limits(), proxy);
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -97,8 +100,9 @@ impl Viewer {
             screenshot: options.screenshot.clone(),
             screenshot_pending: false,
             screenshots_taken: 0,
+            device_problem: None,
         };
-        viewer.insert_renderer();
+        viewer.insert_renderer()?;
         viewer.update_title();
         viewer.window().request_redraw();
         Ok(viewer)
@@ -130,6 +134,10 @@ impl Viewer {
     }
 
     pub fn frame(&mut self) -> Result<FrameResult, ViewerError> {
+        if self.gpu.is_lost() {
+            let why = self.gpu.take_errors().join("; ");
+            return Err(ViewerError::Render(RenderError::Device(why)));
+        }
         let frame = match self.surface.acquire(&self.gpu) {
             Acquired::Frame(frame) => frame,
             Acquired::Retry => {
@@ -168,17 +176,22 @@ impl Viewer {
         } else {
             None
         };
-        match save_to {
-            Some(path) => {
-                let image = self.read_frame(encoder, &frame.texture)?;
-                image.save(&path).map_err(|e| {
-                    ViewerError::Other(format!("cannot write {}: {e}", path.display()))
-                })?;
-                eprintln!("wrote {}", path.display());
-            }
+        let image = match save_to {
+            Some(path) => Some((self.read_frame(encoder, &frame.texture)?, path)),
             None => {
                 self.gpu.queue.submit([encoder.finish()]);
+                None
             }
+        };
+        if self.device_refused_something() {
+            // The window keeps showing the last good frame.
+            return Ok(FrameResult::Continue);
+        }
+        if let Some((image, path)) = image {
+            image.save(&path).map_err(|e| {
+                ViewerError::Other(format!("cannot write {}: {e}", path.display()))
+            })?;
+            eprintln!("wrote {}", path.display());
         }
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
@@ -191,6 +204,22 @@ impl Viewer {
         } else {
             FrameResult::Continue
         })
+    }
+
+    /// Reports what the device refused while drawing the frame just recorded, in stderr and the
+    /// title; returns whether there was anything, so the frame is not shown.
+    fn device_refused_something(&mut self) -> bool {
+        let mut problems = self.world.resource_mut::<PhongRenderer>().take_problems();
+        problems.extend(self.gpu.take_errors());
+        if problems.is_empty() {
+            return false;
+        }
+        for problem in &problems {
+            eprintln!("error: {problem}");
+        }
+        self.device_problem = problems.into_iter().next();
+        self.update_title();
+        true
     }
 
     fn apply_commands(&mut self, commands: &[Command], now: std::time::Duration) {
@@ -221,19 +250,16 @@ impl Viewer {
             self.color_mode = mode;
             // A new renderer has nothing yet: it takes everything from the World on its first
             // upload.
-            self.insert_renderer();
+            self.insert_renderer()?;
         }
         self.update_title();
         Ok(switched)
     }
 
-    fn insert_renderer(&mut self) {
-        self.world.insert_resource(PhongRenderer::new(
-            &self.gpu.device,
-            &self.gpu.queue,
-            self.surface.target(),
-            self.color_mode,
-        ));
+    fn insert_renderer(&mut self) -> Result<(), ViewerError> {
+        let renderer = PhongRenderer::new(&self.gpu, self.surface.target(), self.color_mode)?;
+        self.world.insert_resource(renderer);
+        Ok(())
     }
 
     fn update_title(&self) {
@@ -248,13 +274,15 @@ impl Viewer {
         let error: Option<&Problems> = self.world.non_send::<HotReload>().error();
         if let Some(first) = error.and_then(|p| p.0.first()) {
             title.push_str(&format!(" — ERROR: {first}"));
+        } else if let Some(problem) = &self.device_problem {
+            title.push_str(&format!(" — GPU ERROR: {problem}"));
         }
         if self.show_help {
             title.push_str(&format!(" — {CONTROLS}"));
         } else {
             title.push_str(" — H for help");
         }
-        self.window().set_title(&title);
+        self.window().set_title(&window_title(&title));
     }
 
     fn next_screenshot_path(&mut self) -> PathBuf {
@@ -289,12 +317,16 @@ impl Viewer {
 
 /// The World the viewer starts with: the scene (or, broken at launch, the background alone
 /// until a fixed version loads), the reloader watching its files, playback and the camera rig.
-fn scene_world(scene: &std::path::Path, proxy: EventLoopProxy<FilesChanged>) -> World {
+fn scene_world(
+    scene: &std::path::Path,
+    limits: Limits,
+    proxy: EventLoopProxy<FilesChanged>,
+) -> World {
     let mut world = World::new();
     world.insert_resource(SceneLook::default());
     world.insert_resource(Meshes::default());
     world.insert_resource(Textures::default());
-    let reloader = Reloader::start(scene, &mut world, move || {
+    let reloader = Reloader::start(scene, limits, &mut world, move || {
         let _ = proxy.send_event(FilesChanged);
     });
     if let Some(problems) = reloader.error() {
@@ -319,4 +351,38 @@ fn frame_schedule() -> Schedule {
     crate::ecs::add_interactive_systems(&mut schedule);
     render::add_systems(&mut schedule);
     schedule
+}
+
+/// The longest title the viewer sets: window managers cut longer ones anyway.
+const MAX_TITLE_CHARS: usize = 200;
+
+/// `text` as a window title: control characters (winit refuses a NUL, and a message quoting a
+/// broken file may hold any byte) shown as U+FFFD, and the length kept within
+/// [`MAX_TITLE_CHARS`].
+fn window_title(text: &str) -> String {
+    let mut title: String = text
+        .chars()
+        .map(|c| if c.is_control() { '\u{FFFD}' } else { c })
+        .take(MAX_TITLE_CHARS)
+        .collect();
+    if text.chars().count() > MAX_TITLE_CHARS {
+        title.pop();
+        title.push('…');
+    }
+    title
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn titles_hold_no_control_characters_and_stay_short() {
+        assert_eq!(window_title("a\0b\nc"), "a\u{FFFD}b\u{FFFD}c");
+        let long = "x".repeat(500);
+        let title = window_title(&long);
+        assert_eq!(title.chars().count(), MAX_TITLE_CHARS);
+        assert!(title.ends_with('…'));
+        assert_eq!(window_title("phong — scene.ron"), "phong — scene.ron");
+    }
 }

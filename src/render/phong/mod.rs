@@ -15,6 +15,7 @@ use bevy_ecs::prelude::*;
 
 use super::gpu_types::{GlobalsRaw, ObjectRaw};
 use super::target::{FrameViews, TargetFormat};
+use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
@@ -29,55 +30,60 @@ pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 /// change flags.
 #[derive(Resource)]
 pub struct PhongRenderer {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
+    gpu: Gpu,
     color_mode: ColorMode,
     pipelines: Pipelines,
     globals_buffer: wgpu::Buffer,
     globals_bind_group: wgpu::BindGroup,
     objects: ObjectSlots,
     sampler: Option<wgpu::Sampler>,
-    textures: Vec<(Arc<TextureImage>, wgpu::BindGroup)>,
-    meshes: Vec<(Arc<MeshData>, GpuMesh)>,
+    /// `None` where the device could not take the image: parts using it are not drawn.
+    textures: Vec<(Arc<TextureImage>, Option<wgpu::BindGroup>)>,
+    /// `None` where the device could not take the mesh.
+    meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
     stats: UploadStats,
+    /// What the device refused since the last [`Self::take_problems`].
+    problems: Vec<String>,
     /// Made since the last upload: the next one takes everything in the World, not just what
     /// changed (a resource's own added flag does not survive `World::resource_scope`).
     fresh: bool,
 }
 
 impl PhongRenderer {
-    pub fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        target: TargetFormat,
-        color_mode: ColorMode,
-    ) -> Self {
-        let pipelines = Pipelines::new(device, target);
-        let globals_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("globals"),
-            size: std::mem::size_of::<GlobalsRaw>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+    /// The pass for `target`, or the device's reason it cannot be made (uniform buffers
+    /// smaller than the shader's, say).
+    pub fn new(gpu: &Gpu, target: TargetFormat, color_mode: ColorMode) -> Result<Self, RenderError> {
+        let device = &gpu.device;
+        let made = gpu.scoped(|| {
+            let pipelines = Pipelines::new(device, target);
+            let globals_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("globals"),
+                size: std::mem::size_of::<GlobalsRaw>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("globals"),
+                layout: &pipelines.globals_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: globals_buffer.as_entire_binding(),
+                }],
+            });
+            let stride = (std::mem::size_of::<ObjectRaw>() as u32)
+                .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment);
+            let objects = ObjectSlots::new(
+                device,
+                &pipelines.object_layout,
+                stride,
+                INITIAL_OBJECT_SLOTS,
+            );
+            (pipelines, globals_buffer, globals_bind_group, objects)
         });
-        let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &pipelines.globals_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: globals_buffer.as_entire_binding(),
-            }],
-        });
-        let stride = (std::mem::size_of::<ObjectRaw>() as u32)
-            .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment);
-        let objects = ObjectSlots::new(
-            device,
-            &pipelines.object_layout,
-            stride,
-            INITIAL_OBJECT_SLOTS,
-        );
-        Self {
-            device: device.clone(),
-            queue: queue.clone(),
+        let (pipelines, globals_buffer, globals_bind_group, objects) =
+            made.map_err(|e| RenderError::Gpu(format!("the Phong pass cannot be set up: {e}")))?;
+        Ok(Self {
+            gpu: gpu.clone(),
             color_mode,
             pipelines,
             globals_buffer,
@@ -87,8 +93,15 @@ impl PhongRenderer {
             textures: Vec::new(),
             meshes: Vec::new(),
             stats: UploadStats::default(),
+            problems: Vec::new(),
             fresh: true,
-        }
+        })
+    }
+
+    /// What the device refused since the last call (meshes or images too large for it,
+    /// pipelines it would not build): each is left out of the frames that follow.
+    pub fn take_problems(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.problems)
     }
 
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
@@ -129,7 +142,8 @@ impl PhongRenderer {
                 aspect,
                 lights.iter(world).map(|(l, t)| (l, t.translation)),
             );
-            self.queue
+            self.gpu
+                .queue
                 .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
         }
 
@@ -151,7 +165,7 @@ impl PhongRenderer {
         draws.sort_unstable();
         for variant in [Variant::Untextured, Variant::Textured] {
             if draws.iter().any(|d| d.0 == variant) {
-                self.pipelines.prepare(&self.device, variant);
+                self.problems.extend(self.pipelines.prepare(&self.gpu, variant));
             }
         }
 
@@ -197,14 +211,27 @@ impl PhongRenderer {
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         let mut bound: Option<(Variant, Option<u32>)> = None;
         for (variant, texture, mesh, slot) in draws {
+            // What the device refused is left out (and was reported when it was refused).
+            let Some(pipeline) = self.pipelines.get(variant) else {
+                continue;
+            };
+            let image = match texture {
+                Some(t) => match self.textures.get(t as usize).and_then(|(_, g)| g.as_ref()) {
+                    Some(bind_group) => Some(bind_group),
+                    None => continue,
+                },
+                None => None,
+            };
+            let Some(mesh) = self.meshes.get(mesh as usize).and_then(|(_, m)| m.as_ref()) else {
+                continue;
+            };
             if bound.map(|b| b.0) != Some(variant) {
-                pass.set_pipeline(self.pipelines.get(variant));
+                pass.set_pipeline(pipeline);
             }
-            if let Some(t) = texture.filter(|_| bound != Some((variant, texture))) {
-                pass.set_bind_group(2, &self.textures[t as usize].1, &[]);
+            if let Some(bind_group) = image.filter(|_| bound != Some((variant, texture))) {
+                pass.set_bind_group(2, bind_group, &[]);
             }
             bound = Some((variant, texture));
-            let mesh = &self.meshes[mesh as usize].1;
             pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

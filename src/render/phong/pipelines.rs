@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 
 use crate::core::mesh::Vertex;
+use crate::render::Gpu;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
@@ -35,7 +36,8 @@ pub(super) struct Pipelines {
     pub object_layout: wgpu::BindGroupLayout,
     /// Group 2: a diffuse texture and its sampler; made with the first textured upload or draw.
     texture_layout: Option<wgpu::BindGroupLayout>,
-    built: HashMap<Variant, wgpu::RenderPipeline>,
+    /// A variant the device refused keeps its error, so it is reported once, not every frame.
+    built: HashMap<Variant, Result<wgpu::RenderPipeline, String>>,
 }
 
 impl Pipelines {
@@ -89,17 +91,21 @@ impl Pipelines {
             .get_or_insert_with(|| texture_layout(device))
     }
 
-    /// Builds the pipeline for `variant` unless it exists.
-    pub fn prepare(&mut self, device: &wgpu::Device, variant: Variant) {
-        if !self.built.contains_key(&variant) {
-            let pipeline = self.build(device, variant);
-            self.built.insert(variant, pipeline);
+    /// Builds the pipeline for `variant` unless it was tried; returns the device's error if
+    /// it is tried now and refused.
+    pub fn prepare(&mut self, gpu: &Gpu, variant: Variant) -> Option<String> {
+        if self.built.contains_key(&variant) {
+            return None;
         }
+        let pipeline = gpu.scoped(|| self.build(&gpu.device, variant));
+        let error = pipeline.as_ref().err().cloned();
+        self.built.insert(variant, pipeline);
+        error.map(|e| format!("the {variant:?} pipeline: {e}"))
     }
 
-    /// A pipeline [`Self::prepare`] has built.
-    pub fn get(&self, variant: Variant) -> &wgpu::RenderPipeline {
-        &self.built[&variant]
+    /// A pipeline [`Self::prepare`] has built, `None` where the device refused it.
+    pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
+        self.built.get(&variant)?.as_ref().ok()
     }
 
     fn build(&mut self, device: &wgpu::Device, variant: Variant) -> wgpu::RenderPipeline {

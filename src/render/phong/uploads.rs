@@ -11,6 +11,7 @@ use super::PhongRenderer;
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
+use crate::render::Gpu;
 use crate::render::gpu_types::ObjectRaw;
 use crate::render::target::eight_bit_format;
 
@@ -96,18 +97,12 @@ impl ObjectSlots {
     }
 
     /// Makes room for slot `needed - 1` by doubling, copying what the buffer held.
-    fn grow(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        layout: &wgpu::BindGroupLayout,
-        needed: u32,
-    ) {
+    fn grow(&mut self, gpu: &Gpu, layout: &wgpu::BindGroupLayout, needed: u32) {
         let capacity = needed.next_power_of_two().max(self.capacity * 2);
-        let grown = ObjectSlots::new(device, layout, self.stride, capacity);
-        let mut encoder = device.create_command_encoder(&Default::default());
+        let grown = ObjectSlots::new(&gpu.device, layout, self.stride, capacity);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&self.buffer, 0, &grown.buffer, 0, self.buffer.size());
-        queue.submit([encoder.finish()]);
+        gpu.queue.submit([encoder.finish()]);
         self.capacity = grown.capacity;
         self.buffer = grown.buffer;
         self.bind_group = grown.bind_group;
@@ -143,23 +138,68 @@ fn sync_by_identity<T, G>(
 
 impl PhongRenderer {
     fn sync_meshes(&mut self, meshes: &Meshes) {
-        let device = &self.device;
-        self.stats.meshes += sync_by_identity(&mut self.meshes, &meshes.0, |mesh| {
-            upload_mesh(device, mesh)
-        });
+        let mut uploaded = std::mem::take(&mut self.meshes);
+        self.stats.meshes +=
+            sync_by_identity(&mut uploaded, &meshes.0, |mesh| self.upload_mesh(mesh));
+        self.meshes = uploaded;
     }
 
     fn sync_textures(&mut self, textures: &Textures) {
         let mut uploaded = std::mem::take(&mut self.textures);
-        self.stats.textures += sync_by_identity(&mut uploaded, &textures.0, |image| {
-            self.upload_texture(image)
-        });
+        self.stats.textures +=
+            sync_by_identity(&mut uploaded, &textures.0, |image| self.upload_texture(image));
         self.textures = uploaded;
     }
 
-    fn upload_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
-        let texture = self.device.create_texture_with_data(
-            &self.queue,
+    /// The mesh on the GPU, or `None` (reported) where the device cannot hold it.
+    fn upload_mesh(&mut self, mesh: &MeshData) -> Option<GpuMesh> {
+        let largest = self.gpu.device.limits().max_buffer_size;
+        let needed = mesh.vertex_bytes().max(mesh.index_bytes());
+        if needed > largest {
+            self.problems.push(format!(
+                "a mesh of {} vertices needs a {needed}-byte buffer, more than the {largest} bytes the device holds in one; it is not drawn",
+                mesh.vertices.len()
+            ));
+            return None;
+        }
+        let device = &self.gpu.device;
+        let uploaded = self.gpu.scoped(|| GpuMesh {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh vertices"),
+                contents: bytemuck::cast_slice(&mesh.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: mesh.indices.len() as u32,
+        });
+        uploaded
+            .map_err(|e| self.problems.push(format!("a mesh could not be uploaded: {e}")))
+            .ok()
+    }
+
+    /// The image's bind group, or `None` (reported) where the device cannot hold it.
+    fn upload_texture(&mut self, image: &TextureImage) -> Option<wgpu::BindGroup> {
+        let largest = self.gpu.device.limits().max_texture_dimension_2d;
+        if image.width > largest || image.height > largest {
+            self.problems.push(format!(
+                "a {}x{} texture is larger than the {largest} pixels a side the device takes; the parts using it are not drawn",
+                image.width, image.height
+            ));
+            return None;
+        }
+        let gpu = self.gpu.clone();
+        gpu.scoped(|| self.create_texture(image))
+            .map_err(|e| self.problems.push(format!("a texture could not be uploaded: {e}")))
+            .ok()
+    }
+
+    fn create_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
+        let texture = self.gpu.device.create_texture_with_data(
+            &self.gpu.queue,
             &wgpu::TextureDescriptor {
                 label: Some("diffuse texture"),
                 size: wgpu::Extent3d {
@@ -178,7 +218,7 @@ impl PhongRenderer {
             &image.rgba,
         );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let device = &self.device;
+        let device = &self.gpu.device;
         let sampler = self.sampler.get_or_insert_with(|| {
             device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("diffuse sampler"),
@@ -203,22 +243,6 @@ impl PhongRenderer {
                 },
             ],
         })
-    }
-}
-
-fn upload_mesh(device: &wgpu::Device, mesh: &MeshData) -> GpuMesh {
-    GpuMesh {
-        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh vertices"),
-            contents: bytemuck::cast_slice(&mesh.vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        }),
-        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh indices"),
-            contents: bytemuck::cast_slice(&mesh.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        }),
-        index_count: mesh.indices.len() as u32,
     }
 }
 
@@ -268,16 +292,19 @@ pub fn upload_objects(
         };
         let slot = objects.slot(entity);
         if slot >= objects.capacity {
-            objects.grow(
-                &renderer.device,
-                &renderer.queue,
-                &renderer.pipelines.object_layout,
-                slot + 1,
-            );
+            let grown = renderer.gpu.scoped(|| {
+                objects.grow(&renderer.gpu, &renderer.pipelines.object_layout, slot + 1)
+            });
+            if let Err(e) = grown {
+                renderer
+                    .problems
+                    .push(format!("the entity buffer could not grow: {e}"));
+                return;
+            }
         }
         let raw = ObjectRaw::new(matrices, surface);
         renderer.stats.object_slots += 1;
-        renderer.queue.write_buffer(
+        renderer.gpu.queue.write_buffer(
             &objects.buffer,
             u64::from(slot) * u64::from(objects.stride),
             bytemuck::bytes_of(&raw),
