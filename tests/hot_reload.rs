@@ -239,6 +239,38 @@ fn a_scene_broken_at_launch_loads_once_it_is_fixed() {
     assert_eq!(world.query::<&Surface>().iter(&world).count(), 0);
 }
 
+#[test]
+fn files_in_folders_made_after_launch_are_seen() {
+    let dir = folder_with(&[(
+        "scene.ron",
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"models/deep/quad.obj\")])",
+    )]);
+    let mut world = World::new();
+    let mut reloader = Reloader::start(
+        &dir.path().join("scene.ron"),
+        Limits::default(),
+        &mut world,
+        || {},
+    );
+    assert!(
+        reloader.error().is_some(),
+        "the OBJ's folder does not exist yet"
+    );
+    // The nearest folder that exists is watched, then each new one on the way.
+    std::fs::create_dir(dir.path().join("models")).unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::create_dir(dir.path().join("models/deep")).unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::write(dir.path().join("models/deep/quad.obj"), QUAD_OBJ).unwrap();
+    reload_until(
+        &mut reloader,
+        &mut world,
+        "the OBJ in its new folder",
+        |outcome, _| matches!(outcome, ReloadOutcome::Applied { .. }),
+    );
+    assert_eq!(world.query::<&Surface>().iter(&world).count(), 1);
+}
+
 /// Parts that share a name (a group split by material) keep one entity each across reloads.
 #[test]
 fn reloading_keeps_one_entity_per_part_when_part_names_repeat() {

@@ -1,14 +1,14 @@
 //! Parsed files kept by path and content hash, so a reload parses again only what changed.
 
-use std::collections::HashMap;
-use std::path::PathBuf;
-use std::sync::Arc;
-
+use std::collections::{HashMap, HashSet};
 use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::Limits;
 use super::mtl::MtlFile;
 use super::obj::ObjFile;
+use super::source::{self, FileKind, ReadError};
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
 use crate::scene::Groups;
@@ -26,9 +26,62 @@ pub struct AssetCache {
     pub(super) mtls: HashMap<PathBuf, (u64, Arc<MtlFile>)>,
     pub(super) textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
     pub(super) last_files: Vec<PathBuf>,
+    /// What the last load saw of each file it read: the hash of its bytes, or `None` where it
+    /// could not be read.
+    read_log: HashMap<PathBuf, Option<u64>>,
 }
 
 impl AssetCache {
+    /// Starts a load: what the last one read is forgotten.
+    pub(super) fn begin_load(&mut self, scene: &Path) {
+        self.read_log.clear();
+        self.last_files = vec![scene.to_path_buf()];
+    }
+
+    /// Reads a file for the current load, noting what it held.
+    pub(super) fn read(
+        &mut self,
+        path: &Path,
+        kind: FileKind,
+    ) -> Result<(Vec<u8>, u64), ReadError> {
+        let read = source::read_bytes(path, kind);
+        let hash = read.as_ref().ok().map(|bytes| content_hash(bytes));
+        self.read_log.insert(path.to_path_buf(), hash);
+        read.map(|bytes| (bytes, hash.unwrap_or_default()))
+    }
+
+    /// Those of `files` that the last load read and that hold something else now (or have
+    /// appeared or gone since): a load that raced an edit must be done again.
+    pub fn changed_since_load<'a>(
+        &self,
+        files: impl IntoIterator<Item = &'a PathBuf>,
+    ) -> Vec<PathBuf> {
+        files
+            .into_iter()
+            .filter(|file| self.read_log.contains_key(*file) && !self.unchanged_since_load(file))
+            .cloned()
+            .collect()
+    }
+
+    /// Whether `file` holds what the last load read from it (it read it, and it is still there
+    /// with the same bytes, or still missing): a change to it then needs no new load.
+    pub fn unchanged_since_load(&self, file: &Path) -> bool {
+        self.read_log.get(file).is_some_and(|seen| {
+            let now = source::read_bytes(file, FileKind::Obj)
+                .ok()
+                .map(|bytes| content_hash(&bytes));
+            now == *seen
+        })
+    }
+
+    /// Forgets what was parsed from files not in `keep`, so a long session's edits do not pile
+    /// up.
+    pub fn keep_only(&mut self, keep: &HashSet<PathBuf>) {
+        self.objs.retain(|(path, _), _| keep.contains(path));
+        self.mtls.retain(|path, _| keep.contains(path));
+        self.textures.retain(|path, _| keep.contains(path));
+    }
+
     /// An empty cache for a device with these limits.
     pub fn new(limits: Limits) -> Self {
         Self {
@@ -50,20 +103,52 @@ fn content_hash(bytes: &[u8]) -> u64 {
     hasher.finish()
 }
 
-/// Looks `key` up in `cache`, parsing `bytes` with `parse` when new or changed.
+/// Looks `key` up in `cache`, parsing `bytes` (whose hash is `hash`) with `parse` when new or
+/// changed.
 pub(super) fn cached<K: Hash + Eq + Clone, T>(
     cache: &mut HashMap<K, (u64, Arc<T>)>,
     key: &K,
-    bytes: &[u8],
+    (bytes, hash): (Vec<u8>, u64),
     parse: impl FnOnce(&[u8]) -> Result<T, InputError>,
 ) -> Result<Arc<T>, InputError> {
-    let hash = content_hash(bytes);
     if let Some((known, value)) = cache.get(key)
         && *known == hash
     {
         return Ok(value.clone());
     }
-    let value = Arc::new(parse(bytes)?);
+    let value = Arc::new(parse(&bytes)?);
     cache.insert(key.clone(), (hash, value.clone()));
     Ok(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cache_keeps_only_what_the_current_files_use() {
+        let dir = std::env::temp_dir().join(format!("phong-cache-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n";
+        std::fs::write(dir.join("a.obj"), quad).unwrap();
+        std::fs::write(dir.join("b.obj"), quad).unwrap();
+        let scene = dir.join("scene.ron");
+        let with = |obj: &str| {
+            format!("Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: {obj:?})])")
+        };
+        let mut cache = AssetCache::default();
+        std::fs::write(&scene, with("a.obj")).unwrap();
+        super::super::load_scene_cached(&scene, &mut cache).unwrap();
+        std::fs::write(&scene, with("b.obj")).unwrap();
+        super::super::load_scene_cached(&scene, &mut cache).unwrap();
+        assert_eq!(cache.objs.len(), 2, "both versions' models are cached");
+        let current: HashSet<PathBuf> = cache.last_files().iter().cloned().collect();
+        cache.keep_only(&current);
+        let kept: Vec<&PathBuf> = cache.objs.keys().map(|(path, _)| path).collect();
+        assert_eq!(kept, [&dir.join("b.obj")]);
+        assert!(cache.unchanged_since_load(&dir.join("b.obj")));
+        std::fs::write(dir.join("b.obj"), format!("{quad}f 1 3 2\n")).unwrap();
+        assert!(!cache.unchanged_since_load(&dir.join("b.obj")));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -180,10 +180,12 @@ impl Loader<'_> {
         }
         self.list(path);
         let limits = self.cache.limits;
-        let read = source::read_bytes(path, FileKind::Obj)
+        let read = self
+            .cache
+            .read(path, FileKind::Obj)
             .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))
             .and_then(|bytes| {
-                cached(&mut self.cache.objs, &key, &bytes, |bytes| {
+                cached(&mut self.cache.objs, &key, bytes, |bytes| {
                     obj::parse_obj(bytes, path, groups)
                 })
             })
@@ -228,10 +230,12 @@ impl Loader<'_> {
             let mut last_error = None;
             for file in &library.files {
                 self.list(file);
-                let loaded = source::read_bytes(file, FileKind::Mtl)
+                let loaded = self
+                    .cache
+                    .read(file, FileKind::Mtl)
                     .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
                     .and_then(|bytes| {
-                        cached(&mut self.cache.mtls, file, &bytes, |bytes| {
+                        cached(&mut self.cache.mtls, file, bytes, |bytes| {
                             mtl::parse_mtl(bytes, file)
                         })
                     });
@@ -338,13 +342,15 @@ impl Loader<'_> {
         }
         self.list(path);
         let limits = self.cache.limits;
-        let loaded = source::read_bytes(path, FileKind::Texture)
+        let loaded = self
+            .cache
+            .read(path, FileKind::Texture)
             .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))
             .and_then(|bytes| {
                 cached(
                     &mut self.cache.textures,
                     &path.to_path_buf(),
-                    &bytes,
+                    bytes,
                     |bytes| texture::decode_texture(bytes, path, &limits),
                 )
             });

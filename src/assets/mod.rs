@@ -92,16 +92,17 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
 
 /// Like [`load_scene`], parsing only what changed since `cache` last saw it.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
-    cache.last_files = vec![path.to_path_buf()];
-    let desc = load_scene_desc(path)?;
+    cache.begin_load(path);
+    let (bytes, _) = cache
+        .read(path, source::FileKind::Scene)
+        .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
+    let desc = parse_scene_bytes(&bytes, path)?;
     load_scene_assets_cached(desc, path, cache)
 }
 
-/// Reads, parses and validates a scene file, naming nothing else.
-pub fn load_scene_desc(path: &Path) -> Result<SceneDesc, Problems> {
-    let bytes = source::read_bytes(path, source::FileKind::Scene)
-        .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
-    let text = source::utf8(&bytes).map_err(|e| InputError {
+/// Parses and validates scene bytes, naming nothing else.
+fn parse_scene_bytes(bytes: &[u8], path: &Path) -> Result<SceneDesc, Problems> {
+    let text = source::utf8(bytes).map_err(|e| InputError {
         column: Some(e.byte),
         ..InputError::at_line(path, e.line, "the scene file is not UTF-8 text")
     })?;

@@ -1,23 +1,26 @@
 //! Hot reload: watching every file a scene is made of and bringing the World up to date when one
 //! changes, keeping the last good scene when an edit is broken.
 //!
-//! Owns the file watcher (`watcher`) and the reload policy. Parsing stays in `assets` (through
-//! its content-keyed cache, so only changed files are parsed again) and applying stays in
-//! `ecs::sync`; it never touches wgpu or windows.
+//! Owns the file watcher (`watcher`), the loader thread that parses on it (`loader`) and the
+//! reload policy. Parsing stays in `assets` (through its content-keyed cache, so only changed
+//! files are parsed again) and applying stays in `ecs::sync`, on the frame's own thread; it
+//! never touches wgpu or windows.
 
+mod loader;
 mod watcher;
 
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
-use crate::assets::{self, AssetCache, Limits, LoadedScene, source};
+use crate::assets::{Limits, LoadedScene};
 use crate::core::error::Problems;
 use crate::ecs::components::{Camera, CameraRig};
 use crate::ecs::sync::{SyncReport, sync_scene};
+use loader::{Loaded, Signal};
 pub use watcher::DEBOUNCE;
-use watcher::SceneWatcher;
 
 /// What one reload did.
 #[derive(Debug)]
@@ -66,20 +69,21 @@ impl std::fmt::Display for ReloadOutcome {
 /// watcher's channel is not `Sync`, and the reload runs on the frame's own thread.
 pub struct HotReload {
     reloader: Reloader,
-    /// What the last frame's reload did, for the viewer to show; taken by [`Self::take_outcome`].
-    outcome: Option<ReloadOutcome>,
+    /// What the reloads of the last frame did, for the viewer to show; taken by
+    /// [`Self::take_outcomes`].
+    outcomes: Vec<ReloadOutcome>,
 }
 
 impl HotReload {
     pub fn new(reloader: Reloader) -> Self {
         Self {
             reloader,
-            outcome: None,
+            outcomes: Vec::new(),
         }
     }
 
-    pub fn take_outcome(&mut self) -> Option<ReloadOutcome> {
-        self.outcome.take()
+    pub fn take_outcomes(&mut self) -> Vec<ReloadOutcome> {
+        std::mem::take(&mut self.outcomes)
     }
 
     /// The problems of the newest version of the scene, while it is broken.
@@ -88,13 +92,13 @@ impl HotReload {
     }
 }
 
-/// Applies file changes to the World; a reload that sets the scene's camera gives the camera
+/// Applies finished loads to the World; a load that sets the scene's camera gives the camera
 /// rig that camera, so the camera system that follows starts from it.
 pub fn apply_reload(world: &mut World) {
     let Some(mut hot) = world.remove_non_send::<HotReload>() else {
         return;
     };
-    if let Some(outcome) = hot.reloader.poll(world) {
+    for outcome in hot.reloader.poll(world) {
         if let ReloadOutcome::Applied { report, .. } = &outcome
             && report.camera_changed
         {
@@ -104,44 +108,41 @@ pub fn apply_reload(world: &mut World) {
             }
         }
         log::info!("{outcome}");
-        hot.outcome = Some(outcome);
+        hot.outcomes.push(outcome);
     }
     world.insert_non_send(hot);
 }
 
-/// Keeps a World in step with a scene file and its assets.
+/// Keeps a World in step with a scene file and its assets, with the loading done on a thread
+/// of its own.
 pub struct Reloader {
-    scene_path: PathBuf,
-    cache: AssetCache,
-    watcher: Option<SceneWatcher>,
+    loads: Receiver<Loaded>,
+    /// Stops the loader thread when the reloader goes.
+    signals: Sender<Signal>,
     last_good: Option<LoadedScene>,
     error: Option<Problems>,
 }
 
 impl Reloader {
-    /// Loads the scene into `world` and starts watching it. A scene broken at launch is watched
-    /// all the same, and loads as soon as an edit fixes it.
+    /// Loads the scene into `world` (waiting for that first load) and starts watching it. A
+    /// scene broken at launch is watched all the same, and loads as soon as an edit fixes it.
     pub fn start(
         scene_path: &Path,
         limits: Limits,
         world: &mut World,
         wake: impl Fn() + Send + 'static,
     ) -> Self {
-        let watcher = if source::is_builtin(scene_path) {
-            None
-        } else {
-            SceneWatcher::new(wake)
-                .map_err(|e| log::warn!("hot reload is off: cannot watch files: {e}"))
-                .ok()
-        };
+        let (sender, loads) = channel();
+        let signals = loader::spawn(scene_path, limits, sender, wake);
         let mut reloader = Self {
-            scene_path: scene_path.to_path_buf(),
-            cache: AssetCache::new(limits),
-            watcher,
+            loads,
+            signals,
             last_good: None,
             error: None,
         };
-        reloader.reload(world, Vec::new());
+        if let Ok(first) = reloader.loads.recv() {
+            reloader.apply(world, first);
+        }
         reloader
     }
 
@@ -155,22 +156,24 @@ impl Reloader {
         self.last_good.as_ref()
     }
 
-    /// Reloads if a watched file changed since the last call.
-    pub fn poll(&mut self, world: &mut World) -> Option<ReloadOutcome> {
-        let changed = self.watcher.as_ref()?.changed();
-        (!changed.is_empty()).then(|| self.reload(world, changed))
+    /// Applies every load finished since the last call, in order; what each did.
+    pub fn poll(&mut self, world: &mut World) -> Vec<ReloadOutcome> {
+        let finished: Vec<Loaded> = self.loads.try_iter().collect();
+        finished
+            .into_iter()
+            .map(|loaded| self.apply(world, loaded))
+            .collect()
     }
 
-    /// Waits up to `timeout` for a change, then reloads.
+    /// Waits up to `timeout` for the next finished load and applies it.
     pub fn wait(&mut self, world: &mut World, timeout: Duration) -> Option<ReloadOutcome> {
-        let changed = self.watcher.as_ref()?.wait_changed(timeout);
-        (!changed.is_empty()).then(|| self.reload(world, changed))
+        let loaded = self.loads.recv_timeout(timeout).ok()?;
+        Some(self.apply(world, loaded))
     }
 
-    fn reload(&mut self, world: &mut World, changed_files: Vec<PathBuf>) -> ReloadOutcome {
+    fn apply(&mut self, world: &mut World, loaded: Loaded) -> ReloadOutcome {
         let started = Instant::now();
-        let result = assets::load_scene_cached(&self.scene_path, &mut self.cache);
-        let outcome = match result {
+        match loaded.result {
             Ok(scene) => {
                 let report = sync_scene(world, &scene);
                 for warning in &scene.warnings {
@@ -179,35 +182,21 @@ impl Reloader {
                 self.last_good = Some(scene);
                 self.error = None;
                 ReloadOutcome::Applied {
-                    changed_files,
+                    changed_files: loaded.changed_files,
                     report,
-                    took: started.elapsed(),
+                    took: loaded.took + started.elapsed(),
                 }
             }
             Err(problems) => {
                 self.error = Some(problems.clone());
                 ReloadOutcome::Failed(problems)
             }
-        };
-        self.rewatch();
-        outcome
+        }
     }
+}
 
-    /// Watches the scene file, every file of the last good version, every file the newest
-    /// version read, and every file it complained about (a missing texture starts to count once
-    /// it appears).
-    fn rewatch(&mut self) {
-        let Some(watcher) = &mut self.watcher else {
-            return;
-        };
-        let mut files = vec![self.scene_path.clone()];
-        files.extend(self.last_good.iter().flat_map(|s| s.files.iter().cloned()));
-        files.extend(self.cache.last_files().iter().cloned());
-        files.extend(
-            self.error
-                .iter()
-                .flat_map(|p| p.0.iter().map(|e| e.path.clone())),
-        );
-        watcher.watch(files);
+impl Drop for Reloader {
+    fn drop(&mut self) {
+        let _ = self.signals.send(Signal::Stop);
     }
 }

@@ -1,62 +1,79 @@
-//! The file watcher: notify, debounced, watching folders so editors that save by rename or temp
-//! file still count, and reporting which of the watched files changed.
+//! The file watcher: notify, debounced, watching folders (so editors that save by rename or
+//! temp file still count) and, for a file whose folder does not exist yet, the nearest folder
+//! above it that does (so creating the folder is seen too).
+//!
+//! Only events that mean a file is complete count: a write closed, a file renamed into place,
+//! created or removed. A long write in progress is not read half-way, where the platform tells
+//! when a write ends (Linux); elsewhere modifications count too.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::sync::mpsc::Sender;
+use std::time::Duration;
 
-use notify_debouncer_full::notify::{EventKind, RecursiveMode};
-use notify_debouncer_full::{DebounceEventResult, Debouncer, RecommendedCache, new_debouncer};
+use notify_debouncer_full::notify::event::{AccessKind, AccessMode, ModifyKind};
+use notify_debouncer_full::notify::{self, EventKind, EventKindMask, RecursiveMode};
+use notify_debouncer_full::{
+    Config, DebounceEventResult, Debouncer, RecommendedCache, new_debouncer_opt,
+};
 
 use crate::assets::source;
 
 /// How long a file must be quiet before its change is taken: editors write in bursts.
 pub const DEBOUNCE: Duration = Duration::from_millis(50);
 
-/// Watches the folders of a set of files and reports which of those files changed.
+/// Watches the folders of a set of files and sends the paths of changes to a channel.
 pub struct SceneWatcher {
     debouncer: Debouncer<notify_debouncer_full::notify::RecommendedWatcher, RecommendedCache>,
-    events: mpsc::Receiver<Vec<PathBuf>>,
     folders: HashSet<PathBuf>,
     files: HashSet<PathBuf>,
 }
 
 impl SceneWatcher {
-    /// `wake` is called from the watcher's thread after each burst of changes (the viewer
-    /// passes its event-loop proxy, so it can sleep until something happens).
-    pub fn new(wake: impl Fn() + Send + 'static) -> notify_debouncer_full::notify::Result<Self> {
-        let (sender, events) = mpsc::channel();
-        let debouncer = new_debouncer(DEBOUNCE, None, move |result: DebounceEventResult| {
+    /// Each burst of changes goes to `changes` as the paths it touched, turned by `wrap` into
+    /// what the channel carries.
+    pub fn new<T: Send + 'static>(
+        changes: Sender<T>,
+        wrap: impl Fn(Vec<PathBuf>) -> T + Send + 'static,
+    ) -> notify_debouncer_full::notify::Result<Self> {
+        let kinds = EventKindMask::CREATE
+            | EventKindMask::REMOVE
+            | EventKindMask::MODIFY_NAME
+            | EventKindMask::MODIFY_DATA
+            | EventKindMask::ACCESS_CLOSE;
+        let config = Config::default()
+            .with_timeout(DEBOUNCE)
+            .with_notify_config(notify::Config::default().with_event_kinds(kinds));
+        let handler = move |result: DebounceEventResult| {
             let Ok(events) = result else { return };
             let paths: Vec<PathBuf> = events
                 .iter()
-                .filter(|e| !matches!(e.kind, EventKind::Access(_)))
-                .flat_map(|e| e.paths.iter().cloned())
+                .filter(|e| completes_a_file(&e.kind))
+                .flat_map(|e| e.paths.iter().map(|p| absolute(p)))
                 .collect();
-            if !paths.is_empty() && sender.send(paths).is_ok() {
-                wake();
+            if !paths.is_empty() {
+                let _ = changes.send(wrap(paths));
             }
-        })?;
+        };
+        let debouncer = new_debouncer_opt(config, handler, RecommendedCache::new())?;
         Ok(Self {
             debouncer,
-            events,
             folders: HashSet::new(),
             files: HashSet::new(),
         })
     }
 
     /// Watches exactly these files (built-in ones cannot change and are skipped).
-    pub fn watch(&mut self, files: impl IntoIterator<Item = PathBuf>) {
+    pub fn watch<'a>(&mut self, files: impl IntoIterator<Item = &'a PathBuf>) {
         self.files = files
             .into_iter()
             .filter(|f| !source::is_builtin(f))
-            .map(|f| absolute(&f))
+            .map(|f| absolute(f))
             .collect();
         let folders: HashSet<PathBuf> = self
             .files
             .iter()
-            .filter_map(|f| f.parent().map(Path::to_path_buf))
+            .filter_map(|f| nearest_existing_folder(f))
             .collect();
         for gone in self.folders.difference(&folders) {
             let _ = self.debouncer.unwatch(gone);
@@ -69,43 +86,36 @@ impl SceneWatcher {
         self.folders = folders;
     }
 
-    /// The watched files that changed since the last call, without waiting.
-    pub fn changed(&self) -> Vec<PathBuf> {
-        self.collect(self.events.try_iter())
-    }
-
-    /// Like [`Self::changed`], waiting up to `timeout` for a first change.
-    pub fn wait_changed(&self, timeout: Duration) -> Vec<PathBuf> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let Some(left) = deadline.checked_duration_since(Instant::now()) else {
-                return Vec::new();
-            };
-            match self.events.recv_timeout(left) {
-                Ok(first) => {
-                    let changed =
-                        self.collect(std::iter::once(first).chain(self.events.try_iter()));
-                    if !changed.is_empty() {
-                        return changed;
-                    }
-                }
-                Err(_) => return Vec::new(),
-            }
-        }
-    }
-
-    fn collect(&self, batches: impl Iterator<Item = Vec<PathBuf>>) -> Vec<PathBuf> {
-        let mut changed: Vec<PathBuf> = batches
-            .flatten()
-            .map(|p| absolute(&p))
-            .filter(|p| self.files.contains(p))
-            .collect();
-        changed.sort();
-        changed.dedup();
-        changed
+    /// Whether a change at `path` matters: it is a watched file, or a folder on the way to one
+    /// (made, removed or renamed), after which the folders to watch change too.
+    pub fn matters(&self, path: &Path) -> bool {
+        self.files.contains(path)
+            || self
+                .files
+                .iter()
+                .any(|file| file.starts_with(path) && file != path)
     }
 }
 
-fn absolute(path: &Path) -> PathBuf {
+fn completes_a_file(kind: &EventKind) -> bool {
+    match kind {
+        EventKind::Create(_) | EventKind::Remove(_) => true,
+        EventKind::Modify(ModifyKind::Name(_)) => true,
+        EventKind::Access(AccessKind::Close(AccessMode::Write)) => true,
+        // Linux says when a write is closed; elsewhere a modification is all there is.
+        EventKind::Modify(ModifyKind::Data(_) | ModifyKind::Any) => !cfg!(target_os = "linux"),
+        _ => false,
+    }
+}
+
+/// The file's folder, or the nearest folder above it that exists.
+fn nearest_existing_folder(file: &Path) -> Option<PathBuf> {
+    file.ancestors()
+        .skip(1)
+        .find(|folder| folder.is_dir())
+        .map(Path::to_path_buf)
+}
+
+pub fn absolute(path: &Path) -> PathBuf {
     source::normalize(&std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
 }

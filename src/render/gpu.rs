@@ -188,7 +188,10 @@ mod tests {
         });
         let errors = gpu.take_errors();
         assert_eq!(errors.len(), 1, "{errors:?}");
-        assert!(gpu.take_errors().is_empty(), "taken errors are not reported twice");
+        assert!(
+            gpu.take_errors().is_empty(),
+            "taken errors are not reported twice"
+        );
         let caught = gpu.scoped(|| {
             gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("invalid on purpose"),
@@ -198,6 +201,9 @@ mod tests {
             })
         });
         assert!(caught.is_err());
-        assert!(gpu.take_errors().is_empty(), "a scope keeps its error to itself");
+        assert!(
+            gpu.take_errors().is_empty(),
+            "a scope keeps its error to itself"
+        );
     }
 }

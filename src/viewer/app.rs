@@ -153,9 +153,8 @@ impl Viewer {
         self.apply_commands(&commands, input.elapsed);
         *self.world.resource_mut::<FrameInput>() = input;
         self.schedule.run(&mut self.world);
-        if let Some(outcome) = self.world.non_send_mut::<HotReload>().take_outcome()
-            && self.after_reload(&outcome)?
-        {
+        let outcomes = self.world.non_send_mut::<HotReload>().take_outcomes();
+        if !outcomes.is_empty() && self.after_reload(&outcomes)? {
             // The frame was acquired in the old colour mode's format: draw the new one next.
             drop(frame);
             self.window().request_redraw();
@@ -188,9 +187,9 @@ impl Viewer {
             return Ok(FrameResult::Continue);
         }
         if let Some((image, path)) = image {
-            image.save(&path).map_err(|e| {
-                ViewerError::Other(format!("cannot write {}: {e}", path.display()))
-            })?;
+            image
+                .save(&path)
+                .map_err(|e| ViewerError::Other(format!("cannot write {}: {e}", path.display())))?;
             eprintln!("wrote {}", path.display());
         }
         self.window().pre_present_notify();
@@ -241,8 +240,10 @@ impl Viewer {
 
     /// After a frame's reload: report it, and follow a change of colour pipeline. Returns
     /// whether the surface changed format, so the frame in hand cannot be drawn.
-    fn after_reload(&mut self, outcome: &ReloadOutcome) -> Result<bool, ViewerError> {
-        eprintln!("{outcome}");
+    fn after_reload(&mut self, outcomes: &[ReloadOutcome]) -> Result<bool, ViewerError> {
+        for outcome in outcomes {
+            eprintln!("{outcome}");
+        }
         let mode = self.world.resource::<SceneLook>().color;
         let switched = mode != self.color_mode;
         if switched {

@@ -52,7 +52,11 @@ pub struct PhongRenderer {
 impl PhongRenderer {
     /// The pass for `target`, or the device's reason it cannot be made (uniform buffers
     /// smaller than the shader's, say).
-    pub fn new(gpu: &Gpu, target: TargetFormat, color_mode: ColorMode) -> Result<Self, RenderError> {
+    pub fn new(
+        gpu: &Gpu,
+        target: TargetFormat,
+        color_mode: ColorMode,
+    ) -> Result<Self, RenderError> {
         let device = &gpu.device;
         let made = gpu.scoped(|| {
             let pipelines = Pipelines::new(device, target);
@@ -165,7 +169,8 @@ impl PhongRenderer {
         draws.sort_unstable();
         for variant in [Variant::Untextured, Variant::Textured] {
             if draws.iter().any(|d| d.0 == variant) {
-                self.problems.extend(self.pipelines.prepare(&self.gpu, variant));
+                self.problems
+                    .extend(self.pipelines.prepare(&self.gpu, variant));
             }
         }
 

@@ -146,8 +146,9 @@ impl PhongRenderer {
 
     fn sync_textures(&mut self, textures: &Textures) {
         let mut uploaded = std::mem::take(&mut self.textures);
-        self.stats.textures +=
-            sync_by_identity(&mut uploaded, &textures.0, |image| self.upload_texture(image));
+        self.stats.textures += sync_by_identity(&mut uploaded, &textures.0, |image| {
+            self.upload_texture(image)
+        });
         self.textures = uploaded;
     }
 
@@ -177,7 +178,10 @@ impl PhongRenderer {
             index_count: mesh.indices.len() as u32,
         });
         uploaded
-            .map_err(|e| self.problems.push(format!("a mesh could not be uploaded: {e}")))
+            .map_err(|e| {
+                self.problems
+                    .push(format!("a mesh could not be uploaded: {e}"))
+            })
             .ok()
     }
 
@@ -193,7 +197,10 @@ impl PhongRenderer {
         }
         let gpu = self.gpu.clone();
         gpu.scoped(|| self.create_texture(image))
-            .map_err(|e| self.problems.push(format!("a texture could not be uploaded: {e}")))
+            .map_err(|e| {
+                self.problems
+                    .push(format!("a texture could not be uploaded: {e}"))
+            })
             .ok()
     }
 

@@ -1,0 +1,196 @@
+//! The loader thread: it watches a scene's files, loads the scene whenever one of them is
+//! complete again, and hands each finished load to the frame, so parsing a large OBJ never
+//! stalls a frame.
+//!
+//! Each load watches before it reads: the files of the version before are watched already, so a
+//! change during the load is seen and loads again; files this version names for the first time
+//! are watched right after, then read once more, and a load that raced an edit to one of them
+//! is done again.
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::time::{Duration, Instant};
+
+use super::watcher::{SceneWatcher, absolute};
+use crate::assets::{self, AssetCache, Limits, LoadedScene, source};
+use crate::core::error::Problems;
+
+/// How often a load is done again when files keep changing under it, before it is handed over
+/// as it is (the next change loads again anyway).
+const MAX_ATTEMPTS: usize = 4;
+
+/// What reaches the loader thread.
+pub(super) enum Signal {
+    /// Paths touched by a burst of file events.
+    Changed(Vec<PathBuf>),
+    /// The reloader is gone: stop.
+    Stop,
+}
+
+/// One finished load.
+pub(super) struct Loaded {
+    pub result: Result<LoadedScene, Problems>,
+    /// The watched files whose change started it (none for the first load).
+    pub changed_files: Vec<PathBuf>,
+    pub took: Duration,
+}
+
+/// Starts the thread; returns the sender that stops it. `wake` is called after each load is
+/// sent, so a sleeping event loop can take it.
+pub(super) fn spawn(
+    scene_path: &Path,
+    limits: Limits,
+    loads: Sender<Loaded>,
+    wake: impl Fn() + Send + 'static,
+) -> Sender<Signal> {
+    let (signals, incoming) = channel();
+    let watcher = if source::is_builtin(scene_path) {
+        None
+    } else {
+        SceneWatcher::new(signals.clone(), Signal::Changed)
+            .map_err(|e| log::warn!("hot reload is off: cannot watch files: {e}"))
+            .ok()
+    };
+    let mut thread = LoaderThread {
+        scene_path: scene_path.to_path_buf(),
+        cache: AssetCache::new(limits),
+        watcher,
+        watched: HashSet::new(),
+        named_by_absolute: HashMap::new(),
+        last_good_files: Vec::new(),
+    };
+    let spawned = std::thread::Builder::new()
+        .name("phong loader".into())
+        .spawn(move || thread.run(&incoming, &loads, &wake));
+    if let Err(e) = spawned {
+        log::error!("cannot start the loader thread: {e}");
+    }
+    signals
+}
+
+struct LoaderThread {
+    scene_path: PathBuf,
+    cache: AssetCache,
+    watcher: Option<SceneWatcher>,
+    /// The files watched, as the loads name them.
+    watched: HashSet<PathBuf>,
+    /// The watched files by their absolute path, which is how the watcher names them.
+    named_by_absolute: HashMap<PathBuf, PathBuf>,
+    last_good_files: Vec<PathBuf>,
+}
+
+impl LoaderThread {
+    fn run(&mut self, incoming: &Receiver<Signal>, loads: &Sender<Loaded>, wake: &dyn Fn()) {
+        self.watch(std::iter::once(self.scene_path.clone()).collect());
+        let mut changed_files = Vec::new();
+        loop {
+            let started = Instant::now();
+            let result = self.load_until_settled();
+            if let Ok(scene) = &result {
+                self.last_good_files = scene.files.clone();
+            }
+            let keep = self.watched.clone();
+            self.cache.keep_only(&keep);
+            let loaded = Loaded {
+                result,
+                changed_files: std::mem::take(&mut changed_files),
+                took: started.elapsed(),
+            };
+            if loads.send(loaded).is_err() {
+                return;
+            }
+            wake();
+            changed_files = loop {
+                let Some(paths) = self.next_change(incoming) else {
+                    return;
+                };
+                // Saving by rename can report one edit in two bursts; bytes that are the same
+                // as those loaded need no load.
+                if !paths.iter().all(|p| self.cache.unchanged_since_load(p)) {
+                    break paths;
+                }
+            };
+        }
+    }
+
+    /// Waits for changes that matter and returns their paths; `None` when told to stop (or
+    /// when there is nothing to watch).
+    fn next_change(&self, incoming: &Receiver<Signal>) -> Option<Vec<PathBuf>> {
+        let watcher = self.watcher.as_ref()?;
+        loop {
+            let Signal::Changed(paths) = incoming.recv().ok()? else {
+                return None;
+            };
+            let mut relevant: Vec<PathBuf> = self.relevant(watcher, paths);
+            if relevant.is_empty() {
+                continue;
+            }
+            // Bursts queued meanwhile are taken with this one.
+            loop {
+                match incoming.try_recv() {
+                    Ok(Signal::Changed(more)) => relevant.extend(self.relevant(watcher, more)),
+                    Ok(Signal::Stop) => return None,
+                    Err(_) => break,
+                }
+            }
+            relevant.sort();
+            relevant.dedup();
+            return Some(relevant);
+        }
+    }
+
+    /// The paths among `paths` that matter, named as the loads name them (a folder on the way
+    /// to a watched file keeps its absolute path).
+    fn relevant(&self, watcher: &SceneWatcher, paths: Vec<PathBuf>) -> Vec<PathBuf> {
+        paths
+            .into_iter()
+            .filter(|p| watcher.matters(p))
+            .map(|p| self.named_by_absolute.get(&p).cloned().unwrap_or(p))
+            .collect()
+    }
+
+    fn load_until_settled(&mut self) -> Result<LoadedScene, Problems> {
+        let mut attempt = 1;
+        loop {
+            let result = assets::load_scene_cached(&self.scene_path, &mut self.cache);
+            let files = self.files_to_watch(&result);
+            let new: Vec<PathBuf> = files
+                .iter()
+                .filter(|f| !self.watched.contains(*f))
+                .cloned()
+                .collect();
+            self.watch(files);
+            let raced = self.cache.changed_since_load(&new);
+            if raced.is_empty() || attempt == MAX_ATTEMPTS {
+                return result;
+            }
+            log::info!(
+                "{} changed while it was read; loading again",
+                raced[0].display()
+            );
+            attempt += 1;
+        }
+    }
+
+    /// The scene file, every file of the last good version, every file the newest version read
+    /// or tried to read, and every file it complained about (a missing texture counts once it
+    /// appears).
+    fn files_to_watch(&self, result: &Result<LoadedScene, Problems>) -> HashSet<PathBuf> {
+        let mut files: HashSet<PathBuf> = HashSet::from([self.scene_path.clone()]);
+        files.extend(self.last_good_files.iter().cloned());
+        files.extend(self.cache.last_files().iter().cloned());
+        if let Err(problems) = result {
+            files.extend(problems.0.iter().map(|e| e.path.clone()));
+        }
+        files
+    }
+
+    fn watch(&mut self, files: HashSet<PathBuf>) {
+        self.named_by_absolute = files.iter().map(|f| (absolute(f), f.clone())).collect();
+        if let Some(watcher) = &mut self.watcher {
+            watcher.watch(self.named_by_absolute.keys());
+        }
+        self.watched = files;
+    }
+}

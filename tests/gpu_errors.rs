@@ -1,0 +1,113 @@
+//! What the graphics device refuses becomes a reported error, never a panic: each case asks for
+//! a device with one limit set below what the scene needs.
+
+mod common;
+
+use common::{QUAD_OBJ, folder_with, load};
+use phong::render::{Gpu, RenderError, RenderSettings, SceneRenderer};
+
+/// A device like the adapter's, with `shrink` applied to its limits; `None` without an adapter.
+fn smaller_gpu(shrink: impl Fn(&mut wgpu::Limits)) -> Option<Gpu> {
+    match Gpu::headless_limited(|adapter| {
+        let mut limits = adapter.limits();
+        shrink(&mut limits);
+        limits
+    }) {
+        Ok(gpu) => Some(gpu),
+        Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI must have a graphics adapter: {e}"
+            );
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+fn gpu_error(result: Result<impl Sized, RenderError>) -> String {
+    match result {
+        Err(RenderError::Gpu(message)) => message,
+        Err(other) => panic!("expected a GPU error, got: {other}"),
+        Ok(_) => panic!("expected a GPU error, the frame drew"),
+    }
+}
+
+const SCENE: &str = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+    lights: [Point(position: (0, 0, 2))],
+    objects: [(obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"big.png\"))])";
+
+#[test]
+fn a_texture_larger_than_the_device_takes_is_reported() {
+    let Some(gpu) = smaller_gpu(|l| l.max_texture_dimension_2d = 64) else {
+        return;
+    };
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", SCENE)]);
+    image::RgbaImage::new(128, 128)
+        .save(dir.path().join("big.png"))
+        .unwrap();
+    // Loaded against every WebGPU device's limits, so only the device itself can refuse it.
+    let scene = load(&dir.path().join("scene.ron"));
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(32, 32, 1)).unwrap();
+    let message = gpu_error(renderer.render());
+    assert!(
+        message.contains("a 128x128 texture is larger than the 64 pixels a side the device takes"),
+        "{message}"
+    );
+    // Reported once: the next frame draws without it.
+    assert!(renderer.render().is_ok());
+}
+
+#[test]
+fn a_mesh_larger_than_the_device_buffers_is_reported() {
+    let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 20_000) else {
+        return;
+    };
+    // A strip of 1000 triangles: 3000 vertices of 32 bytes, more than one 20,000-byte buffer.
+    let mut obj = String::new();
+    for i in 0..1001 {
+        obj.push_str(&format!("v {} 0 0\nv {} 1 0\n", i, i));
+    }
+    for i in 0..1000 {
+        let a = 2 * i + 1;
+        obj.push_str(&format!("f {} {} {}\n", a, a + 2, a + 1));
+    }
+    let scene = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+        lights: [Point(position: (0, 0, 2))], objects: [(obj: \"strip.obj\")])";
+    let dir = folder_with(&[("strip.obj", &obj), ("scene.ron", scene)]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(32, 32, 1)).unwrap();
+    let message = gpu_error(renderer.render());
+    assert!(
+        message.contains(
+            "a mesh of 3000 vertices needs a 96000-byte buffer, more than the 20000 bytes"
+        ),
+        "{message}"
+    );
+}
+
+#[test]
+fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
+    let Some(gpu) = smaller_gpu(|l| l.max_uniform_buffer_binding_size = 1024) else {
+        return;
+    };
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ)]);
+    let scene = phong::assets::load_scene_assets(
+        phong::scene::parse_scene_desc(
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\")])",
+            &dir.path().join("scene.ron"),
+        )
+        .unwrap(),
+        &dir.path().join("scene.ron"),
+    )
+    .unwrap();
+    let message = gpu_error(SceneRenderer::new(
+        gpu,
+        &scene,
+        RenderSettings::sized(32, 32, 1),
+    ));
+    assert!(
+        message.contains("the Phong pass cannot be set up"),
+        "{message}"
+    );
+}
