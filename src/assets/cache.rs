@@ -138,9 +138,9 @@ mod tests {
         };
         let mut cache = AssetCache::default();
         std::fs::write(&scene, with("a.obj")).unwrap();
-        super::super::load_scene_cached(&scene, &mut cache).unwrap();
+        crate::assets::load_scene_cached(&scene, &mut cache).unwrap();
         std::fs::write(&scene, with("b.obj")).unwrap();
-        super::super::load_scene_cached(&scene, &mut cache).unwrap();
+        crate::assets::load_scene_cached(&scene, &mut cache).unwrap();
         assert_eq!(cache.objs.len(), 2, "both versions' models are cached");
         let current: HashSet<PathBuf> = cache.last_files().iter().cloned().collect();
         cache.keep_only(&current);
