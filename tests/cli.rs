@@ -159,7 +159,7 @@ fn malformed_mtl_and_missing_mtl_are_named() {
         &["check", "scene.ron"],
         &[
             "a.mtl:2: Kd component 'zero' is not a number",
-            "b.obj:1: mtllib: no material library could be loaded (nothing.mtl: cannot read MTL file",
+            "nothing.mtl: cannot read MTL file (mtllib on b.obj:1): no such file",
         ],
     );
 }

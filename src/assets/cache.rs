@@ -29,6 +29,8 @@ pub struct AssetCache {
     /// What the last load saw of each file it read: the hash of its bytes, or `None` where it
     /// could not be read.
     read_log: HashMap<PathBuf, Option<u64>>,
+    /// Files answered from memory instead of the disk: for fuzzing and tests of whole loads.
+    memory: HashMap<PathBuf, Vec<u8>>,
 }
 
 impl AssetCache {
@@ -44,7 +46,14 @@ impl AssetCache {
         path: &Path,
         kind: FileKind,
     ) -> Result<(Vec<u8>, u64), ReadError> {
-        let read = source::read_bytes(path, kind);
+        let read = if self.memory.is_empty() || source::is_builtin(path) {
+            source::read_bytes(path, kind)
+        } else {
+            self.memory
+                .get(&source::normalize(path))
+                .map(|bytes| source::without_bom(bytes.clone()))
+                .ok_or(ReadError::NotFound)
+        };
         let hash = read.as_ref().ok().map(|bytes| content_hash(bytes));
         self.read_log.insert(path.to_path_buf(), hash);
         read.map(|bytes| (bytes, hash.unwrap_or_default()))
@@ -80,6 +89,16 @@ impl AssetCache {
         self.objs.retain(|(path, _), _| keep.contains(path));
         self.mtls.retain(|path, _| keep.contains(path));
         self.textures.retain(|path, _| keep.contains(path));
+    }
+
+    /// A cache whose loads read `files` (path, bytes) instead of the disk; other paths are
+    /// missing. Built-in paths still answer from the built-in files.
+    pub fn in_memory(limits: Limits, files: impl IntoIterator<Item = (PathBuf, Vec<u8>)>) -> Self {
+        Self {
+            limits,
+            memory: files.into_iter().collect(),
+            ..Self::default()
+        }
     }
 
     /// An empty cache for a device with these limits.

@@ -102,7 +102,7 @@ impl Loader<'_> {
             ));
             return None;
         }
-        let obj_file = match self.obj_file(&obj_path, desc.groups) {
+        let obj_file = match self.obj_file(&obj_path, desc.groups, index) {
             Ok(file) => file,
             Err(e) => {
                 self.problems.push(e);
@@ -173,7 +173,12 @@ impl Loader<'_> {
 
     /// The OBJ at `path` read the `groups` way: from this load's own list when another object
     /// named it already, else through the cache. Its warnings are reported once.
-    fn obj_file(&mut self, path: &Path, groups: Groups) -> Result<Arc<ObjFile>, InputError> {
+    fn obj_file(
+        &mut self,
+        path: &Path,
+        groups: Groups,
+        index: usize,
+    ) -> Result<Arc<ObjFile>, InputError> {
         let key = (path.to_path_buf(), groups);
         if let Some(known) = self.objs.get(&key) {
             return known.clone();
@@ -183,7 +188,10 @@ impl Loader<'_> {
         let read = self
             .cache
             .read(path, FileKind::Obj)
-            .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))
+            .map_err(|e| {
+                let asked = format!("objects[{index}] of {}", self.scene_path.display());
+                InputError::new(path, format!("cannot read OBJ file ({asked}): {e}"))
+            })
             .and_then(|bytes| {
                 cached(&mut self.cache.objs, &key, bytes, |bytes| {
                     obj::parse_obj(bytes, path, groups)
@@ -227,13 +235,16 @@ impl Loader<'_> {
         let mut materials = HashMap::new();
         for library in libraries {
             let mut loaded_any = false;
-            let mut last_error = None;
+            let mut errors = Vec::new();
             for file in &library.files {
                 self.list(file);
                 let loaded = self
                     .cache
                     .read(file, FileKind::Mtl)
-                    .map_err(|e| InputError::new(file, format!("cannot read MTL file: {e}")))
+                    .map_err(|e| {
+                        let asked = format!("mtllib on {}:{}", obj_path.display(), library.line);
+                        InputError::new(file, format!("cannot read MTL file ({asked}): {e}"))
+                    })
                     .and_then(|bytes| {
                         cached(&mut self.cache.mtls, file, bytes, |bytes| {
                             mtl::parse_mtl(bytes, file)
@@ -253,16 +264,12 @@ impl Loader<'_> {
                             });
                         }
                     }
-                    Err(e) => last_error = Some(e),
+                    Err(e) => errors.push(e),
                 }
             }
+            // A line naming several libraries needs one of them, as in tinyobjloader.
             if !loaded_any {
-                let reason = last_error.map_or_else(String::new, |e| e.to_string());
-                self.problems.push(InputError::at_line(
-                    obj_path,
-                    library.line,
-                    format!("mtllib: no material library could be loaded ({reason})"),
-                ));
+                self.problems.extend(errors);
             }
         }
         materials

@@ -115,15 +115,20 @@ pub fn normalize(path: &Path) -> PathBuf {
 /// The bytes of a regular file of at most `kind`'s size, a leading UTF-8 byte-order mark left
 /// out.
 pub fn read_bytes(path: &Path, kind: FileKind) -> Result<Vec<u8>, ReadError> {
-    let mut bytes = if is_builtin(path) {
+    let bytes = if is_builtin(path) {
         read_builtin(path)?
     } else {
         read_regular_file(path, kind.max_bytes())?
     };
+    Ok(without_bom(bytes))
+}
+
+/// `bytes` without a leading UTF-8 byte-order mark.
+pub fn without_bom(mut bytes: Vec<u8>) -> Vec<u8> {
     if bytes.starts_with(BOM) {
         bytes.drain(..BOM.len());
     }
-    Ok(bytes)
+    bytes
 }
 
 const BOM: &[u8] = b"\xEF\xBB\xBF";

@@ -26,7 +26,7 @@ pub fn decode_texture(
         .map_err(|e| error(format!("cannot decode texture: {e}")))?;
     if width == 0 || height == 0 || width > side || height > side {
         return Err(error(format!(
-            "texture is {width}x{height}: each side must be 1..={side} pixels (the graphics device's limit)"
+            "texture is {width}x{height}: each side must be 1..={side} pixels, the most the graphics device takes"
         )));
     }
     let mut decode_limits = image::Limits::default();

@@ -233,6 +233,13 @@ fn default_shininess() -> f32 {
 }
 /// Parses and validates scene text; `path` names the file in errors.
 pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> {
+    if text.trim().is_empty() {
+        return Err(InputError::new(
+            path,
+            "the scene file is empty: it needs at least Scene(camera: (eye: (..), target: (..)))",
+        )
+        .into());
+    }
     let options = ron::Options::default().with_default_extension(
         ron::extensions::Extensions::IMPLICIT_SOME
             | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,

@@ -32,9 +32,11 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
         "camera.eye equals camera.target: the view has no direction".into(),
     );
     let forward = glam::Vec3::from(camera.target) - glam::Vec3::from(camera.eye);
+    // With no view direction, up cannot be judged against it: that is reported once, above.
     check(
-        forward.cross(glam::Vec3::from(camera.up)).length_squared()
-            > 1e-12 * forward.length_squared(),
+        camera.eye == camera.target
+            || forward.cross(glam::Vec3::from(camera.up)).length_squared()
+                > 1e-12 * forward.length_squared(),
         "camera.up is zero or parallel to the view direction".into(),
     );
     check(

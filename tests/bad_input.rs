@@ -1,0 +1,99 @@
+//! The bad-input corpus: every folder of `tests/bad_input/` is a scene with the files it names,
+//! and its `expected` file holds exactly what loading it says: `ok` and its warnings, or every
+//! error, each naming the file (and line and byte where there is one) and what is wrong. Files
+//! no repository can hold (a FIFO, a device) are made here.
+//!
+//! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` files afresh; read every
+//! changed line before committing it.
+
+mod common;
+
+use std::path::Path;
+
+use phong::assets;
+
+/// What loading the scene in `folder` says, with the folder's path left out of file names.
+fn outcome(folder: &Path) -> String {
+    let prefix = format!("{}/", folder.display());
+    let lines: Vec<String> = match assets::load_scene(&folder.join("scene.ron")) {
+        Ok(scene) => std::iter::once("ok".to_string())
+            .chain(scene.warnings.iter().map(|w| format!("warning: {w}")))
+            .collect(),
+        Err(problems) => problems.0.iter().map(|e| format!("error: {e}")).collect(),
+    };
+    // A folder itself (named as `.`) has no slash after it.
+    let folder_itself = folder.display().to_string();
+    lines
+        .join("\n")
+        .replace(&prefix, "")
+        .replace(&folder_itself, ".")
+        + "\n"
+}
+
+#[test]
+fn every_case_of_the_corpus_says_exactly_what_is_expected() {
+    let corpus = common::repo().join("tests/bad_input");
+    let bless = std::env::var_os("PHONG_BLESS").is_some();
+    let mut cases: Vec<_> = std::fs::read_dir(&corpus)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 40, "the corpus holds {} cases", cases.len());
+    let mut wrong = Vec::new();
+    for case in &cases {
+        let said = outcome(case);
+        let expected_path = case.join("expected");
+        if bless {
+            std::fs::write(&expected_path, &said).unwrap();
+            continue;
+        }
+        let expected = std::fs::read_to_string(&expected_path)
+            .unwrap_or_else(|_| panic!("{} has no expected file", case.display()));
+        if said != expected {
+            wrong.push(format!(
+                "{}:\n  expected: {}\n  said:     {}",
+                case.file_name().unwrap().to_string_lossy(),
+                expected.trim_end().replace('\n', "\n            "),
+                said.trim_end().replace('\n', "\n            ")
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+const SCENE: &str =
+    "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"a.obj\")])";
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_or_a_device_is_refused_at_once_not_read() {
+    use std::os::unix::fs::symlink;
+
+    let dir = common::folder_with(&[("scene.ron", SCENE)]);
+    let fifo = dir.path().join("a.obj");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: mkfifo is not available");
+        return;
+    }
+    // Reading a FIFO with no writer would wait forever: the test would hang, not fail.
+    assert_eq!(
+        outcome(dir.path()),
+        "error: a.obj: cannot read OBJ file (objects[0] of scene.ron): a named pipe (FIFO), not a regular file\n"
+    );
+    std::fs::remove_file(&fifo).unwrap();
+    symlink("/dev/zero", &fifo).unwrap();
+    assert_eq!(
+        outcome(dir.path()),
+        "error: a.obj: cannot read OBJ file (objects[0] of scene.ron): a device, not a regular file\n"
+    );
+    let scene = dir.path().join("scene.ron");
+    std::fs::remove_file(&scene).unwrap();
+    symlink("/dev/zero", &scene).unwrap();
+    assert_eq!(
+        outcome(dir.path()),
+        "error: scene.ron: cannot read scene file: a device, not a regular file\n"
+    );
+}
