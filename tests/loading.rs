@@ -289,3 +289,141 @@ fn tobj_cornell_box_with_objects_and_two_mtllibs_loads_by_object_name() {
     );
     assert_eq!(file.material_libraries.len(), 2);
 }
+
+/// Triangles by part, as (name, material) → the positions of each triangle's corners, with
+/// triangles of no area left out (phong drops the polygons they come from).
+type Triangles = std::collections::BTreeMap<(String, Option<String>), Vec<[[u32; 3]; 3]>>;
+
+fn has_area(corners: &[[f32; 3]; 3]) -> bool {
+    let [a, b, c] = corners.map(glam::Vec3::from);
+    (b - a).cross(c - a).length_squared() > 0.0
+}
+
+fn sorted(mut triangles: Triangles) -> Triangles {
+    for list in triangles.values_mut() {
+        list.sort();
+    }
+    triangles.retain(|_, list| !list.is_empty());
+    triangles
+}
+
+/// tobj's triangles, and the names of the materials its MTL files define (a `usemtl` of any
+/// other name gives tobj no material).
+fn tobj_triangles(path: &Path) -> Option<(Triangles, Vec<String>)> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, materials) = tobj::load_obj(path, &options).ok()?;
+    let materials = materials.ok()?;
+    let mut triangles = Triangles::new();
+    for model in models {
+        let mesh = &model.mesh;
+        let material = mesh.material_id.map(|i| materials[i].name.clone());
+        let name = if model.name == "unnamed_object" {
+            path.file_stem().unwrap().to_string_lossy().into_owned()
+        } else {
+            model.name.clone()
+        };
+        let entry = triangles.entry((name, material)).or_default();
+        for triangle in mesh.indices.chunks_exact(3) {
+            let corners = [0, 1, 2].map(|k| {
+                let i = triangle[k] as usize * 3;
+                [
+                    mesh.positions[i],
+                    mesh.positions[i + 1],
+                    mesh.positions[i + 2],
+                ]
+            });
+            if has_area(&corners) {
+                entry.push(corners.map(|c| c.map(f32::to_bits)));
+            }
+        }
+    }
+    let names = materials.iter().map(|m| m.name.clone()).collect();
+    Some((sorted(triangles), names))
+}
+
+fn phong_triangles(file: &obj::ObjFile, known_materials: &[String]) -> Triangles {
+    let mut triangles = Triangles::new();
+    for part in &file.parts {
+        let material = part
+            .usemtl
+            .as_ref()
+            .map(|m| m.0.clone())
+            .filter(|m| known_materials.contains(m));
+        let key = (part.name.clone(), material);
+        let entry = triangles.entry(key).or_default();
+        let mesh = &part.mesh;
+        for triangle in mesh.indices.chunks_exact(3) {
+            let corners = [0, 1, 2].map(|k| mesh.vertices[triangle[k] as usize].position);
+            if has_area(&corners) {
+                entry.push(corners.map(|c| c.map(f32::to_bits)));
+            }
+        }
+    }
+    sorted(triangles)
+}
+
+/// Standard files read as tobj reads them: the same parts (by name and material), the same
+/// triangles, the same positions to the bit, over every fixture both readers load.
+#[test]
+fn standard_files_give_the_parts_and_triangles_tobj_gives() {
+    // Files phong reads differently on purpose, each with the reason.
+    let exceptions: &[(&str, &str)] = &[
+        // `v x y z w`: tobj divides by w; the OBJ specification gives w only to rational curves
+        // and surfaces, so phong reads a polygon's vertex as x y z.
+        ("cube-vertex-w-component.obj", "tobj divides positions by w"),
+        // `l` is a polyline; tobj reads it as a face and splits it into triangles.
+        ("line-prim.obj", "tobj makes triangles of lines"),
+    ];
+    let fixtures = repo().join("tests/fixtures");
+    let (mut compared, mut closing) = (Vec::new(), Vec::new());
+    for path in common::files_under(&fixtures, "obj") {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if exceptions.iter().any(|(file, _)| *file == name) {
+            continue;
+        }
+        let Ok(bytes) = std::fs::read(&path) else {
+            continue;
+        };
+        let Ok(ours) = obj::parse_obj(&bytes, &path, Groups::Auto) else {
+            continue;
+        };
+        let Some((theirs, known_materials)) = tobj_triangles(&path) else {
+            continue;
+        };
+        if ours.reading != obj::Reading::Standard {
+            closing.push(name);
+            continue;
+        }
+        let mine = phong_triangles(&ours, &known_materials);
+        let parts = |t: &Triangles| -> Vec<(String, Option<String>, usize)> {
+            t.iter()
+                .map(|((n, m), list)| (n.clone(), m.clone(), list.len()))
+                .collect()
+        };
+        assert_eq!(
+            parts(&mine),
+            parts(&theirs),
+            "{name}: parts and triangle counts"
+        );
+        assert!(
+            mine == theirs,
+            "{name}: triangle positions differ from tobj's"
+        );
+        compared.push(name);
+    }
+    eprintln!(
+        "compared with tobj: {}; read the closing way: {closing:?}",
+        compared.len()
+    );
+    assert!(
+        compared.len() >= 25,
+        "compared only {}: {compared:?}",
+        compared.len()
+    );
+    // No file of the peers' suites carries the closing convention's sign.
+    assert!(closing.is_empty(), "read the closing way: {closing:?}");
+}
