@@ -8,7 +8,8 @@
 // two-sided: seen from behind, the normal is turned toward the viewer. Per fragment by default;
 // the vs_gouraud entry points evaluate the same terms per vertex instead.
 
-const MAX_LIGHTS: u32 = 16u;
+// MAX_LIGHTS, the length of the light array, is written before this file by the renderer
+// from the one number the Rust side holds (scene::MAX_LIGHTS).
 
 struct Light {
     // xyz: position (w = 1) or the direction the light travels (w = 0).

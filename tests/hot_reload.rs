@@ -142,11 +142,9 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
         |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("scene.ron:2:")),
     );
     assert!(reloader.error().is_some());
-    assert_eq!(quad_surface(&mut world), (quad, quad_surface(&mut world).1));
-    assert_eq!(
-        quad_surface(&mut world).1.material,
-        *material::preset("gold").unwrap()
-    );
+    let (entity, surface) = quad_surface(&mut world);
+    assert_eq!(entity, quad, "the last good scene's entity is still there");
+    assert_eq!(surface.material, *material::preset("gold").unwrap());
 
     // 3. Fixed again: it reloads, and editing the scene's camera moves the camera.
     save_like_an_editor(&scene_path, &scene("jade", 4.0));

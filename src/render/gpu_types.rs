@@ -103,13 +103,50 @@ impl ObjectRaw {
 
 #[cfg(test)]
 mod tests {
+    use std::mem::{offset_of, size_of};
+
     use super::*;
 
-    /// Offsets the WGSL uniform layout rules give the shader's structs.
+    /// A struct's size and its fields' names and offsets, as Rust lays them out.
+    macro_rules! layout {
+        ($name:ident: $($field:ident),+) => {
+            (
+                stringify!($name),
+                size_of::<$name>() as u32,
+                vec![$((stringify!($field), offset_of!($name, $field) as u32)),+],
+            )
+        };
+    }
+
+    /// Every uniform struct matches the shader's own: naga reads `shaders/phong.wgsl` as the
+    /// device gets it and lays its structs out by the WGSL rules.
     #[test]
-    fn sizes_match_the_wgsl_layout() {
-        assert_eq!(std::mem::size_of::<LightRaw>(), 80);
-        assert_eq!(std::mem::size_of::<GlobalsRaw>(), 96 + 80 * MAX_LIGHTS);
-        assert_eq!(std::mem::size_of::<ObjectRaw>(), 64 + 48 + 4 * 16 + 16);
+    fn layouts_match_the_shader_as_naga_reads_it() {
+        let source = crate::render::phong::shader_source();
+        let module = naga::front::wgsl::parse_str(&source).expect("the shader parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let rust = [
+            layout!(LightRaw: position, ambient, diffuse, specular, attenuation),
+            layout!(GlobalsRaw: view_proj, eye, light_count, lights),
+            layout!(ObjectRaw: model, normal_matrix, ambient, diffuse, specular, emission, flags),
+        ];
+        for (rust_name, size, fields) in rust {
+            let shader_name = rust_name.trim_end_matches("Raw");
+            let (handle, ty) = module
+                .types
+                .iter()
+                .find(|(_, ty)| ty.name.as_deref() == Some(shader_name))
+                .unwrap_or_else(|| panic!("no struct {shader_name} in the shader"));
+            let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+                panic!("{shader_name} is not a struct");
+            };
+            let shader_fields: Vec<(&str, u32)> = members
+                .iter()
+                .map(|m| (m.name.as_deref().unwrap_or(""), m.offset))
+                .collect();
+            assert_eq!(shader_fields, fields, "{shader_name}: fields and offsets");
+            assert_eq!(layouter[handle].size, size, "{shader_name}: size");
+        }
     }
 }

@@ -22,6 +22,8 @@ use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::{Camera, Light, MeshId, SceneLook, Surface, WorldMatrices};
 pub use pipelines::Lighting;
+#[cfg(test)]
+pub(crate) use pipelines::shader_source;
 use pipelines::{Pipelines, Variant};
 use uploads::{GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};

@@ -6,8 +6,14 @@ use std::collections::HashMap;
 use crate::core::mesh::Vertex;
 use crate::render::Gpu;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
+use crate::scene::MAX_LIGHTS;
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
+
+/// The shader as the device gets it: the WGSL file after the constants only Rust defines.
+pub(crate) fn shader_source() -> String {
+    format!("const MAX_LIGHTS: u32 = {MAX_LIGHTS}u;\n{SHADER}")
+}
 
 /// Draws with the textured pipeline or the plain one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -57,7 +63,7 @@ impl Pipelines {
             lighting: Lighting::default(),
             shader: device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("phong.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+                source: wgpu::ShaderSource::Wgsl(shader_source().into()),
             }),
             globals_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("globals"),
