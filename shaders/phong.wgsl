@@ -12,7 +12,7 @@
 // from the one number the Rust side holds (scene::MAX_LIGHTS).
 
 struct Light {
-    // xyz: position (w = 1) or the direction the light travels (w = 0).
+    // xyz: position relative to the eye (w = 1) or the direction the light travels (w = 0).
     position: vec4<f32>,
     ambient: vec4<f32>,
     diffuse: vec4<f32>,
@@ -21,16 +21,23 @@ struct Light {
     attenuation: vec4<f32>,
 }
 
+// Positions reach the shader relative to the eye, which sits at the origin: `view_proj` turns
+// and projects only. An object's translation and the eye come as high and low f32 parts of f64
+// values, subtracted part by part, so a scene far from the origin keeps its precision.
 struct Globals {
     view_proj: mat4x4<f32>,
-    eye: vec4<f32>,
+    eye_high: vec4<f32>,
+    eye_low: vec4<f32>,
     // x: how many of `lights` are in use.
     light_count: vec4<u32>,
     lights: array<Light, MAX_LIGHTS>,
 }
 
 struct Object {
-    model: mat4x4<f32>,
+    // The model's 3x3 part (rotation and scale), as columns (w unused).
+    linear: mat3x3<f32>,
+    translation_high: vec4<f32>,
+    translation_low: vec4<f32>,
     // Inverse-transpose of the model's 3x3, as columns (w unused).
     normal_matrix: mat3x3<f32>,
     ambient: vec4<f32>,
@@ -55,17 +62,25 @@ struct VertexInput {
 
 struct VertexOutput {
     @builtin(position) clip: vec4<f32>,
+    // Relative to the eye.
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
 }
 
+// Where a vertex is relative to the eye.
+fn from_eye(position: vec3<f32>) -> vec3<f32> {
+    let offset = (object.translation_high.xyz - globals.eye_high.xyz)
+        + (object.translation_low.xyz - globals.eye_low.xyz);
+    return object.linear * position + offset;
+}
+
 @vertex
 fn vs_main(in: VertexInput) -> VertexOutput {
-    let world = object.model * vec4<f32>(in.position, 1.0);
+    let position = from_eye(in.position);
     var out: VertexOutput;
-    out.clip = globals.view_proj * world;
-    out.world_position = world.xyz;
+    out.clip = globals.view_proj * vec4<f32>(position, 1.0);
+    out.world_position = position;
     out.normal = object.normal_matrix * in.normal;
     out.uv = in.uv;
     return out;
@@ -119,8 +134,9 @@ fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms
     return terms;
 }
 
+// The eye is at the origin of the positions the shader sees.
 fn view_direction(position: vec3<f32>) -> vec3<f32> {
-    return safe_normalize(globals.eye.xyz - position, vec3<f32>(0.0, 0.0, 1.0));
+    return safe_normalize(-position, vec3<f32>(0.0, 0.0, 1.0));
 }
 
 // Front faces wind counter-clockwise; a mirroring model matrix turns that around on screen.
@@ -162,13 +178,13 @@ struct GouraudOutput {
 
 @vertex
 fn vs_gouraud(in: VertexInput) -> GouraudOutput {
-    let world = object.model * vec4<f32>(in.position, 1.0);
-    let view = view_direction(world.xyz);
+    let position = from_eye(in.position);
+    let view = view_direction(position);
     let normal = safe_normalize(object.normal_matrix * in.normal, view);
-    let front = light_terms(world.xyz, normal, view);
-    let back = light_terms(world.xyz, -normal, view);
+    let front = light_terms(position, normal, view);
+    let back = light_terms(position, -normal, view);
     var out: GouraudOutput;
-    out.clip = globals.view_proj * world;
+    out.clip = globals.view_proj * vec4<f32>(position, 1.0);
     out.front_ambient_diffuse = front.ambient_diffuse;
     out.front_specular = front.specular;
     out.back_ambient_diffuse = back.ambient_diffuse;

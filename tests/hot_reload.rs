@@ -104,7 +104,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     let moved = {
         let mut cameras = world.query::<&mut Camera>();
         let mut camera = cameras.single_mut(&mut world).unwrap();
-        camera.eye = glam::Vec3::new(5.0, 5.0, 5.0);
+        camera.eye = glam::DVec3::new(5.0, 5.0, 5.0);
         *camera
     };
 
@@ -161,7 +161,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     let mut cameras = world.query::<&Camera>();
     assert_eq!(
         cameras.single(&world).unwrap().eye,
-        glam::Vec3::new(0.0, 0.0, 4.0)
+        glam::DVec3::new(0.0, 0.0, 4.0)
     );
 
     // 4. The OBJ changes: its mesh is rebuilt.

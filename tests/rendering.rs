@@ -414,3 +414,69 @@ fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
         "a still scene does nothing when time moves"
     );
 }
+
+/// The built-in Cornell box moved far from the origin, camera and light with it, renders as it
+/// does at the origin: within one level everywhere but on silhouettes.
+#[test]
+fn far_from_the_origin_the_box_renders_as_at_the_origin() {
+    // The eye and the light sit a little aside of the box's origin, so that rounding each to
+    // f32 on its own would move them apart by up to half a unit at 1e7 and 32 units at 1e9.
+    let box_at = |o: f64| {
+        format!(
+            "Scene(camera: (eye: ({}, 1, 3.4), target: ({}, 1, 0)),
+                lights: [Point(position: ({}, 1.5, 0.9))],
+                objects: [(obj: \"CornellBox-Original.obj\", groups: Closing,
+                    transform: (translate: ({o}, 0, 0)),
+                    parts: {{\"backWall\": Preset(\"chrome\"), \"tallBox\": Preset(\"gold\")}})])",
+            o + 0.1,
+            o + 0.1,
+            o + 0.05,
+        )
+    };
+    let cornell = common::repo().join("assets/cornell_box");
+    let obj = std::fs::read_to_string(cornell.join("CornellBox-Original.obj")).unwrap();
+    let mtl = std::fs::read_to_string(cornell.join("CornellBox-Original.mtl")).unwrap();
+    let (w, h) = (200, 150);
+    let render_at = |offset: f64| {
+        let dir = folder_with(&[
+            ("CornellBox-Original.obj", obj.as_str()),
+            ("CornellBox-Original.mtl", mtl.as_str()),
+            ("scene.ron", &box_at(offset)),
+        ]);
+        let scene = load(&dir.path().join("scene.ron"));
+        let mut renderer = SceneRenderer::new(
+            Gpu::headless().unwrap(),
+            &scene,
+            RenderSettings::sized(w, h, 1),
+        )
+        .unwrap();
+        let image = renderer.render().unwrap();
+        let edges = phong::reference::render_reference(
+            &mut renderer.world,
+            phong::reference::ReferenceSettings {
+                width: w,
+                height: h,
+                samples_per_axis: 2,
+            },
+        )
+        .edges;
+        (image, edges)
+    };
+    let (origin, edges) = render_at(0.0);
+    for offset in [1e5, 1e7, 1e9] {
+        let (far, _) = render_at(offset);
+        let mut worst = 0u8;
+        for (i, (a, b)) in origin.pixels().zip(far.pixels()).enumerate() {
+            if edges[i] {
+                continue;
+            }
+            for c in 0..3 {
+                worst = worst.max(a.0[c].abs_diff(b.0[c]));
+            }
+        }
+        assert!(
+            worst <= 1,
+            "at {offset:e} a pixel is {worst} levels off its colour at the origin"
+        );
+    }
+}

@@ -58,12 +58,13 @@ impl MeshData {
     }
 
     /// Axis-aligned bounds of the vertices after `model`, from the eight corners of the local
-    /// bounds.
-    pub fn bounds_under(&self, model: glam::Mat4) -> Option<(Vec3, Vec3)> {
+    /// bounds, in f64.
+    pub fn bounds_under(&self, model: glam::DMat4) -> Option<(glam::DVec3, glam::DVec3)> {
         let (lo, hi) = self.bounds()?;
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
         let corners = (0..8).map(|i| {
-            let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
-            model.transform_point3(Vec3::new(
+            let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
+            model.transform_point3(glam::DVec3::new(
                 pick(1, lo.x, hi.x),
                 pick(2, lo.y, hi.y),
                 pick(4, lo.z, hi.z),

@@ -1,14 +1,19 @@
 //! Where a thing is: its transform (scale, rotate, translate, as the original program built it
 //! with glm) and the matrices a part is drawn with, worked out once when the transform changes.
+//!
+//! Positions are f64 from the scene file to the GPU's door: a scene a billion units from the
+//! origin keeps the precision it has at the origin, because what reaches f32 is always a
+//! position relative to the camera (see `render`'s shader), never the raw world position. The
+//! rotation and scale, which do not grow with distance, are f32.
 
 use bevy_ecs::component::Component;
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{DMat3, DMat4, DVec3, Mat3, Quat, Vec3};
 
 /// Scale, then rotate, then translate: the model matrix is T·R·S, as the original program built
 /// it with glm.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
-    pub translation: Vec3,
+    pub translation: DVec3,
     pub rotation: Quat,
     pub scale: Vec3,
 }
@@ -16,7 +21,7 @@ pub struct Transform {
 impl Default for Transform {
     fn default() -> Self {
         Self {
-            translation: Vec3::ZERO,
+            translation: DVec3::ZERO,
             rotation: Quat::IDENTITY,
             scale: Vec3::ONE,
         }
@@ -24,24 +29,37 @@ impl Default for Transform {
 }
 
 impl Transform {
-    pub fn from_translation(translation: Vec3) -> Self {
+    pub fn from_translation(translation: DVec3) -> Self {
         Self {
             translation,
             ..Self::default()
         }
     }
 
-    pub fn matrix(&self) -> Mat4 {
-        Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    /// The 3x3 part, rotation · scale.
+    pub fn linear(&self) -> Mat3 {
+        Mat3::from_quat(self.rotation) * Mat3::from_diagonal(self.scale)
+    }
+
+    /// The whole model matrix, in f64.
+    pub fn matrix(&self) -> DMat4 {
+        DMat4::from_scale_rotation_translation(
+            self.scale.as_dvec3(),
+            self.rotation.as_dquat(),
+            self.translation,
+        )
     }
 }
 
 /// The matrices a part is drawn with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DrawMatrices {
-    pub model: Mat4,
-    /// Inverse-transpose of the model matrix's 3x3, scaled so its largest entry is 1 (normals
-    /// are normalised after it, so only its direction matters and tiny scales cannot overflow).
+    /// The model matrix's 3x3 part (rotation · scale).
+    pub linear: Mat3,
+    /// Where the part's origin is, in f64.
+    pub translation: DVec3,
+    /// Inverse-transpose of `linear`, scaled so its largest entry is 1 (normals are normalised
+    /// after it, so only its direction matters and tiny scales cannot overflow).
     pub normal: Mat3,
     /// The model matrix flips handedness (an odd number of negative scales): front faces wind
     /// the other way on screen.
@@ -62,27 +80,43 @@ impl DrawMatrices {
     /// rotation times any scale, 0 when a scale is zero), before normals are called undefined.
     const MIN_VOLUME_RATIO: f64 = 1e-9;
 
-    pub fn from_model(model: Mat4) -> Result<Self, SingularTransform> {
-        if !model.is_finite() {
+    pub fn of(transform: &Transform) -> Result<Self, SingularTransform> {
+        let linear = transform.linear();
+        if !(linear.is_finite() && transform.translation.is_finite()) {
             return Err(SingularTransform::NotFinite);
         }
-        let linear = Mat3::from_mat4(model).as_dmat3();
-        let det = linear.determinant();
-        let column_product =
-            linear.x_axis.length() * linear.y_axis.length() * linear.z_axis.length();
+        let exact = linear.as_dmat3();
+        let det = exact.determinant();
+        let column_product = exact.x_axis.length() * exact.y_axis.length() * exact.z_axis.length();
         if !(column_product > 0.0 && det.abs() / column_product > Self::MIN_VOLUME_RATIO) {
             return Err(SingularTransform::Singular);
         }
-        let normal = linear.inverse().transpose();
+        let normal = exact.inverse().transpose();
         let largest = normal
             .to_cols_array()
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         Ok(Self {
-            model,
+            linear,
+            translation: transform.translation,
             normal: (normal * (1.0 / largest)).as_mat3(),
             mirrored: det < 0.0,
         })
+    }
+
+    /// The model matrix, in f64.
+    pub fn model(&self) -> DMat4 {
+        DMat4::from_mat3_translation(self.linear.as_dmat3(), self.translation)
+    }
+
+    /// Where a point of the part's own space lands, in f64.
+    pub fn point(&self, local: Vec3) -> DVec3 {
+        self.translation + self.linear.as_dmat3() * local.as_dvec3()
+    }
+
+    /// The 3x3 part, in f64.
+    pub fn linear_f64(&self) -> DMat3 {
+        self.linear.as_dmat3()
     }
 }
 
@@ -99,9 +133,9 @@ mod tests {
         let transform = Transform {
             scale: Vec3::new(4.0, 1.0, 0.5),
             rotation: Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7),
-            translation: Vec3::new(1.0, -2.0, 3.0),
+            translation: DVec3::new(1.0, -2.0, 3.0),
         };
-        let m = DrawMatrices::from_model(transform.matrix()).unwrap();
+        let m = DrawMatrices::of(&transform).unwrap();
         assert!(!m.mirrored);
         // The plane x + y + z = 0 holds the tangents t1, t2 and has normal (1, 1, 1).
         let (t1, t2, n) = (
@@ -111,7 +145,7 @@ mod tests {
         );
         let world_n = transformed_normal(&m, n);
         for t in [t1, t2] {
-            let world_t = m.model.transform_vector3(t).normalize();
+            let world_t = (m.linear * t).normalize();
             assert!(world_n.dot(world_t).abs() < 1e-6, "{world_n} · {world_t}");
         }
     }
@@ -122,7 +156,7 @@ mod tests {
             scale: Vec3::new(-1.0, 1.0, 1.0),
             ..Transform::default()
         };
-        let m = DrawMatrices::from_model(mirror.matrix()).unwrap();
+        let m = DrawMatrices::of(&mirror).unwrap();
         assert!(m.mirrored);
         // A face pointing +x now points -x: its normal must follow the geometry.
         assert!((transformed_normal(&m, Vec3::X) - Vec3::NEG_X).length() < 1e-6);
@@ -130,7 +164,7 @@ mod tests {
             scale: Vec3::new(-1.0, -2.0, 1.0),
             ..Transform::default()
         };
-        assert!(!DrawMatrices::from_model(twice.matrix()).unwrap().mirrored);
+        assert!(!DrawMatrices::of(&twice).unwrap().mirrored);
     }
 
     #[test]
@@ -139,12 +173,9 @@ mod tests {
             scale: Vec3::new(1.0, 0.0, 1.0),
             ..Transform::default()
         };
+        assert_eq!(DrawMatrices::of(&flat), Err(SingularTransform::Singular));
         assert_eq!(
-            DrawMatrices::from_model(flat.matrix()),
-            Err(SingularTransform::Singular)
-        );
-        assert_eq!(
-            DrawMatrices::from_model(Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0))),
+            DrawMatrices::of(&Transform::from_translation(DVec3::new(f64::NAN, 0.0, 0.0))),
             Err(SingularTransform::NotFinite)
         );
         for s in [1e-7, 1e7] {
@@ -152,7 +183,7 @@ mod tests {
                 scale: Vec3::splat(s),
                 ..Transform::default()
             };
-            let m = DrawMatrices::from_model(scaled.matrix()).unwrap();
+            let m = DrawMatrices::of(&scaled).unwrap();
             assert!(m.normal.is_finite());
             assert!((transformed_normal(&m, Vec3::Y) - Vec3::Y).length() < 1e-6);
         }

@@ -4,7 +4,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use bevy_ecs::prelude::*;
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 
 use crate::core::animation::Animation;
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings};
@@ -30,7 +30,7 @@ pub struct WorldMatrices(pub Result<DrawMatrices, SingularTransform>);
 
 impl WorldMatrices {
     pub fn of(transform: &Transform) -> Self {
-        Self(DrawMatrices::from_model(transform.matrix()))
+        Self(DrawMatrices::of(transform))
     }
 }
 
@@ -76,8 +76,8 @@ pub struct LightMarker {
 /// A perspective camera looking from `eye` at `target`.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
-    pub eye: Vec3,
-    pub target: Vec3,
+    pub eye: DVec3,
+    pub target: DVec3,
     pub up: Vec3,
     pub fov_y_degrees: f32,
     pub near: f32,
@@ -85,8 +85,12 @@ pub struct Camera {
 }
 
 impl Camera {
-    pub fn view(&self) -> Mat4 {
-        glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
+    /// The view's rotation alone, for positions already relative to the eye: the eye sits at
+    /// the origin, looking toward the target. The direction is taken in f64, so it is as good a
+    /// billion units from the origin as at it.
+    pub fn view_rotation(&self) -> Mat4 {
+        let forward = (self.target - self.eye).as_vec3();
+        glam::camera::rh::view::look_at_mat4(Vec3::ZERO, forward, self.up)
     }
 
     /// wgpu's clip space has depth 0..1 (the DirectX convention). Depth is reversed, near at 1
@@ -225,7 +229,7 @@ impl CameraRig {
     /// A rig starting from the scene's camera, its zoom range set by the scene's own scale
     /// (1e-4 to 1e4 times the camera's distance), so a scene 1e-7 across zooms like one 1 across.
     pub fn from_camera(camera: &Camera) -> Self {
-        let distance = f64::from((camera.eye - camera.target).length());
+        let distance = (camera.eye - camera.target).length();
         let settings = ControllerSettings {
             min_distance: distance * 1e-4,
             max_distance: distance * 1e4,

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use glam::{Quat, Vec3};
+use glam::{DQuat, DVec3, Quat, Vec3};
 
 use super::components::*;
 use crate::assets::LoadedScene;
@@ -87,8 +87,8 @@ impl Plan {
     }
 
     /// One entity per part; returns the bounds of every part, for sizing the light markers.
-    fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(Vec3, Vec3)> {
-        let mut bounds: Option<(Vec3, Vec3)> = None;
+    fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(DVec3, DVec3)> {
+        let mut bounds: Option<(DVec3, DVec3)> = None;
         for object in &scene.objects {
             let base = transform_from_desc(&object.transform);
             // A group split by material gives parts of one name: each still needs its own key.
@@ -187,10 +187,10 @@ impl MeshList {
 }
 
 /// The marker cube's half size: a share of the scene's bounding-box diagonal.
-fn marker_half_size(bounds: Option<(Vec3, Vec3)>) -> f32 {
+fn marker_half_size(bounds: Option<(DVec3, DVec3)>) -> f32 {
     const FALLBACK: f32 = 0.05;
     bounds.map_or(FALLBACK, |(lo, hi)| {
-        let size = MARKER_SIZE_SHARE * (hi - lo).length();
+        let size = MARKER_SIZE_SHARE * (hi - lo).length() as f32;
         if size.is_finite() && size > 0.0 {
             size
         } else {
@@ -259,7 +259,7 @@ fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
     let camera = Camera {
         eye: desc.eye.into(),
         target: desc.target.into(),
-        up: desc.up.into(),
+        up: DVec3::from(desc.up).as_vec3(),
         fov_y_degrees: desc.fov_y,
         near: desc.near,
         far: desc.far,
@@ -375,22 +375,22 @@ pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
         .rotate
         .as_ref()
         .and_then(|r| {
-            Vec3::from(r.axis)
+            DVec3::from(r.axis)
                 .try_normalize()
-                .map(|axis| (axis, r.degrees))
+                .map(|axis| (axis, f64::from(r.degrees)))
         })
         .map_or(Quat::IDENTITY, |(axis, degrees)| {
-            Quat::from_axis_angle(axis, degrees.to_radians())
+            DQuat::from_axis_angle(axis, degrees.to_radians()).as_quat()
         });
     Transform {
         translation: desc.translate.into(),
         rotation,
-        scale: desc.scale.into(),
+        scale: DVec3::from(desc.scale).as_vec3(),
     }
 }
 
 /// The light component, its position, whether it wants a marker, and its animations.
-fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool, &[Animation]) {
+fn light_from_desc(desc: &LightDesc) -> (Light, DVec3, bool, &[Animation]) {
     match desc {
         LightDesc::Point(p) => (
             Light {
@@ -408,13 +408,13 @@ fn light_from_desc(desc: &LightDesc) -> (Light, Vec3, bool, &[Animation]) {
         LightDesc::Directional(d) => (
             Light {
                 kind: LightKind::Directional {
-                    direction: Vec3::from(d.direction).normalize(),
+                    direction: DVec3::from(d.direction).normalize().as_vec3(),
                 },
                 ambient: d.ambient.into(),
                 diffuse: d.diffuse.into(),
                 specular: d.specular.into(),
             },
-            Vec3::ZERO,
+            DVec3::ZERO,
             false,
             &[],
         ),

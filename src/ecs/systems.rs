@@ -79,7 +79,7 @@ pub fn move_camera(
         parts
             .iter()
             .filter_map(|(mesh, matrices)| {
-                let model = matrices.0.as_ref().ok()?.model;
+                let model = matrices.0.as_ref().ok()?.model();
                 meshes.0.get(mesh.0 as usize)?.bounds_under(model)
             })
             .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))

@@ -194,7 +194,7 @@ impl SceneSnapshot {
             .map(|(light, transform)| {
                 let (vector, point, attenuation) = match light.kind {
                     LightKind::Point { attenuation } => (
-                        transform.translation.as_dvec3(),
+                        transform.translation,
                         true,
                         attenuation.map(|a| a.as_dvec3()),
                     ),
@@ -210,25 +210,22 @@ impl SceneSnapshot {
                 }
             })
             .collect();
-        let eye = camera.eye.as_dvec3();
+        let eye = camera.eye;
         let aspect = f64::from(settings.width) / f64::from(settings.height);
-        let view_proj = glam::dcamera::rh::proj::directx::perspective(
-            f64::from(camera.fov_y_degrees).to_radians(),
-            aspect,
-            f64::from(camera.near),
-            f64::from(camera.far),
-        ) * glam::dcamera::rh::view::look_at_mat4(
-            eye,
-            camera.target.as_dvec3(),
-            camera.up.as_dvec3(),
-        );
+        let view_proj =
+            glam::dcamera::rh::proj::directx::perspective(
+                f64::from(camera.fov_y_degrees).to_radians(),
+                aspect,
+                f64::from(camera.near),
+                f64::from(camera.far),
+            ) * glam::dcamera::rh::view::look_at_mat4(eye, camera.target, camera.up.as_dvec3());
 
         let mut materials = Vec::new();
         let mut triangles = Vec::new();
         let mut drawn = world.query::<(&MeshId, &WorldMatrices, &Surface)>();
         for (surface_index, (mesh, matrices, surface)) in drawn.iter(world).enumerate() {
             let Ok(matrices) = matrices.0 else { continue };
-            let model = matrices.model.as_dmat4();
+            let model = matrices.model();
             let normal_matrix = DMat3::from_mat4(model).inverse().transpose();
             let m = &surface.material;
             materials.push(Material {

@@ -1,7 +1,12 @@
-//! The GPU-side layout of the shader's uniforms, in one visible place: each `#[repr(C)]` struct
-//! mirrors a struct of `shaders/phong.wgsl` and is made from components by a `from_*` function.
+//! The GPU-side layout of the shader's uniforms, in one visible place: each `repr(C)` struct
+//! mirrors a struct of `shaders/phong.wgsl` (a test holds them to naga's reading of it) and is
+//! made from components by its `new`.
+//!
+//! Positions reach the GPU relative to the eye: lights are moved there in f64 every frame (there
+//! are at most 16), objects carry their translation as a pair of f32s that the shader takes the
+//! eye's pair from, so an object's slot does not change when the camera moves.
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat3, Mat4, Vec3};
 
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
@@ -21,7 +26,8 @@ pub struct LightRaw {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GlobalsRaw {
     view_proj: [[f32; 4]; 4],
-    eye: [f32; 4],
+    eye_high: [f32; 4],
+    eye_low: [f32; 4],
     light_count: [u32; 4],
     lights: [LightRaw; MAX_LIGHTS],
 }
@@ -29,7 +35,9 @@ pub struct GlobalsRaw {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ObjectRaw {
-    model: [[f32; 4]; 4],
+    linear: [[f32; 4]; 3],
+    translation_high: [f32; 4],
+    translation_low: [f32; 4],
     normal_matrix: [[f32; 4]; 3],
     ambient: [f32; 4],
     diffuse: [f32; 4],
@@ -42,20 +50,36 @@ fn rgb(v: Vec3) -> [f32; 4] {
     v.extend(0.0).to_array()
 }
 
+fn columns(m: Mat3) -> [[f32; 4]; 3] {
+    let padded = Mat4::from_mat3(m).to_cols_array_2d();
+    [padded[0], padded[1], padded[2]]
+}
+
+/// An f64 position as two f32s whose sum it is, to one part in 2^48: the shader subtracts the
+/// eye's pair from an object's pair by parts, so what it keeps of a position a billion units
+/// out is its offset from the eye, exact to the f32 rounding of that offset.
+fn split(v: DVec3) -> ([f32; 4], [f32; 4]) {
+    let high = v.as_vec3();
+    let low = (v - high.as_dvec3()).as_vec3();
+    (high.extend(0.0).to_array(), low.extend(0.0).to_array())
+}
+
 impl GlobalsRaw {
     pub fn new<'a>(
         camera: &Camera,
         aspect: f32,
-        lights: impl Iterator<Item = (&'a Light, Vec3)>,
+        lights: impl Iterator<Item = (&'a Light, DVec3)>,
     ) -> Self {
+        let (eye_high, eye_low) = split(camera.eye);
         let mut raw = Self {
-            view_proj: (camera.projection(aspect) * camera.view()).to_cols_array_2d(),
-            eye: camera.eye.extend(1.0).to_array(),
+            view_proj: (camera.projection(aspect) * camera.view_rotation()).to_cols_array_2d(),
+            eye_high,
+            eye_low,
             light_count: [0; 4],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
         for (slot, (light, position)) in raw.lights.iter_mut().zip(lights) {
-            *slot = LightRaw::new(light, position);
+            *slot = LightRaw::new(light, position - camera.eye);
             raw.light_count[0] += 1;
         }
         raw
@@ -67,10 +91,11 @@ impl LightRaw {
         bytemuck::Zeroable::zeroed()
     }
 
-    fn new(light: &Light, position: Vec3) -> Self {
+    /// `from_eye` is the light's position relative to the eye, in f64 until here.
+    fn new(light: &Light, from_eye: DVec3) -> Self {
         let (position, attenuation) = match light.kind {
             LightKind::Point { attenuation } => (
-                position.extend(1.0),
+                from_eye.as_vec3().extend(1.0),
                 attenuation.map_or([0.0; 4], |a| a.extend(1.0).to_array()),
             ),
             LightKind::Directional { direction } => (direction.extend(0.0), [0.0; 4]),
@@ -88,10 +113,12 @@ impl LightRaw {
 impl ObjectRaw {
     pub fn new(matrices: &DrawMatrices, surface: &Surface) -> Self {
         let m = &surface.material;
-        let normal = Mat4::from_mat3(matrices.normal).to_cols_array_2d();
+        let (translation_high, translation_low) = split(matrices.translation);
         Self {
-            model: matrices.model.to_cols_array_2d(),
-            normal_matrix: [normal[0], normal[1], normal[2]],
+            linear: columns(matrices.linear),
+            translation_high,
+            translation_low,
+            normal_matrix: columns(matrices.normal),
             ambient: rgb(m.ambient),
             diffuse: rgb(m.diffuse),
             specular: m.specular.extend(m.shininess).to_array(),
@@ -128,8 +155,18 @@ mod tests {
         layouter.update(module.to_ctx()).unwrap();
         let rust = [
             layout!(LightRaw: position, ambient, diffuse, specular, attenuation),
-            layout!(GlobalsRaw: view_proj, eye, light_count, lights),
-            layout!(ObjectRaw: model, normal_matrix, ambient, diffuse, specular, emission, flags),
+            layout!(GlobalsRaw: view_proj, eye_high, eye_low, light_count, lights),
+            layout!(
+                ObjectRaw: linear,
+                translation_high,
+                translation_low,
+                normal_matrix,
+                ambient,
+                diffuse,
+                specular,
+                emission,
+                flags
+            ),
         ];
         for (rust_name, size, fields) in rust {
             let shader_name = rust_name.trim_end_matches("Raw");

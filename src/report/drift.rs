@@ -150,7 +150,7 @@ fn smoothing_row(dt: f64) -> SmoothingRow {
 /// A camera with default smoothing just sent to a new goal (turned, tilted and zoomed out) and
 /// not yet moved, with where it starts and where it is going.
 fn camera_sent_to_goal() -> (CameraController, OrbitPose, OrbitPose) {
-    let new_camera = || CameraController::new(Vec3::new(1.0, 2.0, 5.0), Vec3::ONE, Vec3::Y);
+    let new_camera = || CameraController::new(DVec3::new(1.0, 2.0, 5.0), DVec3::ONE, Vec3::Y);
     let input = CameraInput {
         orbit_drag: Vec2::new(200.0, 40.0),
         zoom_steps: -3.0,
@@ -184,34 +184,35 @@ fn remaining_shares(start: &OrbitPose, goal: &OrbitPose, pose: &OrbitPose) -> [f
 }
 
 /// The translation as a program keeping time in f32 would work it.
-fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
+fn naive_f32_translation(animated: &Animated, time: f64) -> DVec3 {
     let time = time as f32;
     let naive_angle = |period: f64, phase_degrees: f64| {
         std::f32::consts::TAU * time / period as f32 + (phase_degrees as f32).to_radians()
     };
-    let mut translation = animated.base.translation;
+    let mut translation = animated.base.translation.as_vec3();
     let mut rotation = animated.base.rotation;
     let scale = animated.base.scale;
     for animation in &animated.animations {
         match animation {
             Animation::Orbit(orbit) => {
-                let axis = Vec3::from(orbit.axis).normalize();
+                let axis = v32(&orbit.axis).normalize();
                 let start = axis.any_orthonormal_vector();
                 let angle = naive_angle(orbit.period, orbit.phase_degrees);
                 let turned = start * angle.cos() + axis.cross(start) * angle.sin();
-                translation = Vec3::from(orbit.center) + turned * orbit.radius;
+                translation = v32(&orbit.center) + turned * orbit.radius as f32;
             }
             Animation::Oscillate(oscillate) => {
                 let angle = naive_angle(oscillate.period, oscillate.phase_degrees);
-                translation +=
-                    Vec3::from(oscillate.direction).normalize() * oscillate.amplitude * angle.sin();
+                translation += v32(&oscillate.direction).normalize()
+                    * oscillate.amplitude as f32
+                    * angle.sin();
             }
             Animation::Spin(spin) => {
                 let turn = Quat::from_axis_angle(
-                    Vec3::from(spin.axis).normalize(),
+                    v32(&spin.axis).normalize(),
                     naive_angle(spin.period, spin.phase_degrees),
                 );
-                let pivot = translation + rotation * (scale * Vec3::from(spin.pivot));
+                let pivot = translation + rotation * (scale * v32(&spin.pivot));
                 translation = pivot + turn * (translation - pivot);
                 rotation = turn * rotation;
             }
@@ -219,18 +220,18 @@ fn naive_f32_translation(animated: &Animated, time: f64) -> Vec3 {
                 let keyed = animation::apply(
                     std::slice::from_ref(animation),
                     &Transform {
-                        translation,
+                        translation: translation.as_dvec3(),
                         rotation,
                         scale,
                     },
                     f64::from(time),
                 );
-                translation = keyed.translation;
+                translation = keyed.translation.as_vec3();
                 rotation = keyed.rotation;
             }
         }
     }
-    translation
+    translation.as_dvec3()
 }
 
 /// How far the animations move an entity: position errors are relative to the larger of this
@@ -248,8 +249,13 @@ fn motion_scale(animations: &[Animation]) -> f64 {
         .fold(1e-6, f64::max)
 }
 
-fn relative_error(shown: Vec3, exact: DVec3, scale: f64) -> f64 {
-    (shown.as_dvec3() - exact).length() / exact.length().max(scale)
+fn relative_error(shown: DVec3, exact: DVec3, scale: f64) -> f64 {
+    (shown - exact).length() / exact.length().max(scale)
+}
+
+/// A position or direction as a program keeping them in f32 would hold it.
+fn v32(v: &[f64; 3]) -> Vec3 {
+    DVec3::from(*v).as_vec3()
 }
 
 /// The angle of the rotation taking `exact` to `shown`; atan2 keeps it accurate near 0 and
@@ -318,7 +324,7 @@ mod tests {
                     (
                         format!("oscillate {period}"),
                         animated(
-                            Transform::from_translation(Vec3::new(1.0, 2.0, 3.0)),
+                            Transform::from_translation(DVec3::new(1.0, 2.0, 3.0)),
                             Animation::Oscillate(Oscillate {
                                 direction: [0.0, 0.0, 2.0],
                                 amplitude: 0.25,

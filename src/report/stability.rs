@@ -148,7 +148,7 @@ fn check_components(world: &mut World) -> Result<(), String> {
     }
     for m in world.query::<&WorldMatrices>().iter(world) {
         if let Ok(m) = m.0
-            && !(m.model.is_finite() && m.normal.is_finite())
+            && !(m.model().is_finite() && m.normal.is_finite())
         {
             return Err("drawn matrices are not finite".into());
         }
@@ -529,8 +529,8 @@ pub fn cases() -> Vec<Case> {
                     scene_bounds: None,
                 };
                 let mut camera = CameraController::new(
-                    glam::Vec3::new(0.0, 0.0, 4.0),
-                    glam::Vec3::ZERO,
+                    glam::DVec3::new(0.0, 0.0, 4.0),
+                    glam::DVec3::ZERO,
                     glam::Vec3::Y,
                 );
                 let start = camera.eye();

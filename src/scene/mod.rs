@@ -21,7 +21,8 @@ pub use validate::validate;
 pub const MAX_LIGHTS: usize = 16;
 
 pub type Rgb = [f32; 3];
-pub type Vec3Desc = [f32; 3];
+/// Positions and directions: f64, so a scene far from the origin keeps its precision.
+pub type Vec3Desc = [f64; 3];
 
 /// A whole scene file: `Scene(camera: (..), lights: [..], objects: [..])`.
 #[derive(Clone, Debug, Deserialize, PartialEq)]

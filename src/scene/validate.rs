@@ -13,7 +13,7 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             problems.push(message);
         }
     };
-    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
     let non_negative = |v: &[f32]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
 
     let camera = &desc.camera;
@@ -31,11 +31,11 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
         camera.eye != camera.target,
         "camera.eye equals camera.target: the view has no direction".into(),
     );
-    let forward = glam::Vec3::from(camera.target) - glam::Vec3::from(camera.eye);
+    let forward = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
     // With no view direction, up cannot be judged against it: that is reported once, above.
     check(
         camera.eye == camera.target
-            || forward.cross(glam::Vec3::from(camera.up)).length_squared()
+            || forward.cross(glam::DVec3::from(camera.up)).length_squared()
                 > 1e-12 * forward.length_squared(),
         "camera.up is zero or parallel to the view direction".into(),
     );
@@ -187,10 +187,10 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
     problems
 }
 
-/// Whether normalizing in f32 gives a unit vector (1e-30 does not: its length squared
-/// underflows).
+/// Whether normalizing in f32, where directions are used, gives a unit vector (1e-30 does not:
+/// its length squared underflows).
 fn has_direction(v: Vec3Desc) -> bool {
-    glam::Vec3::from(v).try_normalize().is_some()
+    glam::DVec3::from(v).as_vec3().try_normalize().is_some()
 }
 
 fn check_animations(problems: &mut Vec<String>, at: &str, animations: &[Animation]) {

@@ -12,12 +12,12 @@ use super::{ExactPose, dvec, finite, finite_non_zero, unit};
 pub struct Keyframes {
     pub times: Vec<f64>,
     #[serde(default)]
-    pub translations: Option<Vec<[f32; 3]>>,
+    pub translations: Option<Vec<[f64; 3]>>,
     /// Interpolated along the shortest arc between neighbouring keys.
     #[serde(default)]
     pub rotations: Option<Vec<KeyRotation>>,
     #[serde(default)]
-    pub scales: Option<Vec<[f32; 3]>>,
+    pub scales: Option<Vec<[f64; 3]>>,
     #[serde(default)]
     pub interpolation: Interpolation,
     #[serde(default)]
@@ -27,8 +27,8 @@ pub struct Keyframes {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct KeyRotation {
-    pub axis: [f32; 3],
-    pub degrees: f32,
+    pub axis: [f64; 3],
+    pub degrees: f64,
 }
 
 /// How a pose moves from one key to the next.
@@ -171,7 +171,7 @@ impl Keyframes {
 
 impl KeyRotation {
     fn quat(&self) -> DQuat {
-        DQuat::from_axis_angle(unit(&self.axis), f64::from(self.degrees).to_radians())
+        DQuat::from_axis_angle(unit(&self.axis), self.degrees.to_radians())
     }
 }
 
@@ -229,12 +229,12 @@ mod tests {
             axis: [0.0, 1.0, 0.0],
             degrees,
         };
-        let turn = |end: f32| Keyframes {
+        let turn = |end: f64| Keyframes {
             rotations: Some(vec![about_y(0.0), about_y(end)]),
             translations: None,
             ..keys(&[0.0, 1.0], &[])
         };
-        let base = Transform::from_translation(Vec3::new(1.0, 2.0, 3.0));
+        let base = Transform::from_translation(DVec3::new(1.0, 2.0, 3.0));
         for (end, halfway) in [(120.0, 60.0f64), (300.0, -30.0)] {
             let turned = apply(&[Animation::Keyframes(turn(end))], &base, 0.5);
             let radians = halfway.to_radians();
@@ -259,7 +259,7 @@ mod tests {
             assert!(pose.validate().is_empty());
             for time in [-100.0, 0.0, 5.0, 7.5, 1e9] {
                 let posed = apply(std::slice::from_ref(&pose), &base, time);
-                assert_eq!(posed.translation, Vec3::new(1.0, 2.0, 3.0));
+                assert_eq!(posed.translation, DVec3::new(1.0, 2.0, 3.0));
                 assert_eq!(posed.scale, Vec3::new(2.0, 3.0, 4.0));
                 assert_eq!(posed.rotation, base.rotation);
             }

@@ -7,7 +7,7 @@
 //!
 //! A viewer may run for a year, and f32 seconds step by 2 s by then, so time stays f64: each
 //! curve wraps it by its own period before taking an angle or a segment, and the pose is worked
-//! in f64 until the final transform is rounded to f32.
+//! in f64; only its rotation and scale are rounded to f32 at the end.
 
 mod keyframes;
 mod orbit;
@@ -105,7 +105,7 @@ pub struct ExactPose {
 impl From<&Transform> for ExactPose {
     fn from(transform: &Transform) -> Self {
         Self {
-            translation: transform.translation.as_dvec3(),
+            translation: transform.translation,
             rotation: transform.rotation.as_dquat(),
             scale: transform.scale.as_dvec3(),
         }
@@ -115,27 +115,26 @@ impl From<&Transform> for ExactPose {
 impl From<ExactPose> for Transform {
     fn from(pose: ExactPose) -> Self {
         Self {
-            translation: pose.translation.as_vec3(),
+            translation: pose.translation,
             rotation: pose.rotation.as_quat(),
             scale: pose.scale.as_vec3(),
         }
     }
 }
 
-fn dvec(v: &[f32; 3]) -> DVec3 {
-    DVec3::from_array(v.map(f64::from))
+fn dvec(v: &[f64; 3]) -> DVec3 {
+    DVec3::from_array(*v)
 }
 
-/// Normalised in f64, where even a subnormal f32 axis has a length.
-fn unit(v: &[f32; 3]) -> DVec3 {
+fn unit(v: &[f64; 3]) -> DVec3 {
     dvec(v).normalize()
 }
 
-fn finite(v: &[f32; 3]) -> bool {
+fn finite(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-fn finite_non_zero(v: &[f32; 3]) -> bool {
+fn finite_non_zero(v: &[f64; 3]) -> bool {
     finite(v) && v.iter().any(|x| *x != 0.0)
 }
 
@@ -146,8 +145,25 @@ mod test_support {
 
     use super::*;
 
-    pub fn assert_near(actual: Vec3, expected: DVec3, tolerance: f64) {
-        let error = (actual.as_dvec3() - expected).length();
+    /// A vector in f64, whether it was one or an f32 one.
+    pub struct DVecLike(pub DVec3);
+
+    impl From<DVec3> for DVecLike {
+        fn from(v: DVec3) -> Self {
+            Self(v)
+        }
+    }
+
+    impl From<Vec3> for DVecLike {
+        fn from(v: Vec3) -> Self {
+            Self(v.as_dvec3())
+        }
+    }
+
+    /// `actual` within `tolerance` of `expected`: a translation (f64) or a turned vector (f32).
+    pub fn assert_near(actual: impl Into<DVecLike>, expected: DVec3, tolerance: f64) {
+        let actual = actual.into().0;
+        let error = (actual - expected).length();
         assert!(error <= tolerance, "{actual} is {error:e} from {expected}");
     }
 
@@ -170,7 +186,7 @@ mod test_support {
         })
     }
 
-    pub fn keys(times: &[f64], translations: &[[f32; 3]]) -> Keyframes {
+    pub fn keys(times: &[f64], translations: &[[f64; 3]]) -> Keyframes {
         Keyframes {
             times: times.to_vec(),
             translations: Some(translations.to_vec()),
@@ -181,7 +197,7 @@ mod test_support {
         }
     }
 
-    pub fn translation_at(keys: &Keyframes, time: f64) -> Vec3 {
+    pub fn translation_at(keys: &Keyframes, time: f64) -> DVec3 {
         apply(
             &[Animation::Keyframes(keys.clone())],
             &Transform::default(),
@@ -208,12 +224,12 @@ mod tests {
             .from_str(text)
     }
 
-    fn assert_same(a: &Transform, b: &Transform, tolerance: f32) {
+    fn assert_same(a: &Transform, b: &Transform, tolerance: f64) {
         let (a, b) = (a.matrix().to_cols_array(), b.matrix().to_cols_array());
         let error = a
             .iter()
             .zip(b)
-            .fold(0.0f32, |m, (x, y)| m.max((x - y).abs()));
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         assert!(error <= tolerance, "{a:?} and {b:?} differ by {error:e}");
     }
 
@@ -313,9 +329,9 @@ mod tests {
         let cases = [
             (
                 Animation::Orbit(Orbit {
-                    center: [0.0, f32::NAN, 0.0],
+                    center: [0.0, f64::NAN, 0.0],
                     axis: [0.0; 3],
-                    radius: f32::INFINITY,
+                    radius: f64::INFINITY,
                     period: 0.0,
                     phase_degrees: f64::NAN,
                 }),
@@ -329,7 +345,7 @@ mod tests {
             ),
             (
                 Animation::Spin(Spin {
-                    axis: [0.0, f32::NAN, 1.0],
+                    axis: [0.0, f64::NAN, 1.0],
                     period: f64::INFINITY,
                     phase_degrees: 0.0,
                     pivot: [0.0; 3],
@@ -342,7 +358,7 @@ mod tests {
             (
                 Animation::Oscillate(Oscillate {
                     direction: [0.0; 3],
-                    amplitude: f32::NAN,
+                    amplitude: f64::NAN,
                     period: -1.0,
                     phase_degrees: 0.0,
                 }),
@@ -361,10 +377,10 @@ mod tests {
                         },
                         KeyRotation {
                             axis: [1.0, 0.0, 0.0],
-                            degrees: f32::NAN,
+                            degrees: f64::NAN,
                         },
                     ]),
-                    scales: Some(vec![[1.0; 3], [1.0, f32::INFINITY, 1.0], [1.0; 3]]),
+                    scales: Some(vec![[1.0; 3], [1.0, f64::INFINITY, 1.0], [1.0; 3]]),
                     ..keys(&[0.0, 1.0, 1.0, f64::NAN], &[[0.0; 3], [1.0; 3]])
                 }),
                 vec![

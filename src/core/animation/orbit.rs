@@ -11,9 +11,9 @@ use super::{ExactPose, check_cycle, cycle_angle, dvec, finite, finite_non_zero, 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Orbit {
-    pub center: [f32; 3],
-    pub axis: [f32; 3],
-    pub radius: f32,
+    pub center: [f64; 3],
+    pub axis: [f64; 3],
+    pub radius: f64,
     pub period: f64,
     #[serde(default)]
     pub phase_degrees: f64,
@@ -41,14 +41,14 @@ impl Orbit {
 
     pub fn apply(&self, pose: &mut ExactPose, time: f64) {
         let axis = unit(&self.axis);
-        let start = axis.any_orthonormal_vector() * f64::from(self.radius);
+        let start = axis.any_orthonormal_vector() * self.radius;
         let turn = DQuat::from_axis_angle(axis, cycle_angle(time, self.period, self.phase_degrees));
         pose.translation = dvec(&self.center) + turn * start;
     }
 
     /// How far the orbit carries the translation from its centre.
     pub fn reach(&self) -> f64 {
-        f64::from(self.radius.abs())
+        self.radius.abs()
     }
 }
 
@@ -63,7 +63,7 @@ mod tests {
     #[test]
     fn orbit_lands_on_its_circle_at_quarter_turns() {
         let base = Transform {
-            translation: Vec3::splat(10.0),
+            translation: DVec3::splat(10.0),
             rotation: Quat::from_rotation_x(0.3),
             scale: Vec3::splat(2.0),
         };

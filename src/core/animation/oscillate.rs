@@ -8,8 +8,8 @@ use super::{ExactPose, check_cycle, cycle_angle, finite_non_zero, unit};
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Oscillate {
-    pub direction: [f32; 3],
-    pub amplitude: f32,
+    pub direction: [f64; 3],
+    pub amplitude: f64,
     pub period: f64,
     #[serde(default)]
     pub phase_degrees: f64,
@@ -37,18 +37,18 @@ impl Oscillate {
 
     pub fn apply(&self, pose: &mut ExactPose, time: f64) {
         let angle = cycle_angle(time, self.period, self.phase_degrees);
-        pose.translation += unit(&self.direction) * f64::from(self.amplitude) * angle.sin();
+        pose.translation += unit(&self.direction) * self.amplitude * angle.sin();
     }
 
     /// How far the swing carries the translation from its rest point.
     pub fn reach(&self) -> f64 {
-        f64::from(self.amplitude.abs())
+        self.amplitude.abs()
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use glam::{DVec3, Vec3};
+    use glam::DVec3;
 
     use super::super::test_support::assert_near;
     use super::super::{Animation, apply};
@@ -57,7 +57,7 @@ mod tests {
 
     #[test]
     fn oscillate_peaks_at_a_quarter_period() {
-        let base = Transform::from_translation(Vec3::new(1.0, 2.0, 3.0));
+        let base = Transform::from_translation(DVec3::new(1.0, 2.0, 3.0));
         let oscillate = [Animation::Oscillate(Oscillate {
             direction: [0.0, 0.0, 3.0],
             amplitude: 0.25,

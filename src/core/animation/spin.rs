@@ -12,12 +12,12 @@ use super::{ExactPose, check_cycle, cycle_angle, dvec, finite, finite_non_zero, 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Spin {
-    pub axis: [f32; 3],
+    pub axis: [f64; 3],
     pub period: f64,
     #[serde(default)]
     pub phase_degrees: f64,
     #[serde(default)]
-    pub pivot: [f32; 3],
+    pub pivot: [f64; 3],
 }
 
 impl Spin {
@@ -64,7 +64,7 @@ mod tests {
     #[test]
     fn spin_about_a_pivot_keeps_the_pivot_in_place() {
         let base = Transform {
-            translation: Vec3::new(2.0, 0.0, 0.0),
+            translation: DVec3::new(2.0, 0.0, 0.0),
             scale: Vec3::splat(2.0),
             ..Transform::default()
         };
@@ -75,15 +75,15 @@ mod tests {
             pivot: [1.0, 0.0, 0.0],
         });
         let turned = apply(&[spin], &base, 1.0);
-        let pivot = Vec3::new(1.0, 0.0, 0.0);
+        let pivot = DVec3::new(1.0, 0.0, 0.0);
         let before = base.matrix().transform_point3(pivot);
         let after = turned.matrix().transform_point3(pivot);
         assert!((after - before).length() < 1e-6, "{before} -> {after}");
         // A quarter turn about y carries the object's origin from 2 units left of the pivot
         // to 2 units in front of it.
-        let origin = turned.matrix().transform_point3(Vec3::ZERO);
+        let origin = turned.matrix().transform_point3(DVec3::ZERO);
         assert!(
-            (origin - Vec3::new(4.0, 0.0, 2.0)).length() < 1e-6,
+            (origin - DVec3::new(4.0, 0.0, 2.0)).length() < 1e-6,
             "{origin}"
         );
     }
@@ -91,7 +91,7 @@ mod tests {
     #[test]
     fn spin_turns_by_its_angle_after_the_base_rotation() {
         let base = Transform {
-            translation: Vec3::new(1.0, 2.0, 3.0),
+            translation: DVec3::new(1.0, 2.0, 3.0),
             rotation: Quat::from_rotation_z(0.4),
             ..Transform::default()
         };

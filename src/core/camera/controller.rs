@@ -14,12 +14,12 @@ const MAX_PITCH: f64 = FRAC_PI_2 - 1e-3;
 /// The smallest distance any setting may ask for: eye and target must stay apart.
 const SMALLEST_DISTANCE: f64 = 1e-6;
 /// How close the eye may come to the target per unit of the target's distance from the origin.
-/// The `Camera` is f32, so both points are rounded: this keeps them apart, and the view tilted
-/// by less than the pitch margin above (√3·2⁻²³ of a coordinate over 2⁻¹² of it: 8.5e-4 rad).
-const SMALLEST_DISTANCE_PER_UNIT_FROM_ORIGIN: f64 = 1.0 / 4096.0;
+/// The `Camera` is f64, so both points are rounded to 2⁻⁵² of a coordinate: this keeps them
+/// 2¹² rounding steps apart, so the view direction is good to far below the pitch margin.
+const SMALLEST_DISTANCE_PER_UNIT_FROM_ORIGIN: f64 = 1.0 / (1u64 << 40) as f64;
 /// How far from the origin the target may go and the farthest the eye may sit from it: beyond
-/// any scene, and small enough that a look-at matrix always sees finite, distinct points.
-const WORLD_LIMIT: f64 = 1e9;
+/// any scene, and small enough that f64 still places points a ten-thousandth of a unit apart.
+const WORLD_LIMIT: f64 = 1e12;
 /// The longest frame fly movement is applied over: a stalled frame (a breakpoint, a suspended
 /// laptop) must not fling the camera across the world.
 const MAX_FLY_STEP_SECONDS: f64 = 0.25;
@@ -39,14 +39,18 @@ pub struct CameraController {
 }
 
 impl CameraController {
-    pub fn new(eye: Vec3, target: Vec3, up: Vec3) -> Self {
+    pub fn new(eye: DVec3, target: DVec3, up: Vec3) -> Self {
         Self::with_settings(eye, target, up, ControllerSettings::default())
     }
 
     /// Home is the given pose (with its pitch and distance limited by the settings); a zero up
     /// means +Y, and an eye on the target looks along the horizontal.
-    pub fn with_settings(eye: Vec3, target: Vec3, up: Vec3, settings: ControllerSettings) -> Self {
-        let (eye, target) = (eye.as_dvec3(), target.as_dvec3());
+    pub fn with_settings(
+        eye: DVec3,
+        target: DVec3,
+        up: Vec3,
+        settings: ControllerSettings,
+    ) -> Self {
         let up = up.as_dvec3().try_normalize().unwrap_or(DVec3::Y);
         let to_target = target - eye;
         let forward = to_target
@@ -87,12 +91,12 @@ impl CameraController {
         self.smooth(dt);
     }
 
-    pub fn eye(&self) -> Vec3 {
-        self.basis.eye_of(&self.current).as_vec3()
+    pub fn eye(&self) -> DVec3 {
+        self.basis.eye_of(&self.current)
     }
 
-    pub fn target(&self) -> Vec3 {
-        self.current.target.as_vec3()
+    pub fn target(&self) -> DVec3 {
+        self.current.target
     }
 
     /// The scene camera's up, normalised.
@@ -316,7 +320,7 @@ mod tests {
 
     /// Looking down -Z at the origin from 5 units away, +Y up, no smoothing.
     fn snapping_controller() -> CameraController {
-        CameraController::with_settings(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, snapping())
+        CameraController::with_settings(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, Vec3::Y, snapping())
     }
 
     fn assert_near(actual: DVec3, expected: DVec3, tolerance: f64) {
@@ -340,10 +344,10 @@ mod tests {
         assert_ne!(eye, target);
         let forward = (target - eye).normalize();
         assert!(
-            forward.dot(up).abs() < 0.99999,
+            forward.dot(up.as_dvec3()).abs() < 0.99999,
             "{forward} is parallel to {up}"
         );
-        assert!(glam::camera::rh::view::look_at_mat4(eye, target, up).is_finite());
+        assert!(glam::dcamera::rh::view::look_at_mat4(eye, target, up.as_dvec3()).is_finite());
     }
 
     #[test]
@@ -363,8 +367,8 @@ mod tests {
             pitch.sin(),
             yaw.cos() * pitch.cos(),
         ) * 5.0;
-        assert_near(camera.eye().as_dvec3(), expected, 1e-6);
-        assert_eq!(camera.target(), Vec3::ZERO);
+        assert_near(camera.eye(), expected, 1e-6);
+        assert_eq!(camera.target(), DVec3::ZERO);
     }
 
     #[test]
@@ -380,7 +384,7 @@ mod tests {
         assert_eq!(camera.pose().pitch, -limit);
         camera.update(&orbit(0.0, -1e9), 1.0 / 60.0, &view());
         assert_eq!(camera.pose().pitch, limit);
-        let forward = (camera.target() - camera.eye()).normalize().as_dvec3();
+        let forward = (camera.target() - camera.eye()).normalize();
         assert!((forward.dot(DVec3::Y) - limit.sin()).abs() < 1e-6);
         assert!(camera.eye().z > 0.0 && camera.eye().y < 0.0);
         assert_drawable(&camera);
@@ -397,11 +401,7 @@ mod tests {
         // Dragging down pulls the scene down, so the camera rises.
         camera.update(&pan(0.0, 600.0), 1.0 / 60.0, &view());
         assert_near(camera.pose().target, DVec3::Y * visible_height, 1e-12);
-        assert_near(
-            camera.eye().as_dvec3(),
-            DVec3::new(0.0, visible_height, 5.0),
-            1e-6,
-        );
+        assert_near(camera.eye(), DVec3::new(0.0, visible_height, 5.0), 1e-6);
         assert_eq!(camera.pose().distance, 5.0);
         // Dragging right by half the height pulls the scene right, so the camera goes left.
         camera.update(&pan(300.0, 0.0), 1.0 / 60.0, &view());
@@ -439,7 +439,7 @@ mod tests {
             frame_all: true,
             ..CameraInput::default()
         };
-        let unit_box = Some((Vec3::ZERO, Vec3::ONE));
+        let unit_box = Some((DVec3::ZERO, DVec3::ONE));
         let radius = 3f64.sqrt() / 2.0;
         for (aspect, narrow_half_fov) in [
             (1.5, 30f64.to_radians()),
@@ -469,7 +469,7 @@ mod tests {
         camera.update(&frame, 1.0 / 60.0, &view());
         assert_eq!(camera.pose(), camera.home, "no bounds, no change");
         let point = ViewInfo {
-            scene_bounds: Some((Vec3::ONE, Vec3::ONE)),
+            scene_bounds: Some((DVec3::ONE, DVec3::ONE)),
             ..view()
         };
         camera.update(&frame, 1.0 / 60.0, &point);
@@ -505,7 +505,7 @@ mod tests {
     /// A controller with default smoothing whose goal has just been turned 1 radian, panned
     /// and zoomed, with the shown camera not yet moved.
     fn smoothing_controller(mode: CameraMode) -> CameraController {
-        let mut camera = CameraController::new(Vec3::new(1.0, 2.0, 5.0), Vec3::ONE, Vec3::Y);
+        let mut camera = CameraController::new(DVec3::new(1.0, 2.0, 5.0), DVec3::ONE, Vec3::Y);
         let input = CameraInput {
             orbit_drag: Vec2::new(200.0, 40.0),
             pan_drag: Vec2::new(-50.0, 80.0),
@@ -548,8 +548,8 @@ mod tests {
 
     #[test]
     fn smoothing_settles_at_a_high_frame_rate_far_from_the_origin() {
-        let far = Vec3::new(1000.0, 0.0, 0.0);
-        let mut camera = CameraController::new(far + Vec3::Z, far, Vec3::Y);
+        let far = DVec3::new(1000.0, 0.0, 0.0);
+        let mut camera = CameraController::new(far + DVec3::Z, far, Vec3::Y);
         camera.update(&orbit(300.0, 100.0), 0.0, &view());
         let frames = (1..=240 * 3)
             .find(|_| {
@@ -575,7 +575,7 @@ mod tests {
             assert!((a.pitch - b.pitch).abs() < 1e-9, "{mode:?}");
             assert!((a.distance - b.distance).abs() < 1e-9, "{mode:?}");
             assert_near(a.target, b.target, 1e-9);
-            assert_near(whole.eye().as_dvec3(), halves.eye().as_dvec3(), 1e-5);
+            assert_near(whole.eye(), halves.eye(), 1e-5);
         }
     }
 
@@ -586,8 +586,8 @@ mod tests {
             ..snapping()
         };
         let mut camera = CameraController::with_settings(
-            Vec3::new(0.0, 0.0, 5.0),
-            Vec3::ZERO,
+            DVec3::new(0.0, 0.0, 5.0),
+            DVec3::ZERO,
             Vec3::Y,
             settings,
         );
@@ -603,16 +603,12 @@ mod tests {
             ..CameraInput::default()
         };
         let bounds = ViewInfo {
-            scene_bounds: Some((Vec3::splat(-1.0), Vec3::splat(1.0))),
+            scene_bounds: Some((DVec3::splat(-1.0), DVec3::splat(1.0))),
             ..view()
         };
         camera.update(&forward, 0.1, &bounds);
         let travelled = 2.0 * 3f64.sqrt() * 0.1;
-        assert_near(
-            camera.eye().as_dvec3(),
-            DVec3::new(0.0, 0.0, 5.0 - travelled),
-            1e-6,
-        );
+        assert_near(camera.eye(), DVec3::new(0.0, 0.0, 5.0 - travelled), 1e-6);
         assert_near(
             camera.pose().target,
             DVec3::new(0.0, 0.0, -travelled),
@@ -623,12 +619,8 @@ mod tests {
         let eye = camera.eye();
         let quarter_turn = (FRAC_PI_2 / settings.orbit_radians_per_pixel) as f32;
         camera.update(&orbit(quarter_turn, 0.0), 1.0 / 60.0, &bounds);
-        assert_near(camera.eye().as_dvec3(), eye.as_dvec3(), 1e-6);
-        assert_near(
-            camera.target().as_dvec3(),
-            eye.as_dvec3() + DVec3::X * 5.0,
-            1e-5,
-        );
+        assert_near(camera.eye(), eye, 1e-6);
+        assert_near(camera.target(), eye + DVec3::X * 5.0, 1e-5);
 
         let (eye, target) = (camera.eye(), camera.target());
         camera.update(&toggle, 1.0 / 60.0, &bounds);
@@ -641,15 +633,15 @@ mod tests {
     #[test]
     fn a_z_up_scene_orbits_about_z() {
         let mut camera = CameraController::with_settings(
-            Vec3::new(0.0, -5.0, 1.0),
-            Vec3::new(0.0, 0.0, 1.0),
+            DVec3::new(0.0, -5.0, 1.0),
+            DVec3::new(0.0, 0.0, 1.0),
             Vec3::new(0.0, 0.0, 3.0),
             snapping(),
         );
         assert_eq!(camera.up(), Vec3::Z);
         camera.update(&orbit(100.0, 0.0), 1.0 / 60.0, &view());
         let expected = DVec3::new(-5.0 * 0.5f64.sin(), -5.0 * 0.5f64.cos(), 1.0);
-        assert_near(camera.eye().as_dvec3(), expected, 1e-6);
+        assert_near(camera.eye(), expected, 1e-6);
         camera.update(&orbit(0.0, 100.0), 1.0 / 60.0, &view());
         assert!(camera.eye().z > 1.0, "dragging down lifts the eye along +Z");
         camera.update(&orbit(0.0, 1e9), 1.0 / 60.0, &view());
@@ -659,9 +651,9 @@ mod tests {
     #[test]
     fn nan_and_huge_input_keep_the_camera_drawable() {
         let degenerate = [
-            (Vec3::ONE, Vec3::ONE, Vec3::Y),
-            (Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO, Vec3::Y),
-            (Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::ZERO),
+            (DVec3::ONE, DVec3::ONE, Vec3::Y),
+            (DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, Vec3::Y),
+            (DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, Vec3::ZERO),
         ];
         let huge = [
             orbit(1e30, -1e30),
@@ -693,13 +685,13 @@ mod tests {
                 fov_y_degrees: f32::NAN,
                 aspect: 0.0,
                 viewport_height_px: 0.0,
-                scene_bounds: Some((Vec3::splat(f32::NAN), Vec3::ONE)),
+                scene_bounds: Some((DVec3::splat(f64::NAN), DVec3::ONE)),
             },
             ViewInfo {
                 fov_y_degrees: 180.0,
                 aspect: f32::INFINITY,
                 viewport_height_px: 1e-30,
-                scene_bounds: Some((Vec3::splat(-1e30), Vec3::splat(1e30))),
+                scene_bounds: Some((DVec3::splat(-1e30), DVec3::splat(1e30))),
             },
         ];
         for (eye, target, up) in degenerate {

@@ -3,7 +3,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 
 /// What the controller needs to know about the window and the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -13,7 +13,7 @@ pub struct ViewInfo {
     pub aspect: f32,
     pub viewport_height_px: f32,
     /// The scene's axis-aligned bounds as (min, max); `None` for an empty scene.
-    pub scene_bounds: Option<(Vec3, Vec3)>,
+    pub scene_bounds: Option<(DVec3, DVec3)>,
 }
 
 impl ViewInfo {
@@ -39,7 +39,6 @@ impl ViewInfo {
     /// Centre and radius of the sphere through the corners of the scene bounds.
     pub(super) fn bounding_sphere(&self) -> Option<(DVec3, f64)> {
         let (min, max) = self.scene_bounds?;
-        let (min, max) = (min.as_dvec3(), max.as_dvec3());
         (min.is_finite() && max.is_finite() && min.cmple(max).all())
             .then(|| ((min + max) / 2.0, (max - min).length() / 2.0))
     }
