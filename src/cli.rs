@@ -84,7 +84,7 @@ pub enum Command {
         /// Small sizes and few frames: seconds instead of minutes.
         #[arg(long)]
         quick: bool,
-        /// Run the stability suite instead: one row per extreme case; exit 2 if any fails.
+        /// Run the stability suite instead: one row per extreme case; exit 1 if any fails.
         #[arg(long)]
         stability: bool,
     },

@@ -1,15 +1,25 @@
-//! Every stiff or extreme case renders finite and sensible, or is refused with a clear error.
+//! Every stiff or extreme case of the stability suite, one test each: it renders finite and as
+//! its handling says (held to the f64 reference and its own exact check), or is refused with a
+//! clear error. The cases are the suite's own table, which `phong report --stability` prints.
 
+use libtest_mimic::{Arguments, Failed, Trial};
 use phong::report::stability;
 
-#[test]
-fn every_stability_case_passes() {
-    let results: Vec<_> = stability::cases().iter().map(stability::run).collect();
-    assert!(results.len() >= 25);
-    let failures: Vec<String> = results
-        .iter()
-        .filter(|r| !r.passed)
-        .map(|r| format!("{}: {}", r.name, r.outcome))
+fn main() {
+    let cases = stability::cases();
+    assert!(cases.len() >= 25, "the suite holds {} cases", cases.len());
+    let trials = cases
+        .into_iter()
+        .map(|case| {
+            Trial::test(case.name, move || {
+                let result = stability::run(&case);
+                if result.passed {
+                    Ok(())
+                } else {
+                    Err(Failed::from(result.outcome))
+                }
+            })
+        })
         .collect();
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    libtest_mimic::run(&Arguments::from_args(), trials).exit();
 }

@@ -9,8 +9,9 @@
 use std::f64::consts::LN_2;
 use std::time::Duration;
 
-use glam::{DQuat, DVec3, Quat, Vec2, Vec3};
+use glam::{DVec3, Quat, Vec2, Vec3};
 
+use super::exact;
 use crate::core::animation::{self, Animation};
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings, OrbitPose, ViewInfo};
 use crate::core::transform::Transform;
@@ -67,7 +68,7 @@ pub fn animation_drift(entities: &[(String, Animated)]) -> Vec<DriftRow> {
                 );
                 row.worst_rotation_error_radians = worse(
                     row.worst_rotation_error_radians,
-                    angle_between(shown.rotation, exact.rotation),
+                    exact::angle_between(shown.rotation, exact.rotation),
                 );
                 row.naive_f32_position_error = worse(
                     row.naive_f32_position_error,
@@ -256,13 +257,6 @@ fn relative_error(shown: DVec3, exact: DVec3, scale: f64) -> f64 {
 /// A position or direction as a program keeping them in f32 would hold it.
 fn v32(v: &[f64; 3]) -> Vec3 {
     DVec3::from(*v).as_vec3()
-}
-
-/// The angle of the rotation taking `exact` to `shown`; atan2 keeps it accurate near 0 and
-/// makes it independent of how far the f32 quaternion is from unit length.
-fn angle_between(shown: Quat, exact: DQuat) -> f64 {
-    let difference = exact.conjugate() * shown.as_dquat();
-    2.0 * difference.xyz().length().atan2(difference.w.abs())
 }
 
 /// The larger error, with NaN the largest of all: a report must not hide a broken pose.

@@ -5,6 +5,7 @@
 //! own: `render` for the GPU, `reference` for the ground truth.
 
 pub mod drift;
+pub mod exact;
 pub mod stability;
 
 use std::fmt::Write as _;

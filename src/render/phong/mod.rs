@@ -121,6 +121,12 @@ impl PhongRenderer {
         self.pipelines.count()
     }
 
+    /// Whether `entity` has a uniform slot: every drawn part has one, a part that cannot be
+    /// drawn (a singular transform) never gets one.
+    pub fn has_slot(&self, entity: Entity) -> bool {
+        self.objects.slot_of.contains_key(&entity)
+    }
+
     pub fn upload_stats(&self) -> UploadStats {
         self.stats
     }
