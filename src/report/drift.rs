@@ -1,21 +1,23 @@
 //! The rows of the "drift against run time" report: how far the pose the engine shows after a
 //! long run is from the exact one, and how the camera's glide behaves at any frame time.
 //!
-//! Pure functions of the animations and the camera controller: no wgpu, no files. The engine
-//! side goes through the viewer's own clock ([`Playback`]) and [`animation::apply`], so the
-//! report measures what a viewer shows; the exact side is the same closed form kept in f64 at
-//! the exact time ([`animation::apply_exact`]). The naive side shows what wrapping saves.
+//! No wgpu, no files. The engine side is what a viewer shows: the World's own clock system fed
+//! frames of elapsed time through pauses and speed changes, then its animation system. The
+//! exact side is every curve's closed form at the exact scene time, worked in integers where
+//! the engine works in floating point. The naive side shows what wrapping by the period saves.
 
-use std::f64::consts::LN_2;
+use std::f64::consts::{LN_2, TAU};
 use std::time::Duration;
 
-use glam::{DVec3, Quat, Vec2, Vec3};
+use bevy_ecs::prelude::*;
+use glam::{DQuat, DVec3, Quat, Vec2, Vec3};
 
 use super::exact;
+use crate::assets::LoadedScene;
 use crate::core::animation::{self, Animation};
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings, OrbitPose, ViewInfo};
 use crate::core::transform::Transform;
-use crate::ecs::components::{Animated, Playback};
+use crate::ecs::components::{Animated, FrameInput, Playback};
 
 /// The run times the report looks at, from a second to a year.
 pub const HORIZONS: [(&str, f64); 6] = [
@@ -45,12 +47,51 @@ pub struct DriftRow {
     pub naive_f32_position_error: f64,
 }
 
-/// One row per [`HORIZONS`] entry; an error that is NaN counts as the worst.
-pub fn animation_drift(entities: &[(String, Animated)]) -> Vec<DriftRow> {
+/// What the simulated viewer does on the way to each horizon: the user pauses for 5 s, then
+/// runs time at double speed for 10 s, as the viewer's Space and `]`/`[` keys do.
+const PLAYBACK_EVENTS: [(u64, PlaybackEvent); 4] = [
+    (10, PlaybackEvent::Pause),
+    (15, PlaybackEvent::Resume),
+    (20, PlaybackEvent::Speed(2.0)),
+    (30, PlaybackEvent::Speed(0.5)),
+];
+
+#[derive(Clone, Copy)]
+enum PlaybackEvent {
+    Pause,
+    Resume,
+    Speed(f64),
+}
+
+/// Each frame lands a little after its whole second, as a real frame does.
+const FRAME_LATENESS_NANOS: u64 = 7_000_321;
+
+/// The scene time, in nanoseconds, the events above leave at `elapsed` nanoseconds of wall time:
+/// worked in integers, apart from the clock.
+fn scene_nanos(elapsed: u128) -> u128 {
+    const S: u128 = 1_000_000_000;
+    match elapsed {
+        e if e < 10 * S => e,
+        e if e < 15 * S => 10 * S,
+        e if e < 20 * S => e - 5 * S,
+        e if e < 30 * S => 15 * S + 2 * (e - 20 * S),
+        e => e + 5 * S,
+    }
+}
+
+/// One row per [`HORIZONS`] entry, for every animated entity of `scene`. The engine's side is
+/// the real path a viewer takes: the `advance_clock` system fed the frame's elapsed time through
+/// the playback anchors the events above leave, then `animate` and the matrices. The exact side
+/// is each curve's closed form at the exact scene time, its phase worked in integers
+/// ([`exact::cycle_fraction_of_nanos`]). An error that is NaN counts as the worst.
+pub fn animation_drift(scene: &LoadedScene) -> Vec<DriftRow> {
     HORIZONS
         .iter()
         .map(|&(horizon, seconds)| {
-            let shown_seconds = Playback::default().scene_seconds(Duration::from_secs_f64(seconds));
+            let elapsed_nanos =
+                u128::from(seconds as u64) * 1_000_000_000 + u128::from(FRAME_LATENESS_NANOS);
+            let scene_time = scene_nanos(elapsed_nanos);
+            let mut world = viewer_world(scene, elapsed_nanos);
             let mut row = DriftRow {
                 horizon,
                 seconds,
@@ -58,30 +99,108 @@ pub fn animation_drift(entities: &[(String, Animated)]) -> Vec<DriftRow> {
                 worst_rotation_error_radians: 0.0,
                 naive_f32_position_error: 0.0,
             };
-            for (_, animated) in entities {
-                let shown = animation::apply(&animated.animations, &animated.base, shown_seconds);
-                let exact = animation::apply_exact(&animated.animations, &animated.base, seconds);
+            let mut animated = world.query::<(&Animated, &Transform)>();
+            for (animated, shown) in animated.iter(&world) {
+                let (position, rotation) = closed_form(animated, scene_time);
                 let scale = motion_scale(&animated.animations);
                 row.worst_position_error = worse(
                     row.worst_position_error,
-                    relative_error(shown.translation, exact.translation, scale),
+                    relative_error(shown.translation, position, scale),
                 );
                 row.worst_rotation_error_radians = worse(
                     row.worst_rotation_error_radians,
-                    exact::angle_between(shown.rotation, exact.rotation),
+                    exact::angle_between(shown.rotation, rotation),
                 );
+                let naive = naive_f32_translation(animated, scene_time as f64 * 1e-9);
                 row.naive_f32_position_error = worse(
                     row.naive_f32_position_error,
-                    relative_error(
-                        naive_f32_translation(animated, seconds),
-                        exact.translation,
-                        scale,
-                    ),
+                    relative_error(naive, position, scale),
                 );
             }
             row
         })
         .collect()
+}
+
+/// The scene's World after a viewer's frames: one at start, one at each playback event before
+/// `elapsed_nanos`, and the last at it.
+fn viewer_world(scene: &LoadedScene, elapsed_nanos: u128) -> World {
+    let mut world = crate::ecs::scene_world(scene);
+    world.insert_resource(Playback::default());
+    world.insert_resource(FrameInput::default());
+    let mut schedule = crate::ecs::frame_schedule();
+    crate::ecs::add_interactive_systems(&mut schedule);
+    let mut frame = |world: &mut World, elapsed: Duration| {
+        world.resource_mut::<FrameInput>().elapsed = elapsed;
+        schedule.run(world);
+    };
+    frame(&mut world, Duration::ZERO);
+    for (at, event) in PLAYBACK_EVENTS {
+        let at_nanos = u128::from(at) * 1_000_000_000 + u128::from(FRAME_LATENESS_NANOS);
+        if at_nanos > elapsed_nanos {
+            break;
+        }
+        let now = Duration::from_nanos(at_nanos as u64);
+        let mut playback = world.resource_mut::<Playback>();
+        match event {
+            PlaybackEvent::Pause => playback.pause(now),
+            PlaybackEvent::Resume => playback.resume(now),
+            PlaybackEvent::Speed(factor) => playback.scale_speed(now, factor),
+        }
+        frame(&mut world, now);
+    }
+    frame(&mut world, Duration::from_nanos(elapsed_nanos as u64));
+    world
+}
+
+/// The pose at exactly `scene_nanos`: each cyclic curve's angle from the integer fraction of
+/// its period. Keyframes, which have no period, are posed by the engine's own interpolation at
+/// the exact time, so for them only the clock is measured.
+fn closed_form(animated: &Animated, scene_nanos: u128) -> (DVec3, DQuat) {
+    let angle = |period: f64, phase_degrees: f64| {
+        let fraction = exact::cycle_fraction_of_nanos(scene_nanos, period).unwrap_or(f64::NAN);
+        TAU * fraction + phase_degrees.to_radians()
+    };
+    let base = &animated.base;
+    let (mut translation, mut rotation) = (base.translation, base.rotation.as_dquat());
+    let scale = base.scale.as_dvec3();
+    for animation in &animated.animations {
+        match animation {
+            Animation::Orbit(orbit) => {
+                let axis = DVec3::from(orbit.axis).normalize();
+                let start = axis.any_orthonormal_vector() * orbit.radius;
+                let turn = DQuat::from_axis_angle(axis, angle(orbit.period, orbit.phase_degrees));
+                translation = DVec3::from(orbit.center) + turn * start;
+            }
+            Animation::Spin(spin) => {
+                let axis = DVec3::from(spin.axis).normalize();
+                let turn = DQuat::from_axis_angle(axis, angle(spin.period, spin.phase_degrees));
+                let pivot = translation + rotation * (scale * DVec3::from(spin.pivot));
+                translation = pivot + turn * (translation - pivot);
+                rotation = turn * rotation;
+            }
+            Animation::Oscillate(oscillate) => {
+                let along = DVec3::from(oscillate.direction).normalize();
+                let swing = angle(oscillate.period, oscillate.phase_degrees).sin();
+                translation += along * oscillate.amplitude * swing;
+            }
+            Animation::Keyframes(_) => {
+                let at = Transform {
+                    translation,
+                    rotation: rotation.as_quat(),
+                    scale: base.scale,
+                };
+                let pose = animation::apply_exact(
+                    std::slice::from_ref(animation),
+                    &at,
+                    scene_nanos as f64 * 1e-9,
+                );
+                translation = pose.translation;
+                rotation = pose.rotation;
+            }
+        }
+    }
+    (translation, rotation)
 }
 
 /// The camera's glide over about one second of frames of one length.
@@ -270,71 +389,65 @@ fn worse(a: f64, b: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use crate::core::animation::{Orbit, Oscillate, Spin};
+    use std::path::{Path, PathBuf};
 
-    fn animated(base: Transform, animation: Animation) -> Animated {
-        Animated {
-            base,
-            animations: vec![animation],
-        }
+    use super::*;
+    use crate::assets::{AssetCache, Limits};
+
+    const QUAD: &str = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n";
+
+    /// A scene of one quad per animation, each with its own transform.
+    fn scene_of(objects: &[(&str, &str)]) -> LoadedScene {
+        let objects: Vec<String> = objects
+            .iter()
+            .map(|(transform, animation)| {
+                format!("(obj: \"q.obj\", transform: ({transform}), animations: [{animation}])")
+            })
+            .collect();
+        let scene = format!(
+            "Scene(camera: (eye: (0, 0, 5), target: (0, 0, 0)), objects: [{}])",
+            objects.join(", ")
+        );
+        let files = [
+            (PathBuf::from("d/scene.ron"), scene.into_bytes()),
+            (PathBuf::from("d/q.obj"), QUAD.as_bytes().to_vec()),
+        ];
+        let mut cache = AssetCache::in_memory(Limits::default(), files);
+        crate::assets::load_scene_cached(Path::new("d/scene.ron"), &mut cache).unwrap()
     }
 
     /// An orbit, a spin and an oscillation for each of three periods: one no binary fraction,
     /// one that divides every horizon but the first, one a little over a day.
-    fn entities() -> Vec<(String, Animated)> {
-        [0.7, 3.0, 86400.3]
+    fn cyclic() -> LoadedScene {
+        let objects: Vec<(String, String)> = [0.7, 3.0, 86400.3]
             .into_iter()
             .flat_map(|period| {
                 [
                     (
-                        format!("orbit {period}"),
-                        animated(
-                            Transform::default(),
-                            Animation::Orbit(Orbit {
-                                center: [0.0, 1.0, 0.0],
-                                axis: [0.0, 1.0, 0.0],
-                                radius: 0.5,
-                                period,
-                                phase_degrees: 0.0,
-                            }),
-                        ),
+                        String::new(),
+                        format!("Orbit(center: (0, 1, 0), axis: (0, 1, 0), radius: 0.5, period: {period})"),
                     ),
                     (
-                        format!("spin {period}"),
-                        animated(
-                            Transform {
-                                rotation: Quat::from_rotation_x(0.3),
-                                ..Transform::default()
-                            },
-                            Animation::Spin(Spin {
-                                axis: [1.0, 2.0, 2.0],
-                                period,
-                                phase_degrees: 0.0,
-                                pivot: [0.0; 3],
-                            }),
-                        ),
+                        "rotate: (axis: (1, 0, 0), degrees: 17)".to_string(),
+                        format!("Spin(axis: (1, 2, 2), period: {period})"),
                     ),
                     (
-                        format!("oscillate {period}"),
-                        animated(
-                            Transform::from_translation(DVec3::new(1.0, 2.0, 3.0)),
-                            Animation::Oscillate(Oscillate {
-                                direction: [0.0, 0.0, 2.0],
-                                amplitude: 0.25,
-                                period,
-                                phase_degrees: 30.0,
-                            }),
-                        ),
+                        "translate: (1, 2, 3)".to_string(),
+                        format!("Oscillate(direction: (0, 0, 2), amplitude: 0.25, period: {period}, phase_degrees: 30)"),
                     ),
                 ]
             })
-            .collect()
+            .collect();
+        let borrowed: Vec<(&str, &str)> = objects
+            .iter()
+            .map(|(t, a)| (t.as_str(), a.as_str()))
+            .collect();
+        scene_of(&borrowed)
     }
 
     #[test]
-    fn orbit_spin_and_oscillation_drift_less_than_a_millionth_even_after_a_year() {
-        let rows = animation_drift(&entities());
+    fn the_viewers_clock_keeps_every_curve_within_a_millionth_for_a_year() {
+        let rows = animation_drift(&cyclic());
         assert_eq!(rows.len(), HORIZONS.len());
         for row in &rows {
             println!("{row:?}");
@@ -346,27 +459,31 @@ mod tests {
 
     #[test]
     fn the_naive_f32_way_is_far_off_after_a_year() {
-        let rows = animation_drift(&entities());
+        let rows = animation_drift(&cyclic());
         let year = rows.last().unwrap();
         assert!(year.naive_f32_position_error > 1e-4, "{year:?}");
         assert!(year.naive_f32_position_error > 100.0 * year.worst_position_error);
     }
 
     #[test]
-    fn keyframes_drift_only_by_the_final_rounding_to_f32() {
-        let keys = Animation::Keyframes(animation::Keyframes {
-            times: vec![0.0, 0.3, 1.1],
-            translations: Some(vec![[0.0; 3], [1.0, 2.0, 3.0], [-1.0, 0.5, 2.0]]),
-            rotations: None,
-            scales: None,
-            interpolation: animation::Interpolation::Smooth,
-            repeat: animation::Repeat::Loop,
-        });
-        let entities = [("keys".to_string(), animated(Transform::default(), keys))];
-        for row in animation_drift(&entities) {
+    fn keyframes_drift_only_by_the_clock_and_the_rounding_to_f32() {
+        let keys = "Keyframes(times: [0, 0.3, 1.1], translations: [(0, 0, 0), (1, 2, 3), (-1, 0.5, 2)], interpolation: Smooth)";
+        for row in animation_drift(&scene_of(&[("", keys)])) {
             assert!(row.worst_position_error < 1e-7, "{row:?}");
             assert!(row.worst_rotation_error_radians < 1e-7, "{row:?}");
         }
+    }
+
+    #[test]
+    fn the_simulated_viewer_pauses_and_runs_fast_as_its_events_say() {
+        const S: u128 = 1_000_000_000;
+        assert_eq!(scene_nanos(12 * S), 10 * S, "paused from 10 s to 15 s");
+        assert_eq!(
+            scene_nanos(25 * S),
+            25 * S,
+            "15 s of scene time at 20 s, then double speed"
+        );
+        assert_eq!(scene_nanos(60 * S), 65 * S);
     }
 
     #[test]

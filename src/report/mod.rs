@@ -327,22 +327,17 @@ pub fn plot_ladder(rungs: &[Rung], path: &Path) -> Result<(), String> {
 
 /// The drift table for every animated entity of the scene.
 pub fn drift_markdown(scene: &LoadedScene) -> String {
-    let mut world = World::new();
-    crate::ecs::sync::sync_scene(&mut world, scene);
-    let entities: Vec<(String, Animated)> = world
-        .query::<(&Name, &Animated)>()
-        .iter(&world)
-        .map(|(n, a)| (n.as_str().to_string(), a.clone()))
-        .collect();
+    let mut world = crate::ecs::scene_world(scene);
+    let animated = world.query::<&Animated>().iter(&world).count();
     let mut out = String::from(
-        "Drift against run time: the engine's pose of every animated entity against the closed form in f64.\n\n",
+        "Drift against run time: the pose the viewer's own clock and animation systems give every animated entity, after a pause and a spell at double speed, against each curve's closed form with its phase worked in integers.\n\n",
     );
-    if entities.is_empty() {
+    if animated == 0 {
         out.push_str("The scene has no animations.\n");
         return out;
     }
     out.push_str("| horizon | worst position error (relative) | worst rotation error (rad) | naive f32 time, position error |\n| --- | ---: | ---: | ---: |\n");
-    for row in drift::animation_drift(&entities) {
+    for row in drift::animation_drift(scene) {
         let _ = writeln!(
             out,
             "| {} | {:.2e} | {:.2e} | {:.2e} |",
