@@ -332,12 +332,19 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
     } else {
         crate::report::LadderPlan::full()
     };
-    let rungs =
+    let ladder =
         crate::report::error_ladder(&loaded, &plan).map_err(|e| Failure::Other(e.to_string()))?;
+    let rungs = &ladder.rungs;
+    let worst = ladder
+        .worst_flip_map
+        .as_ref()
+        .map_or(String::new(), |(label, _)| {
+            format!("The ꟻLIP error map of the worst setting, {label}: flip_worst.png.\n\n")
+        });
     let markdown = format!(
-        "# phong report: {}\n\n{}\n{}\n{}",
+        "# phong report: {}\n\n{}\n{worst}{}\n{}",
         loaded.path.display(),
-        crate::report::ladder_markdown(&rungs, plan.truth_samples_per_axis),
+        crate::report::ladder_markdown(rungs, plan.truth_samples_per_axis),
         crate::report::drift_markdown(&loaded),
         crate::report::smoothing_markdown()
     );
@@ -348,10 +355,15 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
     std::fs::create_dir_all(out)
         .map_err(|e| Failure::Other(format!("cannot create {}: {e}", out.display())))?;
     write("report.md", &markdown)?;
-    write("ladder.csv", &crate::report::ladder_csv(&rungs))?;
-    crate::report::plot_ladder(&rungs, &out.join("error_vs_time.svg")).map_err(Failure::Other)?;
+    write("ladder.csv", &crate::report::ladder_csv(rungs))?;
+    crate::report::plot_ladder(rungs, &out.join("error_vs_time.svg")).map_err(Failure::Other)?;
+    if let Some((_, map)) = &ladder.worst_flip_map {
+        let path = out.join("flip_worst.png");
+        map.save(&path)
+            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", path.display())))?;
+    }
     println!(
-        "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg",
+        "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",
         out.display()
     );
     Ok(())

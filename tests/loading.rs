@@ -180,6 +180,17 @@ fn materials_scene_shows_all_24_presets() {
 }
 
 #[test]
+fn bunny_scene_loads_the_whole_scan_as_one_part() {
+    // The counts its source gives for Stanford's bun_zipper (assets/bunny/SOURCE.md).
+    let scene = load(&repo().join("scenes/bunny.ron"));
+    let parts: Vec<_> = scene.objects.iter().flat_map(|o| &o.parts).collect();
+    assert_eq!(parts.len(), 1);
+    assert_eq!(parts[0].mesh.triangle_count(), 69_451);
+    let (lo, hi) = parts[0].mesh.bounds().unwrap();
+    assert!(lo.y > 0.03 && hi.y < 0.19, "{lo} {hi}");
+}
+
+#[test]
 fn textured_crates_scene_loads_one_shared_texture() {
     let scene = load(&repo().join("scenes/textured_crates.ron"));
     assert_eq!(scene.textures.len(), 1);

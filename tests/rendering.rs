@@ -417,63 +417,213 @@ fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
 
 /// The built-in Cornell box moved far from the origin, camera and light with it, renders as it
 /// does at the origin: within one level everywhere but on silhouettes.
-#[test]
-fn far_from_the_origin_the_box_renders_as_at_the_origin() {
-    // The eye and the light sit a little aside of the box's origin, so that rounding each to
-    // f32 on its own would move them apart by up to half a unit at 1e7 and 32 units at 1e9.
-    let box_at = |o: f64| {
-        format!(
-            "Scene(camera: (eye: ({}, 1, 3.4), target: ({}, 1, 0)),
-                lights: [Point(position: ({}, 1.5, 0.9))],
-                objects: [(obj: \"CornellBox-Original.obj\", groups: Closing,
-                    transform: (translate: ({o}, 0, 0)),
-                    parts: {{\"backWall\": Preset(\"chrome\"), \"tallBox\": Preset(\"gold\")}})])",
-            o + 0.1,
-            o + 0.1,
-            o + 0.05,
-        )
+/// A similarity applied to a whole scene (camera, lights and objects): scale, mirror x, rotate,
+/// translate. Phong shading has no absolute position, orientation or size in it, so the image
+/// must not change, except for a left-right flip when the similarity mirrors.
+#[derive(Clone, Copy, Debug)]
+struct Similarity {
+    translate: DVec3,
+    axis: DVec3,
+    degrees: f64,
+    scale: f64,
+    mirror_x: bool,
+}
+
+impl Similarity {
+    const IDENTITY: Self = Self {
+        translate: DVec3::ZERO,
+        axis: DVec3::Y,
+        degrees: 0.0,
+        scale: 1.0,
+        mirror_x: false,
     };
+
+    fn rotation(&self) -> glam::DQuat {
+        glam::DQuat::from_axis_angle(self.axis.normalize(), self.degrees.to_radians())
+    }
+
+    fn mirrored(&self, v: DVec3) -> DVec3 {
+        if self.mirror_x {
+            v * DVec3::new(-1.0, 1.0, 1.0)
+        } else {
+            v
+        }
+    }
+
+    fn point(&self, p: DVec3) -> DVec3 {
+        self.translate + self.rotation() * (self.scale * self.mirrored(p))
+    }
+
+    fn direction(&self, d: DVec3) -> DVec3 {
+        self.rotation() * self.mirrored(d)
+    }
+}
+
+/// The Cornell box with its demo materials, moved as a whole by `g`. The eye and the light sit a
+/// little aside of the box's centre line, so that a mirror shows and so that rounding each to
+/// f32 on its own far from the origin would move them apart. No light marker: the marker is an
+/// axis-aligned cube by design and does not turn with the scene.
+fn cornell_moved_by(g: &Similarity) -> String {
+    let v = |p: DVec3| format!("({:?}, {:?}, {:?})", p.x, p.y, p.z);
+    let x_scale = if g.mirror_x { -g.scale } else { g.scale };
+    format!(
+        "Scene(camera: (eye: {eye}, target: {target}, up: {up}, near: {near:?}, far: {far:?}),
+            lights: [Point(position: {light}, marker: false)],
+            objects: [(obj: \"CornellBox-Original.obj\", groups: Closing,
+                transform: (translate: {t}, rotate: (axis: {axis}, degrees: {degrees:?}),
+                            scale: ({x_scale:?}, {s:?}, {s:?})),
+                parts: {{\"backWall\": Preset(\"chrome\"), \"tallBox\": Preset(\"gold\"),
+                         \"shortBox\": Preset(\"ruby\")}})])",
+        eye = v(g.point(DVec3::new(0.1, 1.0, 3.4))),
+        target = v(g.point(DVec3::new(0.1, 1.0, 0.0))),
+        up = v(g.direction(DVec3::Y)),
+        near = 0.1 * g.scale,
+        far = 100.0 * g.scale,
+        light = v(g.point(DVec3::new(0.25, 1.5, 0.9))),
+        t = v(g.translate),
+        axis = v(g.axis),
+        degrees = g.degrees,
+        s = g.scale,
+    )
+}
+
+const MOVED_SIZE: (u32, u32) = (200, 150);
+
+/// The box moved by `g`, rendered, with the silhouette pixels of the f64 reference (where one
+/// sample more or less of a triangle changes the colour, so no two rasterisations agree).
+fn render_cornell_moved_by(g: &Similarity) -> (image::RgbaImage, Vec<bool>) {
     let cornell = common::repo().join("assets/cornell_box");
     let obj = std::fs::read_to_string(cornell.join("CornellBox-Original.obj")).unwrap();
     let mtl = std::fs::read_to_string(cornell.join("CornellBox-Original.mtl")).unwrap();
-    let (w, h) = (200, 150);
-    let render_at = |offset: f64| {
-        let dir = folder_with(&[
-            ("CornellBox-Original.obj", obj.as_str()),
-            ("CornellBox-Original.mtl", mtl.as_str()),
-            ("scene.ron", &box_at(offset)),
-        ]);
-        let scene = load(&dir.path().join("scene.ron"));
-        let mut renderer = SceneRenderer::new(
-            Gpu::headless().unwrap(),
-            &scene,
-            RenderSettings::sized(w, h, 1),
-        )
-        .unwrap();
-        let image = renderer.render().unwrap();
-        let edges = phong::reference::render_reference(
-            &mut renderer.world,
-            phong::reference::ReferenceSettings {
-                width: w,
-                height: h,
-                samples_per_axis: 2,
-            },
-        )
-        .edges;
-        (image, edges)
+    let dir = folder_with(&[
+        ("CornellBox-Original.obj", obj.as_str()),
+        ("CornellBox-Original.mtl", mtl.as_str()),
+        ("scene.ron", &cornell_moved_by(g)),
+    ]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let (w, h) = MOVED_SIZE;
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 1),
+    )
+    .unwrap();
+    let image = renderer.render().unwrap();
+    let settings = phong::reference::ReferenceSettings {
+        width: w,
+        height: h,
+        samples_per_axis: 2,
     };
-    let (origin, edges) = render_at(0.0);
-    for offset in [1e5, 1e7, 1e9] {
-        let (far, _) = render_at(offset);
-        let mut worst = 0u8;
-        for (i, (a, b)) in origin.pixels().zip(far.pixels()).enumerate() {
-            if edges[i] {
+    let edges = phong::reference::render_reference(&mut renderer.world, settings).edges;
+    (image, edges)
+}
+
+/// The most levels any channel of `moved` is off `original` away from silhouettes; pixel (x, y)
+/// of the original is compared with (w-1-x, y) when `flipped`.
+fn worst_level_off_silhouettes(
+    original: &image::RgbaImage,
+    edges: &[bool],
+    moved: &image::RgbaImage,
+    flipped: bool,
+) -> u8 {
+    let (w, h) = original.dimensions();
+    let mut worst = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let mx = if flipped { w - 1 - x } else { x };
+            if edges[(y * w + x) as usize] || edges[(y * w + mx) as usize] {
                 continue;
             }
+            let (a, b) = (original.get_pixel(x, y).0, moved.get_pixel(mx, y).0);
             for c in 0..3 {
-                worst = worst.max(a.0[c].abs_diff(b.0[c]));
+                worst = worst.max(a[c].abs_diff(b[c]));
             }
         }
+    }
+    worst
+}
+
+#[test]
+fn moving_turning_and_scaling_the_whole_scene_leaves_the_image_as_it_was() {
+    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
+    let cases = [
+        Similarity {
+            translate: DVec3::new(3.0, -2.0, 5.0),
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            axis: DVec3::new(1.0, 2.0, 3.0),
+            degrees: 30.0,
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            axis: DVec3::X,
+            degrees: 90.0,
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            scale: 2.5,
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            scale: 1e-3,
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            translate: DVec3::new(-40.0, 7.0, 12.5),
+            axis: DVec3::new(-2.0, 1.0, 0.5),
+            degrees: 135.0,
+            scale: 7.0,
+            mirror_x: false,
+        },
+    ];
+    for g in cases {
+        let (moved, _) = render_cornell_moved_by(&g);
+        let worst = worst_level_off_silhouettes(&original, &edges, &moved, false);
+        assert!(
+            worst <= 1,
+            "{g:?}: a pixel is {worst} levels off the original"
+        );
+    }
+}
+
+#[test]
+fn mirroring_the_whole_scene_mirrors_the_image() {
+    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
+    for g in [
+        Similarity {
+            mirror_x: true,
+            ..Similarity::IDENTITY
+        },
+        Similarity {
+            translate: DVec3::new(2.0, 0.0, -3.0),
+            axis: DVec3::new(0.0, 1.0, 1.0),
+            degrees: 60.0,
+            scale: 0.5,
+            mirror_x: true,
+        },
+    ] {
+        let (moved, _) = render_cornell_moved_by(&g);
+        let worst = worst_level_off_silhouettes(&original, &edges, &moved, true);
+        assert!(
+            worst <= 1,
+            "{g:?}: a pixel is {worst} levels off the mirrored original"
+        );
+    }
+}
+
+#[test]
+fn far_from_the_origin_the_box_renders_as_at_the_origin() {
+    // Rounding the eye and the light to f32 on their own would move them apart by up to half a
+    // unit at 1e7 and 32 units at 1e9.
+    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
+    for offset in [1e5, 1e7, 1e9] {
+        let far = Similarity {
+            translate: DVec3::new(offset, 0.0, 0.0),
+            ..Similarity::IDENTITY
+        };
+        let (moved, _) = render_cornell_moved_by(&far);
+        let worst = worst_level_off_silhouettes(&original, &edges, &moved, false);
         assert!(
             worst <= 1,
             "at {offset:e} a pixel is {worst} levels off its colour at the origin"

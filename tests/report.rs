@@ -53,9 +53,10 @@ fn the_ladder_converges_and_msaa_4_beats_msaa_1() {
         truth_samples_per_axis: 8,
         frames: 1,
     };
-    let rungs = phong::report::error_ladder(&scene, &plan).unwrap();
+    let ladder = phong::report::error_ladder(&scene, &plan).unwrap();
     let rmse = |setting: &str| {
-        rungs
+        ladder
+            .rungs
             .iter()
             .find(|r| r.setting == setting)
             .unwrap()
@@ -67,12 +68,23 @@ fn the_ladder_converges_and_msaa_4_beats_msaa_1() {
         "the reference converges"
     );
     assert!(rmse("MSAA 4, per-fragment") < 0.5 * rmse("MSAA 1, per-fragment"));
-    let masked = rungs
+    let msaa4 = ladder
+        .rungs
         .iter()
         .find(|r| r.setting == "MSAA 4, per-fragment")
-        .unwrap()
-        .edges_masked;
-    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+        .unwrap();
+    assert!(
+        msaa4.edges_masked.psnr_db >= 50.0,
+        "{:?}",
+        msaa4.edges_masked
+    );
+    let one_spp = ladder.rungs.iter().find(|r| r.setting == "1 spp").unwrap();
+    assert!(
+        msaa4.flip.mean < one_spp.flip.mean,
+        "FLIP ranks MSAA 4 above one sample per pixel: {:?} vs {:?}",
+        msaa4.flip,
+        one_spp.flip
+    );
 }
 
 #[test]

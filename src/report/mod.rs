@@ -90,21 +90,118 @@ impl ErrorStats {
     }
 }
 
+/// ꟻLIP, NVIDIA's perceptual error (0: no visible difference, 1: the most), over the frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flip {
+    pub mean: f64,
+    /// 99 of every 100 pixels are at most this far off.
+    pub p99: f64,
+}
+
+impl Flip {
+    /// The image against the reference, both as 8-bit display values; also the error map in
+    /// ꟻLIP's magma colours.
+    fn between(image: &[[f64; 3]], truth: &ReferenceImage) -> (Self, image::RgbImage) {
+        let eight_bit = |pixels: &[[f64; 3]]| -> Vec<u8> {
+            pixels
+                .iter()
+                .flat_map(|p| p.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
+                .collect()
+        };
+        let (w, h) = (truth.width, truth.height);
+        let reference = nv_flip::FlipImageRgb8::with_data(w, h, &eight_bit(&truth.pixels));
+        let test = nv_flip::FlipImageRgb8::with_data(w, h, &eight_bit(image));
+        let map = nv_flip::flip(reference, test, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+        let mut pool = nv_flip::FlipPool::from_image(&map);
+        let flip = Self {
+            mean: f64::from(pool.mean()),
+            p99: f64::from(pool.get_percentile(0.99, false)),
+        };
+        let coloured = map.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+        let picture = image::RgbImage::from_raw(w, h, coloured)
+            .expect("the error map is as large as the images");
+        (flip, picture)
+    }
+}
+
+/// What a rung's numbers say, in a word.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Masked PSNR of 50 dB or more and a mean ꟻLIP under 0.02 (what wgpu's shadow example is
+    /// held to against its golden image).
+    MatchesTheReference,
+    /// A mean ꟻLIP under 0.04 (what wgpu's other examples are held to).
+    MinorDifferences,
+    VisibleDifferences,
+}
+
+impl Verdict {
+    pub fn of(rung: &Rung) -> Self {
+        if rung.edges_masked.psnr_db >= 50.0 && rung.flip.mean < 0.02 {
+            Verdict::MatchesTheReference
+        } else if rung.flip.mean < 0.04 {
+            Verdict::MinorDifferences
+        } else {
+            Verdict::VisibleDifferences
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Verdict::MatchesTheReference => "matches the reference",
+            Verdict::MinorDifferences => "minor differences",
+            Verdict::VisibleDifferences => "visible differences",
+        }
+    }
+}
+
 /// One rung of the ladder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rung {
     pub renderer: String,
     pub size: (u32, u32),
     pub setting: String,
-    pub median_ms: f64,
+    /// Every timed frame, in milliseconds, sorted.
+    pub times_ms: Vec<f64>,
     pub whole: ErrorStats,
     pub edges_masked: ErrorStats,
+    pub flip: Flip,
+}
+
+impl Rung {
+    pub fn median_ms(&self) -> f64 {
+        self.times_ms[self.times_ms.len() / 2]
+    }
+
+    /// The fastest and slowest frames.
+    pub fn spread_ms(&self) -> (f64, f64) {
+        (self.times_ms[0], self.times_ms[self.times_ms.len() - 1])
+    }
+}
+
+/// Every rung, and the ꟻLIP error map of the one that looks worst.
+pub struct Ladder {
+    pub rungs: Vec<Rung>,
+    pub worst_flip_map: Option<(String, image::RgbImage)>,
 }
 
 /// Renders the scene on the GPU at every setting and on the reference at 1, 4 and 16 samples
 /// per pixel, each size against a reference of `truth_samples_per_axis`² samples.
-pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>, RenderError> {
+pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, RenderError> {
     let mut rungs = Vec::new();
+    let mut worst: Option<(f64, String, image::RgbImage)> = None;
+    let mut keep_worst = |rung: &Rung, map: image::RgbImage| {
+        if worst
+            .as_ref()
+            .is_none_or(|(mean, _, _)| rung.flip.mean > *mean)
+        {
+            let label = format!(
+                "{} {}x{} {}",
+                rung.renderer, rung.size.0, rung.size.1, rung.setting
+            );
+            worst = Some((rung.flip.mean, label, map));
+        }
+    };
     for &size in &plan.sizes {
         let mut truth_world = SceneRenderer::new(
             Gpu::headless()?,
@@ -152,14 +249,18 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>,
                     Lighting::PerFragment => "per-fragment",
                     Lighting::PerVertex => "per-vertex",
                 };
-                rungs.push(Rung {
+                let (flip, map) = Flip::between(&image, &truth);
+                let rung = Rung {
                     renderer: format!("GPU ({}; {clock})", renderer.gpu.describe()),
                     size,
                     setting: format!("MSAA {msaa}, {lighting_name}"),
-                    median_ms: median_ms(times),
+                    times_ms: sorted_ms(times),
                     whole: ErrorStats::between(&image, &truth, |_| true),
                     edges_masked: ErrorStats::between(&image, &truth, masked),
-                });
+                    flip,
+                };
+                keep_worst(&rung, map);
+                rungs.push(rung);
             }
         }
         for samples_per_axis in [1, 2, 4] {
@@ -176,22 +277,30 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Vec<Rung>,
                 times.push(started.elapsed());
             }
             let image = image.expect("rendered three times");
-            rungs.push(Rung {
+            let (flip, map) = Flip::between(&image.pixels, &truth);
+            let rung = Rung {
                 renderer: "reference (f64 CPU)".into(),
                 size,
                 setting: format!("{} spp", samples_per_axis * samples_per_axis),
-                median_ms: median_ms(times),
+                times_ms: sorted_ms(times),
                 whole: ErrorStats::between(&image.pixels, &truth, |_| true),
                 edges_masked: ErrorStats::between(&image.pixels, &truth, masked),
-            });
+                flip,
+            };
+            keep_worst(&rung, map);
+            rungs.push(rung);
         }
     }
-    Ok(rungs)
+    Ok(Ladder {
+        rungs,
+        worst_flip_map: worst.map(|(_, label, map)| (label, map)),
+    })
 }
 
-fn median_ms(mut times: Vec<Duration>) -> f64 {
-    times.sort();
-    times[times.len() / 2].as_secs_f64() * 1e3
+fn sorted_ms(times: Vec<Duration>) -> Vec<f64> {
+    let mut ms: Vec<f64> = times.iter().map(|t| t.as_secs_f64() * 1e3).collect();
+    ms.sort_by(f64::total_cmp);
+    ms
 }
 
 fn db(value: f64) -> String {
@@ -205,20 +314,24 @@ fn db(value: f64) -> String {
 pub fn ladder_markdown(rungs: &[Rung], truth_samples_per_axis: u32) -> String {
     let mut out = format!(
         "Error against run time: every image against the f64 reference at {} samples per pixel.\n\
-         PSNR and RMSE over all pixels, then with silhouette pixels masked out.\n\n\
-         | renderer | size | setting | median ms | RMSE | PSNR dB | max abs | > 1/255 | masked RMSE | masked PSNR dB | masked max abs | masked > 1/255 |\n\
-         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+         PSNR and RMSE over all pixels, then with silhouette pixels masked out; ꟻLIP (perceptual,\n\
+         0 = no visible difference) over all pixels. Times: median, and fastest to slowest frame.\n\n\
+         | renderer | size | setting | median ms | min–max ms | RMSE | PSNR dB | max abs | > 1/255 | masked RMSE | masked PSNR dB | masked max abs | masked > 1/255 | ꟻLIP mean | ꟻLIP p99 | verdict |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n",
         truth_samples_per_axis * truth_samples_per_axis
     );
     for r in rungs {
+        let (fastest, slowest) = r.spread_ms();
         let _ = writeln!(
             out,
-            "| {} | {}x{} | {} | {:.2} | {:.5} | {} | {:.4} | {:.2} % | {:.5} | {} | {:.4} | {:.2} % |",
+            "| {} | {}x{} | {} | {:.2} | {:.2}–{:.2} | {:.5} | {} | {:.4} | {:.2} % | {:.5} | {} | {:.4} | {:.2} % | {:.4} | {:.4} | {} |",
             r.renderer,
             r.size.0,
             r.size.1,
             r.setting,
-            r.median_ms,
+            r.median_ms(),
+            fastest,
+            slowest,
             r.whole.rmse,
             db(r.whole.psnr_db),
             r.whole.max_abs,
@@ -227,24 +340,75 @@ pub fn ladder_markdown(rungs: &[Rung], truth_samples_per_axis: u32) -> String {
             db(r.edges_masked.psnr_db),
             r.edges_masked.max_abs,
             100.0 * r.edges_masked.share_over_one_level,
+            r.flip.mean,
+            r.flip.p99,
+            Verdict::of(r).describe(),
         );
+    }
+    out.push('\n');
+    out.push_str(&verdicts(rungs));
+    out
+}
+
+/// One line per setting: what it is worth, and the fastest way to match the reference.
+pub fn verdicts(rungs: &[Rung]) -> String {
+    let mut out = String::from("Verdicts:\n\n");
+    for r in rungs {
+        let _ = writeln!(
+            out,
+            "- {} {}x{} {}: {} ({} dB off silhouettes, ꟻLIP {:.4}) in {:.2} ms",
+            r.renderer,
+            r.size.0,
+            r.size.1,
+            r.setting,
+            Verdict::of(r).describe(),
+            db(r.edges_masked.psnr_db),
+            r.flip.mean,
+            r.median_ms()
+        );
+    }
+    let sizes: std::collections::BTreeSet<(u32, u32)> = rungs.iter().map(|r| r.size).collect();
+    for size in sizes {
+        let fastest = rungs
+            .iter()
+            .filter(|r| r.size == size && Verdict::of(r) == Verdict::MatchesTheReference)
+            .min_by(|a, b| a.median_ms().total_cmp(&b.median_ms()));
+        let _ = match fastest {
+            Some(r) => writeln!(
+                out,
+                "- at {}x{} the fastest setting that matches the reference: {} {} ({:.2} ms)",
+                size.0,
+                size.1,
+                r.renderer,
+                r.setting,
+                r.median_ms()
+            ),
+            None => writeln!(
+                out,
+                "- at {}x{} no setting matches the reference",
+                size.0, size.1
+            ),
+        };
     }
     out
 }
 
 pub fn ladder_csv(rungs: &[Rung]) -> String {
     let mut out = String::from(
-        "renderer,width,height,setting,median_ms,rmse,psnr_db,max_abs,share_over_one_level,masked_rmse,masked_psnr_db,masked_max_abs,masked_share_over_one_level\n",
+        "renderer,width,height,setting,median_ms,min_ms,max_ms,rmse,psnr_db,max_abs,share_over_one_level,masked_rmse,masked_psnr_db,masked_max_abs,masked_share_over_one_level,flip_mean,flip_p99\n",
     );
     for r in rungs {
+        let (fastest, slowest) = r.spread_ms();
         let _ = writeln!(
             out,
-            "\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}",
+            "\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.renderer,
             r.size.0,
             r.size.1,
             r.setting,
-            r.median_ms,
+            r.median_ms(),
+            fastest,
+            slowest,
             r.whole.rmse,
             r.whole.psnr_db,
             r.whole.max_abs,
@@ -253,66 +417,112 @@ pub fn ladder_csv(rungs: &[Rung]) -> String {
             r.edges_masked.psnr_db,
             r.edges_masked.max_abs,
             r.edges_masked.share_over_one_level,
+            r.flip.mean,
+            r.flip.p99,
         );
     }
     out
 }
 
-/// Error against time on log-log axes, one point per rung, GPU and reference apart.
+/// A tick of a log axis as a reader writes it: 0.01, 0.2, 15, 3e-5.
+fn tick(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    let magnitude = value.abs().log10().floor();
+    if !(-3.0..=5.0).contains(&magnitude) {
+        return format!("{value:.0e}");
+    }
+    // Two significant digits, with no trailing zeros: 0.0100000000000001 reads 0.01.
+    let decimals = (1.0 - magnitude).max(0.0) as usize;
+    let text = format!("{value:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// Error against time on log-log axes: one point per rung at its median time, a whisker from
+/// its fastest to its slowest frame, GPU and reference apart, each labelled beside it.
 pub fn plot_ladder(rungs: &[Rung], path: &Path) -> Result<(), String> {
     use plotters::prelude::*;
     let positive = |v: f64| v.max(1e-6);
     let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for r in rungs {
-        let (x, y) = (positive(r.median_ms), positive(r.whole.rmse));
-        (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
+        let (fastest, slowest) = r.spread_ms();
+        let y = positive(r.whole.rmse);
+        (x_lo, x_hi) = (x_lo.min(positive(fastest)), x_hi.max(positive(slowest)));
+        (y_lo, y_hi) = (y_lo.min(y), y_hi.max(y));
     }
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    // Whole decades on the error axis, so it always carries labelled ticks at both ends.
+    let decade_below = |v: f64| 10f64.powf(v.log10().floor());
+    let decade_above = |v: f64| 10f64.powf(v.log10().ceil());
+    let root = SVGBackend::new(path, (1000, 620)).into_drawing_area();
     let fail = |e: &dyn std::fmt::Display| e.to_string();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("error against run time (whole frame)", ("sans-serif", 20))
+        .caption(
+            "error against run time (whole frame); whiskers: fastest to slowest frame",
+            ("sans-serif", 18),
+        )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(
-            (x_lo / 1.5..x_hi * 1.5).log_scale(),
-            (y_lo / 1.5..y_hi * 1.5).log_scale(),
+            (x_lo / 1.5..x_hi * 3.0).log_scale(),
+            (decade_below(y_lo)..decade_above(y_hi * 1.01)).log_scale(),
         )
         .map_err(|e| fail(&e))?;
     chart
         .configure_mesh()
-        .x_desc("median time per frame (ms)")
+        .x_desc("time per frame (ms)")
         .y_desc("RMSE against the reference")
+        .x_labels(12)
+        .y_labels(10)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(|e| fail(&e))?;
     for (is_gpu, colour) in [(true, BLUE), (false, RED)] {
-        let points: Vec<(f64, f64, String)> = rungs
+        let ours: Vec<&Rung> = rungs
             .iter()
             .filter(|r| r.renderer.starts_with("GPU") == is_gpu)
-            .map(|r| {
-                (
-                    positive(r.median_ms),
-                    positive(r.whole.rmse),
-                    format!("{}x{} {}", r.size.0, r.size.1, r.setting),
-                )
-            })
             .collect();
         chart
-            .draw_series(
-                points
-                    .iter()
-                    .map(|(x, y, _)| Circle::new((*x, *y), 5, colour.filled())),
-            )
+            .draw_series(ours.iter().map(|r| {
+                let (fastest, slowest) = r.spread_ms();
+                let y = positive(r.whole.rmse);
+                PathElement::new(
+                    vec![(positive(fastest), y), (positive(slowest), y)],
+                    colour.stroke_width(2),
+                )
+            }))
+            .map_err(|e| fail(&e))?;
+        chart
+            .draw_series(ours.iter().map(|r| {
+                Circle::new(
+                    (positive(r.median_ms()), positive(r.whole.rmse)),
+                    5,
+                    colour.filled(),
+                )
+            }))
             .map_err(|e| fail(&e))?
             .label(if is_gpu { "GPU" } else { "f64 reference" })
             .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
+        // Labels sit right of the slowest frame, alternately above and below the point, so
+        // neighbours do not write over each other.
         chart
-            .draw_series(
-                points
-                    .iter()
-                    .map(|(x, y, label)| Text::new(label.clone(), (*x, *y), ("sans-serif", 11))),
-            )
+            .draw_series(ours.iter().enumerate().map(|(i, r)| {
+                let (_, slowest) = r.spread_ms();
+                let label = format!("{}x{} {}", r.size.0, r.size.1, r.setting);
+                let shift = if i % 2 == 0 { 1.06 } else { 0.94 };
+                Text::new(
+                    label,
+                    (positive(slowest) * 1.08, positive(r.whole.rmse) * shift),
+                    ("sans-serif", 11),
+                )
+            }))
             .map_err(|e| fail(&e))?;
     }
     chart
