@@ -219,6 +219,8 @@ fn the_light_marker_is_drawn_unlit_in_the_light_colour() {
 
 #[test]
 fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
+    // The quad lies in z = 0, so scaling z to 0 leaves it covering the centre: were it drawn,
+    // the centre would be ruby, not the green quad behind it.
     let dir = folder_with(&[
         ("quad.obj", QUAD_OBJ),
         (
@@ -226,7 +228,7 @@ fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
             "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0)), background: (0.2, 0.2, 0.2),
                 lights: [Point(position: (0, 0, 1), marker: false)],
                 objects: [
-                    (name: \"flat\", obj: \"quad.obj\", transform: (scale: (0, 1, 1)), material: Preset(\"ruby\")),
+                    (name: \"flat\", obj: \"quad.obj\", transform: (scale: (1, 1, 0)), material: Preset(\"ruby\")),
                     (name: \"ok\", obj: \"quad.obj\", transform: (translate: (0, 0, -5), scale: (10, 10, 1)), material: Inline(diffuse: (0, 1, 0))),
                 ])",
         ),
