@@ -417,8 +417,6 @@ fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
     );
 }
 
-/// The built-in Cornell box moved far from the origin, camera and light with it, renders as it
-/// does at the origin: within one level everywhere but on silhouettes.
 /// A similarity applied to a whole scene (camera, lights and objects): scale, mirror x, rotate,
 /// translate. Phong shading has no absolute position, orientation or size in it, so the image
 /// must not change, except for a left-right flip when the similarity mirrors.
@@ -471,7 +469,7 @@ fn cornell_moved_by(g: &Similarity) -> String {
     format!(
         "Scene(camera: (eye: {eye}, target: {target}, up: {up}, near: {near:?}, far: {far:?}),
             lights: [Point(position: {light}, marker: false)],
-            objects: [(obj: \"CornellBox-Original.obj\", groups: Closing,
+            objects: [(obj: {obj:?}, groups: Closing,
                 transform: (translate: {t}, rotate: (axis: {axis}, degrees: {degrees:?}),
                             scale: ({x_scale:?}, {s:?}, {s:?})),
                 parts: {{\"backWall\": Preset(\"chrome\"), \"tallBox\": Preset(\"gold\"),
@@ -486,22 +484,15 @@ fn cornell_moved_by(g: &Similarity) -> String {
         axis = v(g.axis),
         degrees = g.degrees,
         s = g.scale,
+        obj = common::repo().join("assets/cornell_box/CornellBox-Original.obj"),
     )
 }
 
 const MOVED_SIZE: (u32, u32) = (200, 150);
 
-/// The box moved by `g`, rendered, with the silhouette pixels of the f64 reference (where one
-/// sample more or less of a triangle changes the colour, so no two rasterisations agree).
-fn render_cornell_moved_by(g: &Similarity) -> (image::RgbaImage, Vec<bool>) {
-    let cornell = common::repo().join("assets/cornell_box");
-    let obj = std::fs::read_to_string(cornell.join("CornellBox-Original.obj")).unwrap();
-    let mtl = std::fs::read_to_string(cornell.join("CornellBox-Original.mtl")).unwrap();
-    let dir = folder_with(&[
-        ("CornellBox-Original.obj", obj.as_str()),
-        ("CornellBox-Original.mtl", mtl.as_str()),
-        ("scene.ron", &cornell_moved_by(g)),
-    ]);
+/// The box moved by `g`, rendered.
+fn render_cornell_moved_by(g: &Similarity) -> (image::RgbaImage, SceneRenderer) {
+    let dir = folder_with(&[("scene.ron", &cornell_moved_by(g))]);
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = MOVED_SIZE;
     let mut renderer = SceneRenderer::new(
@@ -510,14 +501,32 @@ fn render_cornell_moved_by(g: &Similarity) -> (image::RgbaImage, Vec<bool>) {
         RenderSettings::sized(w, h, 1),
     )
     .unwrap();
-    let image = renderer.render().unwrap();
+    (renderer.render().unwrap(), renderer)
+}
+
+/// Renders the box as it is and moved by each of `cases`, and asserts each moved image within
+/// one level of the original (mirrored left to right when `flipped`) away from the f64
+/// reference's silhouette pixels, where one sample more or less of a triangle changes the
+/// colour, so no two rasterisations agree.
+fn assert_each_renders_as_the_original(cases: &[Similarity], flipped: bool) {
+    let (original, mut renderer) = render_cornell_moved_by(&Similarity::IDENTITY);
+    let (width, height) = MOVED_SIZE;
     let settings = phong::reference::ReferenceSettings {
-        width: w,
-        height: h,
+        width,
+        height,
         samples_per_axis: 2,
     };
     let edges = phong::reference::render_reference(&mut renderer.world, settings).edges;
-    (image, edges)
+    for g in cases {
+        let (moved, _) = render_cornell_moved_by(g);
+        let worst = worst_level_off_silhouettes(&original, &edges, &moved, flipped);
+        let what = if flipped {
+            "the mirrored original"
+        } else {
+            "the original"
+        };
+        assert!(worst <= 1, "{g:?}: a pixel is {worst} levels off {what}");
+    }
 }
 
 /// The most levels any channel of `moved` is off `original` away from silhouettes; pixel (x, y)
@@ -547,7 +556,6 @@ fn worst_level_off_silhouettes(
 
 #[test]
 fn moving_turning_and_scaling_the_whole_scene_leaves_the_image_as_it_was() {
-    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
     let cases = [
         Similarity {
             translate: DVec3::new(3.0, -2.0, 5.0),
@@ -579,20 +587,12 @@ fn moving_turning_and_scaling_the_whole_scene_leaves_the_image_as_it_was() {
             mirror_x: false,
         },
     ];
-    for g in cases {
-        let (moved, _) = render_cornell_moved_by(&g);
-        let worst = worst_level_off_silhouettes(&original, &edges, &moved, false);
-        assert!(
-            worst <= 1,
-            "{g:?}: a pixel is {worst} levels off the original"
-        );
-    }
+    assert_each_renders_as_the_original(&cases, false);
 }
 
 #[test]
 fn mirroring_the_whole_scene_mirrors_the_image() {
-    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
-    for g in [
+    let cases = [
         Similarity {
             mirror_x: true,
             ..Similarity::IDENTITY
@@ -604,31 +604,17 @@ fn mirroring_the_whole_scene_mirrors_the_image() {
             scale: 0.5,
             mirror_x: true,
         },
-    ] {
-        let (moved, _) = render_cornell_moved_by(&g);
-        let worst = worst_level_off_silhouettes(&original, &edges, &moved, true);
-        assert!(
-            worst <= 1,
-            "{g:?}: a pixel is {worst} levels off the mirrored original"
-        );
-    }
+    ];
+    assert_each_renders_as_the_original(&cases, true);
 }
 
 #[test]
 fn far_from_the_origin_the_box_renders_as_at_the_origin() {
     // Rounding the eye and the light to f32 on their own would move them apart by up to half a
     // unit at 1e7 and 32 units at 1e9.
-    let (original, edges) = render_cornell_moved_by(&Similarity::IDENTITY);
-    for offset in [1e5, 1e7, 1e9] {
-        let far = Similarity {
-            translate: DVec3::new(offset, 0.0, 0.0),
-            ..Similarity::IDENTITY
-        };
-        let (moved, _) = render_cornell_moved_by(&far);
-        let worst = worst_level_off_silhouettes(&original, &edges, &moved, false);
-        assert!(
-            worst <= 1,
-            "at {offset:e} a pixel is {worst} levels off its colour at the origin"
-        );
-    }
+    let far = [1e5, 1e7, 1e9].map(|offset| Similarity {
+        translate: DVec3::new(offset, 0.0, 0.0),
+        ..Similarity::IDENTITY
+    });
+    assert_each_renders_as_the_original(&far, false);
 }
