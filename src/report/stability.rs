@@ -13,8 +13,8 @@ use std::path::Path;
 use bevy_ecs::prelude::*;
 use glam::{DQuat, DVec3, Vec3};
 
-use super::ErrorStats;
 use super::exact;
+use super::{ErrorStats, db};
 use crate::assets::{self, AssetCache, Limits};
 use crate::core::camera::{CameraController, CameraInput, ViewInfo};
 use crate::core::transform::{SingularTransform, Transform};
@@ -172,14 +172,6 @@ impl Probe {
     }
 }
 
-fn db(value: f64) -> String {
-    if value.is_finite() {
-        format!("{value:.1}")
-    } else {
-        "∞".into()
-    }
-}
-
 /// Loads a scene from memory and renders it at `seconds` of scene time, checking that every
 /// pixel and every component is finite.
 fn probe(
@@ -280,18 +272,16 @@ fn warnings_with(probe: &Probe, text: &str) -> usize {
     probe.warnings.iter().filter(|w| w.contains(text)).count()
 }
 
-/// The unit normal of a polygon by Newell's method, worked here on its own in f64.
-fn newell(points: &[DVec3]) -> DVec3 {
-    let mut n = DVec3::ZERO;
-    for (i, a) in points.iter().enumerate() {
-        let b = points[(i + 1) % points.len()];
-        n += DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    n.normalize()
+/// The unit normal of a polygon's vector area, summed as cross products over the fan from its
+/// first corner: the same vector Newell's method gives the loader, by other arithmetic.
+fn vector_area_normal(points: &[DVec3]) -> DVec3 {
+    let first = points[0];
+    points
+        .windows(2)
+        .skip(1)
+        .map(|pair| (pair[0] - first).cross(pair[1] - first))
+        .sum::<DVec3>()
+        .normalize()
 }
 
 /// A part must be refused as singular, get no uniform slot, and the rest of the scene draw.
@@ -393,12 +383,12 @@ pub fn cases() -> Vec<Case> {
                     (64, 64),
                     0.0,
                 )?;
-                let expected = newell(&corners.map(DVec3::from));
+                let expected = vector_area_normal(&corners.map(DVec3::from));
                 let mesh = probe.world.resource::<Meshes>().0[0].clone();
                 for v in &mesh.vertices {
                     let off = (Vec3::from(v.normal).as_dvec3() - expected).length();
                     ensure(off < 1e-6, || {
-                        format!("normal {:?}, Newell's {expected}", v.normal)
+                        format!("normal {:?}, the vector area's {expected}", v.normal)
                     })?;
                 }
                 for t in mesh.indices.chunks_exact(3) {
