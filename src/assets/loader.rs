@@ -391,7 +391,7 @@ struct Libraries {
 /// Every part of `file` fits the graphics device's buffers.
 fn check_part_sizes(file: &ObjFile, path: &Path, limits: &Limits) -> Result<(), InputError> {
     for part in &file.parts {
-        let bytes = part.mesh.vertex_bytes().max(part.mesh.index_bytes());
+        let bytes = part.mesh.largest_buffer_bytes();
         if bytes > limits.max_buffer_bytes {
             return Err(InputError::new(
                 path,

@@ -38,6 +38,11 @@ impl MeshData {
         (self.indices.len() * std::mem::size_of::<u32>()) as u64
     }
 
+    /// The larger of its two buffers: what must fit in one of the device's buffers.
+    pub fn largest_buffer_bytes(&self) -> u64 {
+        self.vertex_bytes().max(self.index_bytes())
+    }
+
     /// Adds `other`'s triangles after this mesh's own.
     pub fn append(&mut self, other: MeshData) {
         let base = self.vertices.len() as u32;

@@ -109,11 +109,6 @@ impl DrawMatrices {
         DMat4::from_mat3_translation(self.linear.as_dmat3(), self.translation)
     }
 
-    /// Where a point of the part's own space lands, in f64.
-    pub fn point(&self, local: Vec3) -> DVec3 {
-        self.translation + self.linear.as_dmat3() * local.as_dvec3()
-    }
-
     /// The 3x3 part, in f64.
     pub fn linear_f64(&self) -> DMat3 {
         self.linear.as_dmat3()

@@ -7,7 +7,7 @@
 //! with the wgpu path or the shader, so agreeing with it is an independent check of both.
 //! Tiles of the image are rendered in parallel with rayon.
 
-use glam::{DMat3, DVec2, DVec3, DVec4};
+use glam::{DVec2, DVec3, DVec4};
 use rayon::prelude::*;
 
 use bevy_ecs::prelude::*;
@@ -226,7 +226,8 @@ impl SceneSnapshot {
         for (surface_index, (mesh, matrices, surface)) in drawn.iter(world).enumerate() {
             let Ok(matrices) = matrices.0 else { continue };
             let model = matrices.model();
-            let normal_matrix = DMat3::from_mat4(model).inverse().transpose();
+            // Worked here from the model matrix, not taken from the engine's own normal matrix.
+            let normal_matrix = matrices.linear_f64().inverse().transpose();
             let m = &surface.material;
             materials.push(Material {
                 ambient: m.ambient.as_dvec3(),

@@ -186,8 +186,7 @@ impl SceneRenderer {
 
     /// Fails with what the device refused or reported during the frame just drawn.
     fn check(&mut self) -> Result<(), RenderError> {
-        let mut problems = self.world.resource_mut::<PhongRenderer>().take_problems();
-        problems.extend(self.gpu.take_errors());
+        let problems = self.world.resource_mut::<PhongRenderer>().take_problems();
         if problems.is_empty() {
             Ok(())
         } else {

@@ -208,8 +208,7 @@ impl Viewer {
     /// Reports what the device refused while drawing the frame just recorded, in stderr and the
     /// title; returns whether there was anything, so the frame is not shown.
     fn device_refused_something(&mut self) -> bool {
-        let mut problems = self.world.resource_mut::<PhongRenderer>().take_problems();
-        problems.extend(self.gpu.take_errors());
+        let problems = self.world.resource_mut::<PhongRenderer>().take_problems();
         if problems.is_empty() {
             return false;
         }

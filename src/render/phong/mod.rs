@@ -105,9 +105,12 @@ impl PhongRenderer {
     }
 
     /// What the device refused since the last call (meshes or images too large for it,
-    /// pipelines it would not build): each is left out of the frames that follow.
+    /// pipelines it would not build: each is left out of the frames that follow), then what it
+    /// reported on its own.
     pub fn take_problems(&mut self) -> Vec<String> {
-        std::mem::take(&mut self.problems)
+        let mut problems = std::mem::take(&mut self.problems);
+        problems.extend(self.gpu.take_errors());
+        problems
     }
 
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.

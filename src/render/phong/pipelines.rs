@@ -1,8 +1,6 @@
 //! The pass's bind group layouts and its pipelines, built on first use: an untextured scene never
 //! builds the textured pipeline, nor the texture bind group layout.
 
-use std::collections::HashMap;
-
 use crate::core::mesh::Vertex;
 use crate::render::Gpu;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
@@ -42,8 +40,9 @@ pub(super) struct Pipelines {
     pub object_layout: wgpu::BindGroupLayout,
     /// Group 2: a diffuse texture and its sampler; made with the first textured upload or draw.
     texture_layout: Option<wgpu::BindGroupLayout>,
-    /// A variant the device refused keeps its error, so it is reported once, not every frame.
-    built: HashMap<Variant, Result<wgpu::RenderPipeline, String>>,
+    /// By variant; one the device refused keeps its error, so it is reported once, not every
+    /// frame.
+    built: [Option<Result<wgpu::RenderPipeline, String>>; 2],
 }
 
 impl Pipelines {
@@ -74,18 +73,18 @@ impl Pipelines {
                 entries: &[uniform_entry(true)],
             }),
             texture_layout: None,
-            built: HashMap::new(),
+            built: Default::default(),
         }
     }
 
     /// Chooses where lighting is evaluated, dropping pipelines built for the other choice.
     pub fn set_lighting(&mut self, lighting: Lighting) {
         self.lighting = lighting;
-        self.built.clear();
+        self.built = Default::default();
     }
 
     pub fn count(&self) -> usize {
-        self.built.len()
+        self.built.iter().flatten().count()
     }
 
     pub fn has_texture_layout(&self) -> bool {
@@ -100,27 +99,28 @@ impl Pipelines {
     /// Builds the pipeline for `variant` unless it was tried; returns the device's error if
     /// it is tried now and refused.
     pub fn prepare(&mut self, gpu: &Gpu, variant: Variant) -> Option<String> {
-        if self.built.contains_key(&variant) {
+        if self.built[variant as usize].is_some() {
             return None;
         }
         let pipeline = gpu.scoped(|| self.build(&gpu.device, variant));
         let error = pipeline.as_ref().err().cloned();
-        self.built.insert(variant, pipeline);
+        self.built[variant as usize] = Some(pipeline);
         error.map(|e| format!("the {variant:?} pipeline: {e}"))
     }
 
     /// A pipeline [`Self::prepare`] has built, `None` where the device refused it.
     pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
-        self.built.get(&variant)?.as_ref().ok()
+        self.built[variant as usize].as_ref()?.as_ref().ok()
     }
 
     fn build(&mut self, device: &wgpu::Device, variant: Variant) -> wgpu::RenderPipeline {
-        if variant == Variant::Textured {
-            self.texture_layout(device);
-        }
         let texture_layout = match variant {
             Variant::Untextured => None,
-            Variant::Textured => self.texture_layout.as_ref(),
+            Variant::Textured => Some(
+                &*self
+                    .texture_layout
+                    .get_or_insert_with(|| texture_layout(device)),
+            ),
         };
         let layouts = [
             Some(&self.globals_layout),

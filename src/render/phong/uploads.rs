@@ -155,7 +155,7 @@ impl PhongRenderer {
     /// The mesh on the GPU, or `None` (reported) where the device cannot hold it.
     fn upload_mesh(&mut self, mesh: &MeshData) -> Option<GpuMesh> {
         let largest = self.gpu.device.limits().max_buffer_size;
-        let needed = mesh.vertex_bytes().max(mesh.index_bytes());
+        let needed = mesh.largest_buffer_bytes();
         if needed > largest {
             self.problems.push(format!(
                 "a mesh of {} vertices needs a {needed}-byte buffer, more than the {largest} bytes the device holds in one; it is not drawn",
