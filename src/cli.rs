@@ -18,7 +18,7 @@ use crate::core::error::Problems;
 use crate::core::material;
 use crate::core::transform::Transform;
 use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface};
-use crate::render::{self, Gpu, RenderSettings, SceneRenderer};
+use crate::render::{self, Gpu, RenderSettings};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -299,11 +299,7 @@ fn render_command(
             .to_string_lossy();
         PathBuf::from(format!("{stem}.png"))
     });
-    let image = SceneRenderer::new(gpu, &loaded, settings)
-        .and_then(|mut renderer| {
-            renderer.set_time(time);
-            renderer.render()
-        })
+    let image = render::render_scene_at(gpu, &loaded, settings, time)
         .map_err(|e| Failure::Other(e.to_string()))?;
     image
         .save(&output)

@@ -32,6 +32,18 @@ pub struct Propagate;
 #[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Interact;
 
+/// Puts the interactive camera rig where the scene's camera is (nothing if it has none).
+pub fn rig_from_scene_camera(world: &mut World) {
+    if let Some(camera) = world
+        .query::<&components::Camera>()
+        .iter(world)
+        .next()
+        .copied()
+    {
+        world.insert_resource(components::CameraRig::from_camera(&camera));
+    }
+}
+
 /// Adds the interactive systems (camera and clock); the viewer runs them, `phong render` does
 /// not. They run only where their resources exist, the clock only in animated scenes.
 pub fn add_interactive_systems(schedule: &mut Schedule) {

@@ -90,8 +90,7 @@ impl LoaderThread {
             if let Ok(scene) = &result {
                 self.last_good_files = scene.files.clone();
             }
-            let keep = self.watched.clone();
-            self.cache.keep_only(&keep);
+            self.cache.keep_only(&self.watched);
             let loaded = Loaded {
                 result,
                 changed_files: std::mem::take(&mut changed_files),
@@ -187,7 +186,12 @@ impl LoaderThread {
     }
 
     fn watch(&mut self, files: HashSet<PathBuf>) {
-        self.named_by_absolute = files.iter().map(|f| (absolute(f), f.clone())).collect();
+        // Built-in files cannot change: only files on disk are watched.
+        self.named_by_absolute = files
+            .iter()
+            .filter(|f| !source::is_builtin(f))
+            .map(|f| (absolute(f), f.clone()))
+            .collect();
         if let Some(watcher) = &mut self.watcher {
             watcher.watch(self.named_by_absolute.keys());
         }

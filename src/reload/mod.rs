@@ -17,7 +17,6 @@ use bevy_ecs::prelude::*;
 
 use crate::assets::{Limits, LoadedScene};
 use crate::core::error::Problems;
-use crate::ecs::components::{Camera, CameraRig};
 use crate::ecs::sync::{SyncReport, sync_scene};
 use loader::{Loaded, Signal};
 pub use watcher::DEBOUNCE;
@@ -103,9 +102,7 @@ pub fn apply_reload(world: &mut World) {
             && report.camera_changed
         {
             // Also the first camera of a scene that was broken at launch.
-            if let Some(camera) = world.query::<&Camera>().iter(world).next().copied() {
-                world.insert_resource(CameraRig::from_camera(&camera));
-            }
+            crate::ecs::rig_from_scene_camera(world);
         }
         log::info!("{outcome}");
         hot.outcomes.push(outcome);

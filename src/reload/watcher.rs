@@ -63,13 +63,9 @@ impl SceneWatcher {
         })
     }
 
-    /// Watches exactly these files (built-in ones cannot change and are skipped).
+    /// Watches exactly these files, given as [`absolute`] paths.
     pub fn watch<'a>(&mut self, files: impl IntoIterator<Item = &'a PathBuf>) {
-        self.files = files
-            .into_iter()
-            .filter(|f| !source::is_builtin(f))
-            .map(|f| absolute(f))
-            .collect();
+        self.files = files.into_iter().cloned().collect();
         let folders: HashSet<PathBuf> = self
             .files
             .iter()
@@ -89,11 +85,7 @@ impl SceneWatcher {
     /// Whether a change at `path` matters: it is a watched file, or a folder on the way to one
     /// (made, removed or renamed), after which the folders to watch change too.
     pub fn matters(&self, path: &Path) -> bool {
-        self.files.contains(path)
-            || self
-                .files
-                .iter()
-                .any(|file| file.starts_with(path) && file != path)
+        self.files.contains(path) || self.files.iter().any(|file| file.starts_with(path))
     }
 }
 

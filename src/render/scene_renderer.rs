@@ -208,16 +208,17 @@ pub fn render_scene(
     scene: &LoadedScene,
     settings: RenderSettings,
 ) -> Result<RgbaImage, RenderError> {
-    render_scene_at(scene, settings, 0.0)
+    render_scene_at(Gpu::headless()?, scene, settings, 0.0)
 }
 
-/// Renders a loaded scene once, at `seconds` of scene time, on a fresh headless device.
+/// Renders a loaded scene once, at `seconds` of scene time, on `gpu`.
 pub fn render_scene_at(
+    gpu: Gpu,
     scene: &LoadedScene,
     settings: RenderSettings,
     seconds: f64,
 ) -> Result<RgbaImage, RenderError> {
-    let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;
+    let mut renderer = SceneRenderer::new(gpu, scene, settings)?;
     renderer.set_time(seconds);
     renderer.render()
 }

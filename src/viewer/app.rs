@@ -23,7 +23,7 @@ use crate::core::color::ColorMode;
 use crate::core::error::Problems;
 use crate::ecs::Interact;
 use crate::ecs::components::{
-    Animated, Camera, CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures,
+    Animated, CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures,
 };
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer, RenderError};
@@ -338,9 +338,7 @@ fn scene_world(
         camera: CameraInput::default(),
         ..FrameInput::default()
     });
-    if let Some(camera) = world.query::<&Camera>().iter(&world).next().copied() {
-        world.insert_resource(CameraRig::from_camera(&camera));
-    }
+    crate::ecs::rig_from_scene_camera(&mut world);
     world
 }
 
