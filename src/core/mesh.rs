@@ -45,6 +45,13 @@ impl MeshData {
 
     /// Adds `other`'s triangles after this mesh's own.
     pub fn append(&mut self, other: MeshData) {
+        // Into an empty mesh, `other` moves rather than being copied.
+        if self.vertices.is_empty() {
+            let has_uvs = self.has_uvs;
+            *self = other;
+            self.has_uvs |= has_uvs;
+            return;
+        }
         let base = self.vertices.len() as u32;
         self.vertices.extend(other.vertices);
         self.indices.extend(other.indices.iter().map(|i| i + base));

@@ -94,7 +94,7 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
                 ..InputError::at_line(path, line, e.message)
             })?;
     }
-    if let Some((line, content)) = first_line.filter(|_| reader.statements_known == 0) {
+    if let Some((line, content)) = first_line.filter(|_| !reader.saw_a_statement) {
         let (keyword, _) = lines::split_keyword(content);
         return Err(InputError::at_line(
             path,
@@ -169,14 +169,12 @@ struct Reader<'a> {
     attributes: Attributes,
     events: Vec<Event>,
     runs: Vec<Run>,
-    /// The last naming-relevant line was a face: the next face joins its run.
-    in_run: bool,
     /// The corners of the face being read, kept to spare an allocation per face.
     corners: Vec<Corner>,
     material_libraries: Vec<MaterialLibrary>,
     warnings: Vec<InputError>,
-    /// Lines that were OBJ statements, known or read past.
-    statements_known: usize,
+    /// Some line was an OBJ statement, known or read past.
+    saw_a_statement: bool,
 }
 
 impl<'a> Reader<'a> {
@@ -186,29 +184,31 @@ impl<'a> Reader<'a> {
             attributes: Attributes::default(),
             events: Vec::new(),
             runs: Vec::new(),
-            in_run: false,
             corners: Vec::new(),
             material_libraries: Vec::new(),
             warnings: Vec::new(),
-            statements_known: 0,
+            saw_a_statement: false,
         }
     }
 
     fn statement(&mut self, statement: Statement<'_>, line: usize) -> Result<(), LineError> {
-        self.statements_known += 1;
+        if !matches!(statement, Statement::Other(keyword) if !OTHER_OBJ_STATEMENTS.contains(&keyword))
+        {
+            self.saw_a_statement = true;
+        }
         match statement {
             Statement::Position(p) => self.attributes.positions.push(p),
             Statement::TexCoord(uv) => self.attributes.uvs.push(uv),
             Statement::Normal(n) => self.attributes.normals.push(n),
             Statement::Face(rest) => self.face(rest, line)?,
-            Statement::Group(name) => self.event(Event::Group {
+            Statement::Group(name) => self.events.push(Event::Group {
                 name: name.to_string(),
                 line,
             }),
-            Statement::Object(name) => self.event(Event::Object {
+            Statement::Object(name) => self.events.push(Event::Object {
                 name: name.to_string(),
             }),
-            Statement::UseMtl(name) => self.event(Event::UseMtl {
+            Statement::UseMtl(name) => self.events.push(Event::UseMtl {
                 name: name.to_string(),
                 line,
             }),
@@ -226,23 +226,14 @@ impl<'a> Reader<'a> {
                             .into(),
                     );
                 }
-                self.event(Event::Preset(PresetLine {
+                self.events.push(Event::Preset(PresetLine {
                     name: name.to_string(),
                     line,
                 }));
             }
-            Statement::Other(keyword) => {
-                if !OTHER_OBJ_STATEMENTS.contains(&keyword) {
-                    self.statements_known -= 1;
-                }
-            }
+            Statement::Other(_) => {}
         }
         Ok(())
-    }
-
-    fn event(&mut self, event: Event) {
-        self.events.push(event);
-        self.in_run = false;
     }
 
     fn face(&mut self, rest: &[u8], line: usize) -> Result<(), LineError> {
@@ -258,24 +249,25 @@ impl<'a> Reader<'a> {
             )
             .into());
         }
-        if !self.in_run {
+        // A face right after a face joins its run; after any naming line it starts one.
+        if !matches!(self.events.last(), Some(Event::Faces { .. })) {
             self.events.push(Event::Faces {
                 run: self.runs.len(),
             });
             self.runs.push(Run::default());
-            self.in_run = true;
         }
         let run = self.runs.last_mut().expect("a run was just ensured");
-        let warning = match run.builder.add_face(&self.attributes, &corners) {
+        let outcome = run.builder.add_face(&self.attributes, &corners);
+        if !matches!(outcome, FaceOutcome::NoArea) {
+            run.face_count += 1;
+        }
+        let warning = match outcome {
             FaceOutcome::Added => None,
             FaceOutcome::NormalRepaired => {
                 Some("zero or non-finite normal replaced by the face normal")
             }
             FaceOutcome::NoArea => Some("face has no area; dropped"),
         };
-        if !matches!(warning, Some(w) if w.ends_with("dropped")) {
-            run.face_count += 1;
-        }
         if let Some(warning) = warning {
             self.warnings
                 .push(InputError::at_line(self.path, line, warning));
@@ -338,11 +330,7 @@ impl<'a> Reader<'a> {
                 parts.len() - 1
             });
             parts[index].face_count += run.face_count;
-            if meshes[index].vertices.is_empty() {
-                meshes[index] = run.builder.mesh;
-            } else {
-                meshes[index].append(run.builder.mesh);
-            }
+            meshes[index].append(run.builder.mesh);
         }
         for (part, mesh) in parts.iter_mut().zip(meshes) {
             part.mesh = Arc::new(mesh);
