@@ -76,9 +76,9 @@ struct Loader<'a> {
     files: Vec<PathBuf>,
     /// What `files` holds, so a file many objects share is listed (and watched) once.
     listed: HashSet<PathBuf>,
-    /// Each OBJ read so far in this load, with its material libraries: a scene of a thousand
-    /// copies of one model reads it once.
-    objs: HashMap<(PathBuf, Groups), Result<Arc<ObjFile>, InputError>>,
+    /// Each OBJ read so far in this load (`None`: it failed, and that is reported), with its
+    /// material libraries: a scene of a thousand copies of one model reads it once.
+    objs: HashMap<(PathBuf, Groups), Option<Arc<ObjFile>>>,
     libraries: HashMap<PathBuf, Libraries>,
     texture_index: HashMap<PathBuf, usize>,
     textures: Vec<Arc<TextureImage>>,
@@ -102,13 +102,7 @@ impl Loader<'_> {
             ));
             return None;
         }
-        let obj_file = match self.obj_file(&obj_path, desc.groups, index) {
-            Ok(file) => file,
-            Err(e) => {
-                self.problems.push(e);
-                return None;
-            }
-        };
+        let obj_file = self.obj_file(&obj_path, desc.groups, index)?;
         let libraries = self.libraries_of(&obj_path, &obj_file.material_libraries);
         // A library that failed to load is already reported; its materials are not missing too.
         let libraries_complete = libraries.complete;
@@ -172,13 +166,9 @@ impl Loader<'_> {
     }
 
     /// The OBJ at `path` read the `groups` way: from this load's own list when another object
-    /// named it already, else through the cache. Its warnings are reported once.
-    fn obj_file(
-        &mut self,
-        path: &Path,
-        groups: Groups,
-        index: usize,
-    ) -> Result<Arc<ObjFile>, InputError> {
+    /// named it already, else through the cache. Its warnings, or why it cannot be read, are
+    /// reported once, for the first object that names it.
+    fn obj_file(&mut self, path: &Path, groups: Groups, index: usize) -> Option<Arc<ObjFile>> {
         let key = (path.to_path_buf(), groups);
         if let Some(known) = self.objs.get(&key) {
             return known.clone();
@@ -198,15 +188,22 @@ impl Loader<'_> {
                 })
             })
             .and_then(|file| check_part_sizes(&file, path, &limits).map(|()| file));
-        if let Ok(file) = &read {
-            self.warnings.extend(file.warnings.iter().cloned());
-            if file.parts.is_empty() {
-                self.warnings
-                    .push(InputError::new(path, "no faces: nothing to draw"));
+        let file = match read {
+            Ok(file) => {
+                self.warnings.extend(file.warnings.iter().cloned());
+                if file.parts.is_empty() {
+                    self.warnings
+                        .push(InputError::new(path, "no faces: nothing to draw"));
+                }
+                Some(file)
             }
-        }
-        self.objs.insert(key, read.clone());
-        read
+            Err(e) => {
+                self.problems.push(e);
+                None
+            }
+        };
+        self.objs.insert(key, file.clone());
+        file
     }
 
     /// The materials of an OBJ's libraries, read once per OBJ in a load.
