@@ -49,8 +49,13 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
             Statement::Position(Vec3::new(x, y, z))
         }
         b"vt" => {
-            let uv = floats::<2>(rest, "texture coordinate")
-                .or_else(|_| floats::<1>(rest, "texture coordinate").map(|[u]| [u, 0.0]))?;
+            // `vt u` alone means v = 0; given a second value, it must be a number too.
+            let uv = if tokens(rest).nth(1).is_some() {
+                floats::<2>(rest, "texture coordinate")?
+            } else {
+                let [u] = floats::<1>(rest, "texture coordinate")?;
+                [u, 0.0]
+            };
             Statement::TexCoord(uv)
         }
         b"vn" => {
@@ -174,6 +179,13 @@ mod tests {
             statement(b"vt 0.25").unwrap(),
             Statement::TexCoord([0.25, 0.0])
         );
+        for bad_v in [&b"vt 0.25 x"[..], b"vt 0.25 inf"] {
+            assert!(
+                statement(bad_v).is_err(),
+                "{:?}",
+                String::from_utf8_lossy(bad_v)
+            );
+        }
         assert_eq!(
             statement(b"g  left wall").unwrap(),
             Statement::Group("left wall")
