@@ -78,14 +78,19 @@ pub(super) fn numbers<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N
         let token = tokens
             .next()
             .ok_or_else(|| format!("{what} needs {N} numbers, found {i}"))?;
-        *value = number(token).ok_or_else(|| {
-            format!(
-                "{what} component '{}' is not a number",
-                String::from_utf8_lossy(token)
-            )
-        })?;
+        *value = component(token, what)?;
     }
     Ok(values)
+}
+
+/// One number of a statement, or an error naming the token that is not one.
+pub(super) fn component(token: &[u8], what: &str) -> Result<f32, String> {
+    number(token).ok_or_else(|| {
+        format!(
+            "{what} component '{}' is not a number",
+            String::from_utf8_lossy(token)
+        )
+    })
 }
 
 /// Like [`numbers`], and refuses NaN and infinity.

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::lines::{self, LineError, name, number, split_keyword, tokens};
+use super::lines::{self, LineError, name, split_keyword, tokens};
 use crate::core::error::InputError;
 use crate::core::material::Material;
 
@@ -131,14 +131,7 @@ fn colour(rest: &[u8], keyword: &str) -> Result<Option<Vec3>, String> {
     let values: Vec<f32> = words
         .iter()
         .take(3)
-        .map(|w| {
-            number(w).ok_or_else(|| {
-                format!(
-                    "{keyword} component '{}' is not a number",
-                    String::from_utf8_lossy(w)
-                )
-            })
-        })
+        .map(|w| lines::component(w, keyword))
         .collect::<Result<_, _>>()?;
     let colour = match values[..] {
         [grey] => Vec3::splat(grey),
