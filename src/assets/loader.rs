@@ -30,6 +30,7 @@ pub(super) fn load(
         listed: HashSet::from([scene_path.to_path_buf()]),
         objs: HashMap::new(),
         libraries: HashMap::new(),
+        mtls: HashMap::new(),
         texture_index: HashMap::new(),
         textures: Vec::new(),
         problems: Vec::new(),
@@ -80,6 +81,9 @@ struct Loader<'a> {
     /// material libraries: a scene of a thousand copies of one model reads it once.
     objs: HashMap<(PathBuf, Groups), Option<Arc<ObjFile>>>,
     libraries: HashMap<PathBuf, Libraries>,
+    /// Each MTL file read so far in this load: many OBJs naming one library read it once, and
+    /// its warnings are reported once.
+    mtls: HashMap<PathBuf, Arc<mtl::MtlFile>>,
     texture_index: HashMap<PathBuf, usize>,
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
@@ -235,22 +239,29 @@ impl Loader<'_> {
             let mut errors = Vec::new();
             for file in &library.files {
                 self.list(file);
-                let loaded = self
-                    .cache
-                    .read(file, FileKind::Mtl)
-                    .map_err(|e| {
-                        let asked = format!("mtllib on {}:{}", obj_path.display(), library.line);
-                        InputError::new(file, format!("cannot read MTL file ({asked}): {e}"))
-                    })
-                    .and_then(|bytes| {
-                        cached(&mut self.cache.mtls, file, bytes, |bytes| {
-                            mtl::parse_mtl(bytes, file)
+                let loaded = match self.mtls.get(file) {
+                    Some(known) => Ok(known.clone()),
+                    None => self
+                        .cache
+                        .read(file, FileKind::Mtl)
+                        .map_err(|e| {
+                            let asked =
+                                format!("mtllib on {}:{}", obj_path.display(), library.line);
+                            InputError::new(file, format!("cannot read MTL file ({asked}): {e}"))
                         })
-                    });
+                        .and_then(|bytes| {
+                            cached(&mut self.cache.mtls, file, bytes, |bytes| {
+                                mtl::parse_mtl(bytes, file)
+                            })
+                        })
+                        .inspect(|found| {
+                            self.warnings.extend(found.warnings.iter().cloned());
+                            self.mtls.insert(file.clone(), found.clone());
+                        }),
+                };
                 match loaded {
                     Ok(found) => {
                         loaded_any = true;
-                        self.warnings.extend(found.warnings.iter().cloned());
                         for (name, material) in found.materials.iter() {
                             materials.entry(name.clone()).or_insert_with(|| {
                                 let mut material = material.clone();
