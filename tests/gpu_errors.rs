@@ -91,16 +91,14 @@ fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
     let Some(gpu) = smaller_gpu(|l| l.max_uniform_buffer_binding_size = 1024) else {
         return;
     };
-    let dir = folder_with(&[("quad.obj", QUAD_OBJ)]);
-    let scene = phong::assets::load_scene_assets(
-        phong::scene::parse_scene_desc(
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
             "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\")])",
-            &dir.path().join("scene.ron"),
-        )
-        .unwrap(),
-        &dir.path().join("scene.ron"),
-    )
-    .unwrap();
+        ),
+    ]);
+    let scene = load(&dir.path().join("scene.ron"));
     let message = gpu_error(SceneRenderer::new(
         gpu,
         &scene,

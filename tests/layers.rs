@@ -96,7 +96,7 @@ fn named_modules(code: &str, depth: usize) -> Vec<String> {
 
 #[test]
 fn every_module_uses_only_the_layers_below_it() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let src = common::repo().join("src");
     let mut violations = Vec::new();
     let mut unplaced = Vec::new();
     for file in common::files_under(&src, "rs") {
@@ -154,8 +154,7 @@ fn every_module_uses_only_the_layers_below_it() {
 
 #[test]
 fn lib_declares_the_modules_in_layer_order() {
-    let lib =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lib.rs")).unwrap();
+    let lib = std::fs::read_to_string(common::repo().join("src/lib.rs")).unwrap();
     let declared: Vec<&str> = lib
         .lines()
         .filter_map(|line| line.trim().strip_prefix("pub mod "))

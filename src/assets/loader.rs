@@ -24,6 +24,7 @@ pub(super) fn load(
     let scene_folder = scene_path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut loader = Loader {
         scene_path,
+        scene_file: source::normalize(scene_path),
         scene_folder,
         cache,
         files: vec![scene_path.to_path_buf()],
@@ -72,6 +73,8 @@ fn give_repeated_names_their_index(objects: &mut [LoadedObject]) {
 
 struct Loader<'a> {
     scene_path: &'a Path,
+    /// The scene path normalised, for telling an `obj` that names the scene file itself.
+    scene_file: PathBuf,
     scene_folder: PathBuf,
     cache: &'a mut AssetCache,
     files: Vec<PathBuf>,
@@ -99,7 +102,7 @@ impl Loader<'_> {
 
     fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
         let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
-        if obj_path == source::normalize(self.scene_path) {
+        if obj_path == self.scene_file {
             self.problems.push(InputError::new(
                 self.scene_path,
                 format!("objects[{index}].obj names the scene file itself: name an OBJ file"),
