@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    phong::cli::run(phong::cli::Cli::parse())
+    let cli = phong::cli::Cli::parse();
+    cli.init_logging();
+    phong::cli::run(cli)
 }

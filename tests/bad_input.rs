@@ -11,15 +11,25 @@ mod common;
 use std::path::Path;
 
 use phong::assets;
+use phong::core::error::Severity;
 
 /// What loading the scene in `folder` says, with the folder's path left out of file names.
 fn outcome(folder: &Path) -> String {
     let prefix = format!("{}/", folder.display());
     let lines: Vec<String> = match assets::load_scene(&folder.join("scene.ron")) {
         Ok(scene) => std::iter::once("ok".to_string())
-            .chain(scene.warnings.iter().map(|w| format!("warning: {w}")))
+            .chain(
+                scene
+                    .warnings
+                    .iter()
+                    .map(|w| w.diagnostic(Severity::Warning)),
+            )
             .collect(),
-        Err(problems) => problems.0.iter().map(|e| format!("error: {e}")).collect(),
+        Err(problems) => problems
+            .0
+            .iter()
+            .map(|e| e.diagnostic(Severity::Error))
+            .collect(),
     };
     // A folder itself (named as `.`) has no slash after it.
     let folder_itself = folder.display().to_string();
@@ -81,19 +91,19 @@ fn a_fifo_or_a_device_is_refused_at_once_not_read() {
     // Reading a FIFO with no writer would wait forever: the test would hang, not fail.
     assert_eq!(
         outcome(dir.path()),
-        "error: a.obj: cannot read OBJ file (objects[0] of scene.ron): a named pipe (FIFO), not a regular file\n"
+        "a.obj: error: cannot read OBJ file (objects[0] of scene.ron): a named pipe (FIFO), not a regular file\n"
     );
     std::fs::remove_file(&fifo).unwrap();
     symlink("/dev/zero", &fifo).unwrap();
     assert_eq!(
         outcome(dir.path()),
-        "error: a.obj: cannot read OBJ file (objects[0] of scene.ron): a device, not a regular file\n"
+        "a.obj: error: cannot read OBJ file (objects[0] of scene.ron): a device, not a regular file\n"
     );
     let scene = dir.path().join("scene.ron");
     std::fs::remove_file(&scene).unwrap();
     symlink("/dev/zero", &scene).unwrap();
     assert_eq!(
         outcome(dir.path()),
-        "error: scene.ron: cannot read scene file: a device, not a regular file\n"
+        "scene.ron: error: cannot read scene file: a device, not a regular file\n"
     );
 }

@@ -13,7 +13,7 @@ use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture}
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, Material, MaterialSource};
 use crate::core::texture::TextureImage;
-use crate::scene::{Groups, MaterialDesc, ObjectDesc, SceneDesc};
+use crate::scene::{self, Groups, MaterialDesc, ObjectDesc, SceneDesc};
 
 /// Reads what `desc` names, relative to `scene_path`, through `cache`.
 pub(super) fn load(
@@ -21,10 +21,28 @@ pub(super) fn load(
     scene_path: &Path,
     cache: &mut AssetCache,
 ) -> Result<LoadedScene, Problems> {
+    load_with(desc, scene_path, cache, Some(source::normalize(scene_path)))
+}
+
+/// Reads what a description made for a bare model names: its one object is the file itself.
+pub(super) fn load_model(
+    desc: SceneDesc,
+    model_path: &Path,
+    cache: &mut AssetCache,
+) -> Result<LoadedScene, Problems> {
+    load_with(desc, model_path, cache, None)
+}
+
+fn load_with(
+    desc: SceneDesc,
+    scene_path: &Path,
+    cache: &mut AssetCache,
+    scene_file: Option<PathBuf>,
+) -> Result<LoadedScene, Problems> {
     let scene_folder = scene_path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut loader = Loader {
         scene_path,
-        scene_file: source::normalize(scene_path),
+        scene_file,
         scene_folder,
         cache,
         files: vec![scene_path.to_path_buf()],
@@ -35,7 +53,10 @@ pub(super) fn load(
         texture_index: HashMap::new(),
         textures: Vec::new(),
         problems: Vec::new(),
-        warnings: Vec::new(),
+        warnings: scene::warnings(&desc)
+            .into_iter()
+            .map(|warning| InputError::new(scene_path, warning))
+            .collect(),
     };
     let mut objects: Vec<LoadedObject> = desc
         .objects
@@ -73,8 +94,9 @@ fn give_repeated_names_their_index(objects: &mut [LoadedObject]) {
 
 struct Loader<'a> {
     scene_path: &'a Path,
-    /// The scene path normalised, for telling an `obj` that names the scene file itself.
-    scene_file: PathBuf,
+    /// The scene path normalised, for telling an `obj` that names the scene file itself; none
+    /// for a bare model, whose one object is the file.
+    scene_file: Option<PathBuf>,
     scene_folder: PathBuf,
     cache: &'a mut AssetCache,
     files: Vec<PathBuf>,
@@ -102,7 +124,7 @@ impl Loader<'_> {
 
     fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
         let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
-        if obj_path == self.scene_file {
+        if self.scene_file.as_ref() == Some(&obj_path) {
             self.problems.push(InputError::new(
                 self.scene_path,
                 format!("objects[{index}].obj names the scene file itself: name an OBJ file"),

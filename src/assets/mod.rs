@@ -8,6 +8,7 @@
 mod cache;
 mod lines;
 mod loader;
+pub mod model;
 pub mod mtl;
 pub mod obj;
 pub mod source;
@@ -85,13 +86,17 @@ pub struct LoadedPart {
     pub texture: Option<usize>,
 }
 
-/// Reads a scene file and everything it names.
+/// Reads a scene file (or a bare OBJ model) and everything it names.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
     load_scene_cached(path, &mut AssetCache::default())
 }
 
-/// Like [`load_scene`], parsing only what changed since `cache` last saw it.
+/// Like [`load_scene`], parsing only what changed since `cache` last saw it. A path ending in
+/// `.obj` is a bare model, opened in the scene [`model`] makes for it.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
+    if model::is_model(path) {
+        return model::load(path, cache);
+    }
     cache.begin_load(path);
     let (bytes, _) = cache
         .read(path, source::FileKind::Scene)

@@ -33,16 +33,49 @@ impl InputError {
     }
 }
 
-impl fmt::Display for InputError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.path.display())?;
+impl InputError {
+    /// `FILE:LINE:COL`, as much of it as is known.
+    pub fn location(&self) -> String {
+        let mut at = self.path.display().to_string();
         if let Some(line) = self.line {
-            write!(f, ":{line}")?;
+            at.push_str(&format!(":{line}"));
             if let Some(column) = self.column {
-                write!(f, ":{column}")?;
+                at.push_str(&format!(":{column}"));
             }
         }
-        write!(f, ": {}", self.message)
+        at
+    }
+
+    /// The line phong prints for it: `FILE:LINE:COL: error: message`, the form compilers
+    /// use, so that editors and terminals jump to the place.
+    pub fn diagnostic(&self, severity: Severity) -> String {
+        format!("{}: {severity}: {}", self.location(), self.message)
+    }
+}
+
+/// How bad a problem is: an error stops the scene loading, a warning does not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+impl fmt::Display for Severity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Error => "error",
+            Self::Warning => "warning",
+        })
+    }
+}
+
+/// The log target of diagnostics that are already whole lines ([`InputError::diagnostic`]):
+/// the binary's logger prints them as they are.
+pub const DIAGNOSTICS: &str = "phong::diagnostics";
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.location(), self.message)
     }
 }
 
@@ -56,7 +89,7 @@ impl fmt::Display for Problems {
             if i > 0 {
                 writeln!(f)?;
             }
-            write!(f, "error: {problem}")?;
+            f.write_str(&problem.diagnostic(Severity::Error))?;
         }
         Ok(())
     }

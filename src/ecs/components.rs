@@ -6,7 +6,7 @@ use std::time::Duration;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4, Vec3};
 
-use crate::core::animation::Animation;
+use crate::core::animation::{self, Animation};
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings};
 use crate::core::color::ColorMode;
 use crate::core::material::{Material, MaterialSource};
@@ -111,6 +111,35 @@ impl Camera {
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct SceneCamera(pub Camera);
 
+/// The camera's animations: of its eye and of the point it looks at, each applied in order to
+/// a pose standing where [`SceneCamera`] puts it.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct AnimatedCamera {
+    pub eye: Vec<Animation>,
+    pub target: Vec<Animation>,
+}
+
+impl AnimatedCamera {
+    /// Where `scene` looks from and at `seconds` into the scene; `None` where the animations
+    /// bring eye and target together, or line the view up with `up`, so no view exists.
+    pub fn pose(&self, scene: &Camera, seconds: f64) -> Option<Camera> {
+        let moved = |animations: &[Animation], at: glam::DVec3| {
+            let start = Transform::from_translation(at);
+            animation::apply_exact(animations, &start, seconds).translation
+        };
+        let eye = moved(&self.eye, scene.eye);
+        let target = moved(&self.target, scene.target);
+        let forward = target - eye;
+        let has_view =
+            forward.is_finite() && forward.cross(scene.up.as_dvec3()).length_squared() > 0.0;
+        has_view.then_some(Camera {
+            eye,
+            target,
+            ..*scene
+        })
+    }
+}
+
 /// Animations of an entity, applied in order to `base` at the scene time.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Animated {
@@ -166,6 +195,14 @@ impl Default for Playback {
 }
 
 impl Playback {
+    /// Playing at normal speed from `seconds` of scene time at elapsed 0.
+    pub fn starting_at(seconds: f64) -> Self {
+        Self {
+            anchor_scene_seconds: seconds,
+            ..Self::default()
+        }
+    }
+
     pub fn is_paused(&self) -> bool {
         self.paused
     }

@@ -52,12 +52,20 @@ pub fn add_interactive_systems(schedule: &mut Schedule) {
             systems::move_camera.run_if(resource_exists::<components::CameraRig>),
             systems::advance_clock
                 .run_if(resource_exists::<components::Playback>)
-                .run_if(any_with_component::<components::Animated>),
+                .run_if(is_animated),
         )
             .chain()
             .in_set(Interact)
             .before(Propagate),
     );
+}
+
+/// Whether anything in the World moves with scene time: an entity or the camera.
+pub fn is_animated(
+    entities: Query<(), With<components::Animated>>,
+    cameras: Query<(), With<components::AnimatedCamera>>,
+) -> bool {
+    !entities.is_empty() || !cameras.is_empty()
 }
 
 /// The frame schedule with the scene systems in it.
@@ -66,6 +74,7 @@ pub fn frame_schedule() -> Schedule {
     schedule.add_systems(
         (
             systems::animate.run_if(any_with_component::<components::Animated>),
+            systems::animate_camera.run_if(any_with_component::<components::AnimatedCamera>),
             systems::follow_light_markers,
             systems::update_world_matrices,
         )

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{DVec3, Vec3};
 
 use super::components::*;
 use crate::assets::LoadedScene;
@@ -15,7 +15,7 @@ use crate::core::material::{Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
-use crate::scene::{CameraDesc, LightDesc, TransformDesc};
+use crate::scene::{CameraDesc, LightDesc};
 
 /// The marker cube's half size as a share of the scene's bounding-box diagonal, so it reads the
 /// same in a scene one unit or one kilometre across.
@@ -90,7 +90,7 @@ impl Plan {
     fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(DVec3, DVec3)> {
         let mut bounds: Option<(DVec3, DVec3)> = None;
         for object in &scene.objects {
-            let base = transform_from_desc(&object.transform);
+            let base = object.transform.transform();
             // A group split by material gives parts of one name: each still needs its own key.
             let mut repeats: HashMap<&str, usize> = HashMap::new();
             for part in &object.parts {
@@ -264,26 +264,44 @@ fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
         near: desc.near,
         far: desc.far,
     };
-    let mut cameras = world.query::<(&mut SceneCamera, &mut Camera)>();
-    match cameras.iter_mut(world).next() {
-        Some((mut scene_camera, mut live)) => {
-            if scene_camera.0 == camera {
-                return false;
+    let animation =
+        (!desc.animations.is_empty() || !desc.target_animations.is_empty()).then(|| {
+            AnimatedCamera {
+                eye: desc.animations.clone(),
+                target: desc.target_animations.clone(),
             }
-            scene_camera.0 = camera;
-            *live = camera;
-            true
+        });
+    let mut cameras = world.query::<(Entity, &SceneCamera, Option<&AnimatedCamera>)>();
+    let existing = cameras
+        .iter(world)
+        .next()
+        .map(|(entity, scene_camera, animated)| {
+            let unchanged = scene_camera.0 == camera && animated == animation.as_ref();
+            (entity, unchanged)
+        });
+    let entity = match existing {
+        Some((_, true)) => return false,
+        Some((entity, false)) => {
+            world
+                .entity_mut(entity)
+                .insert((camera, SceneCamera(camera)));
+            entity
         }
-        None => {
-            world.spawn((
+        None => world
+            .spawn((
                 SceneKey(CAMERA_KEY.into()),
                 Name::new("camera"),
                 camera,
                 SceneCamera(camera),
-            ));
-            true
-        }
-    }
+            ))
+            .id(),
+    };
+    let mut entity = world.entity_mut(entity);
+    match animation {
+        Some(animation) => entity.insert(animation),
+        None => entity.remove::<AnimatedCamera>(),
+    };
+    true
 }
 
 /// Gives `entity` exactly the wanted components; returns whether anything changed.
@@ -368,25 +386,6 @@ fn set_textures(world: &mut World, textures: &[Arc<TextureImage>]) {
 
 fn same_arcs<T>(a: &[Arc<T>], b: &[Arc<T>]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(a, b)| Arc::ptr_eq(a, b))
-}
-
-pub fn transform_from_desc(desc: &TransformDesc) -> Transform {
-    let rotation = desc
-        .rotate
-        .as_ref()
-        .and_then(|r| {
-            DVec3::from(r.axis)
-                .try_normalize()
-                .map(|axis| (axis, f64::from(r.degrees)))
-        })
-        .map_or(Quat::IDENTITY, |(axis, degrees)| {
-            DQuat::from_axis_angle(axis, degrees.to_radians()).as_quat()
-        });
-    Transform {
-        translation: desc.translate.into(),
-        rotation,
-        scale: DVec3::from(desc.scale).as_vec3(),
-    }
 }
 
 /// The light component, its position, whether it wants a marker, and its animations.

@@ -21,6 +21,30 @@ pub fn animate(clock: Res<SceneClock>, mut animated: Query<(Ref<Animated>, &mut 
     }
 }
 
+/// An animated camera takes its pose at the scene time, as animated entities do. In the viewer
+/// the rig is moved with it, so that when time stops the user takes the camera from where it
+/// is.
+pub fn animate_camera(
+    clock: Res<SceneClock>,
+    mut cameras: Query<(Ref<AnimatedCamera>, &SceneCamera, &mut Camera)>,
+    rig: Option<ResMut<CameraRig>>,
+) {
+    let Ok((animation, scene, mut camera)) = cameras.single_mut() else {
+        return;
+    };
+    if !(clock.is_changed() || animation.is_changed()) {
+        return;
+    }
+    // A moment with no view keeps the last one.
+    let Some(posed) = animation.pose(&scene.0, clock.seconds) else {
+        return;
+    };
+    camera.set_if_neq(posed);
+    if let Some(mut rig) = rig {
+        *rig = CameraRig::from_camera(&posed);
+    }
+}
+
 /// Markers sit where their light is.
 pub fn follow_light_markers(
     lights: Query<&Transform, (With<Light>, Changed<Transform>)>,
@@ -33,17 +57,18 @@ pub fn follow_light_markers(
     }
 }
 
-/// Model and normal matrices follow changed transforms; a transform that cannot be drawn is
-/// reported once, when it becomes so (or arrives so).
+/// Model and normal matrices follow changed transforms. A transform that cannot be drawn is
+/// reported once, when it becomes so, or arrives so in an animated part; a still part that
+/// cannot be drawn was reported with the scene's warnings already.
 pub fn update_world_matrices(
-    mut parts: Query<(&Name, &Transform, &mut WorldMatrices), Changed<Transform>>,
+    mut parts: Query<(&Name, &Transform, &mut WorldMatrices, Has<Animated>), Changed<Transform>>,
 ) {
-    for (name, transform, mut matrices) in &mut parts {
+    for (name, transform, mut matrices, animated) in &mut parts {
         let updated = WorldMatrices::of(transform);
         // Spawning already stored the result, so a part that is singular from the start is
         // told apart by being new.
         if let Err(why) = updated.0
-            && (matrices.0.is_ok() || matrices.is_added())
+            && (matrices.0.is_ok() || (matrices.is_added() && animated))
         {
             log::warn!("'{name}' is not drawn: {why}");
         }

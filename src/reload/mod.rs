@@ -41,6 +41,14 @@ impl std::fmt::Display for ReloadOutcome {
                 report,
                 took,
             } => {
+                if changed_files.is_empty() {
+                    return write!(
+                        f,
+                        "loaded in {:.1} ms: {} entities",
+                        took.as_secs_f64() * 1e3,
+                        report.spawned
+                    );
+                }
                 let files: Vec<String> = changed_files
                     .iter()
                     .map(|p| p.display().to_string())
@@ -89,6 +97,10 @@ impl HotReload {
     pub fn error(&self) -> Option<&Problems> {
         self.reloader.error()
     }
+
+    pub fn reloader(&self) -> &Reloader {
+        &self.reloader
+    }
 }
 
 /// Applies finished loads to the World; a load that sets the scene's camera gives the camera
@@ -129,18 +141,33 @@ impl Reloader {
         world: &mut World,
         wake: impl Fn() + Send + 'static,
     ) -> Self {
-        let (sender, loads) = channel();
-        let signals = loader::spawn(scene_path, limits, sender, wake);
-        let mut reloader = Self {
-            loads,
-            signals,
-            last_good: None,
-            error: None,
-        };
+        let mut reloader = Self::start_loading(scene_path, limits, wake);
         if let Ok(first) = reloader.loads.recv() {
             reloader.apply(world, first);
         }
         reloader
+    }
+
+    /// Starts loading and watching the scene without waiting: the first load arrives through
+    /// [`Self::poll`] like every later one, so a window can show while a large model loads.
+    pub fn start_loading(
+        scene_path: &Path,
+        limits: Limits,
+        wake: impl Fn() + Send + 'static,
+    ) -> Self {
+        let (sender, loads) = channel();
+        let signals = loader::spawn(scene_path, limits, sender, wake);
+        Self {
+            loads,
+            signals,
+            last_good: None,
+            error: None,
+        }
+    }
+
+    /// Whether the first load is still under way: nothing loaded, nothing refused.
+    pub fn is_loading(&self) -> bool {
+        self.last_good.is_none() && self.error.is_none()
     }
 
     /// The problems of the newest version, while it is broken.
@@ -174,7 +201,11 @@ impl Reloader {
             Ok(scene) => {
                 let report = sync_scene(world, &scene);
                 for warning in &scene.warnings {
-                    log::warn!("{warning}");
+                    log::warn!(
+                        target: crate::core::error::DIAGNOSTICS,
+                        "{}",
+                        warning.diagnostic(crate::core::error::Severity::Warning)
+                    );
                 }
                 self.last_good = Some(scene);
                 self.error = None;

@@ -8,6 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use glam::{DQuat, DVec3, Quat};
 use serde::Deserialize;
 
 mod validate;
@@ -15,7 +16,8 @@ mod validate;
 use crate::core::animation::Animation;
 use crate::core::color::ColorMode;
 use crate::core::error::{InputError, Problems};
-pub use validate::validate;
+use crate::core::transform::Transform;
+pub use validate::{validate, warnings};
 
 /// The most lights a scene may hold; the shader's light array has this many slots.
 pub const MAX_LIGHTS: usize = 16;
@@ -53,6 +55,14 @@ pub struct CameraDesc {
     pub near: f32,
     #[serde(default = "default_far")]
     pub far: f32,
+    /// Applied in order to a pose standing at `eye`, as an object's animations are to its
+    /// transform: the eye goes where the pose's translation goes. `Spin(axis: (0, 1, 0),
+    /// period: 8, pivot: target − eye)` is a turntable.
+    #[serde(default)]
+    pub animations: Vec<Animation>,
+    /// The same for the point the camera looks at.
+    #[serde(default)]
+    pub target_animations: Vec<Animation>,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -146,7 +156,8 @@ pub struct TransformDesc {
     pub translate: Vec3Desc,
     #[serde(default)]
     pub rotate: Option<RotationDesc>,
-    #[serde(default = "default_scale")]
+    /// A number scales every axis alike; a triple scales each.
+    #[serde(default = "default_scale", deserialize_with = "uniform_or_per_axis")]
     pub scale: Vec3Desc,
 }
 
@@ -158,6 +169,62 @@ impl Default for TransformDesc {
             scale: default_scale(),
         }
     }
+}
+
+impl TransformDesc {
+    /// The transform the description gives; a zero rotation axis, which validation refuses,
+    /// turns nothing.
+    pub fn transform(&self) -> Transform {
+        let rotation = self
+            .rotate
+            .as_ref()
+            .and_then(|r| {
+                DVec3::from(r.axis)
+                    .try_normalize()
+                    .map(|axis| (axis, f64::from(r.degrees)))
+            })
+            .map_or(Quat::IDENTITY, |(axis, degrees)| {
+                DQuat::from_axis_angle(axis, degrees.to_radians()).as_quat()
+            });
+        Transform {
+            translation: self.translate.into(),
+            rotation,
+            scale: DVec3::from(self.scale).as_vec3(),
+        }
+    }
+}
+
+/// `scale: 0.5` or `scale: (1, 2, 1)`.
+fn uniform_or_per_axis<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec3Desc, D::Error> {
+    struct ScaleVisitor;
+    impl<'de> serde::de::Visitor<'de> for ScaleVisitor {
+        type Value = Vec3Desc;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a number (one scale for every axis) or a triple (x, y, z)")
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Vec3Desc, E> {
+            Ok([v; 3])
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Vec3Desc, E> {
+            Ok([v as f64; 3])
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Vec3Desc, E> {
+            Ok([v as f64; 3])
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec3Desc, A::Error> {
+            let mut axes = [0.0; 3];
+            for (i, axis) in axes.iter_mut().enumerate() {
+                *axis = seq
+                    .next_element()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+            }
+            if seq.next_element::<f64>()?.is_some() {
+                return Err(serde::de::Error::invalid_length(4, &self));
+            }
+            Ok(axes)
+        }
+    }
+    d.deserialize_any(ScaleVisitor)
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -285,7 +352,8 @@ mod tests {
         let unknown = "(\n  camera: (eye: (0, 0, 3), target: (0, 0, 0)),\n  colour: Direct,\n)";
         let err = parse_scene_desc(unknown, Path::new("s.ron")).unwrap_err();
         let text = err.to_string();
-        assert!(text.starts_with("error: s.ron:3:"), "{text}");
+        assert!(text.starts_with("s.ron:3:"), "{text}");
+        assert!(text.contains(": error: "), "{text}");
         assert!(text.contains("colour"), "{text}");
 
         let wrong_type = "(camera: (eye: (0, 0, 3), target: (0, 0, 0), fov_y: \"wide\"))";

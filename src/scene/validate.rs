@@ -3,6 +3,7 @@
 
 use super::{LightDesc, MAX_LIGHTS, MaterialDesc, SceneDesc, Vec3Desc};
 use crate::core::animation::Animation;
+use crate::core::transform::DrawMatrices;
 
 /// Every reason the description cannot be drawn, each naming the field.
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
@@ -56,6 +57,16 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             "camera.far {} must be finite and beyond near ({})",
             camera.far, camera.near
         ),
+    );
+    check_animations(
+        &mut problems_of_animations,
+        "camera.animations",
+        &camera.animations,
+    );
+    check_animations(
+        &mut problems_of_animations,
+        "camera.target_animations",
+        &camera.target_animations,
     );
     check(
         non_negative(&desc.background),
@@ -202,4 +213,26 @@ fn check_animations(problems: &mut Vec<String>, at: &str, animations: &[Animatio
                 .map(|p| format!("{at}[{i}]: {p}")),
         );
     }
+}
+
+/// What a valid description says that is probably not meant, each naming the field: the scene
+/// draws, but not as its author expects.
+pub fn warnings(desc: &SceneDesc) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if desc.lights.is_empty() {
+        warnings.push(
+            "the scene has no lights: every part shows only its emission (add a Point or Directional light)"
+                .to_string(),
+        );
+    }
+    for (i, object) in desc.objects.iter().enumerate() {
+        let still = object.animations.is_empty() && object.part_animations.is_empty();
+        if still && let Err(why) = DrawMatrices::of(&object.transform.transform()) {
+            warnings.push(format!(
+                "objects[{i}] ({}) transform: {why}; the object is not drawn",
+                object.obj.display()
+            ));
+        }
+    }
+    warnings
 }

@@ -7,6 +7,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
@@ -16,15 +17,12 @@ use winit::window::Window;
 
 use super::input::{Command, FrameClock, Input};
 use super::surface::{Acquired, WindowSurface};
-use super::{CONTROLS, FilesChanged, ViewOptions, ViewerError};
+use super::{FilesChanged, SHORT_CONTROLS, ViewOptions, ViewerError};
 use crate::assets::Limits;
-use crate::core::camera::CameraInput;
+use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
-use crate::core::error::Problems;
 use crate::ecs::Interact;
-use crate::ecs::components::{
-    Animated, CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures,
-};
+use crate::ecs::components::{CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures};
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer, RenderError};
 
@@ -42,8 +40,17 @@ pub(super) struct Viewer {
     schedule: Schedule,
     pub input: Input,
     clock: FrameClock,
+    options: ViewOptions,
+    proxy: EventLoopProxy<FilesChanged>,
     scene_name: String,
     show_help: bool,
+    show_timing: bool,
+    /// How long the last presented frame took, input to present.
+    frame_time: Option<Duration>,
+    /// What the title shows now, and when it was set.
+    title: Option<(Title, Instant)>,
+    /// When the scene the viewer opened started loading.
+    opened_at: Instant,
     frames_presented: u32,
     /// Present this many frames, then stop (a scripted run).
     frames: Option<u32>,
@@ -51,7 +58,8 @@ pub(super) struct Viewer {
     screenshot: Option<PathBuf>,
     /// P was pressed: the next presented frame is saved.
     screenshot_pending: bool,
-    screenshots_taken: u32,
+    /// The number of the last screenshot written, so the next free one is looked for after it.
+    last_screenshot_number: u32,
     /// The latest thing the graphics device refused, shown in the title.
     device_problem: Option<String>,
 }
@@ -65,11 +73,10 @@ impl Viewer {
         let attributes = Window::default_attributes()
             .with_title("phong")
             .with_inner_size(PhysicalSize::new(options.size.0, options.size.1));
-        let window = Arc::new(
-            event_loop
-                .create_window(attributes)
-                .map_err(|e| ViewerError::NoDisplay(e.to_string()))?,
-        );
+        let window =
+            Arc::new(event_loop.create_window(attributes).map_err(|e| {
+                ViewerError::NoDisplay(super::without_source_location(&e.to_string()))
+            })?);
         let display = Box::new(event_loop.owned_display_handle());
         let instance = wgpu::Instance::new(
             wgpu::InstanceDescriptor::new_with_display_handle_from_env(display),
@@ -79,7 +86,7 @@ impl Viewer {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
-        let world = scene_world(&options.scene, gpu.asset_limits(), proxy);
+        let world = scene_world(options, gpu.asset_limits(), proxy.clone());
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -89,23 +96,51 @@ impl Viewer {
             world,
             schedule: frame_schedule(),
             input: Input::default(),
-            clock: FrameClock::new(options.frames.is_some()),
-            scene_name: options
-                .scene
-                .file_name()
-                .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned()),
+            clock: FrameClock::new(options.frames.is_some(), options.start_time),
+            options: options.clone(),
+            proxy,
+            scene_name: display_name(&options.scene),
             show_help: false,
+            show_timing: false,
+            frame_time: None,
+            title: None,
+            opened_at: Instant::now(),
             frames_presented: 0,
             frames: options.frames,
             screenshot: options.screenshot.clone(),
             screenshot_pending: false,
-            screenshots_taken: 0,
+            last_screenshot_number: 0,
             device_problem: None,
         };
         viewer.insert_renderer()?;
         viewer.update_title();
         viewer.window().request_redraw();
         Ok(viewer)
+    }
+
+    /// Opens another scene or model in this window (one dropped on it): the new one loads
+    /// while the window shows the background, then replaces the old.
+    pub fn open(&mut self, path: PathBuf) -> Result<(), ViewerError> {
+        log::info!("opening {}", path.display());
+        self.options.scene = path;
+        self.world = scene_world(&self.options, self.gpu.asset_limits(), self.proxy.clone());
+        self.scene_name = display_name(&self.options.scene);
+        self.opened_at = Instant::now();
+        self.device_problem = None;
+        self.follow_color_mode()?;
+        self.insert_renderer()?;
+        self.update_title();
+        self.window().request_redraw();
+        Ok(())
+    }
+
+    /// While the first load is under way, the title counts its time: when to look again.
+    pub fn next_title_update(&mut self) -> Option<Instant> {
+        if !self.world.non_send::<HotReload>().reloader().is_loading() {
+            return None;
+        }
+        self.update_title();
+        Some(Instant::now() + TITLE_REFRESH)
     }
 
     pub fn window(&self) -> &Window {
@@ -122,10 +157,8 @@ impl Viewer {
         let playing = !self.world.resource::<Playback>().is_paused()
             && self
                 .world
-                .query_filtered::<(), With<Animated>>()
-                .iter(&self.world)
-                .next()
-                .is_some();
+                .run_system_cached(crate::ecs::is_animated)
+                .unwrap_or(false);
         let gliding = self
             .world
             .get_resource::<CameraRig>()
@@ -134,6 +167,7 @@ impl Viewer {
     }
 
     pub fn frame(&mut self) -> Result<FrameResult, ViewerError> {
+        let started = Instant::now();
         if self.gpu.is_lost() {
             let why = self.gpu.take_errors().join("; ");
             return Err(ViewerError::Render(RenderError::Device(why)));
@@ -190,12 +224,19 @@ impl Viewer {
             image
                 .save(&path)
                 .map_err(|e| ViewerError::Other(format!("cannot write {}: {e}", path.display())))?;
-            eprintln!("wrote {}", path.display());
+            println!(
+                "wrote {} ({}x{})",
+                path.display(),
+                image.width(),
+                image.height()
+            );
         }
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
         self.frames_presented += 1;
         self.screenshot_pending = false;
+        self.frame_time = Some(started.elapsed());
+        self.update_title();
         // Removal events are read within the frame they happen; without this they pile up.
         self.world.clear_trackers();
         Ok(if last_scripted {
@@ -213,7 +254,7 @@ impl Viewer {
             return false;
         }
         for problem in &problems {
-            eprintln!("error: {problem}");
+            log::error!("{problem}");
         }
         self.device_problem = problems.into_iter().next();
         self.update_title();
@@ -229,65 +270,112 @@ impl Viewer {
                 Command::Faster => playback.scale_speed(now, 2.0),
                 Command::Screenshot => self.screenshot_pending = true,
                 Command::ToggleHelp => self.show_help = !self.show_help,
+                Command::ToggleTiming => self.show_timing = !self.show_timing,
                 Command::Quit => {}
             }
-        }
-        if !commands.is_empty() {
-            self.update_title();
         }
     }
 
     /// After a frame's reload: report it, and follow a change of colour pipeline. Returns
     /// whether the surface changed format, so the frame in hand cannot be drawn.
     fn after_reload(&mut self, outcomes: &[ReloadOutcome]) -> Result<bool, ViewerError> {
+        let had_scene = self
+            .world
+            .non_send::<HotReload>()
+            .reloader()
+            .scene()
+            .is_some();
         for outcome in outcomes {
-            eprintln!("{outcome}");
+            match outcome {
+                // Broken at launch, there is no last good scene to keep.
+                ReloadOutcome::Failed(problems) if !had_scene => eprintln!("{problems}"),
+                ReloadOutcome::Failed(_) => eprintln!("{outcome}"),
+                ReloadOutcome::Applied { .. } => log::info!("{outcome}"),
+            }
         }
-        let mode = self.world.resource::<SceneLook>().color;
-        let switched = mode != self.color_mode;
-        if switched {
-            self.surface.set_color_mode(&self.gpu, mode)?;
-            self.color_mode = mode;
-            // A new renderer has nothing yet: it takes everything from the World on its first
-            // upload.
-            self.insert_renderer()?;
-        }
+        let switched = self.follow_color_mode()?;
         self.update_title();
         Ok(switched)
     }
 
+    /// Gives the scene the colour pipeline `--color` asks for, and the surface and renderer the
+    /// scene's; returns whether they changed.
+    fn follow_color_mode(&mut self) -> Result<bool, ViewerError> {
+        if let Some(forced) = self.options.color {
+            self.world.resource_mut::<SceneLook>().color = forced;
+        }
+        let mode = self.world.resource::<SceneLook>().color;
+        if mode == self.color_mode {
+            return Ok(false);
+        }
+        self.surface.set_color_mode(&self.gpu, mode)?;
+        self.color_mode = mode;
+        // A new renderer has nothing yet: it takes everything from the World on its first
+        // upload.
+        self.insert_renderer()?;
+        Ok(true)
+    }
+
     fn insert_renderer(&mut self) -> Result<(), ViewerError> {
-        let renderer = PhongRenderer::new(&self.gpu, self.surface.target(), self.color_mode)?;
+        let renderer = PhongRenderer::new(&self.gpu, self.surface.target(), self.color_mode)?
+            .with_lighting(self.options.lighting);
         self.world.insert_resource(renderer);
         Ok(())
     }
 
-    fn update_title(&self) {
+    /// Sets the window title to what the viewer is doing, at once when anything but the frame
+    /// time changed, the frame time at most every [`TITLE_REFRESH`].
+    fn update_title(&mut self) {
+        let hot = self.world.non_send::<HotReload>();
         let playback = self.world.resource::<Playback>();
-        let mut title = format!("phong — {}", self.scene_name);
-        if playback.is_paused() {
-            title.push_str(" — paused");
+        let error = hot
+            .error()
+            .and_then(|p| p.0.first())
+            .map(|first| format!("ERROR: {first}"))
+            .or_else(|| {
+                self.device_problem
+                    .as_ref()
+                    .map(|problem| format!("GPU ERROR: {problem}"))
+            });
+        let title = Title {
+            scene: self.scene_name.clone(),
+            loading: hot
+                .reloader()
+                .is_loading()
+                .then(|| self.opened_at.elapsed()),
+            fly: self
+                .world
+                .get_resource::<CameraRig>()
+                .is_some_and(|rig| rig.0.mode() == CameraMode::Fly),
+            paused: playback.is_paused(),
+            speed: playback.speed(),
+            error,
+            frame_time: self.frame_time.filter(|_| self.show_timing),
+            help: self.show_help,
+        };
+        let now = Instant::now();
+        let due = match &self.title {
+            None => true,
+            Some((shown, at)) => {
+                shown.differs_beyond_timing(&title)
+                    || (*shown != title && now.duration_since(*at) >= TITLE_REFRESH)
+            }
+        };
+        if due {
+            self.window().set_title(&window_title(&title.text()));
+            self.title = Some((title, now));
         }
-        if playback.speed() != 1.0 {
-            title.push_str(&format!(" — time ×{}", playback.speed()));
-        }
-        let error: Option<&Problems> = self.world.non_send::<HotReload>().error();
-        if let Some(first) = error.and_then(|p| p.0.first()) {
-            title.push_str(&format!(" — ERROR: {first}"));
-        } else if let Some(problem) = &self.device_problem {
-            title.push_str(&format!(" — GPU ERROR: {problem}"));
-        }
-        if self.show_help {
-            title.push_str(&format!(" — {CONTROLS}"));
-        } else {
-            title.push_str(" — H for help");
-        }
-        self.window().set_title(&window_title(&title));
     }
 
+    /// The first `phong-screenshot-N.png` in the current folder that does not exist yet, so
+    /// screenshots of earlier runs are kept.
     fn next_screenshot_path(&mut self) -> PathBuf {
-        self.screenshots_taken += 1;
-        PathBuf::from(format!("phong-screenshot-{}.png", self.screenshots_taken))
+        let (number, path) = (self.last_screenshot_number + 1..)
+            .map(|n| (n, PathBuf::from(format!("phong-screenshot-{n}.png"))))
+            .find(|(_, path)| !path.exists())
+            .expect("some number is free");
+        self.last_screenshot_number = number;
+        path
     }
 
     /// The pixels of the frame just recorded: copied from the surface where it allows, else
@@ -315,10 +403,12 @@ impl Viewer {
     }
 }
 
-/// The World the viewer starts with: the scene (or, broken at launch, the background alone
-/// until a fixed version loads), the reloader watching its files, playback and the camera rig.
+/// The World the viewer starts with: the reloader loading the scene and then watching its
+/// files, playback and, once the scene has loaded, the camera rig. A scripted run waits for the
+/// first load, so its frames are of the scene; otherwise the window shows the background (or,
+/// broken at launch, goes on showing it) until the load is done.
 fn scene_world(
-    scene: &std::path::Path,
+    options: &ViewOptions,
     limits: Limits,
     proxy: EventLoopProxy<FilesChanged>,
 ) -> World {
@@ -326,14 +416,20 @@ fn scene_world(
     world.insert_resource(SceneLook::default());
     world.insert_resource(Meshes::default());
     world.insert_resource(Textures::default());
-    let reloader = Reloader::start(scene, limits, &mut world, move || {
+    let wake = move || {
         let _ = proxy.send_event(FilesChanged);
-    });
-    if let Some(problems) = reloader.error() {
-        eprintln!("{problems}");
-    }
+    };
+    let reloader = if options.frames.is_some() {
+        let reloader = Reloader::start(&options.scene, limits, &mut world, wake);
+        if let Some(problems) = reloader.error() {
+            eprintln!("{problems}");
+        }
+        reloader
+    } else {
+        Reloader::start_loading(&options.scene, limits, wake)
+    };
     world.insert_non_send(HotReload::new(reloader));
-    world.insert_resource(Playback::default());
+    world.insert_resource(Playback::starting_at(options.start_time));
     world.insert_resource(FrameInput {
         camera: CameraInput::default(),
         ..FrameInput::default()
@@ -342,6 +438,68 @@ fn scene_world(
     world
 }
 
+/// The scene's file name, as the title shows it.
+fn display_name(path: &std::path::Path) -> String {
+    path.file_name()
+        .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned())
+}
+
+/// How often a title that counts time (loading, frame time) is set again.
+const TITLE_REFRESH: Duration = Duration::from_millis(250);
+
+/// What the window title tells: the scene, then what the viewer is doing.
+#[derive(Clone, Debug, PartialEq)]
+struct Title {
+    scene: String,
+    /// How long the first load has taken so far, while it runs.
+    loading: Option<Duration>,
+    fly: bool,
+    paused: bool,
+    speed: f64,
+    error: Option<String>,
+    /// Shown when the user asked for it (T).
+    frame_time: Option<Duration>,
+    help: bool,
+}
+
+impl Title {
+    fn text(&self) -> String {
+        let mut parts = vec![format!("phong — {}", self.scene)];
+        if let Some(loading) = self.loading {
+            parts.push(format!("loading… {:.1} s", loading.as_secs_f64()));
+        }
+        if let Some(error) = &self.error {
+            parts.push(error.clone());
+        }
+        if let Some(frame) = self.frame_time {
+            let ms = frame.as_secs_f64() * 1e3;
+            parts.push(format!("{ms:.1} ms ({:.0} fps)", 1e3 / ms.max(1e-3)));
+        }
+        parts.push(if self.fly { "fly" } else { "orbit" }.to_string());
+        if self.paused {
+            parts.push("paused".to_string());
+        }
+        if self.speed != 1.0 {
+            parts.push(format!("time ×{}", self.speed));
+        }
+        parts.push(if self.help {
+            SHORT_CONTROLS.to_string()
+        } else {
+            "H help".to_string()
+        });
+        parts.join(" — ")
+    }
+
+    /// Whether anything other than the counting times changed: worth a new title at once.
+    fn differs_beyond_timing(&self, other: &Title) -> bool {
+        let still = |t: &Title| Title {
+            loading: t.loading.map(|_| Duration::ZERO),
+            frame_time: t.frame_time.map(|_| Duration::ZERO),
+            ..t.clone()
+        };
+        still(self) != still(other)
+    }
+}
 /// The viewer's frame: reload, then the interactive and scene systems, then the uploads.
 fn frame_schedule() -> Schedule {
     let mut schedule = crate::ecs::frame_schedule();

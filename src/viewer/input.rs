@@ -21,6 +21,7 @@ pub(super) enum Command {
     Faster,
     Screenshot,
     ToggleHelp,
+    ToggleTiming,
 }
 
 /// Input gathered between frames.
@@ -96,6 +97,7 @@ impl Input {
                     KeyCode::BracketRight => Some(Command::Faster),
                     KeyCode::KeyP => Some(Command::Screenshot),
                     KeyCode::KeyH => Some(Command::ToggleHelp),
+                    KeyCode::KeyT => Some(Command::ToggleTiming),
                     _ => None,
                 };
                 self.commands.extend(command);
@@ -132,14 +134,17 @@ pub(super) struct FrameClock {
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
     scripted: bool,
+    /// The scene time a scripted run starts at.
+    start_seconds: f64,
 }
 
 impl FrameClock {
-    pub fn new(scripted: bool) -> Self {
+    pub fn new(scripted: bool, start_seconds: f64) -> Self {
         Self {
             first_frame: None,
             last_frame: None,
             scripted,
+            start_seconds,
         }
     }
 
@@ -164,9 +169,9 @@ impl FrameClock {
             camera,
             dt,
             elapsed,
-            scripted_time: self
-                .scripted
-                .then(|| f64::from(frames_presented) / SCRIPTED_FRAMES_PER_SECOND),
+            scripted_time: self.scripted.then(|| {
+                self.start_seconds + f64::from(frames_presented) / SCRIPTED_FRAMES_PER_SECOND
+            }),
             viewport,
         }
     }

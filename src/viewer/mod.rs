@@ -18,13 +18,18 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::WindowId;
 
+use crate::core::color::ColorMode;
 use crate::render;
 use app::{FrameResult, Viewer};
 use input::Command;
 
-/// The keys, as `--help`, the README and the H key show them.
+/// The keys, as `--help` and the README show them.
 pub const CONTROLS: &str = "left-drag orbit · right/middle-drag pan · wheel zoom · F frame all · R reset view · \
-Space pause · [ ] slower/faster · P screenshot · Tab fly mode (WASD, Q/E down/up, drag to look) · H help · Esc quit";
+Space pause · [ ] slower/faster · P screenshot · Tab fly mode (WASD, Q/E down/up, drag to look) · \
+T frame time · H help · Esc quit · drop a .ron or .obj file to open it";
+
+/// The keys in few words, as H shows them in the title.
+pub const SHORT_CONTROLS: &str = "drag orbit · right-drag pan · wheel zoom · F frame · R reset · Space pause · [ ] speed · P shot · Tab fly · T timing · Esc quit";
 
 /// Frames per second of scene time when `--frames` is given, so scripted runs are
 /// reproducible: frame k shows k / 60 s, as `phong render --time` does.
@@ -38,6 +43,11 @@ pub struct ViewOptions {
     /// Render this many frames, then exit (with `screenshot`, saving the last one).
     pub frames: Option<u32>,
     pub screenshot: Option<PathBuf>,
+    /// The colour pipeline, whatever the scene says; `None` follows the scene.
+    pub color: Option<ColorMode>,
+    pub lighting: render::Lighting,
+    /// The scene time the viewer starts at, in seconds.
+    pub start_time: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -69,7 +79,14 @@ pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
     }
     let event_loop = EventLoop::<FilesChanged>::with_user_event()
         .build()
-        .map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
+        .map_err(|e| {
+            let display =
+                std::env::var("DISPLAY").map_or(String::new(), |d| format!(" (DISPLAY={d})"));
+            ViewerError::NoDisplay(format!(
+                "{}{display}",
+                without_source_location(&e.to_string())
+            ))
+        })?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut app = App {
         proxy: event_loop.create_proxy(),
@@ -81,6 +98,16 @@ pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
         .run_app(&mut app)
         .map_err(|e| ViewerError::Other(e.to_string()))?;
     app.failure.map_or(Ok(()), Err)
+}
+
+/// winit's OS errors begin "os error at FILE:LINE: ", a path into winit's own source that tells a
+/// user nothing: the message is what follows.
+fn without_source_location(message: &str) -> String {
+    message
+        .strip_prefix("os error at ")
+        .and_then(|rest| rest.split_once(": "))
+        .map_or(message, |(_, what)| what)
+        .to_string()
 }
 
 struct App {
@@ -118,6 +145,12 @@ impl ApplicationHandler<FilesChanged> for App {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => viewer.resize(size),
+            WindowEvent::DroppedFile(path) => {
+                if let Err(e) = viewer.open(path) {
+                    self.failure = Some(e);
+                    event_loop.exit();
+                }
+            }
             WindowEvent::RedrawRequested => match viewer.frame() {
                 Ok(FrameResult::Continue) => {}
                 Ok(FrameResult::Done) => event_loop.exit(),
@@ -136,11 +169,32 @@ impl ApplicationHandler<FilesChanged> for App {
         }
     }
 
-    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
-        if let Some(viewer) = &mut self.viewer
-            && viewer.wants_frames()
-        {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(viewer) = &mut self.viewer else {
+            return;
+        };
+        if viewer.wants_frames() {
             viewer.window().request_redraw();
         }
+        // Asleep until the next event, or, while a scene loads, until its title counts on.
+        event_loop.set_control_flow(
+            viewer
+                .next_title_update()
+                .map_or(ControlFlow::Wait, ControlFlow::WaitUntil),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn winit_error_messages_lose_the_path_into_winits_source() {
+        assert_eq!(
+            super::without_source_location(
+                "os error at /root/.cargo/registry/src/x/winit-0.30.13/src/platform_impl/linux/mod.rs:788: Failed to open connection to X server"
+            ),
+            "Failed to open connection to X server"
+        );
+        assert_eq!(super::without_source_location("no display"), "no display");
     }
 }

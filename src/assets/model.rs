@@ -1,0 +1,145 @@
+//! A bare OBJ opened as a scene: `phong view bunny.obj` works without a RON file.
+//!
+//! The scene made for it holds the model with its MTL materials, a key and a fill light, and a
+//! camera that frames the model's bounds from a three-quarter view with near and far fitted to
+//! them. Owns only that description; reading the model is the loader's.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use super::{AssetCache, LoadedScene, loader};
+use crate::core::error::Problems;
+use crate::scene::{
+    CameraDesc, DEFAULT_BACKGROUND, DirectionalLightDesc, Groups, LightDesc, ObjectDesc, SceneDesc,
+    TransformDesc,
+};
+
+/// Whether `path` names a model rather than a scene file: by its extension, `.obj` in any case.
+pub fn is_model(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
+
+/// The field of view the framing camera has, in degrees.
+const FOV_Y: f32 = 40.0;
+
+/// The way the framing camera looks from the model's centre: front right, above, as product
+/// shots and F3D's default view do.
+const VIEW_FROM: DVec3 = DVec3::new(0.55, 0.45, 1.0);
+
+/// Loads the model at `path` into the scene made for it.
+pub(super) fn load(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
+    cache.begin_load(path);
+    let mut loaded = loader::load_model(description(path), path, cache)?;
+    let bounds = loaded
+        .objects
+        .iter()
+        .flat_map(|o| &o.parts)
+        .filter_map(|part| part.mesh.bounds())
+        .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
+    if let Some((lo, hi)) = bounds {
+        loaded.desc.camera = framing(lo.as_dvec3(), hi.as_dvec3());
+    }
+    Ok(loaded)
+}
+
+/// The scene for a model, its camera still to be fitted to the model's bounds.
+fn description(path: &Path) -> SceneDesc {
+    let file_name = path.file_name().map_or_else(PathBuf::new, PathBuf::from);
+    SceneDesc {
+        camera: framing(DVec3::splat(-1.0), DVec3::splat(1.0)),
+        background: DEFAULT_BACKGROUND,
+        color: Default::default(),
+        lights: vec![
+            // The key light, from above the camera's right shoulder.
+            LightDesc::Directional(DirectionalLightDesc {
+                direction: [-0.5, -0.8, -0.6],
+                ambient: [0.2; 3],
+                diffuse: [0.8; 3],
+                specular: [0.6; 3],
+            }),
+            // The fill, from behind and below on the other side, so that no side is black when
+            // the view goes round.
+            LightDesc::Directional(DirectionalLightDesc {
+                direction: [0.6, 0.3, 0.7],
+                ambient: [0.0; 3],
+                diffuse: [0.35; 3],
+                specular: [0.0; 3],
+            }),
+        ],
+        objects: vec![ObjectDesc {
+            name: None,
+            obj: file_name,
+            groups: Groups::Auto,
+            transform: TransformDesc::default(),
+            material: None,
+            parts: Default::default(),
+            animations: Vec::new(),
+            part_animations: Default::default(),
+        }],
+    }
+}
+
+/// A camera seeing the whole box `lo..hi`: its bounding sphere fits the vertical field of view,
+/// and near and far hold the sphere with room to zoom.
+pub fn framing(lo: DVec3, hi: DVec3) -> CameraDesc {
+    let center = (lo + hi) * 0.5;
+    // A flat or point-sized model still gets a view of some size.
+    let radius = ((hi - lo).length() * 0.5)
+        .max(center.length() * 1e-9)
+        .max(1e-9);
+    let distance = radius / (f64::from(FOV_Y).to_radians() * 0.5).sin() * 1.05;
+    let eye = center + VIEW_FROM.normalize() * distance;
+    CameraDesc {
+        eye: eye.into(),
+        target: center.into(),
+        up: [0.0, 1.0, 0.0],
+        fov_y: FOV_Y,
+        near: ((distance - radius) * 0.5).max(distance * 1e-4) as f32,
+        far: ((distance + radius) * 4.0) as f32,
+        animations: Vec::new(),
+        target_animations: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_framing_camera_holds_the_whole_box_between_near_and_far_and_inside_the_view() {
+        for (lo, hi) in [
+            (DVec3::splat(-1.0), DVec3::splat(1.0)),
+            (
+                DVec3::new(1e6, 2e6, 0.0),
+                DVec3::new(1e6 + 1e-3, 2e6 + 5e-4, 1e-3),
+            ),
+            (DVec3::new(-0.1, 0.0, -0.1), DVec3::new(0.1, 0.0, 0.1)),
+        ] {
+            let camera = framing(lo, hi);
+            let eye = DVec3::from(camera.eye);
+            let target = DVec3::from(camera.target);
+            let forward = (target - eye).normalize();
+            let half_fov = f64::from(camera.fov_y).to_radians() * 0.5;
+            for i in 0..8 {
+                let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
+                let corner = DVec3::new(
+                    pick(1, lo.x, hi.x),
+                    pick(2, lo.y, hi.y),
+                    pick(4, lo.z, hi.z),
+                );
+                let to_corner = corner - eye;
+                let depth = to_corner.dot(forward);
+                assert!(
+                    depth > f64::from(camera.near) && depth < f64::from(camera.far),
+                    "{corner} at depth {depth} outside {}..{}",
+                    camera.near,
+                    camera.far
+                );
+                let off_axis = (to_corner - forward * depth).length() / depth;
+                assert!(off_axis < half_fov.tan(), "{corner} is outside the view");
+            }
+        }
+    }
+}

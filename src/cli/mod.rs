@@ -1,0 +1,804 @@
+//! The `phong` command line: argument parsing and one small function per subcommand.
+//!
+//! Owns what the user types and what is printed back, and the exit codes: 0 success, 2 bad
+//! input (a scene or asset problem, or bad arguments), 1 anything else (no graphics device, an
+//! unwritable output). The work itself lives in the library modules.
+
+mod output;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use bevy_ecs::prelude::*;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::assets::source;
+use crate::assets::{self, AssetCache, Limits, LoadedScene, Reading};
+use crate::core::color::ColorMode;
+use crate::core::error::{DIAGNOSTICS, Problems, Severity};
+use crate::core::material;
+use crate::core::transform::Transform;
+use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface};
+use crate::render::{self, Gpu, RenderSettings};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "phong",
+    version,
+    about = "A Phong scene engine: RON scenes of OBJ parts, drawn with wgpu"
+)]
+pub struct Cli {
+    /// Without a command, phong opens the built-in Cornell box in a window.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Print no warnings, only errors.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Say more: -v what phong does, -vv its details. The graphics libraries' own logs stay at
+    /// warnings unless RUST_LOG asks for them.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+impl Cli {
+    /// Logs go to stderr, each line `TARGET: LEVEL: message`; diagnostics about input files
+    /// are printed as they are (`FILE:LINE:COL: warning: message`). RUST_LOG, when set, decides
+    /// what is shown.
+    pub fn init_logging(&self) {
+        let phong_level = match (self.quiet, self.verbose) {
+            (true, _) => "error",
+            (false, 0) => "warn",
+            (false, 1) => "info",
+            (false, _) => "debug",
+        };
+        let others = if self.quiet { "error" } else { "warn" };
+        let filter =
+            std::env::var("RUST_LOG").unwrap_or_else(|_| format!("{others},phong={phong_level}"));
+        env_logger::Builder::new()
+            .parse_filters(&filter)
+            .format(|out, record| {
+                if record.target() == crate::core::error::DIAGNOSTICS {
+                    return std::io::Write::write_fmt(out, format_args!("{}\n", record.args()));
+                }
+                let level = match record.level() {
+                    log::Level::Warn => "warning".to_string(),
+                    other => other.as_str().to_lowercase(),
+                };
+                let source = record.target().split("::").next().unwrap_or("phong");
+                std::io::Write::write_fmt(
+                    out,
+                    format_args!("{source}: {level}: {}\n", record.args()),
+                )
+            })
+            .init();
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene to a PNG or JPEG, or a sequence of frames to numbered images or an
+    /// animated GIF (the built-in Cornell box when no scene is given).
+    Render {
+        /// The scene file (RON) [default: the built-in Cornell box].
+        scene: Option<PathBuf>,
+        /// Where to write: NAME.png or NAME.jpg; with --frames, a pattern such as
+        /// 'out/frame_{frame:04}.png' or NAME.gif [default: the scene's stem + .png, or
+        /// + _{frame:04}.png for a sequence, in the current folder].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        frame: FrameArgs,
+        /// The scene time to render, in seconds: the same moment the viewer shows at that time.
+        #[arg(long, default_value_t = 0.0, conflicts_with = "frames")]
+        time: f64,
+        /// Render a sequence: frames A..B (B not included), A..=B, or N (0..N); frame k shows
+        /// scene time k / fps, exactly what --time k/fps shows.
+        #[arg(long, value_name = "RANGE")]
+        frames: Option<output::FrameRange>,
+        /// Frames per second of scene time in a sequence, and the GIF's playback rate.
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        /// Take the camera once around its target in this time (`4s`, `4`), as a sequence of
+        /// one loop [default output: the scene's stem + _turntable.gif].
+        #[arg(long, value_name = "SECONDS", conflicts_with = "time")]
+        turntable: Option<output::Seconds>,
+        #[command(flatten)]
+        look: LookArgs,
+    },
+    /// Open a scene in a window (the built-in Cornell box when no scene is given), with an
+    /// orbit camera, animation, and hot reload of the scene file and its assets.
+    #[command(after_help = format!("Controls: {}", crate::viewer::CONTROLS))]
+    View {
+        /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        frame: FrameArgs,
+        #[command(flatten)]
+        look: LookArgs,
+        /// The scene time to start at, in seconds.
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Render this many frames (1/60 s of scene time each), then exit.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// With --frames, save the last frame to this PNG.
+        #[arg(long, requires = "frames")]
+        screenshot: Option<PathBuf>,
+    },
+    /// Print one line per entity (name, triangles, material and where it came from) and the
+    /// lights.
+    Inspect {
+        /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
+        scene: Option<PathBuf>,
+    },
+    /// Load everything a scene names and print every problem and warning; exit 0 when it
+    /// loads, 2 when not.
+    Check {
+        /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
+        scene: Option<PathBuf>,
+    },
+    /// Print the 24 material presets.
+    Materials,
+    /// Measure error against run time (GPU ladder against the f64 reference), drift against
+    /// run time and camera smoothing; write them as Markdown, CSV and an SVG plot.
+    Report {
+        /// The scene to measure (RON) or a bare model (OBJ) [default: the built-in Cornell box].
+        scene: Option<PathBuf>,
+        /// Where to write report.md, ladder.csv, error_vs_time.svg and flip_worst.png.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Small sizes and few frames: seconds instead of minutes.
+        #[arg(long)]
+        quick: bool,
+        /// Run the stability suite instead, on its own built-in cases, printing one row per
+        /// case; exit 1 if any fails.
+        #[arg(long, conflicts_with_all = ["scene", "out", "quick"])]
+        stability: bool,
+    },
+    /// Measure and print a table: `reload` times file edit → change applied → frame drawn.
+    Bench {
+        #[arg(value_enum)]
+        what: BenchKind,
+        /// The OBJ to load (its folder's files are copied to a temp folder) [default: the
+        /// built-in Cornell box].
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// Edits of each kind.
+        #[arg(long, default_value_t = 20)]
+        edits: usize,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BenchKind {
+    Reload,
+}
+
+/// How the scene is shaded, shared by `render` and `view`.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct LookArgs {
+    /// Override the scene's colour pipeline.
+    #[arg(long, value_enum)]
+    pub color: Option<ColorArg>,
+    /// Where the Phong terms are evaluated.
+    #[arg(long, value_enum, default_value_t = LightingArg::PerFragment)]
+    pub lighting: LightingArg,
+}
+
+impl LookArgs {
+    fn color_mode(&self) -> Option<ColorMode> {
+        self.color.map(|color| match color {
+            ColorArg::Direct => ColorMode::Direct,
+            ColorArg::Srgb => ColorMode::Srgb,
+        })
+    }
+
+    fn lighting(&self) -> render::Lighting {
+        match self.lighting {
+            LightingArg::PerFragment => render::Lighting::PerFragment,
+            LightingArg::PerVertex => render::Lighting::PerVertex,
+        }
+    }
+}
+
+/// Image size and antialiasing, shared by `render` and `view`.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct FrameArgs {
+    #[arg(long, default_value_t = 800)]
+    pub width: u32,
+    #[arg(long, default_value_t = 600)]
+    pub height: u32,
+    /// Samples per pixel: 1 or 4.
+    #[arg(long, default_value_t = 4)]
+    pub msaa: u32,
+}
+
+impl FrameArgs {
+    fn settings(&self) -> RenderSettings {
+        RenderSettings::sized(self.width, self.height, self.msaa)
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum LightingArg {
+    /// Per fragment, as the original program.
+    PerFragment,
+    /// Per vertex (Gouraud): lit at the vertices, interpolated.
+    PerVertex,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ColorArg {
+    /// Lit values straight to 8 bits, as the original program.
+    Direct,
+    /// sRGB textures decoded, output encoded.
+    Srgb,
+}
+
+/// Why a command failed, which decides the exit code.
+enum Failure {
+    Input(Problems),
+    Other(String),
+}
+
+impl From<Problems> for Failure {
+    fn from(p: Problems) -> Self {
+        Self::Input(p)
+    }
+}
+
+pub fn run(cli: Cli) -> ExitCode {
+    // No command is `phong view`, with its defaults.
+    let command = cli.command.unwrap_or_else(|| {
+        Cli::parse_from(["phong", "view"])
+            .command
+            .expect("`phong view` parses")
+    });
+    let result = match command {
+        Command::View {
+            scene,
+            frame,
+            look,
+            time,
+            frames,
+            screenshot,
+        } => view_command(crate::viewer::ViewOptions {
+            scene: scene_path(scene.as_deref()),
+            size: (frame.width, frame.height),
+            msaa: frame.msaa,
+            frames,
+            screenshot,
+            color: look.color_mode(),
+            lighting: look.lighting(),
+            start_time: time,
+        }),
+        Command::Render {
+            scene,
+            output,
+            frame,
+            time,
+            frames,
+            fps,
+            turntable,
+            look,
+        } => render_command(RenderJob {
+            scene,
+            output,
+            settings: RenderSettings {
+                lighting: look.lighting(),
+                ..frame.settings()
+            },
+            when: match (frames, turntable) {
+                (None, None) => When::Still { time },
+                (frames, turntable) => When::Sequence {
+                    frames,
+                    fps,
+                    turntable: turntable.map(|t| t.0),
+                },
+            },
+            color: look.color_mode(),
+            quiet: cli.quiet,
+        }),
+        Command::Inspect { scene } => load(scene.as_deref(), device_limits())
+            .map(|s| print!("{}", inspect(&s)))
+            .map_err(Failure::from),
+        Command::Check { scene } => check_command(scene.as_deref()),
+        Command::Bench {
+            what: BenchKind::Reload,
+            obj,
+            edits,
+        } => crate::bench::reload_latency(obj.as_deref(), edits.max(1))
+            .map(|table| print!("{table}"))
+            .map_err(|e| Failure::Other(e.to_string())),
+        Command::Report {
+            scene,
+            out,
+            quick,
+            stability,
+        } => {
+            if stability {
+                stability_command()
+            } else {
+                report_command(scene.as_deref(), &out, quick)
+            }
+        }
+        Command::Materials => {
+            print!("{}", materials_table());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(problems)) => {
+            eprintln!("{problems}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(message)) => {
+            eprintln!("phong: error: {message}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// A command-line value that cannot work: reported like bad input, naming the command.
+fn bad_argument(command: &str, message: String) -> Failure {
+    Failure::Input(Problems(vec![crate::core::error::InputError::new(
+        Path::new(&format!("phong {command}")),
+        message,
+    )]))
+}
+
+fn scene_path(scene: Option<&Path>) -> PathBuf {
+    scene.map_or_else(source::builtin_scene_path, Path::to_path_buf)
+}
+
+/// Loads a scene, checking its assets against `limits`.
+fn load(scene: Option<&Path>, limits: Limits) -> Result<LoadedScene, Problems> {
+    let loaded = assets::load_scene_cached(&scene_path(scene), &mut AssetCache::new(limits))?;
+    for warning in &loaded.warnings {
+        log::warn!(target: DIAGNOSTICS, "{}", warning.diagnostic(Severity::Warning));
+    }
+    Ok(loaded)
+}
+
+/// The limits of this machine's graphics device, or every WebGPU device's where there is none:
+/// what `check` and `inspect` hold assets to.
+fn device_limits() -> Limits {
+    Gpu::headless().map_or_else(
+        |e| {
+            log::info!("checking against WebGPU's default limits: {e}");
+            Limits::default()
+        },
+        |gpu| gpu.asset_limits(),
+    )
+}
+
+/// What `phong render` was asked for.
+struct RenderJob {
+    scene: Option<PathBuf>,
+    output: Option<PathBuf>,
+    settings: RenderSettings,
+    when: When,
+    color: Option<ColorMode>,
+    quiet: bool,
+}
+
+/// One moment, or a sequence of frames.
+enum When {
+    Still {
+        time: f64,
+    },
+    Sequence {
+        /// Without it, the turntable's one loop.
+        frames: Option<output::FrameRange>,
+        fps: f64,
+        /// Seconds the camera takes to go once round its target.
+        turntable: Option<f64>,
+    },
+}
+
+fn render_command(job: RenderJob) -> Result<(), Failure> {
+    let settings = job.settings;
+    settings
+        .validate()
+        .map_err(|e| bad_argument("render", e.to_string()))?;
+    match job.when {
+        When::Still { time } if !(time.is_finite() && time >= 0.0) => {
+            return Err(bad_argument(
+                "render",
+                format!("--time {time} must be a finite number of seconds, 0 or more"),
+            ));
+        }
+        When::Sequence { fps, .. } if !(fps.is_finite() && fps > 0.0) => {
+            return Err(bad_argument(
+                "render",
+                format!("--fps {fps} must be a finite number of frames per second, above 0"),
+            ));
+        }
+        _ => {}
+    }
+    let (sequence, turntable) = match job.when {
+        When::Still { .. } => (false, None),
+        When::Sequence { turntable, .. } => (true, turntable),
+    };
+    let scene_path = scene_path(job.scene.as_deref());
+    let output_path = job.output.unwrap_or_else(|| {
+        let stem = scene_path.file_stem().unwrap_or_default().to_string_lossy();
+        PathBuf::from(match (sequence, turntable) {
+            (false, _) => format!("{stem}.png"),
+            (true, None) => format!("{stem}_{{frame:04}}.png"),
+            (true, Some(_)) => format!("{stem}_turntable.gif"),
+        })
+    });
+    let output =
+        output::Output::parse(&output_path, sequence).map_err(|e| bad_argument("render", e))?;
+
+    let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
+    let mut loaded = load(job.scene.as_deref(), gpu.asset_limits())?;
+    if let Some(color) = job.color {
+        loaded.desc.color = color;
+    }
+    if let Some(period) = turntable {
+        loaded
+            .desc
+            .camera
+            .animations
+            .push(turntable_spin(&loaded.desc.camera, period));
+    }
+    let mut renderer = render::SceneRenderer::new(gpu, &loaded, settings)
+        .map_err(|e| Failure::Other(e.to_string()))?;
+    let mut draw = |seconds: f64| {
+        renderer.set_time(seconds);
+        renderer.render().map_err(|e| Failure::Other(e.to_string()))
+    };
+    let size = format!("{}x{}", settings.width, settings.height);
+    let wrote = |what: String| println!("wrote {what}, {size}");
+    // A file that cannot be written is the user's path to fix: exit 2, as bad input.
+    let unwritable = |e: String| bad_argument("render", e);
+    match (job.when, output) {
+        (When::Still { time }, output::Output::Still { path, format }) => {
+            output::write_still(&draw(time)?, &path, format).map_err(unwritable)?;
+            wrote(path.display().to_string());
+        }
+        (When::Still { time }, output::Output::Gif { path }) => {
+            let mut gif = output::GifWriter::create(&path, 1.0).map_err(unwritable)?;
+            gif.add(draw(time)?).map_err(unwritable)?;
+            gif.finish().map_err(unwritable)?;
+            wrote(path.display().to_string());
+        }
+        (
+            When::Sequence {
+                frames,
+                fps,
+                turntable,
+            },
+            output,
+        ) => {
+            let frames = frames.unwrap_or_else(|| output::FrameRange {
+                first: 0,
+                // One loop: the frame that would show the start again is left out.
+                end: (turntable.unwrap_or(0.0) * fps).round().max(1.0) as u32,
+            });
+            let progress = progress_bar(frames.len(), job.quiet);
+            let time_of = |frame: u32| f64::from(frame) / fps;
+            match &output {
+                output::Output::Numbered { pattern, format } => {
+                    for frame in frames.frames() {
+                        let path = pattern.path(frame);
+                        progress.set_message(path.display().to_string());
+                        output::write_still(&draw(time_of(frame))?, &path, *format)
+                            .map_err(unwritable)?;
+                        progress.inc(1);
+                    }
+                    progress.finish_and_clear();
+                    wrote(format!(
+                        "{} frames, {} to {}",
+                        frames.len(),
+                        pattern.path(frames.first).display(),
+                        pattern.path(frames.end - 1).display()
+                    ));
+                }
+                output::Output::Gif { path } => {
+                    let mut gif = output::GifWriter::create(path, fps).map_err(unwritable)?;
+                    progress.set_message(path.display().to_string());
+                    for frame in frames.frames() {
+                        gif.add(draw(time_of(frame))?).map_err(unwritable)?;
+                        progress.inc(1);
+                    }
+                    gif.finish().map_err(unwritable)?;
+                    progress.finish_and_clear();
+                    wrote(format!(
+                        "{}: {} frames at {fps} fps",
+                        path.display(),
+                        frames.len()
+                    ));
+                }
+                output::Output::Still { .. } => {
+                    unreachable!("a sequence's output is parsed as one")
+                }
+            }
+        }
+        (When::Still { .. }, output::Output::Numbered { .. }) => {
+            unreachable!("a still's output is parsed as one")
+        }
+    }
+    Ok(())
+}
+
+/// The camera going once round its target about its up axis in `period` seconds, starting
+/// where it stands.
+fn turntable_spin(
+    camera: &crate::scene::CameraDesc,
+    period: f64,
+) -> crate::core::animation::Animation {
+    let to_target = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
+    crate::core::animation::Animation::Spin(crate::core::animation::Spin {
+        axis: camera.up,
+        period,
+        phase_degrees: 0.0,
+        pivot: to_target.into(),
+    })
+}
+
+/// A progress bar with an ETA on stderr; none when quiet or when stderr is not a terminal.
+fn progress_bar(frames: u32, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(u64::from(frames));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} frames, {per_sec}, {eta} left: {msg}",
+        )
+        .expect("the template is valid"),
+    );
+    bar
+}
+
+fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
+    let settings = RenderSettings::sized(options.size.0, options.size.1, options.msaa);
+    settings
+        .validate()
+        .map_err(|e| bad_argument("view", e.to_string()))?;
+    if !(options.start_time.is_finite() && options.start_time >= 0.0) {
+        return Err(bad_argument(
+            "view",
+            format!(
+                "--time {} must be a finite number of seconds, 0 or more",
+                options.start_time
+            ),
+        ));
+    }
+    crate::viewer::run(options).map_err(|e| Failure::Other(e.to_string()))
+}
+
+fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), Failure> {
+    let loaded = load(scene, Limits::default())?;
+    let plan = if quick {
+        crate::report::LadderPlan::quick()
+    } else {
+        crate::report::LadderPlan::full()
+    };
+    let ladder =
+        crate::report::error_ladder(&loaded, &plan).map_err(|e| Failure::Other(e.to_string()))?;
+    let rungs = &ladder.rungs;
+    let worst = ladder
+        .worst_flip_map
+        .as_ref()
+        .map_or(String::new(), |(label, _)| {
+            format!("The ꟻLIP error map of the worst setting, {label}: flip_worst.png.\n\n")
+        });
+    let markdown = format!(
+        "# phong report: {}\n\n{}\n{worst}{}\n{}",
+        loaded.path.display(),
+        crate::report::ladder_markdown(rungs, plan.truth_samples_per_axis),
+        crate::report::drift_markdown(&loaded),
+        crate::report::smoothing_markdown()
+    );
+    let write = |name: &str, text: &str| {
+        std::fs::write(out.join(name), text)
+            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", out.join(name).display())))
+    };
+    std::fs::create_dir_all(out)
+        .map_err(|e| Failure::Other(format!("cannot create {}: {e}", out.display())))?;
+    write("report.md", &markdown)?;
+    write("ladder.csv", &crate::report::ladder_csv(rungs))?;
+    crate::report::plot_ladder(rungs, &out.join("error_vs_time.svg")).map_err(Failure::Other)?;
+    if let Some((_, map)) = &ladder.worst_flip_map {
+        let path = out.join("flip_worst.png");
+        map.save(&path)
+            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", path.display())))?;
+    }
+    println!(
+        "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",
+        out.display()
+    );
+    Ok(())
+}
+
+fn stability_command() -> Result<(), Failure> {
+    let results: Vec<_> = crate::report::stability::cases()
+        .iter()
+        .map(crate::report::stability::run)
+        .collect();
+    print!("{}", crate::report::stability::markdown(&results));
+    let failed = results.iter().filter(|r| !r.passed).count();
+    if failed == 0 {
+        println!("\n{} passed, 0 failed", results.len());
+        Ok(())
+    } else {
+        Err(Failure::Other(format!(
+            "{failed} of {} stability cases failed",
+            results.len()
+        )))
+    }
+}
+
+fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
+    let loaded = load(scene, device_limits())?;
+    let triangles: usize = loaded
+        .objects
+        .iter()
+        .flat_map(|o| &o.parts)
+        .map(|p| p.mesh.triangle_count())
+        .sum();
+    let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
+    println!(
+        "{}: ok ({}, {}, {}, {}, {})",
+        loaded.path.display(),
+        count(loaded.objects.len(), "object"),
+        count(parts, "part"),
+        count(triangles, "triangle"),
+        count(loaded.desc.lights.len(), "light"),
+        count(loaded.warnings.len(), "warning"),
+    );
+    Ok(())
+}
+
+/// "1 object", "2 objects".
+fn count(n: usize, thing: &str) -> String {
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
+}
+
+/// One line per drawn entity, then the lights, read from the World the scene spawns. Numbers
+/// are shown to six significant digits: what the scene said, not its f32 rounding.
+pub fn inspect(scene: &LoadedScene) -> String {
+    let mut world = crate::ecs::scene_world(scene);
+    let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
+    let mut out = format!("scene {}\nobjects\n", scene.path.display());
+    for object in &scene.objects {
+        let groups = match object.reading {
+            Reading::Standard => "standard".to_string(),
+            Reading::Closing => "closing (the scene says so)".to_string(),
+            Reading::ClosingDetected { line } => format!(
+                "closing (detected: the `g` on line {line} follows faces and gets none of its own; `groups: Standard` reads it as tobj does)"
+            ),
+        };
+        let model = object.transform.transform().matrix();
+        let bounds = object
+            .parts
+            .iter()
+            .filter_map(|part| part.mesh.bounds_under(model))
+            .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))
+            .map_or("no vertices".to_string(), |(lo, hi)| {
+                format!(
+                    "bounds {} to {}",
+                    vector(lo.to_array()),
+                    vector(hi.to_array())
+                )
+            });
+        let _ = writeln!(
+            out,
+            "  {}: {}, {}, groups read {groups}, {bounds}",
+            object.name,
+            object.obj.display(),
+            count(object.parts.len(), "part"),
+        );
+    }
+    let _ = writeln!(
+        out,
+        "{:<22} {:<16} {:>9}  {:<18} source",
+        "entity", "object", "triangles", "material"
+    );
+    let mut parts = world.query_filtered::<(&Name, Option<&PartOf>, &MeshId, &Surface), Without<crate::ecs::components::LightMarker>>();
+    for (name, object, mesh, surface) in parts.iter(&world) {
+        let _ = writeln!(
+            out,
+            "{:<22} {:<16} {:>9}  {:<18} {}",
+            name.as_str(),
+            object.map_or("", |o| o.0.as_str()),
+            meshes[mesh.0 as usize].triangle_count(),
+            surface.material.name,
+            surface.source
+        );
+    }
+    let mut lights = world.query::<(&Name, &Light, &Transform)>();
+    let _ = writeln!(out, "lights");
+    let rgb = |v: glam::Vec3| vector(v.as_dvec3().to_array());
+    for (name, light, transform) in lights.iter(&world) {
+        let place = match light.kind {
+            LightKind::Point { attenuation } => format!(
+                "point at {}, attenuation {}",
+                vector(transform.translation.to_array()),
+                attenuation.map_or("none".to_string(), rgb)
+            ),
+            LightKind::Directional { direction } => {
+                format!("directional along {}", rgb(direction))
+            }
+        };
+        let _ = writeln!(
+            out,
+            "  {}: {place}, ambient {}, diffuse {}, specular {}",
+            name.as_str(),
+            rgb(light.ambient),
+            rgb(light.diffuse),
+            rgb(light.specular)
+        );
+    }
+    out
+}
+
+/// `(x, y, z)` to six significant digits.
+fn vector(v: [f64; 3]) -> String {
+    format!(
+        "({}, {}, {})",
+        significant(v[0]),
+        significant(v[1]),
+        significant(v[2])
+    )
+}
+
+/// `x` to six significant digits, trailing zeros left out: -0.40000004 (an f32 0.4) is -0.4.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{}", if x == 0.0 { 0.0 } else { x });
+    }
+    let decimals = (6 - x.abs().log10().floor() as i32 - 1).clamp(0, 17) as usize;
+    let text = format!("{x:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// The presets with their numbers, as `phong materials` prints them, each column as wide as
+/// its widest entry.
+pub fn materials_table() -> String {
+    // Shortest exact form, so the table's own digits come back (0.01175, not 0.0117).
+    let rgb = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    let header = ["preset", "ambient", "diffuse", "specular", "shininess"];
+    let rows: Vec<[String; 5]> = material::presets()
+        .iter()
+        .map(|m| {
+            [
+                m.name.clone(),
+                rgb(m.ambient),
+                rgb(m.diffuse),
+                rgb(m.specular),
+                format!("{:.3}", m.shininess),
+            ]
+        })
+        .collect();
+    let mut widths = header.map(str::len);
+    for row in &rows {
+        for (width, cell) in widths.iter_mut().zip(row) {
+            *width = (*width).max(cell.len());
+        }
+    }
+    let line = |cells: [&str; 5]| {
+        let [name, ambient, diffuse, specular, shininess] = cells;
+        let [w0, w1, w2, w3, w4] = widths;
+        format!("{name:<w0$}  {ambient:<w1$}  {diffuse:<w2$}  {specular:<w3$}  {shininess:>w4$}\n")
+    };
+    let mut out = line(header);
+    for row in &rows {
+        out.push_str(&line(row.each_ref().map(String::as_str)));
+    }
+    out
+}

@@ -1,0 +1,347 @@
+//! Where rendered images go: the output path (one file, a `{frame}` pattern, or an animated
+//! GIF), the image format its extension names, checked before anything is drawn, and writes
+//! that leave the whole file or nothing.
+//!
+//! Knows images and paths only; what is drawn is the caller's business.
+
+use std::cell::RefCell;
+use std::fmt;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::str::FromStr;
+use std::time::Duration;
+
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame, ImageFormat, RgbaImage};
+use tempfile::TempPath;
+
+/// The frames of a sequence: `A..B` (B not included), `A..=B`, or `N` for `0..N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameRange {
+    pub first: u32,
+    /// One past the last frame.
+    pub end: u32,
+}
+
+impl FrameRange {
+    pub fn len(&self) -> u32 {
+        self.end - self.first
+    }
+
+    pub fn frames(&self) -> std::ops::Range<u32> {
+        self.first..self.end
+    }
+}
+
+impl FromStr for FrameRange {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let number = |s: &str| {
+            s.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("{s:?} is not a frame number (0, 1, 2, ...)"))
+        };
+        let (first, end) = if let Some((a, b)) = text.split_once("..=") {
+            let last = number(b)?;
+            (
+                number(a)?,
+                last.checked_add(1).ok_or("the last frame is too large")?,
+            )
+        } else if let Some((a, b)) = text.split_once("..") {
+            (number(a)?, number(b)?)
+        } else {
+            (0, number(text)?)
+        };
+        if end <= first {
+            return Err(format!(
+                "{text:?} holds no frames: write A..B (B not included), A..=B, or a count"
+            ));
+        }
+        Ok(Self { first, end })
+    }
+}
+
+impl fmt::Display for FrameRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}..{}", self.first, self.end)
+    }
+}
+
+/// A length of time as the command line writes it: `4s`, `4`, `0.5s` or `500ms`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seconds(pub f64);
+
+impl FromStr for Seconds {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let (number, scale) = if let Some(ms) = text.strip_suffix("ms") {
+            (ms, 1e-3)
+        } else {
+            (text.strip_suffix('s').unwrap_or(text), 1.0)
+        };
+        let seconds = number
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .map(|n| n * scale)
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .ok_or_else(|| format!("{text:?} is not a time above 0: write 4s, 0.5s or 500ms"))?;
+        Ok(Self(seconds))
+    }
+}
+
+/// The still-image formats phong writes, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StillFormat {
+    Png,
+    Jpeg,
+}
+
+/// What `-o` names.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Output {
+    /// One image.
+    Still { path: PathBuf, format: StillFormat },
+    /// One image per frame, the path made from a pattern holding `{frame}` or `{frame:0N}`.
+    Numbered {
+        pattern: FramePattern,
+        format: StillFormat,
+    },
+    /// One looping animated GIF.
+    Gif { path: PathBuf },
+}
+
+impl Output {
+    /// Reads `-o`: whether a sequence is being made decides what may be named. Everything wrong
+    /// with it is found here, before a frame is drawn or a file touched.
+    pub fn parse(path: &Path, sequence: bool) -> Result<Self, String> {
+        let text = path.to_string_lossy();
+        let format = match ImageFormat::from_path(path) {
+            Ok(ImageFormat::Png) => Some(StillFormat::Png),
+            Ok(ImageFormat::Jpeg) => Some(StillFormat::Jpeg),
+            Ok(ImageFormat::Gif) => None,
+            _ => {
+                return Err(format!(
+                    "cannot write {}: phong writes .png, .jpg (or .jpeg) and .gif",
+                    path.display()
+                ));
+            }
+        };
+        let has_pattern = text.contains('{');
+        match (format, sequence, has_pattern) {
+            (None, _, true) => Err(format!(
+                "{}: a GIF holds every frame in one file, so it takes no {{frame}} pattern",
+                path.display()
+            )),
+            (None, _, false) => Ok(Self::Gif {
+                path: path.to_path_buf(),
+            }),
+            (Some(format), true, true) => Ok(Self::Numbered {
+                pattern: FramePattern::parse(&text)?,
+                format,
+            }),
+            (Some(_), true, false) => Err(format!(
+                "{}: a sequence needs {{frame}} in the file name (frame_{{frame:04}}.png), or a .gif",
+                path.display()
+            )),
+            (Some(_), false, true) => Err(format!(
+                "{}: {{frame}} names the frames of a sequence; give --frames A..B",
+                path.display()
+            )),
+            (Some(format), false, false) => Ok(Self::Still {
+                path: path.to_path_buf(),
+                format,
+            }),
+        }
+    }
+}
+
+/// A file name with one `{frame}` or `{frame:0N}` in it (F3D's convention).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FramePattern {
+    before: String,
+    /// The digits frame numbers are padded to with zeros: 0 pads nothing.
+    width: usize,
+    after: String,
+}
+
+impl FramePattern {
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "{text}: write the frame number as {{frame}} or {{frame:04}}, once, and no other {{...}}"
+            )
+        };
+        let open = text.find('{').ok_or_else(bad)?;
+        let close = open + text[open..].find('}').ok_or_else(bad)?;
+        let width = match &text[open + 1..close] {
+            "frame" => 0,
+            spec => {
+                let digits = spec.strip_prefix("frame:0").ok_or_else(bad)?;
+                digits
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|w| *w <= 10)
+                    .ok_or_else(bad)?
+            }
+        };
+        let after = &text[close + 1..];
+        if after.contains(['{', '}']) || text[..open].contains('}') {
+            return Err(bad());
+        }
+        Ok(Self {
+            before: text[..open].to_string(),
+            width,
+            after: after.to_string(),
+        })
+    }
+
+    pub fn path(&self, frame: u32) -> PathBuf {
+        PathBuf::from(format!(
+            "{}{frame:0width$}{}",
+            self.before,
+            self.after,
+            width = self.width
+        ))
+    }
+}
+
+/// Writes `image` to `path` as a whole or not at all: into a temporary file beside it, renamed
+/// into place once complete, so a failure leaves no partial or empty file.
+pub fn write_still(image: &RgbaImage, path: &Path, format: StillFormat) -> Result<(), String> {
+    let (file, temporary) = temporary_beside(path)?;
+    let mut writer = BufWriter::new(file);
+    let written = match format {
+        StillFormat::Png => image.write_to(&mut writer, ImageFormat::Png),
+        // JPEG has no alpha channel.
+        StillFormat::Jpeg => image::DynamicImage::ImageRgba8(image.clone())
+            .to_rgb8()
+            .write_to(&mut writer, ImageFormat::Jpeg),
+    };
+    written.map_err(|e| cannot_write(path, e))?;
+    writer.flush().map_err(|e| cannot_write(path, e))?;
+    put_in_place(temporary, path)
+}
+
+/// A looping animated GIF, written frame by frame into a temporary file and moved into place by
+/// [`GifWriter::finish`]; dropped unfinished, it leaves nothing.
+pub struct GifWriter {
+    encoder: GifEncoder<KeepsErrors>,
+    first_error: Rc<RefCell<Option<io::Error>>>,
+    temporary: TempPath,
+    path: PathBuf,
+    delay: Delay,
+}
+
+impl GifWriter {
+    /// The palette quantiser's speed, 1 (best, slowest) to 30: 10 is image's own suggestion.
+    const QUANTISER_SPEED: i32 = 10;
+
+    pub fn create(path: &Path, fps: f64) -> Result<Self, String> {
+        let (file, temporary) = temporary_beside(path)?;
+        let first_error = Rc::default();
+        let writer = KeepsErrors {
+            inner: BufWriter::new(file),
+            first_error: Rc::clone(&first_error),
+        };
+        let mut encoder = GifEncoder::new_with_speed(writer, Self::QUANTISER_SPEED);
+        encoder
+            .set_repeat(Repeat::Infinite)
+            .map_err(|e| cannot_write(path, e))?;
+        // GIF counts delays in hundredths of a second; image rounds to them.
+        let delay = Delay::from_saturating_duration(Duration::from_secs_f64(1.0 / fps));
+        Ok(Self {
+            encoder,
+            first_error,
+            temporary,
+            path: path.to_path_buf(),
+            delay,
+        })
+    }
+
+    pub fn add(&mut self, image: RgbaImage) -> Result<(), String> {
+        self.encoder
+            .encode_frame(Frame::from_parts(image, 0, 0, self.delay))
+            .map_err(|e| cannot_write(&self.path, e))
+    }
+
+    pub fn finish(self) -> Result<(), String> {
+        // The encoder writes the GIF's trailer when dropped, and the writer flushes when
+        // dropped; their errors are kept, since drop cannot return them.
+        drop(self.encoder);
+        if let Some(error) = self.first_error.take() {
+            return Err(cannot_write(&self.path, error));
+        }
+        put_in_place(self.temporary, &self.path)
+    }
+}
+
+/// A writer that keeps its first error, for writers that are finished by dropping them.
+struct KeepsErrors {
+    inner: BufWriter<File>,
+    first_error: Rc<RefCell<Option<io::Error>>>,
+}
+
+impl KeepsErrors {
+    fn keep<T>(&self, result: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &result {
+            self.first_error
+                .borrow_mut()
+                .get_or_insert_with(|| io::Error::new(e.kind(), e.to_string()));
+        }
+        result
+    }
+}
+
+impl Write for KeepsErrors {
+    fn write(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        let result = self.inner.write(bytes);
+        self.keep(result)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        let result = self.inner.flush();
+        self.keep(result)
+    }
+}
+
+impl Drop for KeepsErrors {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+/// A temporary file in the destination's folder (made if missing), so the final rename never
+/// crosses file systems.
+fn temporary_beside(path: &Path) -> Result<(File, TempPath), String> {
+    let folder = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(folder)
+        .map_err(|e| format!("cannot create folder {}: {e}", folder.display()))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".phong-");
+    // A temporary file is private (0600) by default; the image it becomes should be as any
+    // new file is, the umask deciding.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    Ok(builder
+        .tempfile_in(folder)
+        .map_err(|e| format!("cannot write into {}: {e}", folder.display()))?
+        .into_parts())
+}
+
+fn put_in_place(temporary: TempPath, path: &Path) -> Result<(), String> {
+    temporary
+        .persist(path)
+        .map_err(|e| cannot_write(path, e.error))
+}
+
+fn cannot_write(path: &Path, error: impl fmt::Display) -> String {
+    format!("cannot write {}: {error}", path.display())
+}
