@@ -3,32 +3,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-use common::{QUAD_OBJ, folder_with};
-
-fn phong(cwd: &Path, args: &[&str]) -> Output {
-    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(args)
-        .current_dir(cwd)
-        .env("XDG_RUNTIME_DIR", common::runtime_dir())
-        .output()
-        .expect("run phong");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        !stderr.contains("panicked"),
-        "phong {args:?} panicked:\n{stderr}"
-    );
-    output
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
+use common::{QUAD_OBJ, folder_with, phong, stderr, stdout};
 
 /// Runs a command that must fail on bad input: exit code 2 and every `expected` in stderr.
 fn assert_input_error(cwd: &Path, args: &[&str], expected: &[&str]) {
@@ -114,7 +91,7 @@ fn a_missing_scene_is_named() {
     assert_input_error(
         dir.path(),
         &["render", "nowhere.ron"],
-        &["nowhere.ron: cannot read scene file"],
+        &["nowhere.ron: error: cannot read scene file"],
     );
 }
 
@@ -139,7 +116,7 @@ fn malformed_obj_names_its_line() {
     assert_input_error(
         dir.path(),
         &["render", "scene.ron"],
-        &["bad.obj:3: face vertex '3': vertex index 3 is out of range (2 defined so far)"],
+        &["bad.obj:3: error: face vertex '3': vertex index 3 is out of range (2 defined so far)"],
     );
 }
 
@@ -158,8 +135,8 @@ fn malformed_mtl_and_missing_mtl_are_named() {
         dir.path(),
         &["check", "scene.ron"],
         &[
-            "a.mtl:2: Kd component 'zero' is not a number",
-            "nothing.mtl: cannot read MTL file (mtllib on b.obj:1): no such file",
+            "a.mtl:2: error: Kd component 'zero' is not a number",
+            "nothing.mtl: error: cannot read MTL file (mtllib on b.obj:1): no such file",
         ],
     );
 }
@@ -178,7 +155,7 @@ fn a_missing_texture_names_the_file_and_the_material() {
         dir.path(),
         &["render", "scene.ron"],
         &[
-            "wood.png: cannot read texture",
+            "wood.png: error: cannot read texture",
             "diffuse texture of material 'quad/quad'",
         ],
     );
@@ -200,7 +177,7 @@ fn an_unknown_preset_suggests_the_nearest() {
         &["check", "scene.ron"],
         &[
             "unknown material preset 'goldd' (did you mean gold?)",
-            "seed.obj:11: unknown material preset 'rubi' (did you mean ruby?)",
+            "seed.obj:11: error: unknown material preset 'rubi' (did you mean ruby?)",
         ],
     );
 }
@@ -231,7 +208,7 @@ fn nan_in_a_scene_is_refused_with_the_field() {
     assert_input_error(
         dir.path(),
         &["render", "scene.ron"],
-        &["scene.ron: lights[0].position [0.0, NaN, 1.0] is not finite"],
+        &["scene.ron: error: lights[0].position [0.0, NaN, 1.0] is not finite"],
     );
 }
 
@@ -249,7 +226,7 @@ fn check_passes_a_good_scene_and_lists_every_problem_of_a_bad_one() {
     let output = phong(dir.path(), &["check", "good.ron"]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert!(
-        stdout(&output).contains("good.ron: ok (1 objects, 1 parts, 2 triangles, 1 lights"),
+        stdout(&output).contains("good.ron: ok (1 object, 1 part, 2 triangles, 1 light"),
         "{}",
         stdout(&output)
     );
@@ -277,7 +254,7 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
     };
     assert!(line("tallBox").contains("12  gold") && line("tallBox").contains("preset, scene file"));
     assert!(line("leftWall").contains("leftWall") && line("leftWall").contains("MTL"));
-    assert!(text.contains("light 0: point at [0, 1.5, 0.9]"), "{text}");
+    assert!(text.contains("light 0: point at (0, 1.5, 0.9)"), "{text}");
     let seed = common::repo().join("scenes/seed_cornell_box.ron");
     let text = stdout(&phong(dir.path(), &["inspect", seed.to_str().unwrap()]));
     assert!(text.contains("preset, `material` line"), "{text}");
@@ -334,8 +311,167 @@ fn an_oversized_or_undecodable_texture_is_refused_before_the_gpu_sees_it() {
         dir.path(),
         &["check", "scene.ron"],
         &[
-            "wide.png: texture is 100000x1: each side must be 1..=",
-            "broken.png: cannot decode texture",
+            "wide.png: error: texture is 100000x1: each side must be 1..=",
+            "broken.png: error: cannot decode texture",
         ],
     );
+}
+
+#[test]
+fn check_reports_every_warning_render_prints_in_one_diagnostic_format_and_quiet_silences_them() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\", transform: (scale: (1, 0, 1))), (obj: \"quad.obj\", transform: (scale: 0.5))])",
+        ),
+    ]);
+    let expected = [
+        "scene.ron: warning: the scene has no lights",
+        "scene.ron: warning: objects[0] (quad.obj) transform: the model matrix is singular",
+    ];
+    let check = phong(dir.path(), &["check", "scene.ron"]);
+    let render = phong(
+        dir.path(),
+        &["render", "scene.ron", "--width", "8", "--height", "8"],
+    );
+    for output in [&check, &render] {
+        assert!(output.status.success(), "{}", stderr(output));
+        let lines: Vec<&str> = stderr(output).leak().lines().collect();
+        assert_eq!(lines.len(), 2, "each warning once: {lines:#?}");
+        for (line, expected) in lines.iter().zip(expected) {
+            assert!(line.starts_with(expected), "{line:?}");
+        }
+    }
+    assert!(
+        stdout(&check).contains("ok (2 objects, 2 parts, 4 triangles, 0 lights, 2 warnings)"),
+        "{}",
+        stdout(&check)
+    );
+    let quiet = phong(dir.path(), &["check", "-q", "scene.ron"]);
+    assert!(
+        quiet.status.success() && stderr(&quiet).is_empty(),
+        "{}",
+        stderr(&quiet)
+    );
+}
+
+#[test]
+fn verbose_says_what_phong_does_without_the_graphics_libraries_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["-vv", "render", "--width", "8", "--height", "8"])
+        .current_dir(dir.path())
+        .env("XDG_RUNTIME_DIR", common::runtime_dir())
+        .env_remove("RUST_LOG")
+        .output()
+        .unwrap();
+    let text = stderr(&output);
+    assert!(output.status.success(), "{text}");
+    assert!(text.contains("phong: info: graphics adapter:"), "{text}");
+    let foreign: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with("phong: ") && !l.contains(": warning: "))
+        .collect();
+    assert!(foreign.is_empty(), "only phong's own lines: {foreign:#?}");
+}
+
+#[test]
+fn every_argument_of_every_subcommand_is_described_in_its_help() {
+    let dir = tempfile::tempdir().unwrap();
+    for command in ["render", "view", "inspect", "check", "report", "bench"] {
+        let output = phong(dir.path(), &[command, "--help"]);
+        let text = stdout(&output);
+        assert!(output.status.success(), "{text}");
+        // clap's long help puts each argument on a line of its own (indented 2 or 6) and its
+        // description on the lines after (indented 10); one without a description is followed
+        // by a blank line or by its default alone.
+        let lines: Vec<&str> = text.lines().collect();
+        let indent = |l: &str| l.len() - l.trim_start().len();
+        let bare: Vec<&str> = lines
+            .iter()
+            .enumerate()
+            .filter(|(i, l)| {
+                let is_argument = indent(l) <= 6 && l.trim_start().starts_with(['-', '[', '<']);
+                let described = lines.get(i + 1).is_some_and(|next| {
+                    indent(next) >= 10
+                        && !next.trim().is_empty()
+                        && !next.trim().starts_with("[default")
+                });
+                // Where every description is short, clap writes it on the same line.
+                let same_line = l.trim().split_once("  ").is_some_and(|(_, d)| {
+                    !d.trim().is_empty() && !d.trim().starts_with("[default")
+                });
+                is_argument && !described && !same_line
+            })
+            .map(|(_, l)| l.trim())
+            .collect();
+        assert!(
+            bare.is_empty(),
+            "phong {command} --help: undescribed {bare:?}"
+        );
+    }
+}
+
+#[test]
+fn the_stability_suite_refuses_a_scene_and_an_output_it_would_ignore() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["report", "--stability", "scene.ron"][..],
+        &["report", "--stability", "--out", "x"],
+    ] {
+        let output = phong(dir.path(), args);
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        assert!(
+            stderr(&output).contains("cannot be used with"),
+            "{}",
+            stderr(&output)
+        );
+    }
+}
+
+#[test]
+fn inspect_prints_numbers_as_the_scene_wrote_them_and_each_objects_bounds() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
+                lights: [Point(position: (0.1, -0.4, 0.3), ambient: (0.3, 0.3, 0.3)), Directional(direction: (0, -1, -1))],
+                objects: [(obj: \"quad.obj\", transform: (translate: (0, 0, -0.4), scale: 0.5))])",
+        ),
+    ]);
+    let output = phong(dir.path(), &["inspect", "scene.ron"]);
+    let text = stdout(&output);
+    assert!(output.status.success(), "{}", stderr(&output));
+    for expected in [
+        "point at (0.1, -0.4, 0.3), attenuation none, ambient (0.3, 0.3, 0.3)",
+        "directional along (0, -0.707107, -0.707107)",
+        "1 part, groups read standard, bounds (-0.5, -0.5, -0.4) to (0.5, 0.5, -0.4)",
+    ] {
+        assert!(text.contains(expected), "missing {expected:?} in\n{text}");
+    }
+}
+
+#[test]
+fn the_materials_table_keeps_its_columns_aligned() {
+    let output = phong(Path::new("."), &["materials"]);
+    let text = stdout(&output);
+    let lines: Vec<&str> = text.lines().collect();
+    let header = lines[0];
+    let columns: Vec<usize> = ["ambient", "diffuse", "specular"]
+        .iter()
+        .map(|c| header.find(c).unwrap())
+        .collect();
+    for line in &lines[1..] {
+        for &at in &columns {
+            let (before, here) = (line.as_bytes()[at - 1], line.as_bytes()[at]);
+            assert!(
+                before == b' ' && here.is_ascii_digit(),
+                "a column does not start at {at}: {line:?}"
+            );
+        }
+        assert_eq!(line.len(), header.len(), "{line:?}");
+    }
+    assert_eq!(lines.len(), 25);
 }

@@ -189,7 +189,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
         &mut reloader,
         &mut world,
         "missing texture reported",
-        |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("wood.png: cannot read texture")),
+        |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("wood.png: error: cannot read texture")),
     );
     assert_eq!(world.resource::<Textures>().0[0].rgba[..3], [10, 20, 30]);
     write_png(&dir.path().join("wood.png"), [1, 2, 3]);
@@ -209,7 +209,10 @@ fn a_scene_broken_at_launch_loads_once_it_is_fixed() {
     let mut world = World::new();
     let mut reloader = Reloader::start(&scene_path, Limits::default(), &mut world, || {});
     let error = reloader.error().expect("the OBJ is missing").to_string();
-    assert!(error.contains("quad.obj: cannot read OBJ file"), "{error}");
+    assert!(
+        error.contains("quad.obj: error: cannot read OBJ file"),
+        "{error}"
+    );
     assert!(world.query::<&Surface>().iter(&world).next().is_none());
 
     // Creating the missing OBJ is enough: its folder is watched although it never loaded.

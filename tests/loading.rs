@@ -275,7 +275,7 @@ fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
             .map(|(_, text)| text.clone())
             .unwrap_or_else(|| panic!("{name} should be refused"))
     };
-    assert!(refusal("invalid_index.obj").contains("invalid_index.obj:12: face vertex '7': vertex index 7 is out of range (6 defined so far)"), "{}", refusal("invalid_index.obj"));
+    assert!(refusal("invalid_index.obj").contains("invalid_index.obj:12: error: face vertex '7': vertex index 7 is out of range (6 defined so far)"), "{}", refusal("invalid_index.obj"));
     assert!(
         refusal("test-nan.obj").contains("is not"),
         "{}",

@@ -205,8 +205,10 @@ impl LookArgs {
 /// Image size and antialiasing, shared by `render` and `view`.
 #[derive(Args, Clone, Copy, Debug)]
 pub struct FrameArgs {
+    /// Width of the image (or window), in pixels.
     #[arg(long, default_value_t = 800)]
     pub width: u32,
+    /// Height of the image (or window), in pixels.
     #[arg(long, default_value_t = 600)]
     pub height: u32,
     /// Samples per pixel: 1 or 4.

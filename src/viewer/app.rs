@@ -73,10 +73,11 @@ impl Viewer {
         let attributes = Window::default_attributes()
             .with_title("phong")
             .with_inner_size(PhysicalSize::new(options.size.0, options.size.1));
-        let window =
-            Arc::new(event_loop.create_window(attributes).map_err(|e| {
-                ViewerError::NoDisplay(super::without_source_location(&e.to_string()))
-            })?);
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| ViewerError::NoDisplay(without_source_location(&e.to_string())))?,
+        );
         let display = Box::new(event_loop.owned_display_handle());
         let instance = wgpu::Instance::new(
             wgpu::InstanceDescriptor::new_with_display_handle_from_env(display),
@@ -528,9 +529,30 @@ fn window_title(text: &str) -> String {
     title
 }
 
+/// winit's OS errors begin "os error at FILE:LINE: ", a path into winit's own source that tells a
+/// user nothing: the message is what follows.
+pub(super) fn without_source_location(message: &str) -> String {
+    message
+        .strip_prefix("os error at ")
+        .and_then(|rest| rest.split_once(": "))
+        .map_or(message, |(_, what)| what)
+        .to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn winit_error_messages_lose_the_path_into_winits_source() {
+        assert_eq!(
+            without_source_location(
+                "os error at /root/.cargo/registry/src/x/winit-0.30.13/src/platform_impl/linux/mod.rs:788: Failed to open connection to X server"
+            ),
+            "Failed to open connection to X server"
+        );
+        assert_eq!(without_source_location("no display"), "no display");
+    }
 
     #[test]
     fn titles_hold_no_control_characters_and_stay_short() {

@@ -84,7 +84,7 @@ pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
                 std::env::var("DISPLAY").map_or(String::new(), |d| format!(" (DISPLAY={d})"));
             ViewerError::NoDisplay(format!(
                 "{}{display}",
-                without_source_location(&e.to_string())
+                app::without_source_location(&e.to_string())
             ))
         })?;
     event_loop.set_control_flow(ControlFlow::Wait);
@@ -98,16 +98,6 @@ pub fn run(options: ViewOptions) -> Result<(), ViewerError> {
         .run_app(&mut app)
         .map_err(|e| ViewerError::Other(e.to_string()))?;
     app.failure.map_or(Ok(()), Err)
-}
-
-/// winit's OS errors begin "os error at FILE:LINE: ", a path into winit's own source that tells a
-/// user nothing: the message is what follows.
-fn without_source_location(message: &str) -> String {
-    message
-        .strip_prefix("os error at ")
-        .and_then(|rest| rest.split_once(": "))
-        .map_or(message, |(_, what)| what)
-        .to_string()
 }
 
 struct App {
@@ -182,19 +172,5 @@ impl ApplicationHandler<FilesChanged> for App {
                 .next_title_update()
                 .map_or(ControlFlow::Wait, ControlFlow::WaitUntil),
         );
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn winit_error_messages_lose_the_path_into_winits_source() {
-        assert_eq!(
-            super::without_source_location(
-                "os error at /root/.cargo/registry/src/x/winit-0.30.13/src/platform_impl/linux/mod.rs:788: Failed to open connection to X server"
-            ),
-            "Failed to open connection to X server"
-        );
-        assert_eq!(super::without_source_location("no display"), "no display");
     }
 }

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use image::RgbaImage;
 use phong::assets::{self, LoadedScene};
@@ -107,3 +108,27 @@ vt 0 1
 g quad
 f 1/1 2/2 3/3 4/4
 ";
+
+/// Runs the `phong` binary in `cwd`; a panic fails the test whatever the command.
+pub fn phong(cwd: &Path, args: &[&str]) -> Output {
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(args)
+        .current_dir(cwd)
+        .env("XDG_RUNTIME_DIR", runtime_dir())
+        .output()
+        .expect("run phong");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !stderr.contains("panicked"),
+        "phong {args:?} panicked:\n{stderr}"
+    );
+    output
+}
+
+pub fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+pub fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}

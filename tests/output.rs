@@ -1,0 +1,272 @@
+//! What `phong render` writes: image sequences, animated GIFs and turntables, formats chosen by
+//! extension, and failures that leave no file behind.
+
+mod common;
+
+use std::path::Path;
+
+use common::{QUAD_OBJ, folder_with, phong, stderr, stdout};
+use image::{AnimationDecoder, RgbaImage};
+
+const SIZE: [&str; 4] = ["--width", "96", "--height", "72"];
+
+fn animated_scene() -> String {
+    common::repo()
+        .join("scenes/animated_cornell_box.ron")
+        .display()
+        .to_string()
+}
+
+fn render(dir: &Path, args: &[&str]) -> String {
+    let output = phong(dir, &[&["render"], args, &SIZE].concat());
+    assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+    stdout(&output)
+}
+
+fn open(path: &Path) -> RgbaImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .into_rgba8()
+}
+
+/// The mean difference of two images, in levels of 255 per channel.
+fn mean_difference(a: &RgbaImage, b: &RgbaImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum();
+    sum as f64 / a.as_raw().len() as f64
+}
+
+#[test]
+fn frame_k_of_a_sequence_is_exactly_the_render_at_k_over_fps() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene();
+    let said = render(
+        dir.path(),
+        &[
+            &scene,
+            "--frames",
+            "2..=5",
+            "--fps",
+            "7",
+            "-o",
+            "out/f_{frame:03}.png",
+        ],
+    );
+    assert!(
+        said.contains("4 frames, out/f_002.png to out/f_005.png"),
+        "{said}"
+    );
+    assert!(!dir.path().join("out/f_001.png").exists());
+    assert!(!dir.path().join("out/f_006.png").exists());
+    let mut frames = Vec::new();
+    for k in [2u32, 3, 5] {
+        let time = (f64::from(k) / 7.0).to_string();
+        render(dir.path(), &[&scene, "--time", &time, "-o", "still.png"]);
+        let frame = open(&dir.path().join(format!("out/f_{k:03}.png")));
+        assert!(
+            frame == open(&dir.path().join("still.png")),
+            "frame {k} differs from --time {time}"
+        );
+        frames.push(frame);
+    }
+    assert!(
+        frames[0] != frames[2],
+        "the scene moved between frames 2 and 5"
+    );
+}
+
+#[test]
+fn a_gif_holds_every_frame_loops_and_plays_at_the_given_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene();
+    render(
+        dir.path(),
+        &[&scene, "--frames", "3", "--fps", "10", "-o", "a.gif"],
+    );
+    let bytes = std::fs::read(dir.path().join("a.gif")).unwrap();
+    assert!(
+        bytes.windows(11).any(|w| w == b"NETSCAPE2.0"),
+        "the GIF loops (it has the NETSCAPE2.0 extension)"
+    );
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes)).unwrap();
+    let frames = decoder.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), 3);
+    for (k, frame) in frames.iter().enumerate() {
+        assert_eq!(
+            frame.delay().numer_denom_ms(),
+            (100, 1),
+            "10 fps is 100 ms a frame"
+        );
+        render(
+            dir.path(),
+            &[
+                &scene,
+                "--time",
+                &(k as f64 / 10.0).to_string(),
+                "-o",
+                "still.png",
+            ],
+        );
+        // A GIF has 256 colours a frame: close to the render, not equal to it.
+        let difference = mean_difference(frame.buffer(), &open(&dir.path().join("still.png")));
+        assert!(
+            difference < 2.0,
+            "frame {k} is {difference:.2} levels off on average"
+        );
+    }
+}
+
+#[test]
+fn a_turntable_takes_the_camera_once_round_its_target() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "front.ron",
+            "Scene(camera: (eye: (0.5, 1, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2)), Point(position: (0, 0, -2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
+        ),
+        (
+            "back.ron",
+            "Scene(camera: (eye: (-0.5, 1, -3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2)), Point(position: (0, 0, -2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
+        ),
+    ]);
+    render(
+        dir.path(),
+        &[
+            "front.ron",
+            "--turntable",
+            "2s",
+            "--fps",
+            "2",
+            "-o",
+            "t_{frame}.png",
+        ],
+    );
+    assert!(
+        dir.path().join("t_3.png").exists(),
+        "2 s at 2 fps is 4 frames"
+    );
+    assert!(
+        !dir.path().join("t_4.png").exists(),
+        "one loop: frame 4 would be frame 0"
+    );
+    render(dir.path(), &["front.ron", "-o", "front.png"]);
+    render(dir.path(), &["back.ron", "-o", "back.png"]);
+    let frame = |k: u32| open(&dir.path().join(format!("t_{k}.png")));
+    assert!(
+        frame(0) == open(&dir.path().join("front.png")),
+        "the turntable starts at the scene's camera"
+    );
+    // Half way round, the eye stands mirrored through the vertical axis of the target.
+    let half = mean_difference(&frame(2), &open(&dir.path().join("back.png")));
+    assert!(
+        half < 0.05,
+        "half way round is {half:.3} levels from the mirrored camera"
+    );
+    // A quarter turn sees the quad edge on.
+    assert!(
+        mean_difference(&frame(0), &frame(1)) > 0.5,
+        "the camera moved in the first quarter"
+    );
+}
+
+#[test]
+fn a_bare_obj_renders_framed_and_turns_into_a_gif() {
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ)]);
+    render(dir.path(), &["quad.obj"]);
+    let image = open(&dir.path().join("quad.png"));
+    let background = *image.get_pixel(0, 0);
+    let lit: Vec<(u32, u32)> = image
+        .enumerate_pixels()
+        .filter(|(_, _, p)| **p != background)
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(
+        lit.len() > image.len() / 4 / 8,
+        "the model fills a good part of the frame: {} pixels",
+        lit.len()
+    );
+    let on_border = lit
+        .iter()
+        .filter(|(x, y)| *x == 0 || *y == 0 || *x == 95 || *y == 71)
+        .count();
+    assert_eq!(on_border, 0, "the whole model is in view");
+    let said = render(dir.path(), &["quad.obj", "--turntable", "1s", "--fps", "4"]);
+    assert!(
+        said.contains("quad_turntable.gif: 4 frames at 4 fps"),
+        "{said}"
+    );
+}
+
+#[test]
+fn formats_follow_the_extension_and_unknown_ones_are_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), &["-o", "box.png"]);
+    render(dir.path(), &["-o", "box.jpg"]);
+    let jpeg = std::fs::read(dir.path().join("box.jpg")).unwrap();
+    assert_eq!(&jpeg[..3], &[0xFF, 0xD8, 0xFF], "a JPEG");
+    let difference = mean_difference(
+        &open(&dir.path().join("box.jpg")),
+        &open(&dir.path().join("box.png")),
+    );
+    assert!(
+        difference < 4.0,
+        "the JPEG is {difference:.2} levels off the PNG"
+    );
+
+    for (args, expected) in [
+        (
+            &["-o", "box.bmp"][..],
+            "phong writes .png, .jpg (or .jpeg) and .gif",
+        ),
+        (
+            &["--frames", "3", "-o", "same.png"],
+            "a sequence needs {frame} in the file name",
+        ),
+        (&["-o", "f_{frame}.png"], "give --frames A..B"),
+        (
+            &["--frames", "3", "-o", "f_{fram}.png"],
+            "write the frame number as {frame} or {frame:04}",
+        ),
+        (&["--frames", "3..3"], "holds no frames"),
+        (&["--turntable", "0s"], "is not a time above 0"),
+        (&["--frames", "2", "--fps", "0"], "--fps 0 must be"),
+    ] {
+        let output = phong(dir.path(), &[&["render"], args, &SIZE].concat());
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            stderr(&output)
+        );
+        assert!(
+            stderr(&output).contains(expected),
+            "{args:?}: {}",
+            stderr(&output)
+        );
+    }
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["box.jpg", "box.png"], "refusals write nothing");
+}
+
+#[test]
+fn an_unwritable_output_is_a_user_error_and_leaves_no_file() {
+    let dir = folder_with(&[("a_file", "not a folder")]);
+    let output = phong(
+        dir.path(),
+        &[&["render", "-o", "a_file/x.png"], &SIZE[..]].concat(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(stderr(&output).contains("a_file"), "{}", stderr(&output));
+
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "only a_file is there, and no temporary file");
+}
