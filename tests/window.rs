@@ -45,6 +45,9 @@ fn display() -> Option<(String, Option<Xvfb>)> {
             "1024x768x24",
             "-nolisten",
             "tcp",
+            // By default the server resets when its last client leaves, and refuses clients
+            // while it does: a viewer starting just as xdotool disconnects would find no server.
+            "-noreset",
         ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
@@ -156,19 +159,35 @@ fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
     let out = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
     let animated = common::repo().join("scenes/animated_cornell_box.ron");
     let animated = animated.to_str().unwrap();
-    // 30 frames at 1/60 s each: the last one shows 29/60 s.
+    // 30 frames at 1/60 s each: the last one shows 29/60 s after the start.
     let moment = format!("{}", 29.0 / 60.0);
+    let later = format!("{}", 1.25 + 29.0 / 60.0);
+    let look = ["--color", "srgb", "--lighting", "per-vertex"];
     let size = ["--width", "320", "--height", "240"];
-    for (scene, time) in [(None, "0"), (Some(animated), moment.as_str())] {
+    for (scene, start, time, look) in [
+        (None, "0", "0", &[][..]),
+        (Some(animated), "0", moment.as_str(), &[]),
+        // The viewer takes the look and the start time `render` takes.
+        (Some(animated), "1.25", later.as_str(), &look[..]),
+    ] {
         let mut view = vec!["view"];
         view.extend(scene);
         view.extend(size);
+        view.extend(look);
         let (window_png, headless_png) = (out("window.png"), out("headless.png"));
-        view.extend(["--frames", "30", "--screenshot", &window_png]);
+        view.extend([
+            "--time",
+            start,
+            "--frames",
+            "30",
+            "--screenshot",
+            &window_png,
+        ]);
         phong(&display, &view);
         let mut render = vec!["render"];
         render.extend(scene);
         render.extend(size);
+        render.extend(look);
         render.extend(["--time", time, "-o", &headless_png]);
         phong(&display, &render);
         let window = image::open(&window_png).unwrap().into_rgba8();
@@ -176,7 +195,7 @@ fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
         let off = share_off_by_more_than(&window, &headless, 2);
         assert!(
             off < 0.001,
-            "{scene:?}: {:.3} % of pixels differ by more than 2 levels",
+            "{scene:?} {look:?} from {start}: {:.3} % of pixels differ by more than 2 levels",
             off * 100.0
         );
     }
@@ -368,6 +387,11 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
         .unwrap();
     let window = window_of(&display, &mut child);
     xdotool(&display, &["windowfocus", "--sync", &window]);
+    let broken_title = title_with(&display, &window, "ERROR");
+    assert!(
+        broken_title.contains("ERROR: quad.obj: cannot read OBJ file"),
+        "{broken_title:?}"
+    );
     let lit = |image: &image::RgbaImage| image.pixels().filter(|p| p.0[0] > 40).count();
     let broken = screenshot(&display, dir.path(), 1);
     assert_eq!(lit(&broken), 0, "a broken scene shows only the background");
@@ -393,4 +417,285 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
     assert!(child.try_wait().unwrap().is_none(), "the viewer is alive");
     let _ = child.kill();
     let _ = child.wait();
+}
+
+/// The viewer's window title.
+fn title(display: &str, window: &str) -> String {
+    xdotool(display, &["getwindowname", window]).unwrap_or_default()
+}
+
+/// Waits until the title holds `part`; returns it.
+fn title_with(display: &str, window: &str, part: &str) -> String {
+    let started = Instant::now();
+    loop {
+        let now = title(display, window);
+        if now.contains(part) {
+            return now;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "the title never said {part:?}: {now:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
+    let Some((display, _server)) = session(Needs::Xdotool) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("phong-screenshot-1.png"), "an earlier one").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "160", "--height", "120"])
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = window_of(&display, &mut child);
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    let loaded = title_with(&display, &window, "orbit");
+    assert!(
+        loaded.starts_with("phong — cornell_box.ron — orbit — H help"),
+        "{loaded:?}"
+    );
+    for (key, expected) in [
+        ("Tab", "— fly —"),
+        ("space", "— paused —"),
+        ("bracketright", "— time ×2 —"),
+        ("t", " ms ("),
+        ("h", "drag orbit · right-drag pan"),
+    ] {
+        xdotool(&display, &["key", key]);
+        let now = title_with(&display, &window, expected);
+        assert!(now.chars().count() <= 200, "{now:?}");
+    }
+    // The next free number; the earlier file is kept.
+    let shot = screenshot(&display, dir.path(), 2);
+    assert_eq!(shot.dimensions(), (160, 120));
+    assert_eq!(
+        std::fs::read(dir.path().join("phong-screenshot-1.png")).unwrap(),
+        b"an earlier one"
+    );
+    xdotool(&display, &["key", "Escape"]);
+    let output = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        said.contains("wrote phong-screenshot-2.png (160x120)"),
+        "{said}"
+    );
+}
+
+#[test]
+fn the_window_shows_at_once_counts_a_large_load_and_esc_quits_during_it() {
+    let Some((display, _server)) = session(Needs::Xdotool) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // A 600x600 grid of quads: about 25 MB, seconds of parsing in a debug build.
+    let side = 600;
+    let mut obj = String::with_capacity(30 << 20);
+    for y in 0..side {
+        for x in 0..side {
+            obj.push_str(&format!("v {x}.0001 {y}.0001 0.0001\n"));
+        }
+    }
+    for y in 0..side - 1 {
+        for x in 0..side - 1 {
+            let a = y * side + x + 1;
+            obj.push_str(&format!("f {a} {} {} {}\n", a + 1, a + side + 1, a + side));
+        }
+    }
+    std::fs::write(dir.path().join("grid.obj"), obj).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "160", "--height", "120", "grid.obj"])
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let window = window_of(&display, &mut child);
+    let loading = title_with(&display, &window, "loading grid.obj");
+    assert!(loading.contains(" %… "), "{loading:?}");
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    xdotool(&display, &["key", "Escape"]);
+    let asked = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            asked.elapsed() < Duration::from_secs(2),
+            "Esc did not quit during the load"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status:?}");
+    assert!(title(&display, &window).is_empty(), "the window is gone");
+}
+
+/// Drops `file` on `window` as a file manager does: the XDND protocol, with this test as the
+/// source holding the selection that names the file.
+fn drop_file(display: &str, window: &str, file: &Path) {
+    use x11rb::connection::Connection;
+    use x11rb::protocol::Event;
+    use x11rb::protocol::xproto::{
+        ClientMessageEvent, ConnectionExt as _, CreateWindowAux, EventMask, PropMode,
+        SELECTION_NOTIFY_EVENT, SelectionNotifyEvent, WindowClass,
+    };
+    use x11rb::wrapper::ConnectionExt as _;
+
+    let (conn, screen) = x11rb::connect(Some(display)).expect("connect to X");
+    let root = conn.setup().roots[screen].root;
+    let target: u32 = window.parse().expect("a window id");
+    let source = conn.generate_id().unwrap();
+    conn.create_window(
+        0,
+        source,
+        root,
+        0,
+        0,
+        1,
+        1,
+        0,
+        WindowClass::INPUT_OUTPUT,
+        0,
+        &CreateWindowAux::new(),
+    )
+    .unwrap();
+    let atom = |name: &str| {
+        conn.intern_atom(false, name.as_bytes())
+            .unwrap()
+            .reply()
+            .unwrap()
+            .atom
+    };
+    let [
+        selection,
+        uri_list,
+        enter,
+        position,
+        drop,
+        status,
+        finished,
+        copy,
+    ] = [
+        "XdndSelection",
+        "text/uri-list",
+        "XdndEnter",
+        "XdndPosition",
+        "XdndDrop",
+        "XdndStatus",
+        "XdndFinished",
+        "XdndActionCopy",
+    ]
+    .map(atom);
+    conn.set_selection_owner(source, selection, x11rb::CURRENT_TIME)
+        .unwrap();
+    let send = |kind: u32, data: [u32; 5]| {
+        let message = ClientMessageEvent::new(32, target, kind, data);
+        conn.send_event(false, target, EventMask::NO_EVENT, message)
+            .unwrap();
+        conn.flush().unwrap();
+    };
+    // Version 5, one type: a list of URIs.
+    send(enter, [source, 5 << 24, uri_list, 0, 0]);
+    send(position, [source, 0, (10 << 16) | 10, 0, copy]);
+    let uri = format!("file://{}\r\n", file.display());
+    let (mut served, mut accepted) = (false, false);
+    let started = Instant::now();
+    let mut wait_for = |done: &dyn Fn(bool, bool) -> bool| {
+        while !done(served, accepted) {
+            assert!(
+                started.elapsed() < Duration::from_secs(10),
+                "the window did not take the drop"
+            );
+            match conn.poll_for_event().unwrap() {
+                Some(Event::SelectionRequest(request)) => {
+                    conn.change_property8(
+                        PropMode::REPLACE,
+                        request.requestor,
+                        request.property,
+                        request.target,
+                        uri.as_bytes(),
+                    )
+                    .unwrap();
+                    let notify = SelectionNotifyEvent {
+                        response_type: SELECTION_NOTIFY_EVENT,
+                        sequence: 0,
+                        time: request.time,
+                        requestor: request.requestor,
+                        selection: request.selection,
+                        target: request.target,
+                        property: request.property,
+                    };
+                    conn.send_event(false, request.requestor, EventMask::NO_EVENT, notify)
+                        .unwrap();
+                    conn.flush().unwrap();
+                    served = true;
+                }
+                Some(Event::ClientMessage(message)) if message.type_ == status => {
+                    accepted = message.data.as_data32()[1] & 1 == 1;
+                }
+                Some(Event::ClientMessage(message)) if message.type_ == finished => {
+                    return;
+                }
+                _ => std::thread::sleep(Duration::from_millis(10)),
+            }
+        }
+    };
+    wait_for(&|served, accepted| served && accepted);
+    // The window reads the selection before it can take the drop.
+    std::thread::sleep(Duration::from_millis(300));
+    send(drop, [source, 0, 0, 0, 0]);
+    wait_for(&|_, _| false);
+}
+
+#[test]
+fn a_scene_or_model_dropped_on_the_window_opens_in_it() {
+    let Some((display, _server)) = session(Needs::Xdotool) else {
+        return;
+    };
+    let dir = common::folder_with(&[
+        ("quad.obj", common::QUAD_OBJ),
+        (
+            "quad.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
+        ),
+        ("notes.txt", "not a scene"),
+    ]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "160", "--height", "120"])
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = window_of(&display, &mut child);
+    title_with(&display, &window, "cornell_box.ron — orbit");
+    drop_file(&display, &window, &dir.path().join("quad.ron"));
+    title_with(&display, &window, "phong — quad.ron — orbit");
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    let ruby = screenshot(&display, dir.path(), 1);
+    let red = ruby
+        .pixels()
+        .filter(|p| p.0[0] > 60 && p.0[1] < 30 && p.0[2] < 30)
+        .count();
+    assert!(red > 2000, "the dropped ruby quad shows: {red} red pixels");
+    drop_file(&display, &window, &dir.path().join("notes.txt"));
+    drop_file(&display, &window, &dir.path().join("quad.obj"));
+    title_with(&display, &window, "phong — quad.obj — orbit");
+    let _ = child.kill();
+    let output = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        said.contains("cannot open")
+            && said.contains("notes.txt: drop a scene (.ron) or a model (.obj)"),
+        "{said}"
+    );
 }

@@ -5,10 +5,10 @@ use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::Limits;
 use super::mtl::MtlFile;
 use super::obj::ObjFile;
 use super::source::{self, FileKind, ReadError};
+use super::{Limits, LoadProgress};
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
 use crate::scene::Groups;
@@ -31,6 +31,8 @@ pub struct AssetCache {
     read_log: HashMap<PathBuf, Option<u64>>,
     /// Files answered from memory instead of the disk: for fuzzing and tests of whole loads.
     memory: HashMap<PathBuf, Vec<u8>>,
+    /// Where loads through this cache tell how far they have got.
+    pub(super) progress: Option<Arc<LoadProgress>>,
 }
 
 impl AssetCache {
@@ -107,6 +109,12 @@ impl AssetCache {
             limits,
             ..Self::default()
         }
+    }
+
+    /// Loads through this cache report how far they have got to `progress`.
+    pub fn reporting_to(mut self, progress: Arc<LoadProgress>) -> Self {
+        self.progress = Some(progress);
+        self
     }
 
     /// Every file the last load through this cache read or tried to read, the scene file

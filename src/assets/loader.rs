@@ -204,6 +204,7 @@ impl Loader<'_> {
         }
         self.list(path);
         let limits = self.cache.limits;
+        let progress = self.cache.progress.clone();
         let read = self
             .cache
             .read(path, FileKind::Obj)
@@ -213,7 +214,7 @@ impl Loader<'_> {
             })
             .and_then(|bytes| {
                 cached(&mut self.cache.objs, &key, bytes, |bytes| {
-                    obj::parse_obj(bytes, path, groups)
+                    obj::parse_obj_reporting(bytes, path, groups, progress.as_deref())
                 })
             })
             .and_then(|file| check_part_sizes(&file, path, &limits).map(|()| file));

@@ -11,6 +11,7 @@ mod loader;
 pub mod model;
 pub mod mtl;
 pub mod obj;
+mod progress;
 pub mod source;
 pub mod texture;
 
@@ -26,6 +27,7 @@ use crate::core::texture::TextureImage;
 use crate::scene::{self, SceneDesc, TransformDesc};
 pub use cache::AssetCache;
 pub use obj::Reading;
+pub use progress::{LoadProgress, ProgressReport};
 
 /// What the graphics device can hold, checked at load so that an asset too large for it is
 /// refused with its file named, before anything is decoded or uploaded.

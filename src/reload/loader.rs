@@ -9,11 +9,12 @@
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
 use super::watcher::{SceneWatcher, absolute};
-use crate::assets::{self, AssetCache, Limits, LoadedScene, source};
+use crate::assets::{self, AssetCache, Limits, LoadProgress, LoadedScene, source};
 use crate::core::error::Problems;
 
 /// How often a load is done again when files keep changing under it, before it is handed over
@@ -41,6 +42,7 @@ pub(super) struct Loaded {
 pub(super) fn spawn(
     scene_path: &Path,
     limits: Limits,
+    progress: Arc<LoadProgress>,
     loads: Sender<Loaded>,
     wake: impl Fn() + Send + 'static,
 ) -> Sender<Signal> {
@@ -54,7 +56,7 @@ pub(super) fn spawn(
     };
     let mut thread = LoaderThread {
         scene_path: scene_path.to_path_buf(),
-        cache: AssetCache::new(limits),
+        cache: AssetCache::new(limits).reporting_to(progress),
         watcher,
         watched: HashSet::new(),
         named_by_absolute: HashMap::new(),

@@ -10,12 +10,13 @@ mod loader;
 mod watcher;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
-use crate::assets::{Limits, LoadedScene};
+use crate::assets::{Limits, LoadProgress, LoadedScene, ProgressReport};
 use crate::core::error::Problems;
 use crate::ecs::sync::{SyncReport, sync_scene};
 use loader::{Loaded, Signal};
@@ -130,6 +131,7 @@ pub struct Reloader {
     signals: Sender<Signal>,
     last_good: Option<LoadedScene>,
     error: Option<Problems>,
+    progress: Arc<LoadProgress>,
 }
 
 impl Reloader {
@@ -156,13 +158,20 @@ impl Reloader {
         wake: impl Fn() + Send + 'static,
     ) -> Self {
         let (sender, loads) = channel();
-        let signals = loader::spawn(scene_path, limits, sender, wake);
+        let progress = Arc::new(LoadProgress::default());
+        let signals = loader::spawn(scene_path, limits, progress.clone(), sender, wake);
         Self {
             loads,
             signals,
             last_good: None,
             error: None,
+            progress,
         }
+    }
+
+    /// How far the load under way has got.
+    pub fn progress(&self) -> Option<ProgressReport> {
+        self.progress.report()
     }
 
     /// Whether the first load is still under way: nothing loaded, nothing refused.

@@ -18,7 +18,7 @@ use winit::window::Window;
 use super::input::{Command, FrameClock, Input};
 use super::surface::{Acquired, WindowSurface};
 use super::{FilesChanged, SHORT_CONTROLS, ViewOptions, ViewerError};
-use crate::assets::Limits;
+use crate::assets::{Limits, ProgressReport};
 use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
 use crate::ecs::Interact;
@@ -87,7 +87,10 @@ impl Viewer {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
-        let world = scene_world(options, gpu.asset_limits(), proxy.clone());
+        let mut world = scene_world(options, gpu.asset_limits(), proxy.clone());
+        if let Some(forced) = options.color {
+            world.resource_mut::<SceneLook>().color = forced;
+        }
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -122,9 +125,21 @@ impl Viewer {
     /// Opens another scene or model in this window (one dropped on it): the new one loads
     /// while the window shows the background, then replaces the old.
     pub fn open(&mut self, path: PathBuf) -> Result<(), ViewerError> {
+        let openable = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("ron") || e.eq_ignore_ascii_case("obj"));
+        if !openable {
+            log::error!(
+                "cannot open {}: drop a scene (.ron) or a model (.obj)",
+                path.display()
+            );
+            return Ok(());
+        }
         log::info!("opening {}", path.display());
         self.options.scene = path;
         self.world = scene_world(&self.options, self.gpu.asset_limits(), self.proxy.clone());
+        // Systems belong to the World they first ran in.
+        self.schedule = frame_schedule();
         self.scene_name = display_name(&self.options.scene);
         self.opened_at = Instant::now();
         self.device_problem = None;
@@ -340,14 +355,14 @@ impl Viewer {
             });
         let title = Title {
             scene: self.scene_name.clone(),
-            loading: hot
-                .reloader()
-                .is_loading()
-                .then(|| self.opened_at.elapsed()),
-            fly: self
+            loading: hot.reloader().is_loading().then(|| Loading {
+                took: self.opened_at.elapsed(),
+                progress: hot.reloader().progress(),
+            }),
+            camera: self
                 .world
                 .get_resource::<CameraRig>()
-                .is_some_and(|rig| rig.0.mode() == CameraMode::Fly),
+                .map(|rig| rig.0.mode()),
             paused: playback.is_paused(),
             speed: playback.speed(),
             error,
@@ -448,13 +463,21 @@ fn display_name(path: &std::path::Path) -> String {
 /// How often a title that counts time (loading, frame time) is set again.
 const TITLE_REFRESH: Duration = Duration::from_millis(250);
 
+/// The first load under way: for how long, and how far it has got.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Loading {
+    took: Duration,
+    progress: Option<ProgressReport>,
+}
+
 /// What the window title tells: the scene, then what the viewer is doing.
 #[derive(Clone, Debug, PartialEq)]
 struct Title {
     scene: String,
-    /// How long the first load has taken so far, while it runs.
-    loading: Option<Duration>,
-    fly: bool,
+    /// How far the first load has got, while it runs.
+    loading: Option<Loading>,
+    /// None until a scene has given the viewer a camera.
+    camera: Option<CameraMode>,
     paused: bool,
     speed: f64,
     error: Option<String>,
@@ -466,8 +489,15 @@ struct Title {
 impl Title {
     fn text(&self) -> String {
         let mut parts = vec![format!("phong — {}", self.scene)];
-        if let Some(loading) = self.loading {
-            parts.push(format!("loading… {:.1} s", loading.as_secs_f64()));
+        if let Some(loading) = &self.loading {
+            let what = loading.progress.as_ref().map_or(String::new(), |p| {
+                let name = p.file.file_name().unwrap_or_default().to_string_lossy();
+                format!(" {name} {:.0} %", p.share * 100.0)
+            });
+            parts.push(format!(
+                "loading{what}… {:.1} s",
+                loading.took.as_secs_f64()
+            ));
         }
         if let Some(error) = &self.error {
             parts.push(error.clone());
@@ -476,7 +506,12 @@ impl Title {
             let ms = frame.as_secs_f64() * 1e3;
             parts.push(format!("{ms:.1} ms ({:.0} fps)", 1e3 / ms.max(1e-3)));
         }
-        parts.push(if self.fly { "fly" } else { "orbit" }.to_string());
+        if let Some(mode) = self.camera {
+            parts.push(match mode {
+                CameraMode::Orbit => "orbit".to_string(),
+                CameraMode::Fly => "fly".to_string(),
+            });
+        }
         if self.paused {
             parts.push("paused".to_string());
         }
@@ -494,7 +529,7 @@ impl Title {
     /// Whether anything other than the counting times changed: worth a new title at once.
     fn differs_beyond_timing(&self, other: &Title) -> bool {
         let still = |t: &Title| Title {
-            loading: t.loading.map(|_| Duration::ZERO),
+            loading: t.loading.as_ref().map(|_| Loading::default()),
             frame_time: t.frame_time.map(|_| Duration::ZERO),
             ..t.clone()
         };

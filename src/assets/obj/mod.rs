@@ -34,6 +34,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::assets::LoadProgress;
 use crate::assets::lines::{self, LineError};
 use crate::core::error::InputError;
 use crate::core::mesh::MeshData;
@@ -83,10 +84,33 @@ pub struct ObjPart {
 /// Parses OBJ bytes; `path` names the file in errors, gives unnamed faces its stem and is the
 /// folder `mtllib` paths are resolved against; `groups` chooses how `g` lines are read.
 pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, InputError> {
+    parse_obj_reporting(bytes, path, groups, None)
+}
+
+/// Like [`parse_obj`], telling `progress` how far it has read every
+/// [`LoadProgress::REPORT_EVERY_BYTES`].
+pub fn parse_obj_reporting(
+    bytes: &[u8],
+    path: &Path,
+    groups: Groups,
+    progress: Option<&LoadProgress>,
+) -> Result<ObjFile, InputError> {
     let mut reader = Reader::new(path);
     let mut first_line = None;
+    let mut next_report = LoadProgress::REPORT_EVERY_BYTES;
+    if let Some(progress) = progress {
+        progress.start(path, bytes.len());
+    }
     for (line, content) in lines::lines(bytes) {
         first_line.get_or_insert((line, content));
+        if let Some(progress) = progress {
+            // Where this line starts in the file.
+            let offset = content.as_ptr() as usize - bytes.as_ptr() as usize;
+            if offset >= next_report {
+                progress.advance(offset);
+                next_report = offset + LoadProgress::REPORT_EVERY_BYTES;
+            }
+        }
         lexer::statement(content)
             .and_then(|statement| reader.statement(statement, line))
             .map_err(|e| InputError {
