@@ -377,14 +377,7 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.ron");
     std::fs::write(&scene, "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\")])").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "160", "--height", "120", "scene.ron"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = small_viewer(&display, dir.path(), &["scene.ron"]);
     let window = window_of(&display, &mut child);
     xdotool(&display, &["windowfocus", "--sync", &window]);
     let broken_title = title_with(&display, &window, "ERROR");
@@ -419,6 +412,19 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
     let _ = child.wait();
 }
 
+/// `phong view ARGS` in a 160x120 window, run in `dir`, its output piped.
+fn small_viewer(display: &str, dir: &Path, args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--width", "160", "--height", "120"])
+        .args(args)
+        .current_dir(dir)
+        .env("DISPLAY", display)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 /// The viewer's window title.
 fn title(display: &str, window: &str) -> String {
     xdotool(display, &["getwindowname", window]).unwrap_or_default()
@@ -447,14 +453,7 @@ fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
     };
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("phong-screenshot-1.png"), "an earlier one").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "160", "--height", "120"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = small_viewer(&display, dir.path(), &[]);
     let window = window_of(&display, &mut child);
     xdotool(&display, &["windowfocus", "--sync", &window]);
     let loaded = title_with(&display, &window, "orbit");
@@ -510,14 +509,7 @@ fn the_window_shows_at_once_counts_a_large_load_and_esc_quits_during_it() {
         }
     }
     std::fs::write(dir.path().join("grid.obj"), obj).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "160", "--height", "120", "grid.obj"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = small_viewer(&display, dir.path(), &["grid.obj"]);
     let window = window_of(&display, &mut child);
     let loading = title_with(&display, &window, "loading grid.obj");
     assert!(loading.contains(" %… "), "{loading:?}");
@@ -668,14 +660,7 @@ fn a_scene_or_model_dropped_on_the_window_opens_in_it() {
         ),
         ("notes.txt", "not a scene"),
     ]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "160", "--height", "120"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = small_viewer(&display, dir.path(), &[]);
     let window = window_of(&display, &mut child);
     title_with(&display, &window, "cornell_box.ron — orbit");
     drop_file(&display, &window, &dir.path().join("quad.ron"));

@@ -376,6 +376,18 @@ fn device_limits() -> Limits {
     )
 }
 
+/// `--time` of `command`: a scene time is finite and not negative.
+fn check_scene_time(command: &str, seconds: f64) -> Result<(), Failure> {
+    if seconds.is_finite() && seconds >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad_argument(
+            command,
+            format!("--time {seconds} must be a finite number of seconds, 0 or more"),
+        ))
+    }
+}
+
 /// What `phong render` was asked for.
 struct RenderJob {
     scene: Option<PathBuf>,
@@ -406,19 +418,14 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
         .validate()
         .map_err(|e| bad_argument("render", e.to_string()))?;
     match job.when {
-        When::Still { time } if !(time.is_finite() && time >= 0.0) => {
-            return Err(bad_argument(
-                "render",
-                format!("--time {time} must be a finite number of seconds, 0 or more"),
-            ));
-        }
+        When::Still { time } => check_scene_time("render", time)?,
         When::Sequence { fps, .. } if !(fps.is_finite() && fps > 0.0) => {
             return Err(bad_argument(
                 "render",
                 format!("--fps {fps} must be a finite number of frames per second, above 0"),
             ));
         }
-        _ => {}
+        When::Sequence { .. } => {}
     }
     let (sequence, turntable) = match job.when {
         When::Still { .. } => (false, None),
@@ -450,81 +457,39 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     }
     let mut renderer = render::SceneRenderer::new(gpu, &loaded, settings)
         .map_err(|e| Failure::Other(e.to_string()))?;
-    let mut draw = |seconds: f64| {
-        renderer.set_time(seconds);
-        renderer.render().map_err(|e| Failure::Other(e.to_string()))
-    };
-    let size = format!("{}x{}", settings.width, settings.height);
-    let wrote = |what: String| println!("wrote {what}, {size}");
-    // A file that cannot be written is the user's path to fix: exit 2, as bad input.
-    let unwritable = |e: String| bad_argument("render", e);
-    match (job.when, output) {
-        (When::Still { time }, output::Output::Still { path, format }) => {
-            output::write_still(&draw(time)?, &path, format).map_err(unwritable)?;
-            wrote(path.display().to_string());
-        }
-        (When::Still { time }, output::Output::Gif { path }) => {
-            let mut gif = output::GifWriter::create(&path, 1.0).map_err(unwritable)?;
-            gif.add(draw(time)?).map_err(unwritable)?;
-            gif.finish().map_err(unwritable)?;
-            wrote(path.display().to_string());
-        }
-        (
-            When::Sequence {
-                frames,
-                fps,
-                turntable,
-            },
-            output,
-        ) => {
+    // Frame numbers with the scene time each shows.
+    let (frames, fps): (Vec<(u32, f64)>, f64) = match job.when {
+        When::Still { time } => (vec![(0, time)], 1.0),
+        When::Sequence {
+            frames,
+            fps,
+            turntable,
+        } => {
             let frames = frames.unwrap_or_else(|| output::FrameRange {
                 first: 0,
                 // One loop: the frame that would show the start again is left out.
                 end: (turntable.unwrap_or(0.0) * fps).round().max(1.0) as u32,
             });
-            let progress = progress_bar(frames.len(), job.quiet);
-            let time_of = |frame: u32| f64::from(frame) / fps;
-            match &output {
-                output::Output::Numbered { pattern, format } => {
-                    for frame in frames.frames() {
-                        let path = pattern.path(frame);
-                        progress.set_message(path.display().to_string());
-                        output::write_still(&draw(time_of(frame))?, &path, *format)
-                            .map_err(unwritable)?;
-                        progress.inc(1);
-                    }
-                    progress.finish_and_clear();
-                    wrote(format!(
-                        "{} frames, {} to {}",
-                        frames.len(),
-                        pattern.path(frames.first).display(),
-                        pattern.path(frames.end - 1).display()
-                    ));
-                }
-                output::Output::Gif { path } => {
-                    let mut gif = output::GifWriter::create(path, fps).map_err(unwritable)?;
-                    progress.set_message(path.display().to_string());
-                    for frame in frames.frames() {
-                        gif.add(draw(time_of(frame))?).map_err(unwritable)?;
-                        progress.inc(1);
-                    }
-                    gif.finish().map_err(unwritable)?;
-                    progress.finish_and_clear();
-                    wrote(format!(
-                        "{}: {} frames at {fps} fps",
-                        path.display(),
-                        frames.len()
-                    ));
-                }
-                output::Output::Still { .. } => {
-                    unreachable!("a sequence's output is parsed as one")
-                }
-            }
+            let times = frames.frames().map(|k| (k, f64::from(k) / fps)).collect();
+            (times, fps)
         }
-        (When::Still { .. }, output::Output::Numbered { .. }) => {
-            unreachable!("a still's output is parsed as one")
-        }
+    };
+    // A file that cannot be written is the user's path to fix: exit 2, as bad input.
+    let unwritable = |e: String| bad_argument("render", e);
+    let mut sink = output::FrameSink::open(output, fps).map_err(unwritable)?;
+    let progress = progress_bar(frames.len(), job.quiet || !sequence);
+    for (frame, seconds) in frames {
+        progress.set_message(sink.destination(frame).display().to_string());
+        renderer.set_time(seconds);
+        let image = renderer
+            .render()
+            .map_err(|e| Failure::Other(e.to_string()))?;
+        sink.add(frame, image).map_err(unwritable)?;
+        progress.inc(1);
     }
+    progress.finish_and_clear();
+    let wrote = sink.finish().map_err(unwritable)?;
+    println!("wrote {wrote}, {}x{}", settings.width, settings.height);
     Ok(())
 }
 
@@ -544,11 +509,11 @@ fn turntable_spin(
 }
 
 /// A progress bar with an ETA on stderr; none when quiet or when stderr is not a terminal.
-fn progress_bar(frames: u32, quiet: bool) -> indicatif::ProgressBar {
+fn progress_bar(frames: usize, quiet: bool) -> indicatif::ProgressBar {
     if quiet {
         return indicatif::ProgressBar::hidden();
     }
-    let bar = indicatif::ProgressBar::new(u64::from(frames));
+    let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{bar:30} {pos}/{len} frames, {per_sec}, {eta} left: {msg}",
@@ -563,15 +528,7 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
     settings
         .validate()
         .map_err(|e| bad_argument("view", e.to_string()))?;
-    if !(options.start_time.is_finite() && options.start_time >= 0.0) {
-        return Err(bad_argument(
-            "view",
-            format!(
-                "--time {} must be a finite number of seconds, 0 or more",
-                options.start_time
-            ),
-        ));
-    }
+    check_scene_time("view", options.start_time)?;
     crate::viewer::run(options).map_err(|e| Failure::Other(e.to_string()))
 }
 

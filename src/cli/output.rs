@@ -26,10 +26,6 @@ pub struct FrameRange {
 }
 
 impl FrameRange {
-    pub fn len(&self) -> u32 {
-        self.end - self.first
-    }
-
     pub fn frames(&self) -> std::ops::Range<u32> {
         self.first..self.end
     }
@@ -104,15 +100,27 @@ pub enum StillFormat {
 /// What `-o` names.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Output {
-    /// One image.
-    Still { path: PathBuf, format: StillFormat },
-    /// One image per frame, the path made from a pattern holding `{frame}` or `{frame:0N}`.
-    Numbered {
-        pattern: FramePattern,
-        format: StillFormat,
-    },
-    /// One looping animated GIF.
+    /// Image files: one, or one per frame.
+    Images { names: Names, format: StillFormat },
+    /// One looping animated GIF, of one frame or many.
     Gif { path: PathBuf },
+}
+
+/// The file names of image files.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Names {
+    One(PathBuf),
+    /// One per frame, made from a pattern holding `{frame}` or `{frame:0N}`.
+    Numbered(FramePattern),
+}
+
+impl Names {
+    pub fn path(&self, frame: u32) -> PathBuf {
+        match self {
+            Self::One(path) => path.clone(),
+            Self::Numbered(pattern) => pattern.path(frame),
+        }
+    }
 }
 
 impl Output {
@@ -132,30 +140,121 @@ impl Output {
             }
         };
         let has_pattern = text.contains('{');
-        match (format, sequence, has_pattern) {
-            (None, _, true) => Err(format!(
-                "{}: a GIF holds every frame in one file, so it takes no {{frame}} pattern",
-                path.display()
-            )),
-            (None, _, false) => Ok(Self::Gif {
-                path: path.to_path_buf(),
-            }),
-            (Some(format), true, true) => Ok(Self::Numbered {
-                pattern: FramePattern::parse(&text)?,
+        let names = match (format, sequence, has_pattern) {
+            (None, _, true) => {
+                return Err(format!(
+                    "{}: a GIF holds every frame in one file, so it takes no {{frame}} pattern",
+                    path.display()
+                ));
+            }
+            (None, _, false) => {
+                return Ok(Self::Gif {
+                    path: path.to_path_buf(),
+                });
+            }
+            (Some(_), true, true) => Names::Numbered(FramePattern::parse(&text)?),
+            (Some(_), true, false) => {
+                return Err(format!(
+                    "{}: a sequence needs {{frame}} in the file name (frame_{{frame:04}}.png), or a .gif",
+                    path.display()
+                ));
+            }
+            (Some(_), false, true) => {
+                return Err(format!(
+                    "{}: {{frame}} names the frames of a sequence; give --frames A..B",
+                    path.display()
+                ));
+            }
+            (Some(_), false, false) => Names::One(path.to_path_buf()),
+        };
+        Ok(Self::Images {
+            names,
+            format: format.expect("a still format"),
+        })
+    }
+}
+
+/// Where drawn frames go, opened before the first is drawn: image files written one by one,
+/// or a GIF that grows by a frame each time.
+pub enum FrameSink {
+    Images {
+        names: Names,
+        format: StillFormat,
+        written: Vec<PathBuf>,
+    },
+    Gif {
+        writer: GifWriter,
+        frames: u32,
+        fps: f64,
+    },
+}
+
+impl FrameSink {
+    /// `fps` is the GIF's playback rate.
+    pub fn open(output: Output, fps: f64) -> Result<Self, String> {
+        Ok(match output {
+            Output::Images { names, format } => Self::Images {
+                names,
                 format,
-            }),
-            (Some(_), true, false) => Err(format!(
-                "{}: a sequence needs {{frame}} in the file name (frame_{{frame:04}}.png), or a .gif",
-                path.display()
-            )),
-            (Some(_), false, true) => Err(format!(
-                "{}: {{frame}} names the frames of a sequence; give --frames A..B",
-                path.display()
-            )),
-            (Some(format), false, false) => Ok(Self::Still {
-                path: path.to_path_buf(),
+                written: Vec::new(),
+            },
+            Output::Gif { path } => Self::Gif {
+                writer: GifWriter::create(&path, fps)?,
+                frames: 0,
+                fps,
+            },
+        })
+    }
+
+    /// The file frame `frame` goes to.
+    pub fn destination(&self, frame: u32) -> PathBuf {
+        match self {
+            Self::Images { names, .. } => names.path(frame),
+            Self::Gif { writer, .. } => writer.path.clone(),
+        }
+    }
+
+    pub fn add(&mut self, frame: u32, image: RgbaImage) -> Result<(), String> {
+        match self {
+            Self::Images {
+                names,
                 format,
+                written,
+            } => {
+                let path = names.path(frame);
+                write_still(&image, &path, *format)?;
+                written.push(path);
+            }
+            Self::Gif { writer, frames, .. } => {
+                writer.add(image)?;
+                *frames += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Completes the output; what was written, in words.
+    pub fn finish(self) -> Result<String, String> {
+        match self {
+            Self::Images { written, .. } => Ok(match written.as_slice() {
+                [one] => one.display().to_string(),
+                [first, .., last] => format!(
+                    "{} frames, {} to {}",
+                    written.len(),
+                    first.display(),
+                    last.display()
+                ),
+                [] => "nothing".to_string(),
             }),
+            Self::Gif {
+                writer,
+                frames,
+                fps,
+            } => {
+                let path = writer.path.clone();
+                writer.finish()?;
+                Ok(format!("{}: {frames} frames at {fps} fps", path.display()))
+            }
         }
     }
 }

@@ -88,9 +88,7 @@ impl Viewer {
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
         let mut world = scene_world(options, gpu.asset_limits(), proxy.clone());
-        if let Some(forced) = options.color {
-            world.resource_mut::<SceneLook>().color = forced;
-        }
+        force_color(&mut world, options.color);
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -317,9 +315,7 @@ impl Viewer {
     /// Gives the scene the colour pipeline `--color` asks for, and the surface and renderer the
     /// scene's; returns whether they changed.
     fn follow_color_mode(&mut self) -> Result<bool, ViewerError> {
-        if let Some(forced) = self.options.color {
-            self.world.resource_mut::<SceneLook>().color = forced;
-        }
+        force_color(&mut self.world, self.options.color);
         let mode = self.world.resource::<SceneLook>().color;
         if mode == self.color_mode {
             return Ok(false);
@@ -452,6 +448,13 @@ fn scene_world(
     });
     crate::ecs::rig_from_scene_camera(&mut world);
     world
+}
+
+/// Gives the scene the colour pipeline `--color` asked for, if it asked.
+fn force_color(world: &mut World, forced: Option<ColorMode>) {
+    if let Some(forced) = forced {
+        world.resource_mut::<SceneLook>().color = forced;
+    }
 }
 
 /// The scene's file name, as the title shows it.
