@@ -288,6 +288,23 @@ fn view_without_a_display_points_to_render() {
         text.contains("cannot open a window: no display") && text.contains("use `phong render`"),
         "{text}"
     );
+
+    // A display that is not there: the message names it, not a path into winit's source.
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", "--frames", "1"])
+        .current_dir(dir.path())
+        .env("DISPLAY", ":4242")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let text = stderr(&output);
+    assert!(
+        text.starts_with("phong: error: cannot open a window: ")
+            && text.contains("(DISPLAY=:4242)")
+            && !text.contains(".rs:"),
+        "{text}"
+    );
 }
 
 #[test]
