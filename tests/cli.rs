@@ -354,7 +354,12 @@ fn check_reports_every_warning_render_prints_in_one_diagnostic_format_and_quiet_
     );
     for output in [&check, &render] {
         assert!(output.status.success(), "{}", stderr(output));
-        let lines: Vec<&str> = stderr(output).leak().lines().collect();
+        // Phong's own lines: a graphics driver may add some of its own.
+        let lines: Vec<&str> = stderr(output)
+            .leak()
+            .lines()
+            .filter(|l| l.starts_with("scene.ron"))
+            .collect();
         assert_eq!(lines.len(), 2, "each warning once: {lines:#?}");
         for (line, expected) in lines.iter().zip(expected) {
             assert!(line.starts_with(expected), "{line:?}");

@@ -11,8 +11,8 @@ use bevy_ecs::prelude::*;
 use common::{QUAD_OBJ, folder_with};
 use phong::assets::Limits;
 use phong::core::material;
-use phong::ecs::components::{Camera, MeshId, Meshes, Surface, Textures};
-use phong::reload::{ReloadOutcome, Reloader};
+use phong::ecs::components::{Camera, FrameInput, MeshId, Meshes, Playback, Surface, Textures};
+use phong::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 
 const WITHIN: Duration = Duration::from_secs(1);
 
@@ -321,4 +321,33 @@ fn reloading_at_a_standing_clock_keeps_animated_poses() {
     schedule.run(&mut world);
     assert_eq!(light(&mut world), posed);
     assert_eq!(report.updated, 0, "an unchanged scene updates nothing");
+}
+
+#[test]
+fn the_first_scene_starts_its_time_when_it_arrives_not_when_the_viewer_started() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\", animations: [Spin(axis: (0, 1, 0), period: 4)])])",
+        ),
+    ]);
+    let mut world = World::new();
+    world.insert_resource(Playback::starting_at(2.0));
+    // The load lands ten seconds into the viewer's run.
+    world.insert_resource(FrameInput {
+        elapsed: Duration::from_secs(10),
+        ..FrameInput::default()
+    });
+    let reloader = Reloader::start_loading(&dir.path().join("scene.ron"), Limits::default(), || {});
+    world.insert_non_send(HotReload::new(reloader));
+    let started = Instant::now();
+    while world.query::<&Surface>().iter(&world).next().is_none() {
+        assert!(started.elapsed() < WITHIN, "the scene never loaded");
+        std::thread::sleep(Duration::from_millis(10));
+        apply_reload(&mut world);
+    }
+    let playback = world.resource::<Playback>();
+    assert_eq!(playback.scene_seconds(Duration::from_secs(10)), 2.0);
+    assert_eq!(playback.scene_seconds(Duration::from_secs(11)), 3.0);
 }

@@ -229,7 +229,7 @@ fn formats_follow_the_extension_and_unknown_ones_are_refused_before_anything_is_
         ),
         (&["-o", "f_{frame}.png"], "give --frames A..B"),
         (
-            &["--frames", "3", "-o", "f_{fram}.png"],
+            &["--frames", "3", "-o", "f_{frame:4}.png"],
             "write the frame number as {frame} or {frame:04}",
         ),
         (&["--frames", "3..3"], "holds no frames"),
@@ -269,4 +269,106 @@ fn an_unwritable_output_is_a_user_error_and_leaves_no_file() {
 
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(left.len(), 1, "only a_file is there, and no temporary file");
+}
+
+#[test]
+fn a_gif_plays_at_the_nearest_rate_its_hundredths_allow_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    for (fps, delay_ms, said) in [
+        ("25", 40, "3 frames at 25 fps"),
+        ("15", 70, "3 frames at 14.286 fps"),
+        (
+            "30",
+            30,
+            "3 frames at 33.333 fps (GIF delays are whole hundredths",
+        ),
+        ("60", 20, "3 frames at 50.000 fps"),
+    ] {
+        let output = render(dir.path(), &["--frames", "3", "--fps", fps, "-o", "a.gif"]);
+        assert!(output.contains(said), "{fps} fps: {output}");
+        let file = std::fs::File::open(dir.path().join("a.gif")).unwrap();
+        let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).unwrap();
+        for frame in decoder.into_frames() {
+            let (numerator, denominator) = frame.unwrap().delay().numer_denom_ms();
+            assert_eq!(numerator / denominator, delay_ms, "{fps} fps");
+        }
+    }
+}
+
+#[test]
+fn braces_that_are_not_a_frame_number_are_part_of_the_name() {
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), &["-o", "renders{v2}/box.png"]);
+    assert!(dir.path().join("renders{v2}/box.png").exists());
+    render(dir.path(), &["--frames", "2", "-o", "{x}/f_{frame:02}.png"]);
+    assert!(dir.path().join("{x}/f_01.png").exists());
+}
+
+#[test]
+fn a_turntable_loops_seamlessly_and_refuses_a_camera_that_moves_already() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "front.ron",
+            "Scene(camera: (eye: (0.5, 1, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
+        ),
+        // The eye of front.ron turned 45° about the target's vertical.
+        (
+            "turned.ron",
+            "Scene(camera: (eye: (2.4748737341529163, 1, 1.7677669529663689), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
+        ),
+    ]);
+    // 2 s at 3.9 fps is 7.8 frames: 8, each an eighth of the turn (frame 1 at 0.25 s, where
+    // 1 / 3.9 s would be 46.2°).
+    render(
+        dir.path(),
+        &[
+            "front.ron",
+            "--turntable",
+            "2s",
+            "--fps",
+            "3.9",
+            "-o",
+            "t_{frame}.png",
+        ],
+    );
+    assert!(dir.path().join("t_7.png").exists() && !dir.path().join("t_8.png").exists());
+    render(dir.path(), &["turned.ron", "-o", "turned.png"]);
+    let off = mean_difference(
+        &open(&dir.path().join("t_1.png")),
+        &open(&dir.path().join("turned.png")),
+    );
+    assert!(off < 0.05, "frame 1 is {off:.3} levels from the 45° camera");
+
+    let turntable = common::repo().join("scenes/bunny_turntable.ron");
+    let output = phong(
+        dir.path(),
+        &["render", turntable.to_str().unwrap(), "--turntable", "2s"],
+    );
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("is animated already: render its own animation with --frames"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn a_failed_rename_into_place_leaves_neither_the_file_nor_a_temporary_one() {
+    let dir = folder_with(&[("taken.png/inside", "a folder where the image would go")]);
+    let output = phong(
+        dir.path(),
+        &[&["render", "-o", "taken.png"], &SIZE[..]].concat(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("cannot write taken.png"),
+        "{}",
+        stderr(&output)
+    );
+    let left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, ["taken.png"], "no temporary file is left");
 }

@@ -233,3 +233,34 @@ fn a_scripted_frame_shows_its_own_time_whatever_the_elapsed_time() {
     schedule.run(&mut world);
     assert_eq!(clock(&world), 29.0 / 60.0);
 }
+
+#[test]
+fn an_animated_camera_follows_its_animation_and_leaves_the_rig_in_its_mode() {
+    let (mut world, mut schedule) = world_of("scenes/bunny_turntable.ron");
+    run_frame(
+        &mut world,
+        &mut schedule,
+        CameraInput {
+            toggle_fly: true,
+            ..CameraInput::default()
+        },
+        0.0,
+    );
+    let start = *world.query::<&Camera>().single(&world).unwrap();
+    run_frame_at(&mut world, &mut schedule, Duration::from_millis(1500));
+    let quarter = *world.query::<&Camera>().single(&world).unwrap();
+    // The scene spins the eye a quarter of the way round the target in 1.5 s of its 6 s.
+    let (from, to) = (start.eye - start.target, quarter.eye - quarter.target);
+    let turned = from.with_y(0.0).angle_between(to.with_y(0.0));
+    assert!(
+        (turned - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
+        "the eye turned {turned} rad"
+    );
+    assert!((from.y - to.y).abs() < 1e-12, "the eye keeps its height");
+    let rig = &world.resource::<CameraRig>().0;
+    assert_eq!(rig.mode(), phong::core::camera::CameraMode::Fly);
+    assert!(
+        (rig.eye() - quarter.eye).length() < 1e-9,
+        "the rig stands where the animation put the camera, for when time stops"
+    );
+}

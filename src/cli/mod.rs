@@ -1,8 +1,9 @@
 //! The `phong` command line: argument parsing and one small function per subcommand.
 //!
 //! Owns what the user types and what is printed back, and the exit codes: 0 success, 2 bad
-//! input (a scene or asset problem, or bad arguments), 1 anything else (no graphics device, an
-//! unwritable output). The work itself lives in the library modules.
+//! input (a scene or asset problem, bad arguments, or an output path that cannot be written),
+//! 1 anything else (no graphics device, a device error). The work itself lives in the library
+//! modules.
 
 mod output;
 
@@ -44,17 +45,15 @@ pub struct Cli {
 impl Cli {
     /// Logs go to stderr, each line `TARGET: LEVEL: message`; diagnostics about input files
     /// are printed as they are (`FILE:LINE:COL: warning: message`). RUST_LOG, when set, decides
-    /// what is shown.
+    /// what is shown, except that `-q` and `-v` have the last word on phong's own lines.
     pub fn init_logging(&self) {
-        let phong_level = match (self.quiet, self.verbose) {
-            (true, _) => "error",
-            (false, 0) => "warn",
-            (false, 1) => "info",
-            (false, _) => "debug",
+        let base = std::env::var("RUST_LOG").unwrap_or_else(|_| "warn".to_string());
+        let filter = match (self.quiet, self.verbose) {
+            (true, _) => "error".to_string(),
+            (false, 0) => base,
+            (false, 1) => format!("{base},phong=info"),
+            (false, _) => format!("{base},phong=debug"),
         };
-        let others = if self.quiet { "error" } else { "warn" };
-        let filter =
-            std::env::var("RUST_LOG").unwrap_or_else(|_| format!("{others},phong={phong_level}"));
         env_logger::Builder::new()
             .parse_filters(&filter)
             .format(|out, record| {
@@ -80,7 +79,7 @@ pub enum Command {
     /// Render a scene to a PNG or JPEG, or a sequence of frames to numbered images or an
     /// animated GIF (the built-in Cornell box when no scene is given).
     Render {
-        /// The scene file (RON) [default: the built-in Cornell box].
+        /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
         scene: Option<PathBuf>,
         /// Where to write: NAME.png or NAME.jpg; with --frames, a pattern such as
         /// 'out/frame_{frame:04}.png' or NAME.gif [default: the scene's stem + .png, or
@@ -449,36 +448,41 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
         loaded.desc.color = color;
     }
     if let Some(period) = turntable {
-        loaded
-            .desc
-            .camera
-            .animations
-            .push(turntable_spin(&loaded.desc.camera, period));
+        let camera = &mut loaded.desc.camera;
+        if !(camera.animations.is_empty() && camera.target_animations.is_empty()) {
+            return Err(bad_argument(
+                "render",
+                format!(
+                    "--turntable takes a still camera round its target, and the camera of {} is animated already: render its own animation with --frames",
+                    loaded.path.display()
+                ),
+            ));
+        }
+        camera.animations.push(turntable_spin(camera, period));
     }
     let mut renderer = render::SceneRenderer::new(gpu, &loaded, settings)
         .map_err(|e| Failure::Other(e.to_string()))?;
-    // Frame numbers with the scene time each shows.
-    let (frames, fps): (Vec<(u32, f64)>, f64) = match job.when {
-        When::Still { time } => (vec![(0, time)], 1.0),
+    let (frames, fps) = match job.when {
+        When::Still { time } => (Frames::Still(time), 1.0),
         When::Sequence {
-            frames,
+            frames: Some(range),
+            fps,
+            ..
+        } => (Frames::AtRate { range, fps }, fps),
+        When::Sequence {
+            frames: None,
             fps,
             turntable,
         } => {
-            let frames = frames.unwrap_or_else(|| output::FrameRange {
-                first: 0,
-                // One loop: the frame that would show the start again is left out.
-                end: (turntable.unwrap_or(0.0) * fps).round().max(1.0) as u32,
-            });
-            let times = frames.frames().map(|k| (k, f64::from(k) / fps)).collect();
-            (times, fps)
+            let period = turntable.expect("a sequence without --frames is a turntable's");
+            (Frames::turntable_loop(period, fps)?, fps)
         }
     };
     // A file that cannot be written is the user's path to fix: exit 2, as bad input.
     let unwritable = |e: String| bad_argument("render", e);
     let mut sink = output::FrameSink::open(output, fps).map_err(unwritable)?;
-    let progress = progress_bar(frames.len(), job.quiet || !sequence);
-    for (frame, seconds) in frames {
+    let progress = progress_bar(frames.count(), job.quiet || !sequence);
+    for (frame, seconds) in frames.times() {
         progress.set_message(sink.destination(frame).display().to_string());
         renderer.set_time(seconds);
         let image = renderer
@@ -491,6 +495,63 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     let wrote = sink.finish().map_err(unwritable)?;
     println!("wrote {wrote}, {}x{}", settings.width, settings.height);
     Ok(())
+}
+
+/// The frames `render` draws, each with its number and the scene time it shows.
+enum Frames {
+    Still(f64),
+    /// Frame k shows k / fps: exactly what `--time k/fps` shows.
+    AtRate {
+        range: output::FrameRange,
+        fps: f64,
+    },
+    /// One seamless loop of `frames` frames: frame k shows k · period / frames, so the step from
+    /// the last back to the first is a step like any other.
+    Loop {
+        frames: u32,
+        period: f64,
+    },
+}
+
+impl Frames {
+    /// The turntable's loop at about `fps`.
+    fn turntable_loop(period: f64, fps: f64) -> Result<Self, Failure> {
+        let frames = (period * fps).round().max(1.0);
+        if frames > f64::from(u32::MAX) {
+            return Err(bad_argument(
+                "render",
+                format!(
+                    "--turntable {period}s at {fps} fps is more than {} frames",
+                    u32::MAX
+                ),
+            ));
+        }
+        Ok(Self::Loop {
+            frames: frames as u32,
+            period,
+        })
+    }
+
+    fn count(&self) -> u64 {
+        match self {
+            Self::Still(_) => 1,
+            Self::AtRate { range, .. } => u64::from(range.end - range.first),
+            Self::Loop { frames, .. } => u64::from(*frames),
+        }
+    }
+
+    /// Frame numbers with their scene times, made as they are drawn.
+    fn times(&self) -> Box<dyn Iterator<Item = (u32, f64)> + '_> {
+        match *self {
+            Self::Still(time) => Box::new(std::iter::once((0, time))),
+            Self::AtRate { range, fps } => {
+                Box::new(range.frames().map(move |k| (k, f64::from(k) / fps)))
+            }
+            Self::Loop { frames, period } => {
+                Box::new((0..frames).map(move |k| (k, f64::from(k) * period / f64::from(frames))))
+            }
+        }
+    }
 }
 
 /// The camera going once round its target about its up axis in `period` seconds, starting
@@ -509,11 +570,11 @@ fn turntable_spin(
 }
 
 /// A progress bar with an ETA on stderr; none when quiet or when stderr is not a terminal.
-fn progress_bar(frames: usize, quiet: bool) -> indicatif::ProgressBar {
+fn progress_bar(frames: u64, quiet: bool) -> indicatif::ProgressBar {
     if quiet {
         return indicatif::ProgressBar::hidden();
     }
-    let bar = indicatif::ProgressBar::new(frames as u64);
+    let bar = indicatif::ProgressBar::new(frames);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{bar:30} {pos}/{len} frames, {per_sec}, {eta} left: {msg}",
@@ -533,6 +594,9 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
 }
 
 fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), Failure> {
+    // Before minutes of measuring, not after.
+    std::fs::create_dir_all(out)
+        .map_err(|e| bad_argument("report", format!("cannot create {}: {e}", out.display())))?;
     let loaded = load(scene, Limits::default())?;
     let plan = if quick {
         crate::report::LadderPlan::quick()
@@ -556,18 +620,21 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
         crate::report::smoothing_markdown()
     );
     let write = |name: &str, text: &str| {
-        std::fs::write(out.join(name), text)
-            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", out.join(name).display())))
+        std::fs::write(out.join(name), text).map_err(|e| {
+            bad_argument(
+                "report",
+                format!("cannot write {}: {e}", out.join(name).display()),
+            )
+        })
     };
-    std::fs::create_dir_all(out)
-        .map_err(|e| Failure::Other(format!("cannot create {}: {e}", out.display())))?;
     write("report.md", &markdown)?;
     write("ladder.csv", &crate::report::ladder_csv(rungs))?;
-    crate::report::plot_ladder(rungs, &out.join("error_vs_time.svg")).map_err(Failure::Other)?;
+    crate::report::plot_ladder(rungs, &out.join("error_vs_time.svg"))
+        .map_err(|e| bad_argument("report", e))?;
     if let Some((_, map)) = &ladder.worst_flip_map {
         let path = out.join("flip_worst.png");
         map.save(&path)
-            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", path.display())))?;
+            .map_err(|e| bad_argument("report", format!("cannot write {}: {e}", path.display())))?;
     }
     println!(
         "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",

@@ -11,7 +11,6 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::str::FromStr;
-use std::time::Duration;
 
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, ImageFormat, RgbaImage};
@@ -57,12 +56,6 @@ impl FromStr for FrameRange {
             ));
         }
         Ok(Self { first, end })
-    }
-}
-
-impl fmt::Display for FrameRange {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}..{}", self.first, self.end)
     }
 }
 
@@ -139,7 +132,8 @@ impl Output {
                 ));
             }
         };
-        let has_pattern = text.contains('{');
+        // Other braces are a name's own: `renders{v2}/a.png` is a plain path.
+        let has_pattern = text.contains(FramePattern::MARK);
         let names = match (format, sequence, has_pattern) {
             (None, _, true) => {
                 return Err(format!(
@@ -180,11 +174,12 @@ pub enum FrameSink {
     Images {
         names: Names,
         format: StillFormat,
-        written: Vec<PathBuf>,
+        /// The first and the last file written, and how many.
+        written: Option<(PathBuf, PathBuf, u64)>,
     },
     Gif {
         writer: GifWriter,
-        frames: u32,
+        frames: u64,
         fps: f64,
     },
 }
@@ -196,7 +191,7 @@ impl FrameSink {
             Output::Images { names, format } => Self::Images {
                 names,
                 format,
-                written: Vec::new(),
+                written: None,
             },
             Output::Gif { path } => Self::Gif {
                 writer: GifWriter::create(&path, fps)?,
@@ -223,7 +218,10 @@ impl FrameSink {
             } => {
                 let path = names.path(frame);
                 write_still(&image, &path, *format)?;
-                written.push(path);
+                *written = Some(match written.take() {
+                    None => (path.clone(), path, 1),
+                    Some((first, _, count)) => (first, path, count + 1),
+                });
             }
             Self::Gif { writer, frames, .. } => {
                 writer.add(image)?;
@@ -236,15 +234,12 @@ impl FrameSink {
     /// Completes the output; what was written, in words.
     pub fn finish(self) -> Result<String, String> {
         match self {
-            Self::Images { written, .. } => Ok(match written.as_slice() {
-                [one] => one.display().to_string(),
-                [first, .., last] => format!(
-                    "{} frames, {} to {}",
-                    written.len(),
-                    first.display(),
-                    last.display()
-                ),
-                [] => "nothing".to_string(),
+            Self::Images { written, .. } => Ok(match written {
+                None => "nothing".to_string(),
+                Some((only, _, 1)) => only.display().to_string(),
+                Some((first, last, count)) => {
+                    format!("{count} frames, {} to {}", first.display(), last.display())
+                }
             }),
             Self::Gif {
                 writer,
@@ -252,8 +247,16 @@ impl FrameSink {
                 fps,
             } => {
                 let path = writer.path.clone();
+                let plays_at = writer.playback_fps();
                 writer.finish()?;
-                Ok(format!("{}: {frames} frames at {fps} fps", path.display()))
+                let rate = if (plays_at - fps).abs() <= fps * 0.005 {
+                    format!("{fps} fps")
+                } else {
+                    format!(
+                        "{plays_at:.3} fps (GIF delays are whole hundredths of a second, 2 or more; {fps} fps cannot be kept)"
+                    )
+                };
+                Ok(format!("{}: {frames} frames at {rate}", path.display()))
             }
         }
     }
@@ -269,13 +272,12 @@ pub struct FramePattern {
 }
 
 impl FramePattern {
+    /// What starts the frame number in a name.
+    const MARK: &str = "{frame";
+
     pub fn parse(text: &str) -> Result<Self, String> {
-        let bad = || {
-            format!(
-                "{text}: write the frame number as {{frame}} or {{frame:04}}, once, and no other {{...}}"
-            )
-        };
-        let open = text.find('{').ok_or_else(bad)?;
+        let bad = || format!("{text}: write the frame number as {{frame}} or {{frame:04}}, once");
+        let open = text.find(Self::MARK).ok_or_else(bad)?;
         let close = open + text[open..].find('}').ok_or_else(bad)?;
         let width = match &text[open + 1..close] {
             "frame" => 0,
@@ -289,7 +291,7 @@ impl FramePattern {
             }
         };
         let after = &text[close + 1..];
-        if after.contains(['{', '}']) || text[..open].contains('}') {
+        if after.contains(Self::MARK) {
             return Err(bad());
         }
         Ok(Self {
@@ -333,7 +335,7 @@ pub struct GifWriter {
     first_error: Rc<RefCell<Option<io::Error>>>,
     temporary: TempPath,
     path: PathBuf,
-    delay: Delay,
+    centiseconds: u16,
 }
 
 impl GifWriter {
@@ -351,20 +353,34 @@ impl GifWriter {
         encoder
             .set_repeat(Repeat::Infinite)
             .map_err(|e| cannot_write(path, e))?;
-        // GIF counts delays in hundredths of a second; image rounds to them.
-        let delay = Delay::from_saturating_duration(Duration::from_secs_f64(1.0 / fps));
         Ok(Self {
             encoder,
             first_error,
             temporary,
             path: path.to_path_buf(),
-            delay,
+            centiseconds: Self::centiseconds(fps),
         })
+    }
+
+    /// A GIF's frame delay is whole hundredths of a second, and browsers slow anything under 2
+    /// to 10: the nearest delay of 2 or more.
+    fn centiseconds(fps: f64) -> u16 {
+        (100.0 / fps).round().clamp(2.0, f64::from(u16::MAX)) as u16
+    }
+
+    /// The rate the GIF plays at, which its whole-hundredth delays allow.
+    pub fn playback_fps(&self) -> f64 {
+        100.0 / f64::from(self.centiseconds)
     }
 
     pub fn add(&mut self, image: RgbaImage) -> Result<(), String> {
         self.encoder
-            .encode_frame(Frame::from_parts(image, 0, 0, self.delay))
+            .encode_frame(Frame::from_parts(
+                image,
+                0,
+                0,
+                Delay::from_numer_denom_ms(u32::from(self.centiseconds) * 10, 1),
+            ))
             .map_err(|e| cannot_write(&self.path, e))
     }
 

@@ -180,6 +180,8 @@ pub struct Playback {
     speed: f64,
     anchor_elapsed: Duration,
     anchor_scene_seconds: f64,
+    /// The scene time playback starts from, and starts from again on [`Playback::restart`].
+    start_seconds: f64,
 }
 
 impl Default for Playback {
@@ -190,6 +192,7 @@ impl Default for Playback {
             speed: 1.0,
             anchor_elapsed: Duration::ZERO,
             anchor_scene_seconds: 0.0,
+            start_seconds: 0.0,
         }
     }
 }
@@ -199,8 +202,15 @@ impl Playback {
     pub fn starting_at(seconds: f64) -> Self {
         Self {
             anchor_scene_seconds: seconds,
+            start_seconds: seconds,
             ..Self::default()
         }
+    }
+
+    /// Scene time is the start time at `now`, and runs on from there (or stays, if paused).
+    pub fn restart(&mut self, now: Duration) {
+        self.anchor_elapsed = now;
+        self.anchor_scene_seconds = self.start_seconds;
     }
 
     pub fn is_paused(&self) -> bool {

@@ -21,9 +21,10 @@ pub fn animate(clock: Res<SceneClock>, mut animated: Query<(Ref<Animated>, &mut 
     }
 }
 
-/// An animated camera takes its pose at the scene time, as animated entities do. In the viewer
-/// the rig is moved with it, so that when time stops the user takes the camera from where it
-/// is.
+/// An animated camera takes its pose at the scene time, as animated entities do; a moment with
+/// no view (eye on target) shows the scene's camera, so every frame is a function of its time
+/// alone. In the viewer the rig is moved with it, so that when time stops the user takes the
+/// camera from where it is.
 pub fn animate_camera(
     clock: Res<SceneClock>,
     mut cameras: Query<(Ref<AnimatedCamera>, &SceneCamera, &mut Camera)>,
@@ -35,13 +36,10 @@ pub fn animate_camera(
     if !(clock.is_changed() || animation.is_changed()) {
         return;
     }
-    // A moment with no view keeps the last one.
-    let Some(posed) = animation.pose(&scene.0, clock.seconds) else {
-        return;
-    };
+    let posed = animation.pose(&scene.0, clock.seconds).unwrap_or(scene.0);
     camera.set_if_neq(posed);
     if let Some(mut rig) = rig {
-        *rig = CameraRig::from_camera(&posed);
+        rig.0.place(posed.eye, posed.target);
     }
 }
 
@@ -59,7 +57,7 @@ pub fn follow_light_markers(
 
 /// Model and normal matrices follow changed transforms. A transform that cannot be drawn is
 /// reported once, when it becomes so, or arrives so in an animated part; a still part that
-/// cannot be drawn was reported with the scene's warnings already.
+/// cannot be drawn was reported with the scene's warnings already (`scene::warnings`).
 pub fn update_world_matrices(
     mut parts: Query<(&Name, &Transform, &mut WorldMatrices, Has<Animated>), Changed<Transform>>,
 ) {

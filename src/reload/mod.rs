@@ -18,6 +18,7 @@ use bevy_ecs::prelude::*;
 
 use crate::assets::{Limits, LoadProgress, LoadedScene, ProgressReport};
 use crate::core::error::Problems;
+use crate::ecs::components::{FrameInput, Playback};
 use crate::ecs::sync::{SyncReport, sync_scene};
 use loader::{Loaded, Signal};
 pub use watcher::DEBOUNCE;
@@ -110,17 +111,32 @@ pub fn apply_reload(world: &mut World) {
     let Some(mut hot) = world.remove_non_send::<HotReload>() else {
         return;
     };
+    let first_scene = hot.reloader.scene().is_none();
     for outcome in hot.reloader.poll(world) {
-        if let ReloadOutcome::Applied { report, .. } = &outcome
-            && report.camera_changed
-        {
-            // Also the first camera of a scene that was broken at launch.
-            crate::ecs::rig_from_scene_camera(world);
+        if let ReloadOutcome::Applied { report, .. } = &outcome {
+            if report.camera_changed {
+                // Also the first camera of a scene that was broken at launch.
+                crate::ecs::rig_from_scene_camera(world);
+            }
+            if first_scene {
+                start_playback_now(world);
+            }
+            log::info!("{outcome}");
         }
-        log::info!("{outcome}");
         hot.outcomes.push(outcome);
     }
     world.insert_non_send(hot);
+}
+
+/// The first scene to load starts its time at this frame, however long the load took (or the
+/// window was open before a scene was dropped on it).
+fn start_playback_now(world: &mut World) {
+    let now = world
+        .get_resource::<FrameInput>()
+        .map(|input| input.elapsed);
+    if let (Some(now), Some(mut playback)) = (now, world.get_resource_mut::<Playback>()) {
+        playback.restart(now);
+    }
 }
 
 /// Keeps a World in step with a scene file and its assets, with the loading done on a thread

@@ -226,10 +226,17 @@ pub fn warnings(desc: &SceneDesc) -> Vec<String> {
         );
     }
     for (i, object) in desc.objects.iter().enumerate() {
-        let still = object.animations.is_empty() && object.part_animations.is_empty();
-        if still && let Err(why) = DrawMatrices::of(&object.transform.transform()) {
+        // Animated parts are told of when they are drawn, at the moment they cannot be.
+        if object.animations.is_empty()
+            && let Err(why) = DrawMatrices::of(&object.transform.transform())
+        {
+            let what = if object.part_animations.is_empty() {
+                "the object is not drawn"
+            } else {
+                "its parts without part_animations are not drawn"
+            };
             warnings.push(format!(
-                "objects[{i}] ({}) transform: {why}; the object is not drawn",
+                "objects[{i}] ({}) transform: {why}; {what}",
                 object.obj.display()
             ));
         }

@@ -123,9 +123,10 @@ impl Viewer {
     /// Opens another scene or model in this window (one dropped on it): the new one loads
     /// while the window shows the background, then replaces the old.
     pub fn open(&mut self, path: PathBuf) -> Result<(), ViewerError> {
-        let openable = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("ron") || e.eq_ignore_ascii_case("obj"));
+        let openable = crate::assets::model::is_model(&path)
+            || path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
         if !openable {
             log::error!(
                 "cannot open {}: drop a scene (.ron) or a model (.obj)",
@@ -293,18 +294,21 @@ impl Viewer {
     /// After a frame's reload: report it, and follow a change of colour pipeline. Returns
     /// whether the surface changed format, so the frame in hand cannot be drawn.
     fn after_reload(&mut self, outcomes: &[ReloadOutcome]) -> Result<bool, ViewerError> {
-        let had_scene = self
+        let has_scene = self
             .world
             .non_send::<HotReload>()
             .reloader()
             .scene()
             .is_some();
+        // What loaded the reloader logs; what failed is the user's to see.
         for outcome in outcomes {
-            match outcome {
-                // Broken at launch, there is no last good scene to keep.
-                ReloadOutcome::Failed(problems) if !had_scene => eprintln!("{problems}"),
-                ReloadOutcome::Failed(_) => eprintln!("{outcome}"),
-                ReloadOutcome::Applied { .. } => log::info!("{outcome}"),
+            if let ReloadOutcome::Failed(problems) = outcome {
+                if has_scene {
+                    eprintln!("{outcome}");
+                } else {
+                    // Broken at launch, there is no last good scene to keep.
+                    eprintln!("{problems}");
+                }
             }
         }
         let switched = self.follow_color_mode()?;

@@ -118,6 +118,9 @@ pub fn parse_obj_reporting(
                 ..InputError::at_line(path, line, e.message)
             })?;
     }
+    if let Some(progress) = progress {
+        progress.advance(bytes.len());
+    }
     if let Some((line, content)) = first_line.filter(|_| !reader.saw_a_statement) {
         let (keyword, _) = lines::split_keyword(content);
         return Err(InputError::at_line(

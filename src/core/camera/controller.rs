@@ -113,6 +113,24 @@ impl CameraController {
         self.mode
     }
 
+    /// Shows the camera at `eye` looking at `target` at once, keeping the mode, the settings and
+    /// home: for a camera something else moves (an animation), so that input then starts from
+    /// where it is. An eye on the target leaves the camera where it was.
+    pub fn place(&mut self, eye: DVec3, target: DVec3) {
+        let Some(forward) = (target - eye).try_normalize() else {
+            return;
+        };
+        let basis = self.basis;
+        let pose = OrbitPose {
+            target,
+            yaw: forward.dot(basis.left).atan2(forward.dot(basis.front)),
+            pitch: forward.dot(basis.up).clamp(-1.0, 1.0).asin(),
+            distance: (target - eye).length(),
+        };
+        self.current = self.constrained(pose);
+        self.goal = self.current;
+    }
+
     /// The shown camera has reached the goal: until the next input, the viewer need not redraw.
     pub fn is_settled(&self) -> bool {
         self.current == self.goal
@@ -348,6 +366,27 @@ mod tests {
             "{forward} is parallel to {up}"
         );
         assert!(glam::dcamera::rh::view::look_at_mat4(eye, target, up.as_dvec3()).is_finite());
+    }
+
+    #[test]
+    fn a_placed_camera_shows_that_view_at_once_and_keeps_its_mode() {
+        let mut controller = snapping_controller();
+        controller.update(
+            &CameraInput {
+                toggle_fly: true,
+                ..CameraInput::default()
+            },
+            0.0,
+            &view(),
+        );
+        let (eye, target) = (DVec3::new(3.0, 2.0, -4.0), DVec3::new(0.5, 0.25, 1.0));
+        controller.place(eye, target);
+        assert_near(controller.eye(), eye, 1e-12);
+        assert_near(controller.target(), target, 1e-12);
+        assert!(controller.is_settled());
+        assert_eq!(controller.mode(), CameraMode::Fly);
+        controller.place(eye, eye);
+        assert_near(controller.eye(), eye, 1e-12);
     }
 
     #[test]
