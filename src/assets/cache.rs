@@ -6,12 +6,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::mtl::MtlFile;
-use super::obj::ObjFile;
+use super::obj::{ObjFile, ReadOptions};
 use super::source::{self, FileKind, ReadError};
 use super::{Limits, LoadProgress};
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
-use crate::scene::Groups;
 
 /// Parsed files by path, each with a hash of the bytes it was parsed from: a reload parses
 /// again only files whose content changed, and unchanged ones keep their identity (the same
@@ -22,7 +21,7 @@ use crate::scene::Groups;
 pub struct AssetCache {
     pub(super) limits: Limits,
     /// By path and the reading of its groups, which decides the parts.
-    pub(super) objs: HashMap<(PathBuf, Groups), (u64, Arc<ObjFile>)>,
+    pub(super) objs: HashMap<(PathBuf, ReadOptions), (u64, Arc<ObjFile>)>,
     pub(super) mtls: HashMap<PathBuf, (u64, Arc<MtlFile>)>,
     pub(super) textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
     pub(super) last_files: Vec<PathBuf>,

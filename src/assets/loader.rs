@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::cache::{AssetCache, cached};
-use super::obj::{self, ObjFile, ObjPart};
+use super::obj::{self, ObjFile, ObjPart, ReadOptions};
 use super::source::FileKind;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, Material, MaterialSource};
 use crate::core::texture::TextureImage;
-use crate::scene::{self, Groups, MaterialDesc, ObjectDesc, SceneDesc};
+use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc};
 
 /// Reads what `desc` names, relative to `scene_path`, through `cache`.
 pub(super) fn load(
@@ -104,7 +104,7 @@ struct Loader<'a> {
     listed: HashSet<PathBuf>,
     /// Each OBJ read so far in this load (`None`: it failed, and that is reported), with its
     /// material libraries: a scene of a thousand copies of one model reads it once.
-    objs: HashMap<(PathBuf, Groups), Option<Arc<ObjFile>>>,
+    objs: HashMap<(PathBuf, ReadOptions), Option<Arc<ObjFile>>>,
     libraries: HashMap<PathBuf, Libraries>,
     /// Each MTL file read so far in this load: many OBJs naming one library read it once, and
     /// its warnings are reported once.
@@ -131,7 +131,11 @@ impl Loader<'_> {
             ));
             return None;
         }
-        let obj_file = self.obj_file(&obj_path, desc.groups, index)?;
+        let reading = ReadOptions {
+            groups: desc.groups,
+            normals: desc.normals,
+        };
+        let obj_file = self.obj_file(&obj_path, reading, index)?;
         let libraries = self.libraries_of(&obj_path, &obj_file.material_libraries);
         // A library that failed to load is already reported; its materials are not missing too.
         let libraries_complete = libraries.complete;
@@ -194,11 +198,16 @@ impl Loader<'_> {
         })
     }
 
-    /// The OBJ at `path` read the `groups` way: from this load's own list when another object
+    /// The OBJ at `path` read as `reading` says: from this load's own list when another object
     /// named it already, else through the cache. Its warnings, or why it cannot be read, are
     /// reported once, for the first object that names it.
-    fn obj_file(&mut self, path: &Path, groups: Groups, index: usize) -> Option<Arc<ObjFile>> {
-        let key = (path.to_path_buf(), groups);
+    fn obj_file(
+        &mut self,
+        path: &Path,
+        reading: ReadOptions,
+        index: usize,
+    ) -> Option<Arc<ObjFile>> {
+        let key = (path.to_path_buf(), reading);
         if let Some(known) = self.objs.get(&key) {
             return known.clone();
         }
@@ -214,7 +223,7 @@ impl Loader<'_> {
             })
             .and_then(|bytes| {
                 cached(&mut self.cache.objs, &key, bytes, |bytes| {
-                    obj::parse_obj_reporting(bytes, path, groups, progress.as_deref())
+                    obj::parse_obj_reporting(bytes, path, reading, progress.as_deref())
                 })
             })
             .and_then(|file| check_part_sizes(&file, path, &limits).map(|()| file));

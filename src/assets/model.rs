@@ -11,8 +11,8 @@ use glam::DVec3;
 use super::{AssetCache, LoadedScene, loader};
 use crate::core::error::Problems;
 use crate::scene::{
-    CameraDesc, DEFAULT_BACKGROUND, DirectionalLightDesc, Groups, LightDesc, ObjectDesc, SceneDesc,
-    TransformDesc,
+    CameraDesc, DEFAULT_BACKGROUND, DirectionalLightDesc, Groups, LightDesc, Normals, ObjectDesc,
+    SceneDesc, TransformDesc,
 };
 
 /// Whether `path` names a model rather than a scene file: by its extension, `.obj` in any case.
@@ -20,6 +20,10 @@ pub fn is_model(path: &Path) -> bool {
     path.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
 }
+
+/// Where a model without normals of its own keeps its edges: faces meeting at more than this are
+/// lit apart. 60° keeps a box's edges and smooths a scanned surface.
+const SMOOTHING_CREASE_DEGREES: f32 = 60.0;
 
 /// The field of view the framing camera has, in degrees.
 const FOV_Y: f32 = 40.0;
@@ -72,6 +76,7 @@ fn description(path: &Path) -> SceneDesc {
             name: None,
             obj: file_name,
             groups: Groups::Auto,
+            normals: Normals::Smooth(SMOOTHING_CREASE_DEGREES),
             transform: TransformDesc::default(),
             material: None,
             parts: Default::default(),

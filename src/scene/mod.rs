@@ -118,6 +118,9 @@ pub struct ObjectDesc {
     /// How the OBJ's `g` lines name its parts.
     #[serde(default)]
     pub groups: Groups,
+    /// Where the faces' normals come from.
+    #[serde(default)]
+    pub normals: Normals,
     #[serde(default)]
     pub transform: TransformDesc,
     /// A material for every part of the object.
@@ -146,6 +149,34 @@ pub enum Groups {
     /// `g NAME` names the faces read before it, as the original program read it (and McGuire's
     /// material-named groups).
     Closing,
+}
+
+/// Where the normals of an object's faces come from.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+pub enum Normals {
+    /// The file's `vn` where a face names them; other faces are flat, lit by their own normal,
+    /// as the original program drew every face.
+    #[default]
+    File,
+    /// Every face flat, whatever the file says.
+    Flat,
+    /// The file's `vn` where given; other faces smooth: angle-weighted vertex normals, split
+    /// where faces meet at more than this many degrees and between the file's `s` smoothing
+    /// groups (`s off` faces stay flat).
+    Smooth(f32),
+}
+
+// Validation refuses a NaN crease angle, so equality is reflexive; the cache keys parsed OBJs by
+// how they were read.
+impl Eq for Normals {}
+
+impl std::hash::Hash for Normals {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        std::mem::discriminant(self).hash(state);
+        if let Self::Smooth(crease) = self {
+            crease.to_bits().hash(state);
+        }
+    }
 }
 
 /// Composed as the original program did with glm: translate · rotate · scale.

@@ -149,6 +149,12 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                 ),
             );
         }
+        if let super::Normals::Smooth(crease) = object.normals {
+            check(
+                (0.0..=180.0).contains(&crease),
+                format!("{at} normals Smooth({crease}): the crease angle must be 0 to 180 degrees"),
+            );
+        }
         check_animations(
             &mut problems_of_animations,
             &format!("{at} animations"),

@@ -5,8 +5,18 @@ use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
 
+use super::smooth::FlatCorner;
 use super::{Attributes, Corner};
 use crate::core::mesh::{MeshData, Vertex};
+
+/// Where one face's normals come from.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct NormalRule {
+    /// Take the file's `vn` where a corner names one; otherwise every corner is flat.
+    pub use_file: bool,
+    /// Note the face's flat corners, in this smoothing group, to be smoothed later.
+    pub smoothing_group: Option<u32>,
+}
 
 /// Fan-splits faces into one run's mesh. Vertices with a normal from the file are shared where
 /// position, texture coordinate and normal all agree; a face lit by its own normal gets vertices
@@ -19,6 +29,8 @@ pub(super) struct MeshBuilder {
     /// One face's corner positions and vertex indices, kept to spare an allocation per face.
     positions: Vec<Vec3>,
     indices: Vec<u32>,
+    /// The corners lit by their face's normal, where the rule asked for them.
+    pub flat_corners: Vec<FlatCorner>,
 }
 
 const NO_UV: u32 = u32::MAX;
@@ -32,7 +44,12 @@ pub(super) enum FaceOutcome {
 impl MeshBuilder {
     /// Adds one polygon. Vertex indices cannot overflow u32: an OBJ file is at most 2 GiB (see
     /// `FileKind::max_bytes`) and every corner takes at least two bytes of it.
-    pub fn add_face(&mut self, attributes: &Attributes, corners: &[Corner]) -> FaceOutcome {
+    pub fn add_face(
+        &mut self,
+        attributes: &Attributes,
+        corners: &[Corner],
+        rule: NormalRule,
+    ) -> FaceOutcome {
         self.positions.clear();
         self.positions.extend(
             corners
@@ -45,11 +62,12 @@ impl MeshBuilder {
         let mut repaired_normal = false;
         self.indices.clear();
         for corner in corners {
-            let file_normal = corner.normal.and_then(|n| {
+            let named = corner.normal.filter(|_| rule.use_file);
+            let file_normal = named.and_then(|n| {
                 let normal = attributes.normals[n as usize];
                 (normal.is_finite() && normal.length_squared() > 0.0).then_some((n, normal))
             });
-            repaired_normal |= corner.normal.is_some() && file_normal.is_none();
+            repaired_normal |= named.is_some() && file_normal.is_none();
             let vertex = |normal: Vec3| Vertex {
                 position: attributes.positions[corner.position as usize].to_array(),
                 normal: normal.to_array(),
@@ -70,7 +88,14 @@ impl MeshBuilder {
                 }
                 None => {
                     vertices.push(vertex(face_normal));
-                    (vertices.len() - 1) as u32
+                    let index = (vertices.len() - 1) as u32;
+                    if let Some(group) = rule.smoothing_group {
+                        self.flat_corners.push(FlatCorner {
+                            vertex: index,
+                            group,
+                        });
+                    }
+                    index
                 }
             };
             self.indices.push(index);

@@ -25,6 +25,9 @@ pub(super) enum Statement<'a> {
     MtlLib(Vec<String>),
     /// The original program's `material PRESET`.
     Preset(&'a str),
+    /// `s N`: the smoothing group of the faces after it; `s off` and `s 0` are none (0).
+    /// `None` for a group that is not a number.
+    Smoothing(Option<u32>),
     /// Any other statement, by its keyword: smoothing groups, lines, points, free-form
     /// geometry, extensions, or words that are not OBJ at all.
     Other(&'a [u8]),
@@ -77,6 +80,10 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
         }
         b"material" if rest.is_empty() => return Err("material needs a preset name".into()),
         b"material" => Statement::Preset(name(line, rest)?),
+        b"s" => Statement::Smoothing(match rest {
+            b"off" => Some(0),
+            group => std::str::from_utf8(group).ok().and_then(|g| g.parse().ok()),
+        }),
         _ => Statement::Other(keyword),
     })
 }
@@ -195,7 +202,9 @@ mod tests {
             statement(b"usemtl Material #25").unwrap(),
             Statement::UseMtl("Material #25")
         );
-        assert_eq!(statement(b"s off").unwrap(), Statement::Other(b"s"));
+        assert_eq!(statement(b"s off").unwrap(), Statement::Smoothing(Some(0)));
+        assert_eq!(statement(b"s 3").unwrap(), Statement::Smoothing(Some(3)));
+        assert_eq!(statement(b"s on").unwrap(), Statement::Smoothing(None));
         let Statement::Face(rest) = statement(b"f 1/2/3 -1//2 4 # a quad").unwrap() else {
             panic!("a face");
         };

@@ -27,6 +27,7 @@
 mod builder;
 mod lexer;
 mod naming;
+mod smooth;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -38,8 +39,8 @@ use crate::assets::LoadProgress;
 use crate::assets::lines::{self, LineError};
 use crate::core::error::InputError;
 use crate::core::mesh::MeshData;
-use crate::scene::Groups;
-use builder::{FaceOutcome, MeshBuilder};
+use crate::scene::{Groups, Normals};
+use builder::{FaceOutcome, MeshBuilder, NormalRule};
 use lexer::{RawCorner, Statement};
 use naming::Event;
 pub use naming::Reading;
@@ -84,18 +85,29 @@ pub struct ObjPart {
 /// Parses OBJ bytes; `path` names the file in errors, gives unnamed faces its stem and is the
 /// folder `mtllib` paths are resolved against; `groups` chooses how `g` lines are read.
 pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, InputError> {
-    parse_obj_reporting(bytes, path, groups, None)
+    let reading = ReadOptions {
+        groups,
+        normals: Normals::File,
+    };
+    parse_obj_reporting(bytes, path, reading, None)
 }
 
-/// Like [`parse_obj`], telling `progress` how far it has read every
+/// How an object's OBJ file is read: the parts its `g` lines make, and its normals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ReadOptions {
+    pub groups: Groups,
+    pub normals: Normals,
+}
+
+/// Like [`parse_obj`], read as `options` say, telling `progress` how far it has read every
 /// [`LoadProgress::REPORT_EVERY_BYTES`].
 pub fn parse_obj_reporting(
     bytes: &[u8],
     path: &Path,
-    groups: Groups,
+    options: ReadOptions,
     progress: Option<&LoadProgress>,
 ) -> Result<ObjFile, InputError> {
-    let mut reader = Reader::new(path);
+    let mut reader = Reader::new(path, options.normals);
     let mut first_line = None;
     let mut next_report = LoadProgress::REPORT_EVERY_BYTES;
     if let Some(progress) = progress {
@@ -132,7 +144,7 @@ pub fn parse_obj_reporting(
             ),
         ));
     }
-    Ok(reader.finish(groups))
+    Ok(reader.finish(options.groups))
 }
 
 /// One corner of a face: indices into the file's attribute lists, already resolved to 0-based.
@@ -160,7 +172,6 @@ struct Run {
 
 /// OBJ statements phong reads past: they draw no triangles, but they mark a file as OBJ.
 const OTHER_OBJ_STATEMENTS: &[&[u8]] = &[
-    b"s",
     b"l",
     b"p",
     b"vp",
@@ -202,11 +213,16 @@ struct Reader<'a> {
     warnings: Vec<InputError>,
     /// Some line was an OBJ statement, known or read past.
     saw_a_statement: bool,
+    normals: Normals,
+    /// The `s` group of the faces being read: 1 until a file says otherwise, 0 for `s off`.
+    smoothing_group: u32,
 }
 
 impl<'a> Reader<'a> {
-    fn new(path: &'a Path) -> Self {
+    fn new(path: &'a Path, normals: Normals) -> Self {
         Self {
+            normals,
+            smoothing_group: 1,
             path,
             attributes: Attributes::default(),
             events: Vec::new(),
@@ -258,6 +274,12 @@ impl<'a> Reader<'a> {
                     line,
                 }));
             }
+            Statement::Smoothing(Some(group)) => self.smoothing_group = group,
+            Statement::Smoothing(None) => self.warnings.push(InputError::at_line(
+                self.path,
+                line,
+                "s takes a smoothing group number or off; the faces after it keep the group before",
+            )),
             Statement::Other(_) => {}
         }
         Ok(())
@@ -284,7 +306,12 @@ impl<'a> Reader<'a> {
             self.runs.push(Run::default());
         }
         let run = self.runs.last_mut().expect("a run was just ensured");
-        let outcome = run.builder.add_face(&self.attributes, &corners);
+        let rule = NormalRule {
+            use_file: self.normals != Normals::Flat,
+            smoothing_group: matches!(self.normals, Normals::Smooth(_))
+                .then_some(self.smoothing_group),
+        };
+        let outcome = run.builder.add_face(&self.attributes, &corners, rule);
         if !matches!(outcome, FaceOutcome::NoArea) {
             run.face_count += 1;
         }
@@ -326,7 +353,15 @@ impl<'a> Reader<'a> {
         })
     }
 
-    fn finish(self, groups: Groups) -> ObjFile {
+    fn finish(mut self, groups: Groups) -> ObjFile {
+        if let Normals::Smooth(crease) = self.normals {
+            let mut meshes: Vec<(&mut MeshData, &[smooth::FlatCorner])> = self
+                .runs
+                .iter_mut()
+                .map(|run| (&mut run.builder.mesh, run.builder.flat_corners.as_slice()))
+                .collect();
+            smooth::smooth(&mut meshes, crease);
+        }
         let stem = self
             .path
             .file_stem()
