@@ -293,26 +293,71 @@ fn a_diffuse_texture_multiplies_ambient_and_diffuse() {
     );
 }
 
+/// sRGB's transfer function (IEC 61966-2-1): linear light → the value stored.
+fn srgb_encode(c: f64) -> f64 {
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Its inverse: a stored (written) value → linear light.
+fn srgb_decode(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 #[test]
-fn srgb_mode_encodes_the_output() {
+fn srgb_mode_shows_an_unlit_colour_as_written() {
     let dir = folder_with(&[(
         "scene.ron",
         "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0)), background: (0.5, 0.2, 0.0), color: Srgb)",
     )]);
     let image = render(&load(&dir.path().join("scene.ron")), 8, 8, 1);
-    let encode = |c: f64| {
-        if c <= 0.0031308 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        }
-    };
+    // Read as sRGB, lit in linear light, stored as sRGB again: the colour the scene wrote.
+    let written = [0.5, 0.2, 0.0];
     assert_close(
         pixel(&image, 4, 4),
-        [encode(0.5), encode(0.2), 0.0],
+        written.map(|c| srgb_encode(srgb_decode(c))),
         ONE_LEVEL,
         "background",
     );
+}
+
+#[test]
+fn srgb_mode_reads_material_and_light_colours_as_srgb_and_lights_in_linear() {
+    let eye_z = 2.0;
+    let light = DVec3::new(0.3, -0.2, 0.8);
+    let scene = quad_scene(eye_z, light.to_array(), "", "marker: false").replace(
+        "background: (0, 0, 0),",
+        "background: (0, 0, 0), color: Srgb,",
+    );
+    let image = render_quad_scene(&scene, 1);
+    let m = QUAD_MATERIAL;
+    let linear = Lit {
+        ka: m.ka.map(srgb_decode),
+        kd: m.kd.map(srgb_decode),
+        ks: m.ks.map(srgb_decode),
+        shininess: m.shininess,
+        la: srgb_decode(m.la),
+        ld: srgb_decode(m.ld),
+        ls: srgb_decode(m.ls),
+    };
+    let eye = DVec3::new(0.0, 0.0, eye_z);
+    for (x, y) in [(50, 50), (30, 62), (70, 40), (55, 20)] {
+        let hit = hit_on_quad_plane(eye_z, x, y);
+        let expected = phong(&linear, hit, DVec3::Z, eye, light).map(srgb_encode);
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            ONE_LEVEL,
+            &format!("({x}, {y})"),
+        );
+    }
 }
 
 #[test]

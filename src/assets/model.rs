@@ -1,14 +1,15 @@
 //! A bare OBJ opened as a scene: `phong view bunny.obj` works without a RON file.
 //!
-//! The scene made for it holds the model with its MTL materials, a key and a fill light, and a
-//! camera that frames the model's bounds from a three-quarter view with near and far fitted to
-//! them. Owns only that description; reading the model is the loader's.
+//! The scene made for it holds the model with its MTL materials, read as sRGB and smooth where
+//! the file gives no normals, a key and a fill light, and a camera that frames the model's
+//! bounds from a three-quarter view with near and far fitted to them. Owns only that description; reading the model is the loader's.
 
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use super::{AssetCache, LoadedScene, loader};
+use crate::core::color::ColorMode;
 use crate::core::error::Problems;
 use crate::scene::{
     CameraDesc, DEFAULT_BACKGROUND, DirectionalLightDesc, Groups, LightDesc, Normals, ObjectDesc,
@@ -54,7 +55,8 @@ fn description(path: &Path) -> SceneDesc {
     SceneDesc {
         camera: framing(DVec3::splat(-1.0), DVec3::splat(1.0)),
         background: DEFAULT_BACKGROUND,
-        color: Default::default(),
+        // MTL colours are sRGB values, as Blender and three.js read them.
+        color: ColorMode::Srgb,
         lights: vec![
             // The key light, from above the camera's right shoulder.
             LightDesc::Directional(DirectionalLightDesc {

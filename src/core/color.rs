@@ -1,5 +1,6 @@
 //! How lit values become pixels.
 
+use glam::Vec3;
 use serde::Deserialize;
 
 /// The colour pipeline of a scene.
@@ -11,4 +12,27 @@ pub enum ColorMode {
     Direct,
     /// Lighting in linear light: textures decoded from sRGB, the output encoded to sRGB.
     Srgb,
+}
+
+impl ColorMode {
+    /// A colour as a scene, an MTL file or a preset writes it, as the linear value lighting
+    /// works in. `Srgb` reads it as sRGB-encoded, as colour pickers, three.js and Blender do, so
+    /// a preset keeps its hue and an unlit colour shows as written; `Direct` takes it as it is,
+    /// as the original program did.
+    pub fn linear(self, written: Vec3) -> Vec3 {
+        match self {
+            Self::Direct => written,
+            Self::Srgb => written.map(|c| srgb_to_linear(f64::from(c)) as f32),
+        }
+    }
+}
+
+/// The sRGB transfer function's inverse (IEC 61966-2-1), for one channel. Values past 1 (an
+/// intensity above white) follow the curve on; negative ones, which validation refuses, stay.
+fn srgb_to_linear(encoded: f64) -> f64 {
+    if encoded <= 0.040_45 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
 }

@@ -10,6 +10,8 @@ use std::sync::OnceLock;
 
 use glam::Vec3;
 
+use super::color::ColorMode;
+
 /// The preset table exactly as the original program shipped it: name, Ka, Kd, Ks, shininess as
 /// a fraction of 128.
 const PRESET_TABLE: &str = include_str!("../../assets/materials.tsv");
@@ -32,6 +34,18 @@ pub struct Material {
 }
 
 impl Material {
+    /// The material with its colours read in `mode` (see [`ColorMode::linear`]); the exponent
+    /// is not a colour.
+    pub fn in_linear(&self, mode: ColorMode) -> Self {
+        Self {
+            ambient: mode.linear(self.ambient),
+            diffuse: mode.linear(self.diffuse),
+            specular: mode.linear(self.specular),
+            emission: mode.linear(self.emission),
+            ..self.clone()
+        }
+    }
+
     /// What a part gets when nothing names a material: a plain mid grey, like a missing `usemtl`
     /// in most viewers.
     pub fn fallback() -> Self {

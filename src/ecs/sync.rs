@@ -11,6 +11,7 @@ use glam::{DVec3, Vec3};
 use super::components::*;
 use crate::assets::LoadedScene;
 use crate::core::animation::{self, Animation};
+use crate::core::color::ColorMode;
 use crate::core::material::{Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
@@ -51,7 +52,7 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
     set_resource(
         world,
         SceneLook {
-            background: scene.desc.background.into(),
+            background: scene.desc.color.linear(scene.desc.background.into()),
             color: scene.desc.color,
         },
     );
@@ -82,7 +83,8 @@ impl Plan {
             meshes: MeshList::default(),
         };
         let bounds = plan.add_parts(scene, clock);
-        plan.add_lights(&scene.desc.lights, marker_half_size(bounds), clock);
+        let color = scene.desc.color;
+        plan.add_lights(&scene.desc.lights, color, marker_half_size(bounds), clock);
         plan
     }
 
@@ -116,7 +118,7 @@ impl Plan {
                     transform: Some(transform),
                     mesh: Some(self.meshes.id(&part.mesh)),
                     surface: Some(Surface {
-                        material: part.material.clone(),
+                        material: part.material.in_linear(scene.desc.color),
                         texture: part.texture.map(|t| TextureId(t as u32)),
                         source: part.material_source.clone(),
                     }),
@@ -130,9 +132,15 @@ impl Plan {
     }
 
     /// One entity per light, and a marker cube beside each point light that wants one.
-    fn add_lights(&mut self, lights: &[LightDesc], marker_half_size: f32, clock: f64) {
+    fn add_lights(
+        &mut self,
+        lights: &[LightDesc],
+        color: ColorMode,
+        marker_half_size: f32,
+        clock: f64,
+    ) {
         for (i, light) in lights.iter().enumerate() {
-            let (component, position, marker, animations) = light_from_desc(light);
+            let (component, position, marker, animations) = light_from_desc(light, color);
             let (transform, animated) = posed(
                 Transform::from_translation(position),
                 animations.to_vec(),
@@ -389,16 +397,17 @@ fn same_arcs<T>(a: &[Arc<T>], b: &[Arc<T>]) -> bool {
 }
 
 /// The light component, its position, whether it wants a marker, and its animations.
-fn light_from_desc(desc: &LightDesc) -> (Light, DVec3, bool, &[Animation]) {
+fn light_from_desc(desc: &LightDesc, color: ColorMode) -> (Light, DVec3, bool, &[Animation]) {
+    let linear = |written: crate::scene::Rgb| color.linear(written.into());
     match desc {
         LightDesc::Point(p) => (
             Light {
                 kind: LightKind::Point {
                     attenuation: p.attenuation.map(Vec3::from),
                 },
-                ambient: p.ambient.into(),
-                diffuse: p.diffuse.into(),
-                specular: p.specular.into(),
+                ambient: linear(p.ambient),
+                diffuse: linear(p.diffuse),
+                specular: linear(p.specular),
             },
             p.position.into(),
             p.marker,
@@ -409,9 +418,9 @@ fn light_from_desc(desc: &LightDesc) -> (Light, DVec3, bool, &[Animation]) {
                 kind: LightKind::Directional {
                     direction: DVec3::from(d.direction).normalize().as_vec3(),
                 },
-                ambient: d.ambient.into(),
-                diffuse: d.diffuse.into(),
-                specular: d.specular.into(),
+                ambient: linear(d.ambient),
+                diffuse: linear(d.diffuse),
+                specular: linear(d.specular),
             },
             DVec3::ZERO,
             false,

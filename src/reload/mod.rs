@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 use bevy_ecs::prelude::*;
 
 use crate::assets::{Limits, LoadProgress, LoadedScene, ProgressReport};
+use crate::core::color::ColorMode;
 use crate::core::error::Problems;
 use crate::ecs::components::{FrameInput, Playback};
 use crate::ecs::sync::{SyncReport, sync_scene};
@@ -148,6 +149,8 @@ pub struct Reloader {
     last_good: Option<LoadedScene>,
     error: Option<Problems>,
     progress: Arc<LoadProgress>,
+    /// The colour pipeline every version loads in, where the user chose one.
+    color: Option<ColorMode>,
 }
 
 impl Reloader {
@@ -160,10 +163,21 @@ impl Reloader {
         wake: impl Fn() + Send + 'static,
     ) -> Self {
         let mut reloader = Self::start_loading(scene_path, limits, wake);
-        if let Ok(first) = reloader.loads.recv() {
-            reloader.apply(world, first);
-        }
+        reloader.wait_for_first(world);
         reloader
+    }
+
+    /// Every version loads in this colour pipeline, whatever the scene says (`--color`).
+    pub fn with_color(mut self, color: Option<ColorMode>) -> Self {
+        self.color = color;
+        self
+    }
+
+    /// Waits for the first load and applies it.
+    pub fn wait_for_first(&mut self, world: &mut World) {
+        if let Ok(first) = self.loads.recv() {
+            self.apply(world, first);
+        }
     }
 
     /// Starts loading and watching the scene without waiting: the first load arrives through
@@ -182,6 +196,7 @@ impl Reloader {
             last_good: None,
             error: None,
             progress,
+            color: None,
         }
     }
 
@@ -223,7 +238,10 @@ impl Reloader {
     fn apply(&mut self, world: &mut World, loaded: Loaded) -> ReloadOutcome {
         let started = Instant::now();
         match loaded.result {
-            Ok(scene) => {
+            Ok(mut scene) => {
+                if let Some(color) = self.color {
+                    scene.desc.color = color;
+                }
                 let report = sync_scene(world, &scene);
                 for warning in &scene.warnings {
                     log::warn!(

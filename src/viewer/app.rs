@@ -87,8 +87,7 @@ impl Viewer {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
-        let mut world = scene_world(options, gpu.asset_limits(), proxy.clone());
-        force_color(&mut world, options.color);
+        let world = scene_world(options, gpu.asset_limits(), proxy.clone());
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -316,10 +315,9 @@ impl Viewer {
         Ok(switched)
     }
 
-    /// Gives the scene the colour pipeline `--color` asks for, and the surface and renderer the
-    /// scene's; returns whether they changed.
+    /// Gives the surface and renderer the scene's colour pipeline (the one `--color` asked for,
+    /// which the reloader loads every version in); returns whether they changed.
     fn follow_color_mode(&mut self) -> Result<bool, ViewerError> {
-        force_color(&mut self.world, self.options.color);
         let mode = self.world.resource::<SceneLook>().color;
         if mode == self.color_mode {
             return Ok(false);
@@ -435,15 +433,14 @@ fn scene_world(
     let wake = move || {
         let _ = proxy.send_event(FilesChanged);
     };
-    let reloader = if options.frames.is_some() {
-        let reloader = Reloader::start(&options.scene, limits, &mut world, wake);
+    let mut reloader =
+        Reloader::start_loading(&options.scene, limits, wake).with_color(options.color);
+    if options.frames.is_some() {
+        reloader.wait_for_first(&mut world);
         if let Some(problems) = reloader.error() {
             eprintln!("{problems}");
         }
-        reloader
-    } else {
-        Reloader::start_loading(&options.scene, limits, wake)
-    };
+    }
     world.insert_non_send(HotReload::new(reloader));
     world.insert_resource(Playback::starting_at(options.start_time));
     world.insert_resource(FrameInput {
@@ -452,13 +449,6 @@ fn scene_world(
     });
     crate::ecs::rig_from_scene_camera(&mut world);
     world
-}
-
-/// Gives the scene the colour pipeline `--color` asked for, if it asked.
-fn force_color(world: &mut World, forced: Option<ColorMode>) {
-    if let Some(forced) = forced {
-        world.resource_mut::<SceneLook>().color = forced;
-    }
 }
 
 /// The scene's file name, as the title shows it.
