@@ -4,7 +4,10 @@
 //   ambient  = La * Ka
 //   diffuse  = Ld * Kd * max(N.L, 0)
 //   specular = Ls * Ks * pow(max(R.V, 0), shininess),  R = reflect(-L, N)
-// summed over lights, plus the emission Ke. A diffuse texture multiplies Ka and Kd. Surfaces are
+// summed over lights, plus the emission Ke. With Blinn-Phong shading the specular term is
+// pow(max(N.H, 0), shininess), H = normalize(L + V). A spot light's diffuse and specular are
+// scaled by its cone: 1 within the inner angle, 0 beyond the outer, and in between
+// (cos(angle) - cos(outer)) / (cos(inner) - cos(outer)), LearnOpenGL's soft edge. A diffuse texture multiplies Ka and Kd. Surfaces are
 // two-sided: seen from behind, the normal is turned toward the viewer. Per fragment by default;
 // the vs_gouraud entry points evaluate the same terms per vertex instead.
 
@@ -19,6 +22,10 @@ struct Light {
     specular: vec4<f32>,
     // Constant, linear, quadratic falloff; w = 1 when falloff applies.
     attenuation: vec4<f32>,
+    // A spot light's axis (w = 1 for a spot light).
+    spot_direction: vec4<f32>,
+    // x: cos(inner angle), y: cos(outer angle).
+    cone: vec4<f32>,
 }
 
 // Positions reach the shader relative to the eye, which sits at the origin: `view_proj` turns
@@ -28,8 +35,8 @@ struct Globals {
     view_proj: mat4x4<f32>,
     eye_high: vec4<f32>,
     eye_low: vec4<f32>,
-    // x: how many of `lights` are in use.
-    light_count: vec4<u32>,
+    // x: how many of `lights` are in use; y: 1 for Blinn-Phong's specular term.
+    options: vec4<u32>,
     lights: array<Light, MAX_LIGHTS>,
 }
 
@@ -111,7 +118,7 @@ struct Terms {
 
 fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms {
     var terms = Terms(vec3<f32>(0.0), vec3<f32>(0.0));
-    for (var i = 0u; i < globals.light_count.x; i = i + 1u) {
+    for (var i = 0u; i < globals.options.x; i = i + 1u) {
         let light = globals.lights[i];
         var to_light = -light.position.xyz;
         var falloff = 1.0;
@@ -124,10 +131,21 @@ fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms
         }
         // A light exactly on the surface has no direction: take the normal's, fully lit.
         let l = safe_normalize(to_light, normal);
-        let r = reflect(-l, normal);
+        var cone = 1.0;
+        if (light.spot_direction.w == 1.0) {
+            // A hard edge (inner = outer) is a step, not a division by zero.
+            let width = max(light.cone.x - light.cone.y, 1e-7);
+            cone = clamp((dot(-l, light.spot_direction.xyz) - light.cone.y) / width, 0.0, 1.0);
+        }
+        var highlight = 0.0;
+        if (globals.options.y == 1u) {
+            highlight = max(dot(normal, safe_normalize(l + view, normal)), 0.0);
+        } else {
+            highlight = max(dot(reflect(-l, normal), view), 0.0);
+        }
         let ambient = light.ambient.rgb * object.ambient.rgb;
-        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0);
-        let specular = light.specular.rgb * object.specular.rgb * phong_power(max(dot(r, view), 0.0), object.specular.w);
+        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0) * cone;
+        let specular = light.specular.rgb * object.specular.rgb * phong_power(highlight, object.specular.w) * cone;
         terms.ambient_diffuse += (ambient + diffuse) * falloff;
         terms.specular += specular * falloff;
     }

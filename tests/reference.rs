@@ -80,3 +80,39 @@ fn gpu_at_msaa_4_is_within_40_db_of_the_reference_and_50_db_off_the_edges() {
     assert!(whole.psnr_db >= 40.0, "{whole:?}");
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
+
+#[test]
+fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
+    let scene = "Scene(camera: (eye: (0, 1, 3.4), target: (0, 1, 0)), shading: BlinnPhong,
+        lights: [Spot(position: (0, 1.9, 0.3), direction: (0.1, -1, -0.2), inner_degrees: 18, outer_degrees: 35,
+                      ambient: (0.05, 0.05, 0.05), diffuse: (0.9, 0.9, 0.9), attenuation: (1, 0.2, 0.1))],
+        objects: [(obj: \"box.obj\", groups: Closing, material: Preset(\"pearl\"), parts: {\"tallBox\": Preset(\"gold\")})])";
+    let dir = folder_with(&[("scene.ron", scene)]);
+    std::fs::copy(
+        common::repo().join("assets/cornell_box/CornellBox-Original.obj"),
+        dir.path().join("box.obj"),
+    )
+    .unwrap();
+    std::fs::copy(
+        common::repo().join("assets/cornell_box/CornellBox-Original.mtl"),
+        dir.path().join("CornellBox-Original.mtl"),
+    )
+    .unwrap();
+    let scene = load(&dir.path().join("scene.ron"));
+    let (w, h) = (200, 150);
+    let truth = reference_of(&scene, w, h, 8);
+    let mut gpu = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = gpu
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+}

@@ -360,6 +360,102 @@ fn srgb_mode_reads_material_and_light_colours_as_srgb_and_lights_in_linear() {
     }
 }
 
+/// The Blinn-Phong sum for one point light, in f64: the specular term from the half vector.
+fn blinn_phong(m: &Lit, position: DVec3, normal: DVec3, eye: DVec3, light: DVec3) -> [f64; 3] {
+    let n = normal.normalize();
+    let l = (light - position).normalize();
+    let v = (eye - position).normalize();
+    let h = (l + v).normalize();
+    let diffuse = n.dot(l).max(0.0);
+    let specular = n.dot(h).max(0.0).powf(m.shininess);
+    [0, 1, 2].map(|c| m.la * m.ka[c] + m.ld * m.kd[c] * diffuse + m.ls * m.ks[c] * specular)
+}
+
+#[test]
+fn blinn_phong_shading_takes_the_highlight_from_the_half_vector() {
+    let eye_z = 2.0;
+    let light = DVec3::new(0.4, 0.3, 0.6);
+    let scene = quad_scene(eye_z, light.to_array(), "", "marker: false").replace(
+        "background: (0, 0, 0),",
+        "background: (0, 0, 0), shading: BlinnPhong,",
+    );
+    let image = render_quad_scene(&scene, 1);
+    let eye = DVec3::new(0.0, 0.0, eye_z);
+    let mut differs_from_phong = false;
+    for (x, y) in [(50, 50), (62, 40), (70, 30), (35, 65), (80, 80)] {
+        let hit = hit_on_quad_plane(eye_z, x, y);
+        let expected = blinn_phong(&QUAD_MATERIAL, hit, DVec3::Z, eye, light);
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            ONE_LEVEL,
+            &format!("({x}, {y})"),
+        );
+        let phong_there = phong(&QUAD_MATERIAL, hit, DVec3::Z, eye, light);
+        differs_from_phong |=
+            (0..3).any(|c| (phong_there[c] - expected[c]).abs() > 4.0 * ONE_LEVEL);
+    }
+    assert!(
+        differs_from_phong,
+        "the test pixels tell the two models apart"
+    );
+}
+
+#[test]
+fn a_spot_light_lights_its_cone_fully_its_edge_smoothly_and_beyond_only_ambiently() {
+    let eye_z = 2.0;
+    let light = DVec3::new(0.0, 0.0, 1.0);
+    let (inner, outer) = (10.0f64, 25.0f64);
+    let m = QUAD_MATERIAL;
+    let scene = format!(
+        "Scene(
+            camera: (eye: (0, 0, {eye_z}), target: (0, 0, 0), fov_y: {FOV_Y}),
+            background: (0, 0, 0),
+            lights: [Spot(position: (0, 0, 1), direction: (0, 0, -1), inner_degrees: {inner}, outer_degrees: {outer},
+                          ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}), specular: ({ls}, {ls}, {ls}), marker: false)],
+            objects: [(obj: \"quad.obj\", material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))],
+        )",
+        tuple(m.ka),
+        tuple(m.kd),
+        tuple(m.ks),
+        m.shininess,
+        la = m.la,
+        ld = m.ld,
+        ls = m.ls,
+    );
+    let image = render_quad_scene(&scene, 1);
+    let eye = DVec3::new(0.0, 0.0, eye_z);
+    let mut seen = [false; 3];
+    for x in (50..=90).step_by(2) {
+        let hit = hit_on_quad_plane(eye_z, x, 50);
+        // The angle off the spot's axis at which the light reaches this point.
+        let angle = (light - hit).normalize().dot(DVec3::Z).acos().to_degrees();
+        let cone = ((angle.to_radians().cos() - outer.to_radians().cos())
+            / (inner.to_radians().cos() - outer.to_radians().cos()))
+        .clamp(0.0, 1.0);
+        let full = phong(&m, hit, DVec3::Z, eye, light);
+        let ambient = [0, 1, 2].map(|c| m.la * m.ka[c]);
+        let expected = [0, 1, 2].map(|c| ambient[c] + (full[c] - ambient[c]) * cone);
+        assert_close(
+            pixel(&image, x, 50),
+            expected,
+            ONE_LEVEL,
+            &format!("x {x}, {angle:.1}°"),
+        );
+        seen[if cone == 1.0 {
+            0
+        } else if cone == 0.0 {
+            2
+        } else {
+            1
+        }] = true;
+    }
+    assert_eq!(
+        seen, [true; 3],
+        "the row crosses the cone, its edge and beyond"
+    );
+}
+
 #[test]
 fn built_in_cornell_box_regions_have_their_colours_and_no_nan_pixels() {
     let scene = load(&builtin_scene_path());

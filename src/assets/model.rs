@@ -57,6 +57,7 @@ fn description(path: &Path) -> SceneDesc {
         background: DEFAULT_BACKGROUND,
         // MTL colours are sRGB values, as Blender and three.js read them.
         color: ColorMode::Srgb,
+        shading: Default::default(),
         lights: vec![
             // The key light, from above the camera's right shoulder.
             LightDesc::Directional(DirectionalLightDesc {

@@ -745,25 +745,38 @@ pub fn inspect(scene: &LoadedScene) -> String {
     }
     let mut lights = world.query::<(&Name, &Light, &Transform)>();
     let _ = writeln!(out, "lights");
-    let rgb = |v: glam::Vec3| vector(v.as_dvec3().to_array());
+    let vec3 = |v: glam::Vec3| vector(v.as_dvec3().to_array());
     for (name, light, transform) in lights.iter(&world) {
         let place = match light.kind {
             LightKind::Point { attenuation } => format!(
                 "point at {}, attenuation {}",
                 vector(transform.translation.to_array()),
-                attenuation.map_or("none".to_string(), rgb)
+                attenuation.map_or("none".to_string(), vec3)
+            ),
+            LightKind::Spot {
+                direction,
+                cos_inner,
+                cos_outer,
+                attenuation,
+            } => format!(
+                "spot at {} along {}, cone {}° to {}°, attenuation {}",
+                vector(transform.translation.to_array()),
+                vec3(direction),
+                significant(f64::from(cos_inner.acos().to_degrees())),
+                significant(f64::from(cos_outer.acos().to_degrees())),
+                attenuation.map_or("none".to_string(), vec3)
             ),
             LightKind::Directional { direction } => {
-                format!("directional along {}", rgb(direction))
+                format!("directional along {}", vec3(direction))
             }
         };
         let _ = writeln!(
             out,
             "  {}: {place}, ambient {}, diffuse {}, specular {}",
             name.as_str(),
-            rgb(light.ambient),
-            rgb(light.diffuse),
-            rgb(light.specular)
+            vec3(light.ambient),
+            vec3(light.diffuse),
+            vec3(light.specular)
         );
     }
     out

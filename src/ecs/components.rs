@@ -13,6 +13,7 @@ use crate::core::material::{Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::{DrawMatrices, SingularTransform, Transform};
+use crate::scene::Shading;
 
 /// Which description in the scene file an entity comes from ("cornell box/tallBox", "light 0"):
 /// a reload updates the entity with the same key in place.
@@ -65,6 +66,14 @@ pub enum LightKind {
     Point { attenuation: Option<Vec3> },
     /// Travelling along `direction` (unit length).
     Directional { direction: Vec3 },
+    /// A point light shining into the cone about `direction` (unit length): full within the
+    /// angle whose cosine is `cos_inner`, fading to nothing at `cos_outer`.
+    Spot {
+        direction: Vec3,
+        cos_inner: f32,
+        cos_outer: f32,
+        attenuation: Option<Vec3>,
+    },
 }
 
 /// The small cube that shows where a point light is.
@@ -304,6 +313,7 @@ pub struct Textures(pub Vec<Arc<TextureImage>>);
 pub struct SceneLook {
     pub background: Vec3,
     pub color: ColorMode,
+    pub shading: Shading,
 }
 
 /// What a World shows before any scene has loaded (one broken at launch).
@@ -312,6 +322,7 @@ impl Default for SceneLook {
         Self {
             background: crate::scene::DEFAULT_BACKGROUND.into(),
             color: ColorMode::default(),
+            shading: Shading::default(),
         }
     }
 }

@@ -53,6 +53,7 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
         world,
         SceneLook {
             background: scene.desc.color.linear(scene.desc.background.into()),
+            shading: scene.desc.shading,
             color: scene.desc.color,
         },
     );
@@ -412,6 +413,22 @@ fn light_from_desc(desc: &LightDesc, color: ColorMode) -> (Light, DVec3, bool, &
             p.position.into(),
             p.marker,
             &p.animations,
+        ),
+        LightDesc::Spot(s) => (
+            Light {
+                kind: LightKind::Spot {
+                    direction: DVec3::from(s.direction).normalize().as_vec3(),
+                    cos_inner: s.inner_degrees.to_radians().cos(),
+                    cos_outer: s.outer_degrees.to_radians().cos(),
+                    attenuation: s.attenuation.map(Vec3::from),
+                },
+                ambient: linear(s.ambient),
+                diffuse: linear(s.diffuse),
+                specular: linear(s.specular),
+            },
+            s.position.into(),
+            s.marker,
+            &s.animations,
         ),
         LightDesc::Directional(d) => (
             Light {

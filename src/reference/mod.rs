@@ -16,6 +16,7 @@ use crate::core::color::ColorMode;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::*;
+use crate::scene::Shading;
 
 /// Size and supersampling of a reference render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,10 +95,12 @@ fn grow(marked: &[bool], w: u32, h: u32) -> Vec<bool> {
 }
 
 struct Light {
-    /// Position for point lights, the direction travelled for directional ones.
+    /// Position for point and spot lights, the direction travelled for directional ones.
     vector: DVec3,
     point: bool,
     attenuation: Option<DVec3>,
+    /// A spot light's axis and the cosines of its inner and outer half angles.
+    spot: Option<(DVec3, f64, f64)>,
     ambient: DVec3,
     diffuse: DVec3,
     specular: DVec3,
@@ -152,6 +155,7 @@ struct SceneSnapshot {
     eye: DVec3,
     background: DVec3,
     color: ColorMode,
+    shading: Shading,
     lights: Vec<Light>,
     materials: Vec<Material>,
     textures: Vec<std::sync::Arc<TextureImage>>,
@@ -192,18 +196,37 @@ impl SceneSnapshot {
             .query::<(&crate::ecs::components::Light, &Transform)>()
             .iter(world)
             .map(|(light, transform)| {
-                let (vector, point, attenuation) = match light.kind {
+                let (vector, point, attenuation, spot) = match light.kind {
                     LightKind::Point { attenuation } => (
                         transform.translation,
                         true,
                         attenuation.map(|a| a.as_dvec3()),
+                        None,
                     ),
-                    LightKind::Directional { direction } => (direction.as_dvec3(), false, None),
+                    LightKind::Directional { direction } => {
+                        (direction.as_dvec3(), false, None, None)
+                    }
+                    LightKind::Spot {
+                        direction,
+                        cos_inner,
+                        cos_outer,
+                        attenuation,
+                    } => (
+                        transform.translation,
+                        true,
+                        attenuation.map(|a| a.as_dvec3()),
+                        Some((
+                            direction.as_dvec3(),
+                            f64::from(cos_inner),
+                            f64::from(cos_outer),
+                        )),
+                    ),
                 };
                 Light {
                     vector,
                     point,
                     attenuation,
+                    spot,
                     ambient: light.ambient.as_dvec3(),
                     diffuse: light.diffuse.as_dvec3(),
                     specular: light.specular.as_dvec3(),
@@ -269,6 +292,7 @@ impl SceneSnapshot {
             eye,
             background: look.background.as_dvec3(),
             color: look.color,
+            shading: look.shading,
             lights,
             materials,
             textures,
@@ -422,17 +446,32 @@ impl SceneSnapshot {
                 (-light.vector, 1.0)
             };
             let l = safe_normalize(to_light, normal);
-            let r = -l - 2.0 * normal.dot(-l) * normal;
+            // Smooth between the outer cone (0) and the inner (1); inner = outer is a step.
+            let cone = light.spot.map_or(1.0, |(axis, cos_inner, cos_outer)| {
+                let past_outer = (-l).dot(axis) - cos_outer;
+                if cos_inner > cos_outer {
+                    (past_outer / (cos_inner - cos_outer)).clamp(0.0, 1.0)
+                } else {
+                    f64::from(u8::from(past_outer >= 0.0))
+                }
+            });
+            let highlight = match self.shading {
+                Shading::Phong => {
+                    let r = -l - 2.0 * normal.dot(-l) * normal;
+                    r.dot(view)
+                }
+                Shading::BlinnPhong => normal.dot(safe_normalize(l + view, normal)),
+            }
+            .max(0.0);
             let n_dot_l = normal.dot(l).max(0.0);
-            let r_dot_v = r.dot(view).max(0.0);
             let power = if m.shininess == 0.0 {
                 1.0
             } else {
-                r_dot_v.powf(m.shininess)
+                highlight.powf(m.shininess)
             };
             ambient_diffuse +=
-                (light.ambient * m.ambient + light.diffuse * m.diffuse * n_dot_l) * falloff;
-            specular += light.specular * m.specular * power * falloff;
+                (light.ambient * m.ambient + light.diffuse * m.diffuse * n_dot_l * cone) * falloff;
+            specular += light.specular * m.specular * power * cone * falloff;
         }
         m.emission + ambient_diffuse * tint + specular
     }

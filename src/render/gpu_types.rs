@@ -10,7 +10,7 @@ use glam::{DVec3, Mat3, Mat4, Vec3};
 
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
-use crate::scene::MAX_LIGHTS;
+use crate::scene::{MAX_LIGHTS, Shading};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -20,6 +20,8 @@ pub struct LightRaw {
     diffuse: [f32; 4],
     specular: [f32; 4],
     attenuation: [f32; 4],
+    spot_direction: [f32; 4],
+    cone: [f32; 4],
 }
 
 #[repr(C)]
@@ -28,7 +30,7 @@ pub struct GlobalsRaw {
     view_proj: [[f32; 4]; 4],
     eye_high: [f32; 4],
     eye_low: [f32; 4],
-    light_count: [u32; 4],
+    options: [u32; 4],
     lights: [LightRaw; MAX_LIGHTS],
 }
 
@@ -68,19 +70,21 @@ impl GlobalsRaw {
     pub fn new<'a>(
         camera: &Camera,
         aspect: f32,
+        shading: Shading,
         lights: impl Iterator<Item = (&'a Light, DVec3)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
+        let blinn_phong = u32::from(shading == Shading::BlinnPhong);
         let mut raw = Self {
             view_proj: (camera.projection(aspect) * camera.view_rotation()).to_cols_array_2d(),
             eye_high,
             eye_low,
-            light_count: [0; 4],
+            options: [0, blinn_phong, 0, 0],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
         for (slot, (light, position)) in raw.lights.iter_mut().zip(lights) {
             *slot = LightRaw::new(light, position - camera.eye);
-            raw.light_count[0] += 1;
+            raw.options[0] += 1;
         }
         raw
     }
@@ -93,12 +97,25 @@ impl LightRaw {
 
     /// `from_eye` is the light's position relative to the eye, in f64 until here.
     fn new(light: &Light, from_eye: DVec3) -> Self {
-        let (position, attenuation) = match light.kind {
-            LightKind::Point { attenuation } => (
-                from_eye.as_vec3().extend(1.0),
-                attenuation.map_or([0.0; 4], |a| a.extend(1.0).to_array()),
+        let falloff =
+            |attenuation: Option<Vec3>| attenuation.map_or([0.0; 4], |a| a.extend(1.0).to_array());
+        let at = from_eye.as_vec3().extend(1.0);
+        let (position, attenuation, spot_direction, cone) = match light.kind {
+            LightKind::Point { attenuation } => (at, falloff(attenuation), [0.0; 4], [0.0; 4]),
+            LightKind::Directional { direction } => {
+                (direction.extend(0.0), [0.0; 4], [0.0; 4], [0.0; 4])
+            }
+            LightKind::Spot {
+                direction,
+                cos_inner,
+                cos_outer,
+                attenuation,
+            } => (
+                at,
+                falloff(attenuation),
+                direction.extend(1.0).to_array(),
+                [cos_inner, cos_outer, 0.0, 0.0],
             ),
-            LightKind::Directional { direction } => (direction.extend(0.0), [0.0; 4]),
         };
         Self {
             position: position.to_array(),
@@ -106,6 +123,8 @@ impl LightRaw {
             diffuse: rgb(light.diffuse),
             specular: rgb(light.specular),
             attenuation,
+            spot_direction,
+            cone,
         }
     }
 }
@@ -154,8 +173,8 @@ mod tests {
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let rust = [
-            layout!(LightRaw: position, ambient, diffuse, specular, attenuation),
-            layout!(GlobalsRaw: view_proj, eye_high, eye_low, light_count, lights),
+            layout!(LightRaw: position, ambient, diffuse, specular, attenuation, spot_direction, cone),
+            layout!(GlobalsRaw: view_proj, eye_high, eye_low, options, lights),
             layout!(
                 ObjectRaw: linear,
                 translation_high,

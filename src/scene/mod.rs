@@ -35,6 +35,9 @@ pub struct SceneDesc {
     pub background: Rgb,
     #[serde(default)]
     pub color: ColorMode,
+    /// The specular model every light uses.
+    #[serde(default)]
+    pub shading: Shading,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
     #[serde(default)]
@@ -69,6 +72,49 @@ pub struct CameraDesc {
 pub enum LightDesc {
     Point(PointLightDesc),
     Directional(DirectionalLightDesc),
+    Spot(SpotLightDesc),
+}
+
+/// A point light that shines into a cone: full inside `inner_degrees` of its direction, fading
+/// smoothly to nothing at `outer_degrees` (LearnOpenGL's soft edge). Its ambient term lights
+/// everywhere, as a point light's does.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpotLightDesc {
+    pub position: Vec3Desc,
+    /// The way the cone points, from the light into the scene.
+    pub direction: Vec3Desc,
+    /// Half the angle of the fully lit cone, in degrees.
+    #[serde(default = "default_inner_degrees")]
+    pub inner_degrees: f32,
+    /// Half the angle of the cone's outer edge, where the light ends.
+    #[serde(default = "default_outer_degrees")]
+    pub outer_degrees: f32,
+    #[serde(default = "default_light_ambient")]
+    pub ambient: Rgb,
+    #[serde(default = "default_light_diffuse")]
+    pub diffuse: Rgb,
+    #[serde(default = "default_light_specular")]
+    pub specular: Rgb,
+    #[serde(default)]
+    pub attenuation: Option<[f32; 3]>,
+    #[serde(default = "default_true")]
+    pub marker: bool,
+    /// Applied in order to the light's position; the direction stays.
+    #[serde(default)]
+    pub animations: Vec<Animation>,
+}
+
+/// How the specular highlight is worked.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum Shading {
+    /// pow(max(R·V, 0), shininess), R the light reflected about the normal: the original
+    /// program's model.
+    #[default]
+    Phong,
+    /// pow(max(N·H, 0), shininess), H halfway between the light and the eye: Blinn's, which
+    /// keeps a highlight at grazing angles. The same exponent gives a broader highlight.
+    BlinnPhong,
 }
 
 /// The three Phong intensities of a light.
@@ -320,6 +366,12 @@ fn default_light_diffuse() -> Rgb {
 }
 fn default_light_specular() -> Rgb {
     [1.0; 3]
+}
+fn default_inner_degrees() -> f32 {
+    20.0
+}
+fn default_outer_degrees() -> f32 {
+    30.0
 }
 fn default_true() -> bool {
     true

@@ -9,6 +9,7 @@ use crate::core::transform::DrawMatrices;
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
     let mut problems = Vec::new();
     let mut problems_of_animations = Vec::new();
+    let mut problems_of_lights = Vec::new();
     let mut check = |ok: bool, message: String| {
         if !ok {
             problems.push(message);
@@ -85,24 +86,39 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
     for (i, light) in desc.lights.iter().enumerate() {
         let (kind, colours) = match light {
             LightDesc::Point(p) => {
-                check(
-                    finite(&p.position),
-                    format!("lights[{i}].position {:?} is not finite", p.position),
-                );
-                if let Some(attenuation) = p.attenuation {
-                    check(
-                        non_negative(&attenuation) && attenuation.iter().any(|x| *x > 0.0),
-                        format!(
-                            "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
-                        ),
-                    );
-                }
+                positioned_light_problems(&mut problems_of_lights, i, p.position, p.attenuation);
                 check_animations(
                     &mut problems_of_animations,
                     &format!("lights[{i}].animations"),
                     &p.animations,
                 );
                 ("point", [p.ambient, p.diffuse, p.specular])
+            }
+            LightDesc::Spot(s) => {
+                positioned_light_problems(&mut problems_of_lights, i, s.position, s.attenuation);
+                check(
+                    has_direction(s.direction),
+                    format!(
+                        "lights[{i}].direction {:?} must be finite and long enough to have a direction",
+                        s.direction
+                    ),
+                );
+                check(
+                    (0.0..=90.0).contains(&s.inner_degrees)
+                        && (0.0..=90.0).contains(&s.outer_degrees)
+                        && s.outer_degrees > 0.0
+                        && s.inner_degrees <= s.outer_degrees,
+                    format!(
+                        "lights[{i}] (spot) cone inner_degrees {} and outer_degrees {}: each is a half angle of 0 to 90 degrees, the outer above 0 and at least the inner",
+                        s.inner_degrees, s.outer_degrees
+                    ),
+                );
+                check_animations(
+                    &mut problems_of_animations,
+                    &format!("lights[{i}].animations"),
+                    &s.animations,
+                );
+                ("spot", [s.ambient, s.diffuse, s.specular])
             }
             LightDesc::Directional(d) => {
                 check(
@@ -200,8 +216,29 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             }
         }
     }
+    problems.extend(problems_of_lights);
     problems.extend(problems_of_animations);
     problems
+}
+
+/// What a light with a position can get wrong: the position, and the falloff.
+fn positioned_light_problems(
+    problems: &mut Vec<String>,
+    i: usize,
+    position: Vec3Desc,
+    attenuation: Option<[f32; 3]>,
+) {
+    if !position.iter().all(|x| x.is_finite()) {
+        problems.push(format!("lights[{i}].position {position:?} is not finite"));
+    }
+    if let Some(attenuation) = attenuation
+        && !(attenuation.iter().all(|x| x.is_finite() && *x >= 0.0)
+            && attenuation.iter().any(|x| *x > 0.0))
+    {
+        problems.push(format!(
+            "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
+        ));
+    }
 }
 
 /// Whether normalizing in f32, where directions are used, gives a unit vector (1e-30 does not:

@@ -152,9 +152,13 @@ impl PhongRenderer {
         let camera = world.query::<&Camera>().iter(world).next().copied();
         if let Some(camera) = &camera {
             let mut lights = world.query::<(&Light, &Transform)>();
+            let shading = world
+                .get_resource::<SceneLook>()
+                .map_or_else(Default::default, |look| look.shading);
             let globals = GlobalsRaw::new(
                 camera,
                 aspect,
+                shading,
                 lights.iter(world).map(|(l, t)| (l, t.translation)),
             );
             self.gpu
