@@ -14,6 +14,7 @@ pub mod obj;
 mod progress;
 pub mod source;
 pub mod texture;
+mod view;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -97,7 +98,7 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
 /// `.obj` is a bare model, opened in the scene [`model`] makes for it.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
     if model::is_model(path) {
-        return model::load(path, cache);
+        return model::load(path, cache).map(with_view_warnings);
     }
     cache.begin_load(path);
     let (bytes, _) = cache
@@ -127,5 +128,15 @@ pub fn load_scene_assets_cached(
     scene_path: &Path,
     cache: &mut AssetCache,
 ) -> Result<LoadedScene, Problems> {
-    loader::load(desc, scene_path, cache)
+    loader::load(desc, scene_path, cache).map(with_view_warnings)
+}
+
+/// The scene with warnings about what its camera will not see (see [`view`]).
+fn with_view_warnings(mut scene: LoadedScene) -> LoadedScene {
+    let warnings = view::warnings(&scene);
+    let path = scene.path.clone();
+    scene
+        .warnings
+        .extend(warnings.into_iter().map(|w| InputError::new(&path, w)));
+    scene
 }

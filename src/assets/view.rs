@@ -1,0 +1,107 @@
+//! What the camera will see of a loaded scene, checked before anything is drawn: a scene that
+//! loads but would show only background, or is cut by the far plane, gets a warning saying why.
+//!
+//! Only still objects are checked (an animated one may move into view), against the camera as
+//! the scene file places it, and as if the image were three times wider than high: a warning
+//! then holds for every window and `--width` a user is likely to choose.
+
+use glam::DVec3;
+
+use super::LoadedScene;
+
+/// The widest image the side planes are checked for, width over height.
+const WIDEST_ASPECT: f64 = 3.0;
+
+/// Every reason the camera sees less of the scene than its author probably meant.
+pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
+    let camera = &scene.desc.camera;
+    if !camera.animations.is_empty() || !camera.target_animations.is_empty() {
+        return Vec::new();
+    }
+    let boxes: Vec<(DVec3, DVec3)> = scene
+        .objects
+        .iter()
+        .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
+        .filter_map(|object| {
+            let model = object.transform.transform().matrix();
+            object
+                .parts
+                .iter()
+                .filter_map(|part| part.mesh.bounds_under(model))
+                .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))
+        })
+        .collect();
+    if boxes.is_empty() {
+        return Vec::new();
+    }
+    let eye = DVec3::from(camera.eye);
+    let forward = (DVec3::from(camera.target) - eye).normalize();
+    let right = forward.cross(DVec3::from(camera.up)).normalize();
+    let up = right.cross(forward);
+    let tan_y = (f64::from(camera.fov_y).to_radians() / 2.0).tan();
+    let tan_x = tan_y * WIDEST_ASPECT;
+    let (near, far) = (f64::from(camera.near), f64::from(camera.far));
+    // Each box's corners in view space: x right, y up, z the depth ahead.
+    let corners_of = |(lo, hi): (DVec3, DVec3)| {
+        (0..8).map(move |i| {
+            let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
+            let d = DVec3::new(
+                pick(1, lo.x, hi.x),
+                pick(2, lo.y, hi.y),
+                pick(4, lo.z, hi.z),
+            ) - eye;
+            DVec3::new(d.dot(right), d.dot(up), d.dot(forward))
+        })
+    };
+    // A box is out of view when all its corners lie beyond one plane of the view.
+    let out_by =
+        |corners: &[DVec3], beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
+    let mut in_view = 0;
+    let (mut too_near, mut too_far) = (0, 0);
+    let mut deepest: f64 = 0.0;
+    for bounds in &boxes {
+        let corners: Vec<DVec3> = corners_of(*bounds).collect();
+        let sides = out_by(&corners, &|c| c.x > c.z.max(0.0) * tan_x)
+            || out_by(&corners, &|c| -c.x > c.z.max(0.0) * tan_x)
+            || out_by(&corners, &|c| c.y > c.z.max(0.0) * tan_y)
+            || out_by(&corners, &|c| -c.y > c.z.max(0.0) * tan_y);
+        if sides || out_by(&corners, &|c| c.z <= 0.0) {
+            continue;
+        }
+        deepest = corners.iter().fold(deepest, |d, c| d.max(c.z));
+        if out_by(&corners, &|c| c.z > far) {
+            too_far += 1;
+        } else if out_by(&corners, &|c| c.z < near) {
+            too_near += 1;
+        } else {
+            in_view += 1;
+        }
+    }
+    let mut warnings = Vec::new();
+    let at = format!(
+        "the camera at {:?} looking at {:?}",
+        camera.eye, camera.target
+    );
+    if in_view == 0 {
+        warnings.push(if too_far > 0 {
+            format!(
+                "nothing is drawn: every part lies beyond camera.far {far} of {at}; raise far or move the camera closer"
+            )
+        } else if too_near > 0 {
+            format!(
+                "nothing is drawn: every part lies nearer than camera.near {near} to {at}; lower near or move the camera back"
+            )
+        } else {
+            format!(
+                "nothing is drawn: no part lies inside the view of {at} (fov_y {}°); `phong inspect` prints each object's bounds",
+                camera.fov_y
+            )
+        });
+    } else if deepest > far {
+        warnings.push(format!(
+            "camera.far {far} cuts the scene, which reaches {} ahead of the camera: parts beyond it are not drawn",
+            (deepest * 1e3).round() / 1e3
+        ));
+    }
+    warnings
+}
