@@ -372,3 +372,49 @@ fn a_failed_rename_into_place_leaves_neither_the_file_nor_a_temporary_one() {
         .collect();
     assert_eq!(left, ["taken.png"], "no temporary file is left");
 }
+
+#[test]
+fn init_writes_the_scene_a_bare_model_opens_in_and_keeps_an_existing_file() {
+    let dir = folder_with(&[("models/quad.obj", QUAD_OBJ)]);
+    let said = phong(
+        dir.path(),
+        &["init", "models/quad.obj", "-o", "scenes/quad.ron"],
+    );
+    assert!(said.status.success(), "{}", stderr(&said));
+    let text = std::fs::read_to_string(dir.path().join("scenes/quad.ron")).unwrap();
+    assert!(text.contains("obj: \"../models/quad.obj\""), "{text}");
+    assert!(
+        text.starts_with("// The scene `phong init` made for quad.obj."),
+        "{text}"
+    );
+
+    // The file says exactly what the model opens in, so both draw the same pixels.
+    let scene = phong::assets::load_scene(&dir.path().join("scenes/quad.ron")).unwrap();
+    let model = phong::assets::load_scene(&dir.path().join("models/quad.obj")).unwrap();
+    let mut written = scene.desc.clone();
+    written.objects[0].obj = model.desc.objects[0].obj.clone();
+    assert_eq!(written, model.desc);
+    render(dir.path(), &["scenes/quad.ron", "-o", "from_scene.png"]);
+    render(dir.path(), &["models/quad.obj", "-o", "from_model.png"]);
+    assert!(open(&dir.path().join("from_scene.png")) == open(&dir.path().join("from_model.png")));
+
+    let again = phong(
+        dir.path(),
+        &["init", "models/quad.obj", "-o", "scenes/quad.ron"],
+    );
+    assert_eq!(again.status.code(), Some(2));
+    assert!(stderr(&again).contains("exists already: --force replaces it"));
+    let forced = phong(
+        dir.path(),
+        &[
+            "init",
+            "models/quad.obj",
+            "-o",
+            "scenes/quad.ron",
+            "--force",
+        ],
+    );
+    assert!(forced.status.success());
+    let not_a_model = phong(dir.path(), &["init", "scenes/quad.ron"]);
+    assert_eq!(not_a_model.status.code(), Some(2));
+}

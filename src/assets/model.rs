@@ -49,6 +49,28 @@ pub(super) fn load(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, P
     Ok(loaded)
 }
 
+/// The lights of a model's scene, each with why it is there.
+const LIGHTS: [(&str, DirectionalLightDesc); 2] = [
+    (
+        "The key light, from above the camera's right shoulder.",
+        DirectionalLightDesc {
+            direction: [-0.5, -0.8, -0.6],
+            ambient: [0.2; 3],
+            diffuse: [0.8; 3],
+            specular: [0.6; 3],
+        },
+    ),
+    (
+        "The fill, from behind and below on the other side: no side is black as the view goes round.",
+        DirectionalLightDesc {
+            direction: [0.6, 0.3, 0.7],
+            ambient: [0.0; 3],
+            diffuse: [0.35; 3],
+            specular: [0.0; 3],
+        },
+    ),
+];
+
 /// The scene for a model, its camera still to be fitted to the model's bounds.
 fn description(path: &Path) -> SceneDesc {
     let file_name = path.file_name().map_or_else(PathBuf::new, PathBuf::from);
@@ -58,23 +80,10 @@ fn description(path: &Path) -> SceneDesc {
         // MTL colours are sRGB values, as Blender and three.js read them.
         color: ColorMode::Srgb,
         shading: Default::default(),
-        lights: vec![
-            // The key light, from above the camera's right shoulder.
-            LightDesc::Directional(DirectionalLightDesc {
-                direction: [-0.5, -0.8, -0.6],
-                ambient: [0.2; 3],
-                diffuse: [0.8; 3],
-                specular: [0.6; 3],
-            }),
-            // The fill, from behind and below on the other side, so that no side is black when
-            // the view goes round.
-            LightDesc::Directional(DirectionalLightDesc {
-                direction: [0.6, 0.3, 0.7],
-                ambient: [0.0; 3],
-                diffuse: [0.35; 3],
-                specular: [0.0; 3],
-            }),
-        ],
+        lights: LIGHTS
+            .iter()
+            .map(|(_, light)| LightDesc::Directional(light.clone()))
+            .collect(),
         objects: vec![ObjectDesc {
             name: None,
             obj: file_name,
@@ -87,6 +96,73 @@ fn description(path: &Path) -> SceneDesc {
             part_animations: Default::default(),
         }],
     }
+}
+
+/// A model's scene (as [`load`] made it) as the commented RON file `phong init` writes: the
+/// same description, with `obj` as given, so the file loads into exactly this scene.
+pub fn scene_ron(scene: &SceneDesc, obj: &Path) -> String {
+    let position = |v: [f64; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
+    let colour = |v: [f32; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
+    let camera = &scene.camera;
+    let lights: String = LIGHTS
+        .iter()
+        .map(|(why, light)| {
+            format!(
+                "        // {why}\n        Directional(direction: {}, ambient: {}, diffuse: {}, specular: {}),\n",
+                position(light.direction),
+                colour(light.ambient),
+                colour(light.diffuse),
+                colour(light.specular)
+            )
+        })
+        .collect();
+    let object = &scene.objects[0];
+    format!(
+        "// The scene `phong init` made for {name}. Edit it and open it with `phong view`, which
+// reloads it as you save; docs/scene-format.md documents every field.
+Scene(
+    // Frames the model's bounds from the front right and above; near and far hold them.
+    camera: (
+        eye: {eye},
+        target: {target},
+        up: {up},
+        fov_y: {fov:?},
+        near: {near:?},
+        far: {far:?},
+    ),
+    background: {background},
+    // MTL colours are sRGB values, as Blender and three.js read them (Direct: as the original
+    // program did).
+    color: {color:?},
+    shading: {shading:?}, // or BlinnPhong
+    lights: [
+{lights}    ],
+    objects: [
+        (
+            obj: {obj:?},
+            groups: {groups:?}, // how `g` lines name parts: Auto, Standard or Closing
+            // Faces without normals in the file are smoothed, split where they meet at more
+            // than this many degrees; File keeps them flat.
+            normals: {normals:?},
+            // material: Preset(\"gold\"), // one preset for every part; by default the MTL's
+        ),
+    ],
+)
+",
+        name = obj.file_name().unwrap_or_default().to_string_lossy(),
+        eye = position(camera.eye),
+        target = position(camera.target),
+        up = position(camera.up),
+        fov = camera.fov_y,
+        near = camera.near,
+        far = camera.far,
+        background = colour(scene.background),
+        color = scene.color,
+        shading = scene.shading,
+        obj = obj.to_string_lossy(),
+        groups = object.groups,
+        normals = object.normals,
+    )
 }
 
 /// A camera seeing the whole box `lo..hi`: its bounding sphere fits the vertical field of view,

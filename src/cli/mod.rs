@@ -137,6 +137,17 @@ pub enum Command {
         /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
         scene: Option<PathBuf>,
     },
+    /// Write the scene a bare model opens in as an editable, commented RON file.
+    Init {
+        /// The model (OBJ).
+        model: PathBuf,
+        /// Where to write the scene [default: the model's stem + .ron, in the current folder].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Replace the file if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the 24 material presets.
     Materials,
     /// Measure error against run time (GPU ladder against the f64 reference), drift against
@@ -324,6 +335,11 @@ pub fn run(cli: Cli) -> ExitCode {
                 report_command(scene.as_deref(), &out, quick)
             }
         }
+        Command::Init {
+            model,
+            output,
+            force,
+        } => init_command(&model, output, force),
         Command::Materials => {
             print!("{}", materials_table());
             Ok(())
@@ -804,6 +820,59 @@ fn significant(x: f64) -> String {
     } else {
         text
     }
+}
+
+fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<(), Failure> {
+    if !assets::model::is_model(model) {
+        return Err(bad_argument(
+            "init",
+            format!(
+                "{}: name a model (.obj) to make a scene for",
+                model.display()
+            ),
+        ));
+    }
+    let output = output.unwrap_or_else(|| {
+        let stem = model.file_stem().unwrap_or_default().to_string_lossy();
+        PathBuf::from(format!("{stem}.ron"))
+    });
+    if output.exists() && !force {
+        return Err(bad_argument(
+            "init",
+            format!("{} exists already: --force replaces it", output.display()),
+        ));
+    }
+    let loaded = load(Some(model), device_limits())?;
+    let folder = match output.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(folder)
+        .map_err(|e| bad_argument("init", format!("cannot create {}: {e}", folder.display())))?;
+    let text = assets::model::scene_ron(&loaded.desc, &relative_to(folder, model));
+    output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
+    println!(
+        "wrote {}: open it with `phong view {}`",
+        output.display(),
+        output.display()
+    );
+    Ok(())
+}
+
+/// `file` as seen from `folder`, with `..` where it lies outside it, so the scene keeps
+/// finding its model when both move together; the absolute path where one cannot be resolved.
+fn relative_to(folder: &Path, file: &Path) -> PathBuf {
+    let (Ok(from), Ok(to)) = (folder.canonicalize(), file.canonicalize()) else {
+        return std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
+    };
+    let shared = from
+        .components()
+        .zip(to.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut relative: PathBuf = from.components().skip(shared).map(|_| "..").collect();
+    relative.extend(to.components().skip(shared));
+    relative
 }
 
 /// The presets with their numbers, as `phong materials` prints them, each column as wide as

@@ -328,6 +328,15 @@ pub fn write_still(image: &RgbaImage, path: &Path, format: StillFormat) -> Resul
     put_in_place(temporary, path)
 }
 
+/// Writes `bytes` to `path` as a whole or not at all, as [`write_still`] does.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let (mut file, temporary) = temporary_beside(path)?;
+    file.write_all(bytes)
+        .and_then(|()| file.flush())
+        .map_err(|e| cannot_write(path, e))?;
+    put_in_place(temporary, path)
+}
+
 /// A looping animated GIF, written frame by frame into a temporary file and moved into place by
 /// [`GifWriter::finish`]; dropped unfinished, it leaves nothing.
 pub struct GifWriter {
