@@ -401,7 +401,9 @@ fn verbose_says_what_phong_does_without_the_graphics_libraries_noise() {
 #[test]
 fn every_argument_of_every_subcommand_is_described_in_its_help() {
     let dir = tempfile::tempdir().unwrap();
-    for command in ["render", "view", "inspect", "check", "init", "report", "bench"] {
+    for command in [
+        "render", "view", "inspect", "check", "init", "report", "bench",
+    ] {
         let output = phong(dir.path(), &[command, "--help"]);
         let text = stdout(&output);
         assert!(output.status.success(), "{text}");

@@ -116,3 +116,24 @@ fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
+
+#[test]
+fn textured_crates_on_the_gpu_agree_with_the_trilinear_reference() {
+    let scene = load(&common::repo().join("scenes/textured_crates.ron"));
+    let (w, h) = (200, 150);
+    let truth = reference_of(&scene, w, h, 4);
+    let mut gpu = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = gpu
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+}

@@ -293,6 +293,46 @@ fn a_diffuse_texture_multiplies_ambient_and_diffuse() {
     );
 }
 
+#[test]
+fn a_minified_texture_shows_the_mean_of_what_each_pixel_covers() {
+    // A 256x256 checkerboard of single black and white texels, on a quad about 32 pixels
+    // across: some 8 texels a pixel, where one sample per pixel would alias.
+    let texture = image::RgbaImage::from_fn(256, 256, |x, y| {
+        if (x + y) % 2 == 0 {
+            image::Rgba([0, 0, 0, 255])
+        } else {
+            image::Rgba([255, 255, 255, 255])
+        }
+    });
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 5.5), target: (0, 0, 0), fov_y: 60), background: (0, 0, 1),
+                lights: [Point(position: (0, 0, 50), ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0), marker: false)],
+                objects: [(obj: \"quad.obj\", material: Inline(ambient: (1, 1, 1), texture: \"checker.png\"))])",
+        ),
+    ]);
+    texture.save(dir.path().join("checker.png")).unwrap();
+    let image = render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1);
+    let quad: Vec<[f64; 3]> = (38..=62)
+        .flat_map(|y| (38..=62).map(move |x| (x, y)))
+        .map(|(x, y)| pixel(&image, x, y))
+        .collect();
+    assert!(
+        quad.iter().all(|p| p[2] < 0.9),
+        "the test pixels are on the quad"
+    );
+    for p in quad {
+        assert_close(
+            p,
+            [0.5; 3],
+            2.0 * ONE_LEVEL,
+            "a minified checker is its mean",
+        );
+    }
+}
+
 /// sRGB's transfer function (IEC 61966-2-1): linear light → the value stored.
 fn srgb_encode(c: f64) -> f64 {
     if c <= 0.0031308 {

@@ -29,10 +29,19 @@ impl ColorMode {
 
 /// The sRGB transfer function's inverse (IEC 61966-2-1), for one channel. Values past 1 (an
 /// intensity above white) follow the curve on; negative ones, which validation refuses, stay.
-fn srgb_to_linear(encoded: f64) -> f64 {
+pub fn srgb_to_linear(encoded: f64) -> f64 {
     if encoded <= 0.040_45 {
         encoded / 12.92
     } else {
         ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1): linear light to the value stored.
+pub fn linear_to_srgb(linear: f64) -> f64 {
+    if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
     }
 }

@@ -158,7 +158,8 @@ struct SceneSnapshot {
     shading: Shading,
     lights: Vec<Light>,
     materials: Vec<Material>,
-    textures: Vec<std::sync::Arc<TextureImage>>,
+    /// Each texture's mip chain.
+    textures: Vec<Vec<MipLevel>>,
     triangles: Vec<ScreenTriangle>,
 }
 
@@ -175,6 +176,9 @@ struct Hit {
     depth: f64,
     triangle: usize,
     weights: [f64; 3],
+    /// Where on screen the sample is, in pixels: textures take their level of detail from how
+    /// fast coordinates change across pixels there.
+    at: DVec2,
 }
 
 const BACKGROUND: usize = usize::MAX;
@@ -295,7 +299,10 @@ impl SceneSnapshot {
             shading: look.shading,
             lights,
             materials,
-            textures,
+            textures: textures
+                .iter()
+                .map(|image| MipLevel::chain(image, look.color))
+                .collect(),
             triangles,
         }
     }
@@ -368,7 +375,6 @@ impl SceneSnapshot {
         let t = &self.triangles[index];
         let n = self.settings.samples_per_axis;
         let [a, b, c] = t.screen;
-        let area = edge(a, b, c);
         let first_x = (t.min.x.floor() as i64).max(i64::from(x0));
         let last_x = (t.max.x.ceil() as i64).min(i64::from(x0 + tw) - 1);
         let first_y = (t.min.y.floor() as i64).max(i64::from(y0));
@@ -382,11 +388,7 @@ impl SceneSnapshot {
                             py as f64 + (f64::from(sy) + 0.5) / f64::from(n),
                             0.0,
                         );
-                        let l = [
-                            edge(b, c, p) / area,
-                            edge(c, a, p) / area,
-                            edge(a, b, p) / area,
-                        ];
+                        let l = screen_weights(t, p);
                         if l.iter().any(|&v| v < 0.0) {
                             continue;
                         }
@@ -398,17 +400,11 @@ impl SceneSnapshot {
                         if hits[slot].is_some_and(|h| h.depth <= depth) {
                             continue;
                         }
-                        // Perspective-correct weights: interpolate attribute/w, then divide.
-                        let p = [
-                            l[0] * t.inverse_w[0],
-                            l[1] * t.inverse_w[1],
-                            l[2] * t.inverse_w[2],
-                        ];
-                        let total = p[0] + p[1] + p[2];
                         hits[slot] = Some(Hit {
                             depth,
                             triangle: index,
-                            weights: [p[0] / total, p[1] / total, p[2] / total],
+                            weights: perspective_weights(t, l),
+                            at: DVec2::new(p.x, p.y),
                         });
                     }
                 }
@@ -430,8 +426,18 @@ impl SceneSnapshot {
         if t.front_facing == m.mirrored {
             normal = -normal;
         }
-        let uv = w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
-        let tint = m.texture.map_or(DVec3::ONE, |i| self.sample_texture(i, uv));
+        let uv_of =
+            |w: [f64; 3]| w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
+        let uv = uv_of(w);
+        let tint = m.texture.map_or(DVec3::ONE, |i| {
+            // The change of uv one pixel right and one down, on the triangle's plane, as the
+            // GPU takes it between neighbouring pixels.
+            let step = |dx: f64, dy: f64| {
+                let p = DVec3::new(hit.at.x + dx, hit.at.y + dy, 0.0);
+                uv_of(perspective_weights(t, screen_weights(t, p))) - uv
+            };
+            self.sample_texture(i, uv, step(1.0, 0.0), step(0.0, 1.0))
+        });
         let mut ambient_diffuse = DVec3::ZERO;
         let mut specular = DVec3::ZERO;
         for light in &self.lights {
@@ -476,31 +482,113 @@ impl SceneSnapshot {
         m.emission + ambient_diffuse * tint + specular
     }
 
-    /// Bilinear filtering with repeat, as the GPU sampler; sRGB textures are decoded first.
-    fn sample_texture(&self, index: usize, uv: DVec2) -> DVec3 {
-        let image = &self.textures[index];
-        let (w, h) = (i64::from(image.width), i64::from(image.height));
+    /// Trilinear filtering with repeat, as the GPU sampler: the level of detail from the
+    /// coordinates' change across a pixel (the larger of the two axes, in texels), then
+    /// bilinear samples of the two levels about it, blended.
+    fn sample_texture(&self, index: usize, uv: DVec2, per_x: DVec2, per_y: DVec2) -> DVec3 {
+        let levels = &self.textures[index];
+        let size = DVec2::new(f64::from(levels[0].width), f64::from(levels[0].height));
+        let rho = (per_x * size).length().max((per_y * size).length());
+        let lod = rho.log2().clamp(0.0, (levels.len() - 1) as f64);
+        if !lod.is_finite() || lod == 0.0 {
+            return levels[0].bilinear(uv);
+        }
+        let below = lod.floor() as usize;
+        let above = (below + 1).min(levels.len() - 1);
+        levels[below]
+            .bilinear(uv)
+            .lerp(levels[above].bilinear(uv), lod - lod.floor())
+    }
+}
+
+/// One level of a texture's mip chain, in linear f64 (sRGB texels decoded).
+struct MipLevel {
+    width: u32,
+    height: u32,
+    texels: Vec<DVec3>,
+}
+
+impl MipLevel {
+    /// Level 0 and every half-size level down to 1x1, each texel the mean of the 2x2 above.
+    fn chain(image: &TextureImage, color: ColorMode) -> Vec<MipLevel> {
+        let decode = |v: u8| {
+            let v = f64::from(v) / 255.0;
+            match color {
+                ColorMode::Direct => v,
+                ColorMode::Srgb => srgb_decode(v),
+            }
+        };
+        let mut chain = vec![MipLevel {
+            width: image.width,
+            height: image.height,
+            texels: image
+                .rgba
+                .chunks_exact(4)
+                .map(|t| DVec3::new(decode(t[0]), decode(t[1]), decode(t[2])))
+                .collect(),
+        }];
+        while let Some(last) = chain.last().filter(|l| l.width > 1 || l.height > 1) {
+            let (w, h) = ((last.width / 2).max(1), (last.height / 2).max(1));
+            let at = |x: u32, y: u32| {
+                last.texels[(y.min(last.height - 1) * last.width + x.min(last.width - 1)) as usize]
+            };
+            let texels = (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .map(|(x, y)| {
+                    (at(2 * x, 2 * y)
+                        + at(2 * x + 1, 2 * y)
+                        + at(2 * x, 2 * y + 1)
+                        + at(2 * x + 1, 2 * y + 1))
+                        / 4.0
+                })
+                .collect();
+            chain.push(MipLevel {
+                width: w,
+                height: h,
+                texels,
+            });
+        }
+        chain
+    }
+
+    /// Bilinear filtering with repeat.
+    fn bilinear(&self, uv: DVec2) -> DVec3 {
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
         let x = uv.x * w as f64 - 0.5;
         let y = uv.y * h as f64 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
         let texel = |tx: i64, ty: i64| {
             let (tx, ty) = (tx.rem_euclid(w), ty.rem_euclid(h));
-            let i = ((ty * w + tx) * 4) as usize;
-            let channel = |c: usize| {
-                let v = f64::from(image.rgba[i + c]) / 255.0;
-                match self.color {
-                    ColorMode::Direct => v,
-                    ColorMode::Srgb => srgb_decode(v),
-                }
-            };
-            DVec3::new(channel(0), channel(1), channel(2))
+            self.texels[(ty * w + tx) as usize]
         };
         let (x0, y0) = (x0 as i64, y0 as i64);
         let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
         let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
         top.lerp(bottom, fy)
     }
+}
+
+/// The screen-space barycentric weights of `p` on the triangle's plane (negative outside it).
+fn screen_weights(t: &ScreenTriangle, p: DVec3) -> [f64; 3] {
+    let [a, b, c] = t.screen;
+    let area = edge(a, b, c);
+    [
+        edge(b, c, p) / area,
+        edge(c, a, p) / area,
+        edge(a, b, p) / area,
+    ]
+}
+
+/// Perspective-correct weights from screen-space ones: interpolate attribute/w, then divide.
+fn perspective_weights(t: &ScreenTriangle, l: [f64; 3]) -> [f64; 3] {
+    let p = [
+        l[0] * t.inverse_w[0],
+        l[1] * t.inverse_w[1],
+        l[2] * t.inverse_w[2],
+    ];
+    let total = p[0] + p[1] + p[2];
+    [p[0] / total, p[1] / total, p[2] / total]
 }
 
 /// Twice the signed area of (a, b, p) in pixel space.

@@ -6,6 +6,7 @@
 //! adapter's uniform offset alignment), bound at a dynamic offset: a frame allocates no buffer
 //! and no bind group.
 
+mod mipmaps;
 mod pipelines;
 mod uploads;
 

@@ -205,6 +205,10 @@ impl PhongRenderer {
     }
 
     fn create_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
+        let mut levels = image.rgba.clone();
+        for level in super::mipmaps::smaller_levels(image, self.color_mode) {
+            levels.extend(level);
+        }
         let texture = self.gpu.device.create_texture_with_data(
             &self.gpu.queue,
             &wgpu::TextureDescriptor {
@@ -214,7 +218,7 @@ impl PhongRenderer {
                     height: image.height,
                     depth_or_array_layers: 1,
                 },
-                mip_level_count: 1,
+                mip_level_count: super::mipmaps::level_count(image.width, image.height),
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: eight_bit_format(self.color_mode),
@@ -222,7 +226,7 @@ impl PhongRenderer {
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            &image.rgba,
+            &levels,
         );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let device = &self.gpu.device;
@@ -233,6 +237,10 @@ impl PhongRenderer {
                 address_mode_v: wgpu::AddressMode::Repeat,
                 mag_filter: wgpu::FilterMode::Linear,
                 min_filter: wgpu::FilterMode::Linear,
+                // Trilinear: a minified texture is the mean of what a pixel covers, not the
+                // texel its centre happens to land on. (No anisotropy: its footprint is each
+                // driver's own, which the f64 reference could not follow.)
+                mipmap_filter: wgpu::MipmapFilterMode::Linear,
                 ..Default::default()
             })
         });
