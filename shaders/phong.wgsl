@@ -7,9 +7,11 @@
 // summed over lights, plus the emission Ke. With Blinn-Phong shading the specular term is
 // pow(max(N.H, 0), shininess), H = normalize(L + V). A spot light's diffuse and specular are
 // scaled by its cone: 1 within the inner angle, 0 beyond the outer, and in between
-// (cos(angle) - cos(outer)) / (cos(inner) - cos(outer)), LearnOpenGL's soft edge. A diffuse texture multiplies Ka and Kd. Surfaces are
-// two-sided: seen from behind, the normal is turned toward the viewer. Per fragment by default;
-// the vs_gouraud entry points evaluate the same terms per vertex instead.
+// (cos(angle) - cos(outer)) / (cos(inner) - cos(outer)), LearnOpenGL's soft edge. A diffuse map
+// multiplies Ka and Kd, a specular map Ks, an emission map Ke; a textured part without one of
+// them binds white in its place. Surfaces are two-sided: seen from behind, the normal is turned
+// toward the viewer. Per fragment by default; the vs_gouraud entry points evaluate the same
+// terms per vertex instead.
 
 // MAX_LIGHTS, the length of the light array, is written before this file by the renderer
 // from the one number the Rust side holds (scene::MAX_LIGHTS).
@@ -59,7 +61,9 @@ struct Object {
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(1) @binding(0) var<uniform> object: Object;
 @group(2) @binding(0) var diffuse_map: texture_2d<f32>;
-@group(2) @binding(1) var diffuse_sampler: sampler;
+@group(2) @binding(1) var map_sampler: sampler;
+@group(2) @binding(2) var specular_map: texture_2d<f32>;
+@group(2) @binding(3) var emission_map: texture_2d<f32>;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -162,25 +166,47 @@ fn facing_viewer(front_facing: bool) -> bool {
     return front_facing != (object.flags.x == 1u);
 }
 
-fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
+// What the maps multiply each term by: white where a part has no maps.
+struct Tints {
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+    emission: vec3<f32>,
+}
+
+fn untinted() -> Tints {
+    return Tints(vec3<f32>(1.0), vec3<f32>(1.0), vec3<f32>(1.0));
+}
+
+fn sample_maps(uv: vec2<f32>) -> Tints {
+    return Tints(
+        textureSample(diffuse_map, map_sampler, uv).rgb,
+        textureSample(specular_map, map_sampler, uv).rgb,
+        textureSample(emission_map, map_sampler, uv).rgb,
+    );
+}
+
+fn combine(ambient_diffuse: vec3<f32>, specular: vec3<f32>, tints: Tints) -> vec4<f32> {
+    return vec4<f32>(object.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, 1.0);
+}
+
+fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tints: Tints) -> vec4<f32> {
     let view = view_direction(position);
     var normal = safe_normalize(interpolated_normal, view);
     if (!facing_viewer(front_facing)) {
         normal = -normal;
     }
     let terms = light_terms(position, normal, view);
-    return vec4<f32>(object.emission.rgb + terms.ambient_diffuse * tint + terms.specular, 1.0);
+    return combine(terms.ambient_diffuse, terms.specular, tints);
 }
 
 @fragment
 fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    return shade(in.world_position, in.normal, front_facing, vec3<f32>(1.0));
+    return shade(in.world_position, in.normal, front_facing, untinted());
 }
 
 @fragment
 fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    let tint = textureSample(diffuse_map, diffuse_sampler, in.uv).rgb;
-    return shade(in.world_position, in.normal, front_facing, tint);
+    return shade(in.world_position, in.normal, front_facing, sample_maps(in.uv));
 }
 
 // Per-vertex (Gouraud) lighting: the same terms at each vertex, for both sides of the surface,
@@ -211,23 +237,22 @@ fn vs_gouraud(in: VertexInput) -> GouraudOutput {
     return out;
 }
 
-fn shade_gouraud(in: GouraudOutput, front_facing: bool, tint: vec3<f32>) -> vec4<f32> {
+fn shade_gouraud(in: GouraudOutput, front_facing: bool, tints: Tints) -> vec4<f32> {
     var ambient_diffuse = in.back_ambient_diffuse;
     var specular = in.back_specular;
     if (facing_viewer(front_facing)) {
         ambient_diffuse = in.front_ambient_diffuse;
         specular = in.front_specular;
     }
-    return vec4<f32>(object.emission.rgb + ambient_diffuse * tint + specular, 1.0);
+    return combine(ambient_diffuse, specular, tints);
 }
 
 @fragment
 fn fs_gouraud_untextured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    return shade_gouraud(in, front_facing, vec3<f32>(1.0));
+    return shade_gouraud(in, front_facing, untinted());
 }
 
 @fragment
 fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    let tint = textureSample(diffuse_map, diffuse_sampler, in.uv).rgb;
-    return shade_gouraud(in, front_facing, tint);
+    return shade_gouraud(in, front_facing, sample_maps(in.uv));
 }

@@ -68,7 +68,7 @@ fn quad_surface(world: &mut World) -> (Entity, Surface) {
     let mut query = world.query::<(Entity, &Name, &Surface)>();
     query
         .iter(world)
-        .find(|(_, name, s)| name.as_str() == "quad" && s.texture.is_none())
+        .find(|(_, name, s)| name.as_str() == "quad" && s.maps.diffuse.is_none())
         .map(|(e, _, s)| (e, s.clone()))
         .expect("the quad part")
 }
@@ -78,7 +78,7 @@ fn triangles_of(world: &mut World, part: &str) -> usize {
     let mut query = world.query::<(&Name, &MeshId, &Surface)>();
     query
         .iter(world)
-        .find(|(name, _, s)| name.as_str() == part && s.texture.is_some())
+        .find(|(name, _, s)| name.as_str() == part && s.maps.diffuse.is_some())
         .map(|(_, mesh, _)| meshes[mesh.0 as usize].triangle_count())
         .unwrap()
 }

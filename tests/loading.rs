@@ -202,7 +202,7 @@ fn textured_crates_scene_loads_one_shared_texture() {
             .objects
             .iter()
             .flat_map(|o| &o.parts)
-            .all(|p| p.texture == Some(0) && p.mesh.has_uvs)
+            .all(|p| p.maps.diffuse == Some(0) && p.mesh.has_uvs)
     );
 }
 
@@ -260,7 +260,9 @@ fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
                     text.contains(".obj")
                         || text.contains(".mtl")
                         || text.contains(".png")
-                        || text.contains(".jpg"),
+                        || text.contains(".jpg")
+                        // pbr-mat-ext.mtl's `map_Ke emissive.tex`, which the folder lacks.
+                        || text.contains(".tex: error: cannot read texture"),
                     "{name}: {text}"
                 );
                 refused.push((file, text));

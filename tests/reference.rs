@@ -137,3 +137,50 @@ fn textured_crates_on_the_gpu_agree_with_the_trilinear_reference() {
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
+
+#[test]
+fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
+    let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3 4/4\n";
+    let mtl = "newmtl m\nKa 0.2 0.2 0.2\nKd 0.7 0.7 0.7\nKs 1 1 1\nNs 20\nKe 0.3 0.3 0.3\nmap_Kd wood.png\nmap_Ks stripes.png\nmap_Ke dots.png\n";
+    let scene = "Scene(camera: (eye: (0.6, 0.8, 1.6), target: (0, 0, 0)), color: Srgb,
+        lights: [Point(position: (0.3, 0.5, 1.2), ambient: (0.3, 0.3, 0.3), diffuse: (0.9, 0.9, 0.9), specular: (1, 1, 1))],
+        objects: [(obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -50)))])";
+    let dir = folder_with(&[("quad.obj", obj), ("quad.mtl", mtl), ("scene.ron", scene)]);
+    let pattern = |name: &str, f: fn(u32, u32) -> [u8; 3]| {
+        image::RgbaImage::from_fn(64, 64, |x, y| {
+            let [r, g, b] = f(x, y);
+            image::Rgba([r, g, b, 255])
+        })
+        .save(dir.path().join(name))
+        .unwrap();
+    };
+    pattern("wood.png", |x, y| [(x * 4) as u8, 120, (y * 4) as u8]);
+    pattern(
+        "stripes.png",
+        |x, _| if x % 8 < 4 { [255; 3] } else { [40; 3] },
+    );
+    pattern("dots.png", |x, y| {
+        if (x / 8 + y / 8) % 2 == 0 {
+            [255, 200, 0]
+        } else {
+            [0; 3]
+        }
+    });
+    let scene = load(&dir.path().join("scene.ron"));
+    let (w, h) = (160, 120);
+    let truth = reference_of(&scene, w, h, 4);
+    let mut gpu = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = gpu
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+}

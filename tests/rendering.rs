@@ -293,6 +293,89 @@ fn a_diffuse_texture_multiplies_ambient_and_diffuse() {
     );
 }
 
+/// The unit quad with UVs, using material `m` of `quad.mtl`.
+const MAPPED_QUAD_OBJ: &str = "mtllib quad.mtl
+v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0
+vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1
+usemtl m
+f 1/1 2/2 3/3 4/4
+";
+
+/// 4x4 quadrants: red, green, blue, grey (top left, top right, bottom left, bottom right).
+fn quadrants() -> image::RgbaImage {
+    image::RgbaImage::from_fn(4, 4, |x, y| match (x < 2, y < 2) {
+        (true, true) => image::Rgba([200, 0, 0, 255]),
+        (false, true) => image::Rgba([0, 200, 0, 255]),
+        (true, false) => image::Rgba([0, 0, 200, 255]),
+        (false, false) => image::Rgba([128, 128, 128, 255]),
+    })
+}
+
+/// The quad of `mtl`, lit by one light of the given intensities, in `color` mode, with the
+/// quadrants saved as `map.png`.
+fn render_mapped_quad(mtl: &str, light: &str, color: &str) -> image::RgbaImage {
+    let scene = format!(
+        "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: 60), background: (0, 0, 0), color: {color},
+            lights: [Point(position: (0, 0, 50), {light}, marker: false)],
+            objects: [(obj: \"quad.obj\")])"
+    );
+    let dir = folder_with(&[
+        ("quad.obj", MAPPED_QUAD_OBJ),
+        ("quad.mtl", mtl),
+        ("scene.ron", &scene),
+    ]);
+    quadrants().save(dir.path().join("map.png")).unwrap();
+    render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1)
+}
+
+#[test]
+fn an_emission_map_multiplies_the_emission() {
+    let image = render_mapped_quad(
+        "newmtl m\nKa 0 0 0\nKd 0 0 0\nKe 1 0.5 1\nmap_Ke map.png\n",
+        "ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0, 0, 0)",
+        "Direct",
+    );
+    let level = 200.0 / 255.0;
+    let grey = 128.0 / 255.0;
+    for ((x, y), expected) in [
+        ((38, 38), [level, 0.0, 0.0]),
+        ((62, 38), [0.0, level * 0.5, 0.0]),
+        ((38, 62), [0.0, 0.0, level]),
+        ((62, 62), [grey, grey * 0.5, grey]),
+    ] {
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            2.0 * ONE_LEVEL,
+            &format!("({x}, {y})"),
+        );
+    }
+}
+
+#[test]
+fn a_specular_map_multiplies_ks_and_is_read_as_strengths_not_srgb_colour() {
+    // Ns 0: the highlight term is 1 everywhere, so the pixel is Ls * Ks * the map's value.
+    let image = render_mapped_quad(
+        "newmtl m\nKa 0 0 0\nKd 0 0 0\nKs 1 1 1\nNs 0\nmap_Ks map.png\n",
+        "ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (1, 1, 1)",
+        "Srgb",
+    );
+    // In Srgb mode the output is encoded: a strength of 128/255 shows as encode(128/255), where
+    // a map misread as an sRGB colour would show 128/255 itself.
+    let strength = |v: f64| srgb_encode(v / 255.0);
+    for ((x, y), expected) in [
+        ((38, 38), [strength(200.0), 0.0, 0.0]),
+        ((62, 62), [strength(128.0); 3]),
+    ] {
+        assert_close(
+            pixel(&image, x, y),
+            expected,
+            2.0 * ONE_LEVEL,
+            &format!("({x}, {y})"),
+        );
+    }
+}
+
 #[test]
 fn a_minified_texture_shows_the_mean_of_what_each_pixel_covers() {
     // A 256x256 checkerboard of single black and white texels, on a quad about 32 pixels

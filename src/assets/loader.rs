@@ -11,7 +11,7 @@ use super::obj::{self, ObjFile, ObjPart, ReadOptions};
 use super::source::FileKind;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
-use crate::core::material::{self, Material, MaterialSource};
+use crate::core::material::{self, MapRole, Maps, Material, MaterialSource};
 use crate::core::texture::TextureImage;
 use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc};
 
@@ -172,17 +172,16 @@ impl Loader<'_> {
                     &libraries,
                     libraries_complete,
                 )?;
-                let texture = material
-                    .diffuse_texture
-                    .as_deref()
-                    .and_then(|path| self.texture(path, &material.name));
+                let maps = material
+                    .maps
+                    .map(|role, path| self.texture(path, &material.name, role));
                 Some(LoadedPart {
                     name: part.name.clone(),
                     face_count: part.face_count,
                     mesh: part.mesh.clone(),
                     material,
                     material_source,
-                    texture,
+                    maps,
                 })
             })
             .collect();
@@ -300,9 +299,9 @@ impl Loader<'_> {
                         for (name, material) in found.materials.iter() {
                             materials.entry(name.clone()).or_insert_with(|| {
                                 let mut material = material.clone();
-                                material.diffuse_texture = material
-                                    .diffuse_texture
-                                    .map(|t| source::normalize(&folder.join(t)));
+                                material.maps = material
+                                    .maps
+                                    .map(|_, t| Some(source::normalize(&folder.join(t))));
                                 (material, file.clone())
                             });
                         }
@@ -350,10 +349,12 @@ impl Loader<'_> {
                     specular: inline.specular.into(),
                     shininess: inline.shininess,
                     emission: inline.emission.into(),
-                    diffuse_texture: inline
-                        .texture
-                        .as_ref()
-                        .map(|t| source::normalize(&self.scene_folder.join(t))),
+                    maps: Maps {
+                        diffuse: inline.texture.clone(),
+                        specular: inline.specular_texture.clone(),
+                        emission: inline.emission_texture.clone(),
+                    }
+                    .map(|_, t| Some(source::normalize(&self.scene_folder.join(t)))),
                 },
                 MaterialSource::Inline,
             )),
@@ -386,7 +387,7 @@ impl Loader<'_> {
         result.map_err(|e| self.problems.push(e)).ok()
     }
 
-    fn texture(&mut self, path: &Path, material_name: &str) -> Option<usize> {
+    fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
         if let Some(&index) = self.texture_index.get(path) {
             return Some(index);
         }
@@ -413,7 +414,7 @@ impl Loader<'_> {
             }
             Err(mut e) => {
                 e.message = format!(
-                    "{} (diffuse texture of material '{material_name}')",
+                    "{} ({role} texture of material '{material_name}')",
                     e.message
                 );
                 self.problems.push(e);

@@ -22,7 +22,7 @@ use std::sync::Arc;
 
 use crate::core::animation::Animation;
 use crate::core::error::{InputError, Problems};
-use crate::core::material::{Material, MaterialSource};
+use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::scene::{self, SceneDesc, TransformDesc};
@@ -85,8 +85,8 @@ pub struct LoadedPart {
     pub mesh: Arc<MeshData>,
     pub material: Material,
     pub material_source: MaterialSource,
-    /// Index into [`LoadedScene::textures`].
-    pub texture: Option<usize>,
+    /// Indices into [`LoadedScene::textures`].
+    pub maps: Maps<usize>,
 }
 
 /// Reads a scene file (or a bare OBJ model) and everything it names.

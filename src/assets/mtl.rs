@@ -3,7 +3,7 @@
 //! Read here rather than through tobj, which panics on a legal one-value colour (`Kd 0.5`, grey),
 //! names no line in its errors, and refuses a whole file for one byte that is not UTF-8.
 //! Statements that do not change the Phong surface (dissolve, illumination models, PBR
-//! extensions, maps other than `map_Kd`) are read past.
+//! extensions, maps other than `map_Kd`, `map_Ks` and `map_Ke`) are read past.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -12,7 +12,7 @@ use glam::Vec3;
 
 use super::lines::{self, LineError, name, split_keyword, tokens};
 use crate::core::error::InputError;
-use crate::core::material::Material;
+use crate::core::material::{MapRole, Maps, Material};
 
 /// The MTL defaults for what a material leaves out (those of the MTL specification, except
 /// Ks, which is 0 so a material without `Ks` has no highlight rather than a white one).
@@ -99,11 +99,17 @@ fn statement(
             }
             material.shininess = shininess;
         }
-        b"map_Kd" => {
+        b"map_Kd" | b"map_Ks" | b"map_Ke" => {
             let value = name(line, rest)?;
+            let keyword = String::from_utf8_lossy(keyword);
             let file = texture_file_name(value)
-                .ok_or_else(|| format!("map_Kd '{value}' names options but no image file"))?;
-            material.diffuse_texture = Some(PathBuf::from(file));
+                .ok_or_else(|| format!("{keyword} '{value}' names options but no image file"))?;
+            let role = match keyword.as_ref() {
+                "map_Kd" => MapRole::Diffuse,
+                "map_Ks" => MapRole::Specular,
+                _ => MapRole::Emission,
+            };
+            *material.maps.get_mut(role) = Some(PathBuf::from(file));
         }
         _ => {}
     }
@@ -118,7 +124,7 @@ fn new_material(name: &str) -> Material {
         specular: Vec3::ZERO,
         shininess: DEFAULT_SHININESS,
         emission: Vec3::ZERO,
-        diffuse_texture: None,
+        maps: Maps::default(),
     }
 }
 

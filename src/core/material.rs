@@ -1,6 +1,6 @@
 //! The Phong material and the 24 classic OpenGL presets.
 //!
-//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, diffuse texture), where a part's
+//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, their texture maps), where a part's
 //! material was decided, and the preset table, which is `assets/materials.tsv` (the original
 //! program's table) compiled in.
 
@@ -29,8 +29,89 @@ pub struct Material {
     /// The Phong exponent (already multiplied by 128 for presets).
     pub shininess: f32,
     pub emission: Vec3,
-    /// An image multiplying Ka and Kd, resolved to a path by the loader.
-    pub diffuse_texture: Option<PathBuf>,
+    /// Images multiplying its terms, resolved to paths by the loader.
+    pub maps: Maps<PathBuf>,
+}
+
+/// The images a surface's terms are multiplied by, each by what names it: a file, a loaded
+/// image's index, an uploaded texture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Maps<T> {
+    /// Multiplies Ka and Kd (`map_Kd`).
+    pub diffuse: Option<T>,
+    /// Multiplies Ks (`map_Ks`).
+    pub specular: Option<T>,
+    /// Multiplies Ke (`map_Ke`).
+    pub emission: Option<T>,
+}
+
+/// Which term a map multiplies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MapRole {
+    Diffuse,
+    Specular,
+    Emission,
+}
+
+impl MapRole {
+    pub const ALL: [MapRole; 3] = [MapRole::Diffuse, MapRole::Specular, MapRole::Emission];
+
+    /// Whether the map holds colours, stored sRGB-encoded like any image, or data: a specular
+    /// map's values are strengths, which only Srgb mode could misread.
+    pub fn is_colour(self) -> bool {
+        self != MapRole::Specular
+    }
+}
+
+impl fmt::Display for MapRole {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            MapRole::Diffuse => "diffuse",
+            MapRole::Specular => "specular",
+            MapRole::Emission => "emission",
+        })
+    }
+}
+
+impl<T> Default for Maps<T> {
+    fn default() -> Self {
+        Self {
+            diffuse: None,
+            specular: None,
+            emission: None,
+        }
+    }
+}
+
+impl<T> Maps<T> {
+    pub fn get(&self, role: MapRole) -> Option<&T> {
+        match role {
+            MapRole::Diffuse => self.diffuse.as_ref(),
+            MapRole::Specular => self.specular.as_ref(),
+            MapRole::Emission => self.emission.as_ref(),
+        }
+    }
+
+    pub fn get_mut(&mut self, role: MapRole) -> &mut Option<T> {
+        match role {
+            MapRole::Diffuse => &mut self.diffuse,
+            MapRole::Specular => &mut self.specular,
+            MapRole::Emission => &mut self.emission,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        MapRole::ALL.iter().all(|&role| self.get(role).is_none())
+    }
+
+    /// Each map turned into something else; `None` where `f` says so.
+    pub fn map<U>(&self, mut f: impl FnMut(MapRole, &T) -> Option<U>) -> Maps<U> {
+        let mut out = Maps::default();
+        for role in MapRole::ALL {
+            *out.get_mut(role) = self.get(role).and_then(|value| f(role, value));
+        }
+        out
+    }
 }
 
 impl Material {
@@ -56,7 +137,7 @@ impl Material {
             specular: Vec3::ZERO,
             shininess: 1.0,
             emission: Vec3::ZERO,
-            diffuse_texture: None,
+            maps: Maps::default(),
         }
     }
 
@@ -69,7 +150,7 @@ impl Material {
             specular: Vec3::ZERO,
             shininess: 1.0,
             emission: colour,
-            diffuse_texture: None,
+            maps: Maps::default(),
         }
     }
 }
@@ -128,7 +209,7 @@ fn parse_preset_table(table: &str) -> Vec<Material> {
                 specular: rgb(6),
                 shininess: numbers[9] * SHININESS_SCALE,
                 emission: Vec3::ZERO,
-                diffuse_texture: None,
+                maps: Maps::default(),
             }
         })
         .collect()

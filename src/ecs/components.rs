@@ -9,7 +9,7 @@ use glam::{DVec3, Mat4, Vec3};
 use crate::core::animation::{self, Animation};
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings};
 use crate::core::color::ColorMode;
-use crate::core::material::{Material, MaterialSource};
+use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::{DrawMatrices, SingularTransform, Transform};
@@ -40,14 +40,15 @@ impl WorldMatrices {
 pub struct MeshId(pub u32);
 
 /// Index into [`Textures`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct TextureId(pub u32);
 
 /// A part's material.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Surface {
     pub material: Material,
-    pub texture: Option<TextureId>,
+    /// The images its terms are multiplied by; none for an untextured part.
+    pub maps: Maps<TextureId>,
     pub source: MaterialSource,
 }
 
@@ -304,7 +305,7 @@ impl CameraRig {
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Meshes(pub Vec<Arc<MeshData>>);
 
-/// Every diffuse image of the scene; empty for an untextured scene.
+/// Every image the scene's maps use; empty for an untextured scene.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Textures(pub Vec<Arc<TextureImage>>);
 

@@ -12,7 +12,7 @@ use super::components::*;
 use crate::assets::LoadedScene;
 use crate::core::animation::{self, Animation};
 use crate::core::color::ColorMode;
-use crate::core::material::{Material, MaterialSource};
+use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
@@ -120,7 +120,7 @@ impl Plan {
                     mesh: Some(self.meshes.id(&part.mesh)),
                     surface: Some(Surface {
                         material: part.material.in_linear(scene.desc.color),
-                        texture: part.texture.map(|t| TextureId(t as u32)),
+                        maps: part.maps.map(|_, &t| Some(TextureId(t as u32))),
                         source: part.material_source.clone(),
                     }),
                     animated,
@@ -158,7 +158,7 @@ impl Plan {
                     mesh: Some(self.meshes.id(marker_cube())),
                     surface: Some(Surface {
                         material: Material::unlit("light marker", marker_colour(&component)),
-                        texture: None,
+                        maps: Maps::default(),
                         source: MaterialSource::Fallback,
                     }),
                     marker_of: Some(key.clone()),

@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use bevy_ecs::prelude::*;
 
 use crate::core::color::ColorMode;
+use crate::core::material::{MapRole, Maps};
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::*;
@@ -112,7 +113,7 @@ struct Material {
     specular: DVec3,
     shininess: f64,
     emission: DVec3,
-    texture: Option<usize>,
+    maps: Maps<usize>,
     mirrored: bool,
 }
 
@@ -158,8 +159,8 @@ struct SceneSnapshot {
     shading: Shading,
     lights: Vec<Light>,
     materials: Vec<Material>,
-    /// Each texture's mip chain.
-    textures: Vec<Vec<MipLevel>>,
+    /// Each image's mip chain, read as colour and as data (a specular map's strengths).
+    textures: Vec<[Vec<MipLevel>; 2]>,
     triangles: Vec<ScreenTriangle>,
 }
 
@@ -262,7 +263,7 @@ impl SceneSnapshot {
                 specular: m.specular.as_dvec3(),
                 shininess: f64::from(m.shininess),
                 emission: m.emission.as_dvec3(),
-                texture: surface.texture.map(|t| t.0 as usize),
+                maps: surface.maps.map(|_, t| Some(t.0 as usize)),
                 mirrored: normal_matrix.determinant() < 0.0,
             });
             let material = materials.len() - 1;
@@ -301,7 +302,12 @@ impl SceneSnapshot {
             materials,
             textures: textures
                 .iter()
-                .map(|image| MipLevel::chain(image, look.color))
+                .map(|image| {
+                    [
+                        MipLevel::chain(image, look.color),
+                        MipLevel::chain(image, ColorMode::Direct),
+                    ]
+                })
                 .collect(),
             triangles,
         }
@@ -429,15 +435,24 @@ impl SceneSnapshot {
         let uv_of =
             |w: [f64; 3]| w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
         let uv = uv_of(w);
-        let tint = m.texture.map_or(DVec3::ONE, |i| {
-            // The change of uv one pixel right and one down, on the triangle's plane, as the
-            // GPU takes it between neighbouring pixels.
-            let step = |dx: f64, dy: f64| {
-                let p = DVec3::new(hit.at.x + dx, hit.at.y + dy, 0.0);
-                uv_of(perspective_weights(t, screen_weights(t, p))) - uv
-            };
-            self.sample_texture(i, uv, step(1.0, 0.0), step(0.0, 1.0))
-        });
+        // The change of uv one pixel right and one down, on the triangle's plane, as the GPU
+        // takes it between neighbouring pixels.
+        let step = |dx: f64, dy: f64| {
+            let p = DVec3::new(hit.at.x + dx, hit.at.y + dy, 0.0);
+            uv_of(perspective_weights(t, screen_weights(t, p))) - uv
+        };
+        let (per_x, per_y) = (step(1.0, 0.0), step(0.0, 1.0));
+        // What each map multiplies its term by; one where the part has none.
+        let tint = |role: MapRole| {
+            m.maps.get(role).map_or(DVec3::ONE, |&i| {
+                self.sample_texture(
+                    &self.textures[i][usize::from(!role.is_colour())],
+                    uv,
+                    per_x,
+                    per_y,
+                )
+            })
+        };
         let mut ambient_diffuse = DVec3::ZERO;
         let mut specular = DVec3::ZERO;
         for light in &self.lights {
@@ -479,14 +494,15 @@ impl SceneSnapshot {
                 (light.ambient * m.ambient + light.diffuse * m.diffuse * n_dot_l * cone) * falloff;
             specular += light.specular * m.specular * power * cone * falloff;
         }
-        m.emission + ambient_diffuse * tint + specular
+        m.emission * tint(MapRole::Emission)
+            + ambient_diffuse * tint(MapRole::Diffuse)
+            + specular * tint(MapRole::Specular)
     }
 
     /// Trilinear filtering with repeat, as the GPU sampler: the level of detail from the
     /// coordinates' change across a pixel (the larger of the two axes, in texels), then
     /// bilinear samples of the two levels about it, blended.
-    fn sample_texture(&self, index: usize, uv: DVec2, per_x: DVec2, per_y: DVec2) -> DVec3 {
-        let levels = &self.textures[index];
+    fn sample_texture(&self, levels: &[MipLevel], uv: DVec2, per_x: DVec2, per_y: DVec2) -> DVec3 {
         let size = DVec2::new(f64::from(levels[0].width), f64::from(levels[0].height));
         let rho = (per_x * size).length().max((per_y * size).length());
         let lod = rho.log2().clamp(0.0, (levels.len() - 1) as f64);

@@ -338,6 +338,12 @@ pub struct InlineMaterial {
     /// A diffuse texture, relative to the scene file.
     #[serde(default)]
     pub texture: Option<PathBuf>,
+    /// An image multiplying the specular colour (its values read as strengths, never sRGB).
+    #[serde(default)]
+    pub specular_texture: Option<PathBuf>,
+    /// An image multiplying the emission.
+    #[serde(default)]
+    pub emission_texture: Option<PathBuf>,
 }
 
 /// The original program's clear colour.

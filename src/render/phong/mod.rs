@@ -10,6 +10,7 @@ mod mipmaps;
 mod pipelines;
 mod uploads;
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
@@ -18,6 +19,7 @@ use super::gpu_types::{GlobalsRaw, ObjectRaw};
 use super::target::{FrameViews, TargetFormat};
 use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
+use crate::core::material::Maps;
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
@@ -26,7 +28,7 @@ pub use pipelines::Lighting;
 #[cfg(test)]
 pub(crate) use pipelines::shader_source;
 use pipelines::{Pipelines, Variant};
-use uploads::{GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
+use uploads::{GpuImage, GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -40,8 +42,13 @@ pub struct PhongRenderer {
     globals_bind_group: wgpu::BindGroup,
     objects: ObjectSlots,
     sampler: Option<wgpu::Sampler>,
-    /// `None` where the device could not take the image: parts using it are not drawn.
-    textures: Vec<(Arc<TextureImage>, Option<wgpu::BindGroup>)>,
+    /// Each image of the scene, with the copies of it its maps need.
+    textures: Vec<(Arc<TextureImage>, GpuImage)>,
+    /// One bind group per set of maps the parts use, by image index; `None` where the device
+    /// refused an image of it: parts using it are not drawn.
+    map_groups: HashMap<Maps<u32>, Option<wgpu::BindGroup>>,
+    /// White, for the maps a textured part does not have.
+    blank: Option<wgpu::TextureView>,
     /// `None` where the device could not take the mesh.
     meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
     stats: UploadStats,
@@ -98,6 +105,8 @@ impl PhongRenderer {
             objects,
             sampler: None,
             textures: Vec::new(),
+            map_groups: HashMap::new(),
+            blank: None,
             meshes: Vec::new(),
             stats: UploadStats::default(),
             problems: Vec::new(),
@@ -137,7 +146,7 @@ impl PhongRenderer {
 
     /// Whether any texture has been uploaded or its bind group layout built.
     pub fn has_texture_resources(&self) -> bool {
-        self.pipelines.has_texture_layout() || !self.textures.is_empty()
+        self.pipelines.has_texture_layout() || !self.map_groups.is_empty()
     }
 
     /// Records the pass into `encoder`; `frame` must match the target the renderer was made for.
@@ -167,19 +176,19 @@ impl PhongRenderer {
                 .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
         }
 
-        let mut draws: Vec<(Variant, Option<u32>, u32, u32)> = world
+        let mut draws: Vec<(Variant, Option<Maps<u32>>, u32, u32)> = world
             .query::<(Entity, &MeshId, &WorldMatrices, &Surface)>()
             .iter(world)
             .filter(|(_, _, matrices, _)| camera.is_some() && matrices.0.is_ok())
             .filter_map(|(entity, mesh, _, surface)| {
                 let slot = *self.objects.slot_of.get(&entity)?;
-                let texture = surface.texture.map(|t| t.0);
-                let variant = if texture.is_some() {
+                let maps = (!surface.maps.is_empty()).then(|| surface.maps.map(|_, t| Some(t.0)));
+                let variant = if maps.is_some() {
                     Variant::Textured
                 } else {
                     Variant::Untextured
                 };
-                Some((variant, texture, mesh.0, slot))
+                Some((variant, maps, mesh.0, slot))
             })
             .collect();
         draws.sort_unstable();
@@ -230,14 +239,14 @@ impl PhongRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
-        let mut bound: Option<(Variant, Option<u32>)> = None;
-        for (variant, texture, mesh, slot) in draws {
+        let mut bound: Option<(Variant, Option<Maps<u32>>)> = None;
+        for (variant, maps, mesh, slot) in draws {
             // What the device refused is left out (and was reported when it was refused).
             let Some(pipeline) = self.pipelines.get(variant) else {
                 continue;
             };
-            let image = match texture {
-                Some(t) => match self.textures.get(t as usize).and_then(|(_, g)| g.as_ref()) {
+            let image = match &maps {
+                Some(maps) => match self.map_groups.get(maps).and_then(Option::as_ref) {
                     Some(bind_group) => Some(bind_group),
                     None => continue,
                 },
@@ -249,10 +258,10 @@ impl PhongRenderer {
             if bound.map(|b| b.0) != Some(variant) {
                 pass.set_pipeline(pipeline);
             }
-            if let Some(bind_group) = image.filter(|_| bound != Some((variant, texture))) {
+            if let Some(bind_group) = image.filter(|_| bound != Some((variant, maps))) {
                 pass.set_bind_group(2, bind_group, &[]);
             }
-            bound = Some((variant, texture));
+            bound = Some((variant, maps));
             pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

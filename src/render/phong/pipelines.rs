@@ -38,7 +38,8 @@ pub(super) struct Pipelines {
     pub globals_layout: wgpu::BindGroupLayout,
     /// Group 1: one entity's slot, at a dynamic offset.
     pub object_layout: wgpu::BindGroupLayout,
-    /// Group 2: a diffuse texture and its sampler; made with the first textured upload or draw.
+    /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
+    /// textured upload or draw.
     texture_layout: Option<wgpu::BindGroupLayout>,
     /// By variant; one the device refused keeps its error, so it is reported once, not every
     /// frame.
@@ -190,26 +191,30 @@ impl Pipelines {
     }
 }
 
+/// The maps: diffuse (0), their sampler (1), specular (2), emission (3).
 fn texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let image = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("diffuse texture"),
+        label: Some("maps"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
+            image(0),
             wgpu::BindGroupLayoutEntry {
                 binding: 1,
                 visibility: wgpu::ShaderStages::FRAGMENT,
                 ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 count: None,
             },
+            image(2),
+            image(3),
         ],
     })
 }

@@ -8,6 +8,8 @@ use bevy_ecs::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
+use crate::core::color::ColorMode;
+use crate::core::material::{MapRole, Maps};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
@@ -25,6 +27,13 @@ pub struct UploadStats {
     pub meshes: u64,
     pub textures: u64,
     pub object_slots: u64,
+}
+
+/// An image's GPU copies, as colour and as data, each made the first time a map needs it
+/// (`Some(None)`: the device could not take it).
+#[derive(Default)]
+pub(super) struct GpuImage {
+    pub copies: [Option<Option<wgpu::TextureView>>; 2],
 }
 
 pub(super) struct GpuMesh {
@@ -144,12 +153,114 @@ impl PhongRenderer {
         self.meshes = uploaded;
     }
 
+    /// Keeps each image's GPU copies while the image stays; a new or changed image gets an
+    /// empty entry, which the maps that use it fill.
     fn sync_textures(&mut self, textures: &Textures) {
-        let mut uploaded = std::mem::take(&mut self.textures);
-        self.stats.textures += sync_by_identity(&mut uploaded, &textures.0, |image| {
-            self.upload_texture(image)
-        });
-        self.textures = uploaded;
+        let mut kept = std::mem::take(&mut self.textures);
+        sync_by_identity(&mut kept, &textures.0, |_| GpuImage::default());
+        self.textures = kept;
+        // Groups name images by index, and the indices may now be other images.
+        self.map_groups.clear();
+    }
+
+    /// Makes the bind group of one set of maps, uploading the images it needs.
+    fn prepare_maps(&mut self, maps: Maps<u32>) {
+        if self.map_groups.contains_key(&maps) {
+            return;
+        }
+        let mut views = Vec::new();
+        for role in MapRole::ALL {
+            let view = match maps.get(role) {
+                Some(&index) => self.image_view(index, role.is_colour()),
+                None => Some(self.blank()),
+            };
+            views.push(view);
+        }
+        let group = match views.as_slice() {
+            [Some(diffuse), Some(specular), Some(emission)] => {
+                let sampler = self.sampler();
+                let (diffuse, specular, emission) =
+                    (diffuse.clone(), specular.clone(), emission.clone());
+                Some(
+                    self.gpu
+                        .device
+                        .create_bind_group(&wgpu::BindGroupDescriptor {
+                            label: Some("maps"),
+                            layout: self.pipelines.texture_layout(&self.gpu.device),
+                            entries: &[
+                                wgpu::BindGroupEntry {
+                                    binding: 0,
+                                    resource: wgpu::BindingResource::TextureView(&diffuse),
+                                },
+                                wgpu::BindGroupEntry {
+                                    binding: 1,
+                                    resource: wgpu::BindingResource::Sampler(&sampler),
+                                },
+                                wgpu::BindGroupEntry {
+                                    binding: 2,
+                                    resource: wgpu::BindingResource::TextureView(&specular),
+                                },
+                                wgpu::BindGroupEntry {
+                                    binding: 3,
+                                    resource: wgpu::BindingResource::TextureView(&emission),
+                                },
+                            ],
+                        }),
+                )
+            }
+            // An image the device refused was reported: the parts using it are not drawn.
+            _ => None,
+        };
+        self.map_groups.insert(maps, group);
+    }
+
+    /// The image at `index` on the GPU, as colour or as data, uploaded the first time; `None`
+    /// (reported) where the device cannot hold it.
+    fn image_view(&mut self, index: u32, colour: bool) -> Option<wgpu::TextureView> {
+        let (image, copies) = self.textures.get(index as usize)?;
+        let copy = usize::from(!colour);
+        if let Some(made) = &copies.copies[copy] {
+            return made.clone();
+        }
+        let image = image.clone();
+        let made = self.upload_texture(&image, colour);
+        self.textures[index as usize].1.copies[copy] = Some(made.clone());
+        made
+    }
+
+    /// A 1x1 white image, for the maps a textured part does not have: it multiplies by one.
+    fn blank(&mut self) -> wgpu::TextureView {
+        if let Some(blank) = &self.blank {
+            return blank.clone();
+        }
+        let white = TextureImage {
+            width: 1,
+            height: 1,
+            rgba: vec![255; 4],
+        };
+        let view = self.create_texture(&white, true);
+        self.blank = Some(view.clone());
+        view
+    }
+
+    fn sampler(&mut self) -> wgpu::Sampler {
+        let device = &self.gpu.device;
+        self.sampler
+            .get_or_insert_with(|| {
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("maps"),
+                    address_mode_u: wgpu::AddressMode::Repeat,
+                    address_mode_v: wgpu::AddressMode::Repeat,
+                    mag_filter: wgpu::FilterMode::Linear,
+                    min_filter: wgpu::FilterMode::Linear,
+                    // Trilinear: a minified texture is the mean of what a pixel covers, not the
+                    // texel its centre happens to land on. (No anisotropy: its footprint is each
+                    // driver's own, which the f64 reference could not follow.)
+                    mipmap_filter: wgpu::MipmapFilterMode::Linear,
+                    ..Default::default()
+                })
+            })
+            .clone()
     }
 
     /// The mesh on the GPU, or `None` (reported) where the device cannot hold it.
@@ -185,8 +296,8 @@ impl PhongRenderer {
             .ok()
     }
 
-    /// The image's bind group, or `None` (reported) where the device cannot hold it.
-    fn upload_texture(&mut self, image: &TextureImage) -> Option<wgpu::BindGroup> {
+    /// The image on the GPU, or `None` (reported) where the device cannot hold it.
+    fn upload_texture(&mut self, image: &TextureImage, colour: bool) -> Option<wgpu::TextureView> {
         let largest = self.gpu.device.limits().max_texture_dimension_2d;
         if image.width > largest || image.height > largest {
             self.problems.push(format!(
@@ -196,7 +307,8 @@ impl PhongRenderer {
             return None;
         }
         let gpu = self.gpu.clone();
-        gpu.scoped(|| self.create_texture(image))
+        self.stats.textures += 1;
+        gpu.scoped(|| self.create_texture(image, colour))
             .map_err(|e| {
                 self.problems
                     .push(format!("a texture could not be uploaded: {e}"))
@@ -204,15 +316,22 @@ impl PhongRenderer {
             .ok()
     }
 
-    fn create_texture(&mut self, image: &TextureImage) -> wgpu::BindGroup {
+    /// A colour image is stored as the scene's colour pipeline reads colour (sRGB-decoded in
+    /// Srgb mode); a data image (a specular map's strengths) as it is.
+    fn create_texture(&mut self, image: &TextureImage, colour: bool) -> wgpu::TextureView {
+        let mode = if colour {
+            self.color_mode
+        } else {
+            ColorMode::Direct
+        };
         let mut levels = image.rgba.clone();
-        for level in super::mipmaps::smaller_levels(image, self.color_mode) {
+        for level in super::mipmaps::smaller_levels(image, mode) {
             levels.extend(level);
         }
         let texture = self.gpu.device.create_texture_with_data(
             &self.gpu.queue,
             &wgpu::TextureDescriptor {
-                label: Some("diffuse texture"),
+                label: Some("map"),
                 size: wgpu::Extent3d {
                     width: image.width,
                     height: image.height,
@@ -221,43 +340,14 @@ impl PhongRenderer {
                 mip_level_count: super::mipmaps::level_count(image.width, image.height),
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: eight_bit_format(self.color_mode),
+                format: eight_bit_format(mode),
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
             &levels,
         );
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let device = &self.gpu.device;
-        let sampler = self.sampler.get_or_insert_with(|| {
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("diffuse sampler"),
-                address_mode_u: wgpu::AddressMode::Repeat,
-                address_mode_v: wgpu::AddressMode::Repeat,
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                // Trilinear: a minified texture is the mean of what a pixel covers, not the
-                // texel its centre happens to land on. (No anisotropy: its footprint is each
-                // driver's own, which the f64 reference could not follow.)
-                mipmap_filter: wgpu::MipmapFilterMode::Linear,
-                ..Default::default()
-            })
-        });
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("diffuse texture"),
-            layout: self.pipelines.texture_layout(device),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(sampler),
-                },
-            ],
-        })
+        texture.create_view(&wgpu::TextureViewDescriptor::default())
     }
 }
 
@@ -273,10 +363,24 @@ pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
     }
 }
 
-/// Uploads textures the renderer has not seen; an untextured scene has none and builds nothing.
-pub fn upload_textures(mut renderer: ResMut<PhongRenderer>, textures: Res<Textures>) {
-    if (textures.is_changed() || renderer.fresh) && !textures.0.is_empty() {
+/// Uploads the images and bind groups the parts' maps need that the renderer has not made;
+/// an untextured scene has none and builds nothing.
+pub fn upload_textures(
+    mut renderer: ResMut<PhongRenderer>,
+    textures: Res<Textures>,
+    surfaces: Query<Ref<Surface>>,
+) {
+    if textures.0.is_empty() {
+        return;
+    }
+    let everything = textures.is_changed() || renderer.fresh;
+    if everything {
         renderer.sync_textures(&textures);
+    }
+    for surface in &surfaces {
+        if (everything || surface.is_changed()) && !surface.maps.is_empty() {
+            renderer.prepare_maps(surface.maps.map(|_, t| Some(t.0)));
+        }
     }
 }
 
