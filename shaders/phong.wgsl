@@ -28,6 +28,9 @@ struct Light {
     spot_direction: vec4<f32>,
     // x: cos(inner angle), y: cos(outer angle).
     cone: vec4<f32>,
+    // x: the light's first shadow layer, or -1 when it casts no shadows; y: 1 for a point
+    // light's cube of six layers.
+    shadow: vec4<f32>,
 }
 
 // Positions reach the shader relative to the eye, which sits at the origin: `view_proj` turns
@@ -114,6 +117,13 @@ fn phong_power(base: f32, exponent: f32) -> f32 {
     return pow(base, exponent);
 }
 
+// BEGIN shadow_factor: the pipelines of a scene with shadows have shaders/shadows.wgsl here.
+// How much of a light reaches `position`: all of it, in a scene without shadows.
+fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 {
+    return 1.0;
+}
+// END shadow_factor
+
 // The lit terms before texture and emission: the texture tints ambient + diffuse, not specular.
 struct Terms {
     ambient_diffuse: vec3<f32>,
@@ -147,9 +157,11 @@ fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms
         } else {
             highlight = max(dot(reflect(-l, normal), view), 0.0);
         }
+        // Shadows, like the cone, take the direct light and leave the ambient.
+        let direct = cone * shadow_factor(light, position, to_light);
         let ambient = light.ambient.rgb * object.ambient.rgb;
-        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0) * cone;
-        let specular = light.specular.rgb * object.specular.rgb * phong_power(highlight, object.specular.w) * cone;
+        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0) * direct;
+        let specular = light.specular.rgb * object.specular.rgb * phong_power(highlight, object.specular.w) * direct;
         terms.ambient_diffuse += (ambient + diffuse) * falloff;
         terms.specular += specular * falloff;
     }

@@ -184,3 +184,26 @@ fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
+
+#[test]
+fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
+    let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
+    let (w, h) = (200, 150);
+    let truth = reference_of(&scene, w, h, 4);
+    let mut gpu = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = gpu
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    // Shadow edges are where the two differ: the GPU's are 3x3 texels of a 1024² map soft, the
+    // reference's exact.
+    assert!(masked.psnr_db >= 45.0, "{masked:?}");
+}

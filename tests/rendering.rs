@@ -416,6 +416,70 @@ fn a_minified_texture_shows_the_mean_of_what_each_pixel_covers() {
     }
 }
 
+#[test]
+fn a_part_between_a_light_and_a_surface_leaves_it_the_ambient_term_for_every_kind_of_light() {
+    // The floor quad at z = 0, and a small quad at z = 0.5 above its middle; every light is
+    // up and to the right, so the small quad's shadow falls left of it, where the camera (on
+    // the z axis) sees the floor.
+    let (la, ld, ka, kd) = (0.2, 0.8, 0.5, 0.9);
+    let scene = |light: &str| {
+        format!(
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0), fov_y: {FOV_Y}), background: (0, 0, 0),
+                lights: [{light}],
+                objects: [
+                    (obj: \"quad.obj\", material: Inline(ambient: ({ka}, {ka}, {ka}), diffuse: ({kd}, {kd}, {kd}))),
+                    (obj: \"quad.obj\", transform: (translate: (0, 0, 0.5), scale: 0.3),
+                     material: Inline(ambient: (0, 0, 1), diffuse: (0, 0, 1))),
+                ])"
+        )
+    };
+    let light_at = DVec3::new(1.0, 0.0, 1.0);
+    let intensities =
+        format!("ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}), specular: (0, 0, 0)");
+    let lights = [
+        (
+            format!("Directional(direction: (-1, 0, -1), {intensities}, shadows: true)"),
+            None,
+        ),
+        (
+            format!("Point(position: (1, 0, 1), {intensities}, marker: false, shadows: true)"),
+            Some(light_at),
+        ),
+        (
+            format!(
+                "Spot(position: (1, 0, 1), direction: (-0.6, 0, -1), inner_degrees: 70, outer_degrees: 80, {intensities}, marker: false, shadows: true)"
+            ),
+            Some(light_at),
+        ),
+    ];
+    let column_at = |world_x: f64| {
+        (0..SIZE)
+            .min_by(|&a, &b| {
+                let off = |x| (hit_on_quad_plane(3.0, x, SIZE / 2).x - world_x).abs();
+                off(a).total_cmp(&off(b))
+            })
+            .unwrap()
+    };
+    for (light, position) in lights {
+        let image = render_quad_scene(&scene(&light), 1);
+        for (world_x, shadowed) in [(-0.6, true), (-0.8, true), (0.6, false), (0.85, false)] {
+            let x = column_at(world_x);
+            let hit = hit_on_quad_plane(3.0, x, SIZE / 2);
+            let to_light = position
+                .map_or(DVec3::new(1.0, 0.0, 1.0), |p| p - hit)
+                .normalize();
+            let direct = if shadowed { 0.0 } else { ld * kd * to_light.z };
+            let expected = [la * ka + direct; 3];
+            assert_close(
+                pixel(&image, x, SIZE / 2),
+                expected,
+                2.0 * ONE_LEVEL,
+                &format!("{light}: floor at x {world_x}"),
+            );
+        }
+    }
+}
+
 /// sRGB's transfer function (IEC 61966-2-1): linear light → the value stored.
 fn srgb_encode(c: f64) -> f64 {
     if c <= 0.0031308 {
@@ -624,6 +688,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     renderer.render().unwrap();
     let phong = renderer.world.resource::<PhongRenderer>();
     assert!(!phong.has_texture_resources());
+    assert!(!phong.has_shadow_resources(), "no light asks for shadows");
     assert_eq!(phong.pipeline_count(), 1);
 
     let crates = load(&common::repo().join("scenes/textured_crates.ron"));

@@ -58,6 +58,7 @@ const LIGHTS: [(&str, DirectionalLightDesc); 2] = [
             ambient: [0.2; 3],
             diffuse: [0.8; 3],
             specular: [0.6; 3],
+            shadows: false,
         },
     ),
     (
@@ -67,6 +68,7 @@ const LIGHTS: [(&str, DirectionalLightDesc); 2] = [
             ambient: [0.0; 3],
             diffuse: [0.35; 3],
             specular: [0.0; 3],
+            shadows: false,
         },
     ),
 ];

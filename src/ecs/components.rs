@@ -59,6 +59,8 @@ pub struct Light {
     pub ambient: Vec3,
     pub diffuse: Vec3,
     pub specular: Vec3,
+    /// Whether parts between it and a surface shadow its diffuse and specular light.
+    pub shadows: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -102,6 +102,8 @@ struct Light {
     attenuation: Option<DVec3>,
     /// A spot light's axis and the cosines of its inner and outer half angles.
     spot: Option<(DVec3, f64, f64)>,
+    /// Whether parts between it and a surface shadow it.
+    shadows: bool,
     ambient: DVec3,
     diffuse: DVec3,
     specular: DVec3,
@@ -161,6 +163,8 @@ struct SceneSnapshot {
     materials: Vec<Material>,
     /// Each image's mip chain, read as colour and as data (a specular map's strengths).
     textures: Vec<[Vec<MipLevel>; 2]>,
+    /// What shadow rays are traced against: only gathered when some light casts shadows.
+    occluders: Vec<[DVec3; 3]>,
     triangles: Vec<ScreenTriangle>,
 }
 
@@ -197,7 +201,7 @@ impl SceneSnapshot {
             .get_resource::<Textures>()
             .map(|t| t.0.clone())
             .unwrap_or_default();
-        let lights = world
+        let lights: Vec<Light> = world
             .query::<(&crate::ecs::components::Light, &Transform)>()
             .iter(world)
             .map(|(light, transform)| {
@@ -232,6 +236,7 @@ impl SceneSnapshot {
                     point,
                     attenuation,
                     spot,
+                    shadows: light.shadows,
                     ambient: light.ambient.as_dvec3(),
                     diffuse: light.diffuse.as_dvec3(),
                     specular: light.specular.as_dvec3(),
@@ -248,6 +253,26 @@ impl SceneSnapshot {
                 f64::from(camera.far),
             ) * glam::dcamera::rh::view::look_at_mat4(eye, camera.target, camera.up.as_dvec3());
 
+        // Every triangle that can shadow, in world space: on screen or not, a light's marker
+        // aside (it would hide its own light).
+        let lights_cast_shadows = lights.iter().any(|l: &Light| l.shadows);
+        let mut occluders = Vec::new();
+        let mut casting = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
+        for (mesh, matrices) in casting.iter(world) {
+            let Ok(matrices) = matrices.0 else { continue };
+            let model = matrices.model();
+            let mesh = &meshes[mesh.0 as usize];
+            let at = |i: u32| {
+                model.transform_point3(
+                    glam::Vec3::from(mesh.vertices[i as usize].position).as_dvec3(),
+                )
+            };
+            occluders.extend(
+                mesh.indices
+                    .chunks_exact(3)
+                    .map(|t| [at(t[0]), at(t[1]), at(t[2])]),
+            );
+        }
         let mut materials = Vec::new();
         let mut triangles = Vec::new();
         let mut drawn = world.query::<(&MeshId, &WorldMatrices, &Surface)>();
@@ -309,6 +334,11 @@ impl SceneSnapshot {
                     ]
                 })
                 .collect(),
+            occluders: if lights_cast_shadows {
+                occluders
+            } else {
+                Vec::new()
+            },
             triangles,
         }
     }
@@ -490,13 +520,45 @@ impl SceneSnapshot {
             } else {
                 highlight.powf(m.shininess)
             };
-            ambient_diffuse +=
-                (light.ambient * m.ambient + light.diffuse * m.diffuse * n_dot_l * cone) * falloff;
-            specular += light.specular * m.specular * power * cone * falloff;
+            // A shadow ray, from just off the surface toward the light.
+            let shadowed = light.shadows && {
+                let reach = if light.point { 1.0 } else { f64::INFINITY };
+                let ray = if light.point { to_light } else { l };
+                let scale = position.abs().max_element().max(to_light.length()).max(1.0);
+                self.blocked(position + normal * 1e-7 * scale, ray, reach)
+            };
+            let direct = if shadowed { 0.0 } else { cone };
+            ambient_diffuse += (light.ambient * m.ambient
+                + light.diffuse * m.diffuse * n_dot_l * direct)
+                * falloff;
+            specular += light.specular * m.specular * power * direct * falloff;
         }
         m.emission * tint(MapRole::Emission)
             + ambient_diffuse * tint(MapRole::Diffuse)
             + specular * tint(MapRole::Specular)
+    }
+
+    /// Whether any occluder meets the ray `origin + t · ray` for t in (0, reach) (Möller and
+    /// Trumbore's test).
+    fn blocked(&self, origin: DVec3, ray: DVec3, reach: f64) -> bool {
+        self.occluders.iter().any(|[a, b, c]| {
+            let (e1, e2) = (*b - *a, *c - *a);
+            let p = ray.cross(e2);
+            let det = e1.dot(p);
+            if det.abs() < 1e-300 {
+                return false;
+            }
+            let s = origin - *a;
+            let u = s.dot(p) / det;
+            let q = s.cross(e1);
+            let v = ray.dot(q) / det;
+            let t = e2.dot(q) / det;
+            (0.0..=1.0).contains(&u)
+                && v >= 0.0
+                && u + v <= 1.0
+                && t > 1e-9
+                && t < reach * (1.0 - 1e-9)
+        })
     }
 
     /// Trilinear filtering with repeat, as the GPU sampler: the level of detail from the

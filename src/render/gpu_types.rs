@@ -22,6 +22,7 @@ pub struct LightRaw {
     attenuation: [f32; 4],
     spot_direction: [f32; 4],
     cone: [f32; 4],
+    shadow: [f32; 4],
 }
 
 #[repr(C)]
@@ -71,7 +72,7 @@ impl GlobalsRaw {
         camera: &Camera,
         aspect: f32,
         shading: Shading,
-        lights: impl Iterator<Item = (&'a Light, DVec3)>,
+        lights: impl Iterator<Item = (&'a Light, DVec3, Option<u32>)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
         let blinn_phong = u32::from(shading == Shading::BlinnPhong);
@@ -82,8 +83,8 @@ impl GlobalsRaw {
             options: [0, blinn_phong, 0, 0],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
-        for (slot, (light, position)) in raw.lights.iter_mut().zip(lights) {
-            *slot = LightRaw::new(light, position - camera.eye);
+        for (slot, (light, position, shadow_layer)) in raw.lights.iter_mut().zip(lights) {
+            *slot = LightRaw::new(light, position - camera.eye, shadow_layer);
             raw.options[0] += 1;
         }
         raw
@@ -95,8 +96,9 @@ impl LightRaw {
         bytemuck::Zeroable::zeroed()
     }
 
-    /// `from_eye` is the light's position relative to the eye, in f64 until here.
-    fn new(light: &Light, from_eye: DVec3) -> Self {
+    /// `from_eye` is the light's position relative to the eye, in f64 until here;
+    /// `shadow_layer` its first shadow map layer, where it casts shadows.
+    fn new(light: &Light, from_eye: DVec3, shadow_layer: Option<u32>) -> Self {
         let falloff =
             |attenuation: Option<Vec3>| attenuation.map_or([0.0; 4], |a| a.extend(1.0).to_array());
         let at = from_eye.as_vec3().extend(1.0);
@@ -125,6 +127,12 @@ impl LightRaw {
             attenuation,
             spot_direction,
             cone,
+            shadow: [
+                shadow_layer.map_or(-1.0, |layer| layer as f32),
+                f32::from(u8::from(matches!(light.kind, LightKind::Point { .. }))),
+                0.0,
+                0.0,
+            ],
         }
     }
 }
@@ -165,15 +173,33 @@ mod tests {
     }
 
     /// Every uniform struct matches the shader's own: naga reads `shaders/phong.wgsl` as the
-    /// device gets it and lays its structs out by the WGSL rules.
+    /// device gets it, with and without `shadows.wgsl`, and lays its structs out by the WGSL
+    /// rules.
     #[test]
     fn layouts_match_the_shader_as_naga_reads_it() {
-        let source = crate::render::phong::shader_source();
-        let module = naga::front::wgsl::parse_str(&source).expect("the shader parses");
+        for source in [
+            crate::render::phong::shader_source(),
+            crate::render::phong::shadowed_shader_source(),
+        ] {
+            check_layouts(&source);
+        }
+    }
+
+    fn check_layouts(source: &str) {
+        let module = naga::front::wgsl::parse_str(source).expect("the shader parses");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let rust = [
-            layout!(LightRaw: position, ambient, diffuse, specular, attenuation, spot_direction, cone),
+            layout!(
+                LightRaw: position,
+                ambient,
+                diffuse,
+                specular,
+                attenuation,
+                spot_direction,
+                cone,
+                shadow
+            ),
             layout!(GlobalsRaw: view_proj, eye_high, eye_low, options, lights),
             layout!(
                 ObjectRaw: linear,

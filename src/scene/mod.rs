@@ -100,6 +100,9 @@ pub struct SpotLightDesc {
     pub attenuation: Option<[f32; 3]>,
     #[serde(default = "default_true")]
     pub marker: bool,
+    /// Parts between the light and a surface shadow it (a shadow map over the cone).
+    #[serde(default)]
+    pub shadows: bool,
     /// Applied in order to the light's position; the direction stays.
     #[serde(default)]
     pub animations: Vec<Animation>,
@@ -135,6 +138,9 @@ pub struct PointLightDesc {
     /// Draw a small unlit cube where the light is.
     #[serde(default = "default_true")]
     pub marker: bool,
+    /// Parts between the light and a surface shadow it (a cube of shadow maps).
+    #[serde(default)]
+    pub shadows: bool,
     /// Applied in order to the light's position.
     #[serde(default)]
     pub animations: Vec<Animation>,
@@ -151,6 +157,9 @@ pub struct DirectionalLightDesc {
     pub diffuse: Rgb,
     #[serde(default = "default_light_specular")]
     pub specular: Rgb,
+    /// Parts between the light and a surface shadow it (a shadow map over the scene's bounds).
+    #[serde(default)]
+    pub shadows: bool,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]

@@ -8,12 +8,14 @@
 
 mod mipmaps;
 mod pipelines;
+mod shadows;
 mod uploads;
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
+use glam::{DVec3, Mat4};
 
 use super::gpu_types::{GlobalsRaw, ObjectRaw};
 use super::target::{FrameViews, TargetFormat};
@@ -23,13 +25,27 @@ use crate::core::material::Maps;
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
-use crate::ecs::components::{Camera, Light, MeshId, SceneLook, Surface, WorldMatrices};
+use crate::ecs::components::{
+    Camera, Light, LightMarker, MeshId, SceneLook, Surface, WorldMatrices,
+};
 pub use pipelines::Lighting;
-#[cfg(test)]
-pub(crate) use pipelines::shader_source;
 use pipelines::{Pipelines, Variant};
+#[cfg(test)]
+pub(crate) use pipelines::{shader_source, shadowed_shader_source};
 use uploads::{GpuImage, GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
+
+/// One part to draw, in the order draws are sorted: by pipeline, then maps, so binds change
+/// least.
+#[derive(PartialEq, Eq, PartialOrd, Ord)]
+struct Draw {
+    variant: Variant,
+    maps: Option<Maps<u32>>,
+    mesh: u32,
+    slot: u32,
+    /// A light's marker casts no shadow: it would hide its own light.
+    casts_shadows: bool,
+}
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
 /// change flags.
@@ -49,6 +65,8 @@ pub struct PhongRenderer {
     map_groups: HashMap<Maps<u32>, Option<wgpu::BindGroup>>,
     /// White, for the maps a textured part does not have.
     blank: Option<wgpu::TextureView>,
+    /// Only while some light casts shadows.
+    shadow_maps: Option<shadows::ShadowMaps>,
     /// `None` where the device could not take the mesh.
     meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
     stats: UploadStats,
@@ -107,6 +125,7 @@ impl PhongRenderer {
             textures: Vec::new(),
             map_groups: HashMap::new(),
             blank: None,
+            shadow_maps: None,
             meshes: Vec::new(),
             stats: UploadStats::default(),
             problems: Vec::new(),
@@ -160,8 +179,14 @@ impl PhongRenderer {
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         // Without a camera (no scene has loaded yet) the frame is the background alone.
         let camera = world.query::<&Camera>().iter(world).next().copied();
+        let lights: Vec<(Light, DVec3)> = world
+            .query::<(&Light, &Transform)>()
+            .iter(world)
+            .map(|(light, transform)| (*light, transform.translation))
+            .collect();
+        let (shadow_layers, layer_count) = shadows::assign_layers(lights.iter().map(|(l, _)| l));
+        self.prepare_shadows(layer_count);
         if let Some(camera) = &camera {
-            let mut lights = world.query::<(&Light, &Transform)>();
             let shading = world
                 .get_resource::<SceneLook>()
                 .map_or_else(Default::default, |look| look.shading);
@@ -169,18 +194,21 @@ impl PhongRenderer {
                 camera,
                 aspect,
                 shading,
-                lights.iter(world).map(|(l, t)| (l, t.translation)),
+                lights
+                    .iter()
+                    .zip(&shadow_layers)
+                    .map(|((light, at), layer)| (light, *at, *layer)),
             );
             self.gpu
                 .queue
                 .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
         }
 
-        let mut draws: Vec<(Variant, Option<Maps<u32>>, u32, u32)> = world
-            .query::<(Entity, &MeshId, &WorldMatrices, &Surface)>()
+        let mut draws: Vec<Draw> = world
+            .query::<(Entity, &MeshId, &WorldMatrices, &Surface, Has<LightMarker>)>()
             .iter(world)
-            .filter(|(_, _, matrices, _)| camera.is_some() && matrices.0.is_ok())
-            .filter_map(|(entity, mesh, _, surface)| {
+            .filter(|(_, _, matrices, _, _)| camera.is_some() && matrices.0.is_ok())
+            .filter_map(|(entity, mesh, _, surface, marker)| {
                 let slot = *self.objects.slot_of.get(&entity)?;
                 let maps = (!surface.maps.is_empty()).then(|| surface.maps.map(|_, t| Some(t.0)));
                 let variant = if maps.is_some() {
@@ -188,15 +216,29 @@ impl PhongRenderer {
                 } else {
                     Variant::Untextured
                 };
-                Some((variant, maps, mesh.0, slot))
+                Some(Draw {
+                    variant,
+                    maps,
+                    mesh: mesh.0,
+                    slot,
+                    casts_shadows: !marker,
+                })
             })
             .collect();
         draws.sort_unstable();
         for variant in [Variant::Untextured, Variant::Textured] {
-            if draws.iter().any(|d| d.0 == variant) {
+            if draws.iter().any(|d| d.variant == variant) {
                 self.problems
                     .extend(self.pipelines.prepare(&self.gpu, variant));
             }
+        }
+        if let Some(camera) = &camera {
+            let casters: Vec<(u32, u32)> = draws
+                .iter()
+                .filter(|d| d.casts_shadows)
+                .map(|d| (d.mesh, d.slot))
+                .collect();
+            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers, &casters);
         }
 
         let background = world
@@ -239,8 +281,18 @@ impl PhongRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
+        if let Some(maps) = &self.shadow_maps {
+            pass.set_bind_group(3, &maps.main_group, &[]);
+        }
         let mut bound: Option<(Variant, Option<Maps<u32>>)> = None;
-        for (variant, maps, mesh, slot) in draws {
+        for Draw {
+            variant,
+            maps,
+            mesh,
+            slot,
+            ..
+        } in draws
+        {
             // What the device refused is left out (and was reported when it was refused).
             let Some(pipeline) = self.pipelines.get(variant) else {
                 continue;
@@ -267,5 +319,125 @@ impl PhongRenderer {
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
+    }
+
+    /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
+    /// them in all).
+    fn prepare_shadows(&mut self, layers: u32) {
+        self.problems
+            .extend(self.pipelines.set_shadowed(&self.gpu, layers > 0));
+        let fits = self
+            .shadow_maps
+            .as_ref()
+            .is_some_and(|maps| maps.layer_count() == layers);
+        if layers == 0 {
+            self.shadow_maps = None;
+        } else if !fits && let Some(pipelines) = self.pipelines.shadows() {
+            let made = self.gpu.scoped(|| {
+                shadows::ShadowMaps::new(
+                    &self.gpu.device,
+                    layers,
+                    &pipelines.main_layout,
+                    &pipelines.pass_layout,
+                )
+            });
+            match made {
+                Ok(maps) => self.shadow_maps = Some(maps),
+                Err(e) => self.problems.push(format!("the shadow maps: {e}")),
+            }
+        }
+    }
+
+    /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
+    /// its layers.
+    fn draw_shadows(
+        &mut self,
+        world: &mut World,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &Camera,
+        lights: &[(Light, DVec3)],
+        first_layers: &[Option<u32>],
+        casters: &[(u32, u32)],
+    ) {
+        let (Some(maps), Some(pipelines)) = (&self.shadow_maps, self.pipelines.shadows()) else {
+            return;
+        };
+        let Ok(pipeline) = &pipelines.depth else {
+            return;
+        };
+        // The scene's bounds, from every part the camera could see.
+        let bounds = world
+            .query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>()
+            .iter(world)
+            .filter_map(|(mesh, matrices)| {
+                let model = matrices.0.as_ref().ok()?.model();
+                let (lo, hi) = self.meshes.get(mesh.0 as usize)?.1.as_ref()?.bounds?;
+                let corners = (0..8).map(|i: u32| {
+                    let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
+                    let corner = glam::Vec3::new(
+                        pick(1, lo.x, hi.x),
+                        pick(2, lo.y, hi.y),
+                        pick(4, lo.z, hi.z),
+                    );
+                    model.transform_point3(corner.as_dvec3())
+                });
+                corners.fold(None, |b: Option<(DVec3, DVec3)>, c| {
+                    Some(b.map_or((c, c), |(l, h)| (l.min(c), h.max(c))))
+                })
+            })
+            .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
+        let Some(bounds) = bounds else {
+            return;
+        };
+        let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
+        for ((light, at), first) in lights.iter().zip(first_layers) {
+            if let Some(first) = first {
+                for (k, view) in shadows::light_views(light, *at, camera.eye, bounds)
+                    .into_iter()
+                    .enumerate()
+                {
+                    matrices[*first as usize + k] = view.to_cols_array_2d();
+                }
+            }
+        }
+        self.gpu
+            .queue
+            .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
+        for (layer, view) in maps.layer_views.iter().enumerate() {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow pass"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.globals_bind_group, &[]);
+            pass.set_bind_group(3, &maps.pass_group, &[]);
+            for &(mesh, slot) in casters {
+                let Some(mesh) = self.meshes.get(mesh as usize).and_then(|(_, m)| m.as_ref())
+                else {
+                    continue;
+                };
+                pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                let layer = layer as u32;
+                pass.draw_indexed(0..mesh.index_count, 0, layer..layer + 1);
+            }
+        }
+    }
+
+    /// Whether shadow maps exist: only while some light casts shadows.
+    pub fn has_shadow_resources(&self) -> bool {
+        self.shadow_maps.is_some() || self.pipelines.shadows().is_some()
     }
 }

@@ -7,10 +7,28 @@ use crate::render::target::{DEPTH_FORMAT, TargetFormat};
 use crate::scene::MAX_LIGHTS;
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
+const SHADOWS: &str = include_str!("../../../shaders/shadows.wgsl");
 
 /// The shader as the device gets it: the WGSL file after the constants only Rust defines.
 pub(crate) fn shader_source() -> String {
     format!("const MAX_LIGHTS: u32 = {MAX_LIGHTS}u;\n{SHADER}")
+}
+
+/// The shader of a scene with shadows: `shadows.wgsl` in place of the placeholder
+/// `shadow_factor`. A separate module, because WGSL counts every binding an entry point can
+/// reach as used, and a scene without shadows must bind no shadow maps.
+pub(crate) fn shadowed_shader_source() -> String {
+    let start = SHADER
+        .find("// BEGIN shadow_factor")
+        .expect("phong.wgsl marks its shadow_factor");
+    let end_marker = "// END shadow_factor";
+    let end = SHADER.find(end_marker).expect("phong.wgsl marks its end") + end_marker.len();
+    format!(
+        "const MAX_LIGHTS: u32 = {MAX_LIGHTS}u;\nconst MAX_SHADOW_LAYERS: u32 = {}u;\n{}{SHADOWS}{}",
+        super::shadows::MAX_SHADOW_LAYERS,
+        &SHADER[..start],
+        &SHADER[end..]
+    )
 }
 
 /// Draws with the textured pipeline or the plain one.
@@ -44,6 +62,17 @@ pub(super) struct Pipelines {
     /// By variant; one the device refused keeps its error, so it is reported once, not every
     /// frame.
     built: [Option<Result<wgpu::RenderPipeline, String>>; 2],
+    /// Made only for a scene with shadows.
+    shadows: Option<ShadowPipelines>,
+}
+
+/// What a scene with shadows draws with besides: its shader, the layouts of group 3 (the maps
+/// for the main pass, the matrices alone for the shadow pass) and the depth-only pipeline.
+pub(super) struct ShadowPipelines {
+    shader: wgpu::ShaderModule,
+    pub main_layout: wgpu::BindGroupLayout,
+    pub pass_layout: wgpu::BindGroupLayout,
+    pub depth: Result<wgpu::RenderPipeline, String>,
 }
 
 impl Pipelines {
@@ -75,7 +104,121 @@ impl Pipelines {
             }),
             texture_layout: None,
             built: Default::default(),
+            shadows: None,
         }
+    }
+
+    /// Whether the pipelines draw shadows; switching rebuilds them, and switching on builds the
+    /// shadow pass's pipeline too (its error, if the device refuses it).
+    pub fn set_shadowed(&mut self, gpu: &Gpu, shadowed: bool) -> Option<String> {
+        if shadowed == self.shadows.is_some() {
+            return None;
+        }
+        self.built = Default::default();
+        if !shadowed {
+            self.shadows = None;
+            return None;
+        }
+        let device = &gpu.device;
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("phong.wgsl with shadows.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(shadowed_shader_source().into()),
+        });
+        let matrices = wgpu::BindGroupLayoutEntry {
+            binding: 2,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let main_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow maps"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                matrices,
+            ],
+        });
+        let pass_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow pass"),
+            entries: &[matrices],
+        });
+        let depth = gpu.scoped(|| {
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shadow pass"),
+                bind_group_layouts: &[
+                    Some(&self.globals_layout),
+                    Some(&self.object_layout),
+                    None,
+                    Some(&pass_layout),
+                ],
+                immediate_size: 0,
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("shadow pass"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_shadow"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(vertex_layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: super::shadows::SHADOW_DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    // Slope-scaled: a surface lit at a grazing angle needs more room before
+                    // it shadows itself.
+                    bias: wgpu::DepthBiasState {
+                        constant: 2,
+                        slope_scale: 2.0,
+                        clamp: 0.0,
+                    },
+                }),
+                multisample: Default::default(),
+                fragment: None,
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+        let error = depth
+            .as_ref()
+            .err()
+            .map(|e| format!("the shadow pipeline: {e}"));
+        self.shadows = Some(ShadowPipelines {
+            shader,
+            main_layout,
+            pass_layout,
+            depth,
+        });
+        error
+    }
+
+    pub fn shadows(&self) -> Option<&ShadowPipelines> {
+        self.shadows.as_ref()
     }
 
     /// Chooses where lighting is evaluated, dropping pipelines built for the other choice.
@@ -123,20 +266,26 @@ impl Pipelines {
                     .get_or_insert_with(|| texture_layout(device)),
             ),
         };
+        let shadow_layout = self.shadows.as_ref().map(|s| &s.main_layout);
         let layouts = [
             Some(&self.globals_layout),
             Some(&self.object_layout),
             texture_layout,
+            shadow_layout,
         ];
+        let used = if shadow_layout.is_some() {
+            4
+        } else if texture_layout.is_some() {
+            3
+        } else {
+            2
+        };
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("phong"),
-            bind_group_layouts: if texture_layout.is_some() {
-                &layouts
-            } else {
-                &layouts[..2]
-            },
+            bind_group_layouts: &layouts[..used],
             immediate_size: 0,
         });
+        let module = self.shadows.as_ref().map_or(&self.shader, |s| &s.shader);
         let (vertex_entry, fragment_entry) = match (self.lighting, variant) {
             (Lighting::PerFragment, Variant::Untextured) => ("vs_main", "fs_untextured"),
             (Lighting::PerFragment, Variant::Textured) => ("vs_main", "fs_textured"),
@@ -147,14 +296,10 @@ impl Pipelines {
             label: Some(fragment_entry),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
-                module: &self.shader,
+                module,
                 entry_point: Some(vertex_entry),
                 compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2],
-                })],
+                buffers: &[Some(vertex_layout())],
             },
             // Two-sided: nothing is culled, the shader turns back faces' normals around.
             primitive: wgpu::PrimitiveState {
@@ -176,7 +321,7 @@ impl Pipelines {
                 ..Default::default()
             },
             fragment: Some(wgpu::FragmentState {
-                module: &self.shader,
+                module,
                 entry_point: Some(fragment_entry),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
@@ -188,6 +333,17 @@ impl Pipelines {
             multiview_mask: None,
             cache: None,
         })
+    }
+}
+
+/// The vertex buffer: position, normal, uv, as `core::mesh::Vertex` lays them out.
+fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
     }
 }
 

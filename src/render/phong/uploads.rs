@@ -40,6 +40,8 @@ pub(super) struct GpuMesh {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
+    /// The mesh's own bounds, which shadow maps are fitted to every frame.
+    pub bounds: Option<(glam::Vec3, glam::Vec3)>,
 }
 
 /// The per-entity uniform buffer and which entity owns which slot.
@@ -287,6 +289,7 @@ impl PhongRenderer {
                 usage: wgpu::BufferUsages::INDEX,
             }),
             index_count: mesh.indices.len() as u32,
+            bounds: mesh.bounds(),
         });
         uploaded
             .map_err(|e| {

@@ -1,0 +1,277 @@
+//! Shadow maps, made only in a scene where some light casts shadows: one depth layer per
+//! directional or spot light, six per point light (a cube, one face per axis direction). Each
+//! frame the layers' light matrices are worked out relative to the eye, in f64 as every position
+//! is, and the parts' depth is drawn into the layers before the main pass reads them.
+
+use glam::{DMat4, DVec3, Mat4};
+use wgpu::util::DeviceExt;
+
+use crate::ecs::components::{Light, LightKind};
+use crate::scene::MAX_LIGHTS;
+
+/// Layers enough for every light to be a point light.
+pub const MAX_SHADOW_LAYERS: usize = MAX_LIGHTS * 6;
+/// Texels a side of each layer.
+pub const SHADOW_MAP_SIZE: u32 = 1024;
+pub const SHADOW_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// How many layers a light takes.
+fn layers_of(light: &Light) -> u32 {
+    match (light.shadows, light.kind) {
+        (false, _) => 0,
+        (true, LightKind::Point { .. }) => 6,
+        (true, _) => 1,
+    }
+}
+
+/// Each light's first layer (none for a light without shadows), in order, and how many there
+/// are in all.
+pub fn assign_layers<'a>(lights: impl Iterator<Item = &'a Light>) -> (Vec<Option<u32>>, u32) {
+    let mut next = 0;
+    let first = lights
+        .map(|light| {
+            let count = layers_of(light);
+            let first = (count > 0).then_some(next);
+            next += count;
+            first
+        })
+        .collect();
+    (first, next)
+}
+
+/// The light's views of the scene, each a projection of positions relative to the eye: one for
+/// a directional or spot light, six for a point light. `at` is the light's position, `bounds`
+/// those of every part, both in world space.
+pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3)) -> Vec<Mat4> {
+    let (lo, hi) = bounds;
+    let centre = (lo + hi) * 0.5 - eye;
+    let radius = ((hi - lo).length() * 0.5).max(1e-9);
+    let from = at - eye;
+    // The farthest the scene reaches from a light at `from`.
+    let reach = |from: DVec3| (from - centre).length() + radius;
+    let view = |from: DVec3, towards: DVec3| {
+        let up = if towards.normalize().y.abs() < 0.99 {
+            DVec3::Y
+        } else {
+            DVec3::Z
+        };
+        glam::dcamera::rh::view::look_at_mat4(from, from + towards, up)
+    };
+    let views: Vec<DMat4> = match light.kind {
+        LightKind::Directional { direction } => {
+            let d = direction.as_dvec3();
+            let from = centre - d * 2.0 * radius;
+            let projection = glam::dcamera::rh::proj::directx::orthographic(
+                -radius,
+                radius,
+                -radius,
+                radius,
+                0.5 * radius,
+                3.5 * radius,
+            );
+            vec![projection * view(from, d)]
+        }
+        LightKind::Spot {
+            direction,
+            cos_outer,
+            ..
+        } => {
+            let far = reach(from);
+            let fov = (2.0 * f64::from(cos_outer).acos() * 1.05).clamp(1e-3, 170f64.to_radians());
+            let projection =
+                glam::dcamera::rh::proj::directx::perspective(fov, 1.0, far * 1e-4, far);
+            vec![projection * view(from, direction.as_dvec3())]
+        }
+        LightKind::Point { .. } => {
+            let far = reach(from);
+            let projection = glam::dcamera::rh::proj::directx::perspective(
+                90f64.to_radians(),
+                1.0,
+                far * 1e-4,
+                far,
+            );
+            [
+                DVec3::X,
+                DVec3::NEG_X,
+                DVec3::Y,
+                DVec3::NEG_Y,
+                DVec3::Z,
+                DVec3::NEG_Z,
+            ]
+            .iter()
+            .map(|&axis| projection * view(from, axis))
+            .collect()
+        }
+    };
+    views.iter().map(DMat4::as_mat4).collect()
+}
+
+/// The shadow maps and what reads and writes them.
+pub struct ShadowMaps {
+    /// One view per layer, for the shadow pass to draw into.
+    pub layer_views: Vec<wgpu::TextureView>,
+    pub matrices: wgpu::Buffer,
+    /// The maps, their sampler and the matrices: group 3 of the main pass.
+    pub main_group: wgpu::BindGroup,
+    /// The matrices alone: group 3 of the shadow pass, which writes the maps.
+    pub pass_group: wgpu::BindGroup,
+}
+
+impl ShadowMaps {
+    pub fn new(
+        device: &wgpu::Device,
+        layers: u32,
+        main_layout: &wgpu::BindGroupLayout,
+        pass_layout: &wgpu::BindGroupLayout,
+    ) -> Self {
+        let maps = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow maps"),
+            size: wgpu::Extent3d {
+                width: SHADOW_MAP_SIZE,
+                height: SHADOW_MAP_SIZE,
+                depth_or_array_layers: layers.max(1),
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: SHADOW_DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let layer_views = (0..layers)
+            .map(|layer| {
+                maps.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let array_view = maps.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let matrices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadow matrices"),
+            contents: bytemuck::cast_slice(&[Mat4::IDENTITY.to_cols_array_2d(); MAX_SHADOW_LAYERS]),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow maps"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let main_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow maps"),
+            layout: main_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&array_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: matrices.as_entire_binding(),
+                },
+            ],
+        });
+        let pass_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow pass"),
+            layout: pass_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 2,
+                resource: matrices.as_entire_binding(),
+            }],
+        });
+        Self {
+            layer_views,
+            matrices,
+            main_group,
+            pass_group,
+        }
+    }
+
+    pub fn layer_count(&self) -> u32 {
+        self.layer_views.len() as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn light(kind: LightKind, shadows: bool) -> Light {
+        Light {
+            kind,
+            ambient: glam::Vec3::ZERO,
+            diffuse: glam::Vec3::ONE,
+            specular: glam::Vec3::ONE,
+            shadows,
+        }
+    }
+
+    #[test]
+    fn lights_take_one_layer_or_a_cube_of_six_and_none_without_shadows() {
+        let point = light(LightKind::Point { attenuation: None }, true);
+        let sun = light(
+            LightKind::Directional {
+                direction: glam::Vec3::NEG_Y,
+            },
+            true,
+        );
+        let plain = light(LightKind::Point { attenuation: None }, false);
+        let (first, total) = assign_layers([&sun, &plain, &point, &sun].into_iter());
+        assert_eq!(first, [Some(0), None, Some(1), Some(7)]);
+        assert_eq!(total, 8);
+    }
+
+    #[test]
+    fn every_point_of_the_scene_lies_inside_the_view_that_sees_it() {
+        let bounds = (DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 2.0, 1.0));
+        let eye = DVec3::new(0.3, 1.0, 5.0);
+        let inside = |m: &Mat4, p: DVec3| {
+            let clip = m.as_dmat4() * (p - eye).extend(1.0);
+            let ndc = clip.truncate() / clip.w;
+            clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z)
+        };
+        let corners: Vec<DVec3> = (0..8)
+            .map(|i| {
+                let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
+                DVec3::new(pick(1, -1.0, 1.0), pick(2, 0.0, 2.0), pick(4, -1.0, 1.0))
+            })
+            .collect();
+        let sun = light(
+            LightKind::Directional {
+                direction: glam::Vec3::new(0.3, -1.0, 0.2).normalize(),
+            },
+            true,
+        );
+        let [view] = light_views(&sun, DVec3::ZERO, eye, bounds)[..] else {
+            panic!("one view");
+        };
+        assert!(corners.iter().all(|&c| inside(&view, c)));
+        // A point light in the box: each corner is in the face of its largest axis from it.
+        let lamp = light(LightKind::Point { attenuation: None }, true);
+        let at = DVec3::new(0.0, 1.5, 0.0);
+        let faces = light_views(&lamp, at, eye, bounds);
+        for c in corners {
+            let d = c - at;
+            let a = d.abs();
+            let face = if a.x >= a.y && a.x >= a.z {
+                usize::from(d.x <= 0.0)
+            } else if a.y >= a.z {
+                2 + usize::from(d.y <= 0.0)
+            } else {
+                4 + usize::from(d.z <= 0.0)
+            };
+            assert!(inside(&faces[face], c), "{c} is not in face {face}");
+        }
+    }
+}
