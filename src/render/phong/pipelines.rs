@@ -193,8 +193,8 @@ impl Pipelines {
                     // Slope-scaled: a surface lit at a grazing angle needs more room before
                     // it shadows itself.
                     bias: wgpu::DepthBiasState {
-                        constant: 2,
-                        slope_scale: 2.0,
+                        constant: 4,
+                        slope_scale: 3.0,
                         clamp: 0.0,
                     },
                 }),
