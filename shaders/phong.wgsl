@@ -124,7 +124,8 @@ fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 
 }
 // END shadow_factor
 
-// The lit terms before texture and emission: the texture tints ambient + diffuse, not specular.
+// The lit terms before the maps and emission: the diffuse map tints ambient + diffuse, the
+// specular map the specular term, so the two are kept apart.
 struct Terms {
     ambient_diffuse: vec3<f32>,
     specular: vec3<f32>,
@@ -146,14 +147,16 @@ fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms
         // A light exactly on the surface has no direction: take the normal's, fully lit.
         let l = safe_normalize(to_light, normal);
         var cone = 1.0;
-        if (light.spot_direction.w == 1.0) {
+        // A light on the surface is as fully lit there as a point light's would be.
+        if (light.spot_direction.w == 1.0 && dot(to_light, to_light) > 1e-30) {
             // A hard edge (inner = outer) is a step, not a division by zero.
             let width = max(light.cone.x - light.cone.y, 1e-7);
             cone = clamp((dot(-l, light.spot_direction.xyz) - light.cone.y) / width, 0.0, 1.0);
         }
         var highlight = 0.0;
         if (globals.options.y == 1u) {
-            highlight = max(dot(normal, safe_normalize(l + view, normal)), 0.0);
+            // Light exactly behind the point, along the view: no halfway direction, no highlight.
+            highlight = max(dot(normal, safe_normalize(l + view, vec3<f32>(0.0))), 0.0);
         } else {
             highlight = max(dot(reflect(-l, normal), view), 0.0);
         }

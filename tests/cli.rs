@@ -470,7 +470,7 @@ fn inspect_prints_numbers_as_the_scene_wrote_them_and_each_objects_bounds() {
     assert!(output.status.success(), "{}", stderr(&output));
     for expected in [
         "point at (0.1, -0.4, 0.3), attenuation none, ambient (0.3, 0.3, 0.3)",
-        "directional along (0, -0.707107, -0.707107)",
+        "directional along (0, -1, -1)",
         "1 part, groups read standard, bounds (-0.5, -0.5, -0.4) to (0.5, 0.5, -0.4)",
     ] {
         assert!(text.contains(expected), "missing {expected:?} in\n{text}");

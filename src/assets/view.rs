@@ -18,22 +18,6 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
     if !camera.animations.is_empty() || !camera.target_animations.is_empty() {
         return Vec::new();
     }
-    let boxes: Vec<(DVec3, DVec3)> = scene
-        .objects
-        .iter()
-        .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
-        .filter_map(|object| {
-            let model = object.transform.transform().matrix();
-            object
-                .parts
-                .iter()
-                .filter_map(|part| part.mesh.bounds_under(model))
-                .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)))
-        })
-        .collect();
-    if boxes.is_empty() {
-        return Vec::new();
-    }
     let eye = DVec3::from(camera.eye);
     let forward = (DVec3::from(camera.target) - eye).normalize();
     let right = forward.cross(DVec3::from(camera.up)).normalize();
@@ -41,37 +25,62 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
     let tan_y = (f64::from(camera.fov_y).to_radians() / 2.0).tan();
     let tan_x = tan_y * WIDEST_ASPECT;
     let (near, far) = (f64::from(camera.near), f64::from(camera.far));
-    // Each box's corners in view space: x right, y up, z the depth ahead.
-    let corners_of = |(lo, hi): (DVec3, DVec3)| {
-        (0..8).map(move |i| {
-            let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
-            let d = DVec3::new(
-                pick(1, lo.x, hi.x),
-                pick(2, lo.y, hi.y),
-                pick(4, lo.z, hi.z),
-            ) - eye;
-            DVec3::new(d.dot(right), d.dot(up), d.dot(forward))
-        })
+    let in_view_space = |p: DVec3| {
+        let d = p - eye;
+        DVec3::new(d.dot(right), d.dot(up), d.dot(forward))
     };
-    // A box is out of view when all its corners lie beyond one plane of the view.
+    // Each still part as the corners of its own box, moved into view space (x right, y up, z
+    // the depth ahead): a part is out of view when they all lie beyond one plane.
+    let parts: Vec<(Vec<DVec3>, &crate::core::mesh::MeshData, glam::DMat4)> = scene
+        .objects
+        .iter()
+        .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
+        .flat_map(|object| {
+            let model = object.transform.transform().matrix();
+            object.parts.iter().filter_map(move |part| {
+                let (lo, hi) = part.mesh.bounds()?;
+                let corners = (0..8)
+                    .map(|i| {
+                        let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
+                        let corner = glam::Vec3::new(
+                            pick(1, lo.x, hi.x),
+                            pick(2, lo.y, hi.y),
+                            pick(4, lo.z, hi.z),
+                        );
+                        in_view_space(model.transform_point3(corner.as_dvec3()))
+                    })
+                    .collect();
+                Some((corners, &*part.mesh, model))
+            })
+        })
+        .collect();
+    if parts.is_empty() {
+        return Vec::new();
+    }
     let out_by =
         |corners: &[DVec3], beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
     let mut in_view = 0;
     let (mut too_near, mut too_far) = (0, 0);
+    // The farthest any vertex ahead reaches: the far plane cuts what lies beyond it.
     let mut deepest: f64 = 0.0;
-    for bounds in &boxes {
-        let corners: Vec<DVec3> = corners_of(*bounds).collect();
-        let sides = out_by(&corners, &|c| c.x > c.z.max(0.0) * tan_x)
-            || out_by(&corners, &|c| -c.x > c.z.max(0.0) * tan_x)
-            || out_by(&corners, &|c| c.y > c.z.max(0.0) * tan_y)
-            || out_by(&corners, &|c| -c.y > c.z.max(0.0) * tan_y);
-        if sides || out_by(&corners, &|c| c.z <= 0.0) {
+    for (corners, mesh, model) in &parts {
+        let sides = out_by(corners, &|c| c.x > c.z.max(0.0) * tan_x)
+            || out_by(corners, &|c| -c.x > c.z.max(0.0) * tan_x)
+            || out_by(corners, &|c| c.y > c.z.max(0.0) * tan_y)
+            || out_by(corners, &|c| -c.y > c.z.max(0.0) * tan_y);
+        if sides || out_by(corners, &|c| c.z <= 0.0) {
             continue;
         }
-        deepest = corners.iter().fold(deepest, |d, c| d.max(c.z));
-        if out_by(&corners, &|c| c.z > far) {
+        if corners.iter().any(|c| c.z > far) {
+            // The box reaches past far: only the vertices tell whether the part does.
+            deepest = mesh.vertices.iter().fold(deepest, |d, v| {
+                let p = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
+                d.max(in_view_space(p).z)
+            });
+        }
+        if out_by(corners, &|c| c.z > far) {
             too_far += 1;
-        } else if out_by(&corners, &|c| c.z < near) {
+        } else if out_by(corners, &|c| c.z < near) {
             too_near += 1;
         } else {
             in_view += 1;

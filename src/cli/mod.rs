@@ -19,9 +19,9 @@ use crate::assets::{self, AssetCache, Limits, LoadedScene, Reading};
 use crate::core::color::ColorMode;
 use crate::core::error::{DIAGNOSTICS, Problems, Severity};
 use crate::core::material;
-use crate::core::transform::Transform;
-use crate::ecs::components::{Light, LightKind, MeshId, PartOf, Surface};
+use crate::ecs::components::{MeshId, PartOf, Surface};
 use crate::render::{self, Gpu, RenderSettings};
+use crate::scene::LightDesc;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -707,8 +707,9 @@ fn count(n: usize, thing: &str) -> String {
     }
 }
 
-/// One line per drawn entity, then the lights, read from the World the scene spawns. Numbers
-/// are shown to six significant digits: what the scene said, not its f32 rounding.
+/// One line per drawn entity, read from the World the scene spawns, then the lights as the scene
+/// file writes them. Numbers are shown to six significant digits: what the scene said, not its
+/// f32 rounding.
 pub fn inspect(scene: &LoadedScene) -> String {
     let mut world = crate::ecs::scene_world(scene);
     let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
@@ -759,40 +760,49 @@ pub fn inspect(scene: &LoadedScene) -> String {
             surface.source
         );
     }
-    let mut lights = world.query::<(&Name, &Light, &Transform)>();
+    // Lights as the scene file writes them (their colours before any sRGB decoding).
     let _ = writeln!(out, "lights");
-    let vec3 = |v: glam::Vec3| vector(v.as_dvec3().to_array());
-    for (name, light, transform) in lights.iter(&world) {
-        let place = match light.kind {
-            LightKind::Point { attenuation } => format!(
-                "point at {}, attenuation {}",
-                vector(transform.translation.to_array()),
-                attenuation.map_or("none".to_string(), vec3)
+    let rgb = |v: [f32; 3]| vector(v.map(f64::from));
+    let falloff = |a: Option<[f32; 3]>| a.map_or("none".to_string(), rgb);
+    let shadows = |on: bool| if on { ", shadows" } else { "" };
+    for (i, light) in scene.desc.lights.iter().enumerate() {
+        let (place, [ambient, diffuse, specular]) = match light {
+            LightDesc::Point(p) => (
+                format!(
+                    "point at {}, attenuation {}{}",
+                    vector(p.position),
+                    falloff(p.attenuation),
+                    shadows(p.shadows)
+                ),
+                [p.ambient, p.diffuse, p.specular],
             ),
-            LightKind::Spot {
-                direction,
-                cos_inner,
-                cos_outer,
-                attenuation,
-            } => format!(
-                "spot at {} along {}, cone {}° to {}°, attenuation {}",
-                vector(transform.translation.to_array()),
-                vec3(direction),
-                significant(f64::from(cos_inner.acos().to_degrees())),
-                significant(f64::from(cos_outer.acos().to_degrees())),
-                attenuation.map_or("none".to_string(), vec3)
+            LightDesc::Spot(s) => (
+                format!(
+                    "spot at {} along {}, cone {}° to {}°, attenuation {}{}",
+                    vector(s.position),
+                    vector(s.direction),
+                    significant(f64::from(s.inner_degrees)),
+                    significant(f64::from(s.outer_degrees)),
+                    falloff(s.attenuation),
+                    shadows(s.shadows)
+                ),
+                [s.ambient, s.diffuse, s.specular],
             ),
-            LightKind::Directional { direction } => {
-                format!("directional along {}", vec3(direction))
-            }
+            LightDesc::Directional(d) => (
+                format!(
+                    "directional along {}{}",
+                    vector(d.direction),
+                    shadows(d.shadows)
+                ),
+                [d.ambient, d.diffuse, d.specular],
+            ),
         };
         let _ = writeln!(
             out,
-            "  {}: {place}, ambient {}, diffuse {}, specular {}",
-            name.as_str(),
-            vec3(light.ambient),
-            vec3(light.diffuse),
-            vec3(light.specular)
+            "  light {i}: {place}, ambient {}, diffuse {}, specular {}",
+            rgb(ambient),
+            rgb(diffuse),
+            rgb(specular)
         );
     }
     out
@@ -860,10 +870,13 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
 }
 
 /// `file` as seen from `folder`, with `..` where it lies outside it, so the scene keeps
-/// finding its model when both move together; the absolute path where one cannot be resolved.
+/// finding its model when both move together. Worked on the text of the paths, as the loader
+/// resolves them (a symbolic link is not followed, so `mtllib` is looked for where the model
+/// is named); the absolute path where a folder cannot be known.
 fn relative_to(folder: &Path, file: &Path) -> PathBuf {
-    let (Ok(from), Ok(to)) = (folder.canonicalize(), file.canonicalize()) else {
-        return std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
+    let absolute = |p: &Path| std::path::absolute(p).map(|p| source::normalize(&p));
+    let (Ok(from), Ok(to)) = (absolute(folder), absolute(file)) else {
+        return file.to_path_buf();
     };
     let shared = from
         .components()

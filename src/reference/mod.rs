@@ -162,7 +162,7 @@ struct SceneSnapshot {
     lights: Vec<Light>,
     materials: Vec<Material>,
     /// Each image's mip chain, read as colour and as data (a specular map's strengths).
-    textures: Vec<[Vec<MipLevel>; 2]>,
+    textures: Vec<ImageChains>,
     /// What shadow rays are traced against: only gathered when some light casts shadows.
     occluders: Vec<[DVec3; 3]>,
     triangles: Vec<ScreenTriangle>,
@@ -317,6 +317,19 @@ impl SceneSnapshot {
                 }
             }
         }
+        let textures = textures
+            .iter()
+            .enumerate()
+            .map(|(i, image)| ImageChains {
+                colour: MipLevel::chain(image, look.color),
+                // Read otherwise only in Srgb mode, and only where a specular map uses it.
+                data: (look.color == ColorMode::Srgb
+                    && materials
+                        .iter()
+                        .any(|m: &Material| m.maps.specular == Some(i)))
+                .then(|| MipLevel::chain(image, ColorMode::Direct)),
+            })
+            .collect();
         Self {
             settings,
             eye,
@@ -325,15 +338,7 @@ impl SceneSnapshot {
             shading: look.shading,
             lights,
             materials,
-            textures: textures
-                .iter()
-                .map(|image| {
-                    [
-                        MipLevel::chain(image, look.color),
-                        MipLevel::chain(image, ColorMode::Direct),
-                    ]
-                })
-                .collect(),
+            textures,
             occluders: if lights_cast_shadows {
                 occluders
             } else {
@@ -475,12 +480,7 @@ impl SceneSnapshot {
         // What each map multiplies its term by; one where the part has none.
         let tint = |role: MapRole| {
             m.maps.get(role).map_or(DVec3::ONE, |&i| {
-                self.sample_texture(
-                    &self.textures[i][usize::from(!role.is_colour())],
-                    uv,
-                    per_x,
-                    per_y,
-                )
+                self.sample_texture(self.textures[i].read_as(role), uv, per_x, per_y)
             })
         };
         let mut ambient_diffuse = DVec3::ZERO;
@@ -498,20 +498,26 @@ impl SceneSnapshot {
             };
             let l = safe_normalize(to_light, normal);
             // Smooth between the outer cone (0) and the inner (1); inner = outer is a step.
-            let cone = light.spot.map_or(1.0, |(axis, cos_inner, cos_outer)| {
-                let past_outer = (-l).dot(axis) - cos_outer;
-                if cos_inner > cos_outer {
-                    (past_outer / (cos_inner - cos_outer)).clamp(0.0, 1.0)
-                } else {
-                    f64::from(u8::from(past_outer >= 0.0))
-                }
-            });
+            // A light on the surface lights it fully, cone or not.
+            let on_surface = to_light.length_squared() <= 1e-30;
+            let cone =
+                light
+                    .spot
+                    .filter(|_| !on_surface)
+                    .map_or(1.0, |(axis, cos_inner, cos_outer)| {
+                        let past_outer = (-l).dot(axis) - cos_outer;
+                        if cos_inner > cos_outer {
+                            (past_outer / (cos_inner - cos_outer)).clamp(0.0, 1.0)
+                        } else {
+                            f64::from(u8::from(past_outer >= 0.0))
+                        }
+                    });
             let highlight = match self.shading {
                 Shading::Phong => {
                     let r = -l - 2.0 * normal.dot(-l) * normal;
                     r.dot(view)
                 }
-                Shading::BlinnPhong => normal.dot(safe_normalize(l + view, normal)),
+                Shading::BlinnPhong => normal.dot(safe_normalize(l + view, DVec3::ZERO)),
             }
             .max(0.0);
             let n_dot_l = normal.dot(l).max(0.0);
@@ -579,6 +585,21 @@ impl SceneSnapshot {
     }
 }
 
+/// An image's mip chain as colour, and as data where it differs (a specular map in Srgb mode).
+struct ImageChains {
+    colour: Vec<MipLevel>,
+    data: Option<Vec<MipLevel>>,
+}
+
+impl ImageChains {
+    fn read_as(&self, role: MapRole) -> &[MipLevel] {
+        match &self.data {
+            Some(data) if !role.is_colour() => data,
+            _ => &self.colour,
+        }
+    }
+}
+
 /// One level of a texture's mip chain, in linear f64 (sRGB texels decoded).
 struct MipLevel {
     width: u32,
@@ -607,17 +628,32 @@ impl MipLevel {
         }];
         while let Some(last) = chain.last().filter(|l| l.width > 1 || l.height > 1) {
             let (w, h) = ((last.width / 2).max(1), (last.height / 2).max(1));
-            let at = |x: u32, y: u32| {
-                last.texels[(y.min(last.height - 1) * last.width + x.min(last.width - 1)) as usize]
+            // The area of texel (x, y) below that texel (sx, sy) above covers, per axis: the
+            // overlap of [sx, sx + 1) with [x, x + 1) scaled up to the level above.
+            let overlap = |below: u32, above_size: u32, below_size: u32, source: u32| {
+                let scale = f64::from(above_size) / f64::from(below_size);
+                let (start, end) = (f64::from(below) * scale, f64::from(below + 1) * scale);
+                (end.min(f64::from(source) + 1.0) - start.max(f64::from(source))).max(0.0) / scale
             };
             let texels = (0..h)
                 .flat_map(|y| (0..w).map(move |x| (x, y)))
                 .map(|(x, y)| {
-                    (at(2 * x, 2 * y)
-                        + at(2 * x + 1, 2 * y)
-                        + at(2 * x, 2 * y + 1)
-                        + at(2 * x + 1, 2 * y + 1))
-                        / 4.0
+                    let mut sum = DVec3::ZERO;
+                    // At most three texels a side reach one below.
+                    let reach = |below: u32, above_size: u32| {
+                        (2 * below).saturating_sub(1)..(2 * below + 3).min(above_size)
+                    };
+                    for sy in reach(y, last.height) {
+                        let wy = overlap(y, last.height, h, sy);
+                        if wy == 0.0 {
+                            continue;
+                        }
+                        for sx in reach(x, last.width) {
+                            let wx = overlap(x, last.width, w, sx);
+                            sum += last.texels[(sy * last.width + sx) as usize] * wx * wy;
+                        }
+                    }
+                    sum
                 })
                 .collect();
             chain.push(MipLevel {
@@ -746,6 +782,8 @@ fn to_screen(
     })
 }
 
+/// The sRGB transfer function, written here again rather than taken from `core::color`: the
+/// reference is the oracle the engine is checked against, so it shares none of its arithmetic.
 pub fn srgb_encode(linear: f64) -> f64 {
     if linear <= 0.003_130_8 {
         12.92 * linear

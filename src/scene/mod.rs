@@ -229,7 +229,8 @@ impl std::hash::Hash for Normals {
     fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
         std::mem::discriminant(self).hash(state);
         if let Self::Smooth(crease) = self {
-            crease.to_bits().hash(state);
+            // -0 equals 0, so it must hash as 0 does: adding 0 turns the one into the other.
+            (crease + 0.0).to_bits().hash(state);
         }
     }
 }

@@ -9,14 +9,11 @@ use crate::core::transform::DrawMatrices;
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
     let mut problems = Vec::new();
     let mut problems_of_animations = Vec::new();
-    let mut problems_of_lights = Vec::new();
     let mut check = |ok: bool, message: String| {
         if !ok {
             problems.push(message);
         }
     };
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    let non_negative = |v: &[f32]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
 
     let camera = &desc.camera;
     for (field, value) in [
@@ -86,7 +83,7 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
     for (i, light) in desc.lights.iter().enumerate() {
         let (kind, colours) = match light {
             LightDesc::Point(p) => {
-                positioned_light_problems(&mut problems_of_lights, i, p.position, p.attenuation);
+                check_positioned_light(&mut check, i, p.position, p.attenuation);
                 check_animations(
                     &mut problems_of_animations,
                     &format!("lights[{i}].animations"),
@@ -95,7 +92,7 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                 ("point", [p.ambient, p.diffuse, p.specular])
             }
             LightDesc::Spot(s) => {
-                positioned_light_problems(&mut problems_of_lights, i, s.position, s.attenuation);
+                check_positioned_light(&mut check, i, s.position, s.attenuation);
                 check(
                     has_direction(s.direction),
                     format!(
@@ -216,29 +213,37 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
             }
         }
     }
-    problems.extend(problems_of_lights);
     problems.extend(problems_of_animations);
     problems
 }
 
 /// What a light with a position can get wrong: the position, and the falloff.
-fn positioned_light_problems(
-    problems: &mut Vec<String>,
+fn check_positioned_light(
+    check: &mut impl FnMut(bool, String),
     i: usize,
     position: Vec3Desc,
     attenuation: Option<[f32; 3]>,
 ) {
-    if !position.iter().all(|x| x.is_finite()) {
-        problems.push(format!("lights[{i}].position {position:?} is not finite"));
+    check(
+        finite(&position),
+        format!("lights[{i}].position {position:?} is not finite"),
+    );
+    if let Some(attenuation) = attenuation {
+        check(
+            non_negative(&attenuation) && attenuation.iter().any(|x| *x > 0.0),
+            format!(
+                "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
+            ),
+        );
     }
-    if let Some(attenuation) = attenuation
-        && !(attenuation.iter().all(|x| x.is_finite() && *x >= 0.0)
-            && attenuation.iter().any(|x| *x > 0.0))
-    {
-        problems.push(format!(
-            "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
-        ));
-    }
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn non_negative(v: &[f32]) -> bool {
+    v.iter().all(|x| x.is_finite() && *x >= 0.0)
 }
 
 /// Whether normalizing in f32, where directions are used, gives a unit vector (1e-30 does not:

@@ -100,7 +100,7 @@ struct Corner {
 
 #[cfg(test)]
 mod tests {
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
     use std::path::Path;
 
     use glam::DVec3;
@@ -152,10 +152,12 @@ f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
     #[test]
     fn faces_weigh_by_their_angle_at_the_corner_not_by_area_or_triangle_count() {
         // At the origin: a quad in z = 0 with a 90° corner there (two fan triangles of 45°
-        // each), and a long thin triangle in x = 0 with a 45° corner there.
-        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 0 5 5\nf 1 2 3 4\nf 1 6 5\n";
+        // each), and a long thin triangle in x = 0 with a 30° corner there. Angles weigh 3:1;
+        // triangle counts would weigh 2:1, areas 1:4.3.
+        let text =
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 0 2.5 4.330127\nf 1 2 3 4\nf 1 6 5\n";
         let obj = read(text, Normals::Smooth(180.0));
-        let expected = (DVec3::Z * FRAC_PI_2 + DVec3::X * FRAC_PI_4).normalize();
+        let expected = (DVec3::Z * FRAC_PI_2 + DVec3::X * FRAC_PI_6).normalize();
         let at_origin: Vec<DVec3> = normals_at(&obj)
             .into_iter()
             .filter(|(p, _)| *p == DVec3::ZERO)

@@ -1,6 +1,8 @@
 //! A texture's mip chain, built on upload: each level half the size of the one above (at least
-//! 1), each texel the mean of the 2x2 texels above it, averaged in linear light for an sRGB
-//! texture so a minified pattern keeps its brightness.
+//! 1), each texel the mean of the texels above it that it covers (a 2x2 block, or 3 texels
+//! with a third of a texel's weight each side where a size is odd), averaged in linear light for
+//! an sRGB texture so a minified pattern keeps its brightness. Levels are kept in f32 until
+//! each is stored, so rounding does not pile up down the chain.
 
 use crate::core::color::{ColorMode, linear_to_srgb, srgb_to_linear};
 use crate::core::texture::TextureImage;
@@ -10,60 +12,73 @@ pub fn level_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
+/// For each texel of the level below a row of `n`: the texels above it and the share of it
+/// each covers.
+fn footprints(n: usize) -> Vec<Vec<(usize, f32)>> {
+    let below = (n / 2).max(1);
+    let scale = n as f64 / below as f64;
+    (0..below)
+        .map(|i| {
+            let (start, end) = (i as f64 * scale, (i + 1) as f64 * scale);
+            (start.floor() as usize..(end.ceil() as usize).min(n))
+                .map(|j| {
+                    let covered = end.min(j as f64 + 1.0) - start.max(j as f64);
+                    (j, (covered / scale) as f32)
+                })
+                .filter(|(_, w)| *w > 0.0)
+                .collect()
+        })
+        .collect()
+}
+
 /// Every level after the first, in order, as RGBA8 rows.
 pub fn smaller_levels(image: &TextureImage, color: ColorMode) -> Vec<Vec<u8>> {
-    let to_linear: Vec<f32> = (0..=255u8)
-        .map(|v| {
-            let v = f64::from(v) / 255.0;
-            (match color {
-                ColorMode::Direct => v,
-                ColorMode::Srgb => srgb_to_linear(v),
-            }) as f32
-        })
-        .collect();
-    let back = |linear: f32| {
+    let decode = |v: u8, channel: usize| {
+        let v = f64::from(v) / 255.0;
+        // Alpha is coverage, never sRGB-encoded.
+        (match color {
+            ColorMode::Srgb if channel < 3 => srgb_to_linear(v),
+            _ => v,
+        }) as f32
+    };
+    let encode = |v: f32, channel: usize| {
         let v = match color {
-            ColorMode::Direct => f64::from(linear),
-            ColorMode::Srgb => linear_to_srgb(f64::from(linear)),
+            ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
+            _ => f64::from(v),
         };
         (v * 255.0).round().clamp(0.0, 255.0) as u8
     };
-    let mut levels = Vec::new();
+    let mut above: Vec<f32> = image
+        .rgba
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| decode(v, i % 4))
+        .collect();
     let (mut width, mut height) = (image.width as usize, image.height as usize);
-    let mut above = image.rgba.clone();
+    let mut levels = Vec::new();
     for _ in 1..level_count(image.width, image.height) {
-        let (w, h) = ((width / 2).max(1), (height / 2).max(1));
-        let mut level = vec![0u8; w * h * 4];
-        for y in 0..h {
-            for x in 0..w {
-                // The 2x2 block above, or its one row or column where the level above has only one.
-                let xs = [2 * x, (2 * x + 1).min(width - 1)];
-                let ys = [2 * y, (2 * y + 1).min(height - 1)];
-                for c in 0..4 {
-                    let sum: f32 = ys
-                        .iter()
-                        .flat_map(|&sy| xs.iter().map(move |&sx| (sy * width + sx) * 4 + c))
-                        .map(|i| {
-                            // Alpha is coverage, never sRGB-encoded.
-                            if c == 3 {
-                                f32::from(above[i]) / 255.0
-                            } else {
-                                to_linear[above[i] as usize]
-                            }
-                        })
-                        .sum();
-                    let mean = sum / 4.0;
-                    level[(y * w + x) * 4 + c] = if c == 3 {
-                        (mean * 255.0).round() as u8
-                    } else {
-                        back(mean)
-                    };
+        let (xs, ys) = (footprints(width), footprints(height));
+        let mut level = vec![0.0f32; xs.len() * ys.len() * 4];
+        for (y, rows) in ys.iter().enumerate() {
+            for (x, columns) in xs.iter().enumerate() {
+                for &(sy, wy) in rows {
+                    for &(sx, wx) in columns {
+                        for c in 0..4 {
+                            level[(y * xs.len() + x) * 4 + c] +=
+                                above[(sy * width + sx) * 4 + c] * wx * wy;
+                        }
+                    }
                 }
             }
         }
-        levels.push(level.clone());
-        above = level;
-        (width, height) = (w, h);
+        levels.push(
+            level
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| encode(v, i % 4))
+                .collect(),
+        );
+        (width, height, above) = (xs.len(), ys.len(), level);
     }
     levels
 }
@@ -100,5 +115,43 @@ mod tests {
             smaller_levels(&grey, ColorMode::Srgb)[0],
             vec![188, 188, 188, 255]
         );
+    }
+
+    #[test]
+    fn odd_sizes_are_averaged_over_every_texel() {
+        // 3x1 of 0, 90, 255: its one texel below is their mean, 115.
+        let row = TextureImage {
+            width: 3,
+            height: 1,
+            rgba: [[0, 0, 0, 255], [90, 90, 90, 255], [255, 255, 255, 255]].concat(),
+        };
+        assert_eq!(
+            smaller_levels(&row, ColorMode::Direct),
+            [vec![115, 115, 115, 255]]
+        );
+        // 5x5 with one white texel among black: every level keeps the mean, 255 / 25 = 10.2,
+        // down to the last (5, 2, 1).
+        let mut rgba = vec![0u8; 5 * 5 * 4];
+        rgba[(2 * 5 + 4) * 4..(2 * 5 + 4) * 4 + 3].fill(255);
+        for texel in rgba.chunks_exact_mut(4) {
+            texel[3] = 255;
+        }
+        let square = TextureImage {
+            width: 5,
+            height: 5,
+            rgba,
+        };
+        let levels = smaller_levels(&square, ColorMode::Direct);
+        assert_eq!(levels.len(), 2);
+        let mean = |level: &[u8]| {
+            let texels = level.len() / 4;
+            level.chunks_exact(4).map(|t| f64::from(t[0])).sum::<f64>() / texels as f64
+        };
+        assert!(
+            (mean(&levels[0]) - 10.2).abs() < 0.5,
+            "{}",
+            mean(&levels[0])
+        );
+        assert_eq!(levels[1][0], 10);
     }
 }
