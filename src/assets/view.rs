@@ -61,8 +61,10 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
         |corners: &[DVec3], beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
     let mut in_view = 0;
     let (mut too_near, mut too_far) = (0, 0);
-    // The farthest any vertex ahead reaches: the far plane cuts what lies beyond it.
+    // The farthest any vertex ahead reaches: the far plane cuts what lies beyond it; and
+    // whether a vertex in view lies nearer than the near plane, which cuts it away.
     let mut deepest: f64 = 0.0;
+    let mut cut_by_near = false;
     for (corners, mesh, model) in &parts {
         let sides = out_by(corners, &|c| c.x > c.z.max(0.0) * tan_x)
             || out_by(corners, &|c| -c.x > c.z.max(0.0) * tan_x)
@@ -76,6 +78,13 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
             deepest = mesh.vertices.iter().fold(deepest, |d, v| {
                 let p = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
                 d.max(in_view_space(p).z)
+            });
+        }
+        if corners.iter().any(|c| c.z > 0.0 && c.z < near) && !cut_by_near {
+            cut_by_near = mesh.vertices.iter().any(|v| {
+                let c =
+                    in_view_space(model.transform_point3(glam::Vec3::from(v.position).as_dvec3()));
+                c.z > 0.0 && c.z < near && c.x.abs() <= c.z * tan_x && c.y.abs() <= c.z * tan_y
             });
         }
         if out_by(corners, &|c| c.z > far) {
@@ -110,6 +119,11 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
         warnings.push(format!(
             "camera.far {far} cuts the scene, which reaches {} ahead of the camera: parts beyond it are not drawn",
             (deepest * 1e3).round() / 1e3
+        ));
+    }
+    if in_view > 0 && cut_by_near {
+        warnings.push(format!(
+            "camera.near {near} cuts away parts nearer than it in the view of {at}: lower near or move the camera back"
         ));
     }
     warnings

@@ -239,7 +239,13 @@ mod tests {
         let inside = |m: &Mat4, p: DVec3| {
             let clip = m.as_dmat4() * (p - eye).extend(1.0);
             let ndc = clip.truncate() / clip.w;
-            clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z)
+            // A corner on a cube face's edge (as far along two axes) is in both, to the f32
+            // rounding of the matrices.
+            let edge = 1.0 + 1e-6;
+            clip.w > 0.0
+                && ndc.x.abs() <= edge
+                && ndc.y.abs() <= edge
+                && (0.0..=1.0).contains(&ndc.z)
         };
         let corners: Vec<DVec3> = (0..8)
             .map(|i| {
