@@ -31,6 +31,21 @@ fn reference_of(
     )
 }
 
+/// The GPU's image of `scene` at 4x MSAA, as 0..=1 floats, filtering textures isotropically as
+/// the reference does.
+fn gpu_image(scene: &phong::assets::LoadedScene, width: u32, height: u32) -> Vec<[f64; 3]> {
+    let settings = RenderSettings {
+        anisotropic: false,
+        ..RenderSettings::sized(width, height, 4)
+    };
+    let mut gpu = SceneRenderer::new(Gpu::headless().unwrap(), scene, settings).unwrap();
+    gpu.render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect()
+}
+
 #[test]
 fn reference_matches_the_hand_worked_phong_sum() {
     let scene = "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: 60), background: (0, 0, 0),
@@ -62,18 +77,7 @@ fn gpu_at_msaa_4_is_within_40_db_of_the_reference_and_50_db_off_the_edges() {
     let scene = load(&builtin_scene_path());
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 8);
-    let mut gpu = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
-    let image: Vec<[f64; 3]> = gpu
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = gpu_image(&scene, w, h);
     let whole = ErrorStats::between(&image, &truth, |_| true);
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     eprintln!("whole {whole:?}\nmasked {masked:?}");
@@ -101,18 +105,7 @@ fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 8);
-    let mut gpu = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
-    let image: Vec<[f64; 3]> = gpu
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = gpu_image(&scene, w, h);
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
@@ -122,18 +115,7 @@ fn textured_crates_on_the_gpu_agree_with_the_trilinear_reference() {
     let scene = load(&common::repo().join("scenes/textured_crates.ron"));
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 4);
-    let mut gpu = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
-    let image: Vec<[f64; 3]> = gpu
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = gpu_image(&scene, w, h);
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
@@ -169,18 +151,7 @@ fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = (160, 120);
     let truth = reference_of(&scene, w, h, 4);
-    let mut gpu = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
-    let image: Vec<[f64; 3]> = gpu
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = gpu_image(&scene, w, h);
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
@@ -190,18 +161,7 @@ fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
     let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 4);
-    let mut gpu = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
-    let image: Vec<[f64; 3]> = gpu
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = gpu_image(&scene, w, h);
     let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
     // Shadow edges are where the two differ: the GPU's are 3x3 texels of a 1024² map soft, the
     // reference's exact.

@@ -480,6 +480,56 @@ fn a_part_between_a_light_and_a_surface_leaves_it_the_ambient_term_for_every_kin
     }
 }
 
+#[test]
+fn anisotropic_filtering_is_on_by_default_and_keeps_a_grazing_texture_sharp() {
+    // Stripes across a floor seen at a grazing angle: one pixel spans many texels along the
+    // view and few across it. Isotropic filtering takes the level of detail of the long side
+    // and greys the stripes out; anisotropic keeps them.
+    let texture = image::RgbaImage::from_fn(256, 256, |x, _| {
+        if (x / 4) % 2 == 0 {
+            image::Rgba([0, 0, 0, 255])
+        } else {
+            image::Rgba([255, 255, 255, 255])
+        }
+    });
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0.08, 1.2), target: (0, 0, -1)), background: (0, 0, 1),
+                lights: [Point(position: (0, 0, 50), ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0), marker: false)],
+                objects: [(obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -90)),
+                           material: Inline(ambient: (1, 1, 1), texture: \"stripes.png\"))])",
+        ),
+    ]);
+    texture.save(dir.path().join("stripes.png")).unwrap();
+    let scene = load(&dir.path().join("scene.ron"));
+    let contrast = |anisotropic: bool| {
+        let settings = RenderSettings {
+            anisotropic,
+            ..RenderSettings::sized(SIZE, SIZE, 1)
+        };
+        let image = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings)
+            .unwrap()
+            .render()
+            .unwrap();
+        // The row where the floor is farthest and most foreshortened, away from the edges.
+        let row: Vec<f64> = (30..70)
+            .map(|x| pixel(&image, x, SIZE / 2 + 2))
+            .filter(|p| p[2] < 0.9 || p[0] > 0.1)
+            .map(|p| p[0])
+            .collect();
+        let mean = row.iter().sum::<f64>() / row.len() as f64;
+        (row.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / row.len() as f64).sqrt()
+    };
+    assert!(RenderSettings::default().anisotropic);
+    let (sharp, grey) = (contrast(true), contrast(false));
+    assert!(
+        sharp > 1.5 * grey,
+        "stripes keep {sharp:.3} of contrast with anisotropy, {grey:.3} without"
+    );
+}
+
 /// sRGB's transfer function (IEC 61966-2-1): linear light → the value stored.
 fn srgb_encode(c: f64) -> f64 {
     if c <= 0.0031308 {

@@ -46,6 +46,10 @@ pub struct RenderSettings {
     /// Samples per pixel: 1 or 4, the counts every adapter supports.
     pub msaa: u32,
     pub lighting: Lighting,
+    /// Anisotropic texture filtering (up to 16 samples along a stretched footprint), where the
+    /// adapter has it. On by default; the f64 reference filters isotropically, so comparisons
+    /// with it turn this off.
+    pub anisotropic: bool,
 }
 
 impl Default for RenderSettings {
@@ -62,6 +66,7 @@ impl RenderSettings {
             height,
             msaa,
             lighting: Lighting::PerFragment,
+            anisotropic: true,
         }
     }
 

@@ -104,7 +104,9 @@ impl SceneRenderer {
         }
         let color_mode = Self::color_mode(&world);
         world.insert_resource(
-            PhongRenderer::new(&gpu, format, color_mode)?.with_lighting(settings.lighting),
+            PhongRenderer::new(&gpu, format, color_mode)?
+                .with_lighting(settings.lighting)
+                .with_anisotropy(settings.anisotropic),
         );
         let mut schedule = ecs::frame_schedule();
         add_systems(&mut schedule);

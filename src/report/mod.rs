@@ -220,8 +220,10 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
         let masked = |i: usize| !truth.edges[i];
         for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
             for msaa in [1, 4] {
+                // Isotropic, as the reference filters.
                 let settings = RenderSettings {
                     lighting,
+                    anisotropic: false,
                     ..RenderSettings::sized(size.0, size.1, msaa)
                 };
                 let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;

@@ -67,6 +67,7 @@ pub struct PhongRenderer {
     blank: Option<wgpu::TextureView>,
     /// Only while some light casts shadows.
     shadow_maps: Option<shadows::ShadowMaps>,
+    anisotropic: bool,
     /// `None` where the device could not take the mesh.
     meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
     stats: UploadStats,
@@ -126,6 +127,7 @@ impl PhongRenderer {
             map_groups: HashMap::new(),
             blank: None,
             shadow_maps: None,
+            anisotropic: true,
             meshes: Vec::new(),
             stats: UploadStats::default(),
             problems: Vec::new(),
@@ -145,6 +147,13 @@ impl PhongRenderer {
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
     pub fn with_lighting(mut self, lighting: Lighting) -> Self {
         self.pipelines.set_lighting(lighting);
+        self
+    }
+
+    /// Chooses whether textures are filtered anisotropically (the default); before the first
+    /// textured upload, as the sampler is made then.
+    pub fn with_anisotropy(mut self, anisotropic: bool) -> Self {
+        self.anisotropic = anisotropic;
         self
     }
 

@@ -247,6 +247,8 @@ impl PhongRenderer {
 
     fn sampler(&mut self) -> wgpu::Sampler {
         let device = &self.gpu.device;
+        // wgpu takes a clamp of 1 as off; an adapter without anisotropy ignores the rest.
+        let anisotropy_clamp = if self.anisotropic { 16 } else { 1 };
         self.sampler
             .get_or_insert_with(|| {
                 device.create_sampler(&wgpu::SamplerDescriptor {
@@ -256,9 +258,10 @@ impl PhongRenderer {
                     mag_filter: wgpu::FilterMode::Linear,
                     min_filter: wgpu::FilterMode::Linear,
                     // Trilinear: a minified texture is the mean of what a pixel covers, not the
-                    // texel its centre happens to land on. (No anisotropy: its footprint is each
-                    // driver's own, which the f64 reference could not follow.)
+                    // texel its centre happens to land on; anisotropy follows a footprint that a
+                    // grazing angle stretches.
                     mipmap_filter: wgpu::MipmapFilterMode::Linear,
+                    anisotropy_clamp,
                     ..Default::default()
                 })
             })
