@@ -100,8 +100,8 @@ fn description(path: &Path) -> SceneDesc {
     }
 }
 
-/// A model's scene (as loading the model made it) as the commented RON file `phong init` writes: the
-/// same description, with `obj` as given, so the file loads into exactly this scene.
+/// A model's scene, as loading the model made it, as the commented RON file `phong init`
+/// writes: the same description, with `obj` as given, so the file loads into exactly this scene.
 pub fn scene_ron(scene: &SceneDesc, obj: &Path) -> String {
     let position = |v: [f64; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
     let colour = |v: [f32; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
