@@ -2,7 +2,8 @@
 //!
 //! The scene made for it holds the model with its MTL materials, read as sRGB and smooth where
 //! the file gives no normals, a key and a fill light, and a camera that frames the model's
-//! bounds from a three-quarter view with near and far fitted to them. Owns only that description; reading the model is the loader's.
+//! bounds from a three-quarter view with near and far fitted to them. Owns only that
+//! description (and its RON text, for `phong init`); reading the model is the loader's.
 
 use std::path::{Path, PathBuf};
 
