@@ -499,3 +499,23 @@ fn the_materials_table_keeps_its_columns_aligned() {
     }
     assert_eq!(lines.len(), 25);
 }
+
+#[test]
+fn bench_load_reads_a_generated_obj_with_both_readers_and_prints_their_ratio() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = phong(dir.path(), &["bench", "load", "--triangles", "2000"]);
+    let table = stdout(&output);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("| generated.obj"))
+        .unwrap_or_else(|| panic!("no row for the generated OBJ:\n{table}"));
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    // 2 triangles a quad, on the smallest square grid holding 2000: 32 x 32.
+    assert_eq!(
+        cells[3], "2048",
+        "its triangles, as the engine read them: {row}"
+    );
+    let ratio: f64 = cells[8].parse().unwrap();
+    assert!(ratio > 0.0 && ratio.is_finite(), "{row}");
+}

@@ -168,8 +168,16 @@ pub enum Command {
     },
     /// Measure and print a table: `reload` times file edit → change applied → frame drawn.
     Bench {
-        #[arg(value_enum)]
-        what: BenchKind,
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+/// What `phong bench` measures.
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Reload latency: file edit → change applied → frame drawn, p50 and p95.
+    Reload {
         /// The OBJ to load (its folder's files are copied to a temp folder) [default: the
         /// built-in Cornell box].
         #[arg(long)]
@@ -178,11 +186,16 @@ pub enum Command {
         #[arg(long, default_value_t = 20)]
         edits: usize,
     },
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum BenchKind {
-    Reload,
+    /// OBJ reading: the engine's whole OBJ path against bare tobj plus the same vertex build,
+    /// on each file and on a generated OBJ.
+    Load {
+        /// OBJ files to read besides the generated one.
+        files: Vec<PathBuf>,
+        /// Triangles in the generated OBJ, at least (a square grid of quads with texture
+        /// coordinates and normals).
+        #[arg(long, default_value_t = 2_000_000)]
+        triangles: usize,
+    },
 }
 
 /// How the scene is shaded, shared by `render` and `view`.
@@ -317,10 +330,13 @@ pub fn run(cli: Cli) -> ExitCode {
             .map_err(Failure::from),
         Command::Check { scene } => check_command(scene.as_deref()),
         Command::Bench {
-            what: BenchKind::Reload,
-            obj,
-            edits,
+            what: BenchCommand::Reload { obj, edits },
         } => crate::bench::reload_latency(obj.as_deref(), edits.max(1))
+            .map(|table| print!("{table}"))
+            .map_err(|e| Failure::Other(e.to_string())),
+        Command::Bench {
+            what: BenchCommand::Load { files, triangles },
+        } => crate::bench::obj_loading(&files, triangles)
             .map(|table| print!("{table}"))
             .map_err(|e| Failure::Other(e.to_string())),
         Command::Report {
