@@ -1,6 +1,7 @@
 // Shadow maps, in the pipelines of a scene where some light casts shadows (the renderer puts
 // this file in place of phong.wgsl's placeholder `shadow_factor`). Each directional and spot
-// light has one depth layer, each point light six (a cube: +x, -x, +y, -y, +z, -z), and each
+// light has one depth layer, each point light (and spot light wider than 60°) six, a cube:
+// +x, -x, +y, -y, +z, -z; and each
 // layer the light's view and projection of positions relative to the eye. A layer's depth is
 // the nearest part's; a point is lit where it is no farther, within the depth bias the shadow
 // pass adds, and the edge is softened by 3x3 percentage-closer filtering.

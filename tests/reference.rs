@@ -166,4 +166,23 @@ fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
     // Shadow edges are where the two differ: the GPU's are 3x3 texels of a 1024² map soft, the
     // reference's exact.
     assert!(masked.psnr_db >= 45.0, "{masked:?}");
+    // And the shadows are there to agree on: without them, the reference differs a good deal.
+    let unshadowed = reference_of(
+        &load(&common::repo().join("scenes/cornell_box.ron")),
+        w,
+        h,
+        4,
+    );
+    let darker = (0..(w * h) as usize)
+        .filter(|&i| {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            let (lit, shadowed) = (unshadowed.pixel(x, y), truth.pixel(x, y));
+            (0..3).all(|c| lit[c] - shadowed[c] > 10.0 / 255.0)
+        })
+        .count();
+    // The boxes' shadows on the floor and walls: about 3 % of the frame.
+    assert!(
+        darker * 50 > (w * h) as usize,
+        "only {darker} pixels are darker in shadow"
+    );
 }

@@ -258,7 +258,7 @@ impl SceneSnapshot {
         let lights_cast_shadows = lights.iter().any(|l: &Light| l.shadows);
         let mut occluders = Vec::new();
         let mut casting = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
-        for (mesh, matrices) in casting.iter(world) {
+        for (mesh, matrices) in casting.iter(world).filter(|_| lights_cast_shadows) {
             let Ok(matrices) = matrices.0 else { continue };
             let model = matrices.model();
             let mesh = &meshes[mesh.0 as usize];
@@ -339,11 +339,7 @@ impl SceneSnapshot {
             lights,
             materials,
             textures,
-            occluders: if lights_cast_shadows {
-                occluders
-            } else {
-                Vec::new()
-            },
+            occluders,
             triangles,
         }
     }
@@ -526,12 +522,18 @@ impl SceneSnapshot {
             } else {
                 highlight.powf(m.shininess)
             };
-            // A shadow ray, from just off the surface toward the light.
-            let shadowed = light.shadows && {
+            // A shadow ray, from just off the surface on the light's side toward the light; not
+            // traced where the light adds nothing anyway.
+            let shadowed = light.shadows && cone > 0.0 && (n_dot_l > 0.0 || power > 0.0) && {
                 let reach = if light.point { 1.0 } else { f64::INFINITY };
                 let ray = if light.point { to_light } else { l };
                 let scale = position.abs().max_element().max(to_light.length()).max(1.0);
-                self.blocked(position + normal * 1e-7 * scale, ray, reach)
+                let off = if normal.dot(l) >= 0.0 {
+                    normal
+                } else {
+                    -normal
+                };
+                self.blocked(position + off * 1e-7 * scale, ray, reach)
             };
             let direct = if shadowed { 0.0 } else { cone };
             ambient_diffuse += (light.ambient * m.ambient

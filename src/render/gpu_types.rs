@@ -8,6 +8,7 @@
 
 use glam::{DVec3, Mat3, Mat4, Vec3};
 
+use super::phong::ShadowSlot;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
 use crate::scene::{MAX_LIGHTS, Shading};
@@ -72,7 +73,7 @@ impl GlobalsRaw {
         camera: &Camera,
         aspect: f32,
         shading: Shading,
-        lights: impl Iterator<Item = (&'a Light, DVec3, Option<u32>)>,
+        lights: impl Iterator<Item = (&'a Light, DVec3, Option<ShadowSlot>)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
         let blinn_phong = u32::from(shading == Shading::BlinnPhong);
@@ -83,8 +84,8 @@ impl GlobalsRaw {
             options: [0, blinn_phong, 0, 0],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
-        for (slot, (light, position, shadow_layer)) in raw.lights.iter_mut().zip(lights) {
-            *slot = LightRaw::new(light, position - camera.eye, shadow_layer);
+        for (slot, (light, position, shadows)) in raw.lights.iter_mut().zip(lights) {
+            *slot = LightRaw::new(light, position - camera.eye, shadows);
             raw.options[0] += 1;
         }
         raw
@@ -97,8 +98,8 @@ impl LightRaw {
     }
 
     /// `from_eye` is the light's position relative to the eye, in f64 until here;
-    /// `shadow_layer` its first shadow map layer, where it casts shadows.
-    fn new(light: &Light, from_eye: DVec3, shadow_layer: Option<u32>) -> Self {
+    /// `shadows` where its shadow maps are, where it casts shadows.
+    fn new(light: &Light, from_eye: DVec3, shadows: Option<ShadowSlot>) -> Self {
         let falloff =
             |attenuation: Option<Vec3>| attenuation.map_or([0.0; 4], |a| a.extend(1.0).to_array());
         let at = from_eye.as_vec3().extend(1.0);
@@ -128,8 +129,8 @@ impl LightRaw {
             spot_direction,
             cone,
             shadow: [
-                shadow_layer.map_or(-1.0, |layer| layer as f32),
-                f32::from(u8::from(matches!(light.kind, LightKind::Point { .. }))),
+                shadows.map_or(-1.0, |s| s.first_layer as f32),
+                f32::from(u8::from(shadows.is_some_and(|s| s.cube))),
                 0.0,
                 0.0,
             ],
@@ -187,6 +188,13 @@ mod tests {
 
     fn check_layouts(source: &str) {
         let module = naga::front::wgsl::parse_str(source).expect("the shader parses");
+        // Bindings, stages and types, as the device would check them.
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .expect("the shader validates");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let rust = [

@@ -32,6 +32,7 @@ pub use pipelines::Lighting;
 use pipelines::{Pipelines, Variant};
 #[cfg(test)]
 pub(crate) use pipelines::{shader_source, shadowed_shader_source};
+pub use shadows::ShadowSlot;
 use uploads::{GpuImage, GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
@@ -67,6 +68,8 @@ pub struct PhongRenderer {
     blank: Option<wgpu::TextureView>,
     /// Only while some light casts shadows.
     shadow_maps: Option<shadows::ShadowMaps>,
+    /// The device refused shadows once: they are not tried again.
+    shadows_refused: bool,
     anisotropic: bool,
     /// `None` where the device could not take the mesh.
     meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
@@ -127,6 +130,7 @@ impl PhongRenderer {
             map_groups: HashMap::new(),
             blank: None,
             shadow_maps: None,
+            shadows_refused: false,
             anisotropic: true,
             meshes: Vec::new(),
             stats: UploadStats::default(),
@@ -332,14 +336,19 @@ impl PhongRenderer {
 
     /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
     /// them in all).
+    /// A device that refuses the shadow pipeline or maps leaves the scene drawn without
+    /// shadows (said once), rather than dark or broken.
     fn prepare_shadows(&mut self, layers: u32) {
-        self.problems
-            .extend(self.pipelines.set_shadowed(&self.gpu, layers > 0));
+        let wanted = layers > 0 && !self.shadows_refused;
+        if let Some(refused) = self.pipelines.set_shadowed(&self.gpu, wanted) {
+            self.refuse_shadows(refused);
+            return;
+        }
         let fits = self
             .shadow_maps
             .as_ref()
             .is_some_and(|maps| maps.layer_count() == layers);
-        if layers == 0 {
+        if !wanted {
             self.shadow_maps = None;
         } else if !fits && let Some(pipelines) = self.pipelines.shadows() {
             let made = self.gpu.scoped(|| {
@@ -352,9 +361,17 @@ impl PhongRenderer {
             });
             match made {
                 Ok(maps) => self.shadow_maps = Some(maps),
-                Err(e) => self.problems.push(format!("the shadow maps: {e}")),
+                Err(e) => self.refuse_shadows(format!("the shadow maps: {e}")),
             }
         }
+    }
+
+    fn refuse_shadows(&mut self, why: String) {
+        self.problems
+            .push(format!("{why}; the scene is drawn without shadows"));
+        self.shadows_refused = true;
+        self.shadow_maps = None;
+        self.pipelines.set_shadowed(&self.gpu, false);
     }
 
     /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
@@ -365,7 +382,7 @@ impl PhongRenderer {
         encoder: &mut wgpu::CommandEncoder,
         camera: &Camera,
         lights: &[(Light, DVec3)],
-        first_layers: &[Option<u32>],
+        first_layers: &[Option<ShadowSlot>],
         casters: &[(u32, u32)],
     ) {
         let (Some(maps), Some(pipelines)) = (&self.shadow_maps, self.pipelines.shadows()) else {
@@ -399,13 +416,13 @@ impl PhongRenderer {
             return;
         };
         let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
-        for ((light, at), first) in lights.iter().zip(first_layers) {
-            if let Some(first) = first {
+        for ((light, at), slot) in lights.iter().zip(first_layers) {
+            if let Some(slot) = slot {
                 for (k, view) in shadows::light_views(light, *at, camera.eye, bounds)
                     .into_iter()
                     .enumerate()
                 {
-                    matrices[*first as usize + k] = view.to_cols_array_2d();
+                    matrices[slot.first_layer as usize + k] = view.to_cols_array_2d();
                 }
             }
         }

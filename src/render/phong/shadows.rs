@@ -15,28 +15,49 @@ pub const MAX_SHADOW_LAYERS: usize = MAX_LIGHTS * 6;
 pub const SHADOW_MAP_SIZE: u32 = 1024;
 pub const SHADOW_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// How many layers a light takes.
-fn layers_of(light: &Light) -> u32 {
-    match (light.shadows, light.kind) {
-        (false, _) => 0,
-        (true, LightKind::Point { .. }) => 6,
-        (true, _) => 1,
+/// A spot light wider than this many degrees (its outer half angle) is given a cube, as a
+/// point light is: one perspective map that wide would spread its texels thin, and past 90°
+/// could not hold the cone at all.
+const WIDEST_SINGLE_MAP_SPOT_DEGREES: f32 = 60.0;
+
+/// Where a light's shadows are kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowSlot {
+    pub first_layer: u32,
+    /// Six layers, one per axis direction, where true; else one.
+    pub cube: bool,
+}
+
+/// Whether a shadow-casting light needs a cube of layers.
+fn uses_cube(light: &Light) -> bool {
+    match light.kind {
+        LightKind::Point { .. } => true,
+        LightKind::Spot { cos_outer, .. } => {
+            cos_outer < WIDEST_SINGLE_MAP_SPOT_DEGREES.to_radians().cos()
+        }
+        LightKind::Directional { .. } => false,
     }
 }
 
-/// Each light's first layer (none for a light without shadows), in order, and how many there
-/// are in all.
-pub fn assign_layers<'a>(lights: impl Iterator<Item = &'a Light>) -> (Vec<Option<u32>>, u32) {
+/// Each light's layers (none for a light without shadows), in order, and how many there are
+/// in all.
+pub fn assign_layers<'a>(
+    lights: impl Iterator<Item = &'a Light>,
+) -> (Vec<Option<ShadowSlot>>, u32) {
     let mut next = 0;
-    let first = lights
+    let slots = lights
         .map(|light| {
-            let count = layers_of(light);
-            let first = (count > 0).then_some(next);
-            next += count;
-            first
+            light.shadows.then(|| {
+                let slot = ShadowSlot {
+                    first_layer: next,
+                    cube: uses_cube(light),
+                };
+                next += if slot.cube { 6 } else { 1 };
+                slot
+            })
         })
         .collect();
-    (first, next)
+    (slots, next)
 }
 
 /// The light's views of the scene, each a projection of positions relative to the eye: one for
@@ -57,6 +78,22 @@ pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3))
         };
         glam::dcamera::rh::view::look_at_mat4(from, from + towards, up)
     };
+    let cube = |from: DVec3| {
+        let far = reach(from);
+        let projection =
+            glam::dcamera::rh::proj::directx::perspective(90f64.to_radians(), 1.0, far * 1e-4, far);
+        [
+            DVec3::X,
+            DVec3::NEG_X,
+            DVec3::Y,
+            DVec3::NEG_Y,
+            DVec3::Z,
+            DVec3::NEG_Z,
+        ]
+        .iter()
+        .map(|&axis| projection * view(from, axis))
+        .collect()
+    };
     let views: Vec<DMat4> = match light.kind {
         LightKind::Directional { direction } => {
             let d = direction.as_dvec3();
@@ -75,33 +112,16 @@ pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3))
             direction,
             cos_outer,
             ..
-        } => {
+        } if !uses_cube(light) => {
             let far = reach(from);
-            let fov = (2.0 * f64::from(cos_outer).acos() * 1.05).clamp(1e-3, 170f64.to_radians());
+            // A little wider than the cone, so PCF at its edge reads inside the map.
+            let fov = 2.0 * f64::from(cos_outer).acos() * 1.05;
             let projection =
                 glam::dcamera::rh::proj::directx::perspective(fov, 1.0, far * 1e-4, far);
             vec![projection * view(from, direction.as_dvec3())]
         }
-        LightKind::Point { .. } => {
-            let far = reach(from);
-            let projection = glam::dcamera::rh::proj::directx::perspective(
-                90f64.to_radians(),
-                1.0,
-                far * 1e-4,
-                far,
-            );
-            [
-                DVec3::X,
-                DVec3::NEG_X,
-                DVec3::Y,
-                DVec3::NEG_Y,
-                DVec3::Z,
-                DVec3::NEG_Z,
-            ]
-            .iter()
-            .map(|&axis| projection * view(from, axis))
-            .collect()
-        }
+        // Point lights, and spot lights too wide for one map.
+        _ => cube(from),
     };
     views.iter().map(DMat4::as_mat4).collect()
 }
@@ -227,9 +247,31 @@ mod tests {
             true,
         );
         let plain = light(LightKind::Point { attenuation: None }, false);
-        let (first, total) = assign_layers([&sun, &plain, &point, &sun].into_iter());
-        assert_eq!(first, [Some(0), None, Some(1), Some(7)]);
-        assert_eq!(total, 8);
+        let wide_spot = light(
+            LightKind::Spot {
+                direction: glam::Vec3::NEG_Y,
+                cos_inner: 0.5,
+                cos_outer: 70f32.to_radians().cos(),
+                attenuation: None,
+            },
+            true,
+        );
+        let (slots, total) = assign_layers([&sun, &plain, &point, &sun, &wide_spot].into_iter());
+        let first: Vec<Option<(u32, bool)>> = slots
+            .iter()
+            .map(|s| s.map(|s| (s.first_layer, s.cube)))
+            .collect();
+        assert_eq!(
+            first,
+            [
+                Some((0, false)),
+                None,
+                Some((1, true)),
+                Some((7, false)),
+                Some((8, true))
+            ]
+        );
+        assert_eq!(total, 14);
     }
 
     #[test]
