@@ -209,13 +209,7 @@ mod tests {
             let target = DVec3::from(camera.target);
             let forward = (target - eye).normalize();
             let half_fov = f64::from(camera.fov_y).to_radians() * 0.5;
-            for i in 0..8 {
-                let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
-                let corner = DVec3::new(
-                    pick(1, lo.x, hi.x),
-                    pick(2, lo.y, hi.y),
-                    pick(4, lo.z, hi.z),
-                );
+            for corner in crate::core::mesh::box_corners(lo, hi) {
                 let to_corner = corner - eye;
                 let depth = to_corner.dot(forward);
                 assert!(

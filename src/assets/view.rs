@@ -7,6 +7,8 @@
 
 use glam::DVec3;
 
+use crate::core::mesh::box_corners;
+
 use super::LoadedScene;
 
 /// The widest image the side planes are checked for, width over height.
@@ -39,16 +41,9 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
             let model = object.transform.transform().matrix();
             object.parts.iter().filter_map(move |part| {
                 let (lo, hi) = part.mesh.bounds()?;
-                let corners = (0..8)
-                    .map(|i| {
-                        let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
-                        let corner = glam::Vec3::new(
-                            pick(1, lo.x, hi.x),
-                            pick(2, lo.y, hi.y),
-                            pick(4, lo.z, hi.z),
-                        );
-                        in_view_space(model.transform_point3(corner.as_dvec3()))
-                    })
+                let corners = box_corners(lo.as_dvec3(), hi.as_dvec3())
+                    .iter()
+                    .map(|&corner| in_view_space(model.transform_point3(corner)))
                     .collect();
                 Some((corners, &*part.mesh, model))
             })

@@ -23,6 +23,29 @@ pub struct MeshData {
     pub has_uvs: bool,
 }
 
+/// The eight corners of the box `lo..hi`.
+pub fn box_corners(lo: glam::DVec3, hi: glam::DVec3) -> [glam::DVec3; 8] {
+    std::array::from_fn(|i| {
+        let pick = |bit: usize, a: f64, b: f64| if i & bit == 0 { a } else { b };
+        glam::DVec3::new(
+            pick(1, lo.x, hi.x),
+            pick(2, lo.y, hi.y),
+            pick(4, lo.z, hi.z),
+        )
+    })
+}
+
+/// Axis-aligned bounds of the box `lo..hi` after `model`, from its eight corners, in f64.
+pub fn box_under(lo: Vec3, hi: Vec3, model: glam::DMat4) -> (glam::DVec3, glam::DVec3) {
+    box_corners(lo.as_dvec3(), hi.as_dvec3())
+        .map(|corner| model.transform_point3(corner))
+        .iter()
+        .fold(
+            (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
+}
+
 impl MeshData {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
@@ -73,21 +96,7 @@ impl MeshData {
     /// bounds, in f64.
     pub fn bounds_under(&self, model: glam::DMat4) -> Option<(glam::DVec3, glam::DVec3)> {
         let (lo, hi) = self.bounds()?;
-        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
-        let corners = (0..8).map(|i| {
-            let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
-            model.transform_point3(glam::DVec3::new(
-                pick(1, lo.x, hi.x),
-                pick(2, lo.y, hi.y),
-                pick(4, lo.z, hi.z),
-            ))
-        });
-        corners.fold(None, |bounds, p| {
-            Some(match bounds {
-                None => (p, p),
-                Some((lo, hi)) => (lo.min(p), hi.max(p)),
-            })
-        })
+        Some(box_under(lo, hi, model))
     }
 
     /// A unit cube centred on the origin with outward face normals: the light marker.

@@ -22,7 +22,7 @@ use super::target::{FrameViews, TargetFormat};
 use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
 use crate::core::material::Maps;
-use crate::core::mesh::MeshData;
+use crate::core::mesh::{MeshData, box_under};
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::{
@@ -398,18 +398,7 @@ impl PhongRenderer {
             .filter_map(|(mesh, matrices)| {
                 let model = matrices.0.as_ref().ok()?.model();
                 let (lo, hi) = self.meshes.get(mesh.0 as usize)?.1.as_ref()?.bounds?;
-                let corners = (0..8).map(|i: u32| {
-                    let pick = |bit: u32, a: f32, b: f32| if i & bit == 0 { a } else { b };
-                    let corner = glam::Vec3::new(
-                        pick(1, lo.x, hi.x),
-                        pick(2, lo.y, hi.y),
-                        pick(4, lo.z, hi.z),
-                    );
-                    model.transform_point3(corner.as_dvec3())
-                });
-                corners.fold(None, |b: Option<(DVec3, DVec3)>, c| {
-                    Some(b.map_or((c, c), |(l, h)| (l.min(c), h.max(c))))
-                })
+                Some(box_under(lo, hi, model))
             })
             .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
         let Some(bounds) = bounds else {

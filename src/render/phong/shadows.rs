@@ -289,12 +289,7 @@ mod tests {
                 && ndc.y.abs() <= edge
                 && (0.0..=1.0).contains(&ndc.z)
         };
-        let corners: Vec<DVec3> = (0..8)
-            .map(|i| {
-                let pick = |bit: u32, a: f64, b: f64| if i & bit == 0 { a } else { b };
-                DVec3::new(pick(1, -1.0, 1.0), pick(2, 0.0, 2.0), pick(4, -1.0, 1.0))
-            })
-            .collect();
+        let corners = crate::core::mesh::box_corners(bounds.0, bounds.1);
         let sun = light(
             LightKind::Directional {
                 direction: glam::Vec3::new(0.3, -1.0, 0.2).normalize(),
