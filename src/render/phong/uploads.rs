@@ -374,7 +374,8 @@ pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
 pub fn upload_textures(
     mut renderer: ResMut<PhongRenderer>,
     textures: Res<Textures>,
-    surfaces: Query<Ref<Surface>>,
+    all: Query<&Surface>,
+    changed: Query<&Surface, Changed<Surface>>,
 ) {
     if textures.0.is_empty() {
         return;
@@ -383,10 +384,15 @@ pub fn upload_textures(
     if everything {
         renderer.sync_textures(&textures);
     }
-    for surface in &surfaces {
-        if (everything || surface.is_changed()) && !surface.maps.is_empty() {
-            renderer.prepare_maps(surface.maps.map(|_, t| Some(t.0)));
-        }
+    // Every surface after new images, else only those that changed: a still frame looks at
+    // none.
+    let surfaces: Vec<&Surface> = if everything {
+        all.iter().collect()
+    } else {
+        changed.iter().collect()
+    };
+    for surface in surfaces.into_iter().filter(|s| !s.maps.is_empty()) {
+        renderer.prepare_maps(surface.maps.map(|_, t| Some(t.0)));
     }
 }
 
