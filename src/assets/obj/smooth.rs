@@ -232,27 +232,23 @@ f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
                 text.push_str(&format!("f {a} {b} {c} {d}\n"));
             }
         }
-        let obj = read(&text, Normals::Smooth(60.0));
-        let worst = normals_at(&obj)
-            .iter()
-            .map(|(p, n)| {
-                n.angle_between(-p.normalize())
-                    .min(n.angle_between(p.normalize()))
-            })
-            .fold(0.0f64, f64::max);
+        // The largest angle between a vertex normal and the radial line through its vertex.
+        let worst_off_radial = |normals: Normals| {
+            normals_at(&read(&text, normals))
+                .iter()
+                .map(|(p, n)| {
+                    n.angle_between(-p.normalize())
+                        .min(n.angle_between(p.normalize()))
+                })
+                .fold(0.0f64, f64::max)
+        };
+        let worst = worst_off_radial(Normals::Smooth(60.0));
         assert!(
             worst.to_degrees() < 1.0,
             "a normal is {:.2}° off radial",
             worst.to_degrees()
         );
-        let flat = read(&text, Normals::File);
-        let worst_flat = normals_at(&flat)
-            .iter()
-            .map(|(p, n)| {
-                n.angle_between(-p.normalize())
-                    .min(n.angle_between(p.normalize()))
-            })
-            .fold(0.0f64, f64::max);
+        let worst_flat = worst_off_radial(Normals::File);
         assert!(
             worst_flat.to_degrees() > 3.0,
             "flat faces are {:.2}° off",
