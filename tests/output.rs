@@ -29,6 +29,16 @@ fn open(path: &Path) -> RgbaImage {
         .into_rgba8()
 }
 
+/// What `folder` holds, by name, sorted.
+fn names_in(folder: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(folder)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// The mean difference of two images, in levels of 255 per channel.
 fn mean_difference(a: &RgbaImage, b: &RgbaImage) -> f64 {
     assert_eq!(a.dimensions(), b.dimensions());
@@ -249,12 +259,11 @@ fn formats_follow_the_extension_and_unknown_ones_are_refused_before_anything_is_
             stderr(&output)
         );
     }
-    let mut left: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    left.sort();
-    assert_eq!(left, ["box.jpg", "box.png"], "refusals write nothing");
+    assert_eq!(
+        names_in(dir.path()),
+        ["box.jpg", "box.png"],
+        "refusals write nothing"
+    );
 }
 
 #[test]
@@ -267,8 +276,11 @@ fn an_unwritable_output_is_a_user_error_and_leaves_no_file() {
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     assert!(stderr(&output).contains("a_file"), "{}", stderr(&output));
 
-    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-    assert_eq!(left.len(), 1, "only a_file is there, and no temporary file");
+    assert_eq!(
+        names_in(dir.path()),
+        ["a_file"],
+        "only a_file is there, and no temporary file"
+    );
 }
 
 #[test]
@@ -366,11 +378,11 @@ fn a_failed_rename_into_place_leaves_neither_the_file_nor_a_temporary_one() {
         "{}",
         stderr(&output)
     );
-    let left: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert_eq!(left, ["taken.png"], "no temporary file is left");
+    assert_eq!(
+        names_in(dir.path()),
+        ["taken.png"],
+        "no temporary file is left"
+    );
 }
 
 #[test]
