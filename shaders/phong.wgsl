@@ -62,7 +62,10 @@ struct Object {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-@group(1) @binding(0) var<uniform> object: Object;
+// Every drawn entity's slot; an instance's `slot` picks its own, which each entry point copies
+// into `object` first, so the functions below read the part being drawn.
+@group(1) @binding(0) var<storage, read> objects: array<Object>;
+var<private> object: Object;
 @group(2) @binding(0) var diffuse_map: texture_2d<f32>;
 @group(2) @binding(1) var map_sampler: sampler;
 @group(2) @binding(2) var specular_map: texture_2d<f32>;
@@ -72,6 +75,8 @@ struct VertexInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    // Per instance: the entity's index in `objects`.
+    @location(3) slot: u32,
 }
 
 struct VertexOutput {
@@ -80,6 +85,7 @@ struct VertexOutput {
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) slot: u32,
 }
 
 // Where a vertex is relative to the eye.
@@ -91,12 +97,14 @@ fn from_eye(position: vec3<f32>) -> vec3<f32> {
 
 @vertex
 fn vs_main(in: VertexInput) -> VertexOutput {
+    object = objects[in.slot];
     let position = from_eye(in.position);
     var out: VertexOutput;
     out.clip = globals.view_proj * vec4<f32>(position, 1.0);
     out.world_position = position;
     out.normal = object.normal_matrix * in.normal;
     out.uv = in.uv;
+    out.slot = in.slot;
     return out;
 }
 
@@ -216,11 +224,13 @@ fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool
 
 @fragment
 fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    object = objects[in.slot];
     return shade(in.world_position, in.normal, front_facing, untinted());
 }
 
 @fragment
 fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    object = objects[in.slot];
     return shade(in.world_position, in.normal, front_facing, sample_maps(in.uv));
 }
 
@@ -233,10 +243,12 @@ struct GouraudOutput {
     @location(2) back_ambient_diffuse: vec3<f32>,
     @location(3) back_specular: vec3<f32>,
     @location(4) uv: vec2<f32>,
+    @location(5) @interpolate(flat) slot: u32,
 }
 
 @vertex
 fn vs_gouraud(in: VertexInput) -> GouraudOutput {
+    object = objects[in.slot];
     let position = from_eye(in.position);
     let view = view_direction(position);
     let normal = safe_normalize(object.normal_matrix * in.normal, view);
@@ -249,6 +261,7 @@ fn vs_gouraud(in: VertexInput) -> GouraudOutput {
     out.back_ambient_diffuse = back.ambient_diffuse;
     out.back_specular = back.specular;
     out.uv = in.uv;
+    out.slot = in.slot;
     return out;
 }
 
@@ -264,10 +277,12 @@ fn shade_gouraud(in: GouraudOutput, front_facing: bool, tints: Tints) -> vec4<f3
 
 @fragment
 fn fs_gouraud_untextured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    object = objects[in.slot];
     return shade_gouraud(in, front_facing, untinted());
 }
 
 @fragment
 fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    object = objects[in.slot];
     return shade_gouraud(in, front_facing, sample_maps(in.uv));
 }

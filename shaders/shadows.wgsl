@@ -14,6 +14,13 @@ struct ShadowLayers {
 @group(3) @binding(1) var shadow_sampler: sampler_comparison;
 @group(3) @binding(2) var<uniform> shadow_layers: ShadowLayers;
 
+// x: the layer a shadow pass draws, bound at that layer's dynamic offset.
+struct ShadowPass {
+    layer: vec4<u32>,
+}
+
+@group(3) @binding(3) var<uniform> shadow_pass: ShadowPass;
+
 fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 {
     if (light.shadow.x < 0.0) {
         return 1.0;
@@ -52,8 +59,9 @@ fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 
     return lit / 9.0;
 }
 
-// The shadow pass: parts' depth as a light's layer (the draw's instance) sees them.
+// The shadow pass: parts' depth as one light's layer sees them.
 @vertex
-fn vs_shadow(in: VertexInput, @builtin(instance_index) layer: u32) -> @builtin(position) vec4<f32> {
-    return shadow_layers.view_proj[layer] * vec4<f32>(from_eye(in.position), 1.0);
+fn vs_shadow(in: VertexInput) -> @builtin(position) vec4<f32> {
+    object = objects[in.slot];
+    return shadow_layers.view_proj[shadow_pass.layer.x] * vec4<f32>(from_eye(in.position), 1.0);
 }

@@ -186,3 +186,42 @@ fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
         "only {darker} pixels are darker in shadow"
     );
 }
+
+#[test]
+fn instances_of_one_mesh_each_take_their_own_transform_and_material() {
+    // 24 spinning cubes and octahedra in four presets: the GPU draws each mesh's entities as
+    // instances of one draw, the reference entity by entity.
+    let dir = tempfile::tempdir().unwrap();
+    let path = phong::bench::write_many_cubes(dir.path(), 24, true).unwrap();
+    let scene = load(&path);
+    let (w, h) = (200, 150);
+    let settings = RenderSettings::sized(w, h, 4);
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    renderer.set_time(0.7);
+    let image: Vec<[f64; 3]> = renderer
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let batches = renderer
+        .world
+        .resource::<phong::render::PhongRenderer>()
+        .batch_count();
+    assert_eq!(batches, 2, "one instanced draw per mesh");
+    let truth = render_reference(
+        &mut renderer.world,
+        ReferenceSettings {
+            width: w,
+            height: h,
+            samples_per_axis: 4,
+        },
+    );
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    assert!(masked.psnr_db >= 50.0, "{masked:?}");
+    // Four presets lit differently, and the background: the instances are not all one colour.
+    let mut colours: Vec<[u8; 3]> = image.iter().map(|p| p.map(|c| (c * 8.0) as u8)).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() >= 5, "{colours:?}");
+}

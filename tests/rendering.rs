@@ -3,6 +3,7 @@
 
 mod common;
 
+use bevy_ecs::prelude::*;
 use common::{QUAD_OBJ, assert_close, folder_with, load, pixel, pixel_at, render};
 use glam::DVec3;
 use phong::assets::source::builtin_scene_path;
@@ -802,6 +803,76 @@ fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
         first,
         "a still scene does nothing when time moves"
     );
+}
+
+#[test]
+fn many_entities_draw_as_one_batch_per_mesh_and_frames_make_no_buffers() {
+    let settings = RenderSettings::sized(32, 24, 1);
+    let stats = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().upload_stats();
+    let dir = tempfile::tempdir().unwrap();
+    let animated = load(&phong::bench::write_many_cubes(dir.path(), 300, true).unwrap());
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &animated, settings).unwrap();
+    renderer.render().unwrap();
+    let first = stats(&renderer);
+    assert_eq!(
+        renderer.world.resource::<PhongRenderer>().batch_count(),
+        2,
+        "300 entities of two meshes"
+    );
+    assert_eq!((first.object_slots, first.draw_lists), (300, 1));
+    for frame in 1..=3 {
+        renderer.set_time(0.1 * f64::from(frame));
+        renderer.render().unwrap();
+    }
+    let moved = stats(&renderer);
+    assert_eq!(moved.object_slots - first.object_slots, 3 * 300);
+    assert_eq!(
+        moved.object_writes - first.object_writes,
+        3,
+        "all 300 slots changed each frame, so each frame sends them in one write"
+    );
+    assert_eq!(
+        (moved.buffers, moved.draw_lists),
+        (first.buffers, first.draw_lists),
+        "moving entities makes no buffer and keeps the draw list"
+    );
+
+    // One entity moved: its slot alone is written.
+    let still = load(&phong::bench::write_many_cubes(dir.path(), 300, false).unwrap());
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &still, settings).unwrap();
+    renderer.render().unwrap();
+    let first = stats(&renderer);
+    let entity = renderer
+        .world
+        .query_filtered::<Entity, With<phong::ecs::components::MeshId>>()
+        .iter(&renderer.world)
+        .nth(123)
+        .unwrap();
+    renderer
+        .world
+        .get_mut::<phong::core::transform::Transform>(entity)
+        .unwrap()
+        .translation
+        .y += 1.0;
+    renderer.render().unwrap();
+    renderer.render().unwrap();
+    let after = stats(&renderer);
+    assert_eq!(
+        (after.object_slots, after.object_writes),
+        (first.object_slots + 1, first.object_writes + 1)
+    );
+    assert_eq!(
+        (after.buffers, after.draw_lists),
+        (first.buffers, first.draw_lists)
+    );
+
+    // An entity gone: the list is built again without it, and nothing else is sent.
+    renderer.world.despawn(entity);
+    renderer.render().unwrap();
+    let despawned = stats(&renderer);
+    assert_eq!(despawned.draw_lists, after.draw_lists + 1);
+    assert_eq!(despawned.object_slots, after.object_slots);
+    assert!(!renderer.world.resource::<PhongRenderer>().has_slot(entity));
 }
 
 /// A similarity applied to a whole scene (camera, lights and objects): scale, mirror x, rotate,

@@ -48,7 +48,8 @@ impl FileKind {
     pub fn max_bytes(self) -> u64 {
         const MIB: u64 = 1 << 20;
         match self {
-            FileKind::Scene => 16 * MIB,
+            // A million objects take about 90 MiB of RON.
+            FileKind::Scene => 256 * MIB,
             FileKind::Obj => 2048 * MIB,
             FileKind::Mtl => 64 * MIB,
             FileKind::Texture => 512 * MIB,

@@ -196,6 +196,28 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 2_000_000)]
         triangles: usize,
     },
+    /// Many entities: the many-cubes grid (a cube and an octahedron in four presets) at each
+    /// count: load, first frame, per-frame CPU and GPU time against a one-draw baseline.
+    Entities {
+        /// Entity counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 1_000, 10_000, 100_000])]
+        counts: Vec<usize>,
+        /// Every entity spins, so every slot changes every frame.
+        #[arg(long)]
+        animated: bool,
+        /// Frames timed at each count.
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+    },
+    /// Frame cost: the engine's frame against one draw of the same triangles with the same
+    /// shader, camera and lights, no ECS.
+    Frame {
+        /// Scenes or OBJ models [default: the built-in Cornell box].
+        scenes: Vec<PathBuf>,
+        /// Frames timed for each.
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+    },
 }
 
 /// How the scene is shaded, shared by `render` and `view`.
@@ -337,6 +359,21 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Bench {
             what: BenchCommand::Load { files, triangles },
         } => crate::bench::obj_loading(&files, triangles)
+            .map(|table| print!("{table}"))
+            .map_err(|e| Failure::Other(e.to_string())),
+        Command::Bench {
+            what:
+                BenchCommand::Entities {
+                    counts,
+                    animated,
+                    frames,
+                },
+        } => crate::bench::entities(&counts, animated, frames.max(1))
+            .map(|table| print!("{table}"))
+            .map_err(|e| Failure::Other(e.to_string())),
+        Command::Bench {
+            what: BenchCommand::Frame { scenes, frames },
+        } => crate::bench::frame_cost(&scenes, frames.max(1))
             .map(|table| print!("{table}"))
             .map_err(|e| Failure::Other(e.to_string())),
         Command::Report {

@@ -68,9 +68,13 @@ pub fn is_animated(
     !entities.is_empty() || !cameras.is_empty()
 }
 
-/// The frame schedule with the scene systems in it.
+/// The frame schedule with the scene systems in it. Its systems run one after another (they
+/// form a chain, so a multi-threaded executor would only add hand-offs); the systems that touch
+/// every entity split their own queries over the cores.
 pub fn frame_schedule() -> Schedule {
+    bevy_tasks::ComputeTaskPool::get_or_init(bevy_tasks::TaskPool::default);
     let mut schedule = Schedule::new(Frame);
+    schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
     schedule.add_systems(
         (
             systems::animate.run_if(any_with_component::<components::Animated>),

@@ -10,15 +10,18 @@ use crate::core::transform::Transform;
 /// Animated entities take their pose at the scene time. Runs only in scenes with animations,
 /// and does work only when the clock moved (or an animation was edited).
 pub fn animate(clock: Res<SceneClock>, mut animated: Query<(Ref<Animated>, &mut Transform)>) {
-    for (animation, mut transform) in &mut animated {
-        if clock.is_changed() || animation.is_changed() {
-            transform.set_if_neq(animation::apply(
-                &animation.animations,
-                &animation.base,
-                clock.seconds,
-            ));
-        }
-    }
+    let clock_moved = clock.is_changed();
+    animated
+        .par_iter_mut()
+        .for_each(|(animation, mut transform)| {
+            if clock_moved || animation.is_changed() {
+                transform.set_if_neq(animation::apply(
+                    &animation.animations,
+                    &animation.base,
+                    clock.seconds,
+                ));
+            }
+        });
 }
 
 /// An animated camera takes its pose at the scene time, as animated entities do; a moment with
@@ -61,17 +64,19 @@ pub fn follow_light_markers(
 pub fn update_world_matrices(
     mut parts: Query<(&Name, &Transform, &mut WorldMatrices, Has<Animated>), Changed<Transform>>,
 ) {
-    for (name, transform, mut matrices, animated) in &mut parts {
-        let updated = WorldMatrices::of(transform);
-        // Spawning already stored the result, so a part that is singular from the start is
-        // told apart by being new.
-        if let Err(why) = updated.0
-            && (matrices.0.is_ok() || (matrices.is_added() && animated))
-        {
-            log::warn!("'{name}' is not drawn: {why}");
-        }
-        matrices.set_if_neq(updated);
-    }
+    parts
+        .par_iter_mut()
+        .for_each(|(name, transform, mut matrices, animated)| {
+            let updated = WorldMatrices::of(transform);
+            // Spawning already stored the result, so a part that is singular from the start is
+            // told apart by being new.
+            if let Err(why) = updated.0
+                && (matrices.0.is_ok() || (matrices.is_added() && animated))
+            {
+                log::warn!("'{name}' is not drawn: {why}");
+            }
+            matrices.set_if_neq(updated);
+        });
 }
 
 /// Scene time follows the frame's elapsed time through the playback anchor, or the scripted

@@ -6,7 +6,7 @@
 //! file: what it draws arrives through `ecs`.
 
 pub mod gpu;
-mod gpu_types;
+pub(crate) mod gpu_types;
 pub mod offscreen;
 pub mod phong;
 pub mod scene_renderer;

@@ -23,6 +23,7 @@ pub struct SceneRenderer {
     pub world: World,
     pub schedule: Schedule,
     target: OffscreenTarget,
+    format: TargetFormat,
     /// Made on the first timed frame where the adapter has timestamps, then reused.
     timer: Option<GpuTimer>,
 }
@@ -116,8 +117,19 @@ impl SceneRenderer {
             world,
             schedule,
             target,
+            format,
             timer: None,
         })
+    }
+
+    /// What the frames are drawn into: the format and the samples per pixel.
+    pub fn target_format(&self) -> TargetFormat {
+        self.format
+    }
+
+    /// The frames' size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        self.target.attachments.size
     }
 
     /// Sets the scene time the next frame shows.
@@ -155,6 +167,7 @@ impl SceneRenderer {
         let started = std::time::Instant::now();
         let encoder = self.record_frame(timer.as_ref());
         self.gpu.queue.submit([encoder.finish()]);
+        let cpu = started.elapsed();
         self.gpu
             .device
             .poll(wgpu::PollType::wait_indefinitely())
@@ -163,7 +176,7 @@ impl SceneRenderer {
         let gpu = timer.as_ref().map(|t| t.read(&self.gpu)).transpose()?;
         self.timer = timer;
         self.check()?;
-        Ok(FrameTiming { wall, gpu })
+        Ok(FrameTiming { cpu, wall, gpu })
     }
 
     /// Draws one frame and returns its pixels.
@@ -197,10 +210,12 @@ impl SceneRenderer {
     }
 }
 
-/// How long one frame took: wall time of systems + record + submit + wait, and the pass's own
-/// GPU time where the adapter has timestamp queries.
+/// How long one frame took: the CPU's part (systems, uploads, recording, submit), the wall time
+/// of all that and the wait for the GPU, and the pass's own GPU time where the adapter has
+/// timestamp queries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameTiming {
+    pub cpu: std::time::Duration,
     pub wall: std::time::Duration,
     pub gpu: Option<std::time::Duration>,
 }

@@ -2,9 +2,11 @@
 //! systems that upload only what changed (`uploads`), the pipelines (`pipelines`), and the
 //! draw that reads them.
 //!
-//! Per-entity data lives in one uniform buffer, one slot per entity (its size rounded up to the
-//! adapter's uniform offset alignment), bound at a dynamic offset: a frame allocates no buffer
-//! and no bind group.
+//! Per-entity data lives in one storage buffer, a slot per entity, written only where an entity
+//! changed. Entities that share pipeline, maps and mesh are drawn as one instanced draw: the
+//! draw list (one run of instances per batch, each instance naming its slot) is built when
+//! entities join, leave or change mesh or maps, and kept otherwise, so a still frame allocates
+//! nothing and records a handful of draws however many entities there are.
 
 mod mipmaps;
 mod pipelines;
@@ -17,7 +19,7 @@ use std::sync::Arc;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
-use super::gpu_types::{GlobalsRaw, ObjectRaw};
+use super::gpu_types::GlobalsRaw;
 use super::target::{FrameViews, TargetFormat};
 use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
@@ -29,23 +31,38 @@ use crate::ecs::components::{
     Camera, Light, LightMarker, MeshId, SceneLook, Surface, WorldMatrices,
 };
 pub use pipelines::Lighting;
-use pipelines::{Pipelines, Variant};
+pub(crate) use pipelines::shader_source;
 #[cfg(test)]
-pub(crate) use pipelines::{shader_source, shadowed_shader_source};
+pub(crate) use pipelines::shadowed_shader_source;
+use pipelines::{Pipelines, Variant};
 pub use shadows::ShadowSlot;
-use uploads::{GpuImage, GpuMesh, INITIAL_OBJECT_SLOTS, ObjectSlots};
+use uploads::{GpuImage, GpuMesh, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
-/// One part to draw, in the order draws are sorted: by pipeline, then maps, so binds change
-/// least.
-#[derive(PartialEq, Eq, PartialOrd, Ord)]
-struct Draw {
+/// What entities must share to be drawn as instances of one draw, in the order batches are
+/// drawn: by pipeline, then maps, so binds change least.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct BatchKey {
     variant: Variant,
     maps: Option<Maps<u32>>,
-    mesh: u32,
-    slot: u32,
     /// A light's marker casts no shadow: it would hide its own light.
     casts_shadows: bool,
+    mesh: u32,
+}
+
+/// One instanced draw: `instances` indexes the instance buffer.
+struct Batch {
+    key: BatchKey,
+    instances: std::ops::Range<u32>,
+}
+
+/// The frame's draws, built when they change.
+struct DrawList {
+    batches: Vec<Batch>,
+    /// Every batch's instances, each an entity's slot, in batch order.
+    instances: Option<wgpu::Buffer>,
+    /// Entities joined, left or changed mesh or maps since the list was built.
+    stale: bool,
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -58,6 +75,7 @@ pub struct PhongRenderer {
     globals_buffer: wgpu::Buffer,
     globals_bind_group: wgpu::BindGroup,
     objects: ObjectSlots,
+    draw_list: DrawList,
     sampler: Option<wgpu::Sampler>,
     /// Each image of the scene, with the copies of it its maps need.
     textures: Vec<(Arc<TextureImage>, GpuImage)>,
@@ -106,14 +124,7 @@ impl PhongRenderer {
                     resource: globals_buffer.as_entire_binding(),
                 }],
             });
-            let stride = (std::mem::size_of::<ObjectRaw>() as u32)
-                .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment);
-            let objects = ObjectSlots::new(
-                device,
-                &pipelines.object_layout,
-                stride,
-                INITIAL_OBJECT_SLOTS,
-            );
+            let objects = ObjectSlots::new(device, &pipelines.object_layout);
             (pipelines, globals_buffer, globals_bind_group, objects)
         });
         let (pipelines, globals_buffer, globals_bind_group, objects) =
@@ -125,6 +136,11 @@ impl PhongRenderer {
             globals_buffer,
             globals_bind_group,
             objects,
+            draw_list: DrawList {
+                batches: Vec::new(),
+                instances: None,
+                stale: true,
+            },
             sampler: None,
             textures: Vec::new(),
             map_groups: HashMap::new(),
@@ -172,6 +188,12 @@ impl PhongRenderer {
         self.objects.slot_of.contains_key(&entity)
     }
 
+    /// How many instanced draws a frame makes: one per pipeline, maps and mesh that entities
+    /// share.
+    pub fn batch_count(&self) -> usize {
+        self.draw_list.batches.len()
+    }
+
     pub fn upload_stats(&self) -> UploadStats {
         self.stats
     }
@@ -217,41 +239,20 @@ impl PhongRenderer {
                 .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
         }
 
-        let mut draws: Vec<Draw> = world
-            .query::<(Entity, &MeshId, &WorldMatrices, &Surface, Has<LightMarker>)>()
-            .iter(world)
-            .filter(|(_, _, matrices, _, _)| camera.is_some() && matrices.0.is_ok())
-            .filter_map(|(entity, mesh, _, surface, marker)| {
-                let slot = *self.objects.slot_of.get(&entity)?;
-                let maps = (!surface.maps.is_empty()).then(|| surface.maps.map(|_, t| Some(t.0)));
-                let variant = if maps.is_some() {
-                    Variant::Textured
-                } else {
-                    Variant::Untextured
-                };
-                Some(Draw {
-                    variant,
-                    maps,
-                    mesh: mesh.0,
-                    slot,
-                    casts_shadows: !marker,
-                })
-            })
-            .collect();
-        draws.sort_unstable();
+        self.update_draw_list(world);
         for variant in [Variant::Untextured, Variant::Textured] {
-            if draws.iter().any(|d| d.variant == variant) {
+            if self
+                .draw_list
+                .batches
+                .iter()
+                .any(|b| b.key.variant == variant)
+            {
                 self.problems
                     .extend(self.pipelines.prepare(&self.gpu, variant));
             }
         }
         if let Some(camera) = &camera {
-            let casters: Vec<(u32, u32)> = draws
-                .iter()
-                .filter(|d| d.casts_shadows)
-                .map(|d| (d.mesh, d.slot))
-                .collect();
-            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers, &casters);
+            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers);
         }
 
         let background = world
@@ -297,15 +298,22 @@ impl PhongRenderer {
         if let Some(maps) = &self.shadow_maps {
             pass.set_bind_group(3, &maps.main_group, &[]);
         }
+        let (Some(instances), Some(_)) = (&self.draw_list.instances, camera) else {
+            return;
+        };
+        pass.set_bind_group(1, &self.objects.bind_group, &[]);
         let mut bound: Option<(Variant, Option<Maps<u32>>)> = None;
-        for Draw {
-            variant,
-            maps,
-            mesh,
-            slot,
-            ..
-        } in draws
+        for Batch {
+            key,
+            instances: run,
+        } in &self.draw_list.batches
         {
+            let BatchKey {
+                variant,
+                maps,
+                mesh,
+                ..
+            } = *key;
             // What the device refused is left out (and was reported when it was refused).
             let Some(pipeline) = self.pipelines.get(variant) else {
                 continue;
@@ -327,10 +335,76 @@ impl PhongRenderer {
                 pass.set_bind_group(2, bind_group, &[]);
             }
             bound = Some((variant, maps));
-            pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+            draw_instances(&mut pass, mesh, instances, run);
+        }
+    }
+
+    /// Builds the draw list again where entities joined, left or changed mesh or maps: every
+    /// entity with a slot, sorted into batches, and the instance buffer (made only when the
+    /// list outgrows it).
+    fn update_draw_list(&mut self, world: &mut World) {
+        if !self.draw_list.stale && !self.objects.membership_changed {
+            return;
+        }
+        self.draw_list.stale = false;
+        self.objects.membership_changed = false;
+        self.stats.draw_lists += 1;
+        let mut entries: Vec<(BatchKey, u32)> = world
+            .query::<(Entity, &MeshId, &Surface, Has<LightMarker>)>()
+            .iter(world)
+            .filter_map(|(entity, mesh, surface, marker)| {
+                let slot = *self.objects.slot_of.get(&entity)?;
+                let maps = (!surface.maps.is_empty()).then(|| surface.maps.map(|_, t| Some(t.0)));
+                let variant = if maps.is_some() {
+                    Variant::Textured
+                } else {
+                    Variant::Untextured
+                };
+                let key = BatchKey {
+                    variant,
+                    maps,
+                    casts_shadows: !marker,
+                    mesh: mesh.0,
+                };
+                Some((key, slot))
+            })
+            .collect();
+        entries.sort_unstable_by_key(|&(key, slot)| (key, slot));
+        let mut batches = Vec::new();
+        let mut start = 0;
+        for run in entries.chunk_by(|a, b| a.0 == b.0) {
+            let end = start + run.len() as u32;
+            batches.push(Batch {
+                key: run[0].0,
+                instances: start..end,
+            });
+            start = end;
+        }
+        self.draw_list.batches = batches;
+        let slots: Vec<u32> = entries.iter().map(|&(_, slot)| slot).collect();
+        let needed = std::mem::size_of_val(slots.as_slice()) as u64;
+        if needed == 0 {
+            return;
+        }
+        let fits = self
+            .draw_list
+            .instances
+            .as_ref()
+            .is_some_and(|buffer| buffer.size() >= needed);
+        if !fits {
+            self.stats.buffers += 1;
+            self.draw_list.instances =
+                Some(self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("instances"),
+                    size: needed.next_power_of_two(),
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }));
+        }
+        if let Some(buffer) = &self.draw_list.instances {
+            self.gpu
+                .queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(&slots));
         }
     }
 
@@ -383,9 +457,12 @@ impl PhongRenderer {
         camera: &Camera,
         lights: &[(Light, DVec3)],
         first_layers: &[Option<ShadowSlot>],
-        casters: &[(u32, u32)],
     ) {
-        let (Some(maps), Some(pipelines)) = (&self.shadow_maps, self.pipelines.shadows()) else {
+        let (Some(maps), Some(pipelines), Some(instances)) = (
+            &self.shadow_maps,
+            self.pipelines.shadows(),
+            &self.draw_list.instances,
+        ) else {
             return;
         };
         let Ok(pipeline) = &pipelines.depth else {
@@ -436,17 +513,18 @@ impl PhongRenderer {
             });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.globals_bind_group, &[]);
-            pass.set_bind_group(3, &maps.pass_group, &[]);
-            for &(mesh, slot) in casters {
-                let Some(mesh) = self.meshes.get(mesh as usize).and_then(|(_, m)| m.as_ref())
-                else {
-                    continue;
-                };
-                pass.set_bind_group(1, &self.objects.bind_group, &[slot * self.objects.stride]);
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                let layer = layer as u32;
-                pass.draw_indexed(0..mesh.index_count, 0, layer..layer + 1);
+            pass.set_bind_group(1, &self.objects.bind_group, &[]);
+            pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
+            for batch in self
+                .draw_list
+                .batches
+                .iter()
+                .filter(|b| b.key.casts_shadows)
+            {
+                let mesh = self.meshes.get(batch.key.mesh as usize);
+                if let Some(mesh) = mesh.and_then(|(_, m)| m.as_ref()) {
+                    draw_instances(&mut pass, mesh, instances, &batch.instances);
+                }
             }
         }
     }
@@ -455,4 +533,22 @@ impl PhongRenderer {
     pub fn has_shadow_resources(&self) -> bool {
         self.shadow_maps.is_some() || self.pipelines.shadows().is_some()
     }
+}
+
+/// Draws `mesh` once for each slot in `run` of the instance buffer. The run is bound at its
+/// offset rather than named by first instance, which not every adapter offers.
+fn draw_instances(
+    pass: &mut wgpu::RenderPass<'_>,
+    mesh: &GpuMesh,
+    instances: &wgpu::Buffer,
+    run: &std::ops::Range<u32>,
+) {
+    const SLOT: u64 = std::mem::size_of::<u32>() as u64;
+    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+    pass.set_vertex_buffer(
+        1,
+        instances.slice(u64::from(run.start) * SLOT..u64::from(run.end) * SLOT),
+    );
+    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+    pass.draw_indexed(0..mesh.index_count, 0, 0..run.len() as u32);
 }

@@ -54,7 +54,7 @@ pub(super) struct Pipelines {
     shader: wgpu::ShaderModule,
     /// Group 0: the camera and lights.
     pub globals_layout: wgpu::BindGroupLayout,
-    /// Group 1: one entity's slot, at a dynamic offset.
+    /// Group 1: every entity's slot, in one storage buffer.
     pub object_layout: wgpu::BindGroupLayout,
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
     /// textured upload or draw.
@@ -77,12 +77,12 @@ pub(super) struct ShadowPipelines {
 
 impl Pipelines {
     pub fn new(device: &wgpu::Device, target: TargetFormat) -> Self {
-        let uniform_entry = |dynamic| wgpu::BindGroupLayoutEntry {
+        let buffer_entry = |ty| wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
+                ty,
+                has_dynamic_offset: false,
                 min_binding_size: None,
             },
             count: None,
@@ -96,11 +96,13 @@ impl Pipelines {
             }),
             globals_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("globals"),
-                entries: &[uniform_entry(false)],
+                entries: &[buffer_entry(wgpu::BufferBindingType::Uniform)],
             }),
             object_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("object"),
-                entries: &[uniform_entry(true)],
+                label: Some("objects"),
+                entries: &[buffer_entry(wgpu::BufferBindingType::Storage {
+                    read_only: true,
+                })],
             }),
             texture_layout: None,
             built: Default::default(),
@@ -158,7 +160,19 @@ impl Pipelines {
         });
         let pass_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow pass"),
-            entries: &[matrices],
+            entries: &[
+                matrices,
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
         });
         let depth = gpu.scoped(|| {
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -178,7 +192,7 @@ impl Pipelines {
                     module: &shader,
                     entry_point: Some("vs_shadow"),
                     compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout())],
+                    buffers: &[Some(vertex_layout()), Some(instance_layout())],
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
@@ -299,7 +313,7 @@ impl Pipelines {
                 module,
                 entry_point: Some(vertex_entry),
                 compilation_options: Default::default(),
-                buffers: &[Some(vertex_layout())],
+                buffers: &[Some(vertex_layout()), Some(instance_layout())],
             },
             // Two-sided: nothing is culled, the shader turns back faces' normals around.
             primitive: wgpu::PrimitiveState {
@@ -343,6 +357,16 @@ fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<Vertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
+    }
+}
+
+/// The instance buffer: each instance's slot in the entity buffer, as the draw list writes them.
+fn instance_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Uint32];
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<u32>() as u64,
+        step_mode: wgpu::VertexStepMode::Instance,
         attributes: &ATTRIBUTES,
     }
 }

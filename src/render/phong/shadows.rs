@@ -133,8 +133,10 @@ pub struct ShadowMaps {
     pub matrices: wgpu::Buffer,
     /// The maps, their sampler and the matrices: group 3 of the main pass.
     pub main_group: wgpu::BindGroup,
-    /// The matrices alone: group 3 of the shadow pass, which writes the maps.
+    /// The matrices and the layer indices: group 3 of the shadow pass, which writes the maps;
+    /// layer k binds it at `layer_offset(k)`.
     pub pass_group: wgpu::BindGroup,
+    layer_stride: u32,
 }
 
 impl ShadowMaps {
@@ -202,20 +204,48 @@ impl ShadowMaps {
                 },
             ],
         });
+        // Each layer's index at its own offset: the pass picks its layer by dynamic offset, as
+        // instances already name the entities.
+        let layer_stride = device.limits().min_uniform_buffer_offset_alignment.max(16);
+        let mut indices = vec![0u32; MAX_SHADOW_LAYERS * layer_stride as usize / 4];
+        for layer in 0..MAX_SHADOW_LAYERS {
+            indices[layer * layer_stride as usize / 4] = layer as u32;
+        }
+        let layer_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadow layer indices"),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         let pass_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow pass"),
             layout: pass_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 2,
-                resource: matrices.as_entire_binding(),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: matrices.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &layer_indices,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(16),
+                    }),
+                },
+            ],
         });
         Self {
             layer_views,
             matrices,
             main_group,
             pass_group,
+            layer_stride,
         }
+    }
+
+    /// The dynamic offset of the pass group that draws into `layer`.
+    pub fn layer_offset(&self, layer: u32) -> u32 {
+        layer * self.layer_stride
     }
 
     pub fn layer_count(&self) -> u32 {

@@ -1,10 +1,11 @@
 //! Keeping the GPU copies current: the systems that upload meshes, textures and per-entity
-//! uniform slots, each only for what changed (or everything, for a renderer just made).
+//! slots, each only for what changed (or everything, for a renderer just made).
 
-use std::collections::HashMap;
 use std::sync::Arc;
 
+use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
+use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
@@ -17,16 +18,29 @@ use crate::render::Gpu;
 use crate::render::gpu_types::ObjectRaw;
 use crate::render::target::eight_bit_format;
 
-/// How many entity slots the uniform buffer starts with; it doubles as needed.
+/// How many entity slots the entity buffer starts with; it doubles as needed.
 pub(super) const INITIAL_OBJECT_SLOTS: u32 = 64;
 
-/// How much the renderer has copied to the GPU since it was made: what tests and benchmarks
-/// read to tell that unchanged data is not uploaded again.
+/// Slots this close together go up in one write, the unchanged ones between them included:
+/// a few hundred bytes more beat another write call.
+const MERGE_GAP: u32 = 8;
+
+/// How much the renderer has copied to the GPU and made there since it was made: what tests and
+/// benchmarks read to tell that unchanged data is not uploaded again and that a frame makes no
+/// buffers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct UploadStats {
     pub meshes: u64,
     pub textures: u64,
+    /// Entity slots written on the CPU side.
     pub object_slots: u64,
+    /// Writes of the entity buffer: contiguous runs of changed slots.
+    pub object_writes: u64,
+    /// Buffers made for entity slots and instance lists (meshes aside).
+    pub buffers: u64,
+    /// Times the draw list was built: once, then whenever entities join, leave or change mesh
+    /// or maps.
+    pub draw_lists: u64,
 }
 
 /// An image's GPU copies, as colour and as data, each made the first time a map needs it
@@ -44,29 +58,44 @@ pub(super) struct GpuMesh {
     pub bounds: Option<(glam::Vec3, glam::Vec3)>,
 }
 
-/// The per-entity uniform buffer and which entity owns which slot.
+/// Every drawn entity's shader data in one storage buffer, a slot each, with a copy on the CPU
+/// so that the slots a frame changes go up in a few contiguous writes.
 pub(super) struct ObjectSlots {
-    pub stride: u32,
-    capacity: u32,
     buffer: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
-    pub slot_of: HashMap<Entity, u32>,
+    pub slot_of: EntityHashMap<u32>,
     free: Vec<u32>,
+    /// What the buffer holds (or is about to), slot by slot; longer than the buffer after a
+    /// slot past its end was given out, until the next flush grows it.
+    mirror: Vec<ObjectRaw>,
+    dirty: Vec<u32>,
+    /// A slot was given out or taken back since the draw list was built.
+    pub membership_changed: bool,
 }
 
 impl ObjectSlots {
-    pub fn new(
+    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Self {
+        let (buffer, bind_group) = Self::make_buffer(device, layout, INITIAL_OBJECT_SLOTS);
+        Self {
+            buffer,
+            bind_group,
+            slot_of: EntityHashMap::default(),
+            free: Vec::new(),
+            mirror: Vec::new(),
+            dirty: Vec::new(),
+            membership_changed: false,
+        }
+    }
+
+    fn make_buffer(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        stride: u32,
-        capacity: u32,
-    ) -> Self {
+        slots: u32,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("objects"),
-            size: u64::from(stride) * u64::from(capacity),
-            usage: wgpu::BufferUsages::UNIFORM
-                | wgpu::BufferUsages::COPY_DST
-                | wgpu::BufferUsages::COPY_SRC,
+            size: std::mem::size_of::<ObjectRaw>() as u64 * u64::from(slots),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -74,49 +103,98 @@ impl ObjectSlots {
             layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &buffer,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectRaw>() as u64),
-                }),
+                resource: buffer.as_entire_binding(),
             }],
         });
-        Self {
-            stride,
-            capacity,
-            buffer,
-            bind_group,
-            slot_of: HashMap::new(),
-            free: Vec::new(),
-        }
+        (buffer, bind_group)
     }
 
-    /// The slot `entity` owns, given one (a freed one first) if it has none.
-    fn slot(&mut self, entity: Entity) -> u32 {
-        if let Some(&slot) = self.slot_of.get(&entity) {
-            return slot;
+    fn capacity(&self) -> usize {
+        (self.buffer.size() / std::mem::size_of::<ObjectRaw>() as u64) as usize
+    }
+
+    /// Sets `entity`'s slot (a freed one first, if it has none) to `raw`, for the next flush.
+    fn write(&mut self, entity: Entity, raw: ObjectRaw) {
+        let slot = match self.slot_of.get(&entity) {
+            Some(&slot) => slot,
+            None => {
+                let slot = self.free.pop().unwrap_or(self.slot_of.len() as u32);
+                self.slot_of.insert(entity, slot);
+                self.membership_changed = true;
+                slot
+            }
+        };
+        let index = slot as usize;
+        if index >= self.mirror.len() {
+            self.mirror.resize(index + 1, ObjectRaw::zeroed());
         }
-        let slot = self.free.pop().unwrap_or(self.slot_of.len() as u32);
-        self.slot_of.insert(entity, slot);
-        slot
+        self.mirror[index] = raw;
+        self.dirty.push(slot);
     }
 
     fn release(&mut self, entity: Entity) {
         if let Some(slot) = self.slot_of.remove(&entity) {
             self.free.push(slot);
+            self.membership_changed = true;
         }
     }
 
-    /// Makes room for slot `needed - 1` by doubling, copying what the buffer held.
-    fn grow(&mut self, gpu: &Gpu, layout: &wgpu::BindGroupLayout, needed: u32) {
-        let capacity = needed.next_power_of_two().max(self.capacity * 2);
-        let grown = ObjectSlots::new(&gpu.device, layout, self.stride, capacity);
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&self.buffer, 0, &grown.buffer, 0, self.buffer.size());
-        gpu.queue.submit([encoder.finish()]);
-        self.capacity = grown.capacity;
-        self.buffer = grown.buffer;
-        self.bind_group = grown.bind_group;
+    /// Takes back every slot from `first` on: what a buffer that cannot grow leaves undrawn.
+    fn take_back_from(&mut self, first: usize) {
+        self.slot_of.retain(|_, slot| (*slot as usize) < first);
+        self.free.retain(|&slot| (slot as usize) < first);
+        self.dirty.retain(|&slot| (slot as usize) < first);
+        self.mirror.truncate(first);
+        self.membership_changed = true;
+    }
+
+    /// Sends the slots written since the last flush, growing the buffer first (by doubling,
+    /// every slot sent again) where a slot lies past its end. Returns the writes made and
+    /// whether a buffer was made.
+    fn flush(&mut self, gpu: &Gpu, layout: &wgpu::BindGroupLayout) -> Result<(u64, bool), String> {
+        let grown = self.mirror.len() > self.capacity();
+        if grown {
+            let slots = (self.mirror.len() as u32)
+                .next_power_of_two()
+                .max(2 * self.capacity() as u32);
+            let (buffer, bind_group) = match gpu
+                .scoped(|| Self::make_buffer(&gpu.device, layout, slots))
+            {
+                Ok(made) => made,
+                Err(e) => {
+                    self.take_back_from(self.capacity());
+                    return Err(format!(
+                        "the entity buffer could not grow to {slots} slots: {e}; the entities past its end are not drawn"
+                    ));
+                }
+            };
+            self.buffer = buffer;
+            self.bind_group = bind_group;
+            self.dirty.clear();
+            self.dirty.extend(0..self.mirror.len() as u32);
+        }
+        let send = |first: usize, last: usize| {
+            gpu.queue.write_buffer(
+                &self.buffer,
+                (first * std::mem::size_of::<ObjectRaw>()) as u64,
+                bytemuck::cast_slice(&self.mirror[first..=last]),
+            );
+        };
+        let mut writes = 0;
+        if !self.dirty.is_empty() && self.dirty.len() >= self.mirror.len() {
+            // Every slot, most likely (a slot written twice counts twice): one write, unsorted.
+            send(0, self.mirror.len() - 1);
+            writes = 1;
+        } else {
+            self.dirty.sort_unstable();
+            self.dirty.dedup();
+            for run in self.dirty.chunk_by(|a, b| b - a <= MERGE_GAP) {
+                send(run[0] as usize, run[run.len() - 1] as usize);
+                writes += 1;
+            }
+        }
+        self.dirty.clear();
+        Ok((writes, grown))
     }
 }
 
@@ -357,8 +435,16 @@ impl PhongRenderer {
     }
 }
 
-/// Entities whose uniform slot is out of date.
-type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>)>;
+/// Entities whose slot, or place in the draw list, is out of date.
+type ObjectChanged = Or<(Changed<WorldMatrices>, Changed<Surface>, Changed<MeshId>)>;
+
+/// What an entity's slot and place in the draw list are made from.
+type ObjectData = (
+    Entity,
+    &'static WorldMatrices,
+    Ref<'static, Surface>,
+    Ref<'static, MeshId>,
+);
 
 /// Uploads meshes the renderer has not seen (all of them after a reload replaces the list).
 /// A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
@@ -396,13 +482,14 @@ pub fn upload_textures(
     }
 }
 
-/// Writes the uniform slot of every entity whose matrices or material changed, and frees the
-/// slots of entities that went away. Runs after the mesh and texture uploads, which read
+/// Writes the slot of every entity whose matrices, material or mesh changed, frees the slots of
+/// entities that went away or can no longer be drawn (a singular transform), and sends what was
+/// written in a few contiguous writes. Runs after the mesh and texture uploads, which read
 /// `fresh` before this clears it.
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,
-    changed: Query<(Entity, &WorldMatrices, &Surface), ObjectChanged>,
-    all: Query<(Entity, &WorldMatrices, &Surface)>,
+    changed: Query<ObjectData, ObjectChanged>,
+    all: Query<ObjectData>,
     mut removed: RemovedComponents<MeshId>,
 ) {
     let everything = std::mem::take(&mut renderer.fresh);
@@ -417,28 +504,23 @@ pub fn upload_objects(
         .iter()
         .take(limit(everything))
         .chain(changed.iter().take(limit(!everything)));
-    for (entity, matrices, surface) in to_write {
-        let Ok(matrices) = &matrices.0 else {
-            continue;
-        };
-        let slot = objects.slot(entity);
-        if slot >= objects.capacity {
-            let grown = renderer.gpu.scoped(|| {
-                objects.grow(&renderer.gpu, &renderer.pipelines.object_layout, slot + 1)
-            });
-            if let Err(e) = grown {
-                renderer
-                    .problems
-                    .push(format!("the entity buffer could not grow: {e}"));
-                return;
+    let mut draws_changed = everything;
+    for (entity, matrices, surface, mesh) in to_write {
+        draws_changed |= surface.is_changed() || mesh.is_changed();
+        match &matrices.0 {
+            Ok(matrices) => {
+                objects.write(entity, ObjectRaw::new(matrices, &surface));
+                renderer.stats.object_slots += 1;
             }
+            Err(_) => objects.release(entity),
         }
-        let raw = ObjectRaw::new(matrices, surface);
-        renderer.stats.object_slots += 1;
-        renderer.gpu.queue.write_buffer(
-            &objects.buffer,
-            u64::from(slot) * u64::from(objects.stride),
-            bytemuck::bytes_of(&raw),
-        );
+    }
+    renderer.draw_list.stale |= draws_changed;
+    match objects.flush(&renderer.gpu, &renderer.pipelines.object_layout) {
+        Ok((writes, grown)) => {
+            renderer.stats.object_writes += writes;
+            renderer.stats.buffers += u64::from(grown);
+        }
+        Err(problem) => renderer.problems.push(problem),
     }
 }

@@ -1,8 +1,4 @@
-//! `phong bench`: measurements printed as tables, each next to a baseline taken in the same run
-//! on the same machine, so the figures read as ratios rather than absolute promises.
-//!
-//! Owns the measuring loops; the work measured is the engine's own (the real file watcher, the
-//! reloader, the renderer).
+//! Reload latency: file edit → change applied → frame drawn.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -10,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
+use super::{ms, percentile};
 use crate::assets::source::FileKind;
 use crate::reload::{ReloadOutcome, Reloader};
 use crate::render::{Gpu, RenderSettings, SceneRenderer};
@@ -22,10 +19,7 @@ struct Series {
 
 impl Series {
     fn percentile(&self, p: f64) -> f64 {
-        let mut sorted = self.samples.clone();
-        sorted.sort_by(f64::total_cmp);
-        let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
-        sorted[rank]
+        percentile(&self.samples, p)
     }
 }
 
@@ -134,10 +128,6 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     Ok(table)
 }
 
-fn ms(duration: Duration) -> f64 {
-    duration.as_secs_f64() * 1e3
-}
-
 fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()> {
     let deadline = Instant::now() + Duration::from_secs(30);
     while let Some(left) = deadline.checked_duration_since(Instant::now()) {
@@ -172,117 +162,4 @@ fn copy_folder_files(obj: &Path, to: &Path) -> anyhow::Result<PathBuf> {
         }
     }
     Ok(PathBuf::from(obj.file_name().unwrap_or_default()))
-}
-
-/// OBJ reading: for each file, and a generated OBJ of `triangles` triangles, the engine's whole
-/// OBJ path (read, parse, parts, normals, the vertex and index arrays the GPU takes) against
-/// bare `tobj::load_obj` (triangulated, single-indexed) plus building the same arrays, in this
-/// process, the best of three runs each, taken in turns.
-pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String> {
-    let dir = tempfile::tempdir()?;
-    let generated = dir.path().join("generated.obj");
-    std::fs::write(&generated, generated_obj(triangles))?;
-    let mut out = String::from(
-        "| file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-    );
-    for path in files.iter().chain([&generated]) {
-        let megabytes = std::fs::metadata(path)?.len() as f64 / 1e6;
-        let (mut engine, mut baseline) = (Duration::MAX, Duration::MAX);
-        let mut triangle_count = 0;
-        for _ in 0..3 {
-            let started = Instant::now();
-            let bytes = std::fs::read(path)?;
-            let obj = crate::assets::obj::parse_obj(&bytes, path, crate::scene::Groups::Auto)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            engine = engine.min(started.elapsed());
-            triangle_count = obj.parts.iter().map(|p| p.mesh.triangle_count()).sum();
-            drop(obj);
-            let started = Instant::now();
-            let meshes = tobj_meshes(path)?;
-            baseline = baseline.min(started.elapsed());
-            drop(meshes);
-        }
-        let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let _ = writeln!(
-            out,
-            "| {} | {megabytes:.1} | {triangle_count} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} |",
-            path.file_name().unwrap_or_default().to_string_lossy(),
-            ms(engine),
-            megabytes / engine.as_secs_f64(),
-            ms(baseline),
-            megabytes / baseline.as_secs_f64(),
-            engine.as_secs_f64() / baseline.as_secs_f64()
-        );
-    }
-    Ok(out)
-}
-
-/// The baseline: tobj's reading and the vertex build every renderer needs after it.
-fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<crate::core::mesh::MeshData>> {
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, _) = tobj::load_obj(path, &options)?;
-    Ok(models
-        .into_iter()
-        .map(|model| {
-            let mesh = model.mesh;
-            let vertices = (0..mesh.positions.len() / 3)
-                .map(|i| crate::core::mesh::Vertex {
-                    position: [0, 1, 2].map(|c| mesh.positions[3 * i + c]),
-                    normal: if mesh.normals.is_empty() {
-                        [0.0, 0.0, 1.0]
-                    } else {
-                        [0, 1, 2].map(|c| mesh.normals[3 * i + c])
-                    },
-                    uv: if mesh.texcoords.is_empty() {
-                        [0.0; 2]
-                    } else {
-                        [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
-                    },
-                })
-                .collect();
-            crate::core::mesh::MeshData {
-                vertices,
-                indices: mesh.indices,
-                has_uvs: !mesh.texcoords.is_empty(),
-            }
-        })
-        .collect())
-}
-
-/// A deterministic OBJ of at least `triangles` triangles (the smallest square grid of quads
-/// holding them): a wavy grid, with texture coordinates and normals on every corner, in a few
-/// groups, as exporters write them.
-pub fn generated_obj(triangles: usize) -> String {
-    let side = (((triangles / 2) as f64).sqrt().ceil() as usize).max(1);
-    let mut obj = String::with_capacity(side * side * 120);
-    obj.push_str("# generated by phong bench load\n");
-    for y in 0..=side {
-        for x in 0..=side {
-            let (u, v) = (x as f64 / side as f64, y as f64 / side as f64);
-            let height = 0.05 * (u * 37.0).sin() * (v * 23.0).cos();
-            let _ = writeln!(obj, "v {u:.6} {height:.6} {v:.6}");
-            let _ = writeln!(obj, "vt {u:.6} {v:.6}");
-            let _ = writeln!(obj, "vn {:.6} 1 {:.6}", -height, height);
-        }
-    }
-    let rows_per_group = side.div_ceil(4);
-    for y in 0..side {
-        if y % rows_per_group == 0 {
-            let _ = writeln!(obj, "g band{}", y / rows_per_group);
-        }
-        for x in 0..side {
-            let at = |x: usize, y: usize| y * (side + 1) + x + 1;
-            let corners = [at(x, y), at(x + 1, y), at(x + 1, y + 1), at(x, y + 1)];
-            let _ = writeln!(
-                obj,
-                "f {0}/{0}/{0} {1}/{1}/{1} {2}/{2}/{2} {3}/{3}/{3}",
-                corners[0], corners[1], corners[2], corners[3]
-            );
-        }
-    }
-    obj
 }

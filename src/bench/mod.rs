@@ -1,0 +1,39 @@
+//! `phong bench`: measurements printed as tables, each next to a baseline taken in the same run
+//! on the same machine, so the figures read as ratios rather than absolute promises.
+//!
+//! Owns the measuring loops and the scenes they generate; the work measured is the engine's own
+//! (the real file watcher, the reloader, the loader, the renderer). One file per benchmark.
+
+mod entities;
+mod frame;
+mod load;
+mod many_cubes;
+mod reload;
+
+use std::time::Duration;
+
+pub use entities::entities;
+pub use frame::frame_cost;
+pub use load::{generated_obj, obj_loading};
+pub use many_cubes::write_many_cubes;
+pub use reload::reload_latency;
+
+fn ms(duration: Duration) -> f64 {
+    duration.as_secs_f64() * 1e3
+}
+
+/// The sample at percentile `p` (nearest rank) of `samples`, which must not be empty.
+fn percentile(samples: &[f64], p: f64) -> f64 {
+    let mut sorted = samples.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
+    sorted[rank]
+}
+
+/// The most memory this process has held at once (Linux's VmHWM), in MB; `None` elsewhere.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1e3)
+}
