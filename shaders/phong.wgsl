@@ -45,27 +45,43 @@ struct Globals {
     lights: array<Light, MAX_LIGHTS>,
 }
 
+// One entity: where it is and which material it has. Its translation comes as the high and
+// low f32 parts of an f64.
 struct Object {
-    // The model's 3x3 part (rotation and scale), as columns (w unused).
+    // The model's 3x3 part (rotation and scale), as columns.
     linear: mat3x3<f32>,
-    translation_high: vec4<f32>,
-    translation_low: vec4<f32>,
-    // Inverse-transpose of the model's 3x3, as columns (w unused).
+    translation_high: vec3<f32>,
+    // Its index in `materials`.
+    material: u32,
+    translation_low: vec3<f32>,
+    // 1 when the model matrix mirrors, so front faces wind the other way on screen.
+    mirrored: u32,
+    // Inverse-transpose of the model's 3x3, as columns.
     normal_matrix: mat3x3<f32>,
+}
+
+// A material, shared by index between the entities that have it.
+struct Material {
     ambient: vec4<f32>,
     diffuse: vec4<f32>,
     // w: the Phong exponent.
     specular: vec4<f32>,
     emission: vec4<f32>,
-    // x: 1 when the model matrix mirrors, so front faces wind the other way on screen.
-    flags: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-// Every drawn entity's slot; an instance's `slot` picks its own, which each entry point copies
-// into `object` first, so the functions below read the part being drawn.
+// Every drawn entity and every material they use. Each entry point first selects the entity
+// its instance names, so the functions below read `object` and `material` as the part drawn.
 @group(1) @binding(0) var<storage, read> objects: array<Object>;
+@group(1) @binding(1) var<storage, read> materials: array<Material>;
 var<private> object: Object;
+var<private> material: Material;
+
+fn select_entity(slot: u32) {
+    object = objects[slot];
+    material = materials[object.material];
+}
+
 @group(2) @binding(0) var diffuse_map: texture_2d<f32>;
 @group(2) @binding(1) var map_sampler: sampler;
 @group(2) @binding(2) var specular_map: texture_2d<f32>;
@@ -97,7 +113,7 @@ fn from_eye(position: vec3<f32>) -> vec3<f32> {
 
 @vertex
 fn vs_main(in: VertexInput) -> VertexOutput {
-    object = objects[in.slot];
+    select_entity(in.slot);
     let position = from_eye(in.position);
     var out: VertexOutput;
     out.clip = globals.view_proj * vec4<f32>(position, 1.0);
@@ -170,9 +186,9 @@ fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms
         }
         // Shadows, like the cone, take the direct light and leave the ambient.
         let direct = cone * shadow_factor(light, position, to_light);
-        let ambient = light.ambient.rgb * object.ambient.rgb;
-        let diffuse = light.diffuse.rgb * object.diffuse.rgb * max(dot(normal, l), 0.0) * direct;
-        let specular = light.specular.rgb * object.specular.rgb * phong_power(highlight, object.specular.w) * direct;
+        let ambient = light.ambient.rgb * material.ambient.rgb;
+        let diffuse = light.diffuse.rgb * material.diffuse.rgb * max(dot(normal, l), 0.0) * direct;
+        let specular = light.specular.rgb * material.specular.rgb * phong_power(highlight, material.specular.w) * direct;
         terms.ambient_diffuse += (ambient + diffuse) * falloff;
         terms.specular += specular * falloff;
     }
@@ -186,7 +202,7 @@ fn view_direction(position: vec3<f32>) -> vec3<f32> {
 
 // Front faces wind counter-clockwise; a mirroring model matrix turns that around on screen.
 fn facing_viewer(front_facing: bool) -> bool {
-    return front_facing != (object.flags.x == 1u);
+    return front_facing != (object.mirrored == 1u);
 }
 
 // What the maps multiply each term by: white where a part has no maps.
@@ -209,7 +225,7 @@ fn sample_maps(uv: vec2<f32>) -> Tints {
 }
 
 fn combine(ambient_diffuse: vec3<f32>, specular: vec3<f32>, tints: Tints) -> vec4<f32> {
-    return vec4<f32>(object.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, 1.0);
+    return vec4<f32>(material.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, 1.0);
 }
 
 fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tints: Tints) -> vec4<f32> {
@@ -224,13 +240,13 @@ fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool
 
 @fragment
 fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    object = objects[in.slot];
+    select_entity(in.slot);
     return shade(in.world_position, in.normal, front_facing, untinted());
 }
 
 @fragment
 fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    object = objects[in.slot];
+    select_entity(in.slot);
     return shade(in.world_position, in.normal, front_facing, sample_maps(in.uv));
 }
 
@@ -248,7 +264,7 @@ struct GouraudOutput {
 
 @vertex
 fn vs_gouraud(in: VertexInput) -> GouraudOutput {
-    object = objects[in.slot];
+    select_entity(in.slot);
     let position = from_eye(in.position);
     let view = view_direction(position);
     let normal = safe_normalize(object.normal_matrix * in.normal, view);
@@ -277,12 +293,12 @@ fn shade_gouraud(in: GouraudOutput, front_facing: bool, tints: Tints) -> vec4<f3
 
 @fragment
 fn fs_gouraud_untextured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    object = objects[in.slot];
+    select_entity(in.slot);
     return shade_gouraud(in, front_facing, untinted());
 }
 
 @fragment
 fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    object = objects[in.slot];
+    select_entity(in.slot);
     return shade_gouraud(in, front_facing, sample_maps(in.uv));
 }

@@ -109,3 +109,45 @@ fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
         "{message}"
     );
 }
+
+#[test]
+fn more_entities_than_one_buffer_binding_holds_are_reported_once_and_the_rest_drawn() {
+    // 100 entity slots of 128 bytes fit; the scene has 150 quads, side by side, each moving.
+    let Some(gpu) = smaller_gpu(|l| l.max_storage_buffer_binding_size = 100 * 128) else {
+        return;
+    };
+    let objects: String = (0..150)
+        .map(|i| {
+            format!(
+                "(obj: \"quad.obj\", transform: (translate: ({}, 0, 0), scale: 0.45),
+                animations: [Oscillate(direction: (0, 1, 0), amplitude: 0.01, period: 10)]),",
+                i
+            )
+        })
+        .collect();
+    let scene = format!(
+        "Scene(camera: (eye: (74.5, 0, 8), target: (74.5, 0, 0), fov_y: 70),
+            lights: [Directional(direction: (0, 0, -1))], objects: [{objects}])"
+    );
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(300, 20, 1)).unwrap();
+    let message = gpu_error(renderer.render());
+    assert!(
+        message.contains(
+            "150 entities are more than the 100 one buffer binding of this device holds; those past them are not drawn"
+        ),
+        "{message}"
+    );
+    // Said once, though every quad moves every frame; the first 100 quads are drawn (quad 99
+    // ends near x = 197), the last 50 not.
+    renderer.set_time(1.0);
+    let image = renderer.render().expect("the next frame draws");
+    let lit = |x0: u32, x1: u32| {
+        (x0..x1)
+            .filter(|&x| image.get_pixel(x, 10).0[..3].iter().any(|&c| c > 40))
+            .count()
+    };
+    assert!(lit(0, 190) > 50, "the first quads are drawn");
+    assert_eq!(lit(205, 300), 0, "the quads past the binding are not");
+}

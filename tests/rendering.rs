@@ -820,6 +820,11 @@ fn many_entities_draw_as_one_batch_per_mesh_and_frames_make_no_buffers() {
         "300 entities of two meshes"
     );
     assert_eq!((first.object_slots, first.draw_lists), (300, 1));
+    assert_eq!(
+        renderer.world.resource::<PhongRenderer>().material_count(),
+        4,
+        "four presets, each sent once"
+    );
     for frame in 1..=3 {
         renderer.set_time(0.1 * f64::from(frame));
         renderer.render().unwrap();
@@ -865,6 +870,22 @@ fn many_entities_draw_as_one_batch_per_mesh_and_frames_make_no_buffers() {
         (after.buffers, after.draw_lists),
         (first.buffers, first.draw_lists)
     );
+
+    // Its material edited: one new material, its slot alone written again.
+    renderer
+        .world
+        .get_mut::<phong::ecs::components::Surface>(entity)
+        .unwrap()
+        .material
+        .diffuse = glam::Vec3::new(0.1, 0.9, 0.1);
+    renderer.render().unwrap();
+    let edited = stats(&renderer);
+    assert_eq!(edited.object_slots, after.object_slots + 1);
+    assert_eq!(
+        renderer.world.resource::<PhongRenderer>().material_count(),
+        5
+    );
+    let after = edited;
 
     // An entity gone: the list is built again without it, and nothing else is sent.
     renderer.world.despawn(entity);

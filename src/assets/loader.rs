@@ -158,33 +158,32 @@ impl Loader<'_> {
                 ));
             }
         }
-        let parts = obj_file
-            .parts
-            .iter()
-            .filter_map(|part| {
-                let choice = desc.parts.get(&part.name).or(desc.material.as_ref());
-                let (material, material_source) = self.material(
-                    index,
-                    &name,
-                    &obj_path,
-                    part,
-                    choice,
-                    &libraries,
-                    libraries_complete,
-                )?;
-                let maps = material
-                    .maps
-                    .map(|role, path| self.texture(path, &material.name, role));
-                Some(LoadedPart {
-                    name: part.name.clone(),
-                    face_count: part.face_count,
-                    mesh: part.mesh.clone(),
-                    material,
-                    material_source,
-                    maps,
-                })
+        // As many as the file has: collected from a filter, a Vec would start at four, which a
+        // scene of a million one-part objects pays for a million times.
+        let mut parts = Vec::with_capacity(obj_file.parts.len());
+        parts.extend(obj_file.parts.iter().filter_map(|part| {
+            let choice = desc.parts.get(&part.name).or(desc.material.as_ref());
+            let (material, material_source) = self.material(
+                index,
+                &name,
+                &obj_path,
+                part,
+                choice,
+                &libraries,
+                libraries_complete,
+            )?;
+            let maps = material
+                .maps
+                .map(|role, path| self.texture(path, &material.name, role));
+            Some(LoadedPart {
+                name: part.name.clone(),
+                face_count: part.face_count,
+                mesh: part.mesh.clone(),
+                material,
+                material_source,
+                maps,
             })
-            .collect();
+        }));
         Some(LoadedObject {
             key: name.clone(),
             name,

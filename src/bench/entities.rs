@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use super::{ms, peak_rss_mb, percentile};
+use super::{ms, peak_rss_mb, percentile, reset_peak_rss};
 use crate::render::{Gpu, RenderSettings, SceneRenderer};
 
 /// What one count measured.
@@ -22,8 +22,9 @@ struct Row {
 /// For each count: the scene file's load (what `phong check` does), the first frame (the World,
 /// the uploads, the pipelines, the pixels read back), then `frames` frames, each timed on the
 /// CPU (systems, uploads, recording, submit) and to the GPU's end. The baseline is the same
-/// triangles drawn by the bare one-draw path (see `frame`), so the last column is what the
-/// entities cost beyond their pixels.
+/// triangles drawn by the bare one-draw path (see `frame`), so wall / one-draw is what the
+/// entities cost beyond their pixels. Peak memory is the process's from the load to the last
+/// engine frame, the baseline's own copy of the triangles left out.
 pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Result<String> {
     let gpu = Gpu::headless()?;
     let settings = RenderSettings::sized(800, 600, 4);
@@ -31,6 +32,7 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
     for &count in counts {
         let dir = tempfile::tempdir()?;
         let path = super::write_many_cubes(dir.path(), count, animated)?;
+        reset_peak_rss();
         let started = Instant::now();
         let scene = crate::assets::load_scene(&path).map_err(|e| anyhow::anyhow!("{e}"))?;
         let load = started.elapsed();
@@ -52,6 +54,8 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
             cpu.push(ms(timing.cpu));
             wall.push(ms(timing.wall));
         }
+        // The engine's peak: the baseline's merged mesh is not the engine's to carry.
+        let peak_mb = peak_rss_mb();
         let baseline_ms = super::frame::one_draw_frame_ms(&mut renderer, frames)?;
         rows.push(Row {
             count,
@@ -61,7 +65,7 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
             cpu_ms: percentile(&cpu, 50.0),
             wall_ms: percentile(&wall, 50.0),
             baseline_ms,
-            peak_mb: peak_rss_mb(),
+            peak_mb,
         });
     }
     let mut out = format!(

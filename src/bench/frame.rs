@@ -11,7 +11,7 @@ use super::{ms, percentile};
 use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
-use crate::render::gpu_types::{GlobalsRaw, ObjectRaw};
+use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
 use crate::render::{Gpu, OffscreenTarget, RenderSettings, SceneRenderer};
 
 /// For each scene (the built-in default when none is given), `frames` frames of the engine and
@@ -133,17 +133,19 @@ impl OneDraw {
             append_in_world(&mut merged, mesh, matrices);
         }
         let surface = first_surface.ok_or_else(|| anyhow::anyhow!("the scene draws nothing"))?;
-        let object = ObjectRaw::new(&DrawMatrices::of(&Transform::default())?, &surface);
+        let object = ObjectRaw::new(&DrawMatrices::of(&Transform::default())?, 0);
+        let material = MaterialRaw::new(&surface);
 
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("one-draw phong.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::render::phong::shader_source().into()),
         });
-        let layout_of = |ty| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: None,
-                entries: &[wgpu::BindGroupLayoutEntry {
-                    binding: 0,
+        // A group of buffers, one binding each, from their types and contents.
+        let group_of = |buffers: &[(wgpu::BufferBindingType, &[u8])]| {
+            let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..)
+                .zip(buffers)
+                .map(|(binding, &(ty, _))| wgpu::BindGroupLayoutEntry {
+                    binding,
                     visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                     ty: wgpu::BindingType::Buffer {
                         ty,
@@ -151,26 +153,49 @@ impl OneDraw {
                         min_binding_size: None,
                     },
                     count: None,
-                }],
-            })
-        };
-        let globals_layout = layout_of(wgpu::BufferBindingType::Uniform);
-        let objects_layout = layout_of(wgpu::BufferBindingType::Storage { read_only: true });
-        let group_of = |layout: &wgpu::BindGroupLayout, usage, contents: &[u8]| {
-            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                })
+                .collect();
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: None,
-                contents,
-                usage,
+                entries: &entries,
             });
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: None,
-                layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
+            let buffers: Vec<wgpu::Buffer> = buffers
+                .iter()
+                .map(|&(ty, contents)| {
+                    let usage = match ty {
+                        wgpu::BufferBindingType::Uniform => wgpu::BufferUsages::UNIFORM,
+                        _ => wgpu::BufferUsages::STORAGE,
+                    };
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: None,
+                        contents,
+                        usage,
+                    })
+                })
+                .collect();
+            let entries: Vec<wgpu::BindGroupEntry> = (0..)
+                .zip(&buffers)
+                .map(|(binding, buffer)| wgpu::BindGroupEntry {
+                    binding,
                     resource: buffer.as_entire_binding(),
-                }],
-            })
+                })
+                .collect();
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &layout,
+                entries: &entries,
+            });
+            (layout, group)
         };
+        let storage = wgpu::BufferBindingType::Storage { read_only: true };
+        let (globals_layout, globals) = group_of(&[(
+            wgpu::BufferBindingType::Uniform,
+            bytemuck::bytes_of(&globals),
+        )]);
+        let (objects_layout, objects) = group_of(&[
+            (storage, bytemuck::bytes_of(&object)),
+            (storage, bytemuck::bytes_of(&material)),
+        ]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: None,
             bind_group_layouts: &[Some(&globals_layout), Some(&objects_layout)],
@@ -229,16 +254,8 @@ impl OneDraw {
         };
         let background = look.background.as_dvec3();
         Ok(Self {
-            globals: group_of(
-                &globals_layout,
-                wgpu::BufferUsages::UNIFORM,
-                bytemuck::bytes_of(&globals),
-            ),
-            objects: group_of(
-                &objects_layout,
-                wgpu::BufferUsages::STORAGE,
-                bytemuck::bytes_of(&object),
-            ),
+            globals,
+            objects,
             pipeline,
             vertices: buffer(
                 bytemuck::cast_slice(&merged.vertices),

@@ -30,7 +30,14 @@ fn percentile(samples: &[f64], p: f64) -> f64 {
     sorted[rank]
 }
 
-/// The most memory this process has held at once (Linux's VmHWM), in MB; `None` elsewhere.
+/// Starts the count of [`peak_rss_mb`] again from what the process holds now (Linux 4.0 on;
+/// elsewhere the peak stays the process's).
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The most memory this process has held at once (Linux's VmHWM) since the last
+/// [`reset_peak_rss`], in MB; `None` where there is no such count.
 fn peak_rss_mb() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;

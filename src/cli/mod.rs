@@ -166,8 +166,11 @@ pub enum Command {
         #[arg(long, conflicts_with_all = ["scene", "out", "quick"])]
         stability: bool,
     },
-    /// Measure and print a table: `reload` times file edit → change applied → frame drawn.
+    /// Measure and print a table, each figure next to a baseline taken in the same run.
     Bench {
+        /// A few seconds' worth of each measurement, whatever the sizes asked: CI's smoke run.
+        #[arg(long, global = true)]
+        quick: bool,
         #[command(subcommand)]
         what: BenchCommand,
     },
@@ -218,6 +221,36 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 30)]
         frames: usize,
     },
+}
+
+/// Runs one benchmark and prints its table; `quick` shrinks it to a smoke run.
+fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
+    let table = match what {
+        BenchCommand::Reload { obj, edits } => {
+            crate::bench::reload_latency(obj.as_deref(), if quick { 2 } else { edits.max(1) })
+        }
+        BenchCommand::Load { files, triangles } => {
+            crate::bench::obj_loading(&files, if quick { 20_000 } else { triangles })
+        }
+        BenchCommand::Entities {
+            counts,
+            animated,
+            frames,
+        } => {
+            let (counts, frames) = if quick {
+                (vec![1, 1_000], 3)
+            } else {
+                (counts, frames.max(1))
+            };
+            crate::bench::entities(&counts, animated, frames)
+        }
+        BenchCommand::Frame { scenes, frames } => {
+            crate::bench::frame_cost(&scenes, if quick { 3 } else { frames.max(1) })
+        }
+    };
+    table
+        .map(|table| print!("{table}"))
+        .map_err(|e| Failure::Other(e.to_string()))
 }
 
 /// How the scene is shaded, shared by `render` and `view`.
@@ -351,31 +384,7 @@ pub fn run(cli: Cli) -> ExitCode {
             .map(|s| print!("{}", inspect(&s)))
             .map_err(Failure::from),
         Command::Check { scene } => check_command(scene.as_deref()),
-        Command::Bench {
-            what: BenchCommand::Reload { obj, edits },
-        } => crate::bench::reload_latency(obj.as_deref(), edits.max(1))
-            .map(|table| print!("{table}"))
-            .map_err(|e| Failure::Other(e.to_string())),
-        Command::Bench {
-            what: BenchCommand::Load { files, triangles },
-        } => crate::bench::obj_loading(&files, triangles)
-            .map(|table| print!("{table}"))
-            .map_err(|e| Failure::Other(e.to_string())),
-        Command::Bench {
-            what:
-                BenchCommand::Entities {
-                    counts,
-                    animated,
-                    frames,
-                },
-        } => crate::bench::entities(&counts, animated, frames.max(1))
-            .map(|table| print!("{table}"))
-            .map_err(|e| Failure::Other(e.to_string())),
-        Command::Bench {
-            what: BenchCommand::Frame { scenes, frames },
-        } => crate::bench::frame_cost(&scenes, frames.max(1))
-            .map(|table| print!("{table}"))
-            .map_err(|e| Failure::Other(e.to_string())),
+        Command::Bench { quick, what } => bench_command(what, quick),
         Command::Report {
             scene,
             out,

@@ -91,6 +91,9 @@ impl Plan {
 
     /// One entity per part; returns the bounds of every part, for sizing the light markers.
     fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(DVec3, DVec3)> {
+        // Reserved, not doubled into: the copy a growing list makes would be the load's peak.
+        let parts = scene.objects.iter().map(|o| o.parts.len()).sum::<usize>();
+        self.entities.reserve(parts + 2 * scene.desc.lights.len());
         let mut bounds: Option<(DVec3, DVec3)> = None;
         for object in &scene.objects {
             let base = object.transform.transform();

@@ -40,14 +40,21 @@ pub struct GlobalsRaw {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ObjectRaw {
     linear: [[f32; 4]; 3],
-    translation_high: [f32; 4],
-    translation_low: [f32; 4],
+    translation_high: [f32; 3],
+    material: u32,
+    translation_low: [f32; 3],
+    mirrored: u32,
     normal_matrix: [[f32; 4]; 3],
+}
+
+/// A material, which any number of entities share by index.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MaterialRaw {
     ambient: [f32; 4],
     diffuse: [f32; 4],
     specular: [f32; 4],
     emission: [f32; 4],
-    flags: [u32; 4],
 }
 
 fn rgb(v: Vec3) -> [f32; 4] {
@@ -62,10 +69,9 @@ fn columns(m: Mat3) -> [[f32; 4]; 3] {
 /// An f64 position as two f32s whose sum it is, to one part in 2^48: the shader subtracts the
 /// eye's pair from an object's pair by parts, so what it keeps of a position a billion units
 /// out is its offset from the eye, exact to the f32 rounding of that offset.
-fn split(v: DVec3) -> ([f32; 4], [f32; 4]) {
+fn split(v: DVec3) -> (Vec3, Vec3) {
     let high = v.as_vec3();
-    let low = (v - high.as_dvec3()).as_vec3();
-    (high.extend(0.0).to_array(), low.extend(0.0).to_array())
+    (high, (v - high.as_dvec3()).as_vec3())
 }
 
 impl GlobalsRaw {
@@ -76,6 +82,7 @@ impl GlobalsRaw {
         lights: impl Iterator<Item = (&'a Light, DVec3, Option<ShadowSlot>)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
+        let (eye_high, eye_low) = (rgb(eye_high), rgb(eye_low));
         let blinn_phong = u32::from(shading == Shading::BlinnPhong);
         let mut raw = Self {
             view_proj: (camera.projection(aspect) * camera.view_rotation()).to_cols_array_2d(),
@@ -139,20 +146,39 @@ impl LightRaw {
 }
 
 impl ObjectRaw {
-    pub fn new(matrices: &DrawMatrices, surface: &Surface) -> Self {
-        let m = &surface.material;
-        let (translation_high, translation_low) = split(matrices.translation);
+    /// `material` is the index of the entity's material in the material buffer.
+    pub fn new(matrices: &DrawMatrices, material: u32) -> Self {
+        let (high, low) = split(matrices.translation);
         Self {
             linear: columns(matrices.linear),
-            translation_high,
-            translation_low,
+            translation_high: high.to_array(),
+            material,
+            translation_low: low.to_array(),
+            mirrored: u32::from(matrices.mirrored),
             normal_matrix: columns(matrices.normal),
+        }
+    }
+
+    pub fn material(&self) -> u32 {
+        self.material
+    }
+}
+
+impl MaterialRaw {
+    pub fn new(surface: &Surface) -> Self {
+        let m = &surface.material;
+        Self {
             ambient: rgb(m.ambient),
             diffuse: rgb(m.diffuse),
             specular: m.specular.extend(m.shininess).to_array(),
             emission: rgb(m.emission),
-            flags: [u32::from(matrices.mirrored), 0, 0, 0],
         }
+    }
+
+    /// The material's bits, by which equal materials are found (every field is finite, as
+    /// the scene's validation demands, so equal bits are equal values).
+    pub fn bits(&self) -> [u32; 16] {
+        bytemuck::cast(*self)
     }
 }
 
@@ -212,14 +238,12 @@ mod tests {
             layout!(
                 ObjectRaw: linear,
                 translation_high,
+                material,
                 translation_low,
-                normal_matrix,
-                ambient,
-                diffuse,
-                specular,
-                emission,
-                flags
+                mirrored,
+                normal_matrix
             ),
+            layout!(MaterialRaw: ambient, diffuse, specular, emission),
         ];
         for (rust_name, size, fields) in rust {
             let shader_name = rust_name.trim_end_matches("Raw");

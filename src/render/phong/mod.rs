@@ -194,6 +194,11 @@ impl PhongRenderer {
         self.draw_list.batches.len()
     }
 
+    /// How many materials the entity buffer's slots share.
+    pub fn material_count(&self) -> usize {
+        self.objects.material_count()
+    }
+
     pub fn upload_stats(&self) -> UploadStats {
         self.stats
     }

@@ -54,7 +54,7 @@ pub(super) struct Pipelines {
     shader: wgpu::ShaderModule,
     /// Group 0: the camera and lights.
     pub globals_layout: wgpu::BindGroupLayout,
-    /// Group 1: every entity's slot, in one storage buffer.
+    /// Group 1: every entity's slot (0) and every material they use (1), in storage buffers.
     pub object_layout: wgpu::BindGroupLayout,
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
     /// textured upload or draw.
@@ -100,9 +100,10 @@ impl Pipelines {
             }),
             object_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("objects"),
-                entries: &[buffer_entry(wgpu::BufferBindingType::Storage {
-                    read_only: true,
-                })],
+                entries: &[0, 1].map(|binding| wgpu::BindGroupLayoutEntry {
+                    binding,
+                    ..buffer_entry(wgpu::BufferBindingType::Storage { read_only: true })
+                }),
             }),
             texture_layout: None,
             built: Default::default(),

@@ -1,11 +1,11 @@
 //! Keeping the GPU copies current: the systems that upload meshes, textures and per-entity
 //! slots, each only for what changed (or everything, for a renderer just made).
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
-use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
@@ -13,13 +13,16 @@ use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
+use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
 use crate::render::Gpu;
-use crate::render::gpu_types::ObjectRaw;
+use crate::render::gpu_types::{MaterialRaw, ObjectRaw};
 use crate::render::target::eight_bit_format;
 
 /// How many entity slots the entity buffer starts with; it doubles as needed.
-pub(super) const INITIAL_OBJECT_SLOTS: u32 = 64;
+const INITIAL_OBJECT_SLOTS: u64 = 64;
+/// Likewise for materials.
+const INITIAL_MATERIAL_SLOTS: u64 = 16;
 
 /// Slots this close together go up in one write, the unchanged ones between them included:
 /// a few hundred bytes more beat another write call.
@@ -58,78 +61,167 @@ pub(super) struct GpuMesh {
     pub bounds: Option<(glam::Vec3, glam::Vec3)>,
 }
 
-/// Every drawn entity's shader data in one storage buffer, a slot each, with a copy on the CPU
-/// so that the slots a frame changes go up in a few contiguous writes.
-pub(super) struct ObjectSlots {
+/// A storage buffer and the CPU copy it is sent from: written slot by slot on the CPU, sent in
+/// contiguous runs, and grown (everything sent again) when a slot lies past its end.
+struct Mirrored<T> {
+    /// What the items are, for labels and messages: "entities", "materials".
+    what: &'static str,
     buffer: wgpu::Buffer,
+    /// Longer than the buffer after a slot past its end was written, until the next flush.
+    items: Vec<T>,
+    dirty: Vec<u32>,
+}
+
+impl<T: bytemuck::Pod> Mirrored<T> {
+    fn new(device: &wgpu::Device, what: &'static str, slots: u64) -> Self {
+        Self {
+            what,
+            buffer: storage_buffer(device, what, slots * std::mem::size_of::<T>() as u64),
+            items: Vec::new(),
+            dirty: Vec::new(),
+        }
+    }
+
+    fn capacity(&self) -> usize {
+        (self.buffer.size() / std::mem::size_of::<T>() as u64) as usize
+    }
+
+    fn set(&mut self, slot: u32, item: T) {
+        let index = slot as usize;
+        if index >= self.items.len() {
+            self.items.resize(index + 1, T::zeroed());
+        }
+        self.items[index] = item;
+        self.dirty.push(slot);
+    }
+
+    /// A buffer for every item, made where the one there is too small: doubling, but to no
+    /// more than `most` items (what one binding may hold; more is an error).
+    fn grow(&mut self, gpu: &Gpu, most: usize) -> Result<bool, String> {
+        let what = self.what;
+        if self.items.len() <= self.capacity() {
+            return Ok(false);
+        }
+        if self.items.len() > most {
+            return Err(format!(
+                "{} {what} are more than the {most} one buffer binding of this device holds",
+                self.items.len()
+            ));
+        }
+        let slots = self
+            .items
+            .len()
+            .next_power_of_two()
+            .max(2 * self.capacity())
+            .min(most);
+        let size = (slots * std::mem::size_of::<T>()) as u64;
+        self.buffer = gpu
+            .scoped(|| storage_buffer(&gpu.device, what, size))
+            .map_err(|e| format!("the buffer of {what} could not grow to {slots}: {e}"))?;
+        self.dirty.clear();
+        self.dirty.extend(0..self.items.len() as u32);
+        Ok(true)
+    }
+
+    /// Sends what was set since the last send; returns the writes made.
+    fn send(&mut self, queue: &wgpu::Queue) -> u64 {
+        let size = std::mem::size_of::<T>();
+        let send = |first: usize, last: usize| {
+            queue.write_buffer(
+                &self.buffer,
+                (first * size) as u64,
+                bytemuck::cast_slice(&self.items[first..=last]),
+            );
+            1
+        };
+        let writes = if !self.dirty.is_empty() && self.dirty.len() >= self.items.len() {
+            // Every slot, most likely (a slot set twice counts twice): one write, unsorted.
+            send(0, self.items.len() - 1)
+        } else {
+            self.dirty.sort_unstable();
+            self.dirty.dedup();
+            self.dirty
+                .chunk_by(|a, b| b - a <= MERGE_GAP)
+                .map(|run| send(run[0] as usize, run[run.len() - 1] as usize))
+                .sum()
+        };
+        self.dirty.clear();
+        writes
+    }
+}
+
+fn storage_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Every drawn entity's shader data, a slot each, and the materials they use, each once, in two
+/// storage buffers, with CPU copies so that what a frame changes goes up in a few writes.
+pub(super) struct ObjectSlots {
+    objects: Mirrored<ObjectRaw>,
+    materials: Mirrored<MaterialRaw>,
+    material_index: HashMap<[u32; 16], u32>,
     pub bind_group: wgpu::BindGroup,
     pub slot_of: EntityHashMap<u32>,
     free: Vec<u32>,
-    /// What the buffer holds (or is about to), slot by slot; longer than the buffer after a
-    /// slot past its end was given out, until the next flush grows it.
-    mirror: Vec<ObjectRaw>,
-    dirty: Vec<u32>,
     /// A slot was given out or taken back since the draw list was built.
     pub membership_changed: bool,
+    /// More entities than one binding holds were reported: said once, not every frame.
+    overflow_reported: bool,
 }
 
 impl ObjectSlots {
     pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Self {
-        let (buffer, bind_group) = Self::make_buffer(device, layout, INITIAL_OBJECT_SLOTS);
+        let objects = Mirrored::new(device, "entities", INITIAL_OBJECT_SLOTS);
+        let materials = Mirrored::new(device, "materials", INITIAL_MATERIAL_SLOTS);
         Self {
-            buffer,
-            bind_group,
+            bind_group: bind_group(device, layout, &objects.buffer, &materials.buffer),
+            objects,
+            materials,
+            material_index: HashMap::new(),
             slot_of: EntityHashMap::default(),
             free: Vec::new(),
-            mirror: Vec::new(),
-            dirty: Vec::new(),
             membership_changed: false,
+            overflow_reported: false,
         }
     }
 
-    fn make_buffer(
-        device: &wgpu::Device,
-        layout: &wgpu::BindGroupLayout,
-        slots: u32,
-    ) -> (wgpu::Buffer, wgpu::BindGroup) {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("objects"),
-            size: std::mem::size_of::<ObjectRaw>() as u64 * u64::from(slots),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("objects"),
-            layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
-        (buffer, bind_group)
-    }
-
-    fn capacity(&self) -> usize {
-        (self.buffer.size() / std::mem::size_of::<ObjectRaw>() as u64) as usize
-    }
-
-    /// Sets `entity`'s slot (a freed one first, if it has none) to `raw`, for the next flush.
-    fn write(&mut self, entity: Entity, raw: ObjectRaw) {
-        let slot = match self.slot_of.get(&entity) {
-            Some(&slot) => slot,
+    /// Sets `entity`'s slot (a freed one first, if it has none). Its material is looked up
+    /// only for a new slot or a changed surface: a moving entity keeps the index it has.
+    fn write(&mut self, entity: Entity, matrices: &DrawMatrices, surface: &Ref<Surface>) {
+        let (slot, known) = match self.slot_of.get(&entity) {
+            Some(&slot) => (slot, true),
             None => {
                 let slot = self.free.pop().unwrap_or(self.slot_of.len() as u32);
                 self.slot_of.insert(entity, slot);
                 self.membership_changed = true;
-                slot
+                (slot, false)
             }
         };
-        let index = slot as usize;
-        if index >= self.mirror.len() {
-            self.mirror.resize(index + 1, ObjectRaw::zeroed());
+        let material = match self.objects.items.get(slot as usize) {
+            Some(object) if known && !surface.is_changed() => object.material(),
+            _ => self.material(MaterialRaw::new(surface)),
+        };
+        self.objects.set(slot, ObjectRaw::new(matrices, material));
+    }
+
+    /// The index of `material` in the material buffer, added if it is new. Materials are kept
+    /// for the renderer's life: a scene has few, and an edit adds one.
+    fn material(&mut self, material: MaterialRaw) -> u32 {
+        let next = self.material_index.len() as u32;
+        let index = *self.material_index.entry(material.bits()).or_insert(next);
+        if index == next {
+            self.materials.set(index, material);
         }
-        self.mirror[index] = raw;
-        self.dirty.push(slot);
+        index
+    }
+
+    pub fn material_count(&self) -> usize {
+        self.material_index.len()
     }
 
     fn release(&mut self, entity: Entity) {
@@ -143,59 +235,86 @@ impl ObjectSlots {
     fn take_back_from(&mut self, first: usize) {
         self.slot_of.retain(|_, slot| (*slot as usize) < first);
         self.free.retain(|&slot| (slot as usize) < first);
-        self.dirty.retain(|&slot| (slot as usize) < first);
-        self.mirror.truncate(first);
+        self.objects.dirty.retain(|&slot| (slot as usize) < first);
+        self.objects.items.truncate(first);
         self.membership_changed = true;
     }
 
-    /// Sends the slots written since the last flush, growing the buffer first (by doubling,
-    /// every slot sent again) where a slot lies past its end. Returns the writes made and
-    /// whether a buffer was made.
-    fn flush(&mut self, gpu: &Gpu, layout: &wgpu::BindGroupLayout) -> Result<(u64, bool), String> {
-        let grown = self.mirror.len() > self.capacity();
-        if grown {
-            let slots = (self.mirror.len() as u32)
-                .next_power_of_two()
-                .max(2 * self.capacity() as u32);
-            let (buffer, bind_group) = match gpu
-                .scoped(|| Self::make_buffer(&gpu.device, layout, slots))
-            {
-                Ok(made) => made,
-                Err(e) => {
-                    self.take_back_from(self.capacity());
-                    return Err(format!(
-                        "the entity buffer could not grow to {slots} slots: {e}; the entities past its end are not drawn"
-                    ));
-                }
-            };
-            self.buffer = buffer;
-            self.bind_group = bind_group;
-            self.dirty.clear();
-            self.dirty.extend(0..self.mirror.len() as u32);
-        }
-        let send = |first: usize, last: usize| {
-            gpu.queue.write_buffer(
-                &self.buffer,
-                (first * std::mem::size_of::<ObjectRaw>()) as u64,
-                bytemuck::cast_slice(&self.mirror[first..=last]),
-            );
+    /// Sends what was written since the last flush, growing the buffers first where needed;
+    /// entities past what one binding holds are taken back, and reported once. Returns the
+    /// writes made and the buffers made.
+    fn flush(
+        &mut self,
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        problems: &mut Vec<String>,
+    ) -> (u64, u64) {
+        let most = |item_size: usize| {
+            let limits = gpu.device.limits();
+            let bytes = limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size);
+            (bytes / item_size as u64) as usize
         };
-        let mut writes = 0;
-        if !self.dirty.is_empty() && self.dirty.len() >= self.mirror.len() {
-            // Every slot, most likely (a slot written twice counts twice): one write, unsorted.
-            send(0, self.mirror.len() - 1);
-            writes = 1;
-        } else {
-            self.dirty.sort_unstable();
-            self.dirty.dedup();
-            for run in self.dirty.chunk_by(|a, b| b - a <= MERGE_GAP) {
-                send(run[0] as usize, run[run.len() - 1] as usize);
-                writes += 1;
+        let most_entities = most(std::mem::size_of::<ObjectRaw>());
+        if self.objects.items.len() > most_entities {
+            if !self.overflow_reported {
+                problems.push(format!(
+                    "{} entities are more than the {most_entities} one buffer binding of this device holds; those past them are not drawn",
+                    self.objects.items.len()
+                ));
+                self.overflow_reported = true;
             }
+            self.take_back_from(most_entities);
         }
-        self.dirty.clear();
-        Ok((writes, grown))
+        let objects_grown = self.objects.grow(gpu, most_entities).unwrap_or_else(|e| {
+            problems.push(format!("{e}; the entities past its end are not drawn"));
+            self.take_back_from(self.objects.capacity());
+            false
+        });
+        let materials_grown = self
+            .materials
+            .grow(gpu, most(std::mem::size_of::<MaterialRaw>()))
+            .unwrap_or_else(|e| {
+                problems.push(e);
+                false
+            });
+        if objects_grown || materials_grown {
+            self.bind_group = bind_group(
+                &gpu.device,
+                layout,
+                &self.objects.buffer,
+                &self.materials.buffer,
+            );
+        }
+        let writes = self.objects.send(&gpu.queue) + self.materials.send(&gpu.queue);
+        (
+            writes,
+            u64::from(objects_grown) + u64::from(materials_grown),
+        )
     }
+}
+
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    objects: &wgpu::Buffer,
+    materials: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("objects"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: objects.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: materials.as_entire_binding(),
+            },
+        ],
+    })
 }
 
 /// Brings `uploaded` in step with `wanted`, by position: an entry whose `Arc` is already there
@@ -509,18 +628,18 @@ pub fn upload_objects(
         draws_changed |= surface.is_changed() || mesh.is_changed();
         match &matrices.0 {
             Ok(matrices) => {
-                objects.write(entity, ObjectRaw::new(matrices, &surface));
+                objects.write(entity, matrices, &surface);
                 renderer.stats.object_slots += 1;
             }
             Err(_) => objects.release(entity),
         }
     }
     renderer.draw_list.stale |= draws_changed;
-    match objects.flush(&renderer.gpu, &renderer.pipelines.object_layout) {
-        Ok((writes, grown)) => {
-            renderer.stats.object_writes += writes;
-            renderer.stats.buffers += u64::from(grown);
-        }
-        Err(problem) => renderer.problems.push(problem),
-    }
+    let (writes, made) = objects.flush(
+        &renderer.gpu,
+        &renderer.pipelines.object_layout,
+        &mut renderer.problems,
+    );
+    renderer.stats.object_writes += writes;
+    renderer.stats.buffers += made;
 }
