@@ -15,7 +15,9 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
     let generated = dir.path().join("generated.obj");
     std::fs::write(&generated, generated_obj(triangles))?;
     let mut out = String::from(
-        "| file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        "OBJ reading: the engine's whole OBJ path (parse, parts, normals, vertex arrays) against\n\
+         tobj::load_obj (triangulate, single_index) plus the same vertex build; best of 3 each\n\n\
+         | file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
     );
     for path in files.iter().chain([&generated]) {
         let megabytes = std::fs::metadata(path)?.len() as f64 / 1e6;
