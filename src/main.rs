@@ -4,6 +4,10 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// Counts the heap, for `phong bench load`'s memory column.
+#[global_allocator]
+static ALLOCATOR: phong::bench::CountingAllocator = phong::bench::CountingAllocator;
+
 fn main() -> ExitCode {
     let cli = phong::cli::Cli::parse();
     cli.init_logging();

@@ -440,3 +440,154 @@ fn standard_files_give_the_parts_and_triangles_tobj_gives() {
     // No file of the peers' suites carries the closing convention's sign.
     assert!(closing.is_empty(), "read the closing way: {closing:?}");
 }
+
+/// `blocks` blocks of four vertices and their faces, a few megabytes in all so the reader cuts
+/// it into many pieces: groups and materials switch throughout (names coming back, so parts
+/// merge across pieces), quads use their own vertices by negative indices and triangles reach
+/// back to the file's first vertex; comments, blank lines and `\r\n` endings between.
+fn many_pieces_obj(blocks: usize) -> String {
+    use std::fmt::Write as _;
+    let mut obj = String::from("# many pieces\nv 0 0 0\n");
+    for b in 0..blocks {
+        let x = b as f32 * 0.25;
+        let _ = write!(
+            obj,
+            "v {x} 0 0\nv {} 0 0\nv {} 1 0.5\nv {x} 1 0\n",
+            x + 1.0,
+            x + 1.0
+        );
+        if b % 7 == 0 {
+            let _ = writeln!(obj, "g part{}", b / 7 % 5);
+        }
+        if b % 11 == 0 {
+            let _ = writeln!(obj, "usemtl m{}", b % 3);
+        }
+        let ending = if b % 5 == 0 { "\r\n" } else { "\n" };
+        let first = 4 * b + 2;
+        let _ = write!(
+            obj,
+            "f -4 -3 -2 -1{ending}f 1 {} {}\n\n# block {b}\n",
+            first + 1,
+            first + 2
+        );
+    }
+    obj
+}
+
+/// A file of many pieces reads as tobj reads it: the parts, their triangles, every position to
+/// the bit.
+#[test]
+fn a_file_read_in_many_pieces_gives_the_parts_and_triangles_tobj_gives() {
+    let text = many_pieces_obj(30_000);
+    assert!(text.len() > 2_500_000, "{} bytes", text.len());
+    let folder = folder_with(&[("many.obj", &text)]);
+    let path = folder.path().join("many.obj");
+    let ours = read_obj(&path);
+    let (theirs, known) = tobj_triangles(&path).expect("tobj reads it");
+    let mine = phong_triangles(&ours, &known);
+    assert_eq!(mine.len(), 5, "{:?}", mine.keys().collect::<Vec<_>>());
+    let triangles: usize = mine.values().map(Vec::len).sum();
+    assert_eq!(triangles, 30_000 * 3);
+    assert!(mine == theirs, "triangle positions differ from tobj's");
+}
+
+/// Errors keep their line wherever the file is cut, and the first bad line is the one told:
+/// a face before a bad vertex in the same piece, a vertex before a bad face.
+#[test]
+fn errors_in_a_file_of_many_pieces_name_their_line() {
+    let blocks = 20_000;
+    let line_of = |text: &str| text.matches('\n').count() + 1;
+    let first = many_pieces_obj(blocks / 2);
+    let second = many_pieces_obj(blocks / 2).replacen("# many pieces\nv 0 0 0\n", "", 1);
+    let cases = [
+        // At the very end.
+        (
+            format!("{first}{second}f 1 2 99999999\n"),
+            line_of(&format!("{first}{second}")),
+            "vertex index 99999999 is out of range",
+        ),
+        // A bad face, then a bad vertex a few lines on.
+        (
+            format!("{first}f 1 2 99999999\nv 0 0 0\nv 0 0 x\n{second}"),
+            line_of(&first),
+            "vertex index 99999999 is out of range",
+        ),
+        // A bad vertex, then a bad face a piece later.
+        (
+            format!("{first}v 0 0 x\n{second}f 1 2 99999999\n"),
+            line_of(&first),
+            "vertex component 'x' is not a number",
+        ),
+        // A face that uses a vertex defined only after it.
+        (
+            format!("{first}f 1 2 {}\n{second}", 4 * blocks),
+            line_of(&first),
+            "out of range",
+        ),
+    ];
+    for (text, line, message) in cases {
+        let error = obj::parse_obj(text.as_bytes(), Path::new("many.obj"), Groups::Auto)
+            .expect_err(message);
+        assert_eq!(error.line, Some(line), "{message}: {error}");
+        assert!(error.message.contains(message), "{error}");
+    }
+    // A material line after more vertices than a piece holds still has faces before it.
+    let vertices = "v 1 2 3\n".repeat(50_000);
+    let text = format!("{first}{vertices}material gold\n{second}");
+    let file = obj::parse_obj(text.as_bytes(), Path::new("many.obj"), Groups::Auto)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let presets: Vec<_> = file
+        .parts
+        .iter()
+        .filter_map(|p| p.preset.as_ref())
+        .collect();
+    assert_eq!(presets.len(), 1, "{presets:?}");
+    assert_eq!(presets[0].line, line_of(&format!("{first}{vertices}")));
+}
+
+/// `s off` at the top of a file keeps every face flat to its end, however many pieces it is
+/// read in; without it, the same faces are smoothed.
+#[test]
+fn a_smoothing_group_holds_across_the_pieces_of_a_file() {
+    use std::fmt::Write as _;
+    let mut faces = String::new();
+    for b in 0..20_000 {
+        let x = b as f32 * 2.0;
+        // Two triangles meeting at a right angle along their shared edge.
+        let _ = write!(
+            faces,
+            "v {x} 0 0\nv {} 0 0\nv {} 1 0\nv {} 0 1\nf -4 -3 -2\nf -4 -1 -3\n",
+            x + 1.0,
+            x + 1.0,
+            x + 1.0
+        );
+    }
+    let read = |text: &str| {
+        let options = obj::ReadOptions {
+            groups: Groups::Standard,
+            normals: phong::scene::Normals::Smooth(180.0),
+        };
+        obj::parse_obj_reporting(text.as_bytes(), Path::new("s.obj"), options, None).unwrap()
+    };
+    // How many corners have a normal other than their triangle's own.
+    let smoothed_corners = |file: &obj::ObjFile| -> usize {
+        let mesh = &file.parts[0].mesh;
+        mesh.indices
+            .chunks_exact(3)
+            .map(|triangle| {
+                let at = |k: usize| glam::Vec3::from(mesh.vertices[triangle[k] as usize].position);
+                let flat = (at(1) - at(0)).cross(at(2) - at(0)).normalize();
+                triangle
+                    .iter()
+                    .filter(|&&v| {
+                        let normal = glam::Vec3::from(mesh.vertices[v as usize].normal);
+                        normal.distance(flat) > 1e-6
+                    })
+                    .count()
+            })
+            .sum()
+    };
+    assert_eq!(smoothed_corners(&read(&format!("s off\n{faces}"))), 0);
+    // Each triangle has two corners on the shared edge.
+    assert_eq!(smoothed_corners(&read(&faces)), 20_000 * 4);
+}

@@ -102,9 +102,10 @@ pub(super) fn floats<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N]
     }
 }
 
-/// One decimal number, as Rust's `f32` parser reads it (so `1e5`, `.5`, `-0`, `inf`, `nan`).
+/// One decimal number, as Rust's `f32` parser reads it (so `1e5`, `.5`, `-0`, `inf`, `nan`),
+/// and rounded as it rounds.
 pub(super) fn number(token: &[u8]) -> Option<f32> {
-    std::str::from_utf8(token).ok()?.parse().ok()
+    fast_float2::parse(token).ok()
 }
 
 #[cfg(test)]
@@ -115,6 +116,66 @@ mod tests {
     fn comments_and_blank_lines_are_skipped_with_line_numbers_kept() {
         let read: Vec<_> = lines(b"# head\r\n\nv 0 0 0 # tail\r\n  \ng a\n").collect();
         assert_eq!(read, [(3, &b"v 0 0 0 # tail"[..]), (5, &b"g a"[..])]);
+    }
+
+    #[test]
+    fn numbers_read_as_the_standard_parser_reads_them() {
+        let agree = |text: &str| {
+            let standard: Option<f32> = text.parse().ok();
+            let ours = number(text.as_bytes());
+            assert_eq!(
+                ours.map(f32::to_bits),
+                standard.map(f32::to_bits),
+                "{text:?}: {ours:?}, the standard parser {standard:?}"
+            );
+        };
+        let edges = [
+            "1",
+            "-0",
+            "+1.5",
+            ".5",
+            "5.",
+            "1e5",
+            "1E-5",
+            "1e",
+            "e5",
+            ".",
+            "",
+            "-",
+            "+",
+            "inf",
+            "-inf",
+            "INF",
+            "infinity",
+            "++1",
+            "1.5.2",
+            "0x10",
+            "1_000",
+            " 1",
+            "1e400",
+            "1e-50",
+            "0.1000000000000000055511151231257827",
+            "3.4028236e38",
+            "1.17549435e-38",
+        ];
+        for text in edges {
+            agree(text);
+        }
+        // NaN has many bit patterns: both must read one.
+        assert!(number(b"nan").is_some_and(f32::is_nan));
+        let alphabet = b"0123456789.eE+-";
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..200_000 {
+            let text: String = (0..=state % 14)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1);
+                    char::from(alphabet[(state >> 33) as usize % alphabet.len()])
+                })
+                .collect();
+            agree(&text);
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Shared between the thread that loads and the one that shows progress; cheap to update, so
-/// a parser can report every megabyte.
+/// a parser can report after every piece it reads.
 #[derive(Debug, Default)]
 pub struct LoadProgress {
     file: Mutex<Option<PathBuf>>,
@@ -22,10 +22,7 @@ pub struct ProgressReport {
 }
 
 impl LoadProgress {
-    /// How many bytes a parser reads between two reports.
-    pub const REPORT_EVERY_BYTES: usize = 1 << 20;
-
-    /// A file of `total` bytes starts being parsed.
+    /// A file starts being parsed, `total` bytes of work to do.
     pub fn start(&self, file: &Path, total: usize) {
         self.done.store(0, Ordering::Relaxed);
         self.total.store(total as u64, Ordering::Relaxed);
@@ -34,9 +31,10 @@ impl LoadProgress {
         }
     }
 
-    /// `done` bytes of the current file are parsed.
-    pub fn advance(&self, done: usize) {
-        self.done.store(done as u64, Ordering::Relaxed);
+    /// `bytes` more of the current file's work are done; parsers on several threads add to one
+    /// count.
+    pub fn add(&self, bytes: usize) {
+        self.done.fetch_add(bytes as u64, Ordering::Relaxed);
     }
 
     pub fn report(&self) -> Option<ProgressReport> {

@@ -4,7 +4,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use glam::Vec3;
+
+use super::heap::peak_during;
 use super::ms;
+use crate::core::mesh::{MeshData, Vertex};
 
 /// OBJ reading: for each file, and a generated OBJ of `triangles` triangles, the engine's whole
 /// OBJ path (read, parse, parts, normals, the vertex and index arrays the GPU takes) against
@@ -15,43 +19,61 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
     let generated = dir.path().join("generated.obj");
     std::fs::write(&generated, generated_obj(triangles))?;
     let mut out = String::from(
-        "OBJ reading: the engine's whole OBJ path (parse, parts, normals, vertex arrays) against\n\
-         tobj::load_obj (triangulate, single_index) plus the same vertex build; best of 3 each\n\n\
-         | file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        "OBJ reading: the engine's whole OBJ path (read, parse, parts, normals, vertex arrays)\n\
+         against tobj::load_obj (triangulate, single_index) plus the same vertex build; best of\n\
+         3 each for time, the heap held at the peak for memory\n\n\
+         | file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj | engine heap MB | tobj heap MB | heap ratio |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
     );
     for path in files.iter().chain([&generated]) {
         let megabytes = std::fs::metadata(path)?.len() as f64 / 1e6;
         let (mut engine, mut baseline) = (Duration::MAX, Duration::MAX);
+        let (mut engine_heap, mut baseline_heap) = (None, None);
         let mut triangle_count = 0;
         for _ in 0..3 {
             let started = Instant::now();
-            let bytes = std::fs::read(path)?;
-            let obj = crate::assets::obj::parse_obj(&bytes, path, crate::scene::Groups::Auto)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let (obj, heap) = peak_during(|| -> anyhow::Result<_> {
+                let bytes = std::fs::read(path)?;
+                crate::assets::obj::parse_obj(&bytes, path, crate::scene::Groups::Auto)
+                    .map_err(|e| anyhow::anyhow!("{e}"))
+            });
+            let obj = obj?;
             engine = engine.min(started.elapsed());
+            engine_heap = heap;
             triangle_count = obj.parts.iter().map(|p| p.mesh.triangle_count()).sum();
             drop(obj);
             let started = Instant::now();
-            let meshes = tobj_meshes(path)?;
+            let (meshes, heap) = peak_during(|| tobj_meshes(path));
+            let meshes = meshes?;
             baseline = baseline.min(started.elapsed());
+            baseline_heap = heap;
             drop(meshes);
         }
+        let heap = |mb: Option<f64>| mb.map_or("—".to_string(), |mb| format!("{mb:.0}"));
+        let heap_ratio = match (engine_heap, baseline_heap) {
+            (Some(engine), Some(baseline)) => format!("{:.2}", engine / baseline),
+            _ => "—".to_string(),
+        };
         let _ = writeln!(
             out,
-            "| {} | {megabytes:.1} | {triangle_count} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} |",
+            "| {} | {megabytes:.1} | {triangle_count} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} | {} | {} | {heap_ratio} |",
             path.file_name().unwrap_or_default().to_string_lossy(),
             ms(engine),
             megabytes / engine.as_secs_f64(),
             ms(baseline),
             megabytes / baseline.as_secs_f64(),
-            engine.as_secs_f64() / baseline.as_secs_f64()
+            engine.as_secs_f64() / baseline.as_secs_f64(),
+            heap(engine_heap),
+            heap(baseline_heap),
         );
     }
     Ok(out)
 }
 
-/// The baseline: tobj's reading and the vertex build every renderer needs after it.
-fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<crate::core::mesh::MeshData>> {
+/// The baseline: tobj's reading and the vertex build every renderer needs after it. A mesh
+/// without normals is lit flat, as the engine lights it: each triangle's corners get its own
+/// vertices and its normal.
+fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -62,25 +84,44 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<crate::core::mesh::MeshData>> 
         .into_iter()
         .map(|model| {
             let mesh = model.mesh;
+            let position = |i: usize| [0, 1, 2].map(|c| mesh.positions[3 * i + c]);
+            let uv = |i: usize| {
+                if mesh.texcoords.is_empty() {
+                    [0.0; 2]
+                } else {
+                    [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
+                }
+            };
+            let has_uvs = !mesh.texcoords.is_empty();
+            if mesh.normals.is_empty() {
+                let mut vertices = Vec::with_capacity(mesh.indices.len());
+                for triangle in mesh.indices.chunks_exact(3) {
+                    let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(position(triangle[k] as usize)));
+                    let normal = (b - a).cross(c - a).normalize_or_zero().to_array();
+                    vertices.extend(triangle.iter().map(|&i| Vertex {
+                        position: position(i as usize),
+                        normal,
+                        uv: uv(i as usize),
+                    }));
+                }
+                let indices = (0..vertices.len() as u32).collect();
+                return MeshData {
+                    vertices,
+                    indices,
+                    has_uvs,
+                };
+            }
             let vertices = (0..mesh.positions.len() / 3)
-                .map(|i| crate::core::mesh::Vertex {
-                    position: [0, 1, 2].map(|c| mesh.positions[3 * i + c]),
-                    normal: if mesh.normals.is_empty() {
-                        [0.0, 0.0, 1.0]
-                    } else {
-                        [0, 1, 2].map(|c| mesh.normals[3 * i + c])
-                    },
-                    uv: if mesh.texcoords.is_empty() {
-                        [0.0; 2]
-                    } else {
-                        [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
-                    },
+                .map(|i| Vertex {
+                    position: position(i),
+                    normal: [0, 1, 2].map(|c| mesh.normals[3 * i + c]),
+                    uv: uv(i),
                 })
                 .collect();
-            crate::core::mesh::MeshData {
+            MeshData {
                 vertices,
                 indices: mesh.indices,
-                has_uvs: !mesh.texcoords.is_empty(),
+                has_uvs,
             }
         })
         .collect())

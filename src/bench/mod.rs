@@ -6,6 +6,7 @@
 
 mod entities;
 mod frame;
+mod heap;
 mod load;
 mod many_cubes;
 mod reload;
@@ -14,6 +15,7 @@ use std::time::Duration;
 
 pub use entities::entities;
 pub use frame::frame_cost;
+pub use heap::CountingAllocator;
 pub use load::{generated_obj, obj_loading};
 pub use many_cubes::write_many_cubes;
 pub use reload::reload_latency;

@@ -40,9 +40,10 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         ),
     };
     let scene_path = dir.path().join("scene.ron");
+    let (camera, eye) = framing_camera(&dir.path().join(&obj_name))?;
     let scene = |preset: &str| {
         format!(
-            "Scene(camera: (eye: (0, 1, 4), target: (0, 1, 0)), lights: [Point(position: (0, 1.5, 1))],
+            "Scene(camera: {camera}, lights: [Point(position: {eye})],
                 objects: [(obj: {obj_name:?}, material: Preset({preset:?}))])"
         )
     };
@@ -126,6 +127,32 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         );
     }
     Ok(table)
+}
+
+/// The camera a bare model opens with, seeing the whole of `obj`, as RON, and its eye, where
+/// the light goes.
+fn framing_camera(obj: &Path) -> anyhow::Result<(String, String)> {
+    let bytes = std::fs::read(obj)?;
+    let file = crate::assets::obj::parse_obj(&bytes, obj, crate::scene::Groups::Auto)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let bounds = file
+        .parts
+        .iter()
+        .filter_map(|p| p.mesh.bounds())
+        .reduce(|(lo, hi), (part_lo, part_hi)| (lo.min(part_lo), hi.max(part_hi)));
+    let (lo, hi) = bounds.ok_or_else(|| anyhow::anyhow!("{}: no faces", obj.display()))?;
+    let camera = crate::assets::model::framing(lo.as_dvec3(), hi.as_dvec3());
+    let triple = |v: [f64; 3]| format!("({}, {}, {})", v[0], v[1], v[2]);
+    let eye = triple(camera.eye);
+    Ok((
+        format!(
+            "(eye: {eye}, target: {}, near: {}, far: {})",
+            triple(camera.target),
+            camera.near,
+            camera.far
+        ),
+        eye,
+    ))
 }
 
 fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()> {

@@ -66,21 +66,6 @@ impl MeshData {
         self.vertex_bytes().max(self.index_bytes())
     }
 
-    /// Adds `other`'s triangles after this mesh's own.
-    pub fn append(&mut self, other: MeshData) {
-        // Into an empty mesh, `other` moves rather than being copied.
-        if self.vertices.is_empty() {
-            let has_uvs = self.has_uvs;
-            *self = other;
-            self.has_uvs |= has_uvs;
-            return;
-        }
-        let base = self.vertices.len() as u32;
-        self.vertices.extend(other.vertices);
-        self.indices.extend(other.indices.iter().map(|i| i + base));
-        self.has_uvs |= other.has_uvs;
-    }
-
     /// Axis-aligned bounds of the vertices, `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.vertices.iter().fold(None, |bounds, v| {

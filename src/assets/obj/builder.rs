@@ -25,7 +25,7 @@ pub(super) struct NormalRule {
 pub(super) struct MeshBuilder {
     pub mesh: MeshData,
     /// (position, uv or [`NO_UV`], file normal) → vertex index.
-    vertex_of: HashMap<(u32, u32, u32), u32>,
+    vertex_of: HashMap<(u32, u32, u32), u32, foldhash::fast::RandomState>,
     /// One face's corner positions and vertex indices, kept to spare an allocation per face.
     positions: Vec<Vec3>,
     indices: Vec<u32>,

@@ -27,6 +27,7 @@
 mod builder;
 mod lexer;
 mod naming;
+mod pieces;
 mod smooth;
 
 use std::collections::HashMap;
@@ -36,7 +37,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::assets::LoadProgress;
-use crate::assets::lines::{self, LineError};
+use crate::assets::lines::LineError;
 use crate::core::error::InputError;
 use crate::core::mesh::MeshData;
 use crate::scene::{Groups, Normals};
@@ -44,6 +45,7 @@ use builder::{FaceOutcome, MeshBuilder, NormalRule};
 use lexer::{RawCorner, Statement};
 use naming::Event;
 pub use naming::Reading;
+use pieces::Counts;
 
 /// What one OBJ file holds.
 #[derive(Clone, Debug)]
@@ -99,52 +101,131 @@ pub struct ReadOptions {
     pub normals: Normals,
 }
 
-/// Like [`parse_obj`], read as `options` say, telling `progress` how far it has read every
-/// [`LoadProgress::REPORT_EVERY_BYTES`].
+/// Like [`parse_obj`], read as `options` say, telling `progress` how far it has read.
+///
+/// The file is read in pieces over the cores (see `pieces`): the pieces' attributes first, then
+/// their faces, joined in order. What it yields, errors included, does not depend on how
+/// many cores there are.
 pub fn parse_obj_reporting(
     bytes: &[u8],
     path: &Path,
     options: ReadOptions,
     progress: Option<&LoadProgress>,
 ) -> Result<ObjFile, InputError> {
-    let mut reader = Reader::new(path, options.normals);
-    let mut first_line = None;
-    let mut next_report = LoadProgress::REPORT_EVERY_BYTES;
     if let Some(progress) = progress {
-        progress.start(path, bytes.len());
+        // Each byte is read twice: once for attributes, once for faces.
+        progress.start(path, 2 * bytes.len());
     }
-    for (line, content) in lines::lines(bytes) {
-        first_line.get_or_insert((line, content));
-        if let Some(progress) = progress {
-            // Where this line starts in the file.
-            let offset = content.as_ptr() as usize - bytes.as_ptr() as usize;
-            if offset >= next_report {
-                progress.advance(offset);
-                next_report = offset + LoadProgress::REPORT_EVERY_BYTES;
-            }
+    let ranges = pieces::split(bytes);
+    let mut first_pass = pieces::in_parallel(ranges.clone(), |range| {
+        pieces::read_attributes(&bytes[range], progress)
+    });
+    // Past a line the first pass cannot read, nothing is read; the lines before it still are,
+    // as they may hold an earlier error.
+    if let Some(at) = first_pass.iter().position(|piece| piece.error.is_some()) {
+        first_pass.truncate(at + 1);
+    }
+    let mut start = PieceStart {
+        first_line: 1,
+        defined: Counts::default(),
+        smoothing_group: 1,
+        faces_before: false,
+    };
+    let (mut jobs, mut attribute_error, mut first_line) = (Vec::new(), None, None);
+    let mut saw_an_attribute = false;
+    for (piece, range) in first_pass.iter_mut().zip(ranges) {
+        let in_file = |line: usize| start.first_line + line - 1;
+        if let Some((line, error)) = piece.error.take() {
+            attribute_error = Some((in_file(line), error));
         }
+        if first_line.is_none() {
+            first_line = piece
+                .first_line
+                .take()
+                .map(|(line, keyword)| (in_file(line), keyword));
+        }
+        saw_an_attribute |= piece.has_attributes;
+        jobs.push((start, range, std::mem::take(&mut piece.statements)));
+        start = PieceStart {
+            first_line: start.first_line + piece.line_ends,
+            defined: start.defined.plus(Counts::of(&piece.attributes)),
+            smoothing_group: piece.last_smoothing_group.unwrap_or(start.smoothing_group),
+            faces_before: start.faces_before || piece.has_faces,
+        };
+    }
+    let attributes = pieces::joined(&mut first_pass);
+    drop(first_pass);
+    let second_pass = pieces::in_parallel(jobs, |(start, range, statements)| {
+        let piece = &bytes[range];
+        let read = read_faces(
+            piece,
+            &statements,
+            path,
+            options.normals,
+            &attributes,
+            start,
+        );
+        if let Some(progress) = progress {
+            progress.add(piece.len());
+        }
+        read
+    });
+    drop(attributes);
+    let mut file = ReadSoFar::default();
+    for piece in second_pass {
+        file.join(piece?);
+    }
+    if let Some((line, error)) = attribute_error {
+        return Err(InputError {
+            column: error.byte,
+            ..InputError::at_line(path, line, error.message)
+        });
+    }
+    let no_statement = !saw_an_attribute && !file.saw_a_statement;
+    if let Some((line, keyword)) = first_line.filter(|_| no_statement) {
+        return Err(InputError::at_line(
+            path,
+            line,
+            format!(
+                "'{keyword}' is not an OBJ statement, and no line of the file is one: this is not an OBJ file"
+            ),
+        ));
+    }
+    Ok(file.finish(path, options))
+}
+
+/// Where one piece starts: what the file before it defined and left set.
+#[derive(Clone, Copy, Debug)]
+struct PieceStart {
+    first_line: usize,
+    defined: Counts,
+    smoothing_group: u32,
+    faces_before: bool,
+}
+
+/// The second pass over one piece: its faces, naming lines and warnings, from the lines the
+/// first pass left to it.
+fn read_faces(
+    piece: &[u8],
+    statements: &[pieces::StatementLine],
+    path: &Path,
+    normals: Normals,
+    attributes: &Attributes,
+    start: PieceStart,
+) -> Result<ReadSoFar, InputError> {
+    let mut reader = Reader::new(path, normals, attributes, start);
+    for statement in statements {
+        let line = start.first_line + statement.line as usize - 1;
+        reader.defined = start.defined.at(statement);
+        let content = &piece[statement.start as usize..statement.end as usize];
         lexer::statement(content)
-            .and_then(|statement| reader.statement(statement, line))
+            .and_then(|read| reader.statement(read, line))
             .map_err(|e| InputError {
                 column: e.byte,
                 ..InputError::at_line(path, line, e.message)
             })?;
     }
-    if let Some(progress) = progress {
-        progress.advance(bytes.len());
-    }
-    if let Some((line, content)) = first_line.filter(|_| !reader.saw_a_statement) {
-        let (keyword, _) = lines::split_keyword(content);
-        return Err(InputError::at_line(
-            path,
-            line,
-            format!(
-                "'{}' is not an OBJ statement, and no line of the file is one: this is not an OBJ file",
-                String::from_utf8_lossy(keyword)
-            ),
-        ));
-    }
-    Ok(reader.finish(options.groups))
+    Ok(reader.finish())
 }
 
 /// One corner of a face: indices into the file's attribute lists, already resolved to 0-based.
@@ -202,80 +283,184 @@ const OTHER_OBJ_STATEMENTS: &[&[u8]] = &[
     b"stech",
 ];
 
-struct Reader<'a> {
-    path: &'a Path,
-    attributes: Attributes,
+/// What the second pass has made of the file so far: one piece's, or the pieces' joined.
+#[derive(Default)]
+struct ReadSoFar {
     events: Vec<Event>,
-    runs: Vec<Run>,
-    /// The corners of the face being read, kept to spare an allocation per face.
-    corners: Vec<Corner>,
+    /// Each run's faces, in a segment for each piece it spans.
+    runs: Vec<Vec<Segment>>,
     material_libraries: Vec<MaterialLibrary>,
     warnings: Vec<InputError>,
     /// Some line was an OBJ statement, known or read past.
     saw_a_statement: bool,
+}
+
+/// The faces of one run that lie in one piece, built.
+struct Segment {
+    mesh: MeshData,
+    flat_corners: Vec<smooth::FlatCorner>,
+    face_count: usize,
+}
+
+impl ReadSoFar {
+    /// Adds the next piece; a run of faces cut between the two becomes one again.
+    fn join(&mut self, piece: ReadSoFar) {
+        let mut events = piece.events.into_iter().peekable();
+        let mut runs = piece.runs.into_iter();
+        let cut_run = matches!(self.events.last(), Some(Event::Faces { .. }))
+            && matches!(events.peek(), Some(Event::Faces { .. }));
+        let first_new_run = self.runs.len();
+        if cut_run {
+            events.next();
+            if let (Some(before), Some(after)) = (self.runs.last_mut(), runs.next()) {
+                before.extend(after);
+            }
+        }
+        self.events.extend(events.map(|event| match event {
+            Event::Faces { run } => Event::Faces {
+                run: first_new_run + run - usize::from(cut_run),
+            },
+            other => other,
+        }));
+        self.runs.extend(runs);
+        self.material_libraries.extend(piece.material_libraries);
+        self.warnings.extend(piece.warnings);
+        self.saw_a_statement |= piece.saw_a_statement;
+    }
+
+    /// Names the runs and merges those of one name and material into parts.
+    fn finish(mut self, path: &Path, options: ReadOptions) -> ObjFile {
+        if let Normals::Smooth(crease) = options.normals {
+            let mut meshes: Vec<(&mut MeshData, &[smooth::FlatCorner])> = self
+                .runs
+                .iter_mut()
+                .flatten()
+                .map(|segment| (&mut segment.mesh, segment.flat_corners.as_slice()))
+                .collect();
+            smooth::smooth(&mut meshes, crease);
+        }
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "unnamed".into());
+        let reading = naming::reading(options.groups, &self.events);
+        let labels = naming::label_runs(&self.events, self.runs.len(), reading);
+        let mut parts: Vec<ObjPart> = Vec::new();
+        let mut segments_of_part: Vec<Vec<MeshData>> = Vec::new();
+        let mut part_of_key: HashMap<(String, Option<String>, Option<String>), usize> =
+            HashMap::new();
+        for (label, run) in labels.into_iter().zip(self.runs) {
+            let name = label.group.unwrap_or_else(|| stem.clone());
+            let key = (
+                name.clone(),
+                label.usemtl.as_ref().map(|m| m.0.clone()),
+                label.preset.as_ref().map(|p| p.name.clone()),
+            );
+            let index = *part_of_key.entry(key).or_insert_with(|| {
+                parts.push(ObjPart {
+                    name,
+                    usemtl: label.usemtl,
+                    preset: label.preset,
+                    face_count: 0,
+                    mesh: Arc::default(),
+                });
+                segments_of_part.push(Vec::new());
+                parts.len() - 1
+            });
+            parts[index].face_count += run.iter().map(|s| s.face_count).sum::<usize>();
+            segments_of_part[index].extend(run.into_iter().map(|s| s.mesh));
+        }
+        for (part, mesh) in parts.iter_mut().zip(pieces::concatenated(segments_of_part)) {
+            part.mesh = Arc::new(mesh);
+        }
+        parts.retain(|part| part.face_count > 0);
+        ObjFile {
+            parts,
+            material_libraries: self.material_libraries,
+            warnings: self.warnings,
+            reading,
+        }
+    }
+}
+
+/// The second pass's reader of one piece.
+struct Reader<'a> {
+    path: &'a Path,
+    /// The whole file's; `defined` says how many of each a line may use.
+    attributes: &'a Attributes,
+    defined: Counts,
     normals: Normals,
     /// The `s` group of the faces being read: 1 until a file says otherwise, 0 for `s off`.
     smoothing_group: u32,
+    /// Some piece before this one has faces.
+    faces_before: bool,
+    runs: Vec<Run>,
+    /// The corners of the face being read, kept to spare an allocation per face.
+    corners: Vec<Corner>,
+    read: ReadSoFar,
 }
 
 impl<'a> Reader<'a> {
-    fn new(path: &'a Path, normals: Normals) -> Self {
+    fn new(
+        path: &'a Path,
+        normals: Normals,
+        attributes: &'a Attributes,
+        start: PieceStart,
+    ) -> Self {
         Self {
-            normals,
-            smoothing_group: 1,
             path,
-            attributes: Attributes::default(),
-            events: Vec::new(),
+            attributes,
+            defined: start.defined,
+            normals,
+            smoothing_group: start.smoothing_group,
+            faces_before: start.faces_before,
             runs: Vec::new(),
             corners: Vec::new(),
-            material_libraries: Vec::new(),
-            warnings: Vec::new(),
-            saw_a_statement: false,
+            read: ReadSoFar::default(),
         }
     }
 
     fn statement(&mut self, statement: Statement<'_>, line: usize) -> Result<(), LineError> {
         if !matches!(statement, Statement::Other(keyword) if !OTHER_OBJ_STATEMENTS.contains(&keyword))
         {
-            self.saw_a_statement = true;
+            self.read.saw_a_statement = true;
         }
+        let events = &mut self.read.events;
         match statement {
-            Statement::Position(p) => self.attributes.positions.push(p),
-            Statement::TexCoord(uv) => self.attributes.uvs.push(uv),
-            Statement::Normal(n) => self.attributes.normals.push(n),
+            Statement::Position(_) | Statement::TexCoord(_) | Statement::Normal(_) => {}
             Statement::Face(rest) => self.face(rest, line)?,
-            Statement::Group(name) => self.events.push(Event::Group {
+            Statement::Group(name) => events.push(Event::Group {
                 name: name.to_string(),
                 line,
             }),
-            Statement::Object(name) => self.events.push(Event::Object {
+            Statement::Object(name) => events.push(Event::Object {
                 name: name.to_string(),
             }),
-            Statement::UseMtl(name) => self.events.push(Event::UseMtl {
+            Statement::UseMtl(name) => events.push(Event::UseMtl {
                 name: name.to_string(),
                 line,
             }),
             Statement::MtlLib(files) => {
                 let folder = self.path.parent().unwrap_or(Path::new(""));
-                self.material_libraries.push(MaterialLibrary {
+                self.read.material_libraries.push(MaterialLibrary {
                     line,
                     files: files.iter().map(|f| folder.join(f)).collect(),
                 });
             }
             Statement::Preset(name) => {
-                if self.runs.is_empty() {
+                if self.runs.is_empty() && !self.faces_before {
                     return Err(
                         "material line before any face: it names the preset of the faces read before it"
                             .into(),
                     );
                 }
-                self.events.push(Event::Preset(PresetLine {
+                events.push(Event::Preset(PresetLine {
                     name: name.to_string(),
                     line,
                 }));
             }
             Statement::Smoothing(Some(group)) => self.smoothing_group = group,
-            Statement::Smoothing(None) => self.warnings.push(InputError::at_line(
+            Statement::Smoothing(None) => self.read.warnings.push(InputError::at_line(
                 self.path,
                 line,
                 "s takes a smoothing group number or off; the faces after it keep the group before",
@@ -299,8 +484,8 @@ impl<'a> Reader<'a> {
             .into());
         }
         // A face right after a face joins its run; after any naming line it starts one.
-        if !matches!(self.events.last(), Some(Event::Faces { .. })) {
-            self.events.push(Event::Faces {
+        if !matches!(self.read.events.last(), Some(Event::Faces { .. })) {
+            self.read.events.push(Event::Faces {
                 run: self.runs.len(),
             });
             self.runs.push(Run::default());
@@ -311,7 +496,7 @@ impl<'a> Reader<'a> {
             smoothing_group: matches!(self.normals, Normals::Smooth(_))
                 .then_some(self.smoothing_group),
         };
-        let outcome = run.builder.add_face(&self.attributes, &corners, rule);
+        let outcome = run.builder.add_face(self.attributes, &corners, rule);
         if !matches!(outcome, FaceOutcome::NoArea) {
             run.face_count += 1;
         }
@@ -323,7 +508,8 @@ impl<'a> Reader<'a> {
             FaceOutcome::NoArea => Some("face has no area; dropped"),
         };
         if let Some(warning) = warning {
-            self.warnings
+            self.read
+                .warnings
                 .push(InputError::at_line(self.path, line, warning));
         }
         self.corners = corners;
@@ -331,7 +517,7 @@ impl<'a> Reader<'a> {
     }
 
     fn resolve(&self, corner: RawCorner<'_>) -> Result<Corner, String> {
-        let counts = &self.attributes;
+        let defined = &self.defined;
         let resolve = |index: i64, count: usize, what: &str| {
             resolve_index(index, count, what).map_err(|problem| {
                 format!(
@@ -341,69 +527,31 @@ impl<'a> Reader<'a> {
             })
         };
         Ok(Corner {
-            position: resolve(corner.position, counts.positions.len(), "vertex")?,
+            position: resolve(corner.position, defined.positions, "vertex")?,
             uv: corner
                 .uv
-                .map(|i| resolve(i, counts.uvs.len(), "texture coordinate"))
+                .map(|i| resolve(i, defined.uvs, "texture coordinate"))
                 .transpose()?,
             normal: corner
                 .normal
-                .map(|i| resolve(i, counts.normals.len(), "normal"))
+                .map(|i| resolve(i, defined.normals, "normal"))
                 .transpose()?,
         })
     }
 
-    fn finish(mut self, groups: Groups) -> ObjFile {
-        if let Normals::Smooth(crease) = self.normals {
-            let mut meshes: Vec<(&mut MeshData, &[smooth::FlatCorner])> = self
-                .runs
-                .iter_mut()
-                .map(|run| (&mut run.builder.mesh, run.builder.flat_corners.as_slice()))
-                .collect();
-            smooth::smooth(&mut meshes, crease);
-        }
-        let stem = self
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "unnamed".into());
-        let reading = naming::reading(groups, &self.events);
-        let labels = naming::label_runs(&self.events, self.runs.len(), reading);
-        let mut parts: Vec<ObjPart> = Vec::new();
-        let mut meshes: Vec<MeshData> = Vec::new();
-        let mut part_of_key: HashMap<(String, Option<String>, Option<String>), usize> =
-            HashMap::new();
-        for (label, run) in labels.into_iter().zip(self.runs) {
-            let name = label.group.unwrap_or_else(|| stem.clone());
-            let key = (
-                name.clone(),
-                label.usemtl.as_ref().map(|m| m.0.clone()),
-                label.preset.as_ref().map(|p| p.name.clone()),
-            );
-            let index = *part_of_key.entry(key).or_insert_with(|| {
-                parts.push(ObjPart {
-                    name,
-                    usemtl: label.usemtl,
-                    preset: label.preset,
-                    face_count: 0,
-                    mesh: Arc::default(),
-                });
-                meshes.push(MeshData::default());
-                parts.len() - 1
-            });
-            parts[index].face_count += run.face_count;
-            meshes[index].append(run.builder.mesh);
-        }
-        for (part, mesh) in parts.iter_mut().zip(meshes) {
-            part.mesh = Arc::new(mesh);
-        }
-        parts.retain(|part| part.face_count > 0);
-        ObjFile {
-            parts,
-            material_libraries: self.material_libraries,
-            warnings: self.warnings,
-            reading,
-        }
+    fn finish(mut self) -> ReadSoFar {
+        self.read.runs = self
+            .runs
+            .into_iter()
+            .map(|run| {
+                vec![Segment {
+                    mesh: run.builder.mesh,
+                    flat_corners: run.builder.flat_corners,
+                    face_count: run.face_count,
+                }]
+            })
+            .collect();
+        self.read
     }
 }
 

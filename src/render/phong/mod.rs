@@ -31,6 +31,8 @@ use crate::ecs::components::{
     Camera, Light, LightMarker, MeshId, SceneLook, Surface, WorldMatrices,
 };
 pub use pipelines::Lighting;
+// The one-draw baseline of `phong bench frame` draws with the engine's own shader.
+#[cfg(any(test, feature = "tools"))]
 pub(crate) use pipelines::shader_source;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;

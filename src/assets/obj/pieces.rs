@@ -1,0 +1,292 @@
+//! An OBJ file cut into pieces at line ends, read over the cores in two passes.
+//!
+//! A face may use any vertex defined before it, so faces cannot be built until every earlier
+//! attribute is known. The first pass reads each piece's `v`, `vt` and `vn` lines (most of a
+//! file's numbers) and what the second needs to start a piece where the one before left off:
+//! its line count, whether it has faces, its last smoothing group. The second pass builds each
+//! piece's faces against all the attributes; the reader joins the pieces in order.
+//!
+//! Pieces are cut by size alone, never by the number of cores, so a file reads the same on
+//! every machine.
+
+use std::ops::Range;
+use std::sync::Mutex;
+
+use super::lexer::{self, Statement};
+use super::{Attributes, LoadProgress};
+use crate::assets::lines::{self, LineError};
+use crate::core::mesh::MeshData;
+
+/// About how many bytes one piece holds: a few per core even for a file of a few megabytes, and
+/// so many lines that the state carried between pieces costs nothing beside them.
+pub(super) const PIECE_BYTES: usize = 256 * 1024;
+
+/// `bytes` cut after the first line end past every multiple of [`PIECE_BYTES`].
+pub(super) fn split(bytes: &[u8]) -> Vec<Range<usize>> {
+    let mut pieces = Vec::with_capacity(bytes.len() / PIECE_BYTES + 1);
+    let mut start = 0;
+    while start < bytes.len() {
+        let end = match bytes.get(start + PIECE_BYTES..) {
+            Some(rest) => rest
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(bytes.len(), |at| start + PIECE_BYTES + at + 1),
+            None => bytes.len(),
+        };
+        pieces.push(start..end);
+        start = end;
+    }
+    pieces
+}
+
+/// What the first pass learns from one piece.
+#[derive(Default)]
+pub(super) struct PieceAttributes {
+    pub attributes: Attributes,
+    /// Line ends in the piece: where the next one's line numbers start.
+    pub line_ends: usize,
+    /// The lines left to the second pass, in order.
+    pub statements: Vec<StatementLine>,
+    /// The piece's first line that is not blank or a comment, counted from 1 at the piece's
+    /// start, and its keyword: what a file of no OBJ statement is told about.
+    pub first_line: Option<(usize, String)>,
+    pub has_attributes: bool,
+    pub has_faces: bool,
+    /// The group of the piece's last valid `s` line.
+    pub last_smoothing_group: Option<u32>,
+    /// The first attribute line that cannot be read: its line number counted from 1 at the
+    /// piece's start, and what is wrong. The piece is read no further.
+    pub error: Option<(usize, LineError)>,
+}
+
+/// A line that is not an attribute, for the second pass: where it lies in its piece, its line
+/// number counted from 1 at the piece's start, and how many of each attribute the piece
+/// defined before it. Offsets and counts within a piece fit 32 bits.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct StatementLine {
+    pub start: u32,
+    pub end: u32,
+    pub line: u32,
+    pub defined: [u32; 3],
+}
+
+/// The first pass over one piece.
+pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> PieceAttributes {
+    let mut read = PieceAttributes {
+        line_ends: piece.iter().filter(|&&b| b == b'\n').count(),
+        ..PieceAttributes::default()
+    };
+    for (line, content) in lines::lines(piece) {
+        let (keyword, _) = lines::split_keyword(content);
+        read.first_line
+            .get_or_insert_with(|| (line, String::from_utf8_lossy(keyword).into_owned()));
+        let attributes = &mut read.attributes;
+        let statement = match keyword {
+            b"v" | b"vt" | b"vn" => lexer::statement(content),
+            _ => {
+                let start = content.as_ptr() as usize - piece.as_ptr() as usize;
+                read.statements.push(StatementLine {
+                    start: start as u32,
+                    end: (start + content.len()) as u32,
+                    line: line as u32,
+                    defined: [
+                        attributes.positions.len(),
+                        attributes.uvs.len(),
+                        attributes.normals.len(),
+                    ]
+                    .map(|count| count as u32),
+                });
+                match keyword {
+                    b"f" => read.has_faces = true,
+                    b"s" => {
+                        if let Ok(Statement::Smoothing(Some(group))) = lexer::statement(content) {
+                            read.last_smoothing_group = Some(group);
+                        }
+                    }
+                    _ => {}
+                }
+                continue;
+            }
+        };
+        read.has_attributes = true;
+        match statement {
+            Ok(Statement::Position(p)) => attributes.positions.push(p),
+            Ok(Statement::TexCoord(uv)) => attributes.uvs.push(uv),
+            Ok(Statement::Normal(n)) => attributes.normals.push(n),
+            Ok(_) => {}
+            Err(error) => {
+                read.error = Some((line, error));
+                break;
+            }
+        }
+    }
+    if let Some(progress) = progress {
+        progress.add(piece.len());
+    }
+    read
+}
+
+/// All the pieces' attributes in file order, as one list each.
+pub(super) fn joined(pieces: &mut [PieceAttributes]) -> Attributes {
+    let total = |count: fn(&Attributes) -> usize| -> usize {
+        pieces.iter().map(|p| count(&p.attributes)).sum()
+    };
+    let mut all = Attributes {
+        positions: Vec::with_capacity(total(|a| a.positions.len())),
+        uvs: Vec::with_capacity(total(|a| a.uvs.len())),
+        normals: Vec::with_capacity(total(|a| a.normals.len())),
+    };
+    for piece in pieces {
+        let attributes = std::mem::take(&mut piece.attributes);
+        all.positions.extend(attributes.positions);
+        all.uvs.extend(attributes.uvs);
+        all.normals.extend(attributes.normals);
+    }
+    all
+}
+
+/// How many of each attribute a file defines before some line.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Counts {
+    pub positions: usize,
+    pub uvs: usize,
+    pub normals: usize,
+}
+
+impl Counts {
+    pub fn of(attributes: &Attributes) -> Self {
+        Self {
+            positions: attributes.positions.len(),
+            uvs: attributes.uvs.len(),
+            normals: attributes.normals.len(),
+        }
+    }
+
+    /// The counts at a statement line of a piece that starts at these.
+    pub fn at(self, line: &StatementLine) -> Self {
+        let [positions, uvs, normals] = line.defined.map(|count| count as usize);
+        Self {
+            positions: self.positions + positions,
+            uvs: self.uvs + uvs,
+            normals: self.normals + normals,
+        }
+    }
+
+    pub fn plus(self, other: Self) -> Self {
+        Self {
+            positions: self.positions + other.positions,
+            uvs: self.uvs + other.uvs,
+            normals: self.normals + other.normals,
+        }
+    }
+}
+
+/// `work` on each item, over the cores, the results in the items' order. On one core, or for
+/// one item, it runs on this thread.
+pub(super) fn in_parallel<T: Send, R: Send>(items: Vec<T>, work: impl Fn(T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.into_iter().map(work).collect();
+    }
+    // Items are a piece of a file or a part's mesh: taking one under a lock costs nothing
+    // beside working on it.
+    let queue = Mutex::new(items.into_iter().enumerate());
+    let next = || queue.lock().map_or(None, |mut queue| queue.next());
+    let mut results: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    while let Some((at, item)) = next() {
+                        done.push((at, work(item)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| {
+                worker
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    });
+    results.sort_unstable_by_key(|&(at, _)| at);
+    results.into_iter().map(|(_, result)| result).collect()
+}
+
+/// Each part's segments as one mesh, allocated once at its full size and filled over the
+/// cores. Parts are joined one at a time, each part's segments freed before the next is
+/// allocated, so at the peak the meshes are held once and one part twice. A part of one
+/// segment keeps it as it is.
+pub(super) fn concatenated(parts: Vec<Vec<MeshData>>) -> Vec<MeshData> {
+    parts.into_iter().map(joined_mesh).collect()
+}
+
+fn joined_mesh(mut segments: Vec<MeshData>) -> MeshData {
+    if segments.len() == 1 {
+        return segments.swap_remove(0);
+    }
+    let mut mesh = MeshData {
+        vertices: bytemuck::zeroed_vec(segments.iter().map(|s| s.vertices.len()).sum()),
+        indices: vec![0; segments.iter().map(|s| s.indices.len()).sum()],
+        has_uvs: segments.iter().any(|s| s.has_uvs),
+    };
+    let (mut vertices, mut indices) = (&mut mesh.vertices[..], &mut mesh.indices[..]);
+    let mut copies = Vec::with_capacity(segments.len());
+    let mut base = 0;
+    for segment in &segments {
+        let (to_vertices, rest) =
+            std::mem::take(&mut vertices).split_at_mut(segment.vertices.len());
+        vertices = rest;
+        let (to_indices, rest) = std::mem::take(&mut indices).split_at_mut(segment.indices.len());
+        indices = rest;
+        copies.push((to_vertices, to_indices, segment, base));
+        base += segment.vertices.len() as u32;
+    }
+    in_parallel(copies, |(vertices, indices, segment, base)| {
+        vertices.copy_from_slice(&segment.vertices);
+        for (to, from) in indices.iter_mut().zip(&segment.indices) {
+            *to = from + base;
+        }
+    });
+    mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_end_at_line_ends_and_cover_the_file() {
+        let line = b"v 0.125 0.25 0.5\n";
+        let bytes: Vec<u8> = line
+            .iter()
+            .copied()
+            .cycle()
+            .take(line.len() * 40_000)
+            .collect();
+        let pieces = split(&bytes);
+        assert!(pieces.len() > 2, "{} pieces", pieces.len());
+        assert_eq!(pieces[0].start, 0);
+        assert_eq!(pieces.last().unwrap().end, bytes.len());
+        for pair in pieces.windows(2) {
+            assert_eq!(pair[0].end, pair[1].start);
+            assert_eq!(bytes[pair[0].end - 1], b'\n');
+            assert!(pair[0].len() >= PIECE_BYTES);
+        }
+        assert_eq!(split(b"v 0 0 0"), vec![0..7]);
+        assert!(split(b"").is_empty());
+    }
+
+    #[test]
+    fn parallel_results_come_in_the_items_order() {
+        let items: Vec<usize> = (0..1000).collect();
+        let squares = in_parallel(items.clone(), |i| i * i);
+        assert_eq!(squares, items.iter().map(|i| i * i).collect::<Vec<_>>());
+    }
+}

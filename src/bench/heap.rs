@@ -1,0 +1,66 @@
+//! The heap held at the peak of a piece of work, counted by the allocator the `phong` binary
+//! installs: exact where the resident set is not (freed memory the C allocator keeps, pages
+//! touched before), and blind to memory mapped outside the heap.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The system allocator, keeping score of the bytes held now and the most held since the last
+/// [`peak_during`]. Two relaxed atomic operations an allocation: nothing a frame would notice.
+pub struct CountingAllocator;
+
+static HELD: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+/// Set by the first allocation through [`CountingAllocator`]: a program without it installed
+/// measures nothing.
+static COUNTING: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call goes to `System` unchanged; the counters only watch.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let pointer = unsafe { System.alloc(layout) };
+        if !pointer.is_null() {
+            held_more(layout.size());
+        }
+        pointer
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        let pointer = unsafe { System.alloc_zeroed(layout) };
+        if !pointer.is_null() {
+            held_more(layout.size());
+        }
+        pointer
+    }
+
+    unsafe fn dealloc(&self, pointer: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(pointer, layout) };
+        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+
+    unsafe fn realloc(&self, pointer: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let moved = unsafe { System.realloc(pointer, layout, new_size) };
+        if !moved.is_null() {
+            HELD.fetch_sub(layout.size(), Ordering::Relaxed);
+            held_more(new_size);
+        }
+        moved
+    }
+}
+
+fn held_more(bytes: usize) {
+    COUNTING.store(1, Ordering::Relaxed);
+    let held = HELD.fetch_add(bytes, Ordering::Relaxed) + bytes;
+    PEAK.fetch_max(held, Ordering::Relaxed);
+}
+
+/// `work`'s result and the most heap it held at once beyond what was held before, in MB;
+/// `None` where the binary counts nothing. Work on other threads meanwhile counts too.
+pub(super) fn peak_during<T>(work: impl FnOnce() -> T) -> (T, Option<f64>) {
+    let before = HELD.load(Ordering::Relaxed);
+    PEAK.store(before, Ordering::Relaxed);
+    let result = work();
+    let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+    let counting = COUNTING.load(Ordering::Relaxed) == 1;
+    (result, counting.then_some(peak as f64 / 1e6))
+}
