@@ -6,7 +6,7 @@ use clap::Parser;
 
 /// Counts the heap, for `phong bench load`'s memory column.
 #[global_allocator]
-static ALLOCATOR: phong::bench::CountingAllocator = phong::bench::CountingAllocator;
+static ALLOCATOR: phong::bench::heap::CountingAllocator = phong::bench::heap::CountingAllocator;
 
 fn main() -> ExitCode {
     let cli = phong::cli::Cli::parse();

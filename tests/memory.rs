@@ -2,45 +2,24 @@
 //! whatever its shape: counted by an allocator that keeps score, on files of many tiny faces
 //! (the case that once cost 55 times the file) and of large shared-vertex polygons.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use phong::assets::obj;
+use phong::bench::heap::{CountingAllocator, heap_during};
 use phong::scene::Groups;
 
-/// The system allocator, counting the bytes held now and the most held since the last reset.
-struct Counting;
-
-static HELD: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let pointer = unsafe { System.alloc(layout) };
-        if !pointer.is_null() {
-            let held = HELD.fetch_add(layout.size(), Ordering::SeqCst) + layout.size();
-            PEAK.fetch_max(held, Ordering::SeqCst);
-        }
-        pointer
-    }
-
-    unsafe fn dealloc(&self, pointer: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(pointer, layout) };
-        HELD.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-}
-
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 /// The most bytes held at once while `work` ran, beyond what was held before it. The count is
 /// the whole process's, so this file holds one test: nothing else allocates meanwhile.
 fn peak_during<T>(work: impl FnOnce() -> T) -> (T, usize) {
-    let before = HELD.load(Ordering::SeqCst);
-    PEAK.store(before, Ordering::SeqCst);
-    let result = work();
-    (result, PEAK.load(Ordering::SeqCst) - before)
+    let (result, heap) = heap_during(work);
+    (
+        result,
+        heap.expect("the counting allocator is installed")
+            .peak_bytes,
+    )
 }
 
 /// Peak memory over (file + mesh data), for one OBJ text.

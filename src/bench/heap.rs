@@ -5,12 +5,14 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The system allocator, keeping score of the bytes held now and the most held since the last
-/// [`peak_during`]. Two relaxed atomic operations an allocation: nothing a frame would notice.
+/// The system allocator, keeping score of the allocations made, the bytes held now and the most
+/// held since the last [`heap_during`]. Three relaxed atomic operations an allocation: nothing
+/// a frame would notice.
 pub struct CountingAllocator;
 
 static HELD: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 /// Set by the first allocation through [`CountingAllocator`]: a program without it installed
 /// measures nothing.
 static COUNTING: AtomicUsize = AtomicUsize::new(0);
@@ -50,17 +52,35 @@ unsafe impl GlobalAlloc for CountingAllocator {
 
 fn held_more(bytes: usize) {
     COUNTING.store(1, Ordering::Relaxed);
+    ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
     let held = HELD.fetch_add(bytes, Ordering::Relaxed) + bytes;
     PEAK.fetch_max(held, Ordering::Relaxed);
 }
 
-/// `work`'s result and the most heap it held at once beyond what was held before, in MB;
-/// `None` where the binary counts nothing. Work on other threads meanwhile counts too.
-pub(super) fn peak_during<T>(work: impl FnOnce() -> T) -> (T, Option<f64>) {
+/// What a piece of work asked of the heap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HeapUse {
+    /// The most bytes held at once beyond what was held before.
+    pub peak_bytes: usize,
+    /// The bytes still held after, beyond what was held before: what the result keeps.
+    pub kept_bytes: usize,
+    /// Allocations and reallocations made.
+    pub allocations: usize,
+}
+
+/// `work`'s result and what it asked of the heap; `None` where the program does not install
+/// [`CountingAllocator`]. The counts are the process's: work on other threads meanwhile
+/// counts too.
+pub fn heap_during<T>(work: impl FnOnce() -> T) -> (T, Option<HeapUse>) {
     let before = HELD.load(Ordering::Relaxed);
     PEAK.store(before, Ordering::Relaxed);
+    let allocations_before = ALLOCATIONS.load(Ordering::Relaxed);
     let result = work();
-    let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+    let heap = HeapUse {
+        peak_bytes: PEAK.load(Ordering::Relaxed).saturating_sub(before),
+        kept_bytes: HELD.load(Ordering::Relaxed).saturating_sub(before),
+        allocations: ALLOCATIONS.load(Ordering::Relaxed) - allocations_before,
+    };
     let counting = COUNTING.load(Ordering::Relaxed) == 1;
-    (result, counting.then_some(peak as f64 / 1e6))
+    (result, counting.then_some(heap))
 }

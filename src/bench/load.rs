@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
-use super::heap::peak_during;
+use super::heap::heap_during;
 use super::ms;
 use crate::core::mesh::{MeshData, Vertex};
 
@@ -32,21 +32,21 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
         let mut triangle_count = 0;
         for _ in 0..3 {
             let started = Instant::now();
-            let (obj, heap) = peak_during(|| -> anyhow::Result<_> {
+            let (obj, heap) = heap_during(|| -> anyhow::Result<_> {
                 let bytes = std::fs::read(path)?;
                 crate::assets::obj::parse_obj(&bytes, path, crate::scene::Groups::Auto)
                     .map_err(|e| anyhow::anyhow!("{e}"))
             });
             let obj = obj?;
             engine = engine.min(started.elapsed());
-            engine_heap = heap;
+            engine_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
             triangle_count = obj.parts.iter().map(|p| p.mesh.triangle_count()).sum();
             drop(obj);
             let started = Instant::now();
-            let (meshes, heap) = peak_during(|| tobj_meshes(path));
+            let (meshes, heap) = heap_during(|| tobj_meshes(path));
             let meshes = meshes?;
             baseline = baseline.min(started.elapsed());
-            baseline_heap = heap;
+            baseline_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
             drop(meshes);
         }
         let heap = |mb: Option<f64>| mb.map_or("—".to_string(), |mb| format!("{mb:.0}"));

@@ -6,7 +6,7 @@
 
 mod entities;
 mod frame;
-mod heap;
+pub mod heap;
 mod load;
 mod many_cubes;
 mod reload;
@@ -15,7 +15,6 @@ use std::time::Duration;
 
 pub use entities::entities;
 pub use frame::frame_cost;
-pub use heap::CountingAllocator;
 pub use load::{generated_obj, obj_loading};
 pub use many_cubes::write_many_cubes;
 pub use reload::reload_latency;

@@ -25,7 +25,8 @@ impl Series {
 
 /// Reload latency: for each edit, the time from the file write to the first frame that shows
 /// it (the frame's pixels read back, so the GPU has finished). The baseline is the same frame
-/// with no edit. `obj` is the mesh to load (the built-in Cornell box when `None`); its folder's
+/// with no edit. Then the frames a viewer draws while an OBJ edit loads on the loader thread:
+/// the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in Cornell box when `None`); its folder's
 /// files are copied to a temp folder, which the real watcher then watches.
 pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
     let dir = tempfile::tempdir()?;
@@ -105,6 +106,45 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         obj_edits.samples.push(ms(started.elapsed()));
     }
 
+    // The viewer's loop while a load runs on the loader thread: apply what finished, draw.
+    let mut frames_meanwhile = Series {
+        name: "frame while the OBJ is parsed again (slowest of each edit)".into(),
+        samples: Vec::new(),
+    };
+    let mut applying_frames = Series {
+        name: "the frame that applies the parsed OBJ".into(),
+        samples: Vec::new(),
+    };
+    for i in 0..edits {
+        std::fs::write(&obj_path, format!("{obj_text}\n# drawn meanwhile {i}\n"))?;
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut slowest: f64 = 0.0;
+        loop {
+            let started = Instant::now();
+            let outcomes = reloader.poll(&mut renderer.world);
+            renderer.render()?;
+            let took = ms(started.elapsed());
+            if let Some(ReloadOutcome::Failed(problems)) = outcomes
+                .iter()
+                .find(|o| matches!(o, ReloadOutcome::Failed(_)))
+            {
+                anyhow::bail!("{problems}");
+            }
+            if outcomes
+                .iter()
+                .any(|o| matches!(o, ReloadOutcome::Applied { .. }))
+            {
+                applying_frames.samples.push(took);
+                break;
+            }
+            slowest = slowest.max(took);
+            if Instant::now() > deadline {
+                anyhow::bail!("no reload within 30 s");
+            }
+        }
+        frames_meanwhile.samples.push(slowest);
+    }
+
     let mut table = format!(
         "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
          first load {:.1} ms; watcher debounce {} ms is part of every edit below\n\n\
@@ -115,7 +155,13 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         crate::reload::DEBOUNCE.as_millis(),
     );
     let base = baseline.percentile(50.0);
-    for series in [&baseline, &scene_edits, &obj_edits] {
+    for series in [
+        &baseline,
+        &scene_edits,
+        &obj_edits,
+        &frames_meanwhile,
+        &applying_frames,
+    ] {
         let _ = writeln!(
             table,
             "| {} | {} | {:.1} | {:.1} | {:.1} |",
