@@ -1097,3 +1097,54 @@ fn far_from_the_origin_the_box_renders_as_at_the_origin() {
     });
     assert_each_renders_as_the_original(&far, false);
 }
+
+/// A reload that switches the colour mode draws what a renderer made in the new mode draws,
+/// uploading no mesh again and making only the colour image again; switching back builds no
+/// pipeline, the one for each target kept.
+#[test]
+fn a_colour_mode_switch_draws_in_the_new_mode_and_uploads_no_mesh_again() {
+    use phong::core::color::ColorMode;
+    let direct = load(&common::repo().join("scenes/textured_crates.ron"));
+    assert_eq!(direct.desc.color, ColorMode::Direct);
+    let mut srgb = direct.clone();
+    srgb.desc.color = ColorMode::Srgb;
+    let settings = RenderSettings::sized(96, 72, 1);
+    let (made_srgb, made_direct) = (render(&srgb, 96, 72, 1), render(&direct, 96, 72, 1));
+    assert!(made_srgb != made_direct, "the modes draw differently");
+
+    let stats = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().upload_stats();
+    let pipelines = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().pipeline_count();
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &srgb, settings).unwrap();
+    // Images compared whole: a mismatch names the frame, not a million bytes.
+    assert!(renderer.render().unwrap() == made_srgb, "the first frame");
+    let first = stats(&renderer);
+    assert_eq!(first.textures, 1, "one crate image, as colour");
+    let built = pipelines(&renderer);
+
+    phong::ecs::sync::sync_scene(&mut renderer.world, &direct);
+    assert!(
+        renderer.render().unwrap() == made_direct,
+        "switched to Direct, it draws what a renderer made for Direct draws"
+    );
+    let switched = stats(&renderer);
+    assert_eq!(switched.meshes, first.meshes, "no mesh uploaded again");
+    assert_eq!(
+        switched.textures - first.textures,
+        1,
+        "the colour image made again for the new mode"
+    );
+    assert_eq!(
+        pipelines(&renderer),
+        2 * built,
+        "the new target's pipelines"
+    );
+
+    phong::ecs::sync::sync_scene(&mut renderer.world, &srgb);
+    assert!(renderer.render().unwrap() == made_srgb, "switched back");
+    assert_eq!(stats(&renderer).meshes, first.meshes);
+    assert_eq!(
+        pipelines(&renderer),
+        2 * built,
+        "both targets' pipelines kept"
+    );
+}

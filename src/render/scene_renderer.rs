@@ -24,6 +24,8 @@ pub struct SceneRenderer {
     pub schedule: Schedule,
     target: OffscreenTarget,
     format: TargetFormat,
+    /// The target's format follows the scene's colour mode (all but a probing renderer's).
+    follows_color_mode: bool,
     /// Made on the first timed frame where the adapter has timestamps, then reused.
     timer: Option<GpuTimer>,
 }
@@ -45,7 +47,9 @@ impl SceneRenderer {
     ) -> Result<Self, RenderError> {
         settings.validate()?;
         let format = TargetFormat::for_mode(Self::color_mode(&world), settings.msaa);
-        Self::build(gpu, world, settings, format)
+        let mut renderer = Self::build(gpu, world, settings, format)?;
+        renderer.follows_color_mode = true;
+        Ok(renderer)
     }
 
     /// Draws into a 32-bit float target with no clamping, so every NaN, infinity or value past
@@ -118,8 +122,24 @@ impl SceneRenderer {
             schedule,
             target,
             format,
+            follows_color_mode: false,
             timer: None,
         })
+    }
+
+    /// After a reload that changed the scene's colour mode, draws into a target of its format;
+    /// the Phong pass keeps its meshes, slots and pipelines.
+    fn follow_color_mode(&mut self) {
+        let mode = Self::color_mode(&self.world);
+        let format = TargetFormat::for_mode(mode, self.format.sample_count);
+        if !self.follows_color_mode || format == self.format {
+            return;
+        }
+        self.format = format;
+        self.target = OffscreenTarget::new(&self.gpu.device, format, self.target.attachments.size);
+        self.world
+            .resource_mut::<PhongRenderer>()
+            .set_target(format, mode);
     }
 
     /// What the frames are drawn into: the format and the samples per pixel.
@@ -140,6 +160,7 @@ impl SceneRenderer {
     /// Runs one frame of systems and records its draw, with timestamps around the pass when
     /// `timer` is given.
     fn record_frame(&mut self, timer: Option<&GpuTimer>) -> wgpu::CommandEncoder {
+        self.follow_color_mode();
         self.schedule.run(&mut self.world);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let views = FrameViews {

@@ -8,7 +8,7 @@ use crate::core::color::ColorMode;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// What the pass draws into.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct TargetFormat {
     pub color: wgpu::TextureFormat,
     pub sample_count: u32,

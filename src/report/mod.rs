@@ -202,12 +202,11 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
             worst = Some((rung.flip.mean, label, map));
         }
     };
+    // One device for every renderer of the ladder: making one costs more than a small frame.
+    let gpu = Gpu::headless()?;
     for &size in &plan.sizes {
-        let mut truth_world = SceneRenderer::new(
-            Gpu::headless()?,
-            scene,
-            RenderSettings::sized(size.0, size.1, 1),
-        )?;
+        let mut truth_world =
+            SceneRenderer::new(gpu.clone(), scene, RenderSettings::sized(size.0, size.1, 1))?;
         truth_world.render()?;
         let truth = render_reference(
             &mut truth_world.world,
@@ -226,7 +225,7 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
                     anisotropic: false,
                     ..RenderSettings::sized(size.0, size.1, msaa)
                 };
-                let mut renderer = SceneRenderer::new(Gpu::headless()?, scene, settings)?;
+                let mut renderer = SceneRenderer::new(gpu.clone(), scene, settings)?;
                 for _ in 0..3 {
                     renderer.render()?;
                 }

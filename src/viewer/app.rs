@@ -324,9 +324,11 @@ impl Viewer {
         }
         self.surface.set_color_mode(&self.gpu, mode)?;
         self.color_mode = mode;
-        // A new renderer has nothing yet: it takes everything from the World on its first
-        // upload.
-        self.insert_renderer()?;
+        // A World just opened has no renderer yet: it gets one made for the new mode.
+        let target = self.surface.target();
+        if let Some(mut renderer) = self.world.get_resource_mut::<PhongRenderer>() {
+            renderer.set_target(target, mode);
+        }
         Ok(true)
     }
 

@@ -99,6 +99,8 @@ pub struct PhongRenderer {
     /// Made since the last upload: the next one takes everything in the World, not just what
     /// changed (a resource's own added flag does not survive `World::resource_scope`).
     fresh: bool,
+    /// The colour mode changed: every surface's maps are made again on the next upload.
+    maps_outdated: bool,
 }
 
 impl PhongRenderer {
@@ -154,6 +156,7 @@ impl PhongRenderer {
             stats: UploadStats::default(),
             problems: Vec::new(),
             fresh: true,
+            maps_outdated: false,
         })
     }
 
@@ -164,6 +167,24 @@ impl PhongRenderer {
         let mut problems = std::mem::take(&mut self.problems);
         problems.extend(self.gpu.take_errors());
         problems
+    }
+
+    /// Draws into `target`, in `color_mode`, from the next frame. Meshes, entity slots and the
+    /// pipelines built before stay (switching back builds nothing); only colour images are made
+    /// again in a new colour mode, as it decides how they are stored (sRGB-decoded or not) and
+    /// averaged into mip levels.
+    pub fn set_target(&mut self, target: TargetFormat, color_mode: ColorMode) {
+        self.pipelines.set_target(target);
+        if color_mode != self.color_mode {
+            self.color_mode = color_mode;
+            for (_, image) in &mut self.textures {
+                image.forget_colour_copy();
+            }
+            self.blank = None;
+            self.map_groups.clear();
+            self.maps_outdated = true;
+        }
+        self.draw_list.stale = true;
     }
 
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.

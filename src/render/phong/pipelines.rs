@@ -1,6 +1,8 @@
 //! The pass's bind group layouts and its pipelines, built on first use: an untextured scene never
 //! builds the textured pipeline, nor the texture bind group layout.
 
+use std::collections::HashMap;
+
 use crate::core::mesh::Vertex;
 use crate::render::Gpu;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
@@ -48,6 +50,15 @@ pub enum Lighting {
     PerVertex,
 }
 
+/// What a pipeline of the pass is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    variant: Variant,
+    lighting: Lighting,
+    target: TargetFormat,
+    shadowed: bool,
+}
+
 pub(super) struct Pipelines {
     target: TargetFormat,
     lighting: Lighting,
@@ -59,9 +70,10 @@ pub(super) struct Pipelines {
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
     /// textured upload or draw.
     texture_layout: Option<wgpu::BindGroupLayout>,
-    /// By variant; one the device refused keeps its error, so it is reported once, not every
-    /// frame.
-    built: [Option<Result<wgpu::RenderPipeline, String>>; 2],
+    /// Every pipeline built, kept while the renderer lives so switching lighting or target and
+    /// back builds nothing; one the device refused keeps its error, so it is reported once, not
+    /// every frame.
+    built: HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>,
     /// Made only for a scene with shadows.
     shadows: Option<ShadowPipelines>,
 }
@@ -106,18 +118,19 @@ impl Pipelines {
                 }),
             }),
             texture_layout: None,
-            built: Default::default(),
+            built: HashMap::new(),
             shadows: None,
         }
     }
 
-    /// Whether the pipelines draw shadows; switching rebuilds them, and switching on builds the
-    /// shadow pass's pipeline too (its error, if the device refuses it).
+    /// Whether the pipelines draw shadows; switching on builds the shadow pass's pipeline too
+    /// (its error, if the device refuses it), switching off drops the shadowed pipelines with
+    /// the layouts they were built on.
     pub fn set_shadowed(&mut self, gpu: &Gpu, shadowed: bool) -> Option<String> {
         if shadowed == self.shadows.is_some() {
             return None;
         }
-        self.built = Default::default();
+        self.built.retain(|key, _| !key.shadowed);
         if !shadowed {
             self.shadows = None;
             return None;
@@ -236,14 +249,28 @@ impl Pipelines {
         self.shadows.as_ref()
     }
 
-    /// Chooses where lighting is evaluated, dropping pipelines built for the other choice.
+    /// Chooses where lighting is evaluated.
     pub fn set_lighting(&mut self, lighting: Lighting) {
         self.lighting = lighting;
-        self.built = Default::default();
     }
 
+    /// Chooses what the pipelines draw into.
+    pub fn set_target(&mut self, target: TargetFormat) {
+        self.target = target;
+    }
+
+    /// How many pipelines were built (or refused) so far.
     pub fn count(&self) -> usize {
-        self.built.iter().flatten().count()
+        self.built.len()
+    }
+
+    fn key(&self, variant: Variant) -> PipelineKey {
+        PipelineKey {
+            variant,
+            lighting: self.lighting,
+            target: self.target,
+            shadowed: self.shadows.is_some(),
+        }
     }
 
     pub fn has_texture_layout(&self) -> bool {
@@ -258,18 +285,19 @@ impl Pipelines {
     /// Builds the pipeline for `variant` unless it was tried; returns the device's error if
     /// it is tried now and refused.
     pub fn prepare(&mut self, gpu: &Gpu, variant: Variant) -> Option<String> {
-        if self.built[variant as usize].is_some() {
+        let key = self.key(variant);
+        if self.built.contains_key(&key) {
             return None;
         }
         let pipeline = gpu.scoped(|| self.build(&gpu.device, variant));
         let error = pipeline.as_ref().err().cloned();
-        self.built[variant as usize] = Some(pipeline);
+        self.built.insert(key, pipeline);
         error.map(|e| format!("the {variant:?} pipeline: {e}"))
     }
 
     /// A pipeline [`Self::prepare`] has built, `None` where the device refused it.
     pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
-        self.built[variant as usize].as_ref()?.as_ref().ok()
+        self.built.get(&self.key(variant))?.as_ref().ok()
     }
 
     fn build(&mut self, device: &wgpu::Device, variant: Variant) -> wgpu::RenderPipeline {

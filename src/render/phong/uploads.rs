@@ -53,6 +53,19 @@ pub(super) struct GpuImage {
     pub copies: [Option<Option<wgpu::TextureView>>; 2],
 }
 
+impl GpuImage {
+    /// Where in `copies` the image read as colour (or as data) goes.
+    fn copy_index(colour: bool) -> usize {
+        usize::from(!colour)
+    }
+
+    /// Drops the colour copy, which the colour mode decides; the data copy does not depend on
+    /// it.
+    pub fn forget_colour_copy(&mut self) {
+        self.copies[Self::copy_index(true)] = None;
+    }
+}
+
 pub(super) struct GpuMesh {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
@@ -417,7 +430,7 @@ impl PhongRenderer {
     /// (reported) where the device cannot hold it.
     fn image_view(&mut self, index: u32, colour: bool) -> Option<wgpu::TextureView> {
         let (image, copies) = self.textures.get(index as usize)?;
-        let copy = usize::from(!colour);
+        let copy = GpuImage::copy_index(colour);
         if let Some(made) = &copies.copies[copy] {
             return made.clone();
         }
@@ -585,7 +598,8 @@ pub fn upload_textures(
     if textures.0.is_empty() {
         return;
     }
-    let everything = textures.is_changed() || renderer.fresh;
+    let everything =
+        textures.is_changed() || renderer.fresh || std::mem::take(&mut renderer.maps_outdated);
     if everything {
         renderer.sync_textures(&textures);
     }
