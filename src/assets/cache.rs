@@ -1,7 +1,7 @@
 //! Parsed files kept by path and content hash, so a reload parses again only what changed.
 
 use std::collections::{HashMap, HashSet};
-use std::hash::{Hash, Hasher};
+use std::hash::Hash;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -124,9 +124,7 @@ impl AssetCache {
 }
 
 fn content_hash(bytes: &[u8]) -> u64 {
-    let mut hasher = std::collections::hash_map::DefaultHasher::new();
-    bytes.hash(&mut hasher);
-    hasher.finish()
+    xxhash_rust::xxh3::xxh3_64(bytes)
 }
 
 /// Looks `key` up in `cache`, parsing `bytes` (whose hash is `hash`) with `parse` when new or
