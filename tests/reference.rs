@@ -225,3 +225,49 @@ fn instances_of_one_mesh_each_take_their_own_transform_and_material() {
     colours.dedup();
     assert!(colours.len() >= 5, "{colours:?}");
 }
+
+#[test]
+fn culled_instances_leave_nothing_in_view_undrawn() {
+    // Inside a corner of the 400-object grid, looking along its edge: most objects are behind
+    // or beside the view and the main pass leaves them out; the reference draws every one, so
+    // an object culled while a corner of it was in view would show as a hole.
+    let dir = tempfile::tempdir().unwrap();
+    let path = phong::bench::write_many_cubes(dir.path(), 400, false).unwrap();
+    let mut scene = load(&path);
+    scene.desc.camera.eye = [0.0, 2.0, -21.0];
+    scene.desc.camera.target = [-10.0, 0.0, -19.0];
+    let (w, h) = (200, 150);
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(w, h, 4),
+    )
+    .unwrap();
+    let image: Vec<[f64; 3]> = renderer
+        .render()
+        .unwrap()
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect();
+    let drawn = renderer
+        .world
+        .resource::<phong::render::PhongRenderer>()
+        .drawn_instances();
+    assert!((1..200).contains(&drawn), "{drawn} of 400 drawn");
+    let truth = render_reference(
+        &mut renderer.world,
+        ReferenceSettings {
+            width: w,
+            height: h,
+            samples_per_axis: 4,
+        },
+    );
+    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    assert!(masked.psnr_db >= 50.0, "{drawn} drawn: {masked:?}");
+    let background = image.iter().filter(|p| p[0] < 0.06 && p[1] < 0.06).count();
+    assert!(
+        background < image.len() * 9 / 10,
+        "the view holds objects: {background} of {} pixels background",
+        image.len()
+    );
+}

@@ -8,6 +8,7 @@
 //! entities join, leave or change mesh or maps, and kept otherwise, so a still frame allocates
 //! nothing and records a handful of draws however many entities there are.
 
+mod culling;
 mod mipmaps;
 mod pipelines;
 mod shadows;
@@ -17,6 +18,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
+use bevy_tasks::{ComputeTaskPool, ParallelSlice, TaskPool};
 use glam::{DVec3, Mat4};
 
 use super::gpu_types::GlobalsRaw;
@@ -65,6 +67,8 @@ struct DrawList {
     instances: Option<wgpu::Buffer>,
     /// Entities joined, left or changed mesh or maps since the list was built.
     stale: bool,
+    /// What `instances` holds, for culling.
+    slots: Vec<u32>,
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -78,6 +82,8 @@ pub struct PhongRenderer {
     globals_bind_group: wgpu::BindGroup,
     objects: ObjectSlots,
     draw_list: DrawList,
+    /// What of the draw list the camera sees: what the main pass draws.
+    visible: culling::Visible,
     sampler: Option<wgpu::Sampler>,
     /// Each image of the scene, with the copies of it its maps need.
     textures: Vec<(Arc<TextureImage>, GpuImage)>,
@@ -144,7 +150,9 @@ impl PhongRenderer {
                 batches: Vec::new(),
                 instances: None,
                 stale: true,
+                slots: Vec::new(),
             },
+            visible: culling::Visible::default(),
             sampler: None,
             textures: Vec::new(),
             map_groups: HashMap::new(),
@@ -217,6 +225,11 @@ impl PhongRenderer {
         self.draw_list.batches.len()
     }
 
+    /// How many instances the last frame's main pass drew: those the camera sees.
+    pub fn drawn_instances(&self) -> usize {
+        self.visible.count
+    }
+
     /// How many materials the entity buffer's slots share.
     pub fn material_count(&self) -> usize {
         self.objects.material_count()
@@ -268,6 +281,9 @@ impl PhongRenderer {
         }
 
         self.update_draw_list(world);
+        if let Some(camera) = &camera {
+            self.cull(camera, aspect);
+        }
         for variant in [Variant::Untextured, Variant::Textured] {
             if self
                 .draw_list
@@ -326,16 +342,15 @@ impl PhongRenderer {
         if let Some(maps) = &self.shadow_maps {
             pass.set_bind_group(3, &maps.main_group, &[]);
         }
-        let (Some(instances), Some(_)) = (&self.draw_list.instances, camera) else {
+        let (Some(instances), Some(_)) = (&self.visible.instances, camera) else {
             return;
         };
         pass.set_bind_group(1, &self.objects.bind_group, &[]);
         let mut bound: Option<(Variant, Option<Maps<u32>>)> = None;
-        for Batch {
-            key,
-            instances: run,
-        } in &self.draw_list.batches
-        {
+        for (Batch { key, .. }, run) in self.draw_list.batches.iter().zip(&self.visible.ranges) {
+            if run.is_empty() {
+                continue;
+            }
             let BatchKey {
                 variant,
                 maps,
@@ -409,31 +424,71 @@ impl PhongRenderer {
             start = end;
         }
         self.draw_list.batches = batches;
-        let slots: Vec<u32> = entries.iter().map(|&(_, slot)| slot).collect();
-        let needed = std::mem::size_of_val(slots.as_slice()) as u64;
-        if needed == 0 {
+        self.draw_list.slots = entries.iter().map(|&(_, slot)| slot).collect();
+        self.stats.buffers += write_instances(
+            &self.gpu,
+            &mut self.draw_list.instances,
+            "instances",
+            &self.draw_list.slots,
+        );
+    }
+
+    /// Works out which instances of the draw list `camera` sees, where the view, a slot or
+    /// the list changed since the last time.
+    fn cull(&mut self, camera: &Camera, aspect: f32) {
+        let view_projection = camera.projection(aspect) * camera.view_rotation();
+        let made_for = (
+            view_projection.to_cols_array(),
+            camera.eye.to_array(),
+            self.stats.object_slots,
+            self.stats.draw_lists,
+        );
+        if self.visible.made_for == Some(made_for) {
             return;
         }
-        let fits = self
+        self.visible.made_for = Some(made_for);
+        let frustum = culling::Frustum::new(view_projection);
+        // Which instances are seen, over the cores: every entity of an animated scene moves
+        // every frame, and this is the one loop over all of them here.
+        let objects = &self.objects;
+        let seen: Vec<bool> = self
             .draw_list
-            .instances
-            .as_ref()
-            .is_some_and(|buffer| buffer.size() >= needed);
-        if !fits {
-            self.stats.buffers += 1;
-            self.draw_list.instances =
-                Some(self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("instances"),
-                    size: needed.next_power_of_two(),
-                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }));
+            .slots
+            .par_chunk_map(
+                ComputeTaskPool::get_or_init(TaskPool::default),
+                8192,
+                |_, slots| {
+                    slots
+                        .iter()
+                        .map(|&slot| {
+                            objects.sphere(slot).is_none_or(|(center, radius)| {
+                                frustum.holds((center - camera.eye).as_vec3(), radius)
+                            })
+                        })
+                        .collect::<Vec<bool>>()
+                },
+            )
+            .concat();
+        let mut visible = Vec::with_capacity(self.draw_list.slots.len());
+        self.visible.ranges.clear();
+        for batch in &self.draw_list.batches {
+            let start = visible.len() as u32;
+            let range = batch.instances.start as usize..batch.instances.end as usize;
+            visible.extend(
+                self.draw_list.slots[range.clone()]
+                    .iter()
+                    .zip(&seen[range])
+                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
+            );
+            self.visible.ranges.push(start..visible.len() as u32);
         }
-        if let Some(buffer) = &self.draw_list.instances {
-            self.gpu
-                .queue
-                .write_buffer(buffer, 0, bytemuck::cast_slice(&slots));
-        }
+        self.visible.count = visible.len();
+        self.stats.buffers += write_instances(
+            &self.gpu,
+            &mut self.visible.instances,
+            "visible instances",
+            &visible,
+        );
     }
 
     /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
@@ -565,6 +620,35 @@ impl PhongRenderer {
 
 /// Draws `mesh` once for each slot in `run` of the instance buffer. The run is bound at its
 /// offset rather than named by first instance, which not every adapter offers.
+/// Writes `slots` into `buffer`, made (larger) first where they do not fit; how many buffers
+/// it made.
+fn write_instances(
+    gpu: &Gpu,
+    buffer: &mut Option<wgpu::Buffer>,
+    label: &str,
+    slots: &[u32],
+) -> u64 {
+    let needed = std::mem::size_of_val(slots) as u64;
+    if needed == 0 {
+        return 0;
+    }
+    let mut made = 0;
+    if buffer.as_ref().is_none_or(|b| b.size() < needed) {
+        made = 1;
+        *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: needed.next_power_of_two(),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        }));
+    }
+    if let Some(buffer) = buffer {
+        gpu.queue
+            .write_buffer(buffer, 0, bytemuck::cast_slice(slots));
+    }
+    made
+}
+
 fn draw_instances(
     pass: &mut wgpu::RenderPass<'_>,
     mesh: &GpuMesh,

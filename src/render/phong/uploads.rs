@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
+use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
@@ -180,6 +181,9 @@ pub(super) struct ObjectSlots {
     material_index: HashMap<[u32; 16], u32>,
     pub bind_group: wgpu::BindGroup,
     pub slot_of: EntityHashMap<u32>,
+    /// Each slot's bounding sphere in the world (centre in f64), made when the slot is written:
+    /// what culling tests.
+    spheres: Vec<(DVec3, f32)>,
     free: Vec<u32>,
     /// A slot was given out or taken back since the draw list was built.
     pub membership_changed: bool,
@@ -197,6 +201,7 @@ impl ObjectSlots {
             materials,
             material_index: HashMap::new(),
             slot_of: EntityHashMap::default(),
+            spheres: Vec::new(),
             free: Vec::new(),
             membership_changed: false,
             overflow_reported: false,
@@ -205,7 +210,15 @@ impl ObjectSlots {
 
     /// Sets `entity`'s slot (a freed one first, if it has none). Its material is looked up
     /// only for a new slot or a changed surface: a moving entity keeps the index it has.
-    fn write(&mut self, entity: Entity, matrices: &DrawMatrices, surface: &Ref<Surface>) {
+    /// Writes `entity`'s slot; `mesh_sphere` is its mesh's bounding sphere, `None` for a mesh
+    /// with no bounds (never culled).
+    fn write(
+        &mut self,
+        entity: Entity,
+        matrices: &DrawMatrices,
+        surface: &Ref<Surface>,
+        mesh_sphere: Option<(Vec3, f32)>,
+    ) {
         let (slot, known) = match self.slot_of.get(&entity) {
             Some(&slot) => (slot, true),
             None => {
@@ -220,6 +233,19 @@ impl ObjectSlots {
             _ => self.material(MaterialRaw::new(surface)),
         };
         self.objects.set(slot, ObjectRaw::new(matrices, material));
+        let sphere = mesh_sphere.map_or((DVec3::ZERO, f32::INFINITY), |local| {
+            super::culling::world_sphere(matrices, local)
+        });
+        let at = slot as usize;
+        if self.spheres.len() <= at {
+            self.spheres.resize(at + 1, (DVec3::ZERO, f32::INFINITY));
+        }
+        self.spheres[at] = sphere;
+    }
+
+    /// The world bounding sphere of what `slot` holds, as last written.
+    pub fn sphere(&self, slot: u32) -> Option<(DVec3, f32)> {
+        self.spheres.get(slot as usize).copied()
     }
 
     /// The index of `material` in the material buffer, added if it is new. Materials are kept
@@ -250,6 +276,7 @@ impl ObjectSlots {
         self.free.retain(|&slot| (slot as usize) < first);
         self.objects.dirty.retain(|&slot| (slot as usize) < first);
         self.objects.items.truncate(first);
+        self.spheres.truncate(first);
         self.membership_changed = true;
     }
 
@@ -642,7 +669,12 @@ pub fn upload_objects(
         draws_changed |= surface.is_changed() || mesh.is_changed();
         match &matrices.0 {
             Ok(matrices) => {
-                objects.write(entity, matrices, &surface);
+                let mesh_sphere = renderer
+                    .meshes
+                    .get(mesh.0 as usize)
+                    .and_then(|(_, uploaded)| uploaded.as_ref()?.bounds)
+                    .map(super::culling::sphere_of);
+                objects.write(entity, matrices, &surface, mesh_sphere);
                 renderer.stats.object_slots += 1;
             }
             Err(_) => objects.release(entity),

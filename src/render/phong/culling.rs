@@ -1,0 +1,105 @@
+//! Frustum culling: the main pass draws only the instances whose bounding sphere reaches into
+//! the camera's view. Shadow maps still draw every caster, as one out of view can shade what
+//! is in it.
+//!
+//! Spheres are taken relative to the eye, in f64 until the subtraction, so culling holds a
+//! billion units from the origin as it does at it. The visible list is worked out again only
+//! when the view, a slot or the draw list changed: a still frame reuses it.
+
+use std::ops::Range;
+
+use glam::{DVec3, Mat4, Vec3, Vec4};
+
+use crate::core::transform::DrawMatrices;
+
+/// The six planes of a view, inward-facing, from its eye-relative view-projection matrix
+/// (Gribb and Hartmann): left, right, bottom, top, and the two depth planes, which clip space
+/// puts at 0 and w whichever way the depth runs.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Frustum {
+    planes: [Vec4; 6],
+}
+
+impl Frustum {
+    pub fn new(view_projection: Mat4) -> Self {
+        let row = |i| view_projection.row(i);
+        let planes = [
+            row(3) + row(0),
+            row(3) - row(0),
+            row(3) + row(1),
+            row(3) - row(1),
+            row(2),
+            row(3) - row(2),
+        ]
+        .map(|plane| plane / plane.truncate().length());
+        Self { planes }
+    }
+
+    /// Whether a sphere (eye-relative centre) reaches inside every plane. Spheres near a corner
+    /// outside may still pass: they cost a draw, never a missing pixel.
+    pub fn holds(&self, center: Vec3, radius: f32) -> bool {
+        self.planes
+            .iter()
+            .all(|plane| plane.truncate().dot(center) + plane.w >= -radius)
+    }
+}
+
+/// A mesh's bounding sphere in its own space, from its bounds.
+pub(super) fn sphere_of((lo, hi): (Vec3, Vec3)) -> (Vec3, f32) {
+    ((lo + hi) * 0.5, (hi - lo).length() * 0.5)
+}
+
+/// An entity's bounding sphere in the world: its mesh's sphere moved by its matrices, the
+/// radius grown by the largest axis scale.
+pub(super) fn world_sphere(matrices: &DrawMatrices, (center, radius): (Vec3, f32)) -> (DVec3, f32) {
+    let linear = matrices.linear;
+    let longest_axis = linear
+        .x_axis
+        .length_squared()
+        .max(linear.y_axis.length_squared())
+        .max(linear.z_axis.length_squared())
+        .sqrt();
+    (
+        matrices.translation + (linear * center).as_dvec3(),
+        radius * longest_axis,
+    )
+}
+
+/// The instances the main pass draws, batch by batch, and what they were worked out from.
+#[derive(Default)]
+pub(super) struct Visible {
+    /// Each batch's visible instances, in the batches' order.
+    pub ranges: Vec<Range<u32>>,
+    pub instances: Option<wgpu::Buffer>,
+    pub count: usize,
+    /// The view and the counts of slot writes and draw lists the list was made for.
+    pub made_for: Option<([f32; 16], [f64; 3], u64, u64)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spheres_inside_touching_and_outside_the_view() {
+        let camera = crate::ecs::components::Camera {
+            eye: DVec3::ZERO,
+            target: DVec3::NEG_Z,
+            up: Vec3::Y,
+            fov_y_degrees: 90.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let frustum = Frustum::new(camera.projection(1.0) * camera.view_rotation());
+        // Straight ahead, and behind.
+        assert!(frustum.holds(Vec3::new(0.0, 0.0, -10.0), 0.5));
+        assert!(!frustum.holds(Vec3::new(0.0, 0.0, 10.0), 0.5));
+        // A 90° view reaches x = ±10 at 10 ahead: a unit sphere centred 0.9 past the edge
+        // still reaches in (0.9 / √2 from the plane), one 1.5 past does not.
+        assert!(frustum.holds(Vec3::new(10.9, 0.0, -10.0), 1.0));
+        assert!(!frustum.holds(Vec3::new(11.5, 0.0, -10.0), 1.0));
+        // Past far, and straddling near.
+        assert!(!frustum.holds(Vec3::new(0.0, 0.0, -102.0), 1.0));
+        assert!(frustum.holds(Vec3::new(0.0, 0.0, 0.5), 1.0));
+    }
+}
