@@ -1,6 +1,6 @@
-//! Wavefront OBJ → named parts of triangles, in three steps: `lexer` reads each line into a
-//! statement, `naming` decides which part every run of faces belongs to, and `builder` turns
-//! the faces into meshes as they are read.
+//! Wavefront OBJ → named parts of triangles: `lexer` reads each line into a statement, `naming`
+//! decides which part every run of faces belongs to, and `builder` turns the faces into meshes
+//! as they are read; `pieces` cuts the file so that the cores share the reading.
 //!
 //! The statements are read here rather than through `tobj` because parts depend on *where* each
 //! `g` line sits among the faces (two conventions meet in real files, see `naming`), the original
@@ -21,8 +21,10 @@
 //! warning: they cover no pixel and have no direction to light.
 //!
 //! # Memory
-//! Faces go straight into their run's mesh as they are read; nothing per face is kept beside
-//! the mesh, so a file costs its bytes, its vertex attributes and the meshes it yields.
+//! Faces go straight into their run's mesh as they are read; beside the meshes a file costs its
+//! bytes, its vertex attributes and, while it is read, 24 bytes for each line that is not an
+//! attribute (where the second pass finds it). A part's mesh is held twice only while its
+//! pieces are joined, one part at a time.
 
 mod builder;
 mod lexer;
