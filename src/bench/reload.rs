@@ -26,8 +26,9 @@ impl Series {
 /// Reload latency: for each edit, the time from the file write to the first frame that shows
 /// it (the frame's pixels read back, so the GPU has finished). The baseline is the same frame
 /// with no edit. Then the frames a viewer draws while an OBJ edit loads on the loader thread:
-/// the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in Cornell box when `None`); its folder's
-/// files are copied to a temp folder, which the real watcher then watches.
+/// the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in
+/// Cornell box when `None`), seen by the camera a bare model opens with; its folder's files are
+/// copied to a temp folder, which the real watcher then watches.
 pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
     let dir = tempfile::tempdir()?;
     let (obj_name, shown) = match obj {
@@ -81,30 +82,20 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         renderer.render()?;
         baseline.samples.push(ms(started.elapsed()));
     }
-    let mut scene_edits = Series {
+    let scene_edits = Series {
         name: "scene file: material edit".into(),
-        samples: Vec::new(),
-    };
-    for i in 0..edits {
-        let started = Instant::now();
-        std::fs::write(&scene_path, scene(if i % 2 == 0 { "ruby" } else { "gold" }))?;
-        wait_applied(&mut reloader, &mut renderer.world)?;
-        renderer.render()?;
-        scene_edits.samples.push(ms(started.elapsed()));
-    }
-    let mut obj_edits = Series {
-        name: "OBJ file: edit, parsed again".into(),
-        samples: Vec::new(),
+        samples: edit_latencies(edits, &mut reloader, &mut renderer, |i| {
+            std::fs::write(&scene_path, scene(if i % 2 == 0 { "ruby" } else { "gold" }))
+        })?,
     };
     let obj_path = dir.path().join(&obj_name);
     let obj_text = std::fs::read_to_string(&obj_path)?;
-    for i in 0..edits {
-        let started = Instant::now();
-        std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n"))?;
-        wait_applied(&mut reloader, &mut renderer.world)?;
-        renderer.render()?;
-        obj_edits.samples.push(ms(started.elapsed()));
-    }
+    let obj_edits = Series {
+        name: "OBJ file: edit, parsed again".into(),
+        samples: edit_latencies(edits, &mut reloader, &mut renderer, |i| {
+            std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n"))
+        })?,
+    };
 
     // The viewer's loop while a load runs on the loader thread: apply what finished, draw.
     let mut frames_meanwhile = Series {
@@ -178,16 +169,8 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
 /// The camera a bare model opens with, seeing the whole of `obj`, as RON, and its eye, where
 /// the light goes.
 fn framing_camera(obj: &Path) -> anyhow::Result<(String, String)> {
-    let bytes = std::fs::read(obj)?;
-    let file = crate::assets::obj::parse_obj(&bytes, obj, crate::scene::Groups::Auto)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let bounds = file
-        .parts
-        .iter()
-        .filter_map(|p| p.mesh.bounds())
-        .reduce(|(lo, hi), (part_lo, part_hi)| (lo.min(part_lo), hi.max(part_hi)));
-    let (lo, hi) = bounds.ok_or_else(|| anyhow::anyhow!("{}: no faces", obj.display()))?;
-    let camera = crate::assets::model::framing(lo.as_dvec3(), hi.as_dvec3());
+    let model = crate::assets::load_scene(obj).map_err(|problems| anyhow::anyhow!("{problems}"))?;
+    let camera = model.desc.camera;
     let triple = |v: [f64; 3]| format!("({}, {}, {})", v[0], v[1], v[2]);
     let eye = triple(camera.eye);
     Ok((
@@ -199,6 +182,25 @@ fn framing_camera(obj: &Path) -> anyhow::Result<(String, String)> {
         ),
         eye,
     ))
+}
+
+/// For each of `edits` edits, the milliseconds from `edit(i)` writing a file to the first
+/// frame drawn after the reload it causes.
+fn edit_latencies(
+    edits: usize,
+    reloader: &mut Reloader,
+    renderer: &mut SceneRenderer,
+    mut edit: impl FnMut(usize) -> std::io::Result<()>,
+) -> anyhow::Result<Vec<f64>> {
+    let mut samples = Vec::with_capacity(edits);
+    for i in 0..edits {
+        let started = Instant::now();
+        edit(i)?;
+        wait_applied(reloader, &mut renderer.world)?;
+        renderer.render()?;
+        samples.push(ms(started.elapsed()));
+    }
+    Ok(samples)
 }
 
 fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()> {
