@@ -6,7 +6,7 @@ use common::{QUAD_OBJ, folder_with, load};
 use phong::assets::source::builtin_scene_path;
 use phong::reference::{ReferenceSettings, render_reference};
 use phong::render::{Gpu, RenderSettings, SceneRenderer};
-use phong::report::ErrorStats;
+use phong::report::{ErrorStats, unit_rgb};
 
 fn reference_of(
     scene: &phong::assets::LoadedScene,
@@ -39,11 +39,12 @@ fn gpu_image(scene: &phong::assets::LoadedScene, width: u32, height: u32) -> Vec
         ..RenderSettings::sized(width, height, 4)
     };
     let mut gpu = SceneRenderer::new(Gpu::headless().unwrap(), scene, settings).unwrap();
-    gpu.render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect()
+    unit_rgb(&gpu.render().unwrap())
+}
+
+/// How far `image` is from the reference's, over the pixels that hold no edge.
+fn off_edges(image: &[[f64; 3]], truth: &phong::reference::ReferenceImage) -> ErrorStats {
+    ErrorStats::between(image, truth, |i| !truth.edges[i])
 }
 
 #[test]
@@ -79,7 +80,7 @@ fn gpu_at_msaa_4_is_within_40_db_of_the_reference_and_50_db_off_the_edges() {
     let truth = reference_of(&scene, w, h, 8);
     let image = gpu_image(&scene, w, h);
     let whole = ErrorStats::between(&image, &truth, |_| true);
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     eprintln!("whole {whole:?}\nmasked {masked:?}");
     assert!(whole.psnr_db >= 40.0, "{whole:?}");
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
@@ -106,7 +107,7 @@ fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 8);
     let image = gpu_image(&scene, w, h);
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
@@ -116,7 +117,7 @@ fn textured_crates_on_the_gpu_agree_with_the_trilinear_reference() {
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 4);
     let image = gpu_image(&scene, w, h);
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
@@ -152,7 +153,7 @@ fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
     let (w, h) = (160, 120);
     let truth = reference_of(&scene, w, h, 4);
     let image = gpu_image(&scene, w, h);
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
@@ -162,7 +163,7 @@ fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
     let (w, h) = (200, 150);
     let truth = reference_of(&scene, w, h, 4);
     let image = gpu_image(&scene, w, h);
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     // Shadow edges are where the two differ: the GPU's are 3x3 texels of a 1024² map soft, the
     // reference's exact.
     assert!(masked.psnr_db >= 45.0, "{masked:?}");
@@ -198,12 +199,7 @@ fn instances_of_one_mesh_each_take_their_own_transform_and_material() {
     let settings = RenderSettings::sized(w, h, 4);
     let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
     renderer.set_time(0.7);
-    let image: Vec<[f64; 3]> = renderer
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = unit_rgb(&renderer.render().unwrap());
     let batches = renderer
         .world
         .resource::<phong::render::PhongRenderer>()
@@ -217,7 +213,7 @@ fn instances_of_one_mesh_each_take_their_own_transform_and_material() {
             samples_per_axis: 4,
         },
     );
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
     // Four presets lit differently, and the background: the instances are not all one colour.
     let mut colours: Vec<[u8; 3]> = image.iter().map(|p| p.map(|c| (c * 8.0) as u8)).collect();
@@ -243,12 +239,7 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
         RenderSettings::sized(w, h, 4),
     )
     .unwrap();
-    let image: Vec<[f64; 3]> = renderer
-        .render()
-        .unwrap()
-        .pixels()
-        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-        .collect();
+    let image = unit_rgb(&renderer.render().unwrap());
     let drawn = renderer
         .world
         .resource::<phong::render::PhongRenderer>()
@@ -262,7 +253,7 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
             samples_per_axis: 4,
         },
     );
-    let masked = ErrorStats::between(&image, &truth, |i| !truth.edges[i]);
+    let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{drawn} drawn: {masked:?}");
     let background = image.iter().filter(|p| p[0] < 0.06 && p[1] < 0.06).count();
     assert!(

@@ -58,6 +58,15 @@ pub struct ErrorStats {
     pub share_over_one_level: f64,
 }
 
+/// An 8-bit image as 0..=1 floats, the form [`ErrorStats::between`] compares with the
+/// reference's pixels.
+pub fn unit_rgb(image: &image::RgbaImage) -> Vec<[f64; 3]> {
+    image
+        .pixels()
+        .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
+        .collect()
+}
+
 impl ErrorStats {
     /// Compares `image` with `truth` over the pixels `include` accepts.
     pub fn between(
@@ -241,11 +250,7 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
                         None => timing.wall,
                     });
                 }
-                let image: Vec<[f64; 3]> = renderer
-                    .render()?
-                    .pixels()
-                    .map(|p| [0, 1, 2].map(|c| f64::from(p.0[c]) / 255.0))
-                    .collect();
+                let image = unit_rgb(&renderer.render()?);
                 let lighting_name = match lighting {
                     Lighting::PerFragment => "per-fragment",
                     Lighting::PerVertex => "per-vertex",
