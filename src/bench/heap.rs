@@ -3,7 +3,7 @@
 //! touched before), and blind to memory mapped outside the heap.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The system allocator, keeping score of the allocations made, the bytes held now and the most
 /// held since the last [`heap_during`]. Three relaxed atomic operations an allocation: nothing
@@ -15,7 +15,7 @@ static PEAK: AtomicUsize = AtomicUsize::new(0);
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 /// Set by the first allocation through [`CountingAllocator`]: a program without it installed
 /// measures nothing.
-static COUNTING: AtomicUsize = AtomicUsize::new(0);
+static COUNTING: AtomicBool = AtomicBool::new(false);
 
 // SAFETY: every call goes to `System` unchanged; the counters only watch.
 unsafe impl GlobalAlloc for CountingAllocator {
@@ -51,7 +51,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
 }
 
 fn held_more(bytes: usize) {
-    COUNTING.store(1, Ordering::Relaxed);
+    COUNTING.store(true, Ordering::Relaxed);
     ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
     let held = HELD.fetch_add(bytes, Ordering::Relaxed) + bytes;
     PEAK.fetch_max(held, Ordering::Relaxed);
@@ -81,6 +81,6 @@ pub fn heap_during<T>(work: impl FnOnce() -> T) -> (T, Option<HeapUse>) {
         kept_bytes: HELD.load(Ordering::Relaxed).saturating_sub(before),
         allocations: ALLOCATIONS.load(Ordering::Relaxed) - allocations_before,
     };
-    let counting = COUNTING.load(Ordering::Relaxed) == 1;
+    let counting = COUNTING.load(Ordering::Relaxed);
     (result, counting.then_some(heap))
 }

@@ -165,11 +165,11 @@ impl Counts {
     /// The counts at a statement line of a piece that starts at these.
     pub fn at(self, line: &StatementLine) -> Self {
         let [positions, uvs, normals] = line.defined.map(|count| count as usize);
-        Self {
-            positions: self.positions + positions,
-            uvs: self.uvs + uvs,
-            normals: self.normals + normals,
-        }
+        self.plus(Self {
+            positions,
+            uvs,
+            normals,
+        })
     }
 
     pub fn plus(self, other: Self) -> Self {

@@ -192,7 +192,6 @@ impl PhongRenderer {
             self.map_groups.clear();
             self.maps_outdated = true;
         }
-        self.draw_list.stale = true;
     }
 
     /// Chooses where lighting is evaluated; before the first draw, as pipelines are built then.
