@@ -1148,3 +1148,49 @@ fn a_colour_mode_switch_draws_in_the_new_mode_and_uploads_no_mesh_again() {
         "both targets' pipelines kept"
     );
 }
+
+/// Shadow maps are fitted to the casters' bounds, which are taken again only when something
+/// moved: a renderer that drew the scene before its caster moved out of the old bounds draws,
+/// after it, exactly what a renderer that first sees the moved scene draws.
+#[test]
+fn shadow_maps_follow_a_caster_that_moved() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), background: (0, 0, 0),
+                lights: [Directional(direction: (-1, 0, -1), shadows: true)],
+                objects: [
+                    (name: \"floor\", obj: \"quad.obj\", transform: (scale: 2)),
+                    (name: \"caster\", obj: \"quad.obj\", transform: (translate: (0, 0, 0.2), scale: 0.3)),
+                ])",
+        ),
+    ]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let settings = RenderSettings::sized(96, 96, 1);
+    let lift_caster = |renderer: &mut SceneRenderer| {
+        let world = &mut renderer.world;
+        let caster = world
+            .query::<(Entity, &phong::ecs::components::SceneKey)>()
+            .iter(world)
+            .find(|(_, key)| key.0.starts_with("caster"))
+            .map(|(entity, _)| entity)
+            .expect("the caster");
+        world
+            .get_mut::<phong::core::transform::Transform>(caster)
+            .unwrap()
+            .translation
+            .z = 1.2;
+    };
+    let mut seen_before = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    let before = seen_before.render().unwrap();
+    lift_caster(&mut seen_before);
+    let after = seen_before.render().unwrap();
+    let mut fresh = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    lift_caster(&mut fresh);
+    assert!(before != after, "the shadow moved with the caster");
+    assert!(
+        fresh.render().unwrap() == after,
+        "the maps were fitted to the old bounds"
+    );
+}

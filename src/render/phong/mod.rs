@@ -5,8 +5,8 @@
 //! Per-entity data lives in one storage buffer, a slot per entity, written only where an entity
 //! changed. Entities that share pipeline, maps and mesh are drawn as one instanced draw: the
 //! draw list (one run of instances per batch, each instance naming its slot) is built when
-//! entities join, leave or change mesh or maps, and kept otherwise, so a still frame allocates
-//! nothing and records a handful of draws however many entities there are.
+//! entities join, leave or change mesh or maps, and kept otherwise, so a still frame makes no
+//! buffer and records a handful of draws however many entities there are.
 
 mod culling;
 mod mipmaps;
@@ -60,6 +60,15 @@ struct Batch {
     instances: std::ops::Range<u32>,
 }
 
+/// The casters' bounds, which shadow maps are fitted to, and the counts of slot writes, draw
+/// lists and mesh uploads they were taken at: taken again only when an entity moved, came or
+/// went, or a mesh changed.
+#[derive(Clone, Copy)]
+struct ShadowBounds {
+    taken_at: (u64, u64, u64),
+    bounds: Option<(DVec3, DVec3)>,
+}
+
 /// The frame's draws, built when they change.
 struct DrawList {
     batches: Vec<Batch>,
@@ -94,6 +103,7 @@ pub struct PhongRenderer {
     blank: Option<wgpu::TextureView>,
     /// Only while some light casts shadows.
     shadow_maps: Option<shadows::ShadowMaps>,
+    shadow_bounds: Option<ShadowBounds>,
     /// The device refused shadows once: they are not tried again.
     shadows_refused: bool,
     anisotropic: bool,
@@ -158,6 +168,7 @@ impl PhongRenderer {
             map_groups: HashMap::new(),
             blank: None,
             shadow_maps: None,
+            shadow_bounds: None,
             shadows_refused: false,
             anisotropic: true,
             meshes: Vec::new(),
@@ -551,15 +562,27 @@ impl PhongRenderer {
             return;
         };
         // The scene's bounds, from every part the camera could see.
-        let bounds = world
-            .query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>()
-            .iter(world)
-            .filter_map(|(mesh, matrices)| {
-                let model = matrices.0.as_ref().ok()?.model();
-                let (lo, hi) = self.meshes.get(mesh.0 as usize)?.1.as_ref()?.bounds?;
-                Some(box_under(lo, hi, model))
-            })
-            .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
+        let taken_at = (
+            self.stats.object_slots,
+            self.stats.draw_lists,
+            self.stats.meshes,
+        );
+        let bounds = match self.shadow_bounds {
+            Some(kept) if kept.taken_at == taken_at => kept.bounds,
+            _ => {
+                let bounds = world
+                    .query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>()
+                    .iter(world)
+                    .filter_map(|(mesh, matrices)| {
+                        let model = matrices.0.as_ref().ok()?.model();
+                        let (lo, hi) = self.meshes.get(mesh.0 as usize)?.1.as_ref()?.bounds?;
+                        Some(box_under(lo, hi, model))
+                    })
+                    .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
+                self.shadow_bounds = Some(ShadowBounds { taken_at, bounds });
+                bounds
+            }
+        };
         let Some(bounds) = bounds else {
             return;
         };
@@ -617,8 +640,6 @@ impl PhongRenderer {
     }
 }
 
-/// Draws `mesh` once for each slot in `run` of the instance buffer. The run is bound at its
-/// offset rather than named by first instance, which not every adapter offers.
 /// Writes `slots` into `buffer`, made (larger) first where they do not fit; how many buffers
 /// it made.
 fn write_instances(
@@ -648,6 +669,8 @@ fn write_instances(
     made
 }
 
+/// Draws `mesh` once for each slot in `run` of the instance buffer. The run is bound at its
+/// offset rather than named by first instance, which not every adapter offers.
 fn draw_instances(
     pass: &mut wgpu::RenderPass<'_>,
     mesh: &GpuMesh,
