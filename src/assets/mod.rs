@@ -63,6 +63,17 @@ pub struct LoadedScene {
     pub warnings: Vec<InputError>,
 }
 
+impl LoadedScene {
+    /// The triangles of every part of every object.
+    pub fn triangle_count(&self) -> usize {
+        self.objects
+            .iter()
+            .flat_map(|o| &o.parts)
+            .map(|p| p.mesh.triangle_count())
+            .sum()
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct LoadedObject {
     pub name: String,

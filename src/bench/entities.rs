@@ -36,12 +36,7 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         let started = Instant::now();
         let scene = crate::assets::load_scene(&path).map_err(|e| anyhow::anyhow!("{e}"))?;
         let load = started.elapsed();
-        let triangles = scene
-            .objects
-            .iter()
-            .flat_map(|o| &o.parts)
-            .map(|p| p.mesh.triangle_count())
-            .sum();
+        let triangles = scene.triangle_count();
         let started = Instant::now();
         let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings)?;
         renderer.render()?;

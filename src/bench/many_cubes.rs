@@ -99,13 +99,7 @@ mod tests {
         let scene = crate::assets::load_scene(&path).unwrap();
         assert_eq!(scene.objects.len(), 50);
         // 34 cubes of 12 triangles and 16 octahedra of 8.
-        let triangles: usize = scene
-            .objects
-            .iter()
-            .flat_map(|o| &o.parts)
-            .map(|p| p.mesh.triangle_count())
-            .sum();
-        assert_eq!(triangles, 34 * 12 + 16 * 8);
+        assert_eq!(scene.triangle_count(), 34 * 12 + 16 * 8);
         assert!(scene.objects.iter().all(|o| o.animations.len() == 1));
         // The view warnings would name any object behind, beside or beyond the camera.
         assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);

@@ -59,16 +59,7 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     if let Some(problems) = reloader.error() {
         anyhow::bail!("{problems}");
     }
-    let triangles: usize = reloader
-        .scene()
-        .map(|s| {
-            s.objects
-                .iter()
-                .flat_map(|o| &o.parts)
-                .map(|p| p.mesh.triangle_count())
-                .sum()
-        })
-        .unwrap_or(0);
+    let triangles = reloader.scene().map_or(0, |s| s.triangle_count());
     let settings = RenderSettings::sized(800, 600, 4);
     let mut renderer = SceneRenderer::with_world(gpu, world, settings)?;
     renderer.render()?;

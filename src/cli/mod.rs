@@ -741,12 +741,7 @@ fn stability_command() -> Result<(), Failure> {
 
 fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
     let loaded = load(scene, device_limits())?;
-    let triangles: usize = loaded
-        .objects
-        .iter()
-        .flat_map(|o| &o.parts)
-        .map(|p| p.mesh.triangle_count())
-        .sum();
+    let triangles = loaded.triangle_count();
     let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
     println!(
         "{}: ok ({}, {}, {}, {}, {})",

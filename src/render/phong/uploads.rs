@@ -71,7 +71,8 @@ pub(super) struct GpuMesh {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
-    /// The mesh's own bounds, which shadow maps are fitted to every frame.
+    /// The mesh's own bounds: what its entities' culling spheres and the shadow maps' fit are
+    /// made from.
     pub bounds: Option<(glam::Vec3, glam::Vec3)>,
 }
 
@@ -208,10 +209,10 @@ impl ObjectSlots {
         }
     }
 
-    /// Sets `entity`'s slot (a freed one first, if it has none). Its material is looked up
-    /// only for a new slot or a changed surface: a moving entity keeps the index it has.
-    /// Writes `entity`'s slot; `mesh_sphere` is its mesh's bounding sphere, `None` for a mesh
-    /// with no bounds (never culled).
+    /// Sets `entity`'s slot (a freed one first, if it has none) and its bounding sphere, from
+    /// `mesh_sphere`, its mesh's (`None` for a mesh with no bounds: never culled). Its material
+    /// is looked up only for a new slot or a changed surface: a moving entity keeps the index
+    /// it has.
     fn write(
         &mut self,
         entity: Entity,
