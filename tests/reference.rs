@@ -42,6 +42,20 @@ fn gpu_image(scene: &phong::assets::LoadedScene, width: u32, height: u32) -> Vec
     unit_rgb(&gpu.render().unwrap())
 }
 
+/// How far the GPU's image of `scene` is from the reference's at `n`x`n` samples a pixel, off
+/// the edges.
+fn gpu_against_reference(
+    scene: &phong::assets::LoadedScene,
+    width: u32,
+    height: u32,
+    n: u32,
+) -> ErrorStats {
+    off_edges(
+        &gpu_image(scene, width, height),
+        &reference_of(scene, width, height, n),
+    )
+}
+
 /// How far `image` is from the reference's, over the pixels that hold no edge.
 fn off_edges(image: &[[f64; 3]], truth: &phong::reference::ReferenceImage) -> ErrorStats {
     ErrorStats::between(image, truth, |i| !truth.edges[i])
@@ -105,9 +119,7 @@ fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
     .unwrap();
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = (200, 150);
-    let truth = reference_of(&scene, w, h, 8);
-    let image = gpu_image(&scene, w, h);
-    let masked = off_edges(&image, &truth);
+    let masked = gpu_against_reference(&scene, w, h, 8);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
@@ -115,9 +127,7 @@ fn spot_lights_and_blinn_phong_on_the_gpu_agree_with_the_reference() {
 fn textured_crates_on_the_gpu_agree_with_the_trilinear_reference() {
     let scene = load(&common::repo().join("scenes/textured_crates.ron"));
     let (w, h) = (200, 150);
-    let truth = reference_of(&scene, w, h, 4);
-    let image = gpu_image(&scene, w, h);
-    let masked = off_edges(&image, &truth);
+    let masked = gpu_against_reference(&scene, w, h, 4);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
@@ -151,9 +161,7 @@ fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
     });
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = (160, 120);
-    let truth = reference_of(&scene, w, h, 4);
-    let image = gpu_image(&scene, w, h);
-    let masked = off_edges(&image, &truth);
+    let masked = gpu_against_reference(&scene, w, h, 4);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
 }
 
