@@ -1,10 +1,11 @@
 //! Reading an OBJ costs at most three times its bytes plus the mesh data it yields, at the peak,
-//! whatever its shape: counted by an allocator that keeps score, on files of many tiny faces
-//! (the case that once cost 55 times the file) and of large shared-vertex polygons.
+//! whatever its shape, and read from its file it is never held whole: counted by an allocator
+//! that keeps score, on files of many tiny faces (the case that once cost 55 times the file)
+//! and of large shared-vertex polygons.
 
 use std::path::Path;
 
-use phong::assets::obj;
+use phong::assets::{obj, source};
 use phong::bench::heap::{CountingAllocator, heap_during};
 use phong::scene::Groups;
 
@@ -51,7 +52,38 @@ fn reading_an_obj_costs_at_most_three_times_its_file_and_mesh() {
     );
 
     // A 300x300 grid of quads with a normal and texture coordinates shared between faces.
-    let n = 300;
+    let ratio = cost_ratio(&shared_grid(300));
+    assert!(
+        ratio <= 3.0,
+        "a shared grid: peak memory is {ratio:.2}x file + mesh"
+    );
+
+    // Read from a file, an OBJ is never held whole: beyond the mesh it yields, its reading
+    // holds its attributes and a window of a few megabytes, far less than the file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grid.obj");
+    std::fs::write(&path, shared_grid(700)).unwrap();
+    let (file, peak) = peak_during(|| {
+        let mut source = source::open(&path, source::FileKind::Obj).unwrap();
+        let size = source.len();
+        obj::read_obj(&mut source, size, &path, Default::default(), None).expect("parses")
+    });
+    let mesh: u64 = file
+        .parts
+        .iter()
+        .map(|p| p.mesh.vertex_bytes() + p.mesh.index_bytes())
+        .sum();
+    let file_bytes = std::fs::metadata(&path).unwrap().len();
+    eprintln!("{file_bytes} bytes of OBJ read from its file, {mesh} of mesh, peak {peak}");
+    assert!(
+        peak as u64 <= mesh + file_bytes / 2,
+        "reading a {file_bytes}-byte file to {mesh} bytes of mesh held {peak} at the peak"
+    );
+}
+
+/// An `n` x `n` grid of quads whose faces share their corners' position, texture coordinate
+/// and normal.
+fn shared_grid(n: usize) -> String {
     let mut text = String::new();
     for y in 0..=n {
         for x in 0..=n {
@@ -71,9 +103,5 @@ fn reading_an_obj_costs_at_most_three_times_its_file_and_mesh() {
             text.push_str(&format!("f {}\n", face.join(" ")));
         }
     }
-    let ratio = cost_ratio(&text);
-    assert!(
-        ratio <= 3.0,
-        "a shared grid: peak memory is {ratio:.2}x file + mesh"
-    );
+    text
 }

@@ -2,12 +2,13 @@
 
 use std::collections::{HashMap, HashSet};
 use std::hash::Hash;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::mtl::MtlFile;
-use super::obj::{ObjFile, ReadOptions};
-use super::source::{self, FileKind, ReadError};
+use super::obj::{self, ObjFile, ReadOptions};
+use super::source::{self, FileKind, ReadError, Source};
 use super::{Limits, LoadProgress};
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
@@ -60,6 +61,58 @@ impl AssetCache {
         read.map(|bytes| (bytes, hash.unwrap_or_default()))
     }
 
+    /// The OBJ at `path` read as `options` say, noting what the file held: what was parsed
+    /// before when the file still holds the same bytes, else parsed again as it is read (see
+    /// [`obj::read_obj`]), never held whole.
+    pub(super) fn obj(
+        &mut self,
+        path: &Path,
+        options: ReadOptions,
+    ) -> Result<Arc<ObjFile>, ObjError> {
+        let key = (path.to_path_buf(), options);
+        let opened = self.open(path, FileKind::Obj);
+        let mut source = match opened {
+            Ok(source) => source,
+            Err(e) => {
+                self.read_log.insert(path.to_path_buf(), None);
+                return Err(ObjError::Read(e));
+            }
+        };
+        if let Some((known, parsed)) = self.objs.get(&key) {
+            let hash = hash_of(&mut source);
+            if hash.as_ref().is_ok_and(|hash| hash == known) {
+                self.read_log.insert(path.to_path_buf(), Some(*known));
+                return Ok(parsed.clone());
+            }
+            source = self.open(path, FileKind::Obj).map_err(ObjError::Read)?;
+        }
+        let size = source.len();
+        let mut hashing = Hashing::new(source);
+        let progress = self.progress.as_deref();
+        let parsed = obj::read_obj(&mut hashing, size, path, options, progress);
+        // A file that stops at a bad line is still read to its end: its hash must be the whole
+        // file's, for `unchanged_since_load` to compare.
+        let hash = hashing.finish();
+        self.read_log
+            .insert(path.to_path_buf(), hash.as_ref().ok().copied());
+        let hash = hash.map_err(|e| ObjError::Read(ReadError::Io(e)))?;
+        let parsed = Arc::new(parsed.map_err(ObjError::Parse)?);
+        self.objs.insert(key, (hash, parsed.clone()));
+        Ok(parsed)
+    }
+
+    /// `path` opened as a stream, from memory where this cache answers from memory.
+    fn open(&self, path: &Path, kind: FileKind) -> Result<Source, ReadError> {
+        if self.memory.is_empty() || source::is_builtin(path) {
+            source::open(path, kind)
+        } else {
+            self.memory
+                .get(&source::normalize(path))
+                .map(|bytes| Source::from_bytes(bytes.clone()))
+                .ok_or(ReadError::NotFound)
+        }
+    }
+
     /// Those of `files` that the last load read and that hold something else now (or have
     /// appeared or gone since): a load that raced an edit must be done again.
     pub fn changed_since_load<'a>(
@@ -77,9 +130,9 @@ impl AssetCache {
     /// with the same bytes, or still missing): a change to it then needs no new load.
     pub fn unchanged_since_load(&self, file: &Path) -> bool {
         self.read_log.get(file).is_some_and(|seen| {
-            let now = source::read_bytes(file, FileKind::Obj)
+            let now = source::open(file, FileKind::Obj)
                 .ok()
-                .map(|bytes| content_hash(&bytes));
+                .and_then(|mut source| hash_of(&mut source).ok());
             now == *seen
         })
     }
@@ -123,8 +176,48 @@ impl AssetCache {
     }
 }
 
+/// Why an OBJ could not be had.
+pub(super) enum ObjError {
+    Read(ReadError),
+    Parse(InputError),
+}
+
 fn content_hash(bytes: &[u8]) -> u64 {
     xxhash_rust::xxh3::xxh3_64(bytes)
+}
+
+/// The [`content_hash`] of what `source` has left, read a block at a time.
+fn hash_of(source: &mut Source) -> std::io::Result<u64> {
+    Hashing::new(source).finish()
+}
+
+/// A reader that hashes what is read through it, as [`content_hash`] hashes bytes in memory.
+struct Hashing<R> {
+    source: R,
+    hasher: xxhash_rust::xxh3::Xxh3,
+}
+
+impl<R: Read> Hashing<R> {
+    fn new(source: R) -> Self {
+        Self {
+            source,
+            hasher: xxhash_rust::xxh3::Xxh3::new(),
+        }
+    }
+
+    /// Reads what is left and gives the hash of everything read.
+    fn finish(mut self) -> std::io::Result<u64> {
+        std::io::copy(&mut self, &mut std::io::sink())?;
+        Ok(self.hasher.digest())
+    }
+}
+
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.source.read(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
 }
 
 /// Looks `key` up in `cache`, parsing `bytes` (whose hash is `hash`) with `parse` when new or
@@ -148,6 +241,46 @@ pub(super) fn cached<K: Hash + Eq + Clone, T>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stream_hashes_as_its_bytes_do() {
+        // Scenes and textures are hashed whole, OBJs as they stream: a file must hash the same
+        // both ways, or hot reload would see an edit that never happened.
+        let bytes: Vec<u8> = (0..3_000_000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect();
+        for len in [0, 1, 240, 4096, 1 << 20, bytes.len()] {
+            let mut source = Source::from_bytes(bytes[..len].to_vec());
+            assert_eq!(
+                hash_of(&mut source).unwrap(),
+                content_hash(&bytes[..len]),
+                "{len} bytes"
+            );
+        }
+    }
+
+    #[test]
+    fn a_file_that_stops_the_reading_early_is_still_known_unchanged() {
+        // The bad line is in the first window of a file of many: the reading stops there, and
+        // the hash must still be the whole file's, or every check would call it edited and
+        // hot reload would load it again and again.
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("bad.obj");
+        let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+        text.push_str(&"v 0.5 0.5 0.5\n".repeat(1_000_000));
+        std::fs::write(&obj, &text).unwrap();
+        let scene = dir.path().join("scene.ron");
+        std::fs::write(
+            &scene,
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"bad.obj\")])",
+        )
+        .unwrap();
+        let mut cache = AssetCache::default();
+        let problems = crate::assets::load_scene_cached(&scene, &mut cache).unwrap_err();
+        assert!(problems.to_string().contains("bad.obj:4"), "{problems}");
+        assert!(cache.unchanged_since_load(&obj));
+        assert!(cache.changed_since_load(cache.last_files()).is_empty());
+    }
 
     #[test]
     fn a_cache_keeps_only_what_the_current_files_use() {

@@ -6,7 +6,7 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::cache::{AssetCache, cached};
+use super::cache::{AssetCache, ObjError, cached};
 use super::obj::{self, ObjFile, ObjPart, ReadOptions};
 use super::source::FileKind;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
@@ -211,18 +211,15 @@ impl Loader<'_> {
         }
         self.list(path);
         let limits = self.cache.limits;
-        let progress = self.cache.progress.clone();
         let read = self
             .cache
-            .read(path, FileKind::Obj)
-            .map_err(|e| {
-                let asked = format!("objects[{index}] of {}", self.scene_path.display());
-                InputError::new(path, format!("cannot read OBJ file ({asked}): {e}"))
-            })
-            .and_then(|bytes| {
-                cached(&mut self.cache.objs, &key, bytes, |bytes| {
-                    obj::parse_obj_reporting(bytes, path, reading, progress.as_deref())
-                })
+            .obj(path, reading)
+            .map_err(|e| match e {
+                ObjError::Read(e) => {
+                    let asked = format!("objects[{index}] of {}", self.scene_path.display());
+                    InputError::new(path, format!("cannot read OBJ file ({asked}): {e}"))
+                }
+                ObjError::Parse(e) => e,
             })
             .and_then(|file| check_part_sizes(&file, path, &limits).map(|()| file));
         let file = match read {

@@ -7,7 +7,7 @@
 //! no more than the [`FileKind`]'s limit.
 
 use std::fmt;
-use std::io::{self, Read};
+use std::io::{self, Read, Seek};
 use std::path::{Component, Path, PathBuf};
 
 /// The folder the built-in files appear to live in.
@@ -113,6 +113,82 @@ pub fn normalize(path: &Path) -> PathBuf {
     out
 }
 
+/// An input opened to be read as a stream, a leading UTF-8 byte-order mark left out: a large
+/// OBJ is parsed a window at a time and never held whole.
+pub struct Source {
+    reader: SourceReader,
+    len: u64,
+    read: u64,
+    limit: u64,
+}
+
+enum SourceReader {
+    File(std::fs::File),
+    Bytes(io::Cursor<Vec<u8>>),
+}
+
+impl Source {
+    /// A source over bytes already in memory (an embedded file, a test's).
+    pub fn from_bytes(bytes: Vec<u8>) -> Self {
+        let bytes = without_bom(bytes);
+        Self {
+            len: bytes.len() as u64,
+            read: 0,
+            limit: u64::MAX,
+            reader: SourceReader::Bytes(io::Cursor::new(bytes)),
+        }
+    }
+
+    /// The size the source had when it was opened, a byte-order mark left out: what a reader
+    /// expects to read, for its progress.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl Read for Source {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = match &mut self.reader {
+            SourceReader::File(file) => file.read(buf)?,
+            SourceReader::Bytes(bytes) => bytes.read(buf)?,
+        };
+        self.read += n as u64;
+        // A file that grows while it is read stops at the limit too.
+        if self.read > self.limit {
+            return Err(io::Error::other(ReadError::TooLarge {
+                size: self.read,
+                limit: self.limit,
+            }));
+        }
+        Ok(n)
+    }
+}
+
+/// Opens a regular file of at most `kind`'s size, or an embedded one, to be read as a stream.
+pub fn open(path: &Path, kind: FileKind) -> Result<Source, ReadError> {
+    if is_builtin(path) {
+        return read_builtin(path).map(Source::from_bytes);
+    }
+    let (mut file, mut len) = open_regular_file(path, kind.max_bytes())?;
+    let mut head = [0; BOM.len()];
+    let has_bom = file.read_exact(&mut head).is_ok() && head == *BOM;
+    if has_bom {
+        len -= BOM.len() as u64;
+    } else {
+        file.seek(io::SeekFrom::Start(0)).map_err(io_error)?;
+    }
+    Ok(Source {
+        reader: SourceReader::File(file),
+        len,
+        read: 0,
+        limit: kind.max_bytes(),
+    })
+}
+
 /// The bytes of a regular file of at most `kind`'s size, a leading UTF-8 byte-order mark left
 /// out.
 pub fn read_bytes(path: &Path, kind: FileKind) -> Result<Vec<u8>, ReadError> {
@@ -147,6 +223,23 @@ fn read_builtin(path: &Path) -> Result<Vec<u8>, ReadError> {
 }
 
 fn read_regular_file(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    let (file, len) = open_regular_file(path, limit)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    // A file that grows while it is read stops at the limit too.
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_error)?;
+    if bytes.len() as u64 > limit {
+        return Err(ReadError::TooLarge {
+            size: bytes.len() as u64,
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+/// A regular file of at most `limit` bytes, opened, and its size.
+fn open_regular_file(path: &Path, limit: u64) -> Result<(std::fs::File, u64), ReadError> {
     if path.as_os_str().is_empty() {
         return Err(ReadError::EmptyPath);
     }
@@ -163,18 +256,7 @@ fn read_regular_file(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
             limit,
         });
     }
-    let mut bytes = Vec::with_capacity(metadata.len() as usize);
-    // A file that grows while it is read stops at the limit too.
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io_error)?;
-    if bytes.len() as u64 > limit {
-        return Err(ReadError::TooLarge {
-            size: bytes.len() as u64,
-            limit,
-        });
-    }
-    Ok(bytes)
+    Ok((file, metadata.len()))
 }
 
 fn check_regular(metadata: &std::fs::Metadata) -> Result<(), ReadError> {
@@ -287,6 +369,19 @@ mod tests {
         let path = dir.join("bom.ron");
         std::fs::write(&path, b"\xEF\xBB\xBF(a)").unwrap();
         assert_eq!(read_bytes(&path, FileKind::Scene).unwrap(), b"(a)");
+        let streamed = |path: &Path| {
+            let mut source = open(path, FileKind::Scene).unwrap();
+            let mut bytes = Vec::new();
+            source.read_to_end(&mut bytes).unwrap();
+            (source.len(), bytes)
+        };
+        assert_eq!(streamed(&path), (3, b"(a)".to_vec()));
+        std::fs::write(&path, b"\xEF\xBB").unwrap();
+        assert_eq!(
+            streamed(&path),
+            (2, b"\xEF\xBB".to_vec()),
+            "too short for a mark"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(utf8(b"ok\nab\xE9c\n"), Err(NotUtf8 { line: 2, byte: 3 }));
     }

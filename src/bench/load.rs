@@ -8,6 +8,8 @@ use glam::Vec3;
 
 use super::heap::heap_during;
 use super::ms;
+use crate::assets::obj::{self, ReadOptions};
+use crate::assets::source::{self, FileKind};
 use crate::core::mesh::{MeshData, Vertex};
 
 /// OBJ reading: for each file, and a generated OBJ of `triangles` triangles, the engine's whole
@@ -33,13 +35,15 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
         for _ in 0..3 {
             let started = Instant::now();
             let (obj, heap) = heap_during(|| -> anyhow::Result<_> {
-                let bytes = std::fs::read(path)?;
-                crate::assets::obj::parse_obj(&bytes, path, crate::scene::Groups::Auto)
+                let mut source = source::open(path, FileKind::Obj)?;
+                let size = source.len();
+                obj::read_obj(&mut source, size, path, ReadOptions::default(), None)
                     .map_err(|e| anyhow::anyhow!("{e}"))
             });
             let obj = obj?;
             engine = engine.min(started.elapsed());
             engine_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
+            eprintln!("DEBUG engine {heap:?}");
             triangle_count = obj.parts.iter().map(|p| p.mesh.triangle_count()).sum();
             drop(obj);
             let started = Instant::now();
@@ -47,6 +51,7 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
             let meshes = meshes?;
             baseline = baseline.min(started.elapsed());
             baseline_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
+            eprintln!("DEBUG tobj {heap:?}");
             drop(meshes);
         }
         let heap = |mb: Option<f64>| mb.map_or("—".to_string(), |mb| format!("{mb:.0}"));

@@ -21,10 +21,11 @@
 //! warning: they cover no pixel and have no direction to light.
 //!
 //! # Memory
-//! Faces go straight into their run's mesh as they are read; beside the meshes a file costs its
-//! bytes, its vertex attributes and, while it is read, 24 bytes for each line that is not an
-//! attribute (where the second pass finds it). A part's mesh is held twice only while its
-//! pieces are joined, one part at a time.
+//! A file is read a window of a few megabytes at a time and never held whole. Faces go straight
+//! into their run's mesh as they are read; beside the meshes a file costs its vertex attributes
+//! while its faces are built, and one window with 24 bytes for each of its lines that is not an
+//! attribute (where the second pass finds it). A part's pieces are joined into the first one's
+//! mesh, each freed once copied.
 
 mod builder;
 mod lexer;
@@ -33,6 +34,8 @@ mod pieces;
 mod smooth;
 
 use std::collections::HashMap;
+use std::io::Read;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -97,103 +100,191 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
 }
 
 /// How an object's OBJ file is read: the parts its `g` lines make, and its normals.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct ReadOptions {
     pub groups: Groups,
     pub normals: Normals,
 }
 
 /// Like [`parse_obj`], read as `options` say, telling `progress` how far it has read.
-///
-/// The file is read in pieces over the cores (see `pieces`): the pieces' attributes first, then
-/// their faces, joined in order. What it yields, errors included, does not depend on how
-/// many cores there are.
 pub fn parse_obj_reporting(
     bytes: &[u8],
     path: &Path,
     options: ReadOptions,
     progress: Option<&LoadProgress>,
 ) -> Result<ObjFile, InputError> {
+    read_obj(bytes, bytes.len() as u64, path, options, progress)
+}
+
+/// How many pieces a window holds: enough that every core has a few to take, so that waiting
+/// for the slowest piece at the window's end costs little.
+fn pieces_per_window() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (4 * cores).max(8)
+}
+
+/// Reads an OBJ from `source` as a stream, as `options` say, telling `progress` how far it has
+/// read of the `size` bytes the source holds. `path` names the file in errors and places its
+/// `mtllib` files.
+///
+/// The file is read a window of whole pieces at a time, so beside what it yields it costs a few
+/// megabytes however large it is. Each window is read in two passes over the cores (see
+/// `pieces`): its attributes, then its faces against every attribute read so far. Pieces are cut
+/// where they would be if the file were read whole, so what a file yields, errors included,
+/// depends neither on the windows nor on how many cores there are.
+pub fn read_obj(
+    mut source: impl Read,
+    size: u64,
+    path: &Path,
+    options: ReadOptions,
+    progress: Option<&LoadProgress>,
+) -> Result<ObjFile, InputError> {
     if let Some(progress) = progress {
         // Each byte is read twice: once for attributes, once for faces.
-        progress.start(path, 2 * bytes.len());
+        progress.start(path, 2 * size as usize);
     }
-    let ranges = pieces::split(bytes);
-    let mut first_pass = pieces::in_parallel(ranges.clone(), |range| {
-        pieces::read_attributes(&bytes[range], progress)
-    });
-    // Past a line the first pass cannot read, nothing is read; the lines before it still are,
-    // as they may hold an earlier error.
-    if let Some(at) = first_pass.iter().position(|piece| piece.error.is_some()) {
-        first_pass.truncate(at + 1);
-    }
-    let mut start = PieceStart {
-        first_line: 1,
-        defined: Counts::default(),
-        smoothing_group: 1,
-        faces_before: false,
-    };
-    let (mut jobs, mut attribute_error, mut first_line) = (Vec::new(), None, None);
-    let mut saw_an_attribute = false;
-    for (piece, range) in first_pass.iter_mut().zip(ranges) {
-        let in_file = |line: usize| start.first_line + line - 1;
-        if let Some((line, error)) = piece.error.take() {
-            attribute_error = Some((in_file(line), error));
+    let mut file = FileSoFar::new(path, options, progress);
+    let mut window = Vec::new();
+    // A small file takes a window of its own size.
+    let mut wanted = (pieces_per_window() * pieces::PIECE_BYTES).min(size as usize + 1);
+    loop {
+        let at_end = fill(&mut source, &mut window, wanted)
+            .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))?;
+        let mut ranges = pieces::split(&window);
+        if !at_end && ranges.pop().is_some_and(|last| last.start == 0) {
+            // One piece, not yet ended: a line longer than a window.
+            wanted += pieces::PIECE_BYTES;
+            continue;
         }
-        if first_line.is_none() {
-            first_line = piece
-                .first_line
-                .take()
-                .map(|(line, keyword)| (in_file(line), keyword));
+        let read_to = ranges.last().map_or(0, |last| last.end);
+        if !file.read_pieces(&window, ranges)? || at_end {
+            break;
         }
-        saw_an_attribute |= piece.has_attributes;
-        jobs.push((start, range, std::mem::take(&mut piece.statements)));
-        start = PieceStart {
-            first_line: start.first_line + piece.line_ends,
-            defined: start.defined.plus(Counts::of(&piece.attributes)),
-            smoothing_group: piece.last_smoothing_group.unwrap_or(start.smoothing_group),
-            faces_before: start.faces_before || piece.has_faces,
-        };
+        window.drain(..read_to);
     }
-    let attributes = pieces::joined(&mut first_pass);
-    drop(first_pass);
-    let second_pass = pieces::in_parallel(jobs, |(start, range, statements)| {
-        let piece = &bytes[range];
-        let read = read_faces(
-            piece,
-            &statements,
+    file.finish()
+}
+
+/// Reads from `source` until `window` holds `wanted` bytes; true when the source ended first.
+fn fill(source: &mut impl Read, window: &mut Vec<u8>, wanted: usize) -> std::io::Result<bool> {
+    let missing = wanted.saturating_sub(window.len());
+    window.reserve_exact(missing);
+    let read = source.take(missing as u64).read_to_end(window)?;
+    Ok(read < missing)
+}
+
+/// What the pieces read so far have made, and where the next one starts.
+struct FileSoFar<'a> {
+    path: &'a Path,
+    options: ReadOptions,
+    progress: Option<&'a LoadProgress>,
+    next: PieceStart,
+    /// Every attribute read so far: faces may use any of them.
+    attributes: Attributes,
+    faces: ReadSoFar,
+    /// The first attribute line that could not be read, which stopped the reading.
+    attribute_error: Option<(usize, LineError)>,
+    /// The file's first line that is not blank or a comment, and its keyword.
+    first_line: Option<(usize, String)>,
+    saw_an_attribute: bool,
+}
+
+impl<'a> FileSoFar<'a> {
+    fn new(path: &'a Path, options: ReadOptions, progress: Option<&'a LoadProgress>) -> Self {
+        Self {
             path,
-            options.normals,
-            &attributes,
-            start,
-        );
-        if let Some(progress) = progress {
-            progress.add(piece.len());
+            options,
+            progress,
+            next: PieceStart {
+                first_line: 1,
+                defined: Counts::default(),
+                smoothing_group: 1,
+                faces_before: false,
+            },
+            attributes: Attributes::default(),
+            faces: ReadSoFar::default(),
+            attribute_error: None,
+            first_line: None,
+            saw_an_attribute: false,
         }
-        read
-    });
-    drop(attributes);
-    let mut file = ReadSoFar::default();
-    for piece in second_pass {
-        file.join(piece?);
     }
-    if let Some((line, error)) = attribute_error {
-        return Err(InputError {
-            column: error.byte,
-            ..InputError::at_line(path, line, error.message)
+
+    /// Reads the pieces `ranges` of `window`, which follow those read before; false when a line
+    /// that cannot be read ends the reading.
+    fn read_pieces(
+        &mut self,
+        window: &[u8],
+        ranges: Vec<Range<usize>>,
+    ) -> Result<bool, InputError> {
+        let progress = self.progress;
+        let mut first_pass = pieces::in_parallel(ranges.clone(), |range| {
+            pieces::read_attributes(&window[range], progress)
         });
+        // Past a line the first pass cannot read, nothing is read; the lines before it still
+        // are, as they may hold an earlier error.
+        if let Some(at) = first_pass.iter().position(|piece| piece.error.is_some()) {
+            first_pass.truncate(at + 1);
+        }
+        let mut jobs = Vec::with_capacity(first_pass.len());
+        for (piece, range) in first_pass.iter_mut().zip(ranges) {
+            let start = self.next;
+            let in_file = |line: usize| start.first_line + line - 1;
+            if let Some((line, error)) = piece.error.take() {
+                self.attribute_error = Some((in_file(line), error));
+            }
+            if self.first_line.is_none() {
+                self.first_line = piece
+                    .first_line
+                    .take()
+                    .map(|(line, keyword)| (in_file(line), keyword));
+            }
+            self.saw_an_attribute |= piece.has_attributes;
+            jobs.push((start, range, std::mem::take(&mut piece.statements)));
+            self.next = PieceStart {
+                first_line: start.first_line + piece.line_ends,
+                defined: start.defined.plus(Counts::of(&piece.attributes)),
+                smoothing_group: piece.last_smoothing_group.unwrap_or(start.smoothing_group),
+                faces_before: start.faces_before || piece.has_faces,
+            };
+        }
+        pieces::append_attributes(&mut self.attributes, first_pass);
+        let (path, normals, attributes) = (self.path, self.options.normals, &self.attributes);
+        let second_pass = pieces::in_parallel(jobs, |(start, range, statements)| {
+            let piece = &window[range];
+            let read = read_faces(piece, &statements, path, normals, attributes, start);
+            if let Some(progress) = progress {
+                progress.add(piece.len());
+            }
+            read
+        });
+        for piece in second_pass {
+            self.faces.join(piece?);
+        }
+        Ok(self.attribute_error.is_none())
     }
-    let no_statement = !saw_an_attribute && !file.saw_a_statement;
-    if let Some((line, keyword)) = first_line.filter(|_| no_statement) {
-        return Err(InputError::at_line(
-            path,
-            line,
-            format!(
-                "'{keyword}' is not an OBJ statement, and no line of the file is one: this is not an OBJ file"
-            ),
-        ));
+
+    fn finish(self) -> Result<ObjFile, InputError> {
+        let path = self.path;
+        if let Some((line, error)) = self.attribute_error {
+            return Err(InputError {
+                column: error.byte,
+                ..InputError::at_line(path, line, error.message)
+            });
+        }
+        let no_statement = !self.saw_an_attribute && !self.faces.saw_a_statement;
+        if let Some((line, keyword)) = self.first_line.filter(|_| no_statement) {
+            return Err(InputError::at_line(
+                path,
+                line,
+                format!(
+                    "'{keyword}' is not an OBJ statement, and no line of the file is one: this is not an OBJ file"
+                ),
+            ));
+        }
+        // Faces are built: the attributes go before the parts' meshes are joined.
+        drop(self.attributes);
+        Ok(self.faces.finish(path, self.options))
     }
-    Ok(file.finish(path, options))
 }
 
 /// Where one piece starts: what the file before it defined and left set.
@@ -546,9 +637,14 @@ impl<'a> Reader<'a> {
             .runs
             .into_iter()
             .map(|run| {
+                let (mut mesh, mut flat_corners) = (run.builder.mesh, run.builder.flat_corners);
+                // Segments wait for the whole file: none keeps the spare room it grew with.
+                mesh.vertices.shrink_to_fit();
+                mesh.indices.shrink_to_fit();
+                flat_corners.shrink_to_fit();
                 vec![Segment {
-                    mesh: run.builder.mesh,
-                    flat_corners: run.builder.flat_corners,
+                    mesh,
+                    flat_corners,
                     face_count: run.face_count,
                 }]
             })

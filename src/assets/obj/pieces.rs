@@ -126,23 +126,21 @@ pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> 
     read
 }
 
-/// All the pieces' attributes in file order, as one list each.
-pub(super) fn joined(pieces: &mut [PieceAttributes]) -> Attributes {
-    let total = |count: fn(&Attributes) -> usize| -> usize {
+/// Appends the pieces' attributes to `all`, in file order. Each list grows to just the size it
+/// needs: a large one is moved by the system (pages remapped, not copied), and no list holds
+/// spare room for attributes a file may never have.
+pub(super) fn append_attributes(all: &mut Attributes, pieces: Vec<PieceAttributes>) {
+    let more = |count: fn(&Attributes) -> usize| -> usize {
         pieces.iter().map(|p| count(&p.attributes)).sum()
     };
-    let mut all = Attributes {
-        positions: Vec::with_capacity(total(|a| a.positions.len())),
-        uvs: Vec::with_capacity(total(|a| a.uvs.len())),
-        normals: Vec::with_capacity(total(|a| a.normals.len())),
-    };
+    all.positions.reserve_exact(more(|a| a.positions.len()));
+    all.uvs.reserve_exact(more(|a| a.uvs.len()));
+    all.normals.reserve_exact(more(|a| a.normals.len()));
     for piece in pieces {
-        let attributes = std::mem::take(&mut piece.attributes);
-        all.positions.extend(attributes.positions);
-        all.uvs.extend(attributes.uvs);
-        all.normals.extend(attributes.normals);
+        all.positions.extend(piece.attributes.positions);
+        all.uvs.extend(piece.attributes.uvs);
+        all.normals.extend(piece.attributes.normals);
     }
-    all
 }
 
 /// How many of each attribute a file defines before some line.
@@ -219,41 +217,26 @@ pub(super) fn in_parallel<T: Send, R: Send>(items: Vec<T>, work: impl Fn(T) -> R
     results.into_iter().map(|(_, result)| result).collect()
 }
 
-/// Each part's segments as one mesh, allocated once at its full size and filled over the
-/// cores. Parts are joined one at a time, each part's segments freed before the next is
-/// allocated, so at the peak the meshes are held once and one part twice. A part of one
-/// segment keeps it as it is.
+/// Each part's segments as one mesh, parts over the cores. The first segment grows by each of
+/// the others in turn, which is freed once copied: at the peak the meshes are held once and one
+/// segment a core twice. Growing a large mesh by just what it needs costs no copy, as the
+/// system moves its pages rather than its bytes.
 pub(super) fn concatenated(parts: Vec<Vec<MeshData>>) -> Vec<MeshData> {
-    parts.into_iter().map(joined_mesh).collect()
+    in_parallel(parts, joined_mesh)
 }
 
-fn joined_mesh(mut segments: Vec<MeshData>) -> MeshData {
-    if segments.len() == 1 {
-        return segments.swap_remove(0);
+fn joined_mesh(segments: Vec<MeshData>) -> MeshData {
+    let mut segments = segments.into_iter();
+    let mut mesh = segments.next().unwrap_or_default();
+    for segment in segments {
+        let base = mesh.vertices.len() as u32;
+        mesh.vertices.reserve_exact(segment.vertices.len());
+        mesh.vertices.extend_from_slice(&segment.vertices);
+        mesh.indices.reserve_exact(segment.indices.len());
+        mesh.indices
+            .extend(segment.indices.iter().map(|index| index + base));
+        mesh.has_uvs |= segment.has_uvs;
     }
-    let mut mesh = MeshData {
-        vertices: bytemuck::zeroed_vec(segments.iter().map(|s| s.vertices.len()).sum()),
-        indices: vec![0; segments.iter().map(|s| s.indices.len()).sum()],
-        has_uvs: segments.iter().any(|s| s.has_uvs),
-    };
-    let (mut vertices, mut indices) = (&mut mesh.vertices[..], &mut mesh.indices[..]);
-    let mut copies = Vec::with_capacity(segments.len());
-    let mut base = 0;
-    for segment in &segments {
-        let (to_vertices, rest) =
-            std::mem::take(&mut vertices).split_at_mut(segment.vertices.len());
-        vertices = rest;
-        let (to_indices, rest) = std::mem::take(&mut indices).split_at_mut(segment.indices.len());
-        indices = rest;
-        copies.push((to_vertices, to_indices, segment, base));
-        base += segment.vertices.len() as u32;
-    }
-    in_parallel(copies, |(vertices, indices, segment, base)| {
-        vertices.copy_from_slice(&segment.vertices);
-        for (to, from) in indices.iter_mut().zip(&segment.indices) {
-            *to = from + base;
-        }
-    });
     mesh
 }
 
