@@ -25,18 +25,21 @@ const LAYERS: &[&[&str]] = &[
 const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "core",
-        &["std::fs", "wgpu::", "winit::", "tobj::", "notify"],
+        &["std::fs", "wgpu::", "winit::", "tobj::", "notify::"],
     ),
     (
         "scene",
-        &["std::fs", "wgpu::", "winit::", "tobj::", "notify"],
+        &["std::fs", "wgpu::", "winit::", "tobj::", "notify::"],
     ),
-    ("assets", &["wgpu::", "winit::", "notify"]),
-    ("ecs", &["std::fs", "wgpu::", "winit::", "tobj::", "notify"]),
-    ("render", &["std::fs", "winit::", "tobj::", "notify"]),
+    ("assets", &["wgpu::", "winit::", "notify::"]),
+    (
+        "ecs",
+        &["std::fs", "wgpu::", "winit::", "tobj::", "notify::"],
+    ),
+    ("render", &["std::fs", "winit::", "tobj::", "notify::"]),
     (
         "reference",
-        &["std::fs", "wgpu::", "winit::", "tobj::", "notify"],
+        &["std::fs", "wgpu::", "winit::", "tobj::", "notify::"],
     ),
     ("reload", &["wgpu::", "winit::", "tobj::"]),
 ];

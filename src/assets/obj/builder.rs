@@ -5,8 +5,8 @@ use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
 
+use super::Corner;
 use super::smooth::FlatCorner;
-use super::{Attributes, Corner};
 use crate::core::mesh::{MeshData, Vertex};
 
 /// Where one face's normals come from.
@@ -44,18 +44,9 @@ pub(super) enum FaceOutcome {
 impl MeshBuilder {
     /// Adds one polygon. Vertex indices cannot overflow u32: an OBJ file is at most 2 GiB (see
     /// `FileKind::max_bytes`) and every corner takes at least two bytes of it.
-    pub fn add_face(
-        &mut self,
-        attributes: &Attributes,
-        corners: &[Corner],
-        rule: NormalRule,
-    ) -> FaceOutcome {
+    pub fn add_face(&mut self, corners: &[Corner], rule: NormalRule) -> FaceOutcome {
         self.positions.clear();
-        self.positions.extend(
-            corners
-                .iter()
-                .map(|c| attributes.positions[c.position as usize]),
-        );
+        self.positions.extend(corners.iter().map(|c| c.position.1));
         let Some(face_normal) = newell_normal(&self.positions) else {
             return FaceOutcome::NoArea;
         };
@@ -63,24 +54,19 @@ impl MeshBuilder {
         self.indices.clear();
         for corner in corners {
             let named = corner.normal.filter(|_| rule.use_file);
-            let file_normal = named.and_then(|n| {
-                let normal = attributes.normals[n as usize];
-                (normal.is_finite() && normal.length_squared() > 0.0).then_some((n, normal))
-            });
+            let file_normal =
+                named.filter(|(_, normal)| normal.is_finite() && normal.length_squared() > 0.0);
             repaired_normal |= named.is_some() && file_normal.is_none();
             let vertex = |normal: Vec3| Vertex {
-                position: attributes.positions[corner.position as usize].to_array(),
+                position: corner.position.1.to_array(),
                 normal: normal.to_array(),
-                uv: corner.uv.map_or([0.0, 0.0], |i| {
-                    let [u, v] = attributes.uvs[i as usize];
-                    [u, 1.0 - v]
-                }),
+                uv: corner.uv.map_or([0.0, 0.0], |(_, [u, v])| [u, 1.0 - v]),
             };
             self.mesh.has_uvs |= corner.uv.is_some();
             let vertices = &mut self.mesh.vertices;
             let index = match file_normal {
                 Some((n, normal)) => {
-                    let key = (corner.position, corner.uv.unwrap_or(NO_UV), n);
+                    let key = (corner.position.0, corner.uv.map_or(NO_UV, |(i, _)| i), n);
                     *self.vertex_of.entry(key).or_insert_with(|| {
                         vertices.push(vertex(normal.normalize()));
                         (vertices.len() - 1) as u32

@@ -1,6 +1,7 @@
 //! Wavefront OBJ → named parts of triangles: `lexer` reads each line into a statement, `naming`
 //! decides which part every run of faces belongs to, and `builder` turns the faces into meshes
-//! as they are read; `pieces` cuts the file so that the cores share the reading.
+//! as they are read; `stream` cuts the file into pieces as it is read, so that the cores share
+//! the reading (`pieces` holds the two passes over a piece).
 //!
 //! The statements are read here rather than through `tobj` because parts depend on *where* each
 //! `g` line sits among the faces (two conventions meet in real files, see `naming`), the original
@@ -21,9 +22,9 @@
 //! warning: they cover no pixel and have no direction to light.
 //!
 //! # Memory
-//! A file is read a window of a few megabytes at a time and never held whole. Faces go straight
-//! into their run's mesh as they are read; beside the meshes a file costs its vertex attributes
-//! while its faces are built, and one window with 24 bytes for each of its lines that is not an
+//! A file is read as a stream and never held whole. Faces go straight into their run's mesh as
+//! they are read; beside the meshes a file costs its vertex attributes while its faces are
+//! built, and the few pieces in flight, with 24 bytes for each of their lines that is not an
 //! attribute (where the second pass finds it). A part's pieces are joined into the first one's
 //! mesh, each freed once copied.
 
@@ -32,10 +33,10 @@ mod lexer;
 mod naming;
 mod pieces;
 mod smooth;
+mod stream;
 
 use std::collections::HashMap;
 use std::io::Read;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -51,6 +52,7 @@ use lexer::{RawCorner, Statement};
 use naming::Event;
 pub use naming::Reading;
 use pieces::Counts;
+use stream::{AttributeLookup, PieceStart};
 
 /// What one OBJ file holds.
 #[derive(Clone, Debug)]
@@ -116,24 +118,17 @@ pub fn parse_obj_reporting(
     read_obj(bytes, bytes.len() as u64, path, options, progress)
 }
 
-/// How many pieces a window holds: enough that every core has a few to take, so that waiting
-/// for the slowest piece at the window's end costs little.
-fn pieces_per_window() -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    (4 * cores).max(8)
-}
-
 /// Reads an OBJ from `source` as a stream, as `options` say, telling `progress` how far it has
 /// read of the `size` bytes the source holds. `path` names the file in errors and places its
 /// `mtllib` files.
 ///
-/// The file is read a window of whole pieces at a time, so beside what it yields it costs a few
-/// megabytes however large it is. Each window is read in two passes over the cores (see
-/// `pieces`): its attributes, then its faces against every attribute read so far. Pieces are cut
-/// where they would be if the file were read whole, so what a file yields, errors included,
-/// depends neither on the windows nor on how many cores there are.
+/// The file is cut into pieces as it is read, and each piece read in two passes over the cores
+/// (see `stream`): its attributes, then its faces against every attribute before them. Beside
+/// what it yields, a file costs a few megabytes however large it is. Pieces are cut by their
+/// bytes alone, so what a file yields, errors included, depends neither on how the stream
+/// delivers it nor on how many cores there are.
 pub fn read_obj(
-    mut source: impl Read,
+    source: impl Read,
     size: u64,
     path: &Path,
     options: ReadOptions,
@@ -143,45 +138,26 @@ pub fn read_obj(
         // Each byte is read twice: once for attributes, once for faces.
         progress.start(path, 2 * size as usize);
     }
-    let mut file = FileSoFar::new(path, options, progress);
-    let mut window = Vec::new();
-    // A small file takes a window of its own size.
-    let mut wanted = (pieces_per_window() * pieces::PIECE_BYTES).min(size as usize + 1);
-    loop {
-        let at_end = fill(&mut source, &mut window, wanted)
-            .map_err(|e| InputError::new(path, format!("cannot read OBJ file: {e}")))?;
-        let mut ranges = pieces::split(&window);
-        if !at_end && ranges.pop().is_some_and(|last| last.start == 0) {
-            // One piece, not yet ended: a line longer than a window.
-            wanted += pieces::PIECE_BYTES;
-            continue;
-        }
-        let read_to = ranges.last().map_or(0, |last| last.end);
-        if !file.read_pieces(&window, ranges)? || at_end {
-            break;
-        }
-        window.drain(..read_to);
-    }
-    file.finish()
+    let mut file = FileSoFar::new(path, options);
+    let mut faces = ReadSoFar::default();
+    stream::read_pieces(
+        &mut stream::Cutter::new(source, size),
+        &|bytes, statements, start, attributes| {
+            read_faces(bytes, statements, path, options.normals, attributes, start)
+        },
+        progress,
+        |piece| file.next_piece(piece),
+        |piece| piece.map(|piece| faces.join(piece)),
+        |e| InputError::new(path, format!("cannot read OBJ file: {e}")),
+    )?;
+    file.finish(faces)
 }
 
-/// Reads from `source` until `window` holds `wanted` bytes; true when the source ended first.
-fn fill(source: &mut impl Read, window: &mut Vec<u8>, wanted: usize) -> std::io::Result<bool> {
-    let missing = wanted.saturating_sub(window.len());
-    window.reserve_exact(missing);
-    let read = source.take(missing as u64).read_to_end(window)?;
-    Ok(read < missing)
-}
-
-/// What the pieces read so far have made, and where the next one starts.
+/// What the pieces' first passes have told so far, and where the next piece starts.
 struct FileSoFar<'a> {
     path: &'a Path,
     options: ReadOptions,
-    progress: Option<&'a LoadProgress>,
     next: PieceStart,
-    /// Every attribute read so far: faces may use any of them.
-    attributes: Attributes,
-    faces: ReadSoFar,
     /// The first attribute line that could not be read, which stopped the reading.
     attribute_error: Option<(usize, LineError)>,
     /// The file's first line that is not blank or a comment, and its keyword.
@@ -190,80 +166,47 @@ struct FileSoFar<'a> {
 }
 
 impl<'a> FileSoFar<'a> {
-    fn new(path: &'a Path, options: ReadOptions, progress: Option<&'a LoadProgress>) -> Self {
+    fn new(path: &'a Path, options: ReadOptions) -> Self {
         Self {
             path,
             options,
-            progress,
             next: PieceStart {
                 first_line: 1,
                 defined: Counts::default(),
                 smoothing_group: 1,
                 faces_before: false,
             },
-            attributes: Attributes::default(),
-            faces: ReadSoFar::default(),
             attribute_error: None,
             first_line: None,
             saw_an_attribute: false,
         }
     }
 
-    /// Reads the pieces `ranges` of `window`, which follow those read before; false when a line
-    /// that cannot be read ends the reading.
-    fn read_pieces(
-        &mut self,
-        window: &[u8],
-        ranges: Vec<Range<usize>>,
-    ) -> Result<bool, InputError> {
-        let progress = self.progress;
-        let mut first_pass = pieces::in_parallel(ranges.clone(), |range| {
-            pieces::read_attributes(&window[range], progress)
-        });
-        // Past a line the first pass cannot read, nothing is read; the lines before it still
-        // are, as they may hold an earlier error.
-        if let Some(at) = first_pass.iter().position(|piece| piece.error.is_some()) {
-            first_pass.truncate(at + 1);
+    /// Takes in the next piece's first pass: where the piece starts, and whether the reading
+    /// goes on after it.
+    fn next_piece(&mut self, piece: &mut pieces::PieceAttributes) -> (PieceStart, bool) {
+        let start = self.next;
+        let in_file = |line: usize| start.first_line + line - 1;
+        if let Some((line, error)) = piece.error.take() {
+            self.attribute_error = Some((in_file(line), error));
         }
-        let mut jobs = Vec::with_capacity(first_pass.len());
-        for (piece, range) in first_pass.iter_mut().zip(ranges) {
-            let start = self.next;
-            let in_file = |line: usize| start.first_line + line - 1;
-            if let Some((line, error)) = piece.error.take() {
-                self.attribute_error = Some((in_file(line), error));
-            }
-            if self.first_line.is_none() {
-                self.first_line = piece
-                    .first_line
-                    .take()
-                    .map(|(line, keyword)| (in_file(line), keyword));
-            }
-            self.saw_an_attribute |= piece.has_attributes;
-            jobs.push((start, range, std::mem::take(&mut piece.statements)));
-            self.next = PieceStart {
-                first_line: start.first_line + piece.line_ends,
-                defined: start.defined.plus(Counts::of(&piece.attributes)),
-                smoothing_group: piece.last_smoothing_group.unwrap_or(start.smoothing_group),
-                faces_before: start.faces_before || piece.has_faces,
-            };
+        if self.first_line.is_none() {
+            self.first_line = piece
+                .first_line
+                .take()
+                .map(|(line, keyword)| (in_file(line), keyword));
         }
-        pieces::append_attributes(&mut self.attributes, first_pass);
-        let (path, normals, attributes) = (self.path, self.options.normals, &self.attributes);
-        let second_pass = pieces::in_parallel(jobs, |(start, range, statements)| {
-            let piece = &window[range];
-            let read = read_faces(piece, &statements, path, normals, attributes, start);
-            if let Some(progress) = progress {
-                progress.add(piece.len());
-            }
-            read
-        });
-        for piece in second_pass {
-            self.faces.join(piece?);
-        }
-        Ok(self.attribute_error.is_none())
+        self.saw_an_attribute |= piece.has_attributes;
+        self.next = PieceStart {
+            first_line: start.first_line + piece.line_ends,
+            defined: start.defined.plus(Counts::of(&piece.attributes)),
+            smoothing_group: piece.last_smoothing_group.unwrap_or(start.smoothing_group),
+            faces_before: start.faces_before || piece.has_faces,
+        };
+        (start, self.attribute_error.is_none())
     }
 
-    fn finish(self) -> Result<ObjFile, InputError> {
+    fn finish(self, faces: ReadSoFar) -> Result<ObjFile, InputError> {
         let path = self.path;
         if let Some((line, error)) = self.attribute_error {
             return Err(InputError {
@@ -271,7 +214,7 @@ impl<'a> FileSoFar<'a> {
                 ..InputError::at_line(path, line, error.message)
             });
         }
-        let no_statement = !self.saw_an_attribute && !self.faces.saw_a_statement;
+        let no_statement = !self.saw_an_attribute && !faces.saw_a_statement;
         if let Some((line, keyword)) = self.first_line.filter(|_| no_statement) {
             return Err(InputError::at_line(
                 path,
@@ -281,19 +224,8 @@ impl<'a> FileSoFar<'a> {
                 ),
             ));
         }
-        // Faces are built: the attributes go before the parts' meshes are joined.
-        drop(self.attributes);
-        Ok(self.faces.finish(path, self.options))
+        Ok(faces.finish(path, self.options))
     }
-}
-
-/// Where one piece starts: what the file before it defined and left set.
-#[derive(Clone, Copy, Debug)]
-struct PieceStart {
-    first_line: usize,
-    defined: Counts,
-    smoothing_group: u32,
-    faces_before: bool,
 }
 
 /// The second pass over one piece: its faces, naming lines and warnings, from the lines the
@@ -303,7 +235,7 @@ fn read_faces(
     statements: &[pieces::StatementLine],
     path: &Path,
     normals: Normals,
-    attributes: &Attributes,
+    attributes: &AttributeLookup<'_>,
     start: PieceStart,
 ) -> Result<ReadSoFar, InputError> {
     let mut reader = Reader::new(path, normals, attributes, start);
@@ -321,12 +253,13 @@ fn read_faces(
     Ok(reader.finish())
 }
 
-/// One corner of a face: indices into the file's attribute lists, already resolved to 0-based.
+/// One corner of a face: its attributes, each with its 0-based index in the file's list of
+/// them (which tells vertices apart).
 #[derive(Clone, Copy, Debug)]
 struct Corner {
-    position: u32,
-    uv: Option<u32>,
-    normal: Option<u32>,
+    position: (u32, Vec3),
+    uv: Option<(u32, [f32; 2])>,
+    normal: Option<(u32, Vec3)>,
 }
 
 /// The vertex attributes read so far, which faces index into.
@@ -480,7 +413,7 @@ impl ReadSoFar {
 struct Reader<'a> {
     path: &'a Path,
     /// The whole file's; `defined` says how many of each a line may use.
-    attributes: &'a Attributes,
+    attributes: &'a AttributeLookup<'a>,
     defined: Counts,
     normals: Normals,
     /// The `s` group of the faces being read: 1 until a file says otherwise, 0 for `s off`.
@@ -497,7 +430,7 @@ impl<'a> Reader<'a> {
     fn new(
         path: &'a Path,
         normals: Normals,
-        attributes: &'a Attributes,
+        attributes: &'a AttributeLookup<'a>,
         start: PieceStart,
     ) -> Self {
         Self {
@@ -589,7 +522,7 @@ impl<'a> Reader<'a> {
             smoothing_group: matches!(self.normals, Normals::Smooth(_))
                 .then_some(self.smoothing_group),
         };
-        let outcome = run.builder.add_face(self.attributes, &corners, rule);
+        let outcome = run.builder.add_face(&corners, rule);
         if !matches!(outcome, FaceOutcome::NoArea) {
             run.face_count += 1;
         }
@@ -619,16 +552,20 @@ impl<'a> Reader<'a> {
                 )
             })
         };
+        let attributes = self.attributes;
+        let position = resolve(corner.position, defined.positions, "vertex")?;
         Ok(Corner {
-            position: resolve(corner.position, defined.positions, "vertex")?,
+            position: (position, attributes.position(position)),
             uv: corner
                 .uv
                 .map(|i| resolve(i, defined.uvs, "texture coordinate"))
-                .transpose()?,
+                .transpose()?
+                .map(|i| (i, attributes.uv(i))),
             normal: corner
                 .normal
                 .map(|i| resolve(i, defined.normals, "normal"))
-                .transpose()?,
+                .transpose()?
+                .map(|i| (i, attributes.normal(i))),
         })
     }
 

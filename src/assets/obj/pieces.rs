@@ -1,15 +1,15 @@
-//! An OBJ file cut into pieces at line ends, read over the cores in two passes.
+//! The two passes over a piece of an OBJ file, and the joining of what they make.
 //!
 //! A face may use any vertex defined before it, so faces cannot be built until every earlier
-//! attribute is known. The first pass reads each piece's `v`, `vt` and `vn` lines (most of a
-//! file's numbers) and what the second needs to start a piece where the one before left off:
-//! its line count, whether it has faces, its last smoothing group. The second pass builds each
-//! piece's faces against all the attributes; the reader joins the pieces in order.
+//! attribute is known. The first pass reads a piece's `v`, `vt` and `vn` lines (most of a
+//! file's numbers) and what the second needs to start the next piece where this one left off:
+//! its line count, whether it has faces, its last smoothing group. The second pass builds the
+//! piece's faces against the attributes before them; pieces are joined in order (`stream`
+//! schedules both passes over the cores).
 //!
 //! Pieces are cut by size alone, never by the number of cores, so a file reads the same on
 //! every machine.
 
-use std::ops::Range;
 use std::sync::Mutex;
 
 use super::lexer::{self, Statement};
@@ -20,24 +20,6 @@ use crate::core::mesh::MeshData;
 /// About how many bytes one piece holds: a few per core even for a file of a few megabytes, and
 /// so many lines that the state carried between pieces costs nothing beside them.
 pub(super) const PIECE_BYTES: usize = 256 * 1024;
-
-/// `bytes` cut after the first line end past every multiple of [`PIECE_BYTES`].
-pub(super) fn split(bytes: &[u8]) -> Vec<Range<usize>> {
-    let mut pieces = Vec::with_capacity(bytes.len() / PIECE_BYTES + 1);
-    let mut start = 0;
-    while start < bytes.len() {
-        let end = match bytes.get(start + PIECE_BYTES..) {
-            Some(rest) => rest
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(bytes.len(), |at| start + PIECE_BYTES + at + 1),
-            None => bytes.len(),
-        };
-        pieces.push(start..end);
-        start = end;
-    }
-    pieces
-}
 
 /// What the first pass learns from one piece.
 #[derive(Default)]
@@ -120,27 +102,14 @@ pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> 
             }
         }
     }
+    // Kept until the file is read: none keeps the spare room it grew with.
+    read.attributes.positions.shrink_to_fit();
+    read.attributes.uvs.shrink_to_fit();
+    read.attributes.normals.shrink_to_fit();
     if let Some(progress) = progress {
         progress.add(piece.len());
     }
     read
-}
-
-/// Appends the pieces' attributes to `all`, in file order. Each list grows to just the size it
-/// needs: a large one is moved by the system (pages remapped, not copied), and no list holds
-/// spare room for attributes a file may never have.
-pub(super) fn append_attributes(all: &mut Attributes, pieces: Vec<PieceAttributes>) {
-    let more = |count: fn(&Attributes) -> usize| -> usize {
-        pieces.iter().map(|p| count(&p.attributes)).sum()
-    };
-    all.positions.reserve_exact(more(|a| a.positions.len()));
-    all.uvs.reserve_exact(more(|a| a.uvs.len()));
-    all.normals.reserve_exact(more(|a| a.normals.len()));
-    for piece in pieces {
-        all.positions.extend(piece.attributes.positions);
-        all.uvs.extend(piece.attributes.uvs);
-        all.normals.extend(piece.attributes.normals);
-    }
 }
 
 /// How many of each attribute a file defines before some line.
@@ -217,22 +186,24 @@ pub(super) fn in_parallel<T: Send, R: Send>(items: Vec<T>, work: impl Fn(T) -> R
     results.into_iter().map(|(_, result)| result).collect()
 }
 
-/// Each part's segments as one mesh, parts over the cores. The first segment grows by each of
-/// the others in turn, which is freed once copied: at the peak the meshes are held once and one
-/// segment a core twice. Growing a large mesh by just what it needs costs no copy, as the
-/// system moves its pages rather than its bytes.
+/// Each part's segments as one mesh, parts over the cores. The first segment grows, a quarter
+/// of the part at a time, and takes in the others in turn, each freed once copied: at the peak
+/// the meshes are held once and a quarter of a part a core twice. Growing by a segment at a
+/// time would hold less but copy the mesh again for every segment.
 pub(super) fn concatenated(parts: Vec<Vec<MeshData>>) -> Vec<MeshData> {
     in_parallel(parts, joined_mesh)
 }
 
 fn joined_mesh(segments: Vec<MeshData>) -> MeshData {
+    let vertex_count: usize = segments.iter().map(|s| s.vertices.len()).sum();
+    let index_count: usize = segments.iter().map(|s| s.indices.len()).sum();
     let mut segments = segments.into_iter();
     let mut mesh = segments.next().unwrap_or_default();
     for segment in segments {
         let base = mesh.vertices.len() as u32;
-        mesh.vertices.reserve_exact(segment.vertices.len());
+        grow_for(&mut mesh.vertices, segment.vertices.len(), vertex_count);
         mesh.vertices.extend_from_slice(&segment.vertices);
-        mesh.indices.reserve_exact(segment.indices.len());
+        grow_for(&mut mesh.indices, segment.indices.len(), index_count);
         mesh.indices
             .extend(segment.indices.iter().map(|index| index + base));
         mesh.has_uvs |= segment.has_uvs;
@@ -240,31 +211,17 @@ fn joined_mesh(segments: Vec<MeshData>) -> MeshData {
     mesh
 }
 
+/// Makes room in `list` for `more` items, growing it by a quarter of the `total` it will hold.
+fn grow_for<T>(list: &mut Vec<T>, more: usize, total: usize) {
+    if list.capacity() - list.len() < more {
+        let step = more.max(total.div_ceil(4)).min(total - list.len());
+        list.reserve_exact(step);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pieces_end_at_line_ends_and_cover_the_file() {
-        let line = b"v 0.125 0.25 0.5\n";
-        let bytes: Vec<u8> = line
-            .iter()
-            .copied()
-            .cycle()
-            .take(line.len() * 40_000)
-            .collect();
-        let pieces = split(&bytes);
-        assert!(pieces.len() > 2, "{} pieces", pieces.len());
-        assert_eq!(pieces[0].start, 0);
-        assert_eq!(pieces.last().unwrap().end, bytes.len());
-        for pair in pieces.windows(2) {
-            assert_eq!(pair[0].end, pair[1].start);
-            assert_eq!(bytes[pair[0].end - 1], b'\n');
-            assert!(pair[0].len() >= PIECE_BYTES);
-        }
-        assert_eq!(split(b"v 0 0 0"), vec![0..7]);
-        assert!(split(b"").is_empty());
-    }
 
     #[test]
     fn parallel_results_come_in_the_items_order() {
