@@ -82,8 +82,31 @@ struct LoaderThread {
     last_good_files: Vec<PathBuf>,
 }
 
+/// How far below the frame's threads loads run: the weight of nice 10 is a tenth of nice 0's.
+#[cfg(target_os = "linux")]
+const LOAD_NICENESS: libc::c_int = 10;
+
+/// Lowers the calling thread's priority, and so that of the threads it starts to parse a file
+/// over the cores, which inherit it: a parse then takes the CPU a frame leaves, instead of half
+/// of it when both want every core (lavapipe's raster threads among them).
+fn yield_to_frames() {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: setpriority reads its three integer arguments and nothing else; on Linux,
+        // PRIO_PROCESS with 0 names the calling thread.
+        let failed = unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, LOAD_NICENESS) } != 0;
+        if failed {
+            log::debug!(
+                "loads run at the frame's priority: {}",
+                std::io::Error::last_os_error()
+            );
+        }
+    }
+}
+
 impl LoaderThread {
     fn run(&mut self, incoming: &Receiver<Signal>, loads: &Sender<Loaded>, wake: &dyn Fn()) {
+        yield_to_frames();
         self.watch(std::iter::once(self.scene_path.clone()).collect());
         let mut changed_files = Vec::new();
         loop {
@@ -198,5 +221,60 @@ impl LoaderThread {
             watcher.watch(self.named_by_absolute.keys());
         }
         self.watched = files;
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// The nice value of each of this process's threads of that name, from /proc.
+    fn niceness_of_threads_named(name: &str) -> Vec<i64> {
+        let mut found = Vec::new();
+        for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            if comm.trim() != name {
+                continue;
+            }
+            let stat = std::fs::read_to_string(task.path().join("stat")).unwrap();
+            // The fields after the parenthesised name; nice is the 19th field of the line.
+            let after_name = &stat[stat.rfind(')').unwrap() + 2..];
+            found.push(after_name.split(' ').nth(16).unwrap().parse().unwrap());
+        }
+        found
+    }
+
+    #[test]
+    fn loads_run_below_the_frames_priority_and_so_do_the_threads_they_start() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("quad.obj"),
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let scene = dir.path().join("scene.ron");
+        std::fs::write(
+            &scene,
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\")])",
+        )
+        .unwrap();
+        let (loads, finished) = channel();
+        let signals = spawn(&scene, Limits::default(), Arc::default(), loads, || {});
+        finished.recv().unwrap().result.unwrap();
+        assert_eq!(
+            niceness_of_threads_named("phong loader"),
+            [LOAD_NICENESS as i64]
+        );
+        // Threads the loader thread starts, as the OBJ reader does, inherit its priority.
+        let (tell, told) = channel();
+        signals.send(Signal::Stop).unwrap();
+        let thread = std::thread::spawn(move || {
+            yield_to_frames();
+            // SAFETY: getpriority reads its two integer arguments; 0 names the calling thread.
+            let child = std::thread::spawn(|| unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) });
+            tell.send(child.join().unwrap()).unwrap();
+        });
+        thread.join().unwrap();
+        assert_eq!(told.recv().unwrap(), LOAD_NICENESS);
     }
 }
