@@ -79,6 +79,16 @@ fn loading_grows_in_proportion_and_still_frames_cost_the_same_at_any_count() {
                 "{stage}: {what} per object added grow with the count: {steps:.1?}"
             );
         }
+        if stage == "sync" {
+            // Entities go into the World as they are planned: filling it holds nothing beside
+            // what it keeps (a plan of every entity held whole once doubled its peak).
+            for (peak, kept) in bytes.iter().zip(&kept) {
+                assert!(
+                    *peak <= kept * 1.1,
+                    "sync: {peak:.0} bytes an object at the peak, {kept:.0} kept"
+                );
+            }
+        }
         // A cube's object: its transform, material and name, an entity and its slot; never a
         // copy of its file.
         assert!(

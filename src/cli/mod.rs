@@ -538,7 +538,14 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
         }
         camera.animations.push(turntable_spin(camera, period));
     }
-    let mut renderer = render::SceneRenderer::new(gpu, &loaded, settings)
+    // The World holds all the frames need: the loaded scene goes before the GPU work starts,
+    // which would otherwise come on top of both (a million objects: 2.7 GB at the peak, under
+    // 2 GB without it), and what reading it left behind goes before the World is filled.
+    release_freed_memory();
+    let world = crate::ecs::scene_world(&loaded);
+    drop(loaded);
+    release_freed_memory();
+    let mut renderer = render::SceneRenderer::with_world(gpu, world, settings)
         .map_err(|e| Failure::Other(e.to_string()))?;
     let (frames, fps) = match job.when {
         When::Still { time } => (Frames::Still(time), 1.0),
@@ -573,6 +580,18 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     let wrote = sink.finish().map_err(unwritable)?;
     println!("wrote {wrote}, {}x{}", settings.width, settings.height);
     Ok(())
+}
+
+/// Hands the memory freed so far back to the system. A loaded scene is millions of small
+/// allocations; freed, most of them stay with the C allocator, which would count toward the
+/// peak again when the GPU driver (lavapipe's, on the CPU) asks the system for its own.
+fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim takes a byte count to keep and touches only the allocator's free
+    // lists, which it locks.
+    unsafe {
+        libc::malloc_trim(0);
+    }
 }
 
 /// The frames `render` draws, each with its number and the scene time it shows.

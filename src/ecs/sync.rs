@@ -61,127 +61,133 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
         world.insert_resource(SceneClock::default());
     }
     let camera_changed = sync_camera(world, &scene.desc.camera);
-    let plan = Plan::of(scene, world.resource::<SceneClock>().seconds);
-    set_meshes(world, plan.meshes.list);
+    let clock = world.resource::<SceneClock>().seconds;
+    // Each part's entity is applied as it is planned: a plan of a million entities held whole
+    // would be the load's peak.
+    let mut entities = Entities::of(world);
+    let mut meshes = MeshList::default();
+    let bounds = plan_parts(scene, clock, &mut meshes, |key, wanted| {
+        entities.apply(world, key, wanted);
+    });
+    let mut lights = plan_lights(
+        &scene.desc.lights,
+        scene.desc.color,
+        marker_half_size(bounds),
+        clock,
+        &mut meshes,
+    );
+    // Lights before markers, so markers can name the entity they follow.
+    lights.sort_by_key(|(_, wanted)| wanted.marker_of.is_some());
+    for (key, wanted) in lights {
+        let light = key.clone();
+        let entity = entities.apply(world, key, wanted);
+        entities.lights.insert(light, entity);
+    }
+    set_meshes(world, meshes.list);
     set_textures(world, &scene.textures);
     SyncReport {
         camera_changed,
-        ..apply_plan(world, plan.entities)
+        ..entities.finish(world)
     }
 }
 
-/// Every entity the scene asks for, by key, and the meshes they draw.
-struct Plan {
-    entities: Vec<(String, Desired)>,
-    meshes: MeshList,
-}
-
-impl Plan {
-    /// `clock` is the scene time now: animated entities are planned at their current pose.
-    fn of(scene: &LoadedScene, clock: f64) -> Self {
-        let mut plan = Plan {
-            entities: Vec::new(),
-            meshes: MeshList::default(),
-        };
-        let bounds = plan.add_parts(scene, clock);
-        let color = scene.desc.color;
-        plan.add_lights(&scene.desc.lights, color, marker_half_size(bounds), clock);
-        plan
-    }
-
-    /// One entity per part; returns the bounds of every part, for sizing the light markers.
-    fn add_parts(&mut self, scene: &LoadedScene, clock: f64) -> Option<(DVec3, DVec3)> {
-        // Reserved, not doubled into: the copy a growing list makes would be the load's peak.
-        let parts = scene.objects.iter().map(|o| o.parts.len()).sum::<usize>();
-        self.entities.reserve(parts + 2 * scene.desc.lights.len());
-        let mut bounds: Option<(DVec3, DVec3)> = None;
-        for object in &scene.objects {
-            let base = object.transform.transform();
-            // A group split by material gives parts of one name: each still needs its own key.
-            let mut repeats: HashMap<&str, usize> = HashMap::new();
-            for part in &object.parts {
-                let repeat = repeats.entry(part.name.as_str()).or_default();
-                let key = match *repeat {
-                    0 => format!("{}/{}", object.key, part.name),
-                    n => format!("{}/{}#{n}", object.key, part.name),
-                };
-                *repeat += 1;
-                if let Some((lo, hi)) = part.mesh.bounds_under(base.matrix()) {
-                    bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
-                }
-                let animations: Vec<_> = object
-                    .animations
-                    .iter()
-                    .chain(object.part_animations.get(&part.name).into_iter().flatten())
-                    .cloned()
-                    .collect();
-                let (transform, animated) = posed(base, animations, clock);
-                let desired = Desired {
-                    name: part.name.clone(),
-                    part_of: Some(PartOf(object.name.clone())),
-                    transform: Some(transform),
-                    mesh: Some(self.meshes.id(&part.mesh)),
-                    surface: Some(Surface {
-                        material: part.material.in_linear(scene.desc.color),
-                        maps: part.maps.map(|_, &t| Some(TextureId(t as u32))),
-                        source: part.material_source.clone(),
-                    }),
-                    animated,
-                    ..Desired::default()
-                };
-                self.entities.push((key, desired));
+/// One entity per part, given to `apply` with its key as it is planned; returns the bounds of
+/// every part, for sizing the light markers.
+fn plan_parts(
+    scene: &LoadedScene,
+    clock: f64,
+    meshes: &mut MeshList,
+    mut apply: impl FnMut(String, Desired),
+) -> Option<(DVec3, DVec3)> {
+    let mut bounds: Option<(DVec3, DVec3)> = None;
+    for object in &scene.objects {
+        let base = object.transform.transform();
+        // A group split by material gives parts of one name: each still needs its own key.
+        let mut repeats: HashMap<&str, usize> = HashMap::new();
+        for part in &object.parts {
+            let repeat = repeats.entry(part.name.as_str()).or_default();
+            let key = match *repeat {
+                0 => format!("{}/{}", object.key, part.name),
+                n => format!("{}/{}#{n}", object.key, part.name),
+            };
+            *repeat += 1;
+            if let Some((lo, hi)) = part.mesh.bounds_under(base.matrix()) {
+                bounds = Some(bounds.map_or((lo, hi), |(l, h)| (l.min(lo), h.max(hi))));
             }
-        }
-        bounds
-    }
-
-    /// One entity per light, and a marker cube beside each point light that wants one.
-    fn add_lights(
-        &mut self,
-        lights: &[LightDesc],
-        color: ColorMode,
-        marker_half_size: f32,
-        clock: f64,
-    ) {
-        for (i, light) in lights.iter().enumerate() {
-            let (component, position, marker, animations) = light_from_desc(light, color);
-            let (transform, animated) = posed(
-                Transform::from_translation(position),
-                animations.to_vec(),
-                clock,
-            );
-            let key = format!("light {i}");
-            if marker {
-                let desired = Desired {
-                    name: format!("{key} marker"),
-                    transform: Some(Transform {
-                        scale: Vec3::splat(marker_half_size),
-                        ..transform
-                    }),
-                    mesh: Some(self.meshes.id(marker_cube())),
-                    surface: Some(Surface {
-                        material: Material::unlit("light marker", marker_colour(&component)),
-                        maps: Maps::default(),
-                        source: MaterialSource::Fallback,
-                    }),
-                    marker_of: Some(key.clone()),
-                    ..Desired::default()
-                };
-                self.entities.push((format!("{key} marker"), desired));
-            }
+            let animations: Vec<_> = object
+                .animations
+                .iter()
+                .chain(object.part_animations.get(&part.name).into_iter().flatten())
+                .cloned()
+                .collect();
+            let (transform, animated) = posed(base, animations, clock);
             let desired = Desired {
-                name: key.clone(),
+                name: part.name.clone(),
+                part_of: Some(PartOf(object.name.clone())),
                 transform: Some(transform),
-                light: Some(component),
+                mesh: Some(meshes.id(&part.mesh)),
+                surface: Some(Surface {
+                    material: part.material.in_linear(scene.desc.color),
+                    maps: part.maps.map(|_, &t| Some(TextureId(t as u32))),
+                    source: part.material_source.clone(),
+                }),
                 animated,
                 ..Desired::default()
             };
-            self.entities.push((key, desired));
+            apply(key, desired);
         }
     }
+    bounds
 }
 
-/// The meshes a plan draws, each once, in first-use order.
+/// One entity per light, and a marker cube beside each point light that wants one.
+fn plan_lights(
+    lights: &[LightDesc],
+    color: ColorMode,
+    marker_half_size: f32,
+    clock: f64,
+    meshes: &mut MeshList,
+) -> Vec<(String, Desired)> {
+    let mut planned = Vec::with_capacity(2 * lights.len());
+    for (i, light) in lights.iter().enumerate() {
+        let (component, position, marker, animations) = light_from_desc(light, color);
+        let (transform, animated) = posed(
+            Transform::from_translation(position),
+            animations.to_vec(),
+            clock,
+        );
+        let key = format!("light {i}");
+        if marker {
+            let desired = Desired {
+                name: format!("{key} marker"),
+                transform: Some(Transform {
+                    scale: Vec3::splat(marker_half_size),
+                    ..transform
+                }),
+                mesh: Some(meshes.id(marker_cube())),
+                surface: Some(Surface {
+                    material: Material::unlit("light marker", marker_colour(&component)),
+                    maps: Maps::default(),
+                    source: MaterialSource::Fallback,
+                }),
+                marker_of: Some(key.clone()),
+                ..Desired::default()
+            };
+            planned.push((format!("{key} marker"), desired));
+        }
+        let desired = Desired {
+            name: key.clone(),
+            transform: Some(transform),
+            light: Some(component),
+            animated,
+            ..Desired::default()
+        };
+        planned.push((key, desired));
+    }
+    planned
+}
+
+/// The meshes the scene's entities draw, each once, in first-use order.
 #[derive(Default)]
 struct MeshList {
     list: Vec<Arc<MeshData>>,
@@ -211,40 +217,59 @@ fn marker_half_size(bounds: Option<(DVec3, DVec3)>) -> f32 {
     })
 }
 
-/// Brings the World's scene entities in line with `entities`: updates those whose key exists,
-/// spawns the rest, and despawns every scene entity no longer asked for.
-fn apply_plan(world: &mut World, mut entities: Vec<(String, Desired)>) -> SyncReport {
-    let mut report = SyncReport::default();
-    // Lights first, so markers can name the entity they follow.
-    entities.sort_by_key(|(_, d)| d.marker_of.is_some());
-    let mut existing: HashMap<String, Entity> = world
-        .query::<(Entity, &SceneKey)>()
-        .iter(world)
-        .map(|(e, k)| (k.0.clone(), e))
-        .collect();
-    let mut entity_of_key: HashMap<String, Entity> = HashMap::new();
-    for (key, wanted) in entities {
-        let entity = match existing.remove(&key) {
+/// The World's scene entities being brought in line with the scene: each entity asked for
+/// updates the one of its key, or is spawned; [`Entities::finish`] despawns every scene entity
+/// no longer asked for.
+struct Entities {
+    /// Scene entities not yet asked for, by key.
+    existing: HashMap<String, Entity>,
+    /// The light entities, by key, for their markers to follow.
+    lights: HashMap<String, Entity>,
+    report: SyncReport,
+}
+
+impl Entities {
+    fn of(world: &mut World) -> Self {
+        Self {
+            existing: world
+                .query::<(Entity, &SceneKey)>()
+                .iter(world)
+                .map(|(e, k)| (k.0.clone(), e))
+                .collect(),
+            lights: HashMap::new(),
+            report: SyncReport::default(),
+        }
+    }
+
+    fn apply(&mut self, world: &mut World, key: String, wanted: Desired) -> Entity {
+        match self.existing.remove(&key) {
             Some(entity) => {
-                if apply(world, entity, wanted, &entity_of_key) {
-                    report.updated += 1;
+                if apply(world, entity, wanted, &self.lights) {
+                    self.report.updated += 1;
                 }
                 entity
             }
             None => {
-                let entity = world.spawn(SceneKey(key.clone())).id();
-                apply(world, entity, wanted, &entity_of_key);
-                report.spawned += 1;
+                let entity = world.spawn(SceneKey(key)).id();
+                apply(world, entity, wanted, &self.lights);
+                self.report.spawned += 1;
                 entity
             }
-        };
-        entity_of_key.insert(key, entity);
+        }
     }
-    for (_, entity) in existing.into_iter().filter(|(key, _)| key != CAMERA_KEY) {
-        world.despawn(entity);
-        report.despawned += 1;
+
+    fn finish(self, world: &mut World) -> SyncReport {
+        let mut report = self.report;
+        for (_, entity) in self
+            .existing
+            .into_iter()
+            .filter(|(key, _)| key != CAMERA_KEY)
+        {
+            world.despawn(entity);
+            report.despawned += 1;
+        }
+        report
     }
-    report
 }
 
 const CAMERA_KEY: &str = "camera";
@@ -321,12 +346,12 @@ fn apply(
     world: &mut World,
     entity: Entity,
     wanted: Desired,
-    entity_of_key: &HashMap<String, Entity>,
+    lights: &HashMap<String, Entity>,
 ) -> bool {
     let marker = wanted
         .marker_of
         .as_ref()
-        .and_then(|key| entity_of_key.get(key))
+        .and_then(|key| lights.get(key))
         .map(|&light| LightMarker { light });
     let matrices = wanted.transform.as_ref().map(WorldMatrices::of);
     let mut changed = set(world, entity, Some(Name::new(wanted.name)));
