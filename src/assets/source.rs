@@ -1,10 +1,11 @@
 //! Where input bytes come from: the disk, or the copy of the built-in scene compiled into the
 //! binary so that `phong render` works from any folder.
 //!
-//! Every loader reads through here; paths under [`BUILTIN_ROOT`] are answered from the embedded
-//! files, named by their place in the repository. Only regular files are read (a folder, a
-//! FIFO or a device is refused before it is opened, so none can hang or flood the reader), and
-//! no more than the [`FileKind`]'s limit.
+//! Every loader reads through here: OBJ files as a stream ([`open`]), which their reader never
+//! holds whole, the others whole ([`read_bytes`]). Paths under [`BUILTIN_ROOT`] are answered
+//! from the embedded files, named by their place in the repository. Only regular files are read
+//! (a folder, a FIFO or a device is refused before it is opened, so none can hang or flood the
+//! reader), and no more than the [`FileKind`]'s limit.
 
 use std::fmt;
 use std::io::{self, Read, Seek};
