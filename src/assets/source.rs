@@ -202,7 +202,7 @@ pub fn read_bytes(path: &Path, kind: FileKind) -> Result<Vec<u8>, ReadError> {
 }
 
 /// `bytes` without a leading UTF-8 byte-order mark.
-pub fn without_bom(mut bytes: Vec<u8>) -> Vec<u8> {
+fn without_bom(mut bytes: Vec<u8>) -> Vec<u8> {
     if bytes.starts_with(BOM) {
         bytes.drain(..BOM.len());
     }
