@@ -3,10 +3,10 @@
 //!
 //! The first pass over a piece needs nothing but its bytes. The second needs every attribute
 //! defined before the piece, so it may start as soon as the pieces before it are through their
-//! first pass, not when all pieces in sight are. The calling thread reads the file, hands out
-//! the passes and, while it waits, takes one itself; pieces are joined in file order. A few
-//! pieces a core are in flight at once: beside what it yields, a file of any size costs a few
-//! megabytes.
+//! first pass, not when all pieces in sight are. The calling thread reads the file and hands
+//! out the passes to a worker a core; pieces are joined in file order, on the calling thread. A
+//! few pieces a core are in flight at once: beside what it yields, a file of any size costs a
+//! few megabytes.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{self, Read};
