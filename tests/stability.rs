@@ -3,6 +3,7 @@
 //! clear error. The cases are the suite's own table, which `phong report --stability` prints.
 
 use libtest_mimic::{Arguments, Failed, Trial};
+use phong::render::Gpu;
 use phong::report::stability;
 
 fn main() {
@@ -12,7 +13,10 @@ fn main() {
         .into_iter()
         .map(|case| {
             Trial::test(case.name, move || {
-                let result = stability::run(&case);
+                // A device of its own: trials run on threads side by side, and a device's
+                // uncaught errors would mix theirs.
+                let gpu = Gpu::headless().map_err(|e| Failed::from(e.to_string()))?;
+                let result = stability::run(&case, &gpu);
                 if result.passed {
                     Ok(())
                 } else {

@@ -741,9 +741,10 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
 }
 
 fn stability_command() -> Result<(), Failure> {
+    let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
     let results: Vec<_> = crate::report::stability::cases()
         .iter()
-        .map(crate::report::stability::run)
+        .map(|case| crate::report::stability::run(case, &gpu))
         .collect();
     print!("{}", crate::report::stability::markdown(&results));
     let failed = results.iter().filter(|r| !r.passed).count();

@@ -28,7 +28,7 @@ pub struct Case {
     /// What the engine does here, and why (the guard, clamp or check that handles it): what the
     /// case checks.
     pub handling: &'static str,
-    run: fn() -> Result<String, String>,
+    run: fn(&Gpu) -> Result<String, String>,
 }
 
 pub struct CaseResult {
@@ -39,8 +39,10 @@ pub struct CaseResult {
     pub outcome: String,
 }
 
-pub fn run(case: &Case) -> CaseResult {
-    let (passed, outcome) = match (case.run)() {
+/// Runs `case` on `gpu`: the cases of one run share a device, as every renderer of a process
+/// does.
+pub fn run(case: &Case, gpu: &Gpu) -> CaseResult {
+    let (passed, outcome) = match (case.run)(gpu) {
         Ok(outcome) => (true, outcome),
         Err(failure) => (false, failure),
     };
@@ -175,6 +177,7 @@ impl Probe {
 /// Loads a scene from memory and renders it at `seconds` of scene time, checking that every
 /// pixel and every component is finite.
 fn probe(
+    gpu: &Gpu,
     files: &[(&str, &str)],
     scene: &str,
     size: (u32, u32),
@@ -189,9 +192,8 @@ fn probe(
     let mut cache = AssetCache::in_memory(Limits::default(), memory);
     let loaded = assets::load_scene_cached(&folder.join("scene.ron"), &mut cache)
         .map_err(|p| format!("refused: {p}").replace(&format!("{FOLDER}/"), ""))?;
-    let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let mut renderer =
-        SceneRenderer::probing(gpu, &loaded, size.0, size.1).map_err(|e| e.to_string())?;
+        SceneRenderer::probing(gpu.clone(), &loaded, size.0, size.1).map_err(|e| e.to_string())?;
     renderer.set_time(seconds);
     let pixels = renderer.render_float().map_err(|e| e.to_string())?;
     if let Some((i, p)) = pixels
@@ -241,11 +243,12 @@ fn check_components(world: &mut World) -> Result<(), String> {
 /// The case passes when the scene renders finite, something of it shows, and it matches the
 /// f64 reference.
 fn matches_reference(
+    gpu: &Gpu,
     files: &[(&str, &str)],
     scene: &str,
     size: (u32, u32),
 ) -> Result<String, String> {
-    let mut probe = probe(files, scene, size, 0.0)?;
+    let mut probe = probe(gpu, files, scene, size, 0.0)?;
     if probe.lit_pixels() == 0 {
         return Err(format!("nothing visible: {}", probe.summary()));
     }
@@ -254,8 +257,8 @@ fn matches_reference(
 }
 
 /// The case passes when loading refuses the scene with a message holding `needle`.
-fn refused(files: &[(&str, &str)], scene: &str, needle: &str) -> Result<String, String> {
-    match probe(files, scene, (8, 8), 0.0) {
+fn refused(gpu: &Gpu, files: &[(&str, &str)], scene: &str, needle: &str) -> Result<String, String> {
+    match probe(gpu, files, scene, (8, 8), 0.0) {
         Err(message) if message.starts_with("refused: ") && message.contains(needle) => Ok(message),
         Err(message) => Err(format!("wrong failure: {message}")),
         Ok(probe) => Err(format!("accepted: {}", probe.summary())),
@@ -304,10 +307,11 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "degenerate triangles (zero area, collinear, repeated vertex)",
             handling: "faces whose Newell normal vanishes are dropped at load with a warning: they cover no pixel and have no direction to light",
-            run: || {
+            run: |gpu| {
                 let obj =
                     "v -1 -1 0\nv 1 -1 0\nv 2 -1 0\nv 1 1 0\nf 1 2 3\nf 1 1 4\nf 2 2 2\nf 1 2 4\n";
                 let mut probe = probe(
+                    gpu,
                     &[("d.obj", obj)],
                     &scene(CAMERA, LIGHT, &object("d.obj", "")),
                     (64, 64),
@@ -329,10 +333,11 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "zero-length and NaN normals in the file",
             handling: "replaced at load by the face's Newell normal, with a warning; the shader's normalize has a fallback too",
-            run: || {
+            run: |gpu| {
                 let obj =
                     "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nvn 0 0 0\nvn nan nan nan\nf 1//1 2//2 3//1\n";
                 let mut probe = probe(
+                    gpu,
                     &[("n.obj", obj)],
                     &scene(CAMERA, LIGHT, &object("n.obj", "")),
                     (64, 64),
@@ -360,7 +365,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "non-planar and concave polygons",
             handling: "Newell's method gives the average plane's normal for both; the polygon is fan-split from its first vertex, which sees all of it, so every triangle winds the polygon's way",
-            run: || {
+            run: |gpu| {
                 let corners = [
                     [0.0, 0.0, 0.0],
                     [2.0, 0.0, 0.0],
@@ -374,6 +379,7 @@ pub fn cases() -> Vec<Case> {
                     .chain(["f 1 2 3 4 5\n".to_string()])
                     .collect();
                 let mut probe = probe(
+                    gpu,
                     &[("p.obj", &obj)],
                     &scene(
                         "eye: (1, 1, 5), target: (1, 1, 0)",
@@ -409,37 +415,47 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "huge coordinates (1e7) with the camera framed on them",
             handling: "positions are f64 up to the GPU, which sees them relative to the eye; the normal matrix is computed in f64 and rescaled; reversed-Z depth",
-            run: || {
+            run: |gpu| {
                 let camera = "eye: (1e7, 1e7, 1.4e7), target: (1e7, 1e7, 1e7), near: 1e4, far: 1e8";
                 let cube = object(
                     "c.obj",
                     "transform: (translate: (1e7, 1e7, 1e7), scale: (1e6, 1e6, 1e6))",
                 );
                 let light = "Point(position: (1.2e7, 1.2e7, 1.3e7), marker: false)";
-                matches_reference(&[("c.obj", CUBE)], &scene(camera, light, &cube), (64, 64))
+                matches_reference(
+                    gpu,
+                    &[("c.obj", CUBE)],
+                    &scene(camera, light, &cube),
+                    (64, 64),
+                )
             },
         },
         Case {
             name: "tiny coordinates (1e-7) with the camera framed on them",
             handling: "as for huge ones: only ratios matter to f32, and near may be as small as the scene needs",
-            run: || {
+            run: |gpu| {
                 let camera = "eye: (0, 0, 4e-7), target: (0, 0, 0), near: 1e-8, far: 1e-5";
                 let cube = object("c.obj", "transform: (scale: (1e-7, 1e-7, 1e-7))");
                 let light = "Point(position: (1e-7, 1e-7, 3e-7), marker: false)";
-                matches_reference(&[("c.obj", CUBE)], &scene(camera, light, &cube), (64, 64))
+                matches_reference(
+                    gpu,
+                    &[("c.obj", CUBE)],
+                    &scene(camera, light, &cube),
+                    (64, 64),
+                )
             },
         },
         Case {
             name: "a small scene 1e5, 1e7 and 1e9 units from the origin",
             handling: "positions stay f64 until the shader takes the eye from them in high and low f32 parts: the cube renders as it does at the origin, to one level off its silhouette",
-            run: || {
+            run: |gpu| {
                 let at = |o: f64| {
                     let camera = format!("eye: ({}, 1.5, 4), target: ({o}, 0, 0)", o + 0.7);
                     let light = format!("Point(position: ({}, 2, 3), marker: false)", o + 0.3);
                     let cube = object("c.obj", &format!("transform: (translate: ({o}, 0, 0))"));
                     scene(&camera, &light, &cube)
                 };
-                let mut origin = probe(&[("c.obj", CUBE)], &at(0.0), (64, 64), 0.0)?;
+                let mut origin = probe(gpu, &[("c.obj", CUBE)], &at(0.0), (64, 64), 0.0)?;
                 let edges = render_reference(
                     &mut origin.world,
                     ReferenceSettings {
@@ -451,7 +467,7 @@ pub fn cases() -> Vec<Case> {
                 .edges;
                 let mut worst = 0.0f32;
                 for offset in [1e5, 1e7, 1e9] {
-                    let far = probe(&[("c.obj", CUBE)], &at(offset), (64, 64), 0.0)?;
+                    let far = probe(gpu, &[("c.obj", CUBE)], &at(offset), (64, 64), 0.0)?;
                     for (i, (a, b)) in origin.pixels.iter().zip(&far.pixels).enumerate() {
                         if !edges[i] {
                             worst = (0..3).fold(worst, |w, c| w.max((a[c] - b[c]).abs()));
@@ -475,8 +491,9 @@ pub fn cases() -> Vec<Case> {
             name: "extreme aspect ratio (1000:1)",
             handling: "the projection takes any positive aspect; sizes are checked (1..=16384 a side)",
             // The quad is stretched to span the view, which is 1000 times wider than high.
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(
                         CAMERA,
@@ -490,11 +507,12 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "near 1e-6 and far 1e9: two surfaces 1e-3 apart at distance 10",
             handling: "reversed-Z with a 32-bit float depth buffer keeps about 2^-23 relative precision at every distance, so surfaces 1e-4 of their distance apart still sort; the nearer (red) must win everywhere",
-            run: || {
+            run: |gpu| {
                 let camera = "eye: (0, 0, 10), target: (0, 0, 0), near: 1e-6, far: 1e9";
                 let objects = "(obj: \"q.obj\", material: Inline(emission: (1, 0, 0))), \
                     (obj: \"q.obj\", transform: (translate: (0, 0, -0.001)), material: Inline(emission: (0, 1, 0)))";
                 let mut probe = probe(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(camera, LIGHT, objects),
                     (64, 64),
@@ -514,9 +532,10 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "shininess 0 (pow(0, 0))",
             handling: "the shader and the reference take pow(x, 0) as 1 for every x, 0 included: the whole quad gets the full specular term",
-            run: || {
+            run: |gpu| {
                 let objects = "(obj: \"q.obj\", material: Inline(diffuse: (0.5, 0.5, 0.5), specular: (0.5, 0.5, 0.5), shininess: 0))";
                 let mut probe = probe(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(CAMERA, LIGHT, objects),
                     (64, 64),
@@ -541,9 +560,10 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "shininess 1e6",
             handling: "pow of a base below 1 underflows to 0 and of 1 stays 1: a pin-point highlight, finite",
-            run: || {
+            run: |gpu| {
                 let objects = "(obj: \"q.obj\", material: Inline(diffuse: (0.5, 0.5, 0.5), specular: (1, 1, 1), shininess: 1e6))";
                 let mut probe = probe(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(CAMERA, LIGHT, objects),
                     (64, 64),
@@ -563,8 +583,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "light exactly on a surface",
             handling: "the direction to the light is normalized with a fallback (the normal): such points are fully lit rather than NaN",
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(
                         CAMERA,
@@ -578,8 +599,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "light inside an object",
             handling: "no shadows: faces lit from behind get no diffuse term (N·L < 0); the original program's Phong does not gate the specular term by N·L, so where R·V > 0 a faint highlight remains, as in its shader",
-            run: || {
+            run: |gpu| {
                 let mut probe = probe(
+                    gpu,
                     &[("c.obj", CUBE)],
                     &scene(
                         "eye: (3, 2, 4), target: (0, 0, 0)",
@@ -619,8 +641,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "light at the camera",
             handling: "nothing special: L equals V, and the marker cube (drawn around the eye) is hidden by the near plane",
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(CAMERA, "Point(position: (0, 0, 4))", &object("q.obj", "")),
                     (64, 64),
@@ -630,10 +653,11 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "zero light intensity",
             handling: "every term is 0: the surface is black (emission aside), which is the right answer",
-            run: || {
+            run: |gpu| {
                 let light = "Point(position: (1, 1, 3), ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0, 0, 0), marker: false)";
                 let objects = "(obj: \"q.obj\", material: Preset(\"pearl\")), (obj: \"q.obj\", transform: (translate: (0, 0, -1), scale: (3, 3, 1)), material: Inline(emission: (0.2, 0.2, 0.2)))";
                 let mut probe = probe(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(CAMERA, light, objects),
                     (64, 64),
@@ -660,9 +684,10 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "huge light intensity (1e6)",
             handling: "f32 arithmetic has headroom to 3e38; an 8-bit target clamps to white, a float target keeps the value",
-            run: || {
+            run: |gpu| {
                 let light = "Point(position: (1, 1, 3), ambient: (1e6, 1e6, 1e6), diffuse: (1e6, 1e6, 1e6), specular: (1e6, 1e6, 1e6), marker: false)";
                 let mut probe = probe(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(CAMERA, light, &object("q.obj", "")),
                     (64, 64),
@@ -681,12 +706,13 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "zero scale",
             handling: "the model matrix is singular, so normals are undefined: the part is refused when its matrices are made and gets no uniform slot; the rest of the scene draws",
-            run: || {
+            run: |gpu| {
                 let objects = format!(
                     "(name: \"flat\", obj: \"f.obj\", transform: (scale: (0, 0, 0))), {}",
                     object("q.obj", "transform: (translate: (0, 0, -1))")
                 );
                 let mut probe = probe(
+                    gpu,
                     &[
                         ("q.obj", QUAD),
                         ("f.obj", "v -1 -1 0\nv 1 -1 0\nv 1 1 0\ng flat\nf 1 2 3\n"),
@@ -706,8 +732,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "negative scale (mirror)",
             handling: "the normal matrix follows the geometry and the shader flips its front-face test where the determinant is negative",
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("c.obj", CUBE)],
                     &scene(
                         "eye: (3, 2, 4), target: (0, 0, 0)",
@@ -721,8 +748,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "non-uniform scale",
             handling: "lit through the inverse-transpose normal matrix (tests check perpendicularity)",
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("c.obj", CUBE)],
                     &scene(
                         "eye: (3, 2, 4), target: (0, 0, 0)",
@@ -736,10 +764,11 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "singular matrix (one axis scaled to 0)",
             handling: "as zero scale: |det| over the column lengths below 1e-9 means refused, with no slot; seen from above, where the flattened cube would cover the middle, the quad below shows",
-            run: || {
+            run: |gpu| {
                 let objects = "(name: \"box\", obj: \"c.obj\", transform: (scale: (1, 0, 1)), material: Inline(emission: (1, 0, 0))), \
                     (obj: \"q.obj\", transform: (translate: (0, -2, 0), rotate: (axis: (1, 0, 0), degrees: -90), scale: (3, 3, 1)), material: Inline(emission: (0, 0.5, 0)))";
                 let mut probe = probe(
+                    gpu,
                     &[("c.obj", CUBE), ("q.obj", QUAD)],
                     &scene(
                         "eye: (0, 4, 0), target: (0, 0, 0), up: (0, 0, -1)",
@@ -764,8 +793,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "NaN in a transform",
             handling: "refused when the scene is read, naming the field",
-            run: || {
+            run: |gpu| {
                 refused(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(
                         CAMERA,
@@ -779,8 +809,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "camera eye equal to target",
             handling: "refused: the view has no direction",
-            run: || {
+            run: |gpu| {
                 refused(
+                    gpu,
                     &[],
                     &scene("eye: (1, 1, 1), target: (1, 1, 1)", LIGHT, ""),
                     "camera.eye equals camera.target",
@@ -790,8 +821,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "up parallel to the view direction",
             handling: "refused: the look-at basis is undefined (the interactive camera's pitch limit keeps it from happening while orbiting)",
-            run: || {
+            run: |gpu| {
                 refused(
+                    gpu,
                     &[],
                     &scene(
                         "eye: (0, 5, 0), target: (0, 0, 0), up: (0, 1, 0)",
@@ -805,8 +837,9 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "fov 0 degrees",
             handling: "refused: the projection needs 0 < fov < 180",
-            run: || {
+            run: |gpu| {
                 refused(
+                    gpu,
                     &[],
                     &scene("eye: (0, 0, 4), target: (0, 0, 0), fov_y: 0", LIGHT, ""),
                     "camera.fov_y 0 must lie strictly between 0 and 180",
@@ -817,8 +850,9 @@ pub fn cases() -> Vec<Case> {
             name: "fov 179 degrees",
             handling: "allowed: tan(89.5°) is finite; the view is an extreme wide angle",
             // At 179 degrees the view is 229 units high one unit away: the quad is made big.
-            run: || {
+            run: |gpu| {
                 matches_reference(
+                    gpu,
                     &[("q.obj", QUAD)],
                     &scene(
                         "eye: (0, 0, 1), target: (0, 0, 0), fov_y: 179",
@@ -832,7 +866,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "camera smoothing with frame times 0 and 10 s",
             handling: "exact exponential decay: dt = 0 leaves the view, a huge dt lands on the goal (5 wheel steps of 0.9 from distance 4), never past it",
-            run: || {
+            run: |_| {
                 let view = ViewInfo {
                     fov_y_degrees: 45.0,
                     aspect: 1.0,
@@ -863,12 +897,13 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "animation time 1e9 s",
             handling: "scene time is f64 and every curve wraps it by its period before anything becomes f32: the pose matches the closed form worked in integers, where an f32 clock would be off by most of a turn",
-            run: || {
+            run: |gpu| {
                 let objects = object(
                     "c.obj",
                     "animations: [Orbit(center: (0, 0, 0), axis: (0, 1, 0), radius: 0.5, period: 7.3), Spin(axis: (1, 1, 0), period: 3.1)]",
                 );
                 let mut probe = probe(
+                    gpu,
                     &[("c.obj", CUBE)],
                     &scene("eye: (3, 2, 6), target: (0, 0, 0)", LIGHT, &objects),
                     (64, 64),
@@ -899,8 +934,8 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "an empty scene",
             handling: "draws the background; no pipeline is even built",
-            run: || {
-                let probe = probe(&[], &scene(CAMERA, LIGHT, ""), (16, 16), 0.0)?;
+            run: |gpu| {
+                let probe = probe(gpu, &[], &scene(CAMERA, LIGHT, ""), (16, 16), 0.0)?;
                 let pipelines = probe.world.resource::<PhongRenderer>().pipeline_count();
                 ensure(probe.lit_pixels() == 0 && pipelines == 0, || {
                     format!(
@@ -914,9 +949,10 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "10,000 lights",
             handling: "refused, naming the limit: the shader's light array holds 16",
-            run: || {
+            run: |gpu| {
                 let lights = vec!["Point(position: (0, 1, 0))"; 10_000].join(", ");
                 refused(
+                    gpu,
                     &[],
                     &format!("Scene(camera: ({CAMERA}), lights: [{lights}])"),
                     "10000 lights; at most 16",
