@@ -786,6 +786,30 @@ mod tests {
     }
 
     #[test]
+    fn a_stream_that_fails_part_way_is_an_error_naming_the_file() {
+        // Several pieces in flight on the workers when the read fails: the reading stops, and
+        // nothing waits for pieces that will never come.
+        struct FailsAfter(std::io::Cursor<Vec<u8>>);
+        impl Read for FailsAfter {
+            fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+                match self.0.read(buf)? {
+                    0 => Err(std::io::Error::other("the disk went away")),
+                    n => Ok(n),
+                }
+            }
+        }
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".repeat(100_000);
+        let size = text.len() as u64;
+        let source = FailsAfter(std::io::Cursor::new(text.into_bytes()));
+        let options = ReadOptions::default();
+        let err = read_obj(source, size, Path::new("gone.obj"), options, None).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "gone.obj: cannot read OBJ file: the disk went away"
+        );
+    }
+
+    #[test]
     fn mtllib_names_may_hold_escaped_spaces() {
         let obj = parse("mtllib a.mtl my\\ file.mtl\n");
         assert_eq!(
