@@ -21,6 +21,16 @@ fn reference_of(
     )
     .unwrap();
     renderer.render().unwrap();
+    reference_from(&mut renderer, width, height, n)
+}
+
+/// The reference image, at `n`x`n` samples a pixel, of the World `renderer` drew last.
+fn reference_from(
+    renderer: &mut SceneRenderer,
+    width: u32,
+    height: u32,
+    n: u32,
+) -> phong::reference::ReferenceImage {
     render_reference(
         &mut renderer.world,
         ReferenceSettings {
@@ -213,14 +223,7 @@ fn instances_of_one_mesh_each_take_their_own_transform_and_material() {
         .resource::<phong::render::PhongRenderer>()
         .batch_count();
     assert_eq!(batches, 2, "one instanced draw per mesh");
-    let truth = render_reference(
-        &mut renderer.world,
-        ReferenceSettings {
-            width: w,
-            height: h,
-            samples_per_axis: 4,
-        },
-    );
+    let truth = reference_from(&mut renderer, w, h, 4);
     let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{masked:?}");
     // Four presets lit differently, and the background: the instances are not all one colour.
@@ -253,14 +256,7 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
         .resource::<phong::render::PhongRenderer>()
         .drawn_instances();
     assert!((1..200).contains(&drawn), "{drawn} of 400 drawn");
-    let truth = render_reference(
-        &mut renderer.world,
-        ReferenceSettings {
-            width: w,
-            height: h,
-            samples_per_axis: 4,
-        },
-    );
+    let truth = reference_from(&mut renderer, w, h, 4);
     let masked = off_edges(&image, &truth);
     assert!(masked.psnr_db >= 50.0, "{drawn} drawn: {masked:?}");
     let background = image.iter().filter(|p| p[0] < 0.06 && p[1] < 0.06).count();
