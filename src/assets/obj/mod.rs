@@ -262,7 +262,8 @@ struct Corner {
     normal: Option<(u32, Vec3)>,
 }
 
-/// The vertex attributes read so far, which faces index into.
+/// One piece's vertex attributes, which faces index into (through `stream::AttributeLookup`,
+/// over every piece read so far).
 #[derive(Default)]
 struct Attributes {
     positions: Vec<Vec3>,

@@ -368,7 +368,7 @@ where
                         {
                             let (start, go_on) = on_attributes(&mut read);
                             let statements = std::mem::take(&mut read.statements);
-                            if has_any(&read.attributes)
+                            if Counts::of(&read.attributes) != Counts::default()
                                 && let Ok(mut chunks) = table.0.write()
                             {
                                 chunks.push(Chunk {
@@ -415,10 +415,6 @@ struct Next {
     stopped_after: Option<usize>,
     /// The stream has no piece left.
     all_read: bool,
-}
-
-fn has_any(attributes: &Attributes) -> bool {
-    !(attributes.positions.is_empty() && attributes.uvs.is_empty() && attributes.normals.is_empty())
 }
 
 /// One pass, on the thread that took it.
