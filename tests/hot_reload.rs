@@ -97,7 +97,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     let mut reloader = Reloader::start(&scene_path, Limits::default(), &mut world, || {});
     assert!(reloader.error().is_none(), "{:?}", reloader.error());
     let (quad, surface) = quad_surface(&mut world);
-    assert_eq!(&surface.material, material::preset("ruby").unwrap());
+    assert_eq!(&*surface.material, material::preset("ruby").unwrap());
     let meshes_before = world.resource::<Meshes>().0.clone();
 
     // The user moved the camera; a material edit must leave it where it is.
@@ -111,7 +111,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     // 1. A material edit: the same entity gets the new material, within a second.
     std::fs::write(&scene_path, scene("gold", 3.0)).unwrap();
     let took = reload_until(&mut reloader, &mut world, "material change", |_, world| {
-        quad_surface(world).1.material == *material::preset("gold").unwrap()
+        *quad_surface(world).1.material == *material::preset("gold").unwrap()
     });
     assert!(took < WITHIN);
     assert_eq!(
@@ -144,7 +144,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     assert!(reloader.error().is_some());
     let (entity, surface) = quad_surface(&mut world);
     assert_eq!(entity, quad, "the last good scene's entity is still there");
-    assert_eq!(surface.material, *material::preset("gold").unwrap());
+    assert_eq!(*surface.material, *material::preset("gold").unwrap());
 
     // 3. Fixed again: it reloads, and editing the scene's camera moves the camera.
     save_like_an_editor(&scene_path, &scene("jade", 4.0));
@@ -154,7 +154,7 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
         "fixed scene",
         |outcome, world| {
             matches!(outcome, ReloadOutcome::Applied { report, .. } if report.camera_changed)
-                && quad_surface(world).1.material == *material::preset("jade").unwrap()
+                && *quad_surface(world).1.material == *material::preset("jade").unwrap()
         },
     );
     assert!(reloader.error().is_none());

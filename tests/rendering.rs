@@ -872,12 +872,11 @@ fn many_entities_draw_as_one_batch_per_mesh_and_frames_make_no_buffers() {
     );
 
     // Its material edited: one new material, its slot alone written again.
-    renderer
+    let mut surface = renderer
         .world
         .get_mut::<phong::ecs::components::Surface>(entity)
-        .unwrap()
-        .material
-        .diffuse = glam::Vec3::new(0.1, 0.9, 0.1);
+        .unwrap();
+    std::sync::Arc::make_mut(&mut surface.material).diffuse = glam::Vec3::new(0.1, 0.9, 0.1);
     renderer.render().unwrap();
     let edited = stats(&renderer);
     assert_eq!(edited.object_slots, after.object_slots + 1);

@@ -2,12 +2,15 @@
 
 mod common;
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use bevy_ecs::prelude::*;
 use glam::Vec2;
 use phong::core::camera::CameraInput;
-use phong::ecs::components::{Camera, CameraRig, FrameInput, Playback, SceneClock};
+use phong::ecs::components::{
+    Camera, CameraRig, FrameInput, PartOf, Playback, SceneClock, Surface,
+};
 use phong::ecs::{Interact, add_interactive_systems, frame_schedule, sync::sync_scene};
 
 fn world_of(scene: &str) -> (World, Schedule) {
@@ -263,4 +266,48 @@ fn an_animated_camera_follows_its_animation_and_leaves_the_rig_in_its_mode() {
         (rig.eye() - quarter.eye).length() < 1e-9,
         "the rig stands where the animation put the camera, for when time stops"
     );
+}
+
+#[test]
+fn parts_with_equal_materials_share_one_and_an_edited_part_gets_its_own() {
+    let scene = |third: &str| {
+        format!(
+            "Scene(camera: (eye: (0, 0, 9), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))],
+                objects: [
+                    (name: \"a\", obj: \"quad.obj\", material: Preset(\"gold\")),
+                    (name: \"b\", obj: \"quad.obj\", material: Preset(\"gold\"), transform: (translate: (3, 0, 0))),
+                    (name: \"c\", obj: \"quad.obj\", material: Preset(\"{third}\"), transform: (translate: (6, 0, 0))),
+                ])"
+        )
+    };
+    let dir = common::folder_with(&[
+        ("scene.ron", &scene("gold")),
+        ("quad.obj", common::QUAD_OBJ),
+    ]);
+    let path = dir.path().join("scene.ron");
+    let surfaces = |world: &mut World| {
+        let mut query = world.query::<(&PartOf, &Surface)>();
+        let mut surfaces: Vec<_> = query
+            .iter(world)
+            .map(|(part_of, surface)| (part_of.0.clone(), surface.material.clone()))
+            .collect();
+        surfaces.sort_by(|x, y| x.0.cmp(&y.0));
+        surfaces.into_iter().map(|(_, m)| m).collect::<Vec<_>>()
+    };
+    let mut world = World::new();
+    sync_scene(&mut world, &common::load(&path));
+    let [a, b, c] = &surfaces(&mut world)[..] else {
+        panic!("three parts");
+    };
+    assert!(Arc::ptr_eq(a, b) && Arc::ptr_eq(b, c), "one gold for all");
+
+    std::fs::write(&path, scene("ruby")).unwrap();
+    sync_scene(&mut world, &common::load(&path));
+    let [a, b, c] = &surfaces(&mut world)[..] else {
+        panic!("three parts");
+    };
+    assert!(Arc::ptr_eq(a, b), "the two gold parts still share");
+    assert!(!Arc::ptr_eq(b, c));
+    assert_eq!(a.name, "gold");
+    assert_eq!(c.name, "ruby");
 }

@@ -46,7 +46,9 @@ pub struct TextureId(pub u32);
 /// A part's material.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Surface {
-    pub material: Material,
+    /// Shared by every part whose material is equal: a million cubes in a few presets hold a
+    /// few materials, not a million.
+    pub material: Arc<Material>,
     /// The images its terms are multiplied by; none for an untextured part.
     pub maps: Maps<TextureId>,
     pub source: MaterialSource,

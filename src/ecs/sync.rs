@@ -18,6 +18,48 @@ use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::scene::{CameraDesc, LightDesc};
 
+/// One `Arc` for every equal material of a sync, found by a hash of its fields.
+#[derive(Default)]
+struct SharedMaterials {
+    hashing: std::collections::hash_map::RandomState,
+    by_hash: HashMap<u64, Vec<Arc<Material>>>,
+}
+
+impl SharedMaterials {
+    fn share(&mut self, material: Material) -> Arc<Material> {
+        let equal = self.by_hash.entry(self.hash_of(&material)).or_default();
+        if let Some(shared) = equal.iter().find(|m| ***m == material) {
+            return shared.clone();
+        }
+        let shared = Arc::new(material);
+        equal.push(shared.clone());
+        shared
+    }
+
+    /// Hashes what [`Material`]'s equality compares: the name, the numbers by their bits (equal
+    /// numbers have equal bits but for ±0, which costs only a second copy) and the maps.
+    fn hash_of(&self, material: &Material) -> u64 {
+        use std::hash::{BuildHasher, Hash, Hasher};
+        let Material {
+            name,
+            ambient,
+            diffuse,
+            specular,
+            shininess,
+            emission,
+            maps,
+        } = material;
+        let mut hasher = self.hashing.build_hasher();
+        name.hash(&mut hasher);
+        for colour in [ambient, diffuse, specular, emission] {
+            colour.to_array().map(f32::to_bits).hash(&mut hasher);
+        }
+        shininess.to_bits().hash(&mut hasher);
+        maps.hash(&mut hasher);
+        hasher.finish()
+    }
+}
+
 /// The marker cube's half size as a share of the scene's bounding-box diagonal, so it reads the
 /// same in a scene one unit or one kilometre across.
 const MARKER_SIZE_SHARE: f32 = 0.01;
@@ -66,7 +108,8 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
     // would be the load's peak.
     let mut entities = Entities::of(world);
     let mut meshes = MeshList::default();
-    let bounds = plan_parts(scene, clock, &mut meshes, |key, wanted| {
+    let mut materials = SharedMaterials::default();
+    let bounds = plan_parts(scene, clock, &mut meshes, &mut materials, |key, wanted| {
         entities.apply(world, key, wanted);
     });
     let mut lights = plan_lights(
@@ -97,6 +140,7 @@ fn plan_parts(
     scene: &LoadedScene,
     clock: f64,
     meshes: &mut MeshList,
+    materials: &mut SharedMaterials,
     mut apply: impl FnMut(String, Desired),
 ) -> Option<(DVec3, DVec3)> {
     let mut bounds: Option<(DVec3, DVec3)> = None;
@@ -127,7 +171,7 @@ fn plan_parts(
                 transform: Some(transform),
                 mesh: Some(meshes.id(&part.mesh)),
                 surface: Some(Surface {
-                    material: part.material.in_linear(scene.desc.color),
+                    material: materials.share(part.material.in_linear(scene.desc.color)),
                     maps: part.maps.map(|_, &t| Some(TextureId(t as u32))),
                     source: part.material_source.clone(),
                 }),
@@ -166,7 +210,7 @@ fn plan_lights(
                 }),
                 mesh: Some(meshes.id(marker_cube())),
                 surface: Some(Surface {
-                    material: Material::unlit("light marker", marker_colour(&component)),
+                    material: Arc::new(Material::unlit("light marker", marker_colour(&component))),
                     maps: Maps::default(),
                     source: MaterialSource::Fallback,
                 }),
