@@ -768,6 +768,51 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
 }
 
 #[test]
+fn renderers_on_one_device_build_each_pipeline_once() {
+    let gpu = Gpu::headless().unwrap();
+    let settings = RenderSettings::sized(32, 24, 1);
+    let cornell = load(&builtin_scene_path());
+    let renderer_of = |gpu: &Gpu, scene, settings| {
+        let mut renderer = SceneRenderer::new(gpu.clone(), scene, settings).unwrap();
+        let image = renderer.render().unwrap();
+        (renderer, image)
+    };
+    let counts = |r: &SceneRenderer| {
+        let phong = r.world.resource::<PhongRenderer>();
+        (phong.pipeline_count(), phong.pipelines_built_on_device())
+    };
+    let (first, first_image) = renderer_of(&gpu, &cornell, settings);
+    assert_eq!(counts(&first), (1, 1));
+
+    let (second, second_image) = renderer_of(&gpu, &cornell, settings);
+    assert_eq!(counts(&second), (1, 1), "the second builds nothing");
+    assert!(first_image == second_image, "and draws the same");
+
+    let crates = load(&common::repo().join("scenes/textured_crates.ron"));
+    let (textured, _) = renderer_of(&gpu, &crates, settings);
+    assert_eq!(counts(&textured), (2, 2), "the textured pipeline is new");
+    assert_eq!(
+        counts(&first),
+        (1, 2),
+        "and on the device the first draws with"
+    );
+    let phong = first.world.resource::<PhongRenderer>();
+    assert!(
+        !phong.has_texture_resources(),
+        "an untextured scene holds no texture layout, though its device has one"
+    );
+
+    let (multisampled, _) = renderer_of(&gpu, &cornell, RenderSettings::sized(32, 24, 4));
+    assert_eq!(
+        counts(&multisampled),
+        (1, 3),
+        "four samples: a pipeline of its own"
+    );
+    let (elsewhere, _) = renderer_of(&Gpu::headless().unwrap(), &cornell, settings);
+    assert_eq!(counts(&elsewhere), (1, 1), "another device builds its own");
+}
+
+#[test]
 fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
     let settings = RenderSettings::sized(32, 24, 1);
     let animated = load(&common::repo().join("scenes/animated_cornell_box.ron"));

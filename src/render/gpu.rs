@@ -5,8 +5,10 @@
 //! of the device) is kept instead, for the renderer to report as a [`RenderError`] and the
 //! viewer to show while it keeps its last good frame.
 
+use std::any::{Any, TypeId};
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use super::RenderError;
 use crate::assets::Limits;
@@ -21,6 +23,8 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     errors: Arc<Mutex<Vec<String>>>,
     lost: Arc<AtomicBool>,
+    /// What the device's users share, one of each type: see [`Self::shared`].
+    shared: Arc<Mutex<HashMap<TypeId, Arc<dyn Any + Send + Sync>>>>,
 }
 
 impl Gpu {
@@ -108,7 +112,27 @@ impl Gpu {
             queue,
             errors,
             lost,
+            shared: Arc::default(),
         })
+    }
+
+    /// The one `T` of this device, made by `make` on first use and shared by every clone of
+    /// this `Gpu` from then on: what renderers build once per device (shaders, layouts,
+    /// pipelines). A `make` that fails stores nothing, so the next call tries again.
+    pub fn shared<T: Any + Send + Sync>(
+        &self,
+        make: impl FnOnce() -> Result<T, String>,
+    ) -> Result<Arc<T>, String> {
+        let mut shared = self.shared.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(found) = shared.get(&TypeId::of::<T>()) {
+            return Ok(found
+                .clone()
+                .downcast::<T>()
+                .expect("each value is stored under its own type"));
+        }
+        let made = Arc::new(make()?);
+        shared.insert(TypeId::of::<T>(), made.clone());
+        Ok(made)
     }
 
     /// The device's errors since the last call: validation failures nothing caught, running

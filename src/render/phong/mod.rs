@@ -128,8 +128,9 @@ impl PhongRenderer {
         color_mode: ColorMode,
     ) -> Result<Self, RenderError> {
         let device = &gpu.device;
+        let set_up = |e| RenderError::Gpu(format!("the Phong pass cannot be set up: {e}"));
+        let pipelines = Pipelines::new(gpu, target).map_err(set_up)?;
         let made = gpu.scoped(|| {
-            let pipelines = Pipelines::new(device, target);
             let globals_buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("globals"),
                 size: std::mem::size_of::<GlobalsRaw>() as u64,
@@ -138,17 +139,16 @@ impl PhongRenderer {
             });
             let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("globals"),
-                layout: &pipelines.globals_layout,
+                layout: pipelines.globals_layout(),
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
                     resource: globals_buffer.as_entire_binding(),
                 }],
             });
-            let objects = ObjectSlots::new(device, &pipelines.object_layout);
-            (pipelines, globals_buffer, globals_bind_group, objects)
+            let objects = ObjectSlots::new(device, pipelines.object_layout());
+            (globals_buffer, globals_bind_group, objects)
         });
-        let (pipelines, globals_buffer, globals_bind_group, objects) =
-            made.map_err(|e| RenderError::Gpu(format!("the Phong pass cannot be set up: {e}")))?;
+        let (globals_buffer, globals_bind_group, objects) = made.map_err(set_up)?;
         Ok(Self {
             gpu: gpu.clone(),
             color_mode,
@@ -218,9 +218,15 @@ impl PhongRenderer {
         self
     }
 
-    /// How many pipelines exist: one per variant the scene has drawn.
+    /// How many pipelines this renderer draws with: one per variant the scene has drawn.
     pub fn pipeline_count(&self) -> usize {
         self.pipelines.count()
+    }
+
+    /// How many pipelines the device has built for every renderer on it: a second renderer
+    /// drawing what a first drew adds none.
+    pub fn pipelines_built_on_device(&self) -> usize {
+        self.pipelines.count_on_device()
     }
 
     /// Whether `entity` has a uniform slot: every drawn part has one, a part that cannot be

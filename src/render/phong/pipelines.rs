@@ -1,7 +1,9 @@
-//! The pass's bind group layouts and its pipelines, built on first use: an untextured scene never
-//! builds the textured pipeline, nor the texture bind group layout.
+//! The pass's bind group layouts and its pipelines, built on first use and shared by every
+//! renderer on the device: an untextured scene never builds the textured pipeline, nor the
+//! texture bind group layout.
 
 use std::collections::HashMap;
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
 use crate::core::mesh::Vertex;
 use crate::render::Gpu;
@@ -59,23 +61,22 @@ struct PipelineKey {
     shadowed: bool,
 }
 
-pub(super) struct Pipelines {
-    target: TargetFormat,
-    lighting: Lighting,
+/// What every Phong pass on one device draws with: the shaders, the bind group layouts and each
+/// pipeline built so far. Made once per device ([`Gpu::shared`]), so a second renderer, the
+/// report's next case or a viewer's new window builds nothing a first one built.
+pub(super) struct PipelineLibrary {
     shader: wgpu::ShaderModule,
     /// Group 0: the camera and lights.
-    pub globals_layout: wgpu::BindGroupLayout,
+    globals_layout: wgpu::BindGroupLayout,
     /// Group 1: every entity's slot (0) and every material they use (1), in storage buffers.
-    pub object_layout: wgpu::BindGroupLayout,
+    object_layout: wgpu::BindGroupLayout,
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
-    /// textured upload or draw.
-    texture_layout: Option<wgpu::BindGroupLayout>,
-    /// Every pipeline built, kept while the renderer lives so switching lighting or target and
-    /// back builds nothing; one the device refused keeps its error, so it is reported once, not
-    /// every frame.
-    built: HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>,
-    /// Made only for a scene with shadows.
-    shadows: Option<ShadowPipelines>,
+    /// textured pipeline or upload on the device.
+    texture_layout: OnceLock<wgpu::BindGroupLayout>,
+    /// Made with the first scene with shadows on the device.
+    shadows: OnceLock<Arc<ShadowPipelines>>,
+    /// One the device refused keeps its error, so it is never tried again.
+    built: Mutex<HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>>,
 }
 
 /// What a scene with shadows draws with besides: its shader, the layouts of group 3 (the maps
@@ -87,8 +88,14 @@ pub(super) struct ShadowPipelines {
     pub depth: Result<wgpu::RenderPipeline, String>,
 }
 
-impl Pipelines {
-    pub fn new(device: &wgpu::Device, target: TargetFormat) -> Self {
+impl PipelineLibrary {
+    /// The library of `gpu`'s device, made on first use; the device's error if it refuses the
+    /// shader or layouts (a later call tries again).
+    fn of(gpu: &Gpu) -> Result<Arc<Self>, String> {
+        gpu.shared(|| gpu.scoped(|| Self::new(&gpu.device)))
+    }
+
+    fn new(device: &wgpu::Device) -> Self {
         let buffer_entry = |ty| wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -100,8 +107,6 @@ impl Pipelines {
             count: None,
         };
         Self {
-            target,
-            lighting: Lighting::default(),
             shader: device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("phong.wgsl"),
                 source: wgpu::ShaderSource::Wgsl(shader_source().into()),
@@ -117,24 +122,42 @@ impl Pipelines {
                     ..buffer_entry(wgpu::BufferBindingType::Storage { read_only: true })
                 }),
             }),
-            texture_layout: None,
-            built: HashMap::new(),
-            shadows: None,
+            texture_layout: OnceLock::new(),
+            shadows: OnceLock::new(),
+            built: Mutex::new(HashMap::new()),
         }
     }
 
-    /// Whether the pipelines draw shadows; switching on builds the shadow pass's pipeline too
-    /// (its error, if the device refuses it), switching off drops the shadowed pipelines with
-    /// the layouts they were built on.
-    pub fn set_shadowed(&mut self, gpu: &Gpu, shadowed: bool) -> Option<String> {
-        if shadowed == self.shadows.is_some() {
-            return None;
-        }
-        self.built.retain(|key, _| !key.shadowed);
-        if !shadowed {
-            self.shadows = None;
-            return None;
-        }
+    fn texture_layout(&self, device: &wgpu::Device) -> &wgpu::BindGroupLayout {
+        self.texture_layout.get_or_init(|| texture_layout(device))
+    }
+
+    /// How many pipelines were built (or refused) on the device, by every renderer on it.
+    fn count(&self) -> usize {
+        self.lock().len()
+    }
+
+    fn lock(&self) -> MutexGuard<'_, HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>> {
+        // A thread that panicked while building left at worst a key missing: built again.
+        self.built.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The pipeline for `key`, built if no renderer on the device built it yet.
+    fn pipeline(&self, gpu: &Gpu, key: PipelineKey) -> Result<wgpu::RenderPipeline, String> {
+        let mut built = self.lock();
+        built
+            .entry(key)
+            .or_insert_with(|| gpu.scoped(|| self.build(gpu, key)))
+            .clone()
+    }
+
+    fn shadows(&self, gpu: &Gpu) -> Arc<ShadowPipelines> {
+        self.shadows
+            .get_or_init(|| Arc::new(self.build_shadows(gpu)))
+            .clone()
+    }
+
+    fn build_shadows(&self, gpu: &Gpu) -> ShadowPipelines {
         let device = &gpu.device;
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("phong.wgsl with shadows.wgsl"),
@@ -232,84 +255,22 @@ impl Pipelines {
                 cache: None,
             })
         });
-        let error = depth
-            .as_ref()
-            .err()
-            .map(|e| format!("the shadow pipeline: {e}"));
-        self.shadows = Some(ShadowPipelines {
+        ShadowPipelines {
             shader,
             main_layout,
             pass_layout,
             depth,
-        });
-        error
-    }
-
-    pub fn shadows(&self) -> Option<&ShadowPipelines> {
-        self.shadows.as_ref()
-    }
-
-    /// Chooses where lighting is evaluated.
-    pub fn set_lighting(&mut self, lighting: Lighting) {
-        self.lighting = lighting;
-    }
-
-    /// Chooses what the pipelines draw into.
-    pub fn set_target(&mut self, target: TargetFormat) {
-        self.target = target;
-    }
-
-    /// How many pipelines were built (or refused) so far.
-    pub fn count(&self) -> usize {
-        self.built.len()
-    }
-
-    fn key(&self, variant: Variant) -> PipelineKey {
-        PipelineKey {
-            variant,
-            lighting: self.lighting,
-            target: self.target,
-            shadowed: self.shadows.is_some(),
         }
     }
 
-    pub fn has_texture_layout(&self) -> bool {
-        self.texture_layout.is_some()
-    }
-
-    pub fn texture_layout(&mut self, device: &wgpu::Device) -> &wgpu::BindGroupLayout {
-        self.texture_layout
-            .get_or_insert_with(|| texture_layout(device))
-    }
-
-    /// Builds the pipeline for `variant` unless it was tried; returns the device's error if
-    /// it is tried now and refused.
-    pub fn prepare(&mut self, gpu: &Gpu, variant: Variant) -> Option<String> {
-        let key = self.key(variant);
-        if self.built.contains_key(&key) {
-            return None;
-        }
-        let pipeline = gpu.scoped(|| self.build(&gpu.device, variant));
-        let error = pipeline.as_ref().err().cloned();
-        self.built.insert(key, pipeline);
-        error.map(|e| format!("the {variant:?} pipeline: {e}"))
-    }
-
-    /// A pipeline [`Self::prepare`] has built, `None` where the device refused it.
-    pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
-        self.built.get(&self.key(variant))?.as_ref().ok()
-    }
-
-    fn build(&mut self, device: &wgpu::Device, variant: Variant) -> wgpu::RenderPipeline {
-        let texture_layout = match variant {
+    fn build(&self, gpu: &Gpu, key: PipelineKey) -> wgpu::RenderPipeline {
+        let device = &gpu.device;
+        let texture_layout = match key.variant {
             Variant::Untextured => None,
-            Variant::Textured => Some(
-                &*self
-                    .texture_layout
-                    .get_or_insert_with(|| texture_layout(device)),
-            ),
+            Variant::Textured => Some(self.texture_layout(device)),
         };
-        let shadow_layout = self.shadows.as_ref().map(|s| &s.main_layout);
+        let shadows = key.shadowed.then(|| self.shadows(gpu));
+        let shadow_layout = shadows.as_ref().map(|s| &s.main_layout);
         let layouts = [
             Some(&self.globals_layout),
             Some(&self.object_layout),
@@ -328,8 +289,8 @@ impl Pipelines {
             bind_group_layouts: &layouts[..used],
             immediate_size: 0,
         });
-        let module = self.shadows.as_ref().map_or(&self.shader, |s| &s.shader);
-        let (vertex_entry, fragment_entry) = match (self.lighting, variant) {
+        let module = shadows.as_ref().map_or(&self.shader, |s| &s.shader);
+        let (vertex_entry, fragment_entry) = match (key.lighting, key.variant) {
             (Lighting::PerFragment, Variant::Untextured) => ("vs_main", "fs_untextured"),
             (Lighting::PerFragment, Variant::Textured) => ("vs_main", "fs_textured"),
             (Lighting::PerVertex, Variant::Untextured) => ("vs_gouraud", "fs_gouraud_untextured"),
@@ -360,7 +321,7 @@ impl Pipelines {
                 bias: Default::default(),
             }),
             multisample: wgpu::MultisampleState {
-                count: self.target.sample_count,
+                count: key.target.sample_count,
                 ..Default::default()
             },
             fragment: Some(wgpu::FragmentState {
@@ -368,7 +329,7 @@ impl Pipelines {
                 entry_point: Some(fragment_entry),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: self.target.color,
+                    format: key.target.color,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
@@ -376,6 +337,130 @@ impl Pipelines {
             multiview_mask: None,
             cache: None,
         })
+    }
+}
+
+/// One renderer's choice of pipelines (its target, lighting and whether it shadows) and those
+/// it took from the device's [`PipelineLibrary`], kept so a frame finds them without a lock.
+pub(super) struct Pipelines {
+    library: Arc<PipelineLibrary>,
+    target: TargetFormat,
+    lighting: Lighting,
+    /// Taken with this renderer's first textured pipeline or upload: an untextured scene never
+    /// holds one.
+    texture_layout: Option<wgpu::BindGroupLayout>,
+    /// Every pipeline this renderer took, so switching lighting or target and back builds
+    /// nothing; one the device refused keeps its error, so it is reported once, not every
+    /// frame.
+    taken: HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>,
+    /// Only while a light casts shadows.
+    shadows: Option<Arc<ShadowPipelines>>,
+}
+
+impl Pipelines {
+    /// The pipelines of `gpu`'s device, for drawing into `target`; the device's error if it
+    /// cannot make the shader or layouts.
+    pub fn new(gpu: &Gpu, target: TargetFormat) -> Result<Self, String> {
+        Ok(Self {
+            library: PipelineLibrary::of(gpu)?,
+            target,
+            lighting: Lighting::default(),
+            texture_layout: None,
+            taken: HashMap::new(),
+            shadows: None,
+        })
+    }
+
+    pub fn globals_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.library.globals_layout
+    }
+
+    pub fn object_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.library.object_layout
+    }
+
+    /// Whether the pipelines draw shadows; switching on takes the shadow pass's pipeline too
+    /// (its error, if the device refused it), switching off lets go of the shadowed pipelines.
+    pub fn set_shadowed(&mut self, gpu: &Gpu, shadowed: bool) -> Option<String> {
+        if shadowed == self.shadows.is_some() {
+            return None;
+        }
+        self.taken.retain(|key, _| !key.shadowed);
+        if !shadowed {
+            self.shadows = None;
+            return None;
+        }
+        let shadows = self.library.shadows(gpu);
+        let error = shadows
+            .depth
+            .as_ref()
+            .err()
+            .map(|e| format!("the shadow pipeline: {e}"));
+        self.shadows = Some(shadows);
+        error
+    }
+
+    pub fn shadows(&self) -> Option<&ShadowPipelines> {
+        self.shadows.as_deref()
+    }
+
+    /// Chooses where lighting is evaluated.
+    pub fn set_lighting(&mut self, lighting: Lighting) {
+        self.lighting = lighting;
+    }
+
+    /// Chooses what the pipelines draw into.
+    pub fn set_target(&mut self, target: TargetFormat) {
+        self.target = target;
+    }
+
+    /// How many pipelines this renderer took (or was refused) so far.
+    pub fn count(&self) -> usize {
+        self.taken.len()
+    }
+
+    /// How many pipelines every renderer on the device built (or was refused) so far.
+    pub fn count_on_device(&self) -> usize {
+        self.library.count()
+    }
+
+    fn key(&self, variant: Variant) -> PipelineKey {
+        PipelineKey {
+            variant,
+            lighting: self.lighting,
+            target: self.target,
+            shadowed: self.shadows.is_some(),
+        }
+    }
+
+    pub fn has_texture_layout(&self) -> bool {
+        self.texture_layout.is_some()
+    }
+
+    pub fn texture_layout(&mut self, device: &wgpu::Device) -> &wgpu::BindGroupLayout {
+        self.texture_layout
+            .get_or_insert_with(|| self.library.texture_layout(device).clone())
+    }
+
+    /// Takes the pipeline for `variant` unless this renderer tried it, building it if no
+    /// renderer on the device did; returns the device's error if it is refused.
+    pub fn prepare(&mut self, gpu: &Gpu, variant: Variant) -> Option<String> {
+        let key = self.key(variant);
+        if self.taken.contains_key(&key) {
+            return None;
+        }
+        if variant == Variant::Textured {
+            self.texture_layout(&gpu.device);
+        }
+        let pipeline = self.library.pipeline(gpu, key);
+        let error = pipeline.as_ref().err().cloned();
+        self.taken.insert(key, pipeline);
+        error.map(|e| format!("the {variant:?} pipeline: {e}"))
+    }
+
+    /// A pipeline [`Self::prepare`] has taken, `None` where the device refused it.
+    pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
+        self.taken.get(&self.key(variant))?.as_ref().ok()
     }
 }
 

@@ -684,7 +684,7 @@ pub fn upload_objects(
     renderer.draw_list.stale |= draws_changed;
     let (writes, made) = objects.flush(
         &renderer.gpu,
-        &renderer.pipelines.object_layout,
+        renderer.pipelines.object_layout(),
         &mut renderer.problems,
     );
     renderer.stats.object_writes += writes;
