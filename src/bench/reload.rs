@@ -23,9 +23,9 @@ impl Series {
     }
 }
 
-/// Reload latency: for each edit, the time from the file write to the first frame that shows
-/// it (the frame's pixels read back, so the GPU has finished). The baseline is the same frame
-/// with no edit. Then the frames a viewer draws while an OBJ edit loads on the loader thread:
+/// Reload latency: for each edit, the time from the file written to the World holding the
+/// change and to the first frame that shows it (the frame's pixels read back, so the GPU has
+/// finished). The baseline is the same frame with no edit. Then the frames a viewer draws while an OBJ edit loads on the loader thread:
 /// the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in
 /// Cornell box when `None`), seen by the camera a bare model opens with; its folder's files are
 /// copied to a temp folder, which the real watcher then watches.
@@ -73,20 +73,22 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         renderer.render()?;
         baseline.samples.push(ms(started.elapsed()));
     }
-    let scene_edits = Series {
-        name: "scene file: material edit".into(),
-        samples: edit_latencies(edits, &mut reloader, &mut renderer, |i| {
-            std::fs::write(&scene_path, scene(if i % 2 == 0 { "ruby" } else { "gold" }))
-        })?,
-    };
+    let [scene_applied, scene_edits] = edit_latencies(
+        "scene file: material edit",
+        edits,
+        &mut reloader,
+        &mut renderer,
+        |i| std::fs::write(&scene_path, scene(if i % 2 == 0 { "ruby" } else { "gold" })),
+    )?;
     let obj_path = dir.path().join(&obj_name);
     let obj_text = std::fs::read_to_string(&obj_path)?;
-    let obj_edits = Series {
-        name: "OBJ file: edit, parsed again".into(),
-        samples: edit_latencies(edits, &mut reloader, &mut renderer, |i| {
-            std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n"))
-        })?,
-    };
+    let [obj_applied, obj_edits] = edit_latencies(
+        "OBJ file: edit, parsed again",
+        edits,
+        &mut reloader,
+        &mut renderer,
+        |i| std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n")),
+    )?;
 
     // The viewer's loop while a load runs on the loader thread: apply what finished, draw.
     let mut frames_meanwhile = Series {
@@ -129,7 +131,8 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
 
     let mut table = format!(
         "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
-         first load {:.1} ms; watcher debounce {} ms is part of every edit below\n\n\
+         first load {:.1} ms; each edit is timed from its file written, and the watcher's {} ms \
+         debounce is part of it\n\n\
          | what | n | p50 ms | p95 ms | p50 / baseline |\n| --- | ---: | ---: | ---: | ---: |\n",
         shown,
         renderer.gpu.describe(),
@@ -139,7 +142,9 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     let base = baseline.percentile(50.0);
     for series in [
         &baseline,
+        &scene_applied,
         &scene_edits,
+        &obj_applied,
         &obj_edits,
         &frames_meanwhile,
         &applying_frames,
@@ -175,23 +180,31 @@ fn framing_camera(obj: &Path) -> anyhow::Result<(String, String)> {
     ))
 }
 
-/// For each of `edits` edits, the milliseconds from `edit(i)` writing a file to the first
-/// frame drawn after the reload it causes.
+/// For each of `edits` edits, the milliseconds from the end of `edit(i)`'s file write (where an
+/// editor's save ends; writing 27 MB takes this machine 40 to 100 ms) to the World holding the
+/// change, and to the first frame drawn after it: the part the reload takes and the part the
+/// adapter's frame adds.
 fn edit_latencies(
+    what: &str,
     edits: usize,
     reloader: &mut Reloader,
     renderer: &mut SceneRenderer,
     mut edit: impl FnMut(usize) -> std::io::Result<()>,
-) -> anyhow::Result<Vec<f64>> {
-    let mut samples = Vec::with_capacity(edits);
+) -> anyhow::Result<[Series; 2]> {
+    let series = |stage: &str| Series {
+        name: format!("{what}: write → {stage}"),
+        samples: Vec::with_capacity(edits),
+    };
+    let (mut applied, mut drawn) = (series("in the World"), series("frame drawn"));
     for i in 0..edits {
-        let started = Instant::now();
         edit(i)?;
+        let started = Instant::now();
         wait_applied(reloader, &mut renderer.world)?;
+        applied.samples.push(ms(started.elapsed()));
         renderer.render()?;
-        samples.push(ms(started.elapsed()));
+        drawn.samples.push(ms(started.elapsed()));
     }
-    Ok(samples)
+    Ok([applied, drawn])
 }
 
 fn wait_applied(reloader: &mut Reloader, world: &mut World) -> anyhow::Result<()> {
