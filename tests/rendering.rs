@@ -812,6 +812,108 @@ fn renderers_on_one_device_build_each_pipeline_once() {
     assert_eq!(counts(&elsewhere), (1, 1), "another device builds its own");
 }
 
+/// Two parts of one OBJ sharing a textured material, a quad in a preset and a quad with an
+/// image of its own, and the light's marker: five batches, in three runs of pipeline and maps
+/// (the marker and the preset quad are both untextured).
+fn five_batches_in_three_runs() -> tempfile::TempDir {
+    const TWO_PARTS: &str = "mtllib two.mtl\nusemtl wood
+v -2 -1 0\nv -0.2 -1 0\nv -0.2 1 0\nv -2 1 0\nv 0 -1 0\nv 2 -1 0\nv 2 1 0\nv 0 1 0
+vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1
+g left\nf 1/1 2/2 3/3 4/4\ng right\nf 5/1 6/2 7/3 8/4\n";
+    let scene =
+        "Scene(camera: (eye: (0, 0, 9), target: (0, 0, 0)), lights: [Point(position: (0, 0, 5))],
+        objects: [
+            (obj: \"two.obj\"),
+            (obj: \"quad.obj\", material: Preset(\"gold\"), transform: (translate: (0, 2.5, 0))),
+            (obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"stone.png\"),
+                transform: (translate: (0, -2.5, 0))),
+        ])";
+    let dir = folder_with(&[
+        ("two.obj", TWO_PARTS),
+        ("two.mtl", "newmtl wood\nKd 1 1 1\nmap_Kd wood.png\n"),
+        ("quad.obj", QUAD_OBJ),
+        ("scene.ron", scene),
+    ]);
+    for (name, colour) in [
+        ("wood.png", [200, 120, 40, 255]),
+        ("stone.png", [90, 90, 100, 255]),
+    ] {
+        image::RgbaImage::from_pixel(4, 4, image::Rgba(colour))
+            .save(dir.path().join(name))
+            .unwrap();
+    }
+    dir
+}
+
+#[test]
+fn multi_draws_draw_what_a_call_per_batch_draws_in_fewer_calls() {
+    let gpu = Gpu::headless().unwrap();
+    let mixed = five_batches_in_three_runs();
+    for (scene, batches, multi_draws) in [
+        // Every part untextured: one multi-draw for the eight parts and the light marker.
+        (common::repo().join("scenes/cornell_box.ron"), 9, 1),
+        (mixed.path().join("scene.ron"), 5, 3),
+    ] {
+        let scene = load(&scene);
+        let draw = |multi_draw| {
+            let settings = RenderSettings {
+                multi_draw,
+                ..RenderSettings::sized(64, 48, 4)
+            };
+            let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings).unwrap();
+            let image = renderer.render().unwrap();
+            let phong = renderer.world.resource::<PhongRenderer>();
+            assert_eq!(phong.batch_count(), batches);
+            (image, phong.draw_calls(), phong.multi_draws())
+        };
+        let (single, single_calls, off) = draw(false);
+        assert!(!off, "turned off");
+        assert_eq!(single_calls, batches, "a call per batch, all in view");
+        let (multi, multi_calls, on) = draw(true);
+        if !on {
+            eprintln!("skipped: the adapter has no multi-draws naming their first instance");
+            return;
+        }
+        assert_eq!(multi_calls, multi_draws);
+        assert!(multi == single, "the same pixels either way");
+    }
+}
+
+#[test]
+fn a_changed_mesh_list_packs_the_meshes_again_and_uploads_only_the_new_one() {
+    use phong::core::mesh::MeshData;
+    use phong::ecs::components::Meshes;
+    let gpu = Gpu::headless().unwrap();
+    let scene = load(&builtin_scene_path());
+    let settings = RenderSettings::sized(64, 48, 4);
+    // A larger first mesh moves every other one in the packed buffers.
+    let replace_first = |world: &mut World| {
+        world.resource_mut::<Meshes>().0[0] = std::sync::Arc::new(MeshData::cube(0.2));
+    };
+    let mut edited = SceneRenderer::new(gpu.clone(), &scene, settings).unwrap();
+    edited.render().unwrap();
+    let uploads = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().upload_stats().meshes;
+    let first = uploads(&edited);
+    replace_first(&mut edited.world);
+    let after_edit = edited.render().unwrap();
+    assert_eq!(uploads(&edited), first + 1, "the new mesh alone is written");
+
+    let mut fresh = SceneRenderer::new(gpu.clone(), &scene, settings).unwrap();
+    replace_first(&mut fresh.world);
+    assert!(
+        after_edit == fresh.render().unwrap(),
+        "the meshes kept draw as they would uploaded anew"
+    );
+    assert!(
+        after_edit
+            != SceneRenderer::new(gpu, &scene, settings)
+                .unwrap()
+                .render()
+                .unwrap(),
+        "and the edit shows"
+    );
+}
+
 #[test]
 fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
     let settings = RenderSettings::sized(32, 24, 1);

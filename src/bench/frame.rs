@@ -12,6 +12,7 @@ use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
 use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
+use crate::render::phong::PhongRenderer;
 use crate::render::{Gpu, OffscreenTarget, RenderSettings, SceneRenderer};
 
 /// For each scene (the built-in default when none is given), `frames` frames of the engine and
@@ -28,37 +29,50 @@ pub fn frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
     let mut out = format!(
         "frame cost: 800x600 4x MSAA on {}, p50 of {frames} frames each\n\
          engine = systems + uploads + recording + submit + GPU; one-draw = the same triangles,\n\
-         shader, camera and lights from one vertex buffer in one draw, no ECS (the baseline)\n\n\
-         | scene | entities | triangles | engine CPU ms | engine ms | one-draw ms | engine / one-draw |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+         shader, camera and lights from one vertex buffer in one draw, no ECS (the baseline);\n\
+         each scene drawn with multi-draws, then with a draw call per batch\n\n\
+         | scene | entities | triangles | draw calls | engine CPU ms | engine ms | one-draw ms | engine / one-draw |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         gpu.describe()
     );
     for path in scenes {
         let scene = crate::assets::load_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings)?;
-        renderer.render()?;
-        let one_draw = OneDraw::new(&mut renderer)?;
-        let (mut engine_cpu, mut engine, mut bare) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..frames {
-            let timing = renderer.draw_and_wait()?;
-            engine_cpu.push(ms(timing.cpu));
-            engine.push(ms(timing.wall));
-            bare.push(one_draw.frame_ms(&gpu)?);
+        let ways: &[bool] = if gpu.has_multi_draw() {
+            &[true, false]
+        } else {
+            &[false]
+        };
+        for &multi_draw in ways {
+            let settings = RenderSettings {
+                multi_draw,
+                ..settings
+            };
+            let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings)?;
+            renderer.render()?;
+            let one_draw = OneDraw::new(&mut renderer)?;
+            let (mut engine_cpu, mut engine, mut bare) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..frames {
+                let timing = renderer.draw_and_wait()?;
+                engine_cpu.push(ms(timing.cpu));
+                engine.push(ms(timing.wall));
+                bare.push(one_draw.frame_ms(&gpu)?);
+            }
+            let entities = renderer
+                .world
+                .query::<&MeshId>()
+                .iter(&renderer.world)
+                .count();
+            let draw_calls = renderer.world.resource::<PhongRenderer>().draw_calls();
+            let (engine, bare) = (percentile(&engine, 50.0), percentile(&bare, 50.0));
+            let _ = writeln!(
+                out,
+                "| {} | {entities} | {} | {draw_calls} | {:.2} | {engine:.1} | {bare:.1} | {:.2} |",
+                path.display(),
+                one_draw.index_count / 3,
+                percentile(&engine_cpu, 50.0),
+                engine / bare
+            );
         }
-        let entities = renderer
-            .world
-            .query::<&MeshId>()
-            .iter(&renderer.world)
-            .count();
-        let (engine, bare) = (percentile(&engine, 50.0), percentile(&bare, 50.0));
-        let _ = writeln!(
-            out,
-            "| {} | {entities} | {} | {:.2} | {engine:.1} | {bare:.1} | {:.2} |",
-            path.display(),
-            one_draw.index_count / 3,
-            percentile(&engine_cpu, 50.0),
-            engine / bare
-        );
     }
     Ok(out)
 }

@@ -81,8 +81,10 @@ impl Gpu {
             // Everything the adapter offers by default: software adapters have smaller limits
             // than the WebGPU defaults, and the renderer sizes its buffers from these.
             required_limits: limits(&adapter),
-            // Only the report reads them; asked for where the adapter has them.
-            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+            // Timestamps only the report reads; multi-draws naming their first instance draw
+            // many meshes in one call. Each asked for where the adapter has it.
+            required_features: adapter.features()
+                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::INDIRECT_FIRST_INSTANCE),
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;
@@ -163,6 +165,20 @@ impl Gpu {
         self.device
             .features()
             .contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    /// Whether the device draws indirect multi-draws whose draws name their first instance.
+    pub fn has_multi_draw(&self) -> bool {
+        let indirect = self
+            .adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::INDIRECT_EXECUTION);
+        indirect
+            && self
+                .device
+                .features()
+                .contains(wgpu::Features::INDIRECT_FIRST_INSTANCE)
     }
 
     /// "llvmpipe (Vulkan)" and the like, for logs and reports.

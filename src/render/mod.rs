@@ -50,6 +50,10 @@ pub struct RenderSettings {
     /// adapter has it. On by default; the f64 reference filters isotropically, so comparisons
     /// with it turn this off.
     pub anisotropic: bool,
+    /// Draws that share pipeline and maps go to the device as one multi-draw, where it has
+    /// them. On by default; off, each batch is a draw call of its own (what `phong bench
+    /// frame` compares against).
+    pub multi_draw: bool,
 }
 
 impl Default for RenderSettings {
@@ -67,6 +71,7 @@ impl RenderSettings {
             msaa,
             lighting: Lighting::PerFragment,
             anisotropic: true,
+            multi_draw: true,
         }
     }
 

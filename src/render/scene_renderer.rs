@@ -111,7 +111,8 @@ impl SceneRenderer {
         world.insert_resource(
             PhongRenderer::new(&gpu, format, color_mode)?
                 .with_lighting(settings.lighting)
-                .with_anisotropy(settings.anisotropic),
+                .with_anisotropy(settings.anisotropic)
+                .with_multi_draw(settings.multi_draw),
         );
         let mut schedule = ecs::frame_schedule();
         add_systems(&mut schedule);

@@ -74,6 +74,8 @@ pub(super) struct Visible {
     pub count: usize,
     /// The view and the counts of slot writes and draw lists the list was made for.
     pub made_for: Option<([f32; 16], [f64; 3], u64, u64)>,
+    /// Counts the times the list was worked out, for the draws made from it.
+    pub version: u64,
 }
 
 #[cfg(test)]

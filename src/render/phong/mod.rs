@@ -5,10 +5,14 @@
 //! Per-entity data lives in one storage buffer, a slot per entity, written only where an entity
 //! changed. Entities that share pipeline, maps and mesh are drawn as one instanced draw: the
 //! draw list (one run of instances per batch, each instance naming its slot) is built when
-//! entities join, leave or change mesh or maps, and kept otherwise, so a still frame makes no
-//! buffer and records a handful of draws however many entities there are.
+//! entities join, leave or change mesh or maps, and kept otherwise. Every mesh lies in one
+//! vertex and one index buffer (`arena`), so the batches sharing pipeline and maps go to the
+//! device as one multi-draw (`draws`): a still frame makes no buffer and records a call per
+//! pipeline and maps however many entities and meshes there are.
 
+mod arena;
 mod culling;
+mod draws;
 mod mipmaps;
 mod pipelines;
 mod shadows;
@@ -26,7 +30,7 @@ use super::target::{FrameViews, TargetFormat};
 use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
 use crate::core::material::Maps;
-use crate::core::mesh::{MeshData, box_under};
+use crate::core::mesh::box_under;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::{
@@ -34,13 +38,15 @@ use crate::ecs::components::{
 };
 pub use pipelines::Lighting;
 // The one-draw baseline of `phong bench frame` draws with the engine's own shader.
+use arena::MeshArena;
+use draws::DrawCalls;
 #[cfg(any(test, feature = "tools"))]
 pub(crate) use pipelines::shader_source;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
 use pipelines::{Pipelines, Variant};
 pub use shadows::ShadowSlot;
-use uploads::{GpuImage, GpuMesh, ObjectSlots};
+use uploads::{GpuImage, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
 /// What entities must share to be drawn as instances of one draw, in the order batches are
@@ -107,8 +113,16 @@ pub struct PhongRenderer {
     /// The device refused shadows once: they are not tried again.
     shadows_refused: bool,
     anisotropic: bool,
-    /// `None` where the device could not take the mesh.
-    meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
+    /// Every mesh of the scene, in one vertex and one index buffer.
+    meshes: MeshArena,
+    /// Multi-draws where the device has them (see [`DrawCalls`]).
+    multi_draw: bool,
+    /// The main pass's draw calls, from the visible instances.
+    main_draws: DrawCalls,
+    /// The shadow passes', from every caster.
+    shadow_draws: DrawCalls,
+    /// Draw calls the last frame's main pass recorded.
+    draw_calls: usize,
     stats: UploadStats,
     /// What the device refused since the last [`Self::take_problems`].
     problems: Vec<String>,
@@ -171,7 +185,11 @@ impl PhongRenderer {
             shadow_bounds: None,
             shadows_refused: false,
             anisotropic: true,
-            meshes: Vec::new(),
+            meshes: MeshArena::default(),
+            multi_draw: gpu.has_multi_draw(),
+            main_draws: DrawCalls::default(),
+            shadow_draws: DrawCalls::default(),
+            draw_calls: 0,
             stats: UploadStats::default(),
             problems: Vec::new(),
             fresh: true,
@@ -239,6 +257,24 @@ impl PhongRenderer {
     /// share.
     pub fn batch_count(&self) -> usize {
         self.draw_list.batches.len()
+    }
+
+    /// How many draw calls the last frame's main pass recorded: one multi-draw per pipeline and
+    /// maps where the device has them, else one per batch the camera sees.
+    pub fn draw_calls(&self) -> usize {
+        self.draw_calls
+    }
+
+    /// Whether batches sharing pipeline and maps go to the device as one multi-draw.
+    pub fn multi_draws(&self) -> bool {
+        self.multi_draw
+    }
+
+    /// Chooses whether batches sharing pipeline and maps go to the device as one multi-draw
+    /// (where it has them: the default) or as a draw call each; before the first draw.
+    pub fn with_multi_draw(mut self, multi_draw: bool) -> Self {
+        self.multi_draw = multi_draw && self.gpu.has_multi_draw();
+        self
     }
 
     /// How many instances the last frame's main pass drew: those the camera sees.
@@ -361,40 +397,39 @@ impl PhongRenderer {
         let (Some(instances), Some(_)) = (&self.visible.instances, camera) else {
             return;
         };
+        let made_for = (self.visible.version, self.meshes.generation);
+        if !self.main_draws.is_current(made_for) {
+            let batches = self.draw_list.batches.iter().map(|b| b.key);
+            self.stats.buffers += self.main_draws.rebuild(
+                &self.gpu,
+                self.multi_draw,
+                batches.zip(self.visible.ranges.iter().cloned()),
+                &self.meshes,
+                made_for,
+            );
+        }
+        self.draw_calls = 0;
+        if !self.main_draws.bind(&mut pass, &self.meshes, instances) {
+            return;
+        }
         pass.set_bind_group(1, &self.objects.bind_group, &[]);
-        let mut bound: Option<(Variant, Option<Maps<u32>>)> = None;
-        for (Batch { key, .. }, run) in self.draw_list.batches.iter().zip(&self.visible.ranges) {
-            if run.is_empty() {
-                continue;
-            }
-            let BatchKey {
-                variant,
-                maps,
-                mesh,
-                ..
-            } = *key;
+        let mut bound: Option<Variant> = None;
+        for group in &self.main_draws.groups {
             // What the device refused is left out (and was reported when it was refused).
-            let Some(pipeline) = self.pipelines.get(variant) else {
+            let Some(pipeline) = self.pipelines.get(group.variant) else {
                 continue;
             };
-            let image = match &maps {
-                Some(maps) => match self.map_groups.get(maps).and_then(Option::as_ref) {
-                    Some(bind_group) => Some(bind_group),
+            if let Some(maps) = &group.maps {
+                match self.map_groups.get(maps).and_then(Option::as_ref) {
+                    Some(bind_group) => pass.set_bind_group(2, bind_group, &[]),
                     None => continue,
-                },
-                None => None,
-            };
-            let Some(mesh) = self.meshes.get(mesh as usize).and_then(|(_, m)| m.as_ref()) else {
-                continue;
-            };
-            if bound.map(|b| b.0) != Some(variant) {
+                }
+            }
+            if bound != Some(group.variant) {
                 pass.set_pipeline(pipeline);
+                bound = Some(group.variant);
             }
-            if let Some(bind_group) = image.filter(|_| bound != Some((variant, maps))) {
-                pass.set_bind_group(2, bind_group, &[]);
-            }
-            bound = Some((variant, maps));
-            draw_instances(&mut pass, mesh, instances, run);
+            self.draw_calls += self.main_draws.record(&mut pass, group, instances);
         }
     }
 
@@ -463,6 +498,7 @@ impl PhongRenderer {
             return;
         }
         self.visible.made_for = Some(made_for);
+        self.visible.version += 1;
         let frustum = culling::Frustum::new(view_projection);
         // Which instances are seen, over the cores: every entity of an animated scene moves
         // every frame, and this is the one loop over all of them here.
@@ -567,6 +603,30 @@ impl PhongRenderer {
         let Ok(pipeline) = &pipelines.depth else {
             return;
         };
+        let made_for = (self.stats.draw_lists, self.meshes.generation);
+        if !self.shadow_draws.is_current(made_for) {
+            // Every caster, in one group: the depth pass binds no maps.
+            let casters = self
+                .draw_list
+                .batches
+                .iter()
+                .filter(|b| b.key.casts_shadows)
+                .map(|b| {
+                    let key = BatchKey {
+                        variant: Variant::Untextured,
+                        maps: None,
+                        ..b.key
+                    };
+                    (key, b.instances.clone())
+                });
+            self.stats.buffers += self.shadow_draws.rebuild(
+                &self.gpu,
+                self.multi_draw,
+                casters,
+                &self.meshes,
+                made_for,
+            );
+        }
         // The scene's bounds, from every part the camera could see.
         let taken_at = (
             self.stats.object_slots,
@@ -581,7 +641,7 @@ impl PhongRenderer {
                     .iter(world)
                     .filter_map(|(mesh, matrices)| {
                         let model = matrices.0.as_ref().ok()?.model();
-                        let (lo, hi) = self.meshes.get(mesh.0 as usize)?.1.as_ref()?.bounds?;
+                        let (lo, hi) = self.meshes.get(mesh.0)?.bounds?;
                         Some(box_under(lo, hi, model))
                     })
                     .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
@@ -622,20 +682,15 @@ impl PhongRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            if !self.shadow_draws.bind(&mut pass, &self.meshes, instances) {
+                continue;
+            }
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.globals_bind_group, &[]);
             pass.set_bind_group(1, &self.objects.bind_group, &[]);
             pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
-            for batch in self
-                .draw_list
-                .batches
-                .iter()
-                .filter(|b| b.key.casts_shadows)
-            {
-                let mesh = self.meshes.get(batch.key.mesh as usize);
-                if let Some(mesh) = mesh.and_then(|(_, m)| m.as_ref()) {
-                    draw_instances(&mut pass, mesh, instances, &batch.instances);
-                }
+            for group in &self.shadow_draws.groups {
+                self.shadow_draws.record(&mut pass, group, instances);
             }
         }
     }
@@ -646,15 +701,16 @@ impl PhongRenderer {
     }
 }
 
-/// Writes `slots` into `buffer`, made (larger) first where they do not fit; how many buffers
-/// it made.
-fn write_instances(
+/// Writes `bytes` into `buffer`, made (larger, for `usage`) first where they do not fit; how
+/// many buffers it made.
+fn grow_and_write(
     gpu: &Gpu,
     buffer: &mut Option<wgpu::Buffer>,
     label: &str,
-    slots: &[u32],
+    usage: wgpu::BufferUsages,
+    bytes: &[u8],
 ) -> u64 {
-    let needed = std::mem::size_of_val(slots) as u64;
+    let needed = bytes.len() as u64;
     if needed == 0 {
         return 0;
     }
@@ -664,31 +720,23 @@ fn write_instances(
         *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: needed.next_power_of_two(),
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         }));
     }
     if let Some(buffer) = buffer {
-        gpu.queue
-            .write_buffer(buffer, 0, bytemuck::cast_slice(slots));
+        gpu.queue.write_buffer(buffer, 0, bytes);
     }
     made
 }
 
-/// Draws `mesh` once for each slot in `run` of the instance buffer. The run is bound at its
-/// offset rather than named by first instance, which not every adapter offers.
-fn draw_instances(
-    pass: &mut wgpu::RenderPass<'_>,
-    mesh: &GpuMesh,
-    instances: &wgpu::Buffer,
-    run: &std::ops::Range<u32>,
-) {
-    const SLOT: u64 = std::mem::size_of::<u32>() as u64;
-    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-    pass.set_vertex_buffer(
-        1,
-        instances.slice(u64::from(run.start) * SLOT..u64::from(run.end) * SLOT),
-    );
-    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-    pass.draw_indexed(0..mesh.index_count, 0, 0..run.len() as u32);
+/// Writes instance `slots` into `buffer` (see [`grow_and_write`]).
+fn write_instances(
+    gpu: &Gpu,
+    buffer: &mut Option<wgpu::Buffer>,
+    label: &str,
+    slots: &[u32],
+) -> u64 {
+    let bytes = bytemuck::cast_slice(slots);
+    grow_and_write(gpu, buffer, label, wgpu::BufferUsages::VERTEX, bytes)
 }

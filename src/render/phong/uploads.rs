@@ -12,7 +12,6 @@ use wgpu::util::DeviceExt;
 use super::PhongRenderer;
 use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
-use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
@@ -65,15 +64,6 @@ impl GpuImage {
     pub fn forget_colour_copy(&mut self) {
         self.copies[Self::copy_index(true)] = None;
     }
-}
-
-pub(super) struct GpuMesh {
-    pub vertices: wgpu::Buffer,
-    pub indices: wgpu::Buffer,
-    pub index_count: u32,
-    /// The mesh's own bounds: what its entities' culling spheres and the shadow maps' fit are
-    /// made from.
-    pub bounds: Option<(glam::Vec3, glam::Vec3)>,
 }
 
 /// A storage buffer and the CPU copy it is sent from: written slot by slot on the CPU, sent in
@@ -387,10 +377,7 @@ fn sync_by_identity<T, G>(
 
 impl PhongRenderer {
     fn sync_meshes(&mut self, meshes: &Meshes) {
-        let mut uploaded = std::mem::take(&mut self.meshes);
-        self.stats.meshes +=
-            sync_by_identity(&mut uploaded, &meshes.0, |mesh| self.upload_mesh(mesh));
-        self.meshes = uploaded;
+        self.stats.meshes += self.meshes.sync(&self.gpu, &meshes.0, &mut self.problems);
     }
 
     /// Keeps each image's GPU copies while the image stays; a new or changed image gets an
@@ -504,40 +491,6 @@ impl PhongRenderer {
                 })
             })
             .clone()
-    }
-
-    /// The mesh on the GPU, or `None` (reported) where the device cannot hold it.
-    fn upload_mesh(&mut self, mesh: &MeshData) -> Option<GpuMesh> {
-        let largest = self.gpu.device.limits().max_buffer_size;
-        let needed = mesh.largest_buffer_bytes();
-        if needed > largest {
-            self.problems.push(format!(
-                "a mesh of {} vertices needs a {needed}-byte buffer, more than the {largest} bytes the device holds in one; it is not drawn",
-                mesh.vertices.len()
-            ));
-            return None;
-        }
-        let device = &self.gpu.device;
-        let uploaded = self.gpu.scoped(|| GpuMesh {
-            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh vertices"),
-                contents: bytemuck::cast_slice(&mesh.vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            }),
-            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh indices"),
-                contents: bytemuck::cast_slice(&mesh.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            }),
-            index_count: mesh.indices.len() as u32,
-            bounds: mesh.bounds(),
-        });
-        uploaded
-            .map_err(|e| {
-                self.problems
-                    .push(format!("a mesh could not be uploaded: {e}"))
-            })
-            .ok()
     }
 
     /// The image on the GPU, or `None` (reported) where the device cannot hold it.
@@ -672,8 +625,8 @@ pub fn upload_objects(
             Ok(matrices) => {
                 let mesh_sphere = renderer
                     .meshes
-                    .get(mesh.0 as usize)
-                    .and_then(|(_, uploaded)| uploaded.as_ref()?.bounds)
+                    .get(mesh.0)
+                    .and_then(|uploaded| uploaded.bounds)
                     .map(super::culling::sphere_of);
                 objects.write(entity, matrices, &surface, mesh_sphere);
                 renderer.stats.object_slots += 1;

@@ -1,0 +1,235 @@
+//! Every mesh of the scene in one vertex buffer and one index buffer, each mesh a range of them:
+//! a frame binds the two once, and the draws that share a pipeline and maps reach the GPU as one
+//! multi-draw however many meshes they draw.
+//!
+//! The arena is packed again whenever the scene's mesh list changes (a reload): the meshes it
+//! already held are copied on the GPU into the new buffers, only new ones come from the CPU,
+//! and no gap is left where a mesh went away.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::core::mesh::{MeshData, Vertex};
+use crate::render::Gpu;
+
+const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
+const INDEX_BYTES: u64 = std::mem::size_of::<u32>() as u64;
+
+/// Where one mesh lies in the arena.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct GpuMesh {
+    /// Its first vertex: its indices count from there.
+    pub base_vertex: i32,
+    pub first_index: u32,
+    pub index_count: u32,
+    /// The mesh's own bounds: what its entities' culling spheres and the shadow maps' fit are
+    /// made from.
+    pub bounds: Option<(Vec3, Vec3)>,
+}
+
+pub(super) struct ArenaBuffers {
+    pub vertices: wgpu::Buffer,
+    pub indices: wgpu::Buffer,
+}
+
+#[derive(Default)]
+pub(super) struct MeshArena {
+    /// `None` until a mesh with vertices is held.
+    pub buffers: Option<ArenaBuffers>,
+    /// The scene's meshes by position (as [`crate::ecs::components::MeshId`] numbers them),
+    /// each with its range, `None` where the device could not take it.
+    pub meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
+    /// How many times the arena was packed: what is worked out from the ranges (the draws)
+    /// is worked out again when it moves on.
+    pub generation: u64,
+}
+
+impl MeshArena {
+    pub fn get(&self, mesh: u32) -> Option<&GpuMesh> {
+        self.meshes.get(mesh as usize)?.1.as_ref()
+    }
+
+    /// Holds exactly `wanted`, in its order: unchanged, or packed again. Returns how many
+    /// meshes were written from the CPU; what the device refused goes to `problems`, and its
+    /// meshes are not drawn.
+    pub fn sync(&mut self, gpu: &Gpu, wanted: &[Arc<MeshData>], problems: &mut Vec<String>) -> u64 {
+        let unchanged = wanted.len() == self.meshes.len()
+            && wanted
+                .iter()
+                .zip(&self.meshes)
+                .all(|(mesh, (held, _))| Arc::ptr_eq(mesh, held));
+        if unchanged {
+            return 0;
+        }
+        let held: HashMap<*const MeshData, GpuMesh> = self
+            .meshes
+            .iter()
+            .filter_map(|(mesh, place)| Some((Arc::as_ptr(mesh), (*place)?)))
+            .collect();
+        let limit = gpu.device.limits().max_buffer_size;
+        let (places, vertex_count, index_count) = lay_out(wanted, &held, limit, problems);
+        let old = self.buffers.take();
+        self.generation += 1;
+        self.meshes = wanted.iter().cloned().zip(places).collect();
+        if vertex_count == 0 {
+            return 0;
+        }
+        let made = gpu.scoped(|| {
+            let buffers = ArenaBuffers {
+                vertices: arena_buffer(
+                    gpu,
+                    "mesh vertices",
+                    wgpu::BufferUsages::VERTEX,
+                    vertex_count * VERTEX_BYTES,
+                ),
+                indices: arena_buffer(
+                    gpu,
+                    "mesh indices",
+                    wgpu::BufferUsages::INDEX,
+                    index_count * INDEX_BYTES,
+                ),
+            };
+            let written = self.fill(gpu, &buffers, &held, old.as_ref());
+            (buffers, written)
+        });
+        match made {
+            Ok((buffers, written)) => {
+                self.buffers = Some(buffers);
+                written
+            }
+            Err(e) => {
+                problems.push(format!("the meshes could not be uploaded: {e}"));
+                for (_, place) in &mut self.meshes {
+                    *place = None;
+                }
+                0
+            }
+        }
+    }
+
+    /// Puts every placed mesh into `buffers`: copied from `old` on the GPU where it was held
+    /// there, written from the CPU otherwise. Returns how many were written.
+    fn fill(
+        &self,
+        gpu: &Gpu,
+        buffers: &ArenaBuffers,
+        held: &HashMap<*const MeshData, GpuMesh>,
+        old: Option<&ArenaBuffers>,
+    ) -> u64 {
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("mesh arena packing"),
+            });
+        let mut written = 0;
+        for (mesh, place) in &self.meshes {
+            let Some(place) = place else {
+                continue;
+            };
+            let vertex_at = place.base_vertex as u64 * VERTEX_BYTES;
+            let index_at = u64::from(place.first_index) * INDEX_BYTES;
+            let vertex_bytes = mesh.vertices.len() as u64 * VERTEX_BYTES;
+            let index_bytes = mesh.indices.len() as u64 * INDEX_BYTES;
+            match (held.get(&Arc::as_ptr(mesh)), old) {
+                (Some(was), Some(old)) => {
+                    let mut copy =
+                        |from: &wgpu::Buffer, from_at, to: &wgpu::Buffer, to_at, bytes| {
+                            if bytes > 0 {
+                                encoder.copy_buffer_to_buffer(from, from_at, to, to_at, bytes);
+                            }
+                        };
+                    copy(
+                        &old.vertices,
+                        was.base_vertex as u64 * VERTEX_BYTES,
+                        &buffers.vertices,
+                        vertex_at,
+                        vertex_bytes,
+                    );
+                    copy(
+                        &old.indices,
+                        u64::from(was.first_index) * INDEX_BYTES,
+                        &buffers.indices,
+                        index_at,
+                        index_bytes,
+                    );
+                }
+                _ => {
+                    let queue = &gpu.queue;
+                    queue.write_buffer(
+                        &buffers.vertices,
+                        vertex_at,
+                        bytemuck::cast_slice(&mesh.vertices),
+                    );
+                    queue.write_buffer(
+                        &buffers.indices,
+                        index_at,
+                        bytemuck::cast_slice(&mesh.indices),
+                    );
+                    written += 1;
+                }
+            }
+        }
+        gpu.queue.submit([encoder.finish()]);
+        written
+    }
+}
+
+/// Each mesh's place, one after another, and the vertices and indices of all of them; a mesh
+/// that does not fit in one buffer of `limit` bytes, alone or after those before it, gets
+/// none (said in `problems`).
+fn lay_out(
+    wanted: &[Arc<MeshData>],
+    held: &HashMap<*const MeshData, GpuMesh>,
+    limit: u64,
+    problems: &mut Vec<String>,
+) -> (Vec<Option<GpuMesh>>, u64, u64) {
+    let (mut vertex_count, mut index_count) = (0u64, 0u64);
+    let places = wanted
+        .iter()
+        .map(|mesh| {
+            let vertices = mesh.vertices.len() as u64;
+            let indices = mesh.indices.len() as u64;
+            let needed = mesh.largest_buffer_bytes();
+            if needed > limit {
+                problems.push(format!(
+                    "a mesh of {vertices} vertices needs a {needed}-byte buffer, more than the {limit} bytes the device holds in one; it is not drawn"
+                ));
+                return None;
+            }
+            let fits = (vertex_count + vertices) * VERTEX_BYTES <= limit
+                && (index_count + indices) * INDEX_BYTES <= limit
+                && vertex_count + vertices <= i32::MAX as u64
+                && index_count + indices <= u64::from(u32::MAX);
+            if !fits {
+                problems.push(format!(
+                    "the scene's meshes need more than the {limit} bytes one buffer of the device holds; a mesh of {vertices} vertices past them is not drawn"
+                ));
+                return None;
+            }
+            let place = GpuMesh {
+                base_vertex: vertex_count as i32,
+                first_index: index_count as u32,
+                index_count: indices as u32,
+                bounds: held
+                    .get(&Arc::as_ptr(mesh))
+                    .map_or_else(|| mesh.bounds(), |was| was.bounds),
+            };
+            vertex_count += vertices;
+            index_count += indices;
+            Some(place)
+        })
+        .collect();
+    (places, vertex_count, index_count)
+}
+
+fn arena_buffer(gpu: &Gpu, label: &str, usage: wgpu::BufferUsages, bytes: u64) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        // At least one index's worth: a mesh list of empty meshes still binds something.
+        size: bytes.max(INDEX_BYTES),
+        usage: usage | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}

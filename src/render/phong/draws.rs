@@ -1,0 +1,150 @@
+//! A pass's draw calls, worked out when what they draw changes and kept otherwise: one indexed
+//! draw per batch, from the mesh arena. Where the device takes indirect draws that name their
+//! first instance, each run of batches sharing pipeline and maps is one multi-draw, its
+//! arguments in a buffer; elsewhere each batch is a direct draw with its instances bound at
+//! their offset.
+
+use std::ops::Range;
+
+use wgpu::util::DrawIndexedIndirectArgs;
+
+use super::arena::MeshArena;
+use super::pipelines::Variant;
+use super::{BatchKey, grow_and_write};
+use crate::core::material::Maps;
+use crate::render::Gpu;
+
+const ARGS_BYTES: u64 = std::mem::size_of::<DrawIndexedIndirectArgs>() as u64;
+const INSTANCE_BYTES: u64 = std::mem::size_of::<u32>() as u64;
+
+/// Batches next to each other that bind the same pipeline and maps.
+pub(super) struct DrawGroup {
+    pub variant: Variant,
+    pub maps: Option<Maps<u32>>,
+    /// Its draws in [`DrawCalls`]' arguments.
+    draws: Range<u32>,
+}
+
+#[derive(Default)]
+pub(super) struct DrawCalls {
+    /// Each drawn batch's draw, in batch order.
+    args: Vec<DrawIndexedIndirectArgs>,
+    pub groups: Vec<DrawGroup>,
+    /// `args` on the GPU, for multi-draws.
+    indirect: Option<wgpu::Buffer>,
+    /// What the calls were worked out from: see [`Self::is_current`].
+    made_for: Option<(u64, u64)>,
+}
+
+impl DrawCalls {
+    /// Whether the calls were worked out from what `made_for` counts: the instances' version
+    /// and the arena's generation.
+    pub fn is_current(&self, made_for: (u64, u64)) -> bool {
+        self.made_for == Some(made_for)
+    }
+
+    /// Works the calls out again: a draw for each batch (its key and run of the instance
+    /// buffer) that has instances and a mesh in `arena`. Returns the buffers made.
+    pub fn rebuild(
+        &mut self,
+        gpu: &Gpu,
+        multi_draw: bool,
+        batches: impl Iterator<Item = (BatchKey, Range<u32>)>,
+        arena: &MeshArena,
+        made_for: (u64, u64),
+    ) -> u64 {
+        self.made_for = Some(made_for);
+        self.args.clear();
+        self.groups.clear();
+        for (key, run) in batches {
+            let Some(mesh) = arena.get(key.mesh).filter(|_| !run.is_empty()) else {
+                continue;
+            };
+            let at = self.args.len() as u32;
+            match self.groups.last_mut() {
+                Some(group) if (group.variant, group.maps) == (key.variant, key.maps) => {
+                    group.draws.end = at + 1;
+                }
+                _ => self.groups.push(DrawGroup {
+                    variant: key.variant,
+                    maps: key.maps,
+                    draws: at..at + 1,
+                }),
+            }
+            self.args.push(DrawIndexedIndirectArgs {
+                index_count: mesh.index_count,
+                instance_count: run.len() as u32,
+                first_index: mesh.first_index,
+                base_vertex: mesh.base_vertex,
+                first_instance: run.start,
+            });
+        }
+        if !multi_draw {
+            return 0;
+        }
+        let bytes: Vec<u8> = self
+            .args
+            .iter()
+            .flat_map(|a| a.as_bytes())
+            .copied()
+            .collect();
+        grow_and_write(
+            gpu,
+            &mut self.indirect,
+            "draw arguments",
+            wgpu::BufferUsages::INDIRECT,
+            &bytes,
+        )
+    }
+
+    /// Records `group`'s draws of the bound pipeline and maps, their instances from
+    /// `instances`; returns the calls made. The arena's buffers must be bound.
+    pub fn record(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        group: &DrawGroup,
+        instances: &wgpu::Buffer,
+    ) -> usize {
+        if let Some(indirect) = &self.indirect {
+            pass.multi_draw_indexed_indirect(
+                indirect,
+                u64::from(group.draws.start) * ARGS_BYTES,
+                group.draws.len() as u32,
+            );
+            return 1;
+        }
+        let draws = &self.args[group.draws.start as usize..group.draws.end as usize];
+        for draw in draws {
+            // Bound at the run's offset rather than named by first instance, which not every
+            // adapter offers.
+            let first = u64::from(draw.first_instance) * INSTANCE_BYTES;
+            let end = first + u64::from(draw.instance_count) * INSTANCE_BYTES;
+            pass.set_vertex_buffer(1, instances.slice(first..end));
+            pass.draw_indexed(
+                draw.first_index..draw.first_index + draw.index_count,
+                draw.base_vertex,
+                0..draw.instance_count,
+            );
+        }
+        draws.len()
+    }
+
+    /// Binds what every draw reads: the arena's buffers, and for multi-draws the instances
+    /// whole (each draw names its first).
+    pub fn bind<'a>(
+        &self,
+        pass: &mut wgpu::RenderPass<'a>,
+        arena: &'a MeshArena,
+        instances: &'a wgpu::Buffer,
+    ) -> bool {
+        let Some(buffers) = &arena.buffers else {
+            return false;
+        };
+        pass.set_vertex_buffer(0, buffers.vertices.slice(..));
+        pass.set_index_buffer(buffers.indices.slice(..), wgpu::IndexFormat::Uint32);
+        if self.indirect.is_some() {
+            pass.set_vertex_buffer(1, instances.slice(..));
+        }
+        true
+    }
+}
