@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use wgpu::util::DeviceExt;
 
-use super::{ms, percentile};
+use super::{many_parts_obj, ms, percentile};
 use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
@@ -15,17 +15,26 @@ use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
 use crate::render::phong::PhongRenderer;
 use crate::render::{Gpu, OffscreenTarget, RenderSettings, SceneRenderer};
 
-/// For each scene (the built-in default when none is given), `frames` frames of the engine and
-/// of the one-draw path, taken in turns, each timed from recording to the GPU's end; p50s.
-pub fn frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
+/// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
+/// cubes unless 0), `frames` frames of the engine and of the one-draw path, taken in turns,
+/// each timed from recording to the GPU's end; p50s.
+pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Result<String> {
     let gpu = Gpu::headless()?;
     let settings = RenderSettings::sized(800, 600, 4);
-    let defaults = [crate::assets::source::builtin_scene_path()];
-    let scenes = if scenes.is_empty() {
-        &defaults[..]
-    } else {
-        scenes
-    };
+    let mut scenes: Vec<(PathBuf, String)> = scenes
+        .iter()
+        .map(|path| (path.clone(), path.display().to_string()))
+        .collect();
+    if scenes.is_empty() {
+        let builtin = crate::assets::source::builtin_scene_path();
+        scenes.push((builtin, "built-in Cornell box".into()));
+    }
+    let dir = tempfile::tempdir()?;
+    if parts > 0 {
+        let generated = dir.path().join("parts.obj");
+        std::fs::write(&generated, many_parts_obj(parts))?;
+        scenes.push((generated, format!("generated, {parts} parts")));
+    }
     let mut out = format!(
         "frame cost: 800x600 4x MSAA on {}, p50 of {frames} frames each\n\
          engine = systems + uploads + recording + submit + GPU; one-draw = the same triangles,\n\
@@ -35,7 +44,7 @@ pub fn frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
          | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         gpu.describe()
     );
-    for path in scenes {
+    for (path, shown) in &scenes {
         let scene = crate::assets::load_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
         let ways: &[bool] = if gpu.has_multi_draw() {
             &[true, false]
@@ -66,8 +75,7 @@ pub fn frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
             let (engine, bare) = (percentile(&engine, 50.0), percentile(&bare, 50.0));
             let _ = writeln!(
                 out,
-                "| {} | {entities} | {} | {draw_calls} | {:.2} | {engine:.1} | {bare:.1} | {:.2} |",
-                path.display(),
+                "| {shown} | {entities} | {} | {draw_calls} | {:.2} | {engine:.1} | {bare:.1} | {:.2} |",
                 one_draw.index_count / 3,
                 percentile(&engine_cpu, 50.0),
                 engine / bare

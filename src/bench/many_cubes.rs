@@ -88,6 +88,45 @@ pub fn write_many_cubes(folder: &Path, count: usize, animated: bool) -> std::io:
     Ok(path)
 }
 
+/// One OBJ of `count` cubes in a square grid, each a group of its own and so a part with a
+/// mesh of its own: what the draws of a scene of many distinct meshes cost (a model of many
+/// pieces, as an architectural or CAD export is).
+pub fn many_parts_obj(count: usize) -> String {
+    let side = (count as f64).sqrt().ceil().max(1.0) as usize;
+    let mut obj = String::with_capacity(count * 300);
+    let _ = writeln!(
+        obj,
+        "# {count} cubes, each its own group, written by phong bench frame"
+    );
+    for i in 0..count {
+        let (x, z) = ((i % side) as f64 * 2.0, (i / side) as f64 * 2.0);
+        let _ = writeln!(obj, "g part_{i}");
+        for corner in 0..8 {
+            let (dx, dy, dz) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+            let _ = writeln!(obj, "v {} {dy} {}", x + f64::from(dx), z + f64::from(dz));
+        }
+        let first = 8 * i + 1;
+        for face in [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ] {
+            let _ = writeln!(
+                obj,
+                "f {} {} {} {}",
+                first + face[0],
+                first + face[1],
+                first + face[2],
+                first + face[3]
+            );
+        }
+    }
+    obj
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,5 +142,24 @@ mod tests {
         assert!(scene.objects.iter().all(|o| o.animations.len() == 1));
         // The view warnings would name any object behind, beside or beyond the camera.
         assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    }
+
+    #[test]
+    fn many_parts_are_each_a_cube_of_their_own() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("parts.obj");
+        std::fs::write(&path, many_parts_obj(30)).unwrap();
+        let model = crate::assets::load_scene(&path).unwrap();
+        let parts = &model.objects[0].parts;
+        assert_eq!(parts.len(), 30);
+        let mut corners = std::collections::HashSet::new();
+        for part in parts {
+            assert_eq!(part.mesh.triangle_count(), 12);
+            let (lo, hi) = part.mesh.bounds().unwrap();
+            assert_eq!(hi - lo, glam::Vec3::ONE, "{}", part.name);
+            corners.insert(lo.to_array().map(f32::to_bits));
+        }
+        assert_eq!(corners.len(), 30, "each cube in a place of its own");
+        assert!(model.warnings.is_empty(), "{:?}", model.warnings);
     }
 }

@@ -16,7 +16,7 @@ use std::time::Duration;
 pub use entities::entities;
 pub use frame::frame_cost;
 pub use load::{generated_obj, obj_loading};
-pub use many_cubes::write_many_cubes;
+pub use many_cubes::{many_parts_obj, write_many_cubes};
 pub use reload::reload_latency;
 
 fn ms(duration: Duration) -> f64 {

@@ -220,6 +220,9 @@ pub enum BenchCommand {
         /// Frames timed for each.
         #[arg(long, default_value_t = 30)]
         frames: usize,
+        /// Also a generated OBJ of this many cubes, each a part with a mesh of its own (0: none).
+        #[arg(long, default_value_t = 0)]
+        parts: usize,
     },
 }
 
@@ -244,8 +247,17 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             };
             crate::bench::entities(&counts, animated, frames)
         }
-        BenchCommand::Frame { scenes, frames } => {
-            crate::bench::frame_cost(&scenes, if quick { 3 } else { frames.max(1) })
+        BenchCommand::Frame {
+            scenes,
+            frames,
+            parts,
+        } => {
+            let (frames, parts) = if quick {
+                (3, parts.min(500))
+            } else {
+                (frames.max(1), parts)
+            };
+            crate::bench::frame_cost(&scenes, parts, frames)
         }
     };
     table
