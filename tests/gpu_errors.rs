@@ -87,6 +87,51 @@ fn a_mesh_larger_than_the_device_buffers_is_reported() {
 }
 
 #[test]
+fn meshes_that_fit_alone_but_not_together_draw_those_that_fit_and_report_the_rest() {
+    let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 20_000) else {
+        return;
+    };
+    // Two strips of 110 triangles: 330 vertices of 32 bytes, 10,560 bytes apiece: each fits one
+    // 20,000-byte buffer, the two do not. A directional light, so no marker cube is drawn.
+    let strip = |x: i32| {
+        let mut obj = String::new();
+        for i in 0..111 {
+            obj.push_str(&format!("v {} {} 0\nv {} {} 0\n", x, i, x + 20, i));
+        }
+        for i in 0..110 {
+            let a = 2 * i + 1;
+            obj.push_str(&format!("f {} {} {}\n", a, a + 1, a + 2));
+        }
+        obj
+    };
+    let scene = "Scene(camera: (eye: (0, 55, 150), target: (0, 55, 0), far: 400),
+        lights: [Directional(direction: (0, 0, -1))],
+        objects: [(obj: \"left.obj\", material: Preset(\"gold\")), (obj: \"right.obj\", material: Preset(\"gold\"))])";
+    let dir = folder_with(&[
+        ("left.obj", &strip(-25)),
+        ("right.obj", &strip(5)),
+        ("scene.ron", scene),
+    ]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(64, 64, 1)).unwrap();
+    let message = gpu_error(renderer.render());
+    assert!(
+        message.contains(
+            "the scene's meshes need more than the 20000 bytes one buffer of the device holds; a mesh of 330 vertices past them is not drawn"
+        ),
+        "{message}"
+    );
+    // Reported once; the first strip is drawn (gold on the left half), the second is not.
+    let image = renderer.render().unwrap();
+    let background = *image.get_pixel(63, 0);
+    let gold_in = |mut columns: std::ops::Range<u32>| {
+        columns.any(|x| (0..64).any(|y| *image.get_pixel(x, y) != background))
+    };
+    assert!(gold_in(0..32), "the strip that fits is drawn");
+    assert!(!gold_in(32..64), "the one past the buffer is not");
+}
+
+#[test]
 fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
     let Some(gpu) = smaller_gpu(|l| l.max_uniform_buffer_binding_size = 1024) else {
         return;
