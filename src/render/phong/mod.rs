@@ -563,6 +563,7 @@ impl PhongRenderer {
             let made = self.gpu.scoped(|| {
                 shadows::ShadowMaps::new(
                     &self.gpu.device,
+                    self.gpu.adapter.get_info().backend,
                     layers,
                     &pipelines.main_layout,
                     &pipelines.pass_layout,

@@ -126,6 +126,19 @@ pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3))
     views.iter().map(DMat4::as_mat4).collect()
 }
 
+/// The layers the maps' texture is made with for `layers` in use. wgpu's GL backend guesses a
+/// texture's kind from its layer count (one: a plain 2D texture; six or a multiple: cube maps),
+/// and a 2D array sampled as an array then reads nothing (gfx-rs/wgpu#1614): there, a count it
+/// would take for another kind gets one layer more, unused.
+fn allocated_layers(layers: u32, backend: wgpu::Backend) -> u32 {
+    let layers = layers.max(1);
+    if backend == wgpu::Backend::Gl && (layers == 1 || layers.is_multiple_of(6)) {
+        layers + 1
+    } else {
+        layers
+    }
+}
+
 /// The shadow maps and what reads and writes them.
 pub struct ShadowMaps {
     /// One view per layer, for the shadow pass to draw into.
@@ -142,6 +155,7 @@ pub struct ShadowMaps {
 impl ShadowMaps {
     pub fn new(
         device: &wgpu::Device,
+        backend: wgpu::Backend,
         layers: u32,
         main_layout: &wgpu::BindGroupLayout,
         pass_layout: &wgpu::BindGroupLayout,
@@ -151,7 +165,7 @@ impl ShadowMaps {
             size: wgpu::Extent3d {
                 width: SHADOW_MAP_SIZE,
                 height: SHADOW_MAP_SIZE,
-                depth_or_array_layers: layers.max(1),
+                depth_or_array_layers: allocated_layers(layers, backend),
             },
             mip_level_count: 1,
             sample_count: 1,
