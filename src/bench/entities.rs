@@ -5,12 +5,14 @@ use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 use super::{ms, peak_rss_mb, percentile, reset_peak_rss};
-use crate::render::{Gpu, RenderSettings, SceneRenderer};
+use crate::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// What one count measured.
 struct Row {
     count: usize,
     triangles: usize,
+    /// In the last frame's main pass.
+    draw_calls: usize,
     load: Duration,
     first_frame: Duration,
     cpu_ms: f64,
@@ -51,10 +53,12 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         }
         // The engine's peak: the baseline's merged mesh is not the engine's to carry.
         let peak_mb = peak_rss_mb();
+        let draw_calls = renderer.world.resource::<PhongRenderer>().draw_calls();
         let baseline_ms = super::frame::one_draw_frame_ms(&mut renderer, frames)?;
         rows.push(Row {
             count,
             triangles,
+            draw_calls,
             load,
             first_frame,
             cpu_ms: percentile(&cpu, 50.0),
@@ -67,8 +71,8 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         "entities: the many-cubes grid, {}, 800x600 4x MSAA on {}; frame figures are p50 of {frames}\n\
          frame CPU = systems + uploads + recording + submit; frame wall adds the wait for the GPU;\n\
          one-draw = the same triangles in one buffer, one draw, no ECS (the baseline)\n\n\
-         | entities | triangles | load ms | first frame ms | frame CPU ms | CPU ns / entity | frame wall ms | one-draw wall ms | wall / one-draw | peak RSS MB |\n\
-         | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+         | entities | triangles | draw calls | load ms | first frame ms | frame CPU ms | CPU ns / entity | frame wall ms | one-draw wall ms | wall / one-draw | peak RSS MB |\n\
+         | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         if animated {
             "every entity animated"
         } else {
@@ -82,9 +86,10 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.1} | {} | {} | {} |",
+            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.1} | {} | {} | {} |",
             row.count,
             row.triangles,
+            row.draw_calls,
             ms(row.load),
             ms(row.first_frame),
             row.cpu_ms,

@@ -12,8 +12,7 @@ use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
 use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
-use crate::render::phong::PhongRenderer;
-use crate::render::{Gpu, OffscreenTarget, RenderSettings, SceneRenderer};
+use crate::render::{Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
 /// cubes unless 0), `frames` frames of the engine and of the one-draw path, taken in turns,
