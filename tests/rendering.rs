@@ -915,6 +915,45 @@ fn a_changed_mesh_list_packs_the_meshes_again_and_uploads_only_the_new_one() {
 }
 
 #[test]
+fn a_mesh_edited_into_view_is_drawn_though_its_entity_did_not_change() {
+    // The quad starts far to the side, out of view, so culling leaves it out; an edit of its
+    // file (the same part, so the same entity and mesh number) brings it before the camera.
+    let far_quad = QUAD_OBJ.replace("v -1 ", "v 99 ").replace("v 1 ", "v 101 ");
+    let dir = folder_with(&[
+        ("quad.obj", &far_quad),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Directional(direction: (0, 0, -1))],
+                objects: [(obj: \"quad.obj\", material: Preset(\"gold\"))])",
+        ),
+    ]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let gpu = Gpu::headless().unwrap();
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(32, 32, 1)).unwrap();
+    let before = renderer.render().unwrap();
+    let background = *before.get_pixel(16, 16);
+    assert_eq!(
+        renderer.world.resource::<PhongRenderer>().drawn_instances(),
+        0
+    );
+
+    std::fs::write(dir.path().join("quad.obj"), QUAD_OBJ).unwrap();
+    let edited = load(&dir.path().join("scene.ron"));
+    let report = phong::ecs::sync::sync_scene(&mut renderer.world, &edited);
+    assert_eq!(
+        (report.spawned, report.updated),
+        (0, 0),
+        "the entity is as it was"
+    );
+    let after = renderer.render().unwrap();
+    assert_ne!(
+        *after.get_pixel(16, 16),
+        background,
+        "the quad is drawn where it now is"
+    );
+}
+
+#[test]
 fn only_what_changed_is_uploaded_and_still_scenes_do_no_animation_work() {
     let settings = RenderSettings::sized(32, 24, 1);
     let animated = load(&common::repo().join("scenes/animated_cornell_box.ron"));

@@ -129,6 +129,9 @@ pub struct PhongRenderer {
     /// Made since the last upload: the next one takes everything in the World, not just what
     /// changed (a resource's own added flag does not survive `World::resource_scope`).
     fresh: bool,
+    /// The arena generation the slots' bounding spheres were made with: a reload that changes a
+    /// mesh changes no entity, yet their spheres must follow the mesh.
+    spheres_generation: u64,
     /// The colour mode changed: every surface's maps are made again on the next upload.
     maps_outdated: bool,
 }
@@ -193,6 +196,7 @@ impl PhongRenderer {
             stats: UploadStats::default(),
             problems: Vec::new(),
             fresh: true,
+            spheres_generation: 0,
             maps_outdated: false,
         })
     }

@@ -596,18 +596,21 @@ pub fn upload_textures(
     }
 }
 
-/// Writes the slot of every entity whose matrices, material or mesh changed, frees the slots of
-/// entities that went away or can no longer be drawn (a singular transform), and sends what was
-/// written in a few contiguous writes. Runs after the mesh and texture uploads, which read
-/// `fresh` before this clears it.
+/// Writes the slot of every entity whose matrices, material or mesh changed (of every entity,
+/// after the mesh list changed), frees the slots of entities that went away or can no longer be
+/// drawn (a singular transform), and sends what was written in a few contiguous writes. Runs
+/// after the mesh and texture uploads, which read `fresh` before this clears it.
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,
     changed: Query<ObjectData, ObjectChanged>,
     all: Query<ObjectData>,
     mut removed: RemovedComponents<MeshId>,
 ) {
-    let everything = std::mem::take(&mut renderer.fresh);
     let renderer = &mut *renderer;
+    // A changed mesh list may have moved any entity's mesh: every slot is written again.
+    let meshes_moved = renderer.meshes.generation != renderer.spheres_generation;
+    renderer.spheres_generation = renderer.meshes.generation;
+    let everything = std::mem::take(&mut renderer.fresh) || meshes_moved;
     let objects = &mut renderer.objects;
     for entity in removed.read() {
         objects.release(entity);
