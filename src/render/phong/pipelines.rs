@@ -73,10 +73,11 @@ pub(super) struct PipelineLibrary {
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
     /// textured pipeline or upload on the device.
     texture_layout: OnceLock<wgpu::BindGroupLayout>,
-    /// Made with the first scene with shadows on the device.
+    /// Made with the first scene with shadows on the device whose shadow pipeline it builds.
     shadows: OnceLock<Arc<ShadowPipelines>>,
-    /// One the device refused keeps its error, so it is never tried again.
-    built: Mutex<HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>>,
+    /// Only what the device built: one it refused (out of memory, say) is tried again by the
+    /// next renderer, while each renderer keeps its own refusal (see [`Pipelines`]).
+    built: Mutex<HashMap<PipelineKey, wgpu::RenderPipeline>>,
 }
 
 /// What a scene with shadows draws with besides: its shader, the layouts of group 3 (the maps
@@ -132,12 +133,12 @@ impl PipelineLibrary {
         self.texture_layout.get_or_init(|| texture_layout(device))
     }
 
-    /// How many pipelines were built (or refused) on the device, by every renderer on it.
+    /// How many pipelines were built on the device, by every renderer on it.
     fn count(&self) -> usize {
         self.lock().len()
     }
 
-    fn lock(&self) -> MutexGuard<'_, HashMap<PipelineKey, Result<wgpu::RenderPipeline, String>>> {
+    fn lock(&self) -> MutexGuard<'_, HashMap<PipelineKey, wgpu::RenderPipeline>> {
         // A thread that panicked while building left at worst a key missing: built again.
         self.built.lock().unwrap_or_else(PoisonError::into_inner)
     }
@@ -145,16 +146,25 @@ impl PipelineLibrary {
     /// The pipeline for `key`, built if no renderer on the device built it yet.
     fn pipeline(&self, gpu: &Gpu, key: PipelineKey) -> Result<wgpu::RenderPipeline, String> {
         let mut built = self.lock();
-        built
-            .entry(key)
-            .or_insert_with(|| gpu.scoped(|| self.build(gpu, key)))
-            .clone()
+        if let Some(pipeline) = built.get(&key) {
+            return Ok(pipeline.clone());
+        }
+        let made = gpu.scoped(|| self.build(gpu, key))?;
+        built.insert(key, made.clone());
+        Ok(made)
     }
 
+    /// The shadow pipelines, kept once the device has built their depth pipeline.
     fn shadows(&self, gpu: &Gpu) -> Arc<ShadowPipelines> {
-        self.shadows
-            .get_or_init(|| Arc::new(self.build_shadows(gpu)))
-            .clone()
+        if let Some(shadows) = self.shadows.get() {
+            return shadows.clone();
+        }
+        let made = Arc::new(self.build_shadows(gpu));
+        if made.depth.is_ok() {
+            // Another thread may have kept one first: that one serves every renderer.
+            return self.shadows.get_or_init(|| made).clone();
+        }
+        made
     }
 
     fn build_shadows(&self, gpu: &Gpu) -> ShadowPipelines {
@@ -419,7 +429,7 @@ impl Pipelines {
         self.taken.len()
     }
 
-    /// How many pipelines every renderer on the device built (or was refused) so far.
+    /// How many pipelines every renderer on the device built so far.
     pub fn count_on_device(&self) -> usize {
         self.library.count()
     }
