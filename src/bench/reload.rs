@@ -25,8 +25,8 @@ impl Series {
 
 /// Reload latency: for each edit, the time from the file written to the World holding the
 /// change and to the first frame that shows it (the frame's pixels read back, so the GPU has
-/// finished). The baseline is the same frame with no edit. Then the frames a viewer draws while an OBJ edit loads on the loader thread:
-/// the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in
+/// finished). The baseline is the same frame with no edit. Then the frames a viewer draws while
+/// an OBJ edit loads on the loader thread: the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in
 /// Cornell box when `None`), seen by the camera a bare model opens with; its folder's files are
 /// copied to a temp folder, which the real watcher then watches.
 pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
@@ -181,9 +181,9 @@ fn framing_camera(obj: &Path) -> anyhow::Result<(String, String)> {
 }
 
 /// For each of `edits` edits, the milliseconds from the end of `edit(i)`'s file write (where an
-/// editor's save ends; writing 27 MB takes this machine 40 to 100 ms) to the World holding the
-/// change, and to the first frame drawn after it: the part the reload takes and the part the
-/// adapter's frame adds.
+/// editor's save ends: how long a large file takes to write is the editor's, not the reload's)
+/// to the World holding the change, and to the first frame drawn after it: the part the reload
+/// takes and the part the adapter's frame adds.
 fn edit_latencies(
     what: &str,
     edits: usize,

@@ -41,8 +41,8 @@ pub(super) struct MeshArena {
     /// The scene's meshes by position (as [`crate::ecs::components::MeshId`] numbers them),
     /// each with its range, `None` where the device could not take it.
     pub meshes: Vec<(Arc<MeshData>, Option<GpuMesh>)>,
-    /// How many times the arena was packed: what is worked out from the ranges (the draws)
-    /// is worked out again when it moves on.
+    /// How many times the arena was packed: what is worked out from the meshes' places (the
+    /// draws) or bounds (the entities' culling spheres) is worked out again when it moves on.
     pub generation: u64,
 }
 
@@ -227,7 +227,8 @@ fn lay_out(
 fn arena_buffer(gpu: &Gpu, label: &str, usage: wgpu::BufferUsages, bytes: u64) -> wgpu::Buffer {
     gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        // At least one index's worth: a mesh list of empty meshes still binds something.
+        // At least one index's worth: meshes with vertices but no indices still make a valid
+        // index buffer.
         size: bytes.max(INDEX_BYTES),
         usage: usage | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,

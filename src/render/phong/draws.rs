@@ -80,6 +80,8 @@ impl DrawCalls {
             });
         }
         if !multi_draw {
+            // `record` draws directly only while there is no argument buffer.
+            self.indirect = None;
             return 0;
         }
         let bytes: Vec<u8> = self
@@ -130,7 +132,8 @@ impl DrawCalls {
     }
 
     /// Binds what every draw reads: the arena's buffers, and for multi-draws the instances
-    /// whole (each draw names its first).
+    /// whole (each draw names its first). `false` where the arena holds no buffers yet: there
+    /// is nothing to draw.
     pub fn bind<'a>(
         &self,
         pass: &mut wgpu::RenderPass<'a>,

@@ -7,8 +7,9 @@
 //! draw list (one run of instances per batch, each instance naming its slot) is built when
 //! entities join, leave or change mesh or maps, and kept otherwise. Every mesh lies in one
 //! vertex and one index buffer (`arena`), so the batches sharing pipeline and maps go to the
-//! device as one multi-draw (`draws`): a still frame makes no buffer and records a call per
-//! pipeline and maps however many entities and meshes there are.
+//! device as one multi-draw (`draws`) where it has them: a still frame makes no buffer and
+//! records a call per pipeline and maps however many entities and meshes there are (else a
+//! call per batch in view).
 
 mod arena;
 mod culling;
@@ -36,10 +37,10 @@ use crate::core::transform::Transform;
 use crate::ecs::components::{
     Camera, Light, LightMarker, MeshId, SceneLook, Surface, WorldMatrices,
 };
-pub use pipelines::Lighting;
-// The one-draw baseline of `phong bench frame` draws with the engine's own shader.
 use arena::MeshArena;
 use draws::DrawCalls;
+pub use pipelines::Lighting;
+// The one-draw baseline of `phong bench frame` draws with the engine's own shader.
 #[cfg(any(test, feature = "tools"))]
 pub(crate) use pipelines::shader_source;
 #[cfg(test)]
@@ -240,7 +241,8 @@ impl PhongRenderer {
         self
     }
 
-    /// How many pipelines this renderer draws with: one per variant the scene has drawn.
+    /// How many pipelines this renderer took: one per variant the scene has drawn, in each
+    /// lighting and target it has drawn with.
     pub fn pipeline_count(&self) -> usize {
         self.pipelines.count()
     }
@@ -398,6 +400,7 @@ impl PhongRenderer {
         if let Some(maps) = &self.shadow_maps {
             pass.set_bind_group(3, &maps.main_group, &[]);
         }
+        self.draw_calls = 0;
         let (Some(instances), Some(_)) = (&self.visible.instances, camera) else {
             return;
         };
@@ -412,7 +415,6 @@ impl PhongRenderer {
                 made_for,
             );
         }
-        self.draw_calls = 0;
         if !self.main_draws.bind(&mut pass, &self.meshes, instances) {
             return;
         }

@@ -39,7 +39,7 @@ pub struct UploadStats {
     pub object_slots: u64,
     /// Writes of the entity buffer: contiguous runs of changed slots.
     pub object_writes: u64,
-    /// Buffers made for entity slots and instance lists (meshes aside).
+    /// Buffers made for entity slots, instance lists and draw arguments (meshes aside).
     pub buffers: u64,
     /// Times the draw list was built: once, then whenever entities join, leave or change mesh
     /// or maps.
