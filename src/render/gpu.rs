@@ -214,6 +214,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_shared_value_is_made_once_per_device_and_a_failed_make_stores_nothing() {
+        let Ok(gpu) = Gpu::headless() else {
+            eprintln!("skipped: no graphics adapter");
+            return;
+        };
+        let refused = gpu.shared::<u32>(|| Err("refused".into()));
+        assert_eq!(refused, Err("refused".to_string()));
+        let made = gpu.clone().shared(|| Ok(7u32)).unwrap();
+        let again = gpu.shared::<u32>(|| panic!("made twice")).unwrap();
+        assert!(Arc::ptr_eq(&made, &again), "a clone shares the device's");
+        assert_eq!(
+            *gpu.shared(|| Ok("a type of its own")).unwrap(),
+            "a type of its own"
+        );
+    }
+
+    #[test]
     fn errors_nothing_catches_are_kept_not_panicked_on() {
         let Ok(gpu) = Gpu::headless() else {
             eprintln!("skipped: no graphics adapter");
