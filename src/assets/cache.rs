@@ -48,11 +48,7 @@ impl AssetCache {
         path: &Path,
         kind: FileKind,
     ) -> Result<(Vec<u8>, u64), ReadError> {
-        let read = self.open(path, kind).and_then(|mut source| {
-            let mut bytes = Vec::with_capacity(source.len() as usize);
-            source.read_to_end(&mut bytes).map_err(ReadError::Io)?;
-            Ok(bytes)
-        });
+        let read = self.open(path, kind).and_then(Source::read_all);
         let hash = read.as_ref().ok().map(|bytes| content_hash(bytes));
         self.read_log.insert(path.to_path_buf(), hash);
         read.map(|bytes| (bytes, hash.unwrap_or_default()))

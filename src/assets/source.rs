@@ -1,8 +1,8 @@
 //! Where input bytes come from: the disk, or the copy of the built-in scene compiled into the
 //! binary so that `phong render` works from any folder.
 //!
-//! Every loader reads through here: OBJ files as a stream ([`open`]), which their reader never
-//! holds whole, the others whole ([`read_bytes`]). Paths under [`BUILTIN_ROOT`] are answered
+//! Every loader reads through here, from a [`Source`]: OBJ files as a stream, which their reader
+//! never holds whole, the others whole ([`Source::read_all`]). Paths under [`BUILTIN_ROOT`] are answered
 //! from the embedded files, named by their place in the repository. Only regular files are read
 //! (a folder, a FIFO or a device is refused before it is opened, so none can hang or flood the
 //! reader), and no more than the [`FileKind`]'s limit.
@@ -149,6 +149,22 @@ impl Source {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+
+    /// Everything the source holds, for the inputs read whole (scenes, MTL files, images).
+    pub fn read_all(mut self) -> Result<Vec<u8>, ReadError> {
+        let mut bytes = Vec::with_capacity(self.len as usize);
+        self.read_to_end(&mut bytes).map_err(|e| {
+            // The limit a growing file ran into comes back as itself, not as an I/O error.
+            let too_large = match e.get_ref().and_then(|inner| inner.downcast_ref()) {
+                Some(&ReadError::TooLarge { size, limit }) => {
+                    Some(ReadError::TooLarge { size, limit })
+                }
+                _ => None,
+            };
+            too_large.unwrap_or_else(|| io_error(e))
+        })?;
+        Ok(bytes)
+    }
 }
 
 impl Read for Source {
@@ -190,15 +206,10 @@ pub fn open(path: &Path, kind: FileKind) -> Result<Source, ReadError> {
     })
 }
 
-/// The bytes of a regular file of at most `kind`'s size, a leading UTF-8 byte-order mark left
-/// out.
+/// The bytes of a regular file of at most `kind`'s size, or an embedded one, a leading UTF-8
+/// byte-order mark left out.
 pub fn read_bytes(path: &Path, kind: FileKind) -> Result<Vec<u8>, ReadError> {
-    let bytes = if is_builtin(path) {
-        read_builtin(path)?
-    } else {
-        read_regular_file(path, kind.max_bytes())?
-    };
-    Ok(without_bom(bytes))
+    open(path, kind)?.read_all()
 }
 
 /// `bytes` without a leading UTF-8 byte-order mark.
@@ -221,22 +232,6 @@ fn read_builtin(path: &Path) -> Result<Vec<u8>, ReadError> {
         .find(|(name, _)| Path::new(name) == inner)
         .map(|(_, bytes)| bytes.to_vec())
         .ok_or(ReadError::NotFound)
-}
-
-fn read_regular_file(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
-    let (file, len) = open_regular_file(path, limit)?;
-    let mut bytes = Vec::with_capacity(len as usize);
-    // A file that grows while it is read stops at the limit too.
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io_error)?;
-    if bytes.len() as u64 > limit {
-        return Err(ReadError::TooLarge {
-            size: bytes.len() as u64,
-            limit,
-        });
-    }
-    Ok(bytes)
 }
 
 /// A regular file of at most `limit` bytes, opened, and its size.
@@ -347,6 +342,22 @@ mod tests {
             let on_disk = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
             assert_eq!(&on_disk, bytes, "{name}");
         }
+    }
+
+    #[test]
+    fn a_file_that_grows_past_its_limit_while_read_whole_is_too_large() {
+        // Opened at 4 bytes, it holds 10 by the time it is read.
+        let grown = Source {
+            reader: SourceReader::Bytes(io::Cursor::new(b"0123456789".to_vec())),
+            len: 4,
+            read: 0,
+            limit: 4,
+        };
+        let error = grown.read_all().unwrap_err();
+        assert!(
+            matches!(error, ReadError::TooLarge { size: 10, limit: 4 }),
+            "{error:?}"
+        );
     }
 
     #[test]
