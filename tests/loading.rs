@@ -567,7 +567,8 @@ fn a_smoothing_group_holds_across_the_pieces_of_a_file() {
             groups: Groups::Standard,
             normals: phong::scene::Normals::Smooth(180.0),
         };
-        obj::parse_obj_reporting(text.as_bytes(), Path::new("s.obj"), options, None).unwrap()
+        let bytes = text.as_bytes();
+        obj::read_obj(bytes, bytes.len() as u64, Path::new("s.obj"), options, None).unwrap()
     };
     // How many corners have a normal other than their triangle's own.
     let smoothed_corners = |file: &obj::ObjFile| -> usize {

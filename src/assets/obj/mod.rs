@@ -98,7 +98,7 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
         groups,
         normals: Normals::File,
     };
-    parse_obj_reporting(bytes, path, reading, None)
+    read_obj(bytes, bytes.len() as u64, path, reading, None)
 }
 
 /// How an object's OBJ file is read: the parts its `g` lines make, and its normals.
@@ -106,16 +106,6 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
 pub struct ReadOptions {
     pub groups: Groups,
     pub normals: Normals,
-}
-
-/// Like [`parse_obj`], read as `options` say, telling `progress` how far it has read.
-pub fn parse_obj_reporting(
-    bytes: &[u8],
-    path: &Path,
-    options: ReadOptions,
-    progress: Option<&LoadProgress>,
-) -> Result<ObjFile, InputError> {
-    read_obj(bytes, bytes.len() as u64, path, options, progress)
 }
 
 /// Reads an OBJ from `source` as a stream, as `options` say, telling `progress` how far it has

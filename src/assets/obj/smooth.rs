@@ -105,7 +105,7 @@ mod tests {
 
     use glam::DVec3;
 
-    use crate::assets::obj::{ObjFile, ReadOptions, parse_obj_reporting};
+    use crate::assets::obj::{ObjFile, ReadOptions, read_obj};
     use crate::scene::{Groups, Normals};
 
     fn read(text: &str, normals: Normals) -> ObjFile {
@@ -113,7 +113,8 @@ mod tests {
             groups: Groups::Standard,
             normals,
         };
-        parse_obj_reporting(text.as_bytes(), Path::new("t.obj"), options, None).expect("parses")
+        let bytes = text.as_bytes();
+        read_obj(bytes, bytes.len() as u64, Path::new("t.obj"), options, None).expect("parses")
     }
 
     /// Every vertex normal of every part with its position, in f64.
