@@ -43,7 +43,6 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
             let obj = obj?;
             engine = engine.min(started.elapsed());
             engine_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
-            eprintln!("DEBUG engine {heap:?}");
             triangle_count = obj.parts.iter().map(|p| p.mesh.triangle_count()).sum();
             drop(obj);
             let started = Instant::now();
@@ -51,7 +50,6 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
             let meshes = meshes?;
             baseline = baseline.min(started.elapsed());
             baseline_heap = heap.map(|h| h.peak_bytes as f64 / 1e6);
-            eprintln!("DEBUG tobj {heap:?}");
             drop(meshes);
         }
         let heap = |mb: Option<f64>| mb.map_or("—".to_string(), |mb| format!("{mb:.0}"));
