@@ -58,20 +58,27 @@ fn a_texture_larger_than_the_device_takes_is_reported() {
     assert!(renderer.render().is_ok());
 }
 
+/// An OBJ of one strip of `triangles` triangles, 20 units wide from `x` and one unit high per
+/// pair of triangles: three vertices each once read, as every corner gets its face's normal.
+fn strip_obj(triangles: usize, x: i32) -> String {
+    let mut obj = String::new();
+    for i in 0..=triangles / 2 {
+        obj.push_str(&format!("v {x} {i} 0\nv {} {i} 0\n", x + 20));
+    }
+    for i in 0..triangles {
+        let a = i + 1;
+        obj.push_str(&format!("f {} {} {}\n", a, a + 1, a + 2));
+    }
+    obj
+}
+
 #[test]
 fn a_mesh_larger_than_the_device_buffers_is_reported() {
     let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 20_000) else {
         return;
     };
     // A strip of 1000 triangles: 3000 vertices of 32 bytes, more than one 20,000-byte buffer.
-    let mut obj = String::new();
-    for i in 0..1001 {
-        obj.push_str(&format!("v {} 0 0\nv {} 1 0\n", i, i));
-    }
-    for i in 0..1000 {
-        let a = 2 * i + 1;
-        obj.push_str(&format!("f {} {} {}\n", a, a + 2, a + 1));
-    }
+    let obj = strip_obj(1000, 0);
     let scene = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)),
         lights: [Point(position: (0, 0, 2))], objects: [(obj: \"strip.obj\")])";
     let dir = folder_with(&[("strip.obj", &obj), ("scene.ron", scene)]);
@@ -93,23 +100,12 @@ fn meshes_that_fit_alone_but_not_together_draw_those_that_fit_and_report_the_res
     };
     // Two strips of 110 triangles: 330 vertices of 32 bytes, 10,560 bytes apiece: each fits one
     // 20,000-byte buffer, the two do not. A directional light, so no marker cube is drawn.
-    let strip = |x: i32| {
-        let mut obj = String::new();
-        for i in 0..111 {
-            obj.push_str(&format!("v {} {} 0\nv {} {} 0\n", x, i, x + 20, i));
-        }
-        for i in 0..110 {
-            let a = 2 * i + 1;
-            obj.push_str(&format!("f {} {} {}\n", a, a + 1, a + 2));
-        }
-        obj
-    };
     let scene = "Scene(camera: (eye: (0, 55, 150), target: (0, 55, 0), far: 400),
         lights: [Directional(direction: (0, 0, -1))],
         objects: [(obj: \"left.obj\", material: Preset(\"gold\")), (obj: \"right.obj\", material: Preset(\"gold\"))])";
     let dir = folder_with(&[
-        ("left.obj", &strip(-25)),
-        ("right.obj", &strip(5)),
+        ("left.obj", &strip_obj(110, -25)),
+        ("right.obj", &strip_obj(110, 5)),
         ("scene.ron", scene),
     ]);
     let scene = load(&dir.path().join("scene.ron"));
