@@ -26,7 +26,8 @@ impl Series {
 /// Reload latency: for each edit, the time from the file written to the World holding the
 /// change and to the first frame that shows it (the frame's pixels read back, so the GPU has
 /// finished). The baseline is the same frame with no edit. Then the frames a viewer draws while
-/// an OBJ edit loads on the loader thread: the slowest of each edit against the baseline. `obj` is the mesh to load (the built-in
+/// an OBJ edit loads on the loader thread: the slowest of each edit against the baseline, whose
+/// largest is the slowest frame of the whole run. `obj` is the mesh to load (the built-in
 /// Cornell box when `None`), seen by the camera a bare model opens with; its folder's files are
 /// copied to a temp folder, which the real watcher then watches.
 pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
@@ -132,8 +133,9 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     let mut table = format!(
         "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
          first load {:.1} ms; each edit is timed from its file written, and the watcher's {} ms \
-         debounce is part of it\n\n\
-         | what | n | p50 ms | p95 ms | p50 / baseline |\n| --- | ---: | ---: | ---: | ---: |\n",
+         debounce is part of it; both ratios divide by the baseline's p50\n\n\
+         | what | n | p50 ms | p95 ms | max ms | p50 / baseline | max / baseline |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         shown,
         renderer.gpu.describe(),
         ms(first_load),
@@ -151,12 +153,14 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     ] {
         let _ = writeln!(
             table,
-            "| {} | {} | {:.1} | {:.1} | {:.1} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
             series.name,
             series.samples.len(),
             series.percentile(50.0),
             series.percentile(95.0),
-            series.percentile(50.0) / base
+            series.percentile(100.0),
+            series.percentile(50.0) / base,
+            series.percentile(100.0) / base
         );
     }
     Ok(table)
