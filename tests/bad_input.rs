@@ -1,10 +1,11 @@
 //! The bad-input corpus: every folder of `tests/bad_input/` is a scene with the files it names,
-//! and its `expected` file holds exactly what loading it says: `ok` and its warnings, or every
-//! error, each naming the file (and line and byte where there is one) and what is wrong. Files
-//! no repository can hold (a FIFO, a device) are made here.
+//! and its `expected` file holds exactly what loading it says: `ok`, each object's reading of
+//! its groups and each part's triangles and material, then its warnings; or every error, each
+//! naming the file (and line and byte where there is one) and what is wrong. Files no repository
+//! can hold (a FIFO, a device) are made here.
 //!
-//! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` files afresh; read every
-//! changed line before committing it.
+//! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` files afresh and then
+//! fails, so a blessing run never passes; read every changed line before committing it.
 
 mod common;
 
@@ -18,6 +19,13 @@ fn outcome(folder: &Path) -> String {
     let prefix = format!("{}/", folder.display());
     let lines: Vec<String> = match assets::load_scene(&folder.join("scene.ron")) {
         Ok(scene) => std::iter::once("ok".to_string())
+            .chain(scene.objects.iter().flat_map(|object| {
+                std::iter::once(format!(
+                    "object {:?}: groups {:?}",
+                    object.name, object.reading
+                ))
+                .chain(object.parts.iter().map(part_line))
+            }))
             .chain(
                 scene
                     .warnings
@@ -40,10 +48,32 @@ fn outcome(folder: &Path) -> String {
         + "\n"
 }
 
+/// A part as the corpus shows it: name, triangles, and the material's name, source and terms.
+fn part_line(part: &assets::LoadedPart) -> String {
+    let material = &part.material;
+    let rgb = |v: glam::Vec3| format!("({} {} {})", v.x, v.y, v.z);
+    format!(
+        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}",
+        part.name,
+        part.mesh.triangle_count(),
+        material.name,
+        part.material_source,
+        rgb(material.ambient),
+        rgb(material.diffuse),
+        rgb(material.specular),
+        material.shininess,
+        rgb(material.emission)
+    )
+}
+
 #[test]
 fn every_case_of_the_corpus_says_exactly_what_is_expected() {
     let corpus = common::repo().join("tests/bad_input");
     let bless = std::env::var_os("PHONG_BLESS").is_some();
+    assert!(
+        !bless || std::env::var_os("CI").is_none(),
+        "PHONG_BLESS is set under CI: the corpus would check nothing"
+    );
     let mut cases: Vec<_> = std::fs::read_dir(&corpus)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -70,6 +100,11 @@ fn every_case_of_the_corpus_says_exactly_what_is_expected() {
             ));
         }
     }
+    assert!(
+        !bless,
+        "wrote the {} expected files afresh: read the diff, then run again without PHONG_BLESS",
+        cases.len()
+    );
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 

@@ -246,14 +246,28 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
     let output = phong(dir.path(), &["inspect"]);
     assert!(output.status.success());
     let text = stdout(&output);
-    let line = |name: &str| {
+    // entity, object (two words), triangles, material, source.
+    let columns = |name: &str| -> Vec<String> {
         text.lines()
             .find(|l| l.starts_with(&format!("{name} ")))
             .unwrap_or_else(|| panic!("no line for {name} in\n{text}"))
-            .to_string()
+            .split_whitespace()
+            .map(str::to_string)
+            .collect()
     };
-    assert!(line("tallBox").contains("12  gold") && line("tallBox").contains("preset, scene file"));
-    assert!(line("leftWall").contains("leftWall") && line("leftWall").contains("MTL"));
+    assert_eq!(
+        columns("tallBox")[3..],
+        ["12", "gold", "preset,", "scene", "file"]
+    );
+    assert_eq!(
+        columns("leftWall")[3..],
+        [
+            "2",
+            "leftWall",
+            "MTL",
+            "<builtin>/assets/cornell_box/CornellBox-Original.mtl"
+        ]
+    );
     assert!(text.contains("light 0: point at (0, 1.5, 0.9)"), "{text}");
     let seed = common::repo().join("scenes/seed_cornell_box.ron");
     let text = stdout(&phong(dir.path(), &["inspect", seed.to_str().unwrap()]));

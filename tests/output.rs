@@ -300,8 +300,10 @@ fn a_gif_plays_at_the_nearest_rate_its_hundredths_allow_and_says_so() {
         assert!(output.contains(said), "{fps} fps: {output}");
         let file = std::fs::File::open(dir.path().join("a.gif")).unwrap();
         let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).unwrap();
-        for frame in decoder.into_frames() {
-            let (numerator, denominator) = frame.unwrap().delay().numer_denom_ms();
+        let frames = decoder.into_frames().collect_frames().unwrap();
+        assert_eq!(frames.len(), 3, "{fps} fps");
+        for frame in frames {
+            let (numerator, denominator) = frame.delay().numer_denom_ms();
             assert_eq!(numerator / denominator, delay_ms, "{fps} fps");
         }
     }
@@ -410,12 +412,17 @@ fn init_writes_the_scene_a_bare_model_opens_in_and_keeps_an_existing_file() {
     render(dir.path(), &["models/quad.obj", "-o", "from_model.png"]);
     assert!(open(&dir.path().join("from_scene.png")) == open(&dir.path().join("from_model.png")));
 
+    // The user's edit to the file survives a second init, and --force replaces it.
+    let edited = format!("{text}// my edit\n");
+    std::fs::write(dir.path().join("scenes/quad.ron"), &edited).unwrap();
     let again = phong(
         dir.path(),
         &["init", "models/quad.obj", "-o", "scenes/quad.ron"],
     );
     assert_eq!(again.status.code(), Some(2));
     assert!(stderr(&again).contains("exists already: --force replaces it"));
+    let kept = std::fs::read_to_string(dir.path().join("scenes/quad.ron")).unwrap();
+    assert_eq!(kept, edited);
     let forced = phong(
         dir.path(),
         &[
@@ -427,6 +434,8 @@ fn init_writes_the_scene_a_bare_model_opens_in_and_keeps_an_existing_file() {
         ],
     );
     assert!(forced.status.success());
+    let replaced = std::fs::read_to_string(dir.path().join("scenes/quad.ron")).unwrap();
+    assert_eq!(replaced, text);
     let not_a_model = phong(dir.path(), &["init", "scenes/quad.ron"]);
     assert_eq!(not_a_model.status.code(), Some(2));
 }

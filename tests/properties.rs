@@ -109,22 +109,76 @@ proptest! {
         rest in prop::collection::vec(any::<u8>(), 0..300),
     ) {
         let bytes = [header, &rest[..]].concat();
-        if let Ok(image) = assets::texture::decode_texture(&bytes, Path::new("t.png"), &LIMITS) {
+        decodes_within_limits_or_names_its_file(&bytes)?;
+    }
+}
+
+/// The checks every image gets: decoded, it keeps to the limits and holds all its texels;
+/// refused, the error names the file and says why.
+fn decodes_within_limits_or_names_its_file(bytes: &[u8]) -> Result<bool, TestCaseError> {
+    match assets::texture::decode_texture(bytes, Path::new("t.png"), &LIMITS) {
+        Ok(image) => {
             prop_assert!(image.width <= 64 && image.height <= 64);
             prop_assert_eq!(image.rgba.len(), (image.width * image.height * 4) as usize);
+            Ok(true)
+        }
+        Err(e) => {
+            prop_assert_eq!(&e.path, Path::new("t.png"));
+            let says_why = [
+                "cannot read texture: ",
+                "cannot decode texture: ",
+                "texture is ",
+            ]
+            .iter()
+            .any(|why| e.message.starts_with(why) && e.message.len() > why.len());
+            prop_assert!(says_why, "{}", e.message);
+            Ok(false)
         }
     }
 }
 
-/// Polygons with valid indices always load, into exactly the triangles of their fans (less
-/// any of no area).
+/// A real PNG with a few bytes changed: random bytes after a header almost never decode, so
+/// these reach the decoded side too, some of them with a damaged size. Both sides are seen.
+#[test]
+fn a_damaged_png_decodes_within_limits_or_is_refused() {
+    let mut png = Vec::new();
+    image::RgbaImage::from_fn(40, 24, |x, y| {
+        image::Rgba([x as u8 * 6, y as u8 * 10, 128, 255])
+    })
+    .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+    .unwrap();
+    let (decoded, refused) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    proptest!(ProptestConfig::with_cases(300), |(changes in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..3))| {
+        let mut bytes = png.clone();
+        for (at, value) in &changes {
+            let at = at.index(bytes.len());
+            bytes[at] = *value;
+        }
+        let counter = if decodes_within_limits_or_names_its_file(&bytes)? { &decoded } else { &refused };
+        counter.set(counter.get() + 1);
+    });
+    assert!(
+        decoded.get() > 0 && refused.get() > 0,
+        "{} decoded, {} refused",
+        decoded.get(),
+        refused.get()
+    );
+}
+
+/// Polygons with valid indices always load, into exactly the triangles of their fans, less the
+/// polygons dropped for having no area: every polygon of two distinct corners or fewer, and
+/// others only when their area, worked out here from the fan's cross products, is next to nothing
+/// (rounding decides a polygon that goes back over itself, such as 1 2 3 2).
 #[test]
 fn valid_polygons_give_their_fan_triangles() {
     proptest!(ProptestConfig::with_cases(200), |(polygons in prop::collection::vec(prop::collection::vec(1usize..=8, 3..7), 1..20))| {
         let mut obj = String::new();
+        let mut positions = Vec::new();
         for i in 0..8 {
             let angle = i as f32 * 0.7;
-            obj.push_str(&format!("v {} {} {}\n", angle.cos(), angle.sin(), (i % 3) as f32 * 0.1));
+            let position = [angle.cos(), angle.sin(), (i % 3) as f32 * 0.1];
+            obj.push_str(&format!("v {} {} {}\n", position[0], position[1], position[2]));
+            positions.push(glam::DVec3::from(position.map(f64::from)));
         }
         for polygon in &polygons {
             let corners: Vec<String> = polygon.iter().map(usize::to_string).collect();
@@ -133,9 +187,30 @@ fn valid_polygons_give_their_fan_triangles() {
         let scene = load(vec![("scene.ron", SCENE.as_bytes().to_vec()), ("m.obj", obj.into_bytes())]);
         let scene = scene.map_err(|p| TestCaseError::fail(p.to_string()))?;
         let triangles: usize = scene.objects.iter().flat_map(|o| &o.parts).map(|p| p.mesh.triangle_count()).sum();
-        let dropped = scene.warnings.iter().filter(|w| w.message.contains("no area")).count();
-        let kept: usize = polygons.len() - dropped;
-        prop_assert!(triangles <= polygons.iter().map(|p| p.len() - 2).sum::<usize>());
-        prop_assert!(triangles >= kept);
+        // The faces follow the 8 vertex lines, one a line.
+        let dropped: Vec<usize> = scene
+            .warnings
+            .iter()
+            .filter(|w| w.message.contains("no area"))
+            .map(|w| w.line.expect("a dropped face names its line") - 9)
+            .collect();
+        let mut expected = 0;
+        for (k, polygon) in polygons.iter().enumerate() {
+            let corner = |i: usize| positions[polygon[i] - 1] - positions[polygon[0] - 1];
+            let doubled_area = (1..polygon.len() - 1)
+                .map(|i| corner(i).cross(corner(i + 1)))
+                .sum::<glam::DVec3>()
+                .length();
+            let distinct = polygon.iter().collect::<std::collections::HashSet<_>>().len();
+            if distinct <= 2 {
+                prop_assert!(dropped.contains(&k), "face {k} {polygon:?} lies on a line but was kept");
+            }
+            if dropped.contains(&k) {
+                prop_assert!(doubled_area < 1e-9, "face {k} {polygon:?} dropped with area {doubled_area}");
+            } else {
+                expected += polygon.len() - 2;
+            }
+        }
+        prop_assert_eq!(triangles, expected);
     });
 }

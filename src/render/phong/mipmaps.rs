@@ -102,7 +102,7 @@ mod tests {
         };
         let direct = smaller_levels(&image, ColorMode::Direct);
         assert_eq!(direct.len(), 2);
-        // Each 2x2 block: two black, a white, a red texel, averaged.
+        // Each 2x2 block: a black, a white and two red texels, averaged.
         assert_eq!(direct[0], [[191, 64, 64, 255], [191, 64, 64, 255]].concat());
         assert_eq!(direct[1], vec![191, 64, 64, 255]);
         // In linear light, a half-black, half-white block is 0.5 linear: 188 as sRGB, not 128.
