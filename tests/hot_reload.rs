@@ -14,7 +14,9 @@ use phong::core::material;
 use phong::ecs::components::{Camera, FrameInput, MeshId, Meshes, Playback, Surface, Textures};
 use phong::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 
-const WITHIN: Duration = Duration::from_secs(1);
+/// How long a reload may take before the test calls it hung: generous, because reload latency
+/// is `phong bench reload`'s to measure, and these tests check only what a reload does.
+const HUNG_AFTER: Duration = Duration::from_secs(10);
 
 fn scene(preset: &str, eye_z: f32) -> String {
     format!(
@@ -46,22 +48,22 @@ fn save_like_an_editor(path: &Path, text: &str) {
     std::fs::rename(&temp, path).unwrap();
 }
 
-/// Waits for reloads until one satisfies `done`, failing after [`WITHIN`].
+/// Waits for reloads until one satisfies `done`, failing after [`HUNG_AFTER`].
 fn reload_until(
     reloader: &mut Reloader,
     world: &mut World,
     what: &str,
     done: impl Fn(&ReloadOutcome, &mut World) -> bool,
-) -> Duration {
+) {
     let started = Instant::now();
-    while let Some(left) = WITHIN.checked_sub(started.elapsed()) {
+    while let Some(left) = HUNG_AFTER.checked_sub(started.elapsed()) {
         if let Some(outcome) = reloader.wait(world, left)
             && done(&outcome, world)
         {
-            return started.elapsed();
+            return;
         }
     }
-    panic!("{what}: not seen within {WITHIN:?}");
+    panic!("{what}: not seen within {HUNG_AFTER:?}");
 }
 
 fn quad_surface(world: &mut World) -> (Entity, Surface) {
@@ -108,12 +110,11 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
         *camera
     };
 
-    // 1. A material edit: the same entity gets the new material, within a second.
+    // 1. A material edit: the same entity gets the new material.
     std::fs::write(&scene_path, scene("gold", 3.0)).unwrap();
-    let took = reload_until(&mut reloader, &mut world, "material change", |_, world| {
+    reload_until(&mut reloader, &mut world, "material change", |_, world| {
         *quad_surface(world).1.material == *material::preset("gold").unwrap()
     });
-    assert!(took < WITHIN);
     assert_eq!(
         quad_surface(&mut world).0,
         quad,
@@ -193,8 +194,8 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
     );
     assert_eq!(world.resource::<Textures>().0[0].rgba[..3], [10, 20, 30]);
     write_png(&dir.path().join("wood.png"), [1, 2, 3]);
-    reload_until(&mut reloader, &mut world, "texture back", |outcome, _| {
-        matches!(outcome, ReloadOutcome::Applied { .. })
+    reload_until(&mut reloader, &mut world, "texture back", |_, world| {
+        world.resource::<Textures>().0[0].rgba[..3] == [1, 2, 3]
     });
     assert!(reloader.error().is_none());
 }
@@ -343,7 +344,7 @@ fn the_first_scene_starts_its_time_when_it_arrives_not_when_the_viewer_started()
     world.insert_non_send(HotReload::new(reloader));
     let started = Instant::now();
     while world.query::<&Surface>().iter(&world).next().is_none() {
-        assert!(started.elapsed() < WITHIN, "the scene never loaded");
+        assert!(started.elapsed() < HUNG_AFTER, "the scene never loaded");
         std::thread::sleep(Duration::from_millis(10));
         apply_reload(&mut world);
     }

@@ -98,9 +98,16 @@ fn cpu_seconds(pid: u32) -> f64 {
     ticks / 100.0
 }
 
-/// CPU seconds the viewer uses over two seconds, once it has started. Without a scene it is
-/// started as a new user would, with no arguments at all.
-fn viewer_cpu_over_two_seconds(display: &str, scene: Option<&str>) -> f64 {
+/// What a viewer does over two seconds once it has started: the CPU seconds it uses and the
+/// frames it presents (counted from its trace log). Without a scene it is started as a new user
+/// would, with no arguments at all.
+struct TwoSeconds {
+    cpu: f64,
+    frames: usize,
+}
+
+fn viewer_over_two_seconds(display: &str, scene: Option<&str>) -> TwoSeconds {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let args = match scene {
         Some(scene) => vec!["view", "--width", "320", "--height", "240", scene],
         None => vec![],
@@ -108,19 +115,43 @@ fn viewer_cpu_over_two_seconds(display: &str, scene: Option<&str>) -> f64 {
     let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(&args)
         .env("DISPLAY", display)
+        .env("RUST_LOG", "warn,phong::viewer=trace")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    let presented = std::sync::Arc::new(AtomicUsize::new(0));
+    let stderr = child.stderr.take().unwrap();
+    let reader = {
+        let presented = presented.clone();
+        std::thread::spawn(move || {
+            let mut said = String::new();
+            for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
+                let line = line.unwrap_or_default();
+                if line.contains("presented") {
+                    presented.fetch_add(1, Ordering::SeqCst);
+                } else {
+                    said.push_str(&line);
+                    said.push('\n');
+                }
+            }
+            said
+        })
+    };
     std::thread::sleep(Duration::from_millis(2500));
     if let Some(status) = child.try_wait().unwrap() {
-        let mut stderr = String::new();
-        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-        panic!("the viewer exited early ({status}):\n{stderr}");
+        panic!(
+            "the viewer exited early ({status}):\n{}",
+            reader.join().unwrap()
+        );
     }
-    let before = cpu_seconds(child.id());
+    let (cpu_before, frames_before) = (cpu_seconds(child.id()), presented.load(Ordering::SeqCst));
+    assert!(frames_before > 0, "the viewer presented no frame in 2.5 s");
     std::thread::sleep(Duration::from_secs(2));
-    let used = cpu_seconds(child.id()) - before;
+    let used = TwoSeconds {
+        cpu: cpu_seconds(child.id()) - cpu_before,
+        frames: presented.load(Ordering::SeqCst) - frames_before,
+    };
     let _ = child.kill();
     let _ = child.wait();
     used
@@ -206,16 +237,24 @@ fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
     let Some((display, _server)) = session(Needs::Display) else {
         return;
     };
-    let idle = viewer_cpu_over_two_seconds(&display, None);
+    let idle = viewer_over_two_seconds(&display, None);
+    assert_eq!(
+        idle.frames, 0,
+        "a still scene with no input was drawn again"
+    );
+    // A loop that spins without drawing shows only here; an idle process uses next to nothing,
+    // so this bound holds on any machine.
     assert!(
-        idle < 0.1,
-        "a still scene with no input used {idle:.2} s of CPU in 2 s"
+        idle.cpu < 0.1,
+        "a still scene with no input used {:.2} s of CPU in 2 s",
+        idle.cpu
     );
     let animated = common::repo().join("scenes/animated_cornell_box.ron");
-    let busy = viewer_cpu_over_two_seconds(&display, animated.to_str());
+    let busy = viewer_over_two_seconds(&display, animated.to_str());
     assert!(
-        busy > 5.0 * idle.max(0.02),
-        "an animated scene used only {busy:.2} s of CPU in 2 s"
+        busy.frames >= 2,
+        "an animated scene presented {} frames in 2 s",
+        busy.frames
     );
 }
 
@@ -257,6 +296,27 @@ fn screenshot(display: &str, dir: &Path, n: u32) -> image::RgbaImage {
             "no {}",
             path.display()
         );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Screenshots numbered from `*next` on, one after another, until one satisfies `done`: for
+/// what the viewer does a frame or a camera glide after an event. Fails after 10 s.
+fn screenshot_until(
+    display: &str,
+    dir: &Path,
+    next: &mut u32,
+    what: &str,
+    done: impl Fn(&image::RgbaImage) -> bool,
+) -> image::RgbaImage {
+    let started = Instant::now();
+    loop {
+        let shot = screenshot(display, dir, *next);
+        *next += 1;
+        if done(&shot) {
+            return shot;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "{what}");
         std::thread::sleep(Duration::from_millis(100));
     }
 }
@@ -338,21 +398,21 @@ fn resizing_hiding_real_input_screenshots_and_esc_work() {
     // Real input (XTEST) into the focused window: winit ignores synthetic events. P saves a
     // screenshot; a left-drag orbits; P again; the two must differ.
     xdotool(&display, &["windowfocus", "--sync", &window]);
-    let screenshot = |n: u32| screenshot(&display, dir.path(), n);
-    let before = screenshot(1);
-    assert_eq!(
-        before.dimensions(),
-        (640, 480),
-        "the screenshot has the window's new size"
+    let mut next = 1;
+    let before = screenshot_until(
+        &display,
+        dir.path(),
+        &mut next,
+        "the screenshots never had the window's new size",
+        |shot| shot.dimensions() == (640, 480),
     );
     left_drag(&display, &window, (200, 240), (320, 240));
-    std::thread::sleep(Duration::from_millis(800));
-    let after = screenshot(2);
-    let changed = share_off_by_more_than(&before, &after, 2);
-    assert!(
-        changed > 0.2,
-        "a drag moved only {:.1} % of the pixels",
-        changed * 100.0
+    screenshot_until(
+        &display,
+        dir.path(),
+        &mut next,
+        "a drag moved no more than a fifth of the pixels",
+        |after| share_off_by_more_than(&before, after, 2) > 0.2,
     );
     xdotool(&display, &["key", "Escape"]);
     let started = Instant::now();
@@ -393,19 +453,21 @@ fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
         "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n",
     )
     .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let fixed = screenshot(&display, dir.path(), 2);
-    assert!(
-        lit(&fixed) > 1000,
-        "the fixed scene shows: {} lit pixels",
-        lit(&fixed)
+    let mut next = 2;
+    let fixed = screenshot_until(
+        &display,
+        dir.path(),
+        &mut next,
+        "the fixed scene never showed its quad",
+        |shot| lit(shot) > 1000,
     );
     left_drag(&display, &window, (40, 60), (100, 60));
-    std::thread::sleep(Duration::from_millis(800));
-    let orbited = screenshot(&display, dir.path(), 3);
-    assert!(
-        share_off_by_more_than(&fixed, &orbited, 2) > 0.05,
-        "the camera rig works after the late load"
+    screenshot_until(
+        &display,
+        dir.path(),
+        &mut next,
+        "the camera rig does not work after the late load",
+        |orbited| share_off_by_more_than(&fixed, orbited, 2) > 0.05,
     );
     assert!(child.try_wait().unwrap().is_none(), "the viewer is alive");
     let _ = child.kill();
@@ -453,7 +515,8 @@ fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
     };
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("phong-screenshot-1.png"), "an earlier one").unwrap();
-    let mut child = small_viewer(&display, dir.path(), &[]);
+    // -v: the load's log line, which the Esc-during-a-load test looks for, is seen here.
+    let mut child = small_viewer(&display, dir.path(), &["-v"]);
     let window = window_of(&display, &mut child);
     xdotool(&display, &["windowfocus", "--sync", &window]);
     let loaded = title_with(&display, &window, "orbit");
@@ -486,6 +549,8 @@ fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
         said.contains("wrote phong-screenshot-2.png (160x120)"),
         "{said}"
     );
+    let logged = String::from_utf8_lossy(&output.stderr);
+    assert!(logged.contains("loaded in "), "{logged}");
 }
 
 #[test]
@@ -509,24 +574,28 @@ fn the_window_shows_at_once_counts_a_large_load_and_esc_quits_during_it() {
         }
     }
     std::fs::write(dir.path().join("grid.obj"), obj).unwrap();
-    let mut child = small_viewer(&display, dir.path(), &["grid.obj"]);
+    // -v logs "loaded in … ms" when the World takes the loaded scene.
+    let mut child = small_viewer(&display, dir.path(), &["-v", "grid.obj"]);
     let window = window_of(&display, &mut child);
     let loading = title_with(&display, &window, "loading grid.obj");
     assert!(loading.contains(" %… "), "{loading:?}");
     xdotool(&display, &["windowfocus", "--sync", &window]);
     xdotool(&display, &["key", "Escape"]);
     let asked = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
+    while child.try_wait().unwrap().is_none() {
+        if asked.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("Esc did not quit the viewer");
         }
-        assert!(
-            asked.elapsed() < Duration::from_secs(2),
-            "Esc did not quit during the load"
-        );
         std::thread::sleep(Duration::from_millis(20));
-    };
-    assert!(status.success(), "{status:?}");
+    }
+    let output = child.wait_with_output().unwrap();
+    assert!(output.status.success(), "{:?}", output.status);
+    let said = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !said.contains("loaded in"),
+        "Esc waited for the load to finish:\n{said}"
+    );
     assert!(title(&display, &window).is_empty(), "the window is gone");
 }
 

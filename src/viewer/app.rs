@@ -248,6 +248,7 @@ impl Viewer {
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
         self.frames_presented += 1;
+        log::trace!("frame {} presented", self.frames_presented);
         self.screenshot_pending = false;
         self.frame_time = Some(started.elapsed());
         self.update_title();
