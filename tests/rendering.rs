@@ -528,15 +528,15 @@ fn anisotropic_filtering_is_on_by_default_and_keeps_a_grazing_texture_sharp() {
     assert!(RenderSettings::default().anisotropic);
     let adapter = Gpu::headless().unwrap().adapter;
     let flags = adapter.get_downlevel_capabilities().flags;
-    if !flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING) {
-        eprintln!("skipped: this adapter has no anisotropic filtering, and ignores the setting");
-        return;
-    }
     let (sharp, grey) = (contrast(true), contrast(false));
-    assert!(
-        sharp > 1.5 * grey,
-        "stripes keep {sharp:.3} of contrast with anisotropy, {grey:.3} without"
-    );
+    if flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING) {
+        assert!(
+            sharp > 1.5 * grey,
+            "stripes keep {sharp:.3} of contrast with anisotropy, {grey:.3} without"
+        );
+    } else {
+        assert_eq!(sharp, grey, "an adapter without it ignores the setting");
+    }
 }
 
 /// sRGB's transfer function (IEC 61966-2-1): linear light → the value stored.
@@ -870,11 +870,13 @@ fn multi_draws_draw_what_a_call_per_batch_draws_in_fewer_calls() {
         assert!(!off, "turned off");
         assert_eq!(single_calls, batches, "a call per batch, all in view");
         let (multi, multi_calls, on) = draw(true);
-        if !on {
-            eprintln!("skipped: the adapter has no multi-draws naming their first instance");
-            return;
-        }
-        assert_eq!(multi_calls, multi_draws);
+        let can = gpu
+            .device
+            .features()
+            .contains(wgpu::Features::INDIRECT_FIRST_INSTANCE);
+        assert_eq!(on, can, "multi-draws where the device has them");
+        // Without them, the renderer falls back to a call per batch.
+        assert_eq!(multi_calls, if can { multi_draws } else { batches });
         assert!(multi == single, "the same pixels either way");
     }
 }

@@ -213,10 +213,24 @@ fn push(errors: &Mutex<Vec<String>>, message: String) {
 mod tests {
     use super::*;
 
+    /// The device, or `None` (after saying so) on a machine with no adapter, which CI must have.
+    fn headless_or_skip() -> Option<Gpu> {
+        match Gpu::headless() {
+            Ok(gpu) => Some(gpu),
+            Err(e) => {
+                assert!(
+                    std::env::var_os("CI").is_none(),
+                    "CI must have a graphics adapter: {e}"
+                );
+                eprintln!("skipped: {e}");
+                None
+            }
+        }
+    }
+
     #[test]
     fn a_shared_value_is_made_once_per_device_and_a_failed_make_stores_nothing() {
-        let Ok(gpu) = Gpu::headless() else {
-            eprintln!("skipped: no graphics adapter");
+        let Some(gpu) = headless_or_skip() else {
             return;
         };
         let refused = gpu.shared::<u32>(|| Err("refused".into()));
@@ -232,8 +246,7 @@ mod tests {
 
     #[test]
     fn errors_nothing_catches_are_kept_not_panicked_on() {
-        let Ok(gpu) = Gpu::headless() else {
-            eprintln!("skipped: no graphics adapter");
+        let Some(gpu) = headless_or_skip() else {
             return;
         };
         // A buffer mapped for reading cannot also be a vertex buffer: a validation error.
