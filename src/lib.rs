@@ -14,6 +14,7 @@
 //! | [`render`] | wgpu: device, the Phong pass, uploads, offscreen targets and readback |
 //! | [`reference`](mod@reference) | the f64 CPU rasterizer, ground truth for tests and the report (feature `tools`) |
 //! | [`reload`] | the file watcher and the hot-reload policy |
+//! | [`output`] | image files out: the names and formats `-o` and `--screenshot` give, written whole or not at all |
 //! | [`report`], [`bench`](mod@bench) | measurement: error ladder, drift, stability suite, benchmarks (feature `tools`) |
 //! | [`viewer`] | the winit window loop |
 //! | [`cli`] | the command line (feature `tools`) |
@@ -35,6 +36,8 @@ pub mod render;
 pub mod reference;
 
 pub mod reload;
+
+pub mod output;
 
 #[cfg(feature = "tools")]
 pub mod bench;

@@ -15,7 +15,7 @@ const LAYERS: &[&[&str]] = &[
     &["scene"],
     &["assets"],
     &["ecs"],
-    &["render", "reference", "reload"],
+    &["render", "reference", "reload", "output"],
     &["report", "bench"],
     &["viewer"],
     &["cli"],
@@ -42,6 +42,10 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
         &["std::fs", "wgpu::", "winit::", "tobj::", "notify::"],
     ),
     ("reload", &["wgpu::", "winit::", "tobj::"]),
+    (
+        "output",
+        &["wgpu::", "winit::", "tobj::", "notify::", "bevy_ecs::"],
+    ),
 ];
 
 fn layer_of(module: &str) -> Option<usize> {

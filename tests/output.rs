@@ -438,4 +438,24 @@ fn init_writes_the_scene_a_bare_model_opens_in_and_keeps_an_existing_file() {
     assert_eq!(replaced, text);
     let not_a_model = phong(dir.path(), &["init", "scenes/quad.ron"]);
     assert_eq!(not_a_model.status.code(), Some(2));
+    let over_the_model = phong(
+        dir.path(),
+        &[
+            "init",
+            "models/quad.obj",
+            "-o",
+            "models/quad.obj",
+            "--force",
+        ],
+    );
+    assert_eq!(over_the_model.status.code(), Some(2));
+    assert!(
+        stderr(&over_the_model).contains("models/quad.obj: a scene file is named .ron"),
+        "{}",
+        stderr(&over_the_model)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("models/quad.obj")).unwrap(),
+        QUAD_OBJ
+    );
 }

@@ -232,6 +232,70 @@ fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
     }
 }
 
+/// `phong view SCENE --frames 2 --screenshot SHOT` at 64x48 in `dir`: its exit code and stderr.
+fn scripted_view(display: &str, dir: &Path, scene: &str, shot: &str) -> (Option<i32>, String) {
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["view", scene, "--frames", "2", "--screenshot", shot])
+        .args(["--width", "64", "--height", "48"])
+        .current_dir(dir)
+        .env("DISPLAY", display)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&output.stderr).into_owned();
+    (output.status.code(), said)
+}
+
+#[test]
+fn a_scripted_view_fails_as_render_does_and_its_screenshot_follows_the_output_rules() {
+    let Some((display, _server)) = session(Needs::Display) else {
+        return;
+    };
+    let dir = common::folder_with(&[
+        (
+            "broken.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"missing.obj\")])",
+        ),
+        ("quad.obj", common::QUAD_OBJ),
+    ]);
+    let (code, said) = scripted_view(&display, dir.path(), "broken.ron", "shot.png");
+    assert_eq!(code, Some(2), "{said}");
+    assert!(
+        said.contains("missing.obj: error: cannot read OBJ file (objects[0] of broken.ron)"),
+        "{said}"
+    );
+    assert!(!dir.path().join("shot.png").exists());
+
+    let (code, said) = scripted_view(&display, dir.path(), "quad.obj", "shot.bmp");
+    assert_eq!(code, Some(2), "{said}");
+    assert!(
+        said.contains("cannot write shot.bmp: a still image is a .png or a .jpg"),
+        "{said}"
+    );
+    assert!(!dir.path().join("shot.bmp").exists());
+
+    let (code, said) = scripted_view(&display, dir.path(), "quad.obj", "shot.jpg");
+    assert_eq!(code, Some(0), "{said}");
+    let jpeg = std::fs::read(dir.path().join("shot.jpg")).unwrap();
+    assert_eq!(
+        image::guess_format(&jpeg).unwrap(),
+        image::ImageFormat::Jpeg
+    );
+    let decoded = image::load_from_memory(&jpeg).unwrap();
+    assert_eq!((decoded.width(), decoded.height()), (64, 48));
+
+    // A folder in the way of the file: refused after drawing, with nothing left behind.
+    std::fs::create_dir(dir.path().join("taken.png")).unwrap();
+    let (code, said) = scripted_view(&display, dir.path(), "quad.obj", "taken.png");
+    assert_eq!(code, Some(2), "{said}");
+    assert!(said.contains("cannot write taken.png"), "{said}");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with(".phong-"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}
+
 #[test]
 fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
     let Some((display, _server)) = session(Needs::Display) else {

@@ -5,8 +5,6 @@
 //! 1 anything else (no graphics device, a device error). The work itself lives in the library
 //! modules.
 
-mod output;
-
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -94,14 +92,14 @@ pub enum Command {
         /// Render a sequence: frames A..B (B not included), A..=B, or N (0..N); frame k shows
         /// scene time k / fps, exactly what --time k/fps shows.
         #[arg(long, value_name = "RANGE")]
-        frames: Option<output::FrameRange>,
+        frames: Option<crate::output::FrameRange>,
         /// Frames per second of scene time in a sequence, and the GIF's playback rate.
         #[arg(long, default_value_t = 30.0)]
         fps: f64,
         /// Take the camera once around its target in this time (`4s`, `4`), as a sequence of
         /// one loop [default output: the scene's stem + _turntable.gif].
         #[arg(long, value_name = "SECONDS", conflicts_with = "time")]
-        turntable: Option<output::Seconds>,
+        turntable: Option<crate::output::Seconds>,
         #[command(flatten)]
         look: LookArgs,
     },
@@ -494,7 +492,7 @@ enum When {
     },
     Sequence {
         /// Without it, the turntable's one loop.
-        frames: Option<output::FrameRange>,
+        frames: Option<crate::output::FrameRange>,
         fps: f64,
         /// Seconds the camera takes to go once round its target.
         turntable: Option<f64>,
@@ -529,8 +527,8 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
             (true, Some(_)) => format!("{stem}_turntable.gif"),
         })
     });
-    let output =
-        output::Output::parse(&output_path, sequence).map_err(|e| bad_argument("render", e))?;
+    let output = crate::output::Output::parse(&output_path, sequence)
+        .map_err(|e| bad_argument("render", e))?;
 
     let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
     let mut loaded = load(job.scene.as_deref(), gpu.asset_limits())?;
@@ -577,7 +575,7 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     };
     // A file that cannot be written is the user's path to fix: exit 2, as bad input.
     let unwritable = |e: String| bad_argument("render", e);
-    let mut sink = output::FrameSink::open(output, fps).map_err(unwritable)?;
+    let mut sink = crate::output::FrameSink::open(output, fps).map_err(unwritable)?;
     let progress = progress_bar(frames.count(), job.quiet || !sequence);
     for (frame, seconds) in frames.times() {
         progress.set_message(sink.destination(frame).display().to_string());
@@ -611,7 +609,7 @@ enum Frames {
     Still(f64),
     /// Frame k shows k / fps: exactly what `--time k/fps` shows.
     AtRate {
-        range: output::FrameRange,
+        range: crate::output::FrameRange,
         fps: f64,
     },
     /// One seamless loop of `frames` frames: frame k shows k · period / frames, so the step from
@@ -699,7 +697,14 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
         .validate()
         .map_err(|e| bad_argument("view", e.to_string()))?;
     check_scene_time("view", options.start_time)?;
-    crate::viewer::run(options).map_err(|e| Failure::Other(e.to_string()))
+    if let Some(screenshot) = &options.screenshot {
+        crate::output::StillFormat::of(screenshot).map_err(|e| bad_argument("view", e))?;
+    }
+    crate::viewer::run(options).map_err(|e| match e {
+        crate::viewer::ViewerError::Scene(problems) => Failure::Input(problems),
+        crate::viewer::ViewerError::Unwritable(why) => bad_argument("view", why),
+        other => Failure::Other(other.to_string()),
+    })
 }
 
 fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), Failure> {
@@ -935,6 +940,19 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
         let stem = model.file_stem().unwrap_or_default().to_string_lossy();
         PathBuf::from(format!("{stem}.ron"))
     });
+    // Also what keeps `-o MODEL.obj --force` from writing the scene over the model.
+    if !output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ron"))
+    {
+        return Err(bad_argument(
+            "init",
+            format!(
+                "{}: a scene file is named .ron (`phong view` opens it by that)",
+                output.display()
+            ),
+        ));
+    }
     if output.exists() && !force {
         return Err(bad_argument(
             "init",
@@ -949,7 +967,7 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
     std::fs::create_dir_all(folder)
         .map_err(|e| bad_argument("init", format!("cannot create {}: {e}", folder.display())))?;
     let text = assets::model::scene_ron(&loaded.desc, &relative_to(folder, model));
-    output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
+    crate::output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
     println!(
         "wrote {}: open it with `phong view {}`",
         output.display(),

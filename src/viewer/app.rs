@@ -23,6 +23,7 @@ use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
 use crate::ecs::Interact;
 use crate::ecs::components::{CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures};
+use crate::output::StillFormat;
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
 use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer, RenderError};
 
@@ -87,7 +88,7 @@ impl Viewer {
             .map_err(|e| ViewerError::Other(format!("cannot draw into the window: {e}")))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
 
-        let world = scene_world(options, gpu.asset_limits(), proxy.clone());
+        let world = scene_world(options, gpu.asset_limits(), proxy.clone())?;
         let color_mode = world.resource::<SceneLook>().color;
         let surface = WindowSurface::new(&gpu, window, surface, color_mode, options.msaa)?;
         let mut viewer = Self {
@@ -135,7 +136,7 @@ impl Viewer {
         }
         log::info!("opening {}", path.display());
         self.options.scene = path;
-        self.world = scene_world(&self.options, self.gpu.asset_limits(), self.proxy.clone());
+        self.world = scene_world(&self.options, self.gpu.asset_limits(), self.proxy.clone())?;
         // Systems belong to the World they first ran in.
         self.schedule = frame_schedule();
         self.scene_name = display_name(&self.options.scene);
@@ -235,15 +236,20 @@ impl Viewer {
             return Ok(FrameResult::Continue);
         }
         if let Some((image, path)) = image {
-            image
-                .save(&path)
-                .map_err(|e| ViewerError::Other(format!("cannot write {}: {e}", path.display())))?;
-            println!(
-                "wrote {} ({}x{})",
-                path.display(),
-                image.width(),
-                image.height()
-            );
+            let written = StillFormat::of(&path)
+                .and_then(|format| crate::output::write_still(&image, &path, format));
+            match written {
+                Ok(()) => println!(
+                    "wrote {} ({}x{})",
+                    path.display(),
+                    image.width(),
+                    image.height()
+                ),
+                // The script's one result: without it the run failed.
+                Err(why) if last_scripted => return Err(ViewerError::Unwritable(why)),
+                // A key's screenshot: the viewer goes on.
+                Err(why) => log::error!("{why}"),
+            }
         }
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
@@ -422,13 +428,14 @@ impl Viewer {
 
 /// The World the viewer starts with: the reloader loading the scene and then watching its
 /// files, playback and, once the scene has loaded, the camera rig. A scripted run waits for the
-/// first load, so its frames are of the scene; otherwise the window shows the background (or,
+/// first load, so its frames are of the scene, and a scene that does not load fails the run (a
+/// script has no one to watch the window); otherwise the window shows the background (or,
 /// broken at launch, goes on showing it) until the load is done.
 fn scene_world(
     options: &ViewOptions,
     limits: Limits,
     proxy: EventLoopProxy<FilesChanged>,
-) -> World {
+) -> Result<World, ViewerError> {
     let mut world = World::new();
     world.insert_resource(SceneLook::default());
     world.insert_resource(Meshes::default());
@@ -441,7 +448,7 @@ fn scene_world(
     if options.frames.is_some() {
         reloader.wait_for_first(&mut world);
         if let Some(problems) = reloader.error() {
-            eprintln!("{problems}");
+            return Err(ViewerError::Scene(problems.clone()));
         }
     }
     world.insert_non_send(HotReload::new(reloader));
@@ -451,7 +458,7 @@ fn scene_world(
         ..FrameInput::default()
     });
     crate::ecs::rig_from_scene_camera(&mut world);
-    world
+    Ok(world)
 }
 
 /// The scene's file name, as the title shows it.

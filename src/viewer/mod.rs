@@ -56,6 +56,12 @@ pub enum ViewerError {
         "cannot open a window: {0}. Without a display, use `phong render` to write a PNG instead"
     )]
     NoDisplay(String),
+    /// A scripted run's scene did not load.
+    #[error("{0}")]
+    Scene(crate::core::error::Problems),
+    /// A scripted run's screenshot could not be written.
+    #[error("{0}")]
+    Unwritable(String),
     #[error("{0}")]
     Render(#[from] render::RenderError),
     #[error("{0}")]

@@ -90,6 +90,20 @@ pub enum StillFormat {
     Jpeg,
 }
 
+impl StillFormat {
+    /// The format `path`'s extension names.
+    pub fn of(path: &Path) -> Result<Self, String> {
+        match ImageFormat::from_path(path) {
+            Ok(ImageFormat::Png) => Ok(Self::Png),
+            Ok(ImageFormat::Jpeg) => Ok(Self::Jpeg),
+            _ => Err(format!(
+                "cannot write {}: a still image is a .png or a .jpg (or .jpeg)",
+                path.display()
+            )),
+        }
+    }
+}
+
 /// What `-o` names.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Output {
@@ -122,15 +136,13 @@ impl Output {
     pub fn parse(path: &Path, sequence: bool) -> Result<Self, String> {
         let text = path.to_string_lossy();
         let format = match ImageFormat::from_path(path) {
-            Ok(ImageFormat::Png) => Some(StillFormat::Png),
-            Ok(ImageFormat::Jpeg) => Some(StillFormat::Jpeg),
             Ok(ImageFormat::Gif) => None,
-            _ => {
-                return Err(format!(
+            _ => Some(StillFormat::of(path).map_err(|_| {
+                format!(
                     "cannot write {}: phong writes .png, .jpg (or .jpeg) and .gif",
                     path.display()
-                ));
-            }
+                )
+            })?),
         };
         // Other braces are a name's own: `renders{v2}/a.png` is a plain path.
         let has_pattern = text.contains(FramePattern::MARK);
