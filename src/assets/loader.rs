@@ -53,6 +53,8 @@ fn load_with(
         texture_index: HashMap::new(),
         textures: Vec::new(),
         problems: Vec::new(),
+        unknown_materials_warned: HashSet::new(),
+        failed_textures: HashSet::new(),
         warnings: scene::warnings(&desc)
             .into_iter()
             .map(|warning| InputError::new(scene_path, warning))
@@ -113,6 +115,10 @@ struct Loader<'a> {
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
     warnings: Vec<InputError>,
+    /// The `usemtl` lines warned of, by OBJ and line: parts that share one are told of once.
+    unknown_materials_warned: HashSet<(PathBuf, usize)>,
+    /// Images that failed, reported once (for the first material naming them) and not read again.
+    failed_textures: HashSet<PathBuf>,
 }
 
 impl Loader<'_> {
@@ -366,16 +372,25 @@ impl Loader<'_> {
                     .map_err(|e| InputError::at_line(obj_path, preset.line, e.to_string())),
                 (None, Some((name, line))) => match libraries.get(name) {
                     Some((m, file)) => Ok((m.clone(), MaterialSource::Mtl(file.clone()))),
-                    None if !libraries_complete => {
-                        Ok((Material::fallback(), MaterialSource::Fallback))
+                    None => {
+                        // Exporters leave such names behind (McGuire's CornellBox-Glossy names a
+                        // `light` its MTL lacks); tobj and Blender draw the part in a default
+                        // material too. With a library that failed, that failure is the report.
+                        let warned = (obj_path.to_path_buf(), *line);
+                        if libraries_complete && self.unknown_materials_warned.insert(warned) {
+                            self.warnings.push(InputError::at_line(
+                                obj_path,
+                                *line,
+                                format!(
+                                    "usemtl '{name}': no material of that name in the file's mtllib libraries; its faces get the default material"
+                                ),
+                            ));
+                        }
+                        Ok((
+                            Material::fallback(),
+                            MaterialSource::UnknownName(name.clone()),
+                        ))
                     }
-                    None => Err(InputError::at_line(
-                        obj_path,
-                        *line,
-                        format!(
-                            "usemtl '{name}': no material of that name in the file's mtllib libraries"
-                        ),
-                    )),
                 },
                 (None, None) => Ok((Material::fallback(), MaterialSource::Fallback)),
             },
@@ -386,6 +401,9 @@ impl Loader<'_> {
     fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
         if let Some(&index) = self.texture_index.get(path) {
             return Some(index);
+        }
+        if self.failed_textures.contains(path) {
+            return None;
         }
         self.list(path);
         let limits = self.cache.limits;
@@ -414,6 +432,7 @@ impl Loader<'_> {
                     e.message
                 );
                 self.problems.push(e);
+                self.failed_textures.insert(path.to_path_buf());
                 None
             }
         }

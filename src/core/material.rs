@@ -168,6 +168,8 @@ pub enum MaterialSource {
     Inline,
     /// Nothing named a material.
     Fallback,
+    /// `usemtl` named a material none of the OBJ's MTL files holds.
+    UnknownName(String),
 }
 
 impl fmt::Display for MaterialSource {
@@ -180,6 +182,7 @@ impl fmt::Display for MaterialSource {
             Self::ScenePreset => write!(f, "preset, scene file"),
             Self::Inline => write!(f, "inline, scene file"),
             Self::Fallback => write!(f, "default (none named)"),
+            Self::UnknownName(name) => write!(f, "default (no MTL holds '{name}')"),
         }
     }
 }
