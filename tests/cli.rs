@@ -83,6 +83,44 @@ fn bad_arguments_are_input_errors() {
         &["render", "--time", "NaN"],
         &["--time NaN must be a finite number"],
     );
+    // Negative values reach their own messages, not clap's advice to write `-- -1`.
+    for (args, said) in [
+        (
+            &["render", "--time", "-1"][..],
+            "--time -1 must be a finite number of seconds, 0 or more",
+        ),
+        (
+            &["view", "--time", "-0.5"],
+            "--time -0.5 must be a finite number of seconds, 0 or more",
+        ),
+        (
+            &["render", "--frames", "3", "--fps", "-30"],
+            "--fps -30 must be a finite number of frames per second",
+        ),
+        (
+            &["render", "--frames", "-3..2"],
+            "\"-3\" is not a frame number",
+        ),
+        (
+            &["render", "--turntable", "-1s"],
+            "\"-1s\" is not a time above 0",
+        ),
+        // A benchmark's inputs are checked before it measures anything.
+        (
+            &["bench", "load", "nothere.obj"],
+            "phong bench: error: cannot read nothere.obj: no such file",
+        ),
+        (
+            &["bench", "frame", "."],
+            "phong bench: error: cannot read .: a folder, not a regular file",
+        ),
+        (
+            &["bench", "entities", "--counts", "10,0"],
+            "--counts: every count is 1 or more entities",
+        ),
+    ] {
+        assert_input_error(dir.path(), args, &[said]);
+    }
 }
 
 #[test]

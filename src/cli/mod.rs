@@ -76,6 +76,9 @@ impl Cli {
 pub enum Command {
     /// Render a scene to a PNG or JPEG, or a sequence of frames to numbered images or an
     /// animated GIF (the built-in Cornell box when no scene is given).
+    // A negative --time or --fps then reaches its own message, not clap's advice to write `-- -1`
+    // (which would make it the scene).
+    #[command(allow_negative_numbers = true)]
     Render {
         /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
         scene: Option<PathBuf>,
@@ -91,21 +94,29 @@ pub enum Command {
         time: f64,
         /// Render a sequence: frames A..B (B not included), A..=B, or N (0..N); frame k shows
         /// scene time k / fps, exactly what --time k/fps shows.
-        #[arg(long, value_name = "RANGE")]
+        #[arg(long, value_name = "RANGE", allow_hyphen_values = true)]
         frames: Option<crate::output::FrameRange>,
         /// Frames per second of scene time in a sequence, and the GIF's playback rate.
         #[arg(long, default_value_t = 30.0)]
         fps: f64,
         /// Take the camera once around its target in this time (`4s`, `4`), as a sequence of
         /// one loop [default output: the scene's stem + _turntable.gif].
-        #[arg(long, value_name = "SECONDS", conflicts_with = "time")]
+        #[arg(
+            long,
+            value_name = "SECONDS",
+            conflicts_with = "time",
+            allow_hyphen_values = true
+        )]
         turntable: Option<crate::output::Seconds>,
         #[command(flatten)]
         look: LookArgs,
     },
     /// Open a scene in a window (the built-in Cornell box when no scene is given), with an
     /// orbit camera, animation, and hot reload of the scene file and its assets.
-    #[command(after_help = format!("Controls: {}", crate::viewer::CONTROLS))]
+    #[command(
+        after_help = format!("Controls: {}", crate::viewer::CONTROLS),
+        allow_negative_numbers = true
+    )]
     View {
         /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
         scene: Option<PathBuf>,
@@ -226,6 +237,21 @@ pub enum BenchCommand {
 
 /// Runs one benchmark and prints its table; `quick` shrinks it to a smoke run.
 fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
+    let named: Vec<&Path> = match &what {
+        BenchCommand::Reload { obj, .. } => obj.iter().map(PathBuf::as_path).collect(),
+        BenchCommand::Load { files, .. } => files.iter().map(PathBuf::as_path).collect(),
+        BenchCommand::Frame { scenes, .. } => scenes.iter().map(PathBuf::as_path).collect(),
+        BenchCommand::Entities { .. } => Vec::new(),
+    };
+    check_bench_inputs(&named)?;
+    if let BenchCommand::Entities { counts, .. } = &what
+        && counts.contains(&0)
+    {
+        return Err(bad_argument(
+            "bench",
+            "--counts: every count is 1 or more entities".to_string(),
+        ));
+    }
     let table = match what {
         BenchCommand::Reload { obj, edits } => {
             crate::bench::reload_latency(obj.as_deref(), if quick { 2 } else { edits.max(1) })
@@ -261,6 +287,18 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
     table
         .map(|table| print!("{table}"))
         .map_err(|e| Failure::Other(e.to_string()))
+}
+
+/// The files a benchmark reads, checked before seconds of measuring: one that cannot be read is
+/// the user's mistake, named (exit 2), as for the other commands.
+fn check_bench_inputs(paths: &[&Path]) -> Result<(), Failure> {
+    for path in paths {
+        // An OBJ's size limit is the largest of the kinds a benchmark reads.
+        source::open(path, source::FileKind::Obj).map_err(|why| {
+            bad_argument("bench", format!("cannot read {}: {why}", path.display()))
+        })?;
+    }
+    Ok(())
 }
 
 /// How the scene is shaded, shared by `render` and `view`.
