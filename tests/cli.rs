@@ -571,3 +571,22 @@ fn bench_load_reads_a_generated_obj_with_both_readers_and_prints_their_ratio() {
     let ratio: f64 = cells[8].parse().unwrap();
     assert!(ratio > 0.0 && ratio.is_finite(), "{row}");
 }
+
+#[test]
+fn a_wgpu_backend_that_names_nothing_is_refused_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["render", "-o", "out.png"])
+        .current_dir(dir.path())
+        .env("WGPU_BACKEND", "bogus")
+        .output()
+        .unwrap();
+    let said = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{said}");
+    assert!(
+        said.contains("WGPU_BACKEND=\"bogus\" names no graphics backend: use vulkan, gl"),
+        "{said}"
+    );
+    assert!(!said.contains("install Mesa's lavapipe"), "{said}");
+    assert!(!dir.path().join("out.png").exists());
+}

@@ -27,6 +27,19 @@ pub struct Gpu {
     shared: Arc<Mutex<HashMap<TypeId, Arc<dyn Any + Send + Sync>>>>,
 }
 
+/// The backends `WGPU_BACKEND` names, `None` when it is unset. A value naming none of them is
+/// refused as such: wgpu would go on with no backend and report no adapter, which sends the
+/// user off to install one.
+fn backends_from_env() -> Result<Option<wgpu::Backends>, RenderError> {
+    match wgpu::Backends::from_env() {
+        Some(backends) if backends.is_empty() => Err(RenderError::Settings(format!(
+            "WGPU_BACKEND={:?} names no graphics backend: use vulkan, gl, metal or dx12 (or several, comma-separated)",
+            std::env::var("WGPU_BACKEND").unwrap_or_default()
+        ))),
+        backends => Ok(backends),
+    }
+}
+
 impl Gpu {
     /// A device for offscreen rendering. `WGPU_BACKEND` (vulkan, gl, ...) picks the backend;
     /// without it Vulkan (and Metal, DX12) is tried first and GL only when none answers, which
@@ -40,7 +53,7 @@ impl Gpu {
     pub fn headless_limited(
         limits: impl Fn(&wgpu::Adapter) -> wgpu::Limits,
     ) -> Result<Self, RenderError> {
-        let attempts = match wgpu::Backends::from_env() {
+        let attempts = match backends_from_env()? {
             Some(backends) => vec![backends],
             None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
         };
@@ -61,6 +74,7 @@ impl Gpu {
         instance: wgpu::Instance,
         surface: Option<&wgpu::Surface<'_>>,
     ) -> Result<Self, RenderError> {
+        backends_from_env()?;
         Self::request(instance, surface, &|adapter| adapter.limits())
     }
 
