@@ -261,6 +261,10 @@ impl FrameSink {
                 let path = writer.path.clone();
                 let plays_at = writer.playback_fps();
                 writer.finish()?;
+                if frames == 1 {
+                    // A still: it has no rate to play at.
+                    return Ok(format!("{}: 1 frame", path.display()));
+                }
                 let rate = if (plays_at - fps).abs() <= fps * 0.005 {
                     format!("{fps} fps")
                 } else {

@@ -593,7 +593,9 @@ fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
         ("space", "— paused —"),
         ("bracketright", "— time ×2 —"),
         ("t", " ms ("),
-        ("h", "drag orbit · right-drag pan"),
+        // Still in fly mode: its own keys.
+        ("h", "WASD move · Q/E down/up · drag look"),
+        ("Tab", "drag orbit · right-drag pan"),
     ] {
         xdotool(&display, &["key", key]);
         let now = title_with(&display, &window, expected);

@@ -93,13 +93,19 @@ pub(super) fn component(token: &[u8], what: &str) -> Result<f32, String> {
     })
 }
 
-/// Like [`numbers`], and refuses NaN and infinity.
+/// Like [`numbers`], and refuses NaN and infinity, written so or too large for an f32.
 pub(super) fn floats<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N], String> {
     let values = numbers::<N>(rest, what)?;
-    match values.iter().find(|v| !v.is_finite()) {
-        Some(bad) => Err(format!("{what} component {bad} is not finite")),
-        None => Ok(values),
-    }
+    let Some(bad) = values.iter().position(|v| !v.is_finite()) else {
+        return Ok(values);
+    };
+    let token = String::from_utf8_lossy(tokens(rest).nth(bad).unwrap_or_default());
+    let written = values[bad].is_nan() || token.to_ascii_lowercase().contains("inf");
+    Err(if written {
+        format!("{what} component {token} is not finite")
+    } else {
+        format!("{what} component {token} is beyond the range of a 32-bit float (about ±3.4e38)")
+    })
 }
 
 /// One decimal number, as Rust's `f32` parser reads it (so `1e5`, `.5`, `-0`, `inf`, `nan`),

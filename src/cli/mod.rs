@@ -127,10 +127,11 @@ pub enum Command {
         /// The scene time to start at, in seconds.
         #[arg(long, default_value_t = 0.0)]
         time: f64,
-        /// Render this many frames (1/60 s of scene time each), then exit.
+        /// Render this many frames, frame k at scene time --time + k/60 s, then exit: a scene
+        /// that does not load exits 2.
         #[arg(long)]
         frames: Option<u32>,
-        /// With --frames, save the last frame to this PNG.
+        /// With --frames, save the last frame to this PNG or JPEG.
         #[arg(long, requires = "frames")]
         screenshot: Option<PathBuf>,
     },

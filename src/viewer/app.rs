@@ -17,7 +17,7 @@ use winit::window::Window;
 
 use super::input::{Command, FrameClock, Input};
 use super::surface::{Acquired, WindowSurface};
-use super::{FilesChanged, SHORT_CONTROLS, ViewOptions, ViewerError};
+use super::{FilesChanged, SHORT_CONTROLS, SHORT_FLY_CONTROLS, ViewOptions, ViewerError};
 use crate::assets::{Limits, ProgressReport};
 use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
@@ -526,7 +526,10 @@ impl Title {
             parts.push(format!("time ×{}", self.speed));
         }
         parts.push(if self.help {
-            SHORT_CONTROLS.to_string()
+            match self.camera {
+                Some(CameraMode::Fly) => SHORT_FLY_CONTROLS.to_string(),
+                _ => SHORT_CONTROLS.to_string(),
+            }
         } else {
             "H help".to_string()
         });

@@ -31,6 +31,9 @@ T frame time · H help · Esc quit · drop a .ron or .obj file to open it";
 /// The keys in few words, as H shows them in the title.
 pub const SHORT_CONTROLS: &str = "drag orbit · right-drag pan · wheel zoom · F frame · R reset · Space pause · [ ] speed · P shot · Tab fly · T timing · Esc quit";
 
+/// The same in fly mode, where the mouse and keys steer the eye.
+pub const SHORT_FLY_CONTROLS: &str = "WASD move · Q/E down/up · drag look · F frame · R reset · Space pause · [ ] speed · P shot · Tab orbit · T timing · Esc quit";
+
 /// Frames per second of scene time when `--frames` is given, so scripted runs are
 /// reproducible: frame k shows k / 60 s, as `phong render --time` does.
 pub const SCRIPTED_FRAMES_PER_SECOND: f64 = 60.0;

@@ -97,8 +97,14 @@ fn raw_corner(token: &[u8]) -> Result<RawCorner<'_>, String> {
     let mut fields = token.split(|&b| b == b'/');
     let index = |field: &[u8], what: &str| -> Result<i64, String> {
         parse_index(field).ok_or_else(|| {
+            let digits = field.strip_prefix(b"-").unwrap_or(field);
+            let kind = if !digits.is_empty() && digits.iter().all(u8::is_ascii_digit) {
+                "is too large"
+            } else {
+                "is not an integer"
+            };
             format!(
-                "face vertex '{}': {what} index '{}' is not an integer",
+                "face vertex '{}': {what} index '{}' {kind}",
                 String::from_utf8_lossy(token),
                 String::from_utf8_lossy(field)
             )

@@ -760,6 +760,16 @@ mod tests {
             ("v 0 0\n", 1, "vertex needs 3 numbers, found 2"),
             ("v 0 0 x\n", 1, "vertex component 'x' is not a number"),
             ("v 0 0 inf\n", 1, "vertex component inf is not finite"),
+            (
+                "v 0 -1e39 0\n",
+                1,
+                "vertex component -1e39 is beyond the range of a 32-bit float",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
+                4,
+                "vertex index '99999999999999999999' is too large",
+            ),
             ("v 0 0 0\n\nf 0 1 1\n", 3, "index 0 is invalid"),
             (
                 "v 0 0 0\nf 1 1\n",
