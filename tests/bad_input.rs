@@ -1,7 +1,7 @@
 //! The bad-input corpus: every folder of `tests/bad_input/` is a scene with the files it names,
 //! and its `expected` file holds exactly what loading it says: `ok`, each object's reading of
 //! its groups and each part's triangles and material, then its warnings; or every error, each
-//! naming the file (and line and byte where there is one) and what is wrong. Files no repository
+//! naming the file (and line and byte where there is one) and what is wrong, then the warnings. Files no repository
 //! can hold (a FIFO, a device) are made here.
 //!
 //! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` files afresh and then
@@ -33,11 +33,8 @@ fn outcome(folder: &Path) -> String {
                     .map(|w| w.diagnostic(Severity::Warning)),
             )
             .collect(),
-        Err(problems) => problems
-            .0
-            .iter()
-            .map(|e| e.diagnostic(Severity::Error))
-            .collect(),
+        // Errors, then what the failed load also warned of (Problems' own Display).
+        Err(problems) => vec![problems.to_string()],
     };
     // A folder itself (named as `.`) has no slash after it.
     let folder_itself = folder.display().to_string();
@@ -108,8 +105,7 @@ fn every_case_of_the_corpus_says_exactly_what_is_expected() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
-const SCENE: &str =
-    "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"a.obj\")])";
+const SCENE: &str = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"a.obj\")])";
 
 #[cfg(unix)]
 #[test]

@@ -251,9 +251,9 @@ fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
             Err(problems) => {
                 let text = problems.to_string();
                 let name = file.file_name().unwrap().to_string_lossy();
-                assert!(!problems.0.is_empty());
+                assert!(!problems.errors.is_empty());
                 assert!(
-                    problems.0.iter().all(|p| !p.message.is_empty()),
+                    problems.errors.iter().all(|p| !p.message.is_empty()),
                     "{name}: empty message"
                 );
                 assert!(

@@ -309,7 +309,10 @@ fn a_gif_plays_at_the_nearest_rate_its_hundredths_allow_and_says_so() {
     }
     // Without --frames, a still: one frame and no rate to tell of.
     let output = render(dir.path(), &["-o", "still.gif"]);
-    assert!(output.contains("wrote still.gif: 1 frame, 96x72"), "{output}");
+    assert!(
+        output.contains("wrote still.gif: 1 frame, 96x72"),
+        "{output}"
+    );
     let file = std::fs::File::open(dir.path().join("still.gif")).unwrap();
     let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).unwrap();
     assert_eq!(decoder.into_frames().collect_frames().unwrap().len(), 1);

@@ -53,12 +53,13 @@ fn mtl_line() -> impl Strategy<Value = String> {
     ]
 }
 
-/// Every error names one of the files the load was given.
+/// Every error and warning names one of the files the load was given.
 fn names_a_file(problems: &phong::core::error::Problems) -> bool {
-    !problems.0.is_empty()
+    !problems.errors.is_empty()
         && problems
-            .0
+            .errors
             .iter()
+            .chain(&problems.warnings)
             .all(|e| e.path.starts_with("f") && !e.message.is_empty())
 }
 

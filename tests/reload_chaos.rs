@@ -202,7 +202,7 @@ fn a_long_mixed_run_of_edits_ends_with_the_world_the_last_files_give() {
         match (&outcome, &broken) {
             (ReloadOutcome::Failed(problems), Some(_)) => {
                 failures_seen += 1;
-                assert!(!problems.0.is_empty());
+                assert!(!problems.errors.is_empty());
             }
             (ReloadOutcome::Applied { .. }, None) => {}
             (outcome, expected) => {

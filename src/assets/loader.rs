@@ -69,7 +69,10 @@ fn load_with(
     give_repeated_names_their_index(&mut objects);
     loader.cache.last_files.clone_from(&loader.files);
     if !loader.problems.is_empty() {
-        return Err(Problems(loader.problems));
+        return Err(Problems {
+            errors: loader.problems,
+            warnings: loader.warnings,
+        });
     }
     Ok(LoadedScene {
         path: scene_path.to_path_buf(),
@@ -129,6 +132,11 @@ impl Loader<'_> {
     }
 
     fn object(&mut self, index: usize, desc: &ObjectDesc) -> Option<LoadedObject> {
+        if desc.obj.as_os_str().is_empty() {
+            // Validation's to report (an invalid scene's files are still read, for its other
+            // problems); joined to the folder, it would name the folder.
+            return None;
+        }
         let obj_path = source::normalize(&self.scene_folder.join(&desc.obj));
         if self.scene_file.as_ref() == Some(&obj_path) {
             self.problems.push(InputError::new(

@@ -106,7 +106,9 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
 }
 
 /// Like [`load_scene`], parsing only what changed since `cache` last saw it. A path ending in
-/// `.obj` is a bare model, opened in the scene [`model`] makes for it.
+/// `.obj` is a bare model, opened in the scene [`model`] makes for it. A scene file whose RON
+/// parses but whose values do not validate still has its files read: the errors then hold the
+/// values' problems and the files', and the warnings beside them.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
     if model::is_model(path) {
         return model::load(path, cache).map(with_view_warnings);
@@ -116,16 +118,29 @@ pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedSc
         .read(path, source::FileKind::Scene)
         .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
     let desc = parse_scene_bytes(&bytes, path)?;
-    load_scene_assets_cached(desc, path, cache)
+    let invalid = scene::validation_errors(&desc, path);
+    if invalid.is_empty() {
+        return load_scene_assets_cached(desc, path, cache);
+    }
+    // The files it names are read all the same, so one run reports every problem.
+    let mut problems = Problems::from(invalid);
+    match loader::load(desc, path, cache) {
+        Ok(scene) => problems.warnings = scene.warnings,
+        Err(more) => {
+            problems.errors.extend(more.errors);
+            problems.warnings = more.warnings;
+        }
+    }
+    Err(problems)
 }
 
-/// Parses and validates scene bytes, naming nothing else.
+/// Parses scene bytes into a description, its values not yet validated; names nothing else.
 fn parse_scene_bytes(bytes: &[u8], path: &Path) -> Result<SceneDesc, Problems> {
     let text = source::utf8(bytes).map_err(|e| InputError {
         column: Some(e.byte),
         ..InputError::at_line(path, e.line, "the scene file is not UTF-8 text")
     })?;
-    scene::parse_scene_desc(text, path)
+    scene::parse_scene_syntax(text, path)
 }
 
 /// Reads what a parsed description names, relative to `scene_path`. Problems in one object do

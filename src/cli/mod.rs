@@ -471,10 +471,9 @@ pub fn run(cli: Cli) -> ExitCode {
 
 /// A command-line value that cannot work: reported like bad input, naming the command.
 fn bad_argument(command: &str, message: String) -> Failure {
-    Failure::Input(Problems(vec![crate::core::error::InputError::new(
-        Path::new(&format!("phong {command}")),
-        message,
-    )]))
+    Failure::Input(
+        crate::core::error::InputError::new(Path::new(&format!("phong {command}")), message).into(),
+    )
 }
 
 fn scene_path(scene: Option<&Path>) -> PathBuf {

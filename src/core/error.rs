@@ -79,24 +79,42 @@ impl fmt::Display for InputError {
     }
 }
 
-/// Every problem found while loading a scene, in the order found.
+/// Why a scene did not load: every error found, in the order found, and the warnings found
+/// beside them, so one run tells the user everything (errors first).
 #[derive(Debug, Clone, PartialEq, Default, thiserror::Error)]
-pub struct Problems(pub Vec<InputError>);
+pub struct Problems {
+    pub errors: Vec<InputError>,
+    pub warnings: Vec<InputError>,
+}
 
 impl fmt::Display for Problems {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, problem) in self.0.iter().enumerate() {
+        let errors = self.errors.iter().map(|e| e.diagnostic(Severity::Error));
+        let warnings = self
+            .warnings
+            .iter()
+            .map(|w| w.diagnostic(Severity::Warning));
+        for (i, line) in errors.chain(warnings).enumerate() {
             if i > 0 {
                 writeln!(f)?;
             }
-            f.write_str(&problem.diagnostic(Severity::Error))?;
+            f.write_str(&line)?;
         }
         Ok(())
     }
 }
 
+impl From<Vec<InputError>> for Problems {
+    fn from(errors: Vec<InputError>) -> Self {
+        Self {
+            errors,
+            warnings: Vec::new(),
+        }
+    }
+}
+
 impl From<InputError> for Problems {
     fn from(error: InputError) -> Self {
-        Self(vec![error])
+        vec![error].into()
     }
 }

@@ -205,7 +205,7 @@ impl LoaderThread {
         files.extend(self.last_good_files.iter().cloned());
         files.extend(self.cache.last_files().iter().cloned());
         if let Err(problems) = result {
-            files.extend(problems.0.iter().map(|e| e.path.clone()));
+            files.extend(problems.errors.iter().map(|e| e.path.clone()));
         }
         files
     }

@@ -400,6 +400,26 @@ fn default_shininess() -> f32 {
 }
 /// Parses and validates scene text; `path` names the file in errors.
 pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> {
+    let desc = parse_scene_syntax(text, path)?;
+    let problems = validation_errors(&desc, path);
+    if problems.is_empty() {
+        Ok(desc)
+    } else {
+        Err(problems.into())
+    }
+}
+
+/// What [`validate`] finds wrong with `desc`, as errors naming the scene file at `path`.
+pub fn validation_errors(desc: &SceneDesc, path: &Path) -> Vec<InputError> {
+    validate(desc)
+        .into_iter()
+        .map(|message| InputError::new(path, message))
+        .collect()
+}
+
+/// Parses scene text into its description, checking its RON and types but not its values
+/// (see [`validate`]); `path` names the file in errors.
+pub fn parse_scene_syntax(text: &str, path: &Path) -> Result<SceneDesc, Problems> {
     if text.trim().is_empty() {
         return Err(InputError::new(
             path,
@@ -411,23 +431,15 @@ pub fn parse_scene_desc(text: &str, path: &Path) -> Result<SceneDesc, Problems> 
         ron::extensions::Extensions::IMPLICIT_SOME
             | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
     );
-    let desc: SceneDesc = options.from_str(text).map_err(|e| InputError {
-        path: path.to_path_buf(),
-        line: Some(e.span.start.line),
-        column: Some(e.span.start.col),
-        message: e.code.to_string(),
-    })?;
-    let problems = validate(&desc);
-    if problems.is_empty() {
-        Ok(desc)
-    } else {
-        Err(Problems(
-            problems
-                .into_iter()
-                .map(|message| InputError::new(path, message))
-                .collect(),
-        ))
-    }
+    options.from_str(text).map_err(|e| {
+        InputError {
+            path: path.to_path_buf(),
+            line: Some(e.span.start.line),
+            column: Some(e.span.start.col),
+            message: e.code.to_string(),
+        }
+        .into()
+    })
 }
 
 #[cfg(test)]
@@ -457,8 +469,8 @@ mod tests {
 
         let wrong_type = "(camera: (eye: (0, 0, 3), target: (0, 0, 0), fov_y: \"wide\"))";
         let err = parse_scene_desc(wrong_type, Path::new("s.ron")).unwrap_err();
-        assert_eq!(err.0[0].line, Some(1));
-        assert!(err.0[0].column.unwrap() > 40, "{err}");
+        assert_eq!(err.errors[0].line, Some(1));
+        assert!(err.errors[0].column.unwrap() > 40, "{err}");
     }
 
     #[test]

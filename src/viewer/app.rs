@@ -353,7 +353,7 @@ impl Viewer {
         let playback = self.world.resource::<Playback>();
         let error = hot
             .error()
-            .and_then(|p| p.0.first())
+            .and_then(|p| p.errors.first())
             .map(|first| format!("ERROR: {first}"))
             .or_else(|| {
                 self.device_problem
