@@ -134,6 +134,13 @@ impl Output {
     /// Reads `-o`: whether a sequence is being made decides what may be named. Everything wrong
     /// with it is found here, before a frame is drawn or a file touched.
     pub fn parse(path: &Path, sequence: bool) -> Result<Self, String> {
+        if path.is_dir() {
+            return Err(format!(
+                "cannot write {}: it is a folder; name a file in it, such as {}",
+                path.display(),
+                path.join("out.png").display()
+            ));
+        }
         let text = path.to_string_lossy();
         let format = match ImageFormat::from_path(path) {
             Ok(ImageFormat::Gif) => None,

@@ -102,6 +102,10 @@ fn bad_arguments_are_input_errors() {
             "\"-3\" is not a frame number",
         ),
         (
+            &["view", "--frames", "5..9"],
+            "\"5..9\" is not a number of frames: view draws N frames",
+        ),
+        (
             &["render", "--turntable", "-1s"],
             "\"-1s\" is not a time above 0",
         ),
@@ -130,6 +134,13 @@ fn a_missing_scene_is_named() {
         dir.path(),
         &["render", "nowhere.ron"],
         &["nowhere.ron: error: cannot read scene file"],
+    );
+    // A bare model has no scene file to point into.
+    let output = phong(dir.path(), &["check", "nowhere.obj"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert_eq!(
+        stderr(&output),
+        "nowhere.obj: error: cannot read OBJ file: no such file\n"
     );
 }
 

@@ -245,6 +245,10 @@ fn formats_follow_the_extension_and_unknown_ones_are_refused_before_anything_is_
         (&["--frames", "3..3"], "holds no frames"),
         (&["--turntable", "0s"], "is not a time above 0"),
         (&["--frames", "2", "--fps", "0"], "--fps 0 must be"),
+        (
+            &["-o", "."],
+            "cannot write .: it is a folder; name a file in it",
+        ),
     ] {
         let output = phong(dir.path(), &[&["render"], args, &SIZE].concat());
         assert_eq!(

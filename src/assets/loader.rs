@@ -229,6 +229,10 @@ impl Loader<'_> {
             .cache
             .obj(path, reading)
             .map_err(|e| match e {
+                // A bare model is its own scene: there is no scene file to point into.
+                ObjError::Read(e) if self.scene_file.is_none() => {
+                    InputError::new(path, format!("cannot read OBJ file: {e}"))
+                }
                 ObjError::Read(e) => {
                     let asked = format!("objects[{index}] of {}", self.scene_path.display());
                     InputError::new(path, format!("cannot read OBJ file ({asked}): {e}"))

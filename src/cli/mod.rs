@@ -129,7 +129,7 @@ pub enum Command {
         time: f64,
         /// Render this many frames, frame k at scene time --time + k/60 s, then exit: a scene
         /// that does not load exits 2.
-        #[arg(long)]
+        #[arg(long, value_name = "N", value_parser = frame_count)]
         frames: Option<u32>,
         /// With --frames, save the last frame to this PNG or JPEG.
         #[arg(long, requires = "frames")]
@@ -288,6 +288,13 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
     table
         .map(|table| print!("{table}"))
         .map_err(|e| Failure::Other(e.to_string()))
+}
+
+/// `view --frames`: a count, where `render --frames` takes a range.
+fn frame_count(text: &str) -> Result<u32, String> {
+    text.parse().map_err(|_| {
+        format!("{text:?} is not a number of frames: view draws N frames (render takes ranges such as 0..30)")
+    })
 }
 
 /// The files a benchmark reads, checked before seconds of measuring: one that cannot be read is
