@@ -408,7 +408,7 @@ fn check_reports_every_warning_render_prints_in_one_diagnostic_format_and_quiet_
     ]);
     let expected = [
         "scene.ron: warning: the scene has no lights",
-        "scene.ron: warning: objects[0] (quad.obj) transform: the model matrix is singular",
+        "scene.ron: warning: objects[0] (quad) transform: the model matrix is singular",
     ];
     let check = phong(dir.path(), &["check", "scene.ron"]);
     let render = phong(

@@ -154,11 +154,7 @@ impl Loader<'_> {
         // A library that failed to load is already reported; its materials are not missing too.
         let libraries_complete = libraries.complete;
         let libraries = libraries.materials;
-        let name = desc.name.clone().unwrap_or_else(|| {
-            obj_path
-                .file_stem()
-                .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
-        });
+        let name = desc.display_name();
         for part_name in desc.parts.keys().chain(desc.part_animations.keys()) {
             if !obj_file.parts.iter().any(|p| &p.name == part_name) {
                 let known: Vec<&str> = obj_file.parts.iter().map(|p| p.name.as_str()).collect();

@@ -17,6 +17,7 @@ use super::exact;
 use super::{ErrorStats, db};
 use crate::assets::{self, AssetCache, Limits};
 use crate::core::camera::{CameraController, CameraInput, ViewInfo};
+use crate::core::error::Problems;
 use crate::core::transform::{SingularTransform, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, WorldMatrices};
 use crate::reference::{ReferenceSettings, render_reference};
@@ -191,7 +192,11 @@ fn probe(
         .map(|(name, text)| (folder.join(name), text.as_bytes().to_vec()));
     let mut cache = AssetCache::in_memory(Limits::default(), memory);
     let loaded = assets::load_scene_cached(&folder.join("scene.ron"), &mut cache)
-        .map_err(|p| format!("refused: {p}").replace(&format!("{FOLDER}/"), ""))?;
+        // What refused it: the warnings a refused load also gives are not the case's outcome.
+        .map_err(|p| {
+            let errors = Problems::from(p.errors);
+            format!("refused: {errors}").replace(&format!("{FOLDER}/"), "")
+        })?;
     let mut renderer =
         SceneRenderer::probing(gpu.clone(), &loaded, size.0, size.1).map_err(|e| e.to_string())?;
     renderer.set_time(seconds);

@@ -192,6 +192,18 @@ pub struct ObjectDesc {
     pub part_animations: BTreeMap<String, Vec<Animation>>,
 }
 
+impl ObjectDesc {
+    /// The name `inspect` and every message about the object show: `name`, else the OBJ file's
+    /// stem.
+    pub fn display_name(&self) -> String {
+        self.name.clone().unwrap_or_else(|| {
+            self.obj
+                .file_stem()
+                .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
+        })
+    }
+}
+
 /// How an OBJ file's `g` lines name its parts (the rules are in `assets::obj`'s naming).
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, Hash)]
 pub enum Groups {
@@ -485,7 +497,7 @@ mod tests {
             "camera.fov_y 180",
             "camera.near 0 must be positive",
             "lights[0].position [NaN, 0.0, 0.0] is not finite",
-            "objects[0] (a.obj) transform.rotate.axis is zero",
+            "objects[0] (a) transform.rotate.axis is zero",
         ] {
             assert!(text.contains(expected), "missing {expected:?} in\n{text}");
         }

@@ -136,7 +136,7 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
         }
     }
     for (i, object) in desc.objects.iter().enumerate() {
-        let at = format!("objects[{i}] ({})", object.obj.display());
+        let at = format!("objects[{i}] ({})", object.display_name());
         check(
             !object.obj.as_os_str().is_empty(),
             format!("objects[{i}].obj is empty: name an OBJ file, relative to the scene file"),
@@ -285,7 +285,7 @@ pub fn warnings(desc: &SceneDesc) -> Vec<String> {
             };
             warnings.push(format!(
                 "objects[{i}] ({}) transform: {why}; {what}",
-                object.obj.display()
+                object.display_name()
             ));
         }
     }
