@@ -318,9 +318,22 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
         ]
     );
     assert!(text.contains("light 0: point at (0, 1.5, 0.9)"), "{text}");
+    assert!(!text.contains("textures"), "an untextured scene lists none:\n{text}");
     let seed = common::repo().join("scenes/seed_cornell_box.ron");
     let text = stdout(&phong(dir.path(), &["inspect", seed.to_str().unwrap()]));
     assert!(text.contains("preset, `material` line"), "{text}");
+    // Four crates share one image: one line, its size as the PNG's header says.
+    let crates = common::repo().join("scenes/textured_crates.ron");
+    let text = stdout(&phong(dir.path(), &["inspect", crates.to_str().unwrap()]));
+    let png = common::repo().join("assets/crate/crate.png");
+    let (width, height) = image::image_dimensions(&png).unwrap();
+    assert!(
+        text.contains(&format!(
+            "textures\n  {}: {width}x{height}, diffuse map of crate\nlights",
+            png.display()
+        )),
+        "{text}"
+    );
 }
 
 #[test]

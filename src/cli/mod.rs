@@ -837,6 +837,44 @@ fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
     Ok(())
 }
 
+/// One line per image the scene loaded: its file, size, and each map it is for.
+fn write_textures(out: &mut String, scene: &LoadedScene) {
+    if scene.textures.is_empty() {
+        return;
+    }
+    // By image: its file, and "diffuse map of crate/wood" for each use, in first-use order.
+    let mut images: Vec<(Option<&Path>, Vec<String>)> =
+        vec![(None, Vec::new()); scene.textures.len()];
+    for object in &scene.objects {
+        for part in &object.parts {
+            for role in crate::core::material::MapRole::ALL {
+                let (Some(&index), Some(path)) =
+                    (part.maps.get(role), part.material.maps.get(role))
+                else {
+                    continue;
+                };
+                let (file, uses) = &mut images[index];
+                *file = Some(path);
+                let used = format!("{role} map of {}", part.material.name);
+                if !uses.contains(&used) {
+                    uses.push(used);
+                }
+            }
+        }
+    }
+    let _ = writeln!(out, "textures");
+    for ((file, uses), image) in images.iter().zip(&scene.textures) {
+        let _ = writeln!(
+            out,
+            "  {}: {}x{}, {}",
+            file.map_or("?".into(), |f| f.display().to_string()),
+            image.width,
+            image.height,
+            uses.join(", ")
+        );
+    }
+}
+
 /// "1 object", "2 objects".
 fn count(n: usize, thing: &str) -> String {
     if n == 1 {
@@ -899,6 +937,7 @@ pub fn inspect(scene: &LoadedScene) -> String {
             surface.source
         );
     }
+    write_textures(&mut out, scene);
     // Lights as the scene file writes them (their colours before any sRGB decoding).
     let _ = writeln!(out, "lights");
     let rgb = |v: [f32; 3]| vector(v.map(f64::from));
