@@ -138,3 +138,24 @@ fn a_fifo_or_a_device_is_refused_at_once_not_read() {
         "scene.ron: error: cannot read scene file: a device, not a regular file\n"
     );
 }
+
+/// A file whose size, taken before it is read, leaves no room for the byte-order mark it starts
+/// with: what a file growing while it is opened (an editor saving in place during hot reload)
+/// looks like. `/proc/self/environ` is sized 0 and holds the environment, here one variable
+/// whose name starts with a mark.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_file_sized_smaller_than_its_byte_order_mark_is_read_not_panicked_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["check", "/proc/self/environ"])
+        .current_dir(dir.path())
+        .env_clear()
+        .env("\u{FEFF}A", "1")
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{said}");
+    // Read past its mark, it is a scene file whose RON does not parse.
+    assert!(said.contains("/proc/self/environ:1:1: error:"), "{said}");
+}

@@ -152,7 +152,8 @@ impl Source {
 
     /// Everything the source holds, for the inputs read whole (scenes, MTL files, images).
     pub fn read_all(mut self) -> Result<Vec<u8>, ReadError> {
-        let mut bytes = Vec::with_capacity(self.len as usize);
+        // The size is a hint taken at opening; the limit is what is read at most.
+        let mut bytes = Vec::with_capacity(self.len.min(self.limit) as usize);
         self.read_to_end(&mut bytes).map_err(|e| {
             // The limit a growing file ran into comes back as itself, not as an I/O error.
             let too_large = match e.get_ref().and_then(|inner| inner.downcast_ref()) {
@@ -194,7 +195,9 @@ pub fn open(path: &Path, kind: FileKind) -> Result<Source, ReadError> {
     let mut head = [0; BOM.len()];
     let has_bom = file.read_exact(&mut head).is_ok() && head == *BOM;
     if has_bom {
-        len -= BOM.len() as u64;
+        // The size was taken before the read: a file that grew in between (an editor saving in
+        // place), or one the kernel sizes as 0 (/proc), can hold a mark its size leaves no room for.
+        len = len.saturating_sub(BOM.len() as u64);
     } else {
         file.seek(io::SeekFrom::Start(0)).map_err(io_error)?;
     }
