@@ -318,7 +318,10 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
         ]
     );
     assert!(text.contains("light 0: point at (0, 1.5, 0.9)"), "{text}");
-    assert!(!text.contains("textures"), "an untextured scene lists none:\n{text}");
+    assert!(
+        !text.contains("textures"),
+        "an untextured scene lists none:\n{text}"
+    );
     let seed = common::repo().join("scenes/seed_cornell_box.ron");
     let text = stdout(&phong(dir.path(), &["inspect", seed.to_str().unwrap()]));
     assert!(text.contains("preset, `material` line"), "{text}");
@@ -594,6 +597,35 @@ fn bench_load_reads_a_generated_obj_with_both_readers_and_prints_their_ratio() {
     );
     let ratio: f64 = cells[8].parse().unwrap();
     assert!(ratio > 0.0 && ratio.is_finite(), "{row}");
+}
+
+/// Files the engine reads that tobj's own code cannot: a one-value colour in the MTL (tobj's
+/// MTL reader panics on it) and faces with and without texture coordinates (tobj's arrays are
+/// then short of some).
+#[test]
+fn bench_load_measures_files_tobj_reads_only_in_part() {
+    let dir = folder_with(&[
+        ("grey.mtl", "newmtl grey\nKd 0.5\n"),
+        (
+            "grey.obj",
+            "mtllib grey.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n",
+        ),
+        (
+            "mixed.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n",
+        ),
+    ]);
+    let args = ["bench", "load", "grey.obj", "mixed.obj", "--triangles", "2"];
+    let output = phong(dir.path(), &args);
+    let table = stdout(&output);
+    assert!(output.status.success(), "{}", stderr(&output));
+    for (file, triangles) in [("grey.obj", "1"), ("mixed.obj", "2")] {
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {file} ")))
+            .unwrap_or_else(|| panic!("no row for {file}:\n{table}"));
+        assert_eq!(row.split('|').map(str::trim).nth(3), Some(triangles), "{row}");
+    }
 }
 
 #[test]

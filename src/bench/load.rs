@@ -82,18 +82,22 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj(path, &options)?;
+    // No MTL file is read, as the engine's OBJ path measured beside it reads none (the loader
+    // does, apart); tobj's MTL reader would also panic on a one-value colour such as `Kd 0.5`.
+    let mut reader = std::io::BufReader::new(std::fs::File::open(path)?);
+    let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })?;
     Ok(models
         .into_iter()
         .map(|model| {
             let mesh = model.mesh;
             let position = |i: usize| [0, 1, 2].map(|c| mesh.positions[3 * i + c]);
-            let uv = |i: usize| {
-                if mesh.texcoords.is_empty() {
-                    [0.0; 2]
-                } else {
-                    [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
-                }
+            // tobj leaves out the coordinates of corners without them, so a mesh of faces with
+            // and without is short of some.
+            let uv = |i: usize| match mesh.texcoords.get(2 * i..2 * i + 2) {
+                Some(&[u, v]) => [u, 1.0 - v],
+                _ => [0.0; 2],
             };
             let has_uvs = !mesh.texcoords.is_empty();
             if mesh.normals.is_empty() {
@@ -117,7 +121,7 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
             let vertices = (0..mesh.positions.len() / 3)
                 .map(|i| Vertex {
                     position: position(i),
-                    normal: [0, 1, 2].map(|c| mesh.normals[3 * i + c]),
+                    normal: [0, 1, 2].map(|c| mesh.normals.get(3 * i + c).copied().unwrap_or(0.0)),
                     uv: uv(i),
                 })
                 .collect();
