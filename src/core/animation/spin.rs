@@ -114,4 +114,22 @@ mod tests {
             1e-6,
         );
     }
+
+    /// Any finite non-zero axis is a direction, however far its length is from an f64's range.
+    #[test]
+    fn an_axis_of_any_finite_length_turns_as_its_direction() {
+        for y in [1e-200, 5e-324, 1e300, f64::MAX] {
+            let spin = Animation::Spin(Spin {
+                axis: [0.0, y, 0.0],
+                period: 8.0,
+                phase_degrees: 0.0,
+                pivot: [0.0; 3],
+            });
+            assert!(spin.validate().is_empty(), "{y}");
+            let angle = std::f64::consts::FRAC_PI_4;
+            let x = DVec3::new(angle.cos(), 0.0, -angle.sin());
+            let turned = apply(&[spin], &Transform::default(), 1.0);
+            assert_near(turned.rotation * Vec3::X, x, 1e-6);
+        }
+    }
 }
