@@ -624,7 +624,11 @@ fn bench_load_measures_files_tobj_reads_only_in_part() {
             .lines()
             .find(|l| l.starts_with(&format!("| {file} ")))
             .unwrap_or_else(|| panic!("no row for {file}:\n{table}"));
-        assert_eq!(row.split('|').map(str::trim).nth(3), Some(triangles), "{row}");
+        assert_eq!(
+            row.split('|').map(str::trim).nth(3),
+            Some(triangles),
+            "{row}"
+        );
     }
 }
 
@@ -645,4 +649,26 @@ fn a_wgpu_backend_that_names_nothing_is_refused_as_such() {
     );
     assert!(!said.contains("install Mesa's lavapipe"), "{said}");
     assert!(!dir.path().join("out.png").exists());
+}
+
+/// A bare model is framed by a camera whose near and far are f32: one spanning nearly f32's
+/// own range is refused at once, naming its extent, and a huge one within it still opens.
+#[test]
+fn a_bare_model_too_large_to_frame_is_refused_and_a_huge_one_framed() {
+    let triangle = |c: &str| format!("v -{c} -{c} -{c}\nv {c} -{c} -{c}\nv {c} {c} {c}\nf 1 2 3\n");
+    let dir = folder_with(&[
+        ("too_large.obj", &triangle("3e38")),
+        ("huge.obj", &triangle("1e30")),
+    ]);
+    let output = phong(dir.path(), &["check", "too_large.obj"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains(
+            "too_large.obj: error: the model spans -3.000e38 to 3.000e38: too large for a camera to frame"
+        ),
+        "{}",
+        stderr(&output)
+    );
+    let output = phong(dir.path(), &["check", "huge.obj"]);
+    assert!(output.status.success(), "{}", stderr(&output));
 }

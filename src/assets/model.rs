@@ -11,7 +11,7 @@ use glam::DVec3;
 
 use super::{AssetCache, LoadedScene, loader};
 use crate::core::color::ColorMode;
-use crate::core::error::Problems;
+use crate::core::error::{InputError, Problems};
 use crate::scene::{
     CameraDesc, DEFAULT_BACKGROUND, DirectionalLightDesc, Groups, LightDesc, Normals, ObjectDesc,
     SceneDesc, TransformDesc,
@@ -45,7 +45,21 @@ pub(super) fn load(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, P
         .filter_map(|part| part.mesh.bounds())
         .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
     if let Some((lo, hi)) = bounds {
-        loaded.desc.camera = framing(lo.as_dvec3(), hi.as_dvec3());
+        let camera = framing(lo.as_dvec3(), hi.as_dvec3());
+        // near and far are f32, as the GPU's depth is: a model spanning near f32's own range
+        // cannot be framed, and a camera it cannot validate would only fail later.
+        if !(camera.near.is_finite() && camera.far.is_finite()) {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "the model spans {:.3e} to {:.3e}: too large for a camera to frame (its far plane passes the largest f32); scale it down",
+                    lo.min_element(),
+                    hi.max_element()
+                ),
+            )
+            .into());
+        }
+        loaded.desc.camera = camera;
     }
     Ok(loaded)
 }
