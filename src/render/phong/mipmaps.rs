@@ -2,7 +2,9 @@
 //! 1), each texel the mean of the texels above it that it covers (a 2x2 block, or 3 texels
 //! with a third of a texel's weight each side where a size is odd), averaged in linear light for
 //! an sRGB texture so a minified pattern keeps its brightness. Levels are kept in f32 until
-//! each is stored, so rounding does not pile up down the chain.
+//! each is stored, so rounding does not pile up down the chain; the first is read from the
+//! image's bytes as it is averaged, so no f32 copy of the whole image (16 bytes a texel: 4 GiB
+//! for a 16384-square texture) is ever made.
 
 use crate::core::color::{ColorMode, linear_to_srgb, srgb_to_linear};
 use crate::core::texture::TextureImage;
@@ -33,54 +35,72 @@ fn footprints(n: usize) -> Vec<Vec<(usize, f32)>> {
 
 /// Every level after the first, in order, as RGBA8 rows.
 pub fn smaller_levels(image: &TextureImage, color: ColorMode) -> Vec<Vec<u8>> {
-    let decode = |v: u8, channel: usize| {
-        let v = f64::from(v) / 255.0;
-        // Alpha is coverage, never sRGB-encoded.
-        (match color {
-            ColorMode::Srgb if channel < 3 => srgb_to_linear(v),
-            _ => v,
-        }) as f32
+    // Each byte's linear value, looked up: alpha is coverage, never sRGB-encoded.
+    let linear = |channel: usize| -> [f32; 256] {
+        std::array::from_fn(|v| {
+            let v = v as f64 / 255.0;
+            (match color {
+                ColorMode::Srgb if channel < 3 => srgb_to_linear(v),
+                _ => v,
+            }) as f32
+        })
     };
-    let encode = |v: f32, channel: usize| {
-        let v = match color {
-            ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
-            _ => f64::from(v),
+    let (colour, alpha) = (linear(0), linear(3));
+    let encode = |level: &[f32]| -> Vec<u8> {
+        let byte = |v: f32, channel: usize| {
+            let v = match color {
+                ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
+                _ => f64::from(v),
+            };
+            (v * 255.0).round().clamp(0.0, 255.0) as u8
         };
-        (v * 255.0).round().clamp(0.0, 255.0) as u8
+        level
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| byte(v, i % 4))
+            .collect()
     };
-    let mut above: Vec<f32> = image
-        .rgba
-        .iter()
-        .enumerate()
-        .map(|(i, &v)| decode(v, i % 4))
-        .collect();
-    let (mut width, mut height) = (image.width as usize, image.height as usize);
     let mut levels = Vec::new();
-    for _ in 1..level_count(image.width, image.height) {
-        let (xs, ys) = (footprints(width), footprints(height));
-        let mut level = vec![0.0f32; xs.len() * ys.len() * 4];
-        for (y, rows) in ys.iter().enumerate() {
-            for (x, columns) in xs.iter().enumerate() {
-                for &(sy, wy) in rows {
-                    for &(sx, wx) in columns {
-                        for c in 0..4 {
-                            level[(y * xs.len() + x) * 4 + c] +=
-                                above[(sy * width + sx) * 4 + c] * wx * wy;
-                        }
+    if level_count(image.width, image.height) < 2 {
+        return levels;
+    }
+    let bytes = &image.rgba;
+    let first = |i: usize| {
+        let table = if i % 4 < 3 { &colour } else { &alpha };
+        table[usize::from(bytes[i])]
+    };
+    let (mut above, mut width, mut height) =
+        average_down(first, image.width as usize, image.height as usize);
+    levels.push(encode(&above));
+    for _ in 2..level_count(image.width, image.height) {
+        (above, width, height) = average_down(|i| above[i], width, height);
+        levels.push(encode(&above));
+    }
+    levels
+}
+
+/// The level below a `width` x `height` one whose texel channel `i` (RGBA, row by row) is
+/// `above(i)`, with its size.
+fn average_down(
+    above: impl Fn(usize) -> f32,
+    width: usize,
+    height: usize,
+) -> (Vec<f32>, usize, usize) {
+    let (xs, ys) = (footprints(width), footprints(height));
+    let mut level = vec![0.0f32; xs.len() * ys.len() * 4];
+    for (y, rows) in ys.iter().enumerate() {
+        for (x, columns) in xs.iter().enumerate() {
+            for &(sy, wy) in rows {
+                for &(sx, wx) in columns {
+                    for c in 0..4 {
+                        level[(y * xs.len() + x) * 4 + c] +=
+                            above((sy * width + sx) * 4 + c) * wx * wy;
                     }
                 }
             }
         }
-        levels.push(
-            level
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| encode(v, i % 4))
-                .collect(),
-        );
-        (width, height, above) = (xs.len(), ys.len(), level);
     }
-    levels
+    (level, xs.len(), ys.len())
 }
 
 #[cfg(test)]
