@@ -678,7 +678,11 @@ impl MipLevel {
             let (tx, ty) = (tx.rem_euclid(w), ty.rem_euclid(h));
             self.texels[(ty * w + tx) as usize]
         };
-        let (x0, y0) = (x0 as i64, y0 as i64);
+        // Wrapped while still f64: a huge coordinate saturates i64, and x0 + 1 would overflow.
+        let (x0, y0) = (
+            x0.rem_euclid(w as f64) as i64,
+            y0.rem_euclid(h as f64) as i64,
+        );
         let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
         let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
         top.lerp(bottom, fy)
@@ -799,5 +803,30 @@ pub fn srgb_decode(encoded: f64) -> f64 {
         encoded / 12.92
     } else {
         ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Repeat wraps any coordinate, however large: the texel read is the one the coordinate's
+    /// integer part wraps to (its fraction is gone at that size).
+    #[test]
+    fn bilinear_wraps_huge_coordinates_to_a_texel() {
+        let texels: Vec<DVec3> = (0..6).map(|i| DVec3::splat(f64::from(i))).collect();
+        let level = MipLevel {
+            width: 3,
+            height: 2,
+            texels,
+        };
+        // In exact integers (Python's, on the same doubles): floor(3e38 · 3 − 0.5) mod 3 = 1 and
+        // floor(−3e38 · 2 − 0.5) mod 2 = 0, so texel (1, 0).
+        assert_eq!(level.bilinear(DVec2::new(3e38, -3e38)), DVec3::ONE);
+        assert_eq!(level.bilinear(DVec2::new(0.5 / 3.0, 0.25)), DVec3::ZERO);
+        assert_eq!(
+            level.bilinear(DVec2::new(1.5 / 3.0, 1.5 / 2.0)),
+            DVec3::splat(4.0)
+        );
     }
 }

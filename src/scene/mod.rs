@@ -503,6 +503,43 @@ mod tests {
         }
     }
 
+    /// Up is judged against the view's direction, whatever its length: an eye 1e300 from its
+    /// target has one, and only an up along it, or none, is refused; a difference beyond an f64
+    /// is refused as that.
+    #[test]
+    fn the_camera_up_is_judged_by_direction_at_any_distance() {
+        let camera = |eye: &str, target: &str, up: &str| {
+            let text = format!("(camera: (eye: {eye}, target: {target}, up: {up}))");
+            parse_scene_desc(&text, Path::new("s.ron")).map_err(|e| e.to_string())
+        };
+        assert!(camera("(1e300, 1, 3)", "(-1e300, 0, 0)", "(0, 1, 0)").is_ok());
+        assert!(camera("(0, 0, 3)", "(0, 0, 0)", "(0, 1e-300, 0)").is_ok());
+        for (eye, target, up, said) in [
+            (
+                "(1e300, 0, 0)",
+                "(-1e300, 0, 0)",
+                "(1, 0, 0)",
+                "camera.up is zero or parallel",
+            ),
+            (
+                "(0, 0, 3)",
+                "(0, 0, 0)",
+                "(0, 0, 0)",
+                "camera.up is zero or parallel",
+            ),
+            (
+                "(1e308, 0, 0)",
+                "(-1e308, 0, 0)",
+                "(0, 1, 0)",
+                "are too far apart",
+            ),
+        ] {
+            let err = camera(eye, target, up).unwrap_err();
+            assert!(err.contains(said), "{eye} {target} {up}: {err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+        }
+    }
+
     #[test]
     fn more_lights_than_the_shader_holds_is_an_error_naming_the_limit() {
         let lights = vec!["Point(position: (0, 1, 0))"; MAX_LIGHTS + 1].join(", ");

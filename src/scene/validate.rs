@@ -30,12 +30,21 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
         camera.eye != camera.target,
         "camera.eye equals camera.target: the view has no direction".into(),
     );
-    let forward = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
+    // Each scaled to a largest component of 1 first, so an eye 1e300 from its target is judged
+    // by its direction, not by a length that overflows.
+    let scaled = |v: glam::DVec3| v / v.abs().max_element();
+    let view = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
+    check(
+        view.is_finite() || !(finite(&camera.eye) && finite(&camera.target)),
+        "camera.eye and camera.target are too far apart: their difference is beyond an f64".into(),
+    );
+    let (forward, up) = (scaled(view), scaled(glam::DVec3::from(camera.up)));
     // With no view direction, up cannot be judged against it: that is reported once, above.
     check(
         camera.eye == camera.target
-            || forward.cross(glam::DVec3::from(camera.up)).length_squared()
-                > 1e-12 * forward.length_squared(),
+            || !view.is_finite()
+            || forward.cross(up).length_squared()
+                > 1e-12 * forward.length_squared() * up.length_squared(),
         "camera.up is zero or parallel to the view direction".into(),
     );
     check(
