@@ -14,16 +14,16 @@ use crate::core::mesh::{MeshData, Vertex};
 
 /// OBJ reading: for each file, and a generated OBJ of `triangles` triangles, the engine's whole
 /// OBJ path (read, parse, parts, normals, the vertex and index arrays the GPU takes) against
-/// bare `tobj::load_obj` (triangulated, single-indexed) plus building the same arrays, in this
-/// process, the best of three runs each, taken in turns.
+/// bare tobj (`load_obj_buf`, triangulated, single-indexed, no MTL read) plus building the same
+/// arrays, in this process, the best of three runs each (or of half a second's), taken in turns.
 pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String> {
     let dir = tempfile::tempdir()?;
     let generated = dir.path().join("generated.obj");
     std::fs::write(&generated, generated_obj(triangles))?;
     let mut out = String::from(
         "OBJ reading: the engine's whole OBJ path (read, parse, parts, normals, vertex arrays)\n\
-         against tobj::load_obj (triangulate, single_index) plus the same vertex build; best of\n\
-         3 each for time, the heap held at the peak for memory\n\n\
+         against tobj::load_obj_buf (triangulate, single_index, no MTL) plus the same vertex build; best of\n\
+         3 runs each, or of half a second's, for time, the heap held at the peak for memory\n\n\
          | file | MB | triangles | engine ms | engine MB/s | tobj ms | tobj MB/s | engine / tobj | engine heap MB | tobj heap MB | heap ratio |\n\
          | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
     );
@@ -32,7 +32,12 @@ pub fn obj_loading(files: &[PathBuf], triangles: usize) -> anyhow::Result<String
         let (mut engine, mut baseline) = (Duration::MAX, Duration::MAX);
         let (mut engine_heap, mut baseline_heap) = (None, None);
         let mut triangle_count = 0;
-        for _ in 0..3 {
+        // Best of 3, or of as many as half a second of both readers takes: a 2 MB file read in
+        // 15 ms is otherwise at the mercy of one scheduler hiccup on a shared machine.
+        let measuring = Instant::now();
+        let mut runs = 0;
+        while runs < 3 || (measuring.elapsed() < Duration::from_millis(500) && runs < 50) {
+            runs += 1;
             let started = Instant::now();
             let (obj, heap) = heap_during(|| -> anyhow::Result<_> {
                 let mut source = source::open(path, FileKind::Obj)?;
