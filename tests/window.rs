@@ -98,16 +98,18 @@ fn cpu_seconds(pid: u32) -> f64 {
     ticks / 100.0
 }
 
-/// What a viewer does over two seconds once it has started: the CPU seconds it uses and the
-/// frames it presents (counted from its trace log). Without a scene it is started as a new user
-/// would, with no arguments at all.
+/// What a viewer did over two seconds.
 struct TwoSeconds {
+    /// User plus system CPU seconds.
     cpu: f64,
+    /// Frames presented, counted from its trace log.
     frames: usize,
 }
 
+/// What a viewer does over two seconds once its scene has loaded and been drawn. Without a scene it is
+/// started as a new user would, with no arguments at all.
 fn viewer_over_two_seconds(display: &str, scene: Option<&str>) -> TwoSeconds {
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let args = match scene {
         Some(scene) => vec!["view", "--width", "320", "--height", "240", scene],
         None => vec![],
@@ -115,21 +117,24 @@ fn viewer_over_two_seconds(display: &str, scene: Option<&str>) -> TwoSeconds {
     let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(&args)
         .env("DISPLAY", display)
-        .env("RUST_LOG", "warn,phong::viewer=trace")
+        .env("RUST_LOG", "warn,phong::viewer=trace,phong::reload=info")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let presented = std::sync::Arc::new(AtomicUsize::new(0));
+    let loaded = std::sync::Arc::new(AtomicBool::new(false));
     let stderr = child.stderr.take().unwrap();
     let reader = {
-        let presented = presented.clone();
+        let (presented, loaded) = (presented.clone(), loaded.clone());
         std::thread::spawn(move || {
             let mut said = String::new();
             for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
                 let line = line.unwrap_or_default();
                 if line.contains("presented") {
                     presented.fetch_add(1, Ordering::SeqCst);
+                } else if line.contains("loaded in") {
+                    loaded.store(true, Ordering::SeqCst);
                 } else {
                     said.push_str(&line);
                     said.push('\n');
@@ -138,15 +143,24 @@ fn viewer_over_two_seconds(display: &str, scene: Option<&str>) -> TwoSeconds {
             said
         })
     };
-    std::thread::sleep(Duration::from_millis(2500));
-    if let Some(status) = child.try_wait().unwrap() {
-        panic!(
-            "the viewer exited early ({status}):\n{}",
-            reader.join().unwrap()
+    // Measured from half a second after the scene loaded and a frame was presented, however
+    // long those took.
+    let started = Instant::now();
+    while presented.load(Ordering::SeqCst) == 0 || !loaded.load(Ordering::SeqCst) {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "the viewer exited early ({status}):\n{}",
+                reader.join().unwrap()
+            );
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no scene loaded and drawn"
         );
+        std::thread::sleep(Duration::from_millis(50));
     }
+    std::thread::sleep(Duration::from_millis(500));
     let (cpu_before, frames_before) = (cpu_seconds(child.id()), presented.load(Ordering::SeqCst));
-    assert!(frames_before > 0, "the viewer presented no frame in 2.5 s");
     std::thread::sleep(Duration::from_secs(2));
     let used = TwoSeconds {
         cpu: cpu_seconds(child.id()) - cpu_before,
