@@ -1,18 +1,17 @@
 //! What the graphics device refuses becomes a reported error, never a panic: each case asks for
-//! a device with one limit set below what the scene needs.
+//! a device with one limit set below what the scene needs. Also what every clone of a device
+//! shares: its errors and the values made once for it.
 
 mod common;
+
+use std::sync::Arc;
 
 use common::{QUAD_OBJ, folder_with, load};
 use phong::render::{Gpu, RenderError, RenderSettings, SceneRenderer};
 
-/// A device like the adapter's, with `shrink` applied to its limits; `None` without an adapter.
-fn smaller_gpu(shrink: impl Fn(&mut wgpu::Limits)) -> Option<Gpu> {
-    match Gpu::headless_limited(|adapter| {
-        let mut limits = adapter.limits();
-        shrink(&mut limits);
-        limits
-    }) {
+/// The device made, or `None` (after saying so) on a machine with no adapter, which CI must have.
+fn or_skip(made: Result<Gpu, RenderError>) -> Option<Gpu> {
+    match made {
         Ok(gpu) => Some(gpu),
         Err(e) => {
             assert!(
@@ -23,6 +22,58 @@ fn smaller_gpu(shrink: impl Fn(&mut wgpu::Limits)) -> Option<Gpu> {
             None
         }
     }
+}
+
+/// A device like the adapter's, with `shrink` applied to its limits; `None` without an adapter.
+fn smaller_gpu(shrink: impl Fn(&mut wgpu::Limits)) -> Option<Gpu> {
+    or_skip(Gpu::headless_limited(|adapter| {
+        let mut limits = adapter.limits();
+        shrink(&mut limits);
+        limits
+    }))
+}
+
+#[test]
+fn a_shared_value_is_made_once_per_device_and_a_failed_make_stores_nothing() {
+    let Some(gpu) = or_skip(Gpu::headless()) else {
+        return;
+    };
+    let refused = gpu.shared::<u32>(|| Err("refused".into()));
+    assert_eq!(refused, Err("refused".to_string()));
+    let made = gpu.clone().shared(|| Ok(7u32)).unwrap();
+    let again = gpu.shared::<u32>(|| panic!("made twice")).unwrap();
+    assert!(Arc::ptr_eq(&made, &again), "a clone shares the device's");
+    assert_eq!(
+        *gpu.shared(|| Ok("a type of its own")).unwrap(),
+        "a type of its own"
+    );
+}
+
+#[test]
+fn errors_nothing_catches_are_kept_not_panicked_on() {
+    let Some(gpu) = or_skip(Gpu::headless()) else {
+        return;
+    };
+    // A buffer mapped for reading cannot also be a vertex buffer: a validation error.
+    let invalid = || wgpu::BufferDescriptor {
+        label: Some("invalid on purpose"),
+        size: 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::VERTEX,
+        mapped_at_creation: false,
+    };
+    let _invalid = gpu.device.create_buffer(&invalid());
+    let errors = gpu.take_errors();
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        gpu.take_errors().is_empty(),
+        "taken errors are not reported twice"
+    );
+    let caught = gpu.scoped(|| gpu.device.create_buffer(&invalid()));
+    assert!(caught.is_err());
+    assert!(
+        gpu.take_errors().is_empty(),
+        "a scope keeps its error to itself"
+    );
 }
 
 fn gpu_error(result: Result<impl Sized, RenderError>) -> String {
