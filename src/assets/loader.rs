@@ -54,7 +54,6 @@ fn load_with(
         textures: Vec::new(),
         problems: Vec::new(),
         unknown_materials_warned: HashSet::new(),
-        failed_textures: HashSet::new(),
         warnings: scene::warnings(&desc)
             .into_iter()
             .map(|warning| InputError::new(scene_path, warning))
@@ -114,14 +113,14 @@ struct Loader<'a> {
     /// Each MTL file read so far in this load: many OBJs naming one library read it once, and
     /// its warnings are reported once.
     mtls: HashMap<PathBuf, Arc<mtl::MtlFile>>,
-    texture_index: HashMap<PathBuf, usize>,
+    /// Each image read so far in this load, by file: its index in `textures`, or `None` where it
+    /// failed (reported once, for the first material naming it, and not read again).
+    texture_index: HashMap<PathBuf, Option<usize>>,
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
     warnings: Vec<InputError>,
     /// The `usemtl` lines warned of, by OBJ and line: parts that share one are told of once.
     unknown_materials_warned: HashSet<(PathBuf, usize)>,
-    /// Images that failed, reported once (for the first material naming them) and not read again.
-    failed_textures: HashSet<PathBuf>,
 }
 
 impl Loader<'_> {
@@ -407,11 +406,8 @@ impl Loader<'_> {
     }
 
     fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
-        if let Some(&index) = self.texture_index.get(path) {
-            return Some(index);
-        }
-        if self.failed_textures.contains(path) {
-            return None;
+        if let Some(&known) = self.texture_index.get(path) {
+            return known;
         }
         self.list(path);
         let limits = self.cache.limits;
@@ -431,7 +427,7 @@ impl Loader<'_> {
             Ok(image) => {
                 self.textures.push(image);
                 self.texture_index
-                    .insert(path.to_path_buf(), self.textures.len() - 1);
+                    .insert(path.to_path_buf(), Some(self.textures.len() - 1));
                 Some(self.textures.len() - 1)
             }
             Err(mut e) => {
@@ -440,7 +436,7 @@ impl Loader<'_> {
                     e.message
                 );
                 self.problems.push(e);
-                self.failed_textures.insert(path.to_path_buf());
+                self.texture_index.insert(path.to_path_buf(), None);
                 None
             }
         }
