@@ -9,6 +9,13 @@
 use bevy_ecs::component::Component;
 use glam::{DMat3, DMat4, DVec3, Mat3, Quat, Vec3};
 
+/// `v`'s unit direction, for any finite non-zero `v` (NaN for zero): scaled to a largest
+/// component of 1 first, since the length of (1e-200, 0, 0) or (1e300, 0, 0) underflows or
+/// overflows an f64 and `normalize` alone gives NaN.
+pub fn unit_direction(v: DVec3) -> DVec3 {
+    (v / v.abs().max_element()).normalize()
+}
+
 /// Scale, then rotate, then translate: the model matrix is T·R·S, as the original program built
 /// it with glm.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]

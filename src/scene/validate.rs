@@ -3,7 +3,7 @@
 
 use super::{LightDesc, MAX_LIGHTS, MaterialDesc, SceneDesc, Vec3Desc};
 use crate::core::animation::Animation;
-use crate::core::transform::DrawMatrices;
+use crate::core::transform::{DrawMatrices, unit_direction};
 
 /// Every reason the description cannot be drawn, each naming the field.
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
@@ -30,15 +30,17 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
         camera.eye != camera.target,
         "camera.eye equals camera.target: the view has no direction".into(),
     );
-    // Each scaled to a largest component of 1 first, so an eye 1e300 from its target is judged
-    // by its direction, not by a length that overflows.
-    let scaled = |v: glam::DVec3| v / v.abs().max_element();
     let view = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
     check(
         view.is_finite() || !(finite(&camera.eye) && finite(&camera.target)),
         "camera.eye and camera.target are too far apart: their difference is beyond an f64".into(),
     );
-    let (forward, up) = (scaled(view), scaled(glam::DVec3::from(camera.up)));
+    // By direction, so an eye 1e300 from its target is judged by where it looks, not by a
+    // length that overflows.
+    let (forward, up) = (
+        unit_direction(view),
+        unit_direction(glam::DVec3::from(camera.up)),
+    );
     // With no view direction, up cannot be judged against it: that is reported once, above.
     check(
         camera.eye == camera.target

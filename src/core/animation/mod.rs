@@ -126,12 +126,8 @@ fn dvec(v: &[f64; 3]) -> DVec3 {
     DVec3::from_array(*v)
 }
 
-/// `v`'s direction, for any finite non-zero `v`: scaled to a largest component of 1 first, since
-/// the length of (1e-200, 0, 0) or (1e300, 0, 0) underflows or overflows an f64 and `normalize`
-/// alone gives NaN.
 fn unit(v: &[f64; 3]) -> DVec3 {
-    let v = dvec(v);
-    (v / v.abs().max_element()).normalize()
+    crate::core::transform::unit_direction(dvec(v))
 }
 
 fn finite(v: &[f64; 3]) -> bool {
