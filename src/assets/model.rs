@@ -19,8 +19,17 @@ use crate::scene::{
 
 /// Whether `path` names a model rather than a scene file: by its extension, `.obj` in any case.
 pub fn is_model(path: &Path) -> bool {
+    has_extension(path, "obj")
+}
+
+/// Whether `path` is named as a scene file is: `.ron`, in any case.
+pub fn is_scene_file(path: &Path) -> bool {
+    has_extension(path, "ron")
+}
+
+fn has_extension(path: &Path, extension: &str) -> bool {
     path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+        .is_some_and(|e| e.eq_ignore_ascii_case(extension))
 }
 
 /// Where a model without normals of its own keeps its edges: faces meeting at more than this are

@@ -5,6 +5,7 @@
 //! 1 anything else (no graphics device, a device error). The work itself lives in the library
 //! modules.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -18,6 +19,7 @@ use crate::core::color::ColorMode;
 use crate::core::error::{DIAGNOSTICS, Problems, Severity};
 use crate::core::material;
 use crate::ecs::components::{MeshId, PartOf, Surface};
+use crate::output;
 use crate::render::{self, Gpu, RenderSettings};
 use crate::scene::LightDesc;
 
@@ -95,7 +97,7 @@ pub enum Command {
         /// Render a sequence: frames A..B (B not included), A..=B, or N (0..N); frame k shows
         /// scene time k / fps, exactly what --time k/fps shows.
         #[arg(long, value_name = "RANGE", allow_hyphen_values = true)]
-        frames: Option<crate::output::FrameRange>,
+        frames: Option<output::FrameRange>,
         /// Frames per second of scene time in a sequence, and the GIF's playback rate.
         #[arg(long, default_value_t = 30.0)]
         fps: f64,
@@ -107,7 +109,7 @@ pub enum Command {
             conflicts_with = "time",
             allow_hyphen_values = true
         )]
-        turntable: Option<crate::output::Seconds>,
+        turntable: Option<output::Seconds>,
         #[command(flatten)]
         look: LookArgs,
     },
@@ -537,7 +539,7 @@ enum When {
     },
     Sequence {
         /// Without it, the turntable's one loop.
-        frames: Option<crate::output::FrameRange>,
+        frames: Option<output::FrameRange>,
         fps: f64,
         /// Seconds the camera takes to go once round its target.
         turntable: Option<f64>,
@@ -572,8 +574,8 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
             (true, Some(_)) => format!("{stem}_turntable.gif"),
         })
     });
-    let output = crate::output::Output::parse(&output_path, sequence)
-        .map_err(|e| bad_argument("render", e))?;
+    let output =
+        output::Output::parse(&output_path, sequence).map_err(|e| bad_argument("render", e))?;
 
     let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
     let mut loaded = load(job.scene.as_deref(), gpu.asset_limits())?;
@@ -620,7 +622,7 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     };
     // A file that cannot be written is the user's path to fix: exit 2, as bad input.
     let unwritable = |e: String| bad_argument("render", e);
-    let mut sink = crate::output::FrameSink::open(output, fps).map_err(unwritable)?;
+    let mut sink = output::FrameSink::open(output, fps).map_err(unwritable)?;
     let progress = progress_bar(frames.count(), job.quiet || !sequence);
     for (frame, seconds) in frames.times() {
         progress.set_message(sink.destination(frame).display().to_string());
@@ -654,7 +656,7 @@ enum Frames {
     Still(f64),
     /// Frame k shows k / fps: exactly what `--time k/fps` shows.
     AtRate {
-        range: crate::output::FrameRange,
+        range: output::FrameRange,
         fps: f64,
     },
     /// One seamless loop of `frames` frames: frame k shows k · period / frames, so the step from
@@ -743,7 +745,7 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
         .map_err(|e| bad_argument("view", e.to_string()))?;
     check_scene_time("view", options.start_time)?;
     if let Some(screenshot) = &options.screenshot {
-        crate::output::StillFormat::of(screenshot).map_err(|e| bad_argument("view", e))?;
+        output::StillFormat::of(screenshot).map_err(|e| bad_argument("view", e))?;
     }
     crate::viewer::run(options).map_err(|e| match e {
         crate::viewer::ViewerError::Scene(problems) => Failure::Input(problems),
@@ -842,19 +844,17 @@ fn write_textures(out: &mut String, scene: &LoadedScene) {
     if scene.textures.is_empty() {
         return;
     }
-    // By image: its file, and "diffuse map of crate/wood" for each use, in first-use order.
-    let mut images: Vec<(Option<&Path>, Vec<String>)> =
-        vec![(None, Vec::new()); scene.textures.len()];
+    // By image index: its file, and "diffuse map of crate/wood" for each use, in first-use order.
+    let mut images: BTreeMap<usize, (&Path, Vec<String>)> = BTreeMap::new();
     for object in &scene.objects {
         for part in &object.parts {
-            for role in crate::core::material::MapRole::ALL {
+            for role in material::MapRole::ALL {
                 let (Some(&index), Some(path)) =
                     (part.maps.get(role), part.material.maps.get(role))
                 else {
                     continue;
                 };
-                let (file, uses) = &mut images[index];
-                *file = Some(path);
+                let (_, uses) = images.entry(index).or_insert((path, Vec::new()));
                 let used = format!("{role} map of {}", part.material.name);
                 if !uses.contains(&used) {
                     uses.push(used);
@@ -863,11 +863,12 @@ fn write_textures(out: &mut String, scene: &LoadedScene) {
         }
     }
     let _ = writeln!(out, "textures");
-    for ((file, uses), image) in images.iter().zip(&scene.textures) {
+    for (index, (file, uses)) in images {
+        let image = &scene.textures[index];
         let _ = writeln!(
             out,
             "  {}: {}x{}, {}",
-            file.map_or("?".into(), |f| f.display().to_string()),
+            file.display(),
             image.width,
             image.height,
             uses.join(", ")
@@ -1025,10 +1026,7 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
         PathBuf::from(format!("{stem}.ron"))
     });
     // Also what keeps `-o MODEL.obj --force` from writing the scene over the model.
-    if !output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ron"))
-    {
+    if !assets::model::is_scene_file(&output) {
         return Err(bad_argument(
             "init",
             format!(
@@ -1051,7 +1049,7 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
     std::fs::create_dir_all(folder)
         .map_err(|e| bad_argument("init", format!("cannot create {}: {e}", folder.display())))?;
     let text = assets::model::scene_ron(&loaded.desc, &relative_to(folder, model));
-    crate::output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
+    output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
     println!(
         "wrote {}: open it with `phong view {}`",
         output.display(),

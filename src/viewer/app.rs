@@ -123,10 +123,8 @@ impl Viewer {
     /// Opens another scene or model in this window (one dropped on it): the new one loads
     /// while the window shows the background, then replaces the old.
     pub fn open(&mut self, path: PathBuf) -> Result<(), ViewerError> {
-        let openable = crate::assets::model::is_model(&path)
-            || path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+        let openable =
+            crate::assets::model::is_model(&path) || crate::assets::model::is_scene_file(&path);
         if !openable {
             log::error!(
                 "cannot open {}: drop a scene (.ron) or a model (.obj)",
