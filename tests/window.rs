@@ -1,88 +1,18 @@
-//! The real window under X: `phong view --frames N --screenshot` gives the image `phong render`
-//! gives for the same moment. Uses the display in `DISPLAY`, or starts its own Xvfb; without
-//! either it says so and passes, except under CI (`CI` set), where a missing display fails.
+//! The real window under an X server of the test's own (`common::x11`): the viewer driven as a
+//! user drives it, through its event loop with input from the server, and what it shows read
+//! back from the server, compared with what `phong render` writes for the same scene. The
+//! scripted `--frames` path is held to the same renders.
 
 mod common;
 
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// An X server this test started, stopped when dropped.
-struct Xvfb(Child);
-
-/// Held while a server starts or stops. A server that is stopping removes its socket file after
-/// its lock, so a server starting meanwhile could take the freed number and lose its socket.
-static SERVER_CHANGES: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-impl Drop for Xvfb {
-    /// SIGTERM, so the server removes its lock and socket (SIGKILL would leave them behind).
-    fn drop(&mut self) {
-        let _changing = SERVER_CHANGES.lock();
-        let terminated = Command::new("kill").arg(self.0.id().to_string()).status();
-        if !terminated.is_ok_and(|s| s.success()) {
-            let _ = self.0.kill();
-        }
-        let _ = self.0.wait();
-    }
-}
-
-/// The display to use, and the server to keep alive while using it.
-fn display() -> Option<(String, Option<Xvfb>)> {
-    if let Ok(display) = std::env::var("DISPLAY") {
-        return Some((display, None));
-    }
-    // Tests run in parallel, each with its own server. `-displayfd` lets Xvfb pick a free
-    // display number itself and write it once it accepts connections, so no test guesses a
-    // number another server holds or connects before the server listens.
-    let _changing = SERVER_CHANGES.lock();
-    let mut child = Command::new("Xvfb")
-        .args([
-            "-displayfd",
-            "1",
-            "-screen",
-            "0",
-            "1024x768x24",
-            "-nolisten",
-            "tcp",
-            // By default the server resets when its last client leaves, and refuses clients
-            // while it does: a viewer starting just as xdotool disconnects would find no server.
-            "-noreset",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .ok()?;
-    let stdout = child.stdout.take()?;
-    let server = Xvfb(child);
-    let mut number = String::new();
-    std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut number).ok()?;
-    let number = number.trim();
-    (!number.is_empty()).then(|| (format!(":{number}"), Some(server)))
-}
-
-#[derive(PartialEq)]
-enum Needs {
-    Display,
-    Xdotool,
-}
-
-/// The display for one test and the server behind it; `None` (after saying why) when this
-/// machine cannot run the test, which CI must be able to.
-fn session(needs: Needs) -> Option<(String, Option<Xvfb>)> {
-    let in_ci = std::env::var_os("CI").is_some();
-    let Some(session) = display() else {
-        assert!(!in_ci, "CI must provide Xvfb for the window tests");
-        eprintln!("skipped: no DISPLAY and no Xvfb to start");
-        return None;
-    };
-    if needs == Needs::Xdotool && xdotool(&session.0, &["version"]).is_none() {
-        assert!(!in_ci, "CI must provide xdotool for the window tests");
-        eprintln!("skipped: no xdotool");
-        return None;
-    }
-    Some(session)
-}
+use common::x11::{
+    Needs, Phong, drop_file, grab, grab_until, left_drag, looks_like, session,
+    share_off_by_more_than, title, title_with, xdotool,
+};
 
 /// User plus system CPU seconds a process has used so far.
 fn cpu_seconds(pid: u32) -> f64 {
@@ -106,75 +36,40 @@ struct TwoSeconds {
     frames: usize,
 }
 
-/// What a viewer does over two seconds once its scene has loaded and been drawn. Without a scene it is
-/// started as a new user would, with no arguments at all.
+/// The viewer's log with each presented frame traced, and the load's line.
+const FRAME_LOG: &str = "warn,phong::viewer=trace,phong::reload=info";
+
+fn frames_presented(viewer: &Phong) -> usize {
+    viewer.stderr().matches(" presented").count()
+}
+
+/// What a viewer does over two seconds once its scene has loaded and been drawn. Without a scene
+/// it is started as a new user would, with no arguments at all.
 fn viewer_over_two_seconds(display: &str, scene: Option<&str>) -> TwoSeconds {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let args = match scene {
         Some(scene) => vec!["view", "--width", "320", "--height", "240", scene],
         None => vec![],
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(&args)
-        .env("DISPLAY", display)
-        .env("RUST_LOG", "warn,phong::viewer=trace,phong::reload=info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let presented = std::sync::Arc::new(AtomicUsize::new(0));
-    let loaded = std::sync::Arc::new(AtomicBool::new(false));
-    let stderr = child.stderr.take().unwrap();
-    let reader = {
-        let (presented, loaded) = (presented.clone(), loaded.clone());
-        std::thread::spawn(move || {
-            let mut said = String::new();
-            for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
-                let line = line.unwrap_or_default();
-                if line.contains("presented") {
-                    presented.fetch_add(1, Ordering::SeqCst);
-                } else if line.contains("loaded in") {
-                    loaded.store(true, Ordering::SeqCst);
-                } else {
-                    said.push_str(&line);
-                    said.push('\n');
-                }
-            }
-            said
-        })
-    };
+    let mut viewer = Phong::start(display, Path::new("."), &args, FRAME_LOG);
     // Measured from half a second after the scene loaded and a frame was presented, however
     // long those took.
-    let started = Instant::now();
-    while presented.load(Ordering::SeqCst) == 0 || !loaded.load(Ordering::SeqCst) {
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!(
-                "the viewer exited early ({status}):\n{}",
-                reader.join().unwrap()
-            );
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "no scene loaded and drawn"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    viewer.wait_for_log("loaded in");
+    viewer.wait_for_log("presented");
     std::thread::sleep(Duration::from_millis(500));
-    let (cpu_before, frames_before) = (cpu_seconds(child.id()), presented.load(Ordering::SeqCst));
+    let (cpu_before, frames_before) = (cpu_seconds(viewer.id()), frames_presented(&viewer));
     std::thread::sleep(Duration::from_secs(2));
-    let used = TwoSeconds {
-        cpu: cpu_seconds(child.id()) - cpu_before,
-        frames: presented.load(Ordering::SeqCst) - frames_before,
-    };
-    let _ = child.kill();
-    let _ = child.wait();
-    used
+    TwoSeconds {
+        cpu: cpu_seconds(viewer.id()) - cpu_before,
+        frames: frames_presented(&viewer) - frames_before,
+    }
 }
 
+/// Runs `phong ARGS` to its end; panics unless it succeeds.
 fn phong(display: &str, args: &[&str]) {
     let output = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(args)
         .env("DISPLAY", display)
+        .env("XDG_RUNTIME_DIR", common::runtime_dir())
         .output()
         .expect("run phong");
     assert!(
@@ -184,22 +79,53 @@ fn phong(display: &str, args: &[&str]) {
     );
 }
 
-/// The share of pixels that differ by more than `levels` in any channel.
-fn share_off_by_more_than(a: &image::RgbaImage, b: &image::RgbaImage, levels: u8) -> f64 {
-    assert_eq!(a.dimensions(), b.dimensions());
-    let off = a
-        .pixels()
-        .zip(b.pixels())
-        .filter(|(p, q)| (0..3).any(|c| p.0[c].abs_diff(q.0[c]) > levels))
-        .count();
-    off as f64 / f64::from(a.width() * a.height())
+/// What `phong render SCENE --width W --height H` writes, read back.
+fn rendered(scene: &Path, (width, height): (u32, u32), more: &[&str]) -> image::RgbaImage {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("render.png");
+    let (width, height) = (width.to_string(), height.to_string());
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "--width",
+        &width,
+        "--height",
+        &height,
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(more);
+    let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(&args)
+        .env("XDG_RUNTIME_DIR", common::runtime_dir())
+        .output()
+        .expect("run phong render");
+    assert!(
+        output.status.success(),
+        "phong {args:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    image::open(&out).unwrap().into_rgba8()
+}
+
+/// The Stanford bunny, opened bare: a real model, in the sRGB pipeline a bare model gets.
+fn bunny() -> PathBuf {
+    common::repo().join("assets/bunny/stanford-bunny.obj")
+}
+
+/// `phong view ARGS` in a 160x120 window, run in `dir`.
+fn small_viewer(display: &str, dir: &Path, args: &[&str]) -> Phong {
+    let mut all = vec!["view", "--width", "160", "--height", "120"];
+    all.extend(args);
+    Phong::start(display, dir, &all, FRAME_LOG)
 }
 
 #[test]
 fn window_screenshot_matches_the_headless_render_of_the_same_moment() {
-    let Some((display, _server)) = session(Needs::Display) else {
+    let Some(server) = session(Needs::Display) else {
         return;
     };
+    let display = server.display.clone();
     let dir = tempfile::tempdir().unwrap();
     let out = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
     let animated = common::repo().join("scenes/animated_cornell_box.ron");
@@ -253,6 +179,7 @@ fn scripted_view(display: &str, dir: &Path, scene: &str, shot: &str) -> (Option<
         .args(["--width", "64", "--height", "48"])
         .current_dir(dir)
         .env("DISPLAY", display)
+        .env("XDG_RUNTIME_DIR", common::runtime_dir())
         .output()
         .unwrap();
     let said = String::from_utf8_lossy(&output.stderr).into_owned();
@@ -261,9 +188,10 @@ fn scripted_view(display: &str, dir: &Path, scene: &str, shot: &str) -> (Option<
 
 #[test]
 fn a_scripted_view_fails_as_render_does_and_its_screenshot_follows_the_output_rules() {
-    let Some((display, _server)) = session(Needs::Display) else {
+    let Some(server) = session(Needs::Display) else {
         return;
     };
+    let display = server.display.clone();
     let dir = common::folder_with(&[
         (
             "broken.ron",
@@ -312,9 +240,10 @@ fn a_scripted_view_fails_as_render_does_and_its_screenshot_follows_the_output_ru
 
 #[test]
 fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
-    let Some((display, _server)) = session(Needs::Display) else {
+    let Some(server) = session(Needs::Display) else {
         return;
     };
+    let display = server.display.clone();
     let idle = viewer_over_two_seconds(&display, None);
     assert_eq!(
         idle.frames, 0,
@@ -336,30 +265,6 @@ fn an_idle_viewer_sleeps_and_an_animated_one_draws() {
     );
 }
 
-/// The X window of a viewer process, once it has one.
-fn window_of(display: &str, child: &mut std::process::Child) -> String {
-    let pid = child.id().to_string();
-    let started = Instant::now();
-    loop {
-        let found = xdotool(display, &["search", "--pid", &pid]).unwrap_or_default();
-        if let Some(id) = found.lines().next() {
-            return id.to_string();
-        }
-        if let Some(status) = child.try_wait().unwrap() {
-            let mut stderr = String::new();
-            if let Some(mut pipe) = child.stderr.take() {
-                std::io::Read::read_to_string(&mut pipe, &mut stderr).unwrap();
-            }
-            panic!("the viewer exited ({status}) before showing a window:\n{stderr}");
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(20),
-            "no window appeared"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
-
 /// Presses P in the focused viewer and returns the n-th screenshot it writes into `dir`.
 fn screenshot(display: &str, dir: &Path, n: u32) -> image::RgbaImage {
     xdotool(display, &["key", "p"]);
@@ -378,226 +283,264 @@ fn screenshot(display: &str, dir: &Path, n: u32) -> image::RgbaImage {
     }
 }
 
-/// Screenshots numbered from `*next` on, one after another, until one satisfies `done`: for
-/// what the viewer does a frame or a camera glide after an event. Fails after 10 s.
-fn screenshot_until(
-    display: &str,
-    dir: &Path,
-    next: &mut u32,
-    what: &str,
-    done: impl Fn(&image::RgbaImage) -> bool,
-) -> image::RgbaImage {
-    let started = Instant::now();
-    loop {
-        let shot = screenshot(display, dir, *next);
-        *next += 1;
-        if done(&shot) {
-            return shot;
-        }
-        assert!(started.elapsed() < Duration::from_secs(10), "{what}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
-
-/// Presses the left button at `from` in the window, moves to `to` and lets go (XTEST input).
-fn left_drag(display: &str, window: &str, from: (u32, u32), to: (u32, u32)) {
-    let (from, to) = (
-        [from.0.to_string(), from.1.to_string()],
-        [to.0.to_string(), to.1.to_string()],
-    );
-    xdotool(
-        display,
-        &[
-            "mousemove",
-            "--window",
-            window,
-            &from[0],
-            &from[1],
-            "mousedown",
-            "1",
-        ],
-    );
-    xdotool(
-        display,
-        &[
-            "mousemove",
-            "--window",
-            window,
-            &to[0],
-            &to[1],
-            "mouseup",
-            "1",
-        ],
-    );
-}
-
-/// Runs `xdotool` against the display; `None` when it is not installed.
-fn xdotool(display: &str, args: &[&str]) -> Option<String> {
-    let output = Command::new("xdotool")
-        .args(args)
-        .env("DISPLAY", display)
-        .output()
-        .ok()?;
-    Some(String::from_utf8_lossy(&output.stdout).trim().to_string())
+/// What the viewer said, less the frame trace: warnings and errors only.
+fn complaints(viewer: &Phong) -> String {
+    viewer
+        .stderr()
+        .lines()
+        .filter(|line| line.contains("warning") || line.contains("error"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[test]
-fn resizing_hiding_real_input_screenshots_and_esc_work() {
-    let Some((display, _server)) = session(Needs::Xdotool) else {
+fn a_bare_model_draws_in_the_window_after_its_load_arrives() {
+    let Some(server) = session(Needs::Display) else {
         return;
     };
+    let display = &server.display;
     let dir = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "320", "--height", "240"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let window = window_of(&display, &mut child);
-    for size in [["200", "150"], ["1", "1"], ["3000", "2000"], ["640", "480"]] {
-        xdotool(&display, &["windowsize", &window, size[0], size[1]]);
-        std::thread::sleep(Duration::from_millis(400));
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the viewer died at {size:?}"
+    let mut viewer = small_viewer(display, dir.path(), &[bunny().to_str().unwrap()]);
+    let window = viewer.window(display);
+    let expected = rendered(&bunny(), (160, 120), &[]);
+    grab_until(
+        display,
+        &window,
+        "the bare bunny never showed in the window as `phong render` draws it",
+        |shot| looks_like(shot, &expected),
+    );
+    // The load came after the first frame was on the screen: the path every bare model takes,
+    // which the scripted runs (loaded before their first frame) never took.
+    let log = viewer.stderr();
+    let first_frame = log.find("frame 1 presented").expect("a frame traced");
+    let loaded = log.find("loaded in").expect("the load logged");
+    assert!(first_frame < loaded, "the load came first:\n{log}");
+    assert_eq!(complaints(&viewer), "");
+    assert!(viewer.is_running());
+}
+
+/// A quad in ruby under a point light, in `color`.
+fn ruby_quad_scene(color: &str) -> String {
+    format!(
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), color: {color}, lights: [Point(position: (0.5, 0.5, 2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])"
+    )
+}
+
+#[test]
+fn the_window_follows_reloads_from_direct_to_srgb_and_back() {
+    let Some(server) = session(Needs::Display) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = common::folder_with(&[
+        ("quad.obj", common::QUAD_OBJ),
+        ("scene.ron", &ruby_quad_scene("Direct")),
+    ]);
+    let scene = dir.path().join("scene.ron");
+    let mut viewer = small_viewer(display, dir.path(), &["scene.ron"]);
+    let window = viewer.window(display);
+    let direct = rendered(&scene, (160, 120), &[]);
+    std::fs::write(&scene, ruby_quad_scene("Srgb")).unwrap();
+    let srgb = rendered(&scene, (160, 120), &[]);
+    assert!(!looks_like(&direct, &srgb), "the two modes look alike");
+    std::fs::write(&scene, ruby_quad_scene("Direct")).unwrap();
+    grab_until(display, &window, "the Direct scene never showed", |shot| {
+        looks_like(shot, &direct)
+    });
+    for (color, expected) in [("Srgb", &srgb), ("Direct", &direct), ("Srgb", &srgb)] {
+        std::fs::write(&scene, ruby_quad_scene(color)).unwrap();
+        grab_until(
+            display,
+            &window,
+            &format!("the window never showed the scene reloaded in {color}"),
+            |shot| looks_like(shot, expected),
         );
     }
-    // Hidden and shown again, as minimising does where a window manager runs.
-    xdotool(&display, &["windowunmap", &window]);
-    std::thread::sleep(Duration::from_millis(400));
-    xdotool(&display, &["windowmap", &window]);
-    std::thread::sleep(Duration::from_millis(400));
+    assert_eq!(complaints(&viewer), "");
+    assert!(viewer.is_running());
+}
+
+#[test]
+fn a_resize_storm_and_a_minimise_end_in_the_scene_at_the_last_size() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    let mut viewer = small_viewer(display, dir.path(), &[bunny().to_str().unwrap()]);
+    let window = viewer.window(display);
+    let small = rendered(&bunny(), (160, 120), &[]);
+    grab_until(display, &window, "the bunny never showed", |shot| {
+        looks_like(shot, &small)
+    });
+    // Sizes one after another, as fast as xdotool sends them, some frames surely still held.
+    for i in 0..30u32 {
+        let (w, h) = (1 + (i * 37) % 500, 1 + (i * 53) % 400);
+        xdotool(
+            display,
+            &["windowsize", &window, &w.to_string(), &h.to_string()],
+        );
+    }
+    xdotool(display, &["windowsize", &window, "300", "200"]);
+    xdotool(display, &["windowunmap", &window]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(display, &["windowmap", &window]);
+    let large = rendered(&bunny(), (300, 200), &[]);
+    grab_until(
+        display,
+        &window,
+        "after the storm the window never showed the bunny at 300x200",
+        |shot| looks_like(shot, &large),
+    );
+    assert_eq!(complaints(&viewer), "");
+    assert!(viewer.is_running());
+}
+
+#[test]
+fn p_twice_saves_two_screenshots_of_what_the_window_shows() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    let mut viewer = small_viewer(display, dir.path(), &[bunny().to_str().unwrap()]);
+    let window = viewer.window(display);
+    let expected = rendered(&bunny(), (160, 120), &[]);
+    let shown = grab_until(display, &window, "the bunny never showed", |shot| {
+        looks_like(shot, &expected)
+    });
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    for n in [1, 2] {
+        let saved = screenshot(display, dir.path(), n);
+        assert!(
+            looks_like(&saved, &shown),
+            "screenshot {n} is not what the window shows"
+        );
+    }
+    let started = Instant::now();
+    while !viewer.stdout().contains("wrote phong-screenshot-2.png") {
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{}",
+            viewer.stdout()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
     assert!(
-        child.try_wait().unwrap().is_none(),
-        "the viewer died when hidden"
+        viewer
+            .stdout()
+            .contains("wrote phong-screenshot-1.png (160x120)"),
+        "{}",
+        viewer.stdout()
     );
-    // Real input (XTEST) into the focused window: winit ignores synthetic events. P saves a
-    // screenshot; a left-drag orbits; P again; the two must differ.
-    xdotool(&display, &["windowfocus", "--sync", &window]);
-    let mut next = 1;
-    let before = screenshot_until(
-        &display,
+    assert_eq!(complaints(&viewer), "");
+}
+
+#[test]
+fn resizing_hiding_real_input_and_esc_work() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    let mut viewer = Phong::start(
+        display,
         dir.path(),
-        &mut next,
-        "the screenshots never had the window's new size",
-        |shot| shot.dimensions() == (640, 480),
+        &["view", "--width", "320", "--height", "240"],
+        FRAME_LOG,
     );
-    left_drag(&display, &window, (200, 240), (320, 240));
-    screenshot_until(
-        &display,
-        dir.path(),
-        &mut next,
+    let window = viewer.window(display);
+    for size in [["200", "150"], ["1", "1"], ["3000", "2000"], ["640", "480"]] {
+        xdotool(display, &["windowsize", &window, size[0], size[1]]);
+        std::thread::sleep(Duration::from_millis(400));
+        assert!(viewer.is_running(), "the viewer died at {size:?}");
+    }
+    // Hidden and shown again, as minimising does where a window manager runs.
+    xdotool(display, &["windowunmap", &window]);
+    std::thread::sleep(Duration::from_millis(400));
+    xdotool(display, &["windowmap", &window]);
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(viewer.is_running(), "the viewer died when hidden");
+    let builtin = common::repo().join("scenes/cornell_box.ron");
+    let expected = rendered(&builtin, (640, 480), &[]);
+    let before = grab_until(
+        display,
+        &window,
+        "the window never showed the box at its new size",
+        |shot| looks_like(shot, &expected),
+    );
+    // Real input (XTEST) into the focused window: winit ignores synthetic events. A left-drag
+    // orbits.
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    left_drag(display, &window, (200, 240), (320, 240));
+    grab_until(
+        display,
+        &window,
         "a drag moved no more than a fifth of the pixels",
         |after| share_off_by_more_than(&before, after, 2) > 0.2,
     );
-    xdotool(&display, &["key", "Escape"]);
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if started.elapsed() > Duration::from_secs(10) {
-            let _ = child.kill();
-            panic!("Esc did not quit the viewer");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    xdotool(display, &["key", "Escape"]);
+    let status = viewer.wait_for_exit(Duration::from_secs(10));
     assert!(status.success(), "{status:?}");
 }
 
 #[test]
 fn a_scene_broken_at_launch_shows_once_fixed_and_its_camera_then_orbits() {
-    let Some((display, _server)) = session(Needs::Xdotool) else {
+    let Some(server) = session(Needs::Xdotool) else {
         return;
     };
+    let display = &server.display;
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.ron");
     std::fs::write(&scene, "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\")])").unwrap();
-    let mut child = small_viewer(&display, dir.path(), &["scene.ron"]);
-    let window = window_of(&display, &mut child);
-    xdotool(&display, &["windowfocus", "--sync", &window]);
-    let broken_title = title_with(&display, &window, "ERROR");
+    let mut viewer = small_viewer(display, dir.path(), &["scene.ron"]);
+    let window = viewer.window(display);
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    let broken_title = title_with(display, &window, "ERROR");
     assert!(
         broken_title.contains("ERROR: quad.obj: cannot read OBJ file"),
         "{broken_title:?}"
     );
     let lit = |image: &image::RgbaImage| image.pixels().filter(|p| p.0[0] > 40).count();
-    let broken = screenshot(&display, dir.path(), 1);
-    assert_eq!(lit(&broken), 0, "a broken scene shows only the background");
+    assert_eq!(
+        lit(&grab(display, &window)),
+        0,
+        "a broken scene shows only the background"
+    );
     std::fs::write(
         dir.path().join("quad.obj"),
         "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n",
     )
     .unwrap();
-    let mut next = 2;
-    let fixed = screenshot_until(
-        &display,
-        dir.path(),
-        &mut next,
+    let expected = rendered(&scene, (160, 120), &[]);
+    let fixed = grab_until(
+        display,
+        &window,
         "the fixed scene never showed its quad",
-        |shot| lit(shot) > 1000,
+        |shot| lit(shot) > 1000 && looks_like(shot, &expected),
     );
-    left_drag(&display, &window, (40, 60), (100, 60));
-    screenshot_until(
-        &display,
-        dir.path(),
-        &mut next,
+    left_drag(display, &window, (40, 60), (100, 60));
+    grab_until(
+        display,
+        &window,
         "the camera rig does not work after the late load",
         |orbited| share_off_by_more_than(&fixed, orbited, 2) > 0.05,
     );
-    assert!(child.try_wait().unwrap().is_none(), "the viewer is alive");
-    let _ = child.kill();
-    let _ = child.wait();
-}
-
-/// `phong view ARGS` in a 160x120 window, run in `dir`, its output piped.
-fn small_viewer(display: &str, dir: &Path, args: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_phong"))
-        .args(["view", "--width", "160", "--height", "120"])
-        .args(args)
-        .current_dir(dir)
-        .env("DISPLAY", display)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-/// The viewer's window title.
-fn title(display: &str, window: &str) -> String {
-    xdotool(display, &["getwindowname", window]).unwrap_or_default()
-}
-
-/// Waits until the title holds `part`; returns it.
-fn title_with(display: &str, window: &str, part: &str) -> String {
-    let started = Instant::now();
-    loop {
-        let now = title(display, window);
-        if now.contains(part) {
-            return now;
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(10),
-            "the title never said {part:?}: {now:?}"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    assert!(viewer.is_running(), "the viewer is alive");
 }
 
 #[test]
 fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
-    let Some((display, _server)) = session(Needs::Xdotool) else {
+    let Some(server) = session(Needs::Xdotool) else {
         return;
     };
+    let display = &server.display;
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("phong-screenshot-1.png"), "an earlier one").unwrap();
-    // -v: the load's log line, which the Esc-during-a-load test looks for, is seen here.
-    let mut child = small_viewer(&display, dir.path(), &["-v"]);
-    let window = window_of(&display, &mut child);
-    xdotool(&display, &["windowfocus", "--sync", &window]);
-    let loaded = title_with(&display, &window, "orbit");
+    let mut viewer = small_viewer(display, dir.path(), &[]);
+    let window = viewer.window(display);
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    let loaded = title_with(display, &window, "orbit");
     assert!(
         loaded.starts_with("phong — cornell_box.ron — orbit — H help"),
         "{loaded:?}"
@@ -611,33 +554,39 @@ fn the_title_says_what_the_viewer_is_doing_and_screenshots_keep_earlier_ones() {
         ("h", "WASD move · Q/E down/up · drag look"),
         ("Tab", "drag orbit · right-drag pan"),
     ] {
-        xdotool(&display, &["key", key]);
-        let now = title_with(&display, &window, expected);
+        xdotool(display, &["key", key]);
+        let now = title_with(display, &window, expected);
         assert!(now.chars().count() <= 200, "{now:?}");
     }
     // The next free number; the earlier file is kept.
-    let shot = screenshot(&display, dir.path(), 2);
+    let shot = screenshot(display, dir.path(), 2);
     assert_eq!(shot.dimensions(), (160, 120));
     assert_eq!(
         std::fs::read(dir.path().join("phong-screenshot-1.png")).unwrap(),
         b"an earlier one"
     );
-    xdotool(&display, &["key", "Escape"]);
-    let output = child.wait_with_output().unwrap();
-    let said = String::from_utf8_lossy(&output.stdout);
+    xdotool(display, &["key", "Escape"]);
+    assert!(viewer.wait_for_exit(Duration::from_secs(10)).success());
     assert!(
-        said.contains("wrote phong-screenshot-2.png (160x120)"),
-        "{said}"
+        viewer
+            .stdout()
+            .contains("wrote phong-screenshot-2.png (160x120)"),
+        "{}",
+        viewer.stdout()
     );
-    let logged = String::from_utf8_lossy(&output.stderr);
-    assert!(logged.contains("loaded in "), "{logged}");
+    assert!(
+        viewer.stderr().contains("loaded in "),
+        "{}",
+        viewer.stderr()
+    );
 }
 
 #[test]
 fn the_window_shows_at_once_counts_a_large_load_and_esc_quits_during_it() {
-    let Some((display, _server)) = session(Needs::Xdotool) else {
+    let Some(server) = session(Needs::Xdotool) else {
         return;
     };
+    let display = &server.display;
     let dir = tempfile::tempdir().unwrap();
     // A 600x600 grid of quads: about 25 MB, seconds of parsing in a debug build.
     let side = 600;
@@ -654,182 +603,58 @@ fn the_window_shows_at_once_counts_a_large_load_and_esc_quits_during_it() {
         }
     }
     std::fs::write(dir.path().join("grid.obj"), obj).unwrap();
-    // -v logs "loaded in … ms" when the World takes the loaded scene.
-    let mut child = small_viewer(&display, dir.path(), &["-v", "grid.obj"]);
-    let window = window_of(&display, &mut child);
-    let loading = title_with(&display, &window, "loading grid.obj");
+    let mut viewer = small_viewer(display, dir.path(), &["grid.obj"]);
+    let window = viewer.window(display);
+    let loading = title_with(display, &window, "loading grid.obj");
     assert!(loading.contains(" %… "), "{loading:?}");
-    xdotool(&display, &["windowfocus", "--sync", &window]);
-    xdotool(&display, &["key", "Escape"]);
-    let asked = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if asked.elapsed() > Duration::from_secs(30) {
-            let _ = child.kill();
-            panic!("Esc did not quit the viewer");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let output = child.wait_with_output().unwrap();
-    assert!(output.status.success(), "{:?}", output.status);
-    let said = String::from_utf8_lossy(&output.stderr);
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    xdotool(display, &["key", "Escape"]);
+    let status = viewer.wait_for_exit(Duration::from_secs(30));
+    assert!(status.success(), "{status:?}");
     assert!(
-        !said.contains("loaded in"),
-        "Esc waited for the load to finish:\n{said}"
+        !viewer.stderr().contains("loaded in"),
+        "Esc waited for the load to finish:\n{}",
+        viewer.stderr()
     );
-    assert!(title(&display, &window).is_empty(), "the window is gone");
-}
-
-/// Drops `file` on `window` as a file manager does: the XDND protocol, with this test as the
-/// source holding the selection that names the file.
-fn drop_file(display: &str, window: &str, file: &Path) {
-    use x11rb::connection::Connection;
-    use x11rb::protocol::Event;
-    use x11rb::protocol::xproto::{
-        ClientMessageEvent, ConnectionExt as _, CreateWindowAux, EventMask, PropMode,
-        SELECTION_NOTIFY_EVENT, SelectionNotifyEvent, WindowClass,
-    };
-    use x11rb::wrapper::ConnectionExt as _;
-
-    let (conn, screen) = x11rb::connect(Some(display)).expect("connect to X");
-    let root = conn.setup().roots[screen].root;
-    let target: u32 = window.parse().expect("a window id");
-    let source = conn.generate_id().unwrap();
-    conn.create_window(
-        0,
-        source,
-        root,
-        0,
-        0,
-        1,
-        1,
-        0,
-        WindowClass::INPUT_OUTPUT,
-        0,
-        &CreateWindowAux::new(),
-    )
-    .unwrap();
-    let atom = |name: &str| {
-        conn.intern_atom(false, name.as_bytes())
-            .unwrap()
-            .reply()
-            .unwrap()
-            .atom
-    };
-    let [
-        selection,
-        uri_list,
-        enter,
-        position,
-        drop,
-        status,
-        finished,
-        copy,
-    ] = [
-        "XdndSelection",
-        "text/uri-list",
-        "XdndEnter",
-        "XdndPosition",
-        "XdndDrop",
-        "XdndStatus",
-        "XdndFinished",
-        "XdndActionCopy",
-    ]
-    .map(atom);
-    conn.set_selection_owner(source, selection, x11rb::CURRENT_TIME)
-        .unwrap();
-    let send = |kind: u32, data: [u32; 5]| {
-        let message = ClientMessageEvent::new(32, target, kind, data);
-        conn.send_event(false, target, EventMask::NO_EVENT, message)
-            .unwrap();
-        conn.flush().unwrap();
-    };
-    // Version 5, one type: a list of URIs.
-    send(enter, [source, 5 << 24, uri_list, 0, 0]);
-    send(position, [source, 0, (10 << 16) | 10, 0, copy]);
-    let uri = format!("file://{}\r\n", file.display());
-    let (mut served, mut accepted) = (false, false);
-    let started = Instant::now();
-    let mut wait_for = |done: &dyn Fn(bool, bool) -> bool| {
-        while !done(served, accepted) {
-            assert!(
-                started.elapsed() < Duration::from_secs(10),
-                "the window did not take the drop"
-            );
-            match conn.poll_for_event().unwrap() {
-                Some(Event::SelectionRequest(request)) => {
-                    conn.change_property8(
-                        PropMode::REPLACE,
-                        request.requestor,
-                        request.property,
-                        request.target,
-                        uri.as_bytes(),
-                    )
-                    .unwrap();
-                    let notify = SelectionNotifyEvent {
-                        response_type: SELECTION_NOTIFY_EVENT,
-                        sequence: 0,
-                        time: request.time,
-                        requestor: request.requestor,
-                        selection: request.selection,
-                        target: request.target,
-                        property: request.property,
-                    };
-                    conn.send_event(false, request.requestor, EventMask::NO_EVENT, notify)
-                        .unwrap();
-                    conn.flush().unwrap();
-                    served = true;
-                }
-                Some(Event::ClientMessage(message)) if message.type_ == status => {
-                    accepted = message.data.as_data32()[1] & 1 == 1;
-                }
-                Some(Event::ClientMessage(message)) if message.type_ == finished => {
-                    return;
-                }
-                _ => std::thread::sleep(Duration::from_millis(10)),
-            }
-        }
-    };
-    wait_for(&|served, accepted| served && accepted);
-    // The window reads the selection before it can take the drop.
-    std::thread::sleep(Duration::from_millis(300));
-    send(drop, [source, 0, 0, 0, 0]);
-    wait_for(&|_, _| false);
+    assert!(title(display, &window).is_empty(), "the window is gone");
 }
 
 #[test]
 fn a_scene_or_model_dropped_on_the_window_opens_in_it() {
-    let Some((display, _server)) = session(Needs::Xdotool) else {
+    let Some(server) = session(Needs::Xdotool) else {
         return;
     };
+    let display = &server.display;
     let dir = common::folder_with(&[
         ("quad.obj", common::QUAD_OBJ),
-        (
-            "quad.ron",
-            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\", material: Preset(\"ruby\"))])",
-        ),
+        ("quad.ron", &ruby_quad_scene("Direct")),
         ("notes.txt", "not a scene"),
     ]);
-    let mut child = small_viewer(&display, dir.path(), &[]);
-    let window = window_of(&display, &mut child);
-    title_with(&display, &window, "cornell_box.ron — orbit");
-    drop_file(&display, &window, &dir.path().join("quad.ron"));
-    title_with(&display, &window, "phong — quad.ron — orbit");
-    xdotool(&display, &["windowfocus", "--sync", &window]);
-    let ruby = screenshot(&display, dir.path(), 1);
-    let red = ruby
-        .pixels()
-        .filter(|p| p.0[0] > 60 && p.0[1] < 30 && p.0[2] < 30)
-        .count();
-    assert!(red > 2000, "the dropped ruby quad shows: {red} red pixels");
-    drop_file(&display, &window, &dir.path().join("notes.txt"));
-    drop_file(&display, &window, &dir.path().join("quad.obj"));
-    title_with(&display, &window, "phong — quad.obj — orbit");
-    let _ = child.kill();
-    let output = child.wait_with_output().unwrap();
-    let said = String::from_utf8_lossy(&output.stderr);
+    let mut viewer = small_viewer(display, dir.path(), &[]);
+    let window = viewer.window(display);
+    title_with(display, &window, "cornell_box.ron — orbit");
+    drop_file(display, &window, &dir.path().join("quad.ron"));
+    title_with(display, &window, "phong — quad.ron — orbit");
+    let ruby = rendered(&dir.path().join("quad.ron"), (160, 120), &[]);
+    grab_until(
+        display,
+        &window,
+        "the dropped ruby quad never showed",
+        |shot| looks_like(shot, &ruby),
+    );
+    drop_file(display, &window, &dir.path().join("notes.txt"));
+    // A bare model switches the window to the sRGB pipeline.
+    drop_file(display, &window, &dir.path().join("quad.obj"));
+    title_with(display, &window, "phong — quad.obj — orbit");
+    let model = rendered(&dir.path().join("quad.obj"), (160, 120), &[]);
+    grab_until(display, &window, "the dropped model never showed", |shot| {
+        looks_like(shot, &model)
+    });
+    let said = viewer.stderr();
     assert!(
         said.contains("cannot open")
             && said.contains("notes.txt: drop a scene (.ron) or a model (.obj)"),
         "{said}"
     );
+    assert!(viewer.is_running());
 }

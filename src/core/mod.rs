@@ -1,6 +1,6 @@
 //! Plain types and maths every other layer shares: transforms and draw matrices, materials and
 //! where they came from, mesh data, texture images, the colour mode, animation curves, the
-//! camera controller, and input errors.
+//! camera controller, input errors, and the filter that says a repeating message once.
 //!
 //! The bottom layer: it imports nothing else of phong, holds no files, no World and no GPU
 //! objects, so every type here can be built and tested on its own (the spirit of rend3's
@@ -12,5 +12,6 @@ pub mod color;
 pub mod error;
 pub mod material;
 pub mod mesh;
+pub mod repeats;
 pub mod texture;
 pub mod transform;

@@ -10,8 +10,11 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
+use std::time::Instant;
+
 use super::RenderError;
 use crate::assets::Limits;
+use crate::core::repeats::RepeatFilter;
 
 /// The GPU (or the software adapter standing in for one). Cloning it shares the device: every
 /// renderer of a process can draw with one.
@@ -21,7 +24,7 @@ pub struct Gpu {
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
-    errors: Arc<Mutex<Vec<String>>>,
+    errors: Arc<Mutex<ErrorSink>>,
     lost: Arc<AtomicBool>,
     /// What the device's users share, one of each type: see [`Self::shared`].
     shared: Arc<Mutex<HashMap<TypeId, Arc<dyn Any + Send + Sync>>>>,
@@ -107,7 +110,7 @@ impl Gpu {
             adapter.get_info().name,
             adapter.get_info().backend
         );
-        let errors = Arc::new(Mutex::new(Vec::new()));
+        let errors = Arc::new(Mutex::new(ErrorSink::default()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
             push(&sink, error.to_string());
@@ -151,12 +154,12 @@ impl Gpu {
         Ok(made)
     }
 
-    /// The device's errors since the last call: validation failures nothing caught, running
-    /// out of memory, the device lost.
+    /// The device's errors since the last call, each once however often it came: validation
+    /// failures nothing caught, running out of memory, the device lost.
     pub fn take_errors(&self) -> Vec<String> {
         self.errors
             .lock()
-            .map(|mut errors| std::mem::take(&mut *errors))
+            .map(|mut sink| std::mem::take(&mut sink.untaken))
             .unwrap_or_default()
     }
 
@@ -216,9 +219,26 @@ impl Gpu {
     }
 }
 
-fn push(errors: &Mutex<Vec<String>>, message: String) {
-    log::error!("{message}");
-    if let Ok(mut errors) = errors.lock() {
-        errors.push(message);
+/// The device's errors, each kept once until taken: whoever takes them reports them (the
+/// renderer's caller fails with them, the viewer shows them), so here they are only logged for
+/// `-vv`, once and then counted (one that repeats every frame is not logged every frame).
+#[derive(Default)]
+struct ErrorSink {
+    untaken: Vec<String>,
+    said: RepeatFilter,
+}
+
+/// More distinct errors than anyone reads between two takes: the rest are only logged.
+const UNTAKEN_ERRORS: usize = 64;
+
+fn push(sink: &Mutex<ErrorSink>, message: String) {
+    let Ok(mut sink) = sink.lock() else {
+        return;
+    };
+    if let Some(line) = sink.said.admit(&message, Instant::now()) {
+        log::debug!("the graphics device reported: {line}");
+    }
+    if sink.untaken.len() < UNTAKEN_ERRORS && !sink.untaken.contains(&message) {
+        sink.untaken.push(message);
     }
 }

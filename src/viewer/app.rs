@@ -21,6 +21,7 @@ use super::{FilesChanged, SHORT_CONTROLS, SHORT_FLY_CONTROLS, ViewOptions, Viewe
 use crate::assets::{Limits, ProgressReport};
 use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
+use crate::core::repeats::RepeatFilter;
 use crate::ecs::Interact;
 use crate::ecs::components::{CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures};
 use crate::output::StillFormat;
@@ -63,6 +64,49 @@ pub(super) struct Viewer {
     last_screenshot_number: u32,
     /// The latest thing the graphics device refused, shown in the title.
     device_problem: Option<String>,
+    /// Frames in a row that could not be shown.
+    failures: PresentFailures,
+    /// What the viewer logs that may come every frame: said once, then counted.
+    said: RepeatFilter,
+}
+
+/// How many frames in a row may fail to reach the window before the viewer gives up: with
+/// [`RETRY_AFTER`] between them, some seconds of a window that cannot show anything.
+pub(super) const MAX_FAILED_FRAMES: u32 = 100;
+
+/// How long a frame that could not be shown waits before it is tried again, so a window that
+/// cannot present does not spin.
+const RETRY_AFTER: Duration = Duration::from_millis(30);
+
+/// Frames in a row that could not be shown, and why the last one could not.
+#[derive(Debug, Default)]
+struct PresentFailures {
+    in_a_row: u32,
+    why: Option<String>,
+    /// When the next try is due.
+    retry_at: Option<Instant>,
+}
+
+impl PresentFailures {
+    /// Counts a frame that could not be shown; `Err` with the reason once there have been
+    /// [`MAX_FAILED_FRAMES`] in a row.
+    fn failed(&mut self, why: String, now: Instant) -> Result<(), String> {
+        self.in_a_row += 1;
+        self.retry_at = Some(now + RETRY_AFTER);
+        let given_up = self.in_a_row >= MAX_FAILED_FRAMES;
+        self.why = Some(why);
+        if given_up {
+            let why = self.why.as_deref().unwrap_or_default();
+            return Err(format!(
+                "the window could not show {MAX_FAILED_FRAMES} frames in a row: {why}"
+            ));
+        }
+        Ok(())
+    }
+
+    fn presented(&mut self) {
+        *self = Self::default();
+    }
 }
 
 impl Viewer {
@@ -113,6 +157,8 @@ impl Viewer {
             screenshot_pending: false,
             last_screenshot_number: 0,
             device_problem: None,
+            failures: PresentFailures::default(),
+            said: RepeatFilter::default(),
         };
         viewer.insert_renderer()?;
         viewer.update_title();
@@ -187,8 +233,8 @@ impl Viewer {
         }
         let frame = match self.surface.acquire(&self.gpu) {
             Acquired::Frame(frame) => frame,
-            Acquired::Retry => {
-                self.window().request_redraw();
+            Acquired::Retry(why) => {
+                self.not_shown(why)?;
                 return Ok(FrameResult::Continue);
             }
             Acquired::Hidden => return Ok(FrameResult::Continue),
@@ -229,8 +275,9 @@ impl Viewer {
                 None
             }
         };
-        if self.device_refused_something() {
+        if let Some(problem) = self.device_refused_something() {
             // The window keeps showing the last good frame.
+            self.not_shown(problem)?;
             return Ok(FrameResult::Continue);
         }
         if let Some((image, path)) = image {
@@ -252,6 +299,10 @@ impl Viewer {
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
         self.frames_presented += 1;
+        if self.failures.in_a_row > 0 {
+            self.failures.presented();
+            self.device_problem = None;
+        }
         log::trace!("frame {} presented", self.frames_presented);
         self.screenshot_pending = false;
         self.frame_time = Some(started.elapsed());
@@ -265,19 +316,53 @@ impl Viewer {
         })
     }
 
-    /// Reports what the device refused while drawing the frame just recorded, in stderr and the
-    /// title; returns whether there was anything, so the frame is not shown.
-    fn device_refused_something(&mut self) -> bool {
+    /// Reports what the device refused while drawing the frame just recorded, in stderr (each
+    /// problem once, then counted) and the title; returns the first, so the frame is not shown.
+    fn device_refused_something(&mut self) -> Option<String> {
         let problems = self.world.resource_mut::<PhongRenderer>().take_problems();
-        if problems.is_empty() {
-            return false;
-        }
         for problem in &problems {
-            log::error!("{problem}");
+            self.say(log::Level::Error, problem);
         }
-        self.device_problem = problems.into_iter().next();
+        let first = problems.into_iter().next()?;
+        self.device_problem = Some(first.clone());
         self.update_title();
-        true
+        Some(first)
+    }
+
+    /// A frame that could not be shown: said (once, then counted) and in the title, tried again
+    /// shortly; `Err` once too many have failed in a row.
+    fn not_shown(&mut self, why: String) -> Result<(), ViewerError> {
+        self.say(log::Level::Warn, &why);
+        self.failures
+            .failed(why, Instant::now())
+            .map_err(ViewerError::CannotPresent)?;
+        self.update_title();
+        Ok(())
+    }
+
+    /// Logs `message` unless it was just said: a repeat is counted instead.
+    fn say(&mut self, level: log::Level, message: &str) {
+        if let Some(line) = self.said.admit(message, Instant::now()) {
+            log::log!(level, "{line}");
+        }
+    }
+
+    /// When a frame that could not be shown is to be tried again; asks for it once that is now.
+    pub fn retry(&mut self) -> Option<Instant> {
+        let at = self.failures.retry_at?;
+        if at <= Instant::now() {
+            self.failures.retry_at = None;
+            self.window().request_redraw();
+            return None;
+        }
+        Some(at)
+    }
+
+    /// What was counted but not said yet: for when the viewer closes.
+    pub fn flush_repeats(&mut self) {
+        for line in self.said.flush() {
+            log::warn!("{line}");
+        }
     }
 
     fn apply_commands(&mut self, commands: &[Command], now: std::time::Duration) {
@@ -327,10 +412,9 @@ impl Viewer {
         if mode == self.color_mode {
             return Ok(false);
         }
-        self.surface.set_color_mode(&self.gpu, mode)?;
+        let target = self.surface.set_color_mode(&self.gpu, mode)?;
         self.color_mode = mode;
         // A World just opened has no renderer yet: it gets one made for the new mode.
-        let target = self.surface.target();
         if let Some(mut renderer) = self.world.get_resource_mut::<PhongRenderer>() {
             renderer.set_target(target, mode);
         }
@@ -357,6 +441,12 @@ impl Viewer {
                 self.device_problem
                     .as_ref()
                     .map(|problem| format!("GPU ERROR: {problem}"))
+            })
+            .or_else(|| {
+                self.failures
+                    .why
+                    .as_ref()
+                    .map(|why| format!("CANNOT DRAW: {why}"))
             });
         let title = Title {
             scene: self.scene_name.clone(),
@@ -595,6 +685,28 @@ mod tests {
             "Failed to open connection to X server"
         );
         assert_eq!(without_source_location("no display"), "no display");
+    }
+
+    #[test]
+    fn a_window_that_cannot_show_frames_is_given_up_after_a_bounded_number_in_a_row() {
+        let mut failures = PresentFailures::default();
+        let now = Instant::now();
+        for _ in 1..MAX_FAILED_FRAMES {
+            failures.failed("timed out".into(), now).unwrap();
+        }
+        assert_eq!(failures.retry_at, Some(now + RETRY_AFTER), "not at once");
+        // One shown frame starts the count again.
+        failures.presented();
+        assert_eq!(failures.in_a_row, 0);
+        assert!(failures.why.is_none());
+        for _ in 1..MAX_FAILED_FRAMES {
+            failures.failed("lost".into(), now).unwrap();
+        }
+        let given_up = failures.failed("lost".into(), now).unwrap_err();
+        assert_eq!(
+            given_up,
+            format!("the window could not show {MAX_FAILED_FRAMES} frames in a row: lost")
+        );
     }
 
     #[test]

@@ -67,6 +67,9 @@ pub enum ViewerError {
     Unwritable(String),
     #[error("{0}")]
     Render(#[from] render::RenderError),
+    /// The window would not take frames, however often they were drawn.
+    #[error("{0}")]
+    CannotPresent(String),
     #[error("{0}")]
     Other(String),
 }
@@ -168,18 +171,26 @@ impl ApplicationHandler<FilesChanged> for App {
         }
     }
 
+    fn exiting(&mut self, _: &ActiveEventLoop) {
+        if let Some(viewer) = &mut self.viewer {
+            viewer.flush_repeats();
+        }
+    }
+
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let Some(viewer) = &mut self.viewer else {
             return;
         };
-        if viewer.wants_frames() {
+        let retry = viewer.retry();
+        if retry.is_none() && viewer.wants_frames() {
             viewer.window().request_redraw();
         }
-        // Asleep until the next event, or, while a scene loads, until its title counts on.
-        event_loop.set_control_flow(
-            viewer
-                .next_title_update()
-                .map_or(ControlFlow::Wait, ControlFlow::WaitUntil),
-        );
+        // Asleep until the next event, or, while a scene loads, until its title counts on, or
+        // until a frame that could not be shown is tried again.
+        let wake = [viewer.next_title_update(), retry]
+            .into_iter()
+            .flatten()
+            .min();
+        event_loop.set_control_flow(wake.map_or(ControlFlow::Wait, ControlFlow::WaitUntil));
     }
 }

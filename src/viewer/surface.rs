@@ -1,6 +1,11 @@
 //! The window's surface, as wgpu's example framework wraps it: the configuration and the
 //! attachments that match it, resizing, a format per colour mode, and acquiring the next frame
 //! with reconfigure-and-retry.
+//!
+//! The one owner of the surface: nothing else configures it. A change of size or format is
+//! recorded when it is asked for and applied at the next [`WindowSurface::acquire`], the one
+//! moment no frame of the surface can be held (wgpu refuses to configure a surface whose frame
+//! is alive, and leaves it unconfigured).
 
 use std::sync::Arc;
 
@@ -18,14 +23,16 @@ pub(super) struct WindowSurface {
     target: TargetFormat,
     attachments: Attachments,
     msaa: u32,
+    /// `config` or `target` changed since the surface was last configured.
+    stale: bool,
 }
 
 /// What acquiring the next frame gave.
 pub(super) enum Acquired {
     Frame(wgpu::SurfaceTexture),
     /// No frame this time (a timeout, a surface that would not come back after reconfiguring):
-    /// draw again on the next redraw.
-    Retry,
+    /// draw again a little later. Says why.
+    Retry(String),
     /// The window is hidden: nothing to draw until it shows again, which winit reports.
     Hidden,
 }
@@ -47,6 +54,7 @@ impl WindowSurface {
             config,
             target,
             msaa,
+            stale: true,
         })
     }
 
@@ -81,53 +89,68 @@ impl WindowSurface {
         let largest = gpu.device.limits().max_texture_dimension_2d;
         self.config.width = size.width.min(largest);
         self.config.height = size.height.min(largest);
-        self.reconfigure(gpu);
+        self.stale = true;
         self.window.request_redraw();
     }
 
-    /// Switches to the surface format of another colour mode.
-    pub fn set_color_mode(&mut self, gpu: &Gpu, mode: ColorMode) -> Result<(), ViewerError> {
-        self.config = surface_config(&self.surface, gpu, mode, self.window.inner_size())?;
+    /// Switches to the surface format of another colour mode from the next frame on; returns
+    /// the target the pass must draw into then.
+    pub fn set_color_mode(
+        &mut self,
+        gpu: &Gpu,
+        mode: ColorMode,
+    ) -> Result<TargetFormat, ViewerError> {
+        let size = PhysicalSize::new(self.config.width, self.config.height);
+        self.config = surface_config(&self.surface, gpu, mode, size)?;
         self.target = target_format(gpu, self.config.format, self.msaa);
-        self.attachments = Attachments::new(&gpu.device, self.target, self.size());
-        Ok(())
+        self.stale = true;
+        Ok(self.target)
     }
 
-    /// The next frame to draw into. An outdated surface is configured again and a lost one made
-    /// again, then asked once more.
+    /// The next frame to draw into, after applying what changed since the last one. An
+    /// outdated surface is configured again and a lost one made again, then asked once more.
     pub fn acquire(&mut self, gpu: &Gpu) -> Acquired {
         for attempt in 0..2 {
+            if self.stale {
+                self.configure(gpu);
+            }
             match self.surface.get_current_texture() {
                 // A suboptimal frame still shows the scene; a resize event follows it.
                 wgpu::CurrentSurfaceTexture::Success(frame)
                 | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => return Acquired::Frame(frame),
                 wgpu::CurrentSurfaceTexture::Occluded => return Acquired::Hidden,
-                wgpu::CurrentSurfaceTexture::Timeout => return Acquired::Retry,
-                wgpu::CurrentSurfaceTexture::Outdated => self.reconfigure(gpu),
+                wgpu::CurrentSurfaceTexture::Timeout => {
+                    return Acquired::Retry("the window's next frame timed out".into());
+                }
+                wgpu::CurrentSurfaceTexture::Outdated => self.stale = true,
                 wgpu::CurrentSurfaceTexture::Lost => {
                     if let Err(e) = self.recreate(gpu) {
-                        log::warn!("the window's surface is lost: {e}");
-                        return Acquired::Retry;
+                        return Acquired::Retry(format!("the window's surface is lost: {e}"));
                     }
                 }
+                // The device said why (its error handler has it); configuring again is what
+                // can mend a surface left unconfigured.
                 wgpu::CurrentSurfaceTexture::Validation => {
-                    log::warn!("acquiring the window's next frame failed validation");
-                    return Acquired::Retry;
+                    self.stale = true;
+                    return Acquired::Retry(
+                        "the window's surface refused to give a frame (validation)".into(),
+                    );
                 }
             }
             log::debug!("surface reconfigured (attempt {attempt})");
         }
-        Acquired::Retry
+        Acquired::Retry("the window's surface stays outdated".into())
     }
 
-    fn reconfigure(&mut self, gpu: &Gpu) {
+    fn configure(&mut self, gpu: &Gpu) {
         self.surface.configure(&gpu.device, &self.config);
         self.attachments = Attachments::new(&gpu.device, self.target, self.size());
+        self.stale = false;
     }
 
     fn recreate(&mut self, gpu: &Gpu) -> Result<(), wgpu::CreateSurfaceError> {
         self.surface = gpu.instance.create_surface(self.window.clone())?;
-        self.reconfigure(gpu);
+        self.stale = true;
         Ok(())
     }
 }
@@ -145,8 +168,8 @@ fn target_format(gpu: &Gpu, color: wgpu::TextureFormat, msaa: u32) -> TargetForm
     }
 }
 
-/// The surface format matching the colour mode: a plain 8-bit one for the original program's
-/// direct look, an sRGB one for the linear pipeline.
+/// The surface configuration for the colour mode: a plain 8-bit format for the original
+/// program's direct look, an sRGB one for the linear pipeline. Configures nothing.
 fn surface_config(
     surface: &wgpu::Surface<'_>,
     gpu: &Gpu,
@@ -190,6 +213,5 @@ fn surface_config(
             .unwrap_or(wgpu::CompositeAlphaMode::Auto),
         view_formats: vec![],
     };
-    surface.configure(&gpu.device, &config);
     Ok(config)
 }

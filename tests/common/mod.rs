@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+pub mod x11;
+
 use image::RgbaImage;
 use phong::assets::{self, LoadedScene};
 use phong::render::{self, RenderSettings};
