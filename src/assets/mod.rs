@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::core::animation::Animation;
+use crate::core::color::ColorMode;
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
@@ -100,6 +101,29 @@ pub struct LoadedPart {
     pub maps: Maps<usize>,
 }
 
+/// What the command line asks of every scene it opens, over what the scene says.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// The colour pipeline (`--color`).
+    pub color: Option<ColorMode>,
+    /// The background (`--background`), as the scene file would write it.
+    pub background: Option<scene::Rgb>,
+    /// Which way is up in a bare model (`--up`): its camera and lights stand that way. A scene
+    /// file's camera says its own.
+    pub up: model::UpAxis,
+}
+
+impl Overrides {
+    fn apply(&self, scene: &mut LoadedScene) {
+        if let Some(color) = self.color {
+            scene.desc.color = color;
+        }
+        if let Some(background) = self.background {
+            scene.desc.background = background;
+        }
+    }
+}
+
 /// Reads a scene file (or a bare OBJ model) and everything it names.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
     load_scene_cached(path, &mut AssetCache::default())
@@ -110,8 +134,27 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, Problems> {
 /// parses but whose values do not validate still has its files read: the errors then hold the
 /// values' problems and the files', and the warnings beside them.
 pub fn load_scene_cached(path: &Path, cache: &mut AssetCache) -> Result<LoadedScene, Problems> {
+    load_scene_with(path, cache, &Overrides::default())
+}
+
+/// Like [`load_scene_cached`], with the command line's `overrides` taken over the scene's.
+pub fn load_scene_with(
+    path: &Path,
+    cache: &mut AssetCache,
+    overrides: &Overrides,
+) -> Result<LoadedScene, Problems> {
+    let mut scene = read_scene(path, cache, overrides.up)?;
+    overrides.apply(&mut scene);
+    Ok(scene)
+}
+
+fn read_scene(
+    path: &Path,
+    cache: &mut AssetCache,
+    up: model::UpAxis,
+) -> Result<LoadedScene, Problems> {
     if model::is_model(path) {
-        return model::load(path, cache).map(with_view_warnings);
+        return model::load(path, cache, up).map(with_view_warnings);
     }
     cache.begin_load(path);
     let (bytes, _) = cache

@@ -159,6 +159,9 @@ pub enum Command {
         /// Replace the file if it exists.
         #[arg(long)]
         force: bool,
+        /// Which axis of the model points up: +x, -x, +y, -y, +z or -z [default: +y].
+        #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+        up: Option<assets::model::UpAxis>,
     },
     /// Print the 24 material presets.
     Materials,
@@ -320,6 +323,30 @@ pub struct LookArgs {
     /// Where the Phong terms are evaluated.
     #[arg(long, value_enum, default_value_t = LightingArg::PerFragment)]
     pub lighting: LightingArg,
+    /// Override the scene's background: R,G,B, each 0 to 1 as the scene file writes colours
+    /// (`0.2,0.2,0.25`).
+    #[arg(long, value_name = "R,G,B", value_parser = rgb)]
+    pub background: Option<[f32; 3]>,
+    /// Which axis of a bare model points up: +x, -x, +y, -y, +z or -z (F3D's --up) [default:
+    /// +y]. A scene file's camera says its own up.
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub up: Option<assets::model::UpAxis>,
+}
+
+/// `R,G,B` as three numbers.
+fn rgb(text: &str) -> Result<[f32; 3], String> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{text:?} is not three numbers R,G,B: {e}"))?;
+    match values[..] {
+        [r, g, b] if values.iter().all(|v| v.is_finite() && *v >= 0.0) => Ok([r, g, b]),
+        [_, _, _] => Err(format!(
+            "{text:?}: each of R,G,B must be a finite number, 0 or more"
+        )),
+        _ => Err(format!("{text:?} is not three numbers R,G,B")),
+    }
 }
 
 impl LookArgs {
@@ -327,6 +354,24 @@ impl LookArgs {
         self.color.map(|color| match color {
             ColorArg::Direct => ColorMode::Direct,
             ColorArg::Srgb => ColorMode::Srgb,
+        })
+    }
+
+    /// What these arguments ask over the scene `scene` says; `--up` only for a bare model.
+    fn overrides(&self, command: &str, scene: &Path) -> Result<assets::Overrides, Failure> {
+        if self.up.is_some() && !assets::model::is_model(scene) {
+            return Err(bad_argument(
+                command,
+                format!(
+                    "--up stands a bare model (.obj) up; {} is a scene, whose camera says its own up",
+                    scene.display()
+                ),
+            ));
+        }
+        Ok(assets::Overrides {
+            color: self.color_mode(),
+            background: self.background,
+            up: self.up.unwrap_or_default(),
         })
     }
 
@@ -401,16 +446,21 @@ pub fn run(cli: Cli) -> ExitCode {
             time,
             frames,
             screenshot,
-        } => view_command(crate::viewer::ViewOptions {
-            scene: scene_path(scene.as_deref()),
-            size: (frame.width, frame.height),
-            msaa: frame.msaa,
-            frames,
-            screenshot,
-            color: look.color_mode(),
-            lighting: look.lighting(),
-            start_time: time,
-        }),
+        } => {
+            let scene = scene_path(scene.as_deref());
+            look.overrides("view", &scene).and_then(|overrides| {
+                view_command(crate::viewer::ViewOptions {
+                    scene,
+                    size: (frame.width, frame.height),
+                    msaa: frame.msaa,
+                    frames,
+                    screenshot,
+                    overrides,
+                    lighting: look.lighting(),
+                    start_time: time,
+                })
+            })
+        }
         Command::Render {
             scene,
             output,
@@ -435,7 +485,7 @@ pub fn run(cli: Cli) -> ExitCode {
                     turntable: turntable.map(|t| t.0),
                 },
             },
-            color: look.color_mode(),
+            look,
             quiet: cli.quiet,
         }),
         Command::Inspect { scene } => load(scene.as_deref(), device_limits())
@@ -459,7 +509,8 @@ pub fn run(cli: Cli) -> ExitCode {
             model,
             output,
             force,
-        } => init_command(&model, output, force),
+            up,
+        } => init_command(&model, output, force, up.unwrap_or_default()),
         Command::Materials => {
             print!("{}", materials_table());
             Ok(())
@@ -491,7 +542,16 @@ fn scene_path(scene: Option<&Path>) -> PathBuf {
 
 /// Loads a scene, checking its assets against `limits`.
 fn load(scene: Option<&Path>, limits: Limits) -> Result<LoadedScene, Problems> {
-    let loaded = assets::load_scene_cached(&scene_path(scene), &mut AssetCache::new(limits))?;
+    load_with(&scene_path(scene), limits, &assets::Overrides::default())
+}
+
+/// Loads a scene with the command line's `overrides`, printing its warnings.
+fn load_with(
+    scene: &Path,
+    limits: Limits,
+    overrides: &assets::Overrides,
+) -> Result<LoadedScene, Problems> {
+    let loaded = assets::load_scene_with(scene, &mut AssetCache::new(limits), overrides)?;
     for warning in &loaded.warnings {
         log::warn!(target: DIAGNOSTICS, "{}", warning.diagnostic(Severity::Warning));
     }
@@ -528,7 +588,7 @@ struct RenderJob {
     output: Option<PathBuf>,
     settings: RenderSettings,
     when: When,
-    color: Option<ColorMode>,
+    look: LookArgs,
     quiet: bool,
 }
 
@@ -577,11 +637,9 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     let output =
         output::Output::parse(&output_path, sequence).map_err(|e| bad_argument("render", e))?;
 
+    let overrides = job.look.overrides("render", &scene_path)?;
     let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
-    let mut loaded = load(job.scene.as_deref(), gpu.asset_limits())?;
-    if let Some(color) = job.color {
-        loaded.desc.color = color;
-    }
+    let mut loaded = load_with(&scene_path, gpu.asset_limits(), &overrides)?;
     if let Some(period) = turntable {
         let camera = &mut loaded.desc.camera;
         if !(camera.animations.is_empty() && camera.target_animations.is_empty()) {
@@ -975,6 +1033,10 @@ pub fn inspect(scene: &LoadedScene) -> String {
                 ),
                 [d.ambient, d.diffuse, d.specular],
             ),
+            LightDesc::Headlight(h) => (
+                "headlight, along the view".to_string(),
+                [h.ambient, h.diffuse, h.specular],
+            ),
         };
         let _ = writeln!(
             out,
@@ -1011,7 +1073,12 @@ fn significant(x: f64) -> String {
     }
 }
 
-fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<(), Failure> {
+fn init_command(
+    model: &Path,
+    output: Option<PathBuf>,
+    force: bool,
+    up: assets::model::UpAxis,
+) -> Result<(), Failure> {
     if !assets::model::is_model(model) {
         return Err(bad_argument(
             "init",
@@ -1041,7 +1108,11 @@ fn init_command(model: &Path, output: Option<PathBuf>, force: bool) -> Result<()
             format!("{} exists already: --force replaces it", output.display()),
         ));
     }
-    let loaded = load(Some(model), device_limits())?;
+    let overrides = assets::Overrides {
+        up,
+        ..Default::default()
+    };
+    let loaded = load_with(model, device_limits(), &overrides)?;
     let folder = match output.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),

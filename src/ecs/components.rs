@@ -81,6 +81,34 @@ pub enum LightKind {
     },
 }
 
+/// A light that shines the way the camera looks (`scene::HeadlightDesc`), with the colours it
+/// has when on. [`crate::ecs::systems::aim_headlights`] aims its `Light` and dims it while
+/// [`HeadlightsOn`] says off.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Headlight {
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+}
+
+impl Headlight {
+    /// Its light, shining along `direction`, lit or not.
+    pub fn light(&self, direction: Vec3, on: bool) -> Light {
+        let lit = |colour: Vec3| if on { colour } else { Vec3::ZERO };
+        Light {
+            kind: LightKind::Directional { direction },
+            ambient: lit(self.ambient),
+            diffuse: lit(self.diffuse),
+            specular: lit(self.specular),
+            shadows: false,
+        }
+    }
+}
+
+/// Whether headlights shine: what the viewer's L key turns. Without it they do.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HeadlightsOn(pub bool);
+
 /// The small cube that shows where a point light is.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LightMarker {

@@ -80,6 +80,7 @@ pub fn frame_schedule() -> Schedule {
             systems::animate.run_if(any_with_component::<components::Animated>),
             systems::animate_camera.run_if(any_with_component::<components::AnimatedCamera>),
             systems::follow_light_markers,
+            systems::aim_headlights.run_if(any_with_component::<components::Headlight>),
             systems::update_world_matrices,
         )
             .chain()

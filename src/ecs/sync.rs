@@ -84,6 +84,7 @@ struct Desired {
     mesh: Option<MeshId>,
     surface: Option<Surface>,
     light: Option<Light>,
+    headlight: Option<Headlight>,
     marker_of: Option<String>,
     animated: Option<Animated>,
 }
@@ -114,6 +115,7 @@ pub fn sync_scene(world: &mut World, scene: &LoadedScene) -> SyncReport {
     });
     let mut lights = plan_lights(
         &scene.desc.lights,
+        &scene.desc.camera,
         scene.desc.color,
         marker_half_size(bounds),
         clock,
@@ -187,6 +189,7 @@ fn plan_parts(
 /// One entity per light, and a marker cube beside each point light that wants one.
 fn plan_lights(
     lights: &[LightDesc],
+    camera: &CameraDesc,
     color: ColorMode,
     marker_half_size: f32,
     clock: f64,
@@ -194,7 +197,7 @@ fn plan_lights(
 ) -> Vec<(String, Desired)> {
     let mut planned = Vec::with_capacity(2 * lights.len());
     for (i, light) in lights.iter().enumerate() {
-        let (component, position, marker, animations) = light_from_desc(light, color);
+        let (component, position, marker, animations) = light_from_desc(light, camera, color);
         let (transform, animated) = posed(
             Transform::from_translation(position),
             animations.to_vec(),
@@ -219,10 +222,19 @@ fn plan_lights(
             };
             planned.push((format!("{key} marker"), desired));
         }
+        let headlight = match light {
+            LightDesc::Headlight(_) => Some(Headlight {
+                ambient: component.ambient,
+                diffuse: component.diffuse,
+                specular: component.specular,
+            }),
+            _ => None,
+        };
         let desired = Desired {
             name: key.clone(),
             transform: Some(transform),
             light: Some(component),
+            headlight,
             animated,
             ..Desired::default()
         };
@@ -407,6 +419,7 @@ fn apply(
     changed |= set(world, entity, wanted.mesh);
     changed |= set(world, entity, wanted.surface);
     changed |= set(world, entity, wanted.light);
+    changed |= set(world, entity, wanted.headlight);
     changed |= set(world, entity, marker);
     changed |= set(world, entity, wanted.animated);
     changed
@@ -469,8 +482,13 @@ fn same_arcs<T>(a: &[Arc<T>], b: &[Arc<T>]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(a, b)| Arc::ptr_eq(a, b))
 }
 
-/// The light component, its position, whether it wants a marker, and its animations.
-fn light_from_desc(desc: &LightDesc, color: ColorMode) -> (Light, DVec3, bool, &[Animation]) {
+/// The light component, its position, whether it wants a marker, and its animations. A
+/// headlight shines the way the scene's camera looks, until `aim_headlights` follows the camera.
+fn light_from_desc<'a>(
+    desc: &'a LightDesc,
+    camera: &CameraDesc,
+    color: ColorMode,
+) -> (Light, DVec3, bool, &'a [Animation]) {
     let linear = |written: crate::scene::Rgb| color.linear(written.into());
     match desc {
         LightDesc::Point(p) => (
@@ -513,6 +531,23 @@ fn light_from_desc(desc: &LightDesc, color: ColorMode) -> (Light, DVec3, bool, &
                 diffuse: linear(d.diffuse),
                 specular: linear(d.specular),
                 shadows: d.shadows,
+            },
+            DVec3::ZERO,
+            false,
+            &[],
+        ),
+        LightDesc::Headlight(h) => (
+            Light {
+                kind: LightKind::Directional {
+                    direction: crate::core::transform::unit_direction(
+                        DVec3::from(camera.target) - DVec3::from(camera.eye),
+                    )
+                    .as_vec3(),
+                },
+                ambient: linear(h.ambient),
+                diffuse: linear(h.diffuse),
+                specular: linear(h.specular),
+                shadows: false,
             },
             DVec3::ZERO,
             false,

@@ -58,6 +58,26 @@ pub fn follow_light_markers(
     }
 }
 
+/// Headlights shine the way the camera looks, and only while [`HeadlightsOn`] (if present) says
+/// so. Written only where that changes the light.
+pub fn aim_headlights(
+    cameras: Query<&Camera>,
+    switch: Option<Res<HeadlightsOn>>,
+    mut headlights: Query<(&Headlight, &mut Light)>,
+) {
+    let Some(camera) = cameras.iter().next() else {
+        return;
+    };
+    let on = switch.is_none_or(|switch| switch.0);
+    let direction = crate::core::transform::unit_direction(camera.target - camera.eye).as_vec3();
+    if !direction.is_finite() {
+        return;
+    }
+    for (headlight, mut light) in &mut headlights {
+        light.set_if_neq(headlight.light(direction, on));
+    }
+}
+
 /// Model and normal matrices follow changed transforms. A transform that cannot be drawn is
 /// reported once, when it becomes so, or arrives so in an animated part; a still part that
 /// cannot be drawn was reported with the scene's warnings already (`scene::warnings`).

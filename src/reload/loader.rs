@@ -14,7 +14,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
 use super::watcher::{SceneWatcher, absolute};
-use crate::assets::{self, AssetCache, Limits, LoadProgress, LoadedScene, source};
+use crate::assets::{self, AssetCache, Limits, LoadProgress, LoadedScene, Overrides, source};
 use crate::core::error::Problems;
 
 /// How often a load is done again when files keep changing under it, before it is handed over
@@ -42,6 +42,7 @@ pub(super) struct Loaded {
 pub(super) fn spawn(
     scene_path: &Path,
     limits: Limits,
+    overrides: Overrides,
     progress: Arc<LoadProgress>,
     loads: Sender<Loaded>,
     wake: impl Fn() + Send + 'static,
@@ -56,6 +57,7 @@ pub(super) fn spawn(
     };
     let mut thread = LoaderThread {
         scene_path: scene_path.to_path_buf(),
+        overrides,
         cache: AssetCache::new(limits).reporting_to(progress),
         watcher,
         watched: HashSet::new(),
@@ -73,6 +75,8 @@ pub(super) fn spawn(
 
 struct LoaderThread {
     scene_path: PathBuf,
+    /// What the command line asked over every version of the scene.
+    overrides: Overrides,
     cache: AssetCache,
     watcher: Option<SceneWatcher>,
     /// The files watched, as the loads name them.
@@ -177,7 +181,8 @@ impl LoaderThread {
     fn load_until_settled(&mut self) -> Result<LoadedScene, Problems> {
         let mut attempt = 1;
         loop {
-            let result = assets::load_scene_cached(&self.scene_path, &mut self.cache);
+            let result =
+                assets::load_scene_with(&self.scene_path, &mut self.cache, &self.overrides);
             let files = self.files_to_watch(&result);
             let new: Vec<PathBuf> = files
                 .iter()
@@ -259,7 +264,14 @@ mod tests {
         )
         .unwrap();
         let (loads, finished) = channel();
-        let signals = spawn(&scene, Limits::default(), Arc::default(), loads, || {});
+        let signals = spawn(
+            &scene,
+            Limits::default(),
+            Overrides::default(),
+            Arc::default(),
+            loads,
+            || {},
+        );
         finished.recv().unwrap().result.unwrap();
         assert_eq!(
             niceness_of_threads_named("phong loader"),

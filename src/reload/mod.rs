@@ -16,8 +16,7 @@ use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 
-use crate::assets::{Limits, LoadProgress, LoadedScene, ProgressReport};
-use crate::core::color::ColorMode;
+use crate::assets::{Limits, LoadProgress, LoadedScene, Overrides, ProgressReport};
 use crate::core::error::Problems;
 use crate::ecs::components::{FrameInput, Playback};
 use crate::ecs::sync::{SyncReport, sync_scene};
@@ -149,8 +148,6 @@ pub struct Reloader {
     last_good: Option<LoadedScene>,
     error: Option<Problems>,
     progress: Arc<LoadProgress>,
-    /// The colour pipeline every version loads in, where the user chose one.
-    color: Option<ColorMode>,
 }
 
 impl Reloader {
@@ -167,12 +164,6 @@ impl Reloader {
         reloader
     }
 
-    /// Every version loads in this colour pipeline, whatever the scene says (`--color`).
-    pub fn with_color(mut self, color: Option<ColorMode>) -> Self {
-        self.color = color;
-        self
-    }
-
     /// Waits for the first load and applies it.
     pub fn wait_for_first(&mut self, world: &mut World) {
         if let Ok(first) = self.loads.recv() {
@@ -187,16 +178,26 @@ impl Reloader {
         limits: Limits,
         wake: impl Fn() + Send + 'static,
     ) -> Self {
+        Self::start_loading_with(scene_path, limits, Overrides::default(), wake)
+    }
+
+    /// Like [`Self::start_loading`], every version loaded with the command line's `overrides`
+    /// over what it says (`--color`, `--background`, `--up`).
+    pub fn start_loading_with(
+        scene_path: &Path,
+        limits: Limits,
+        overrides: Overrides,
+        wake: impl Fn() + Send + 'static,
+    ) -> Self {
         let (sender, loads) = channel();
         let progress = Arc::new(LoadProgress::default());
-        let signals = loader::spawn(scene_path, limits, progress.clone(), sender, wake);
+        let signals = loader::spawn(scene_path, limits, overrides, progress.clone(), sender, wake);
         Self {
             loads,
             signals,
             last_good: None,
             error: None,
             progress,
-            color: None,
         }
     }
 
@@ -238,10 +239,7 @@ impl Reloader {
     fn apply(&mut self, world: &mut World, loaded: Loaded) -> ReloadOutcome {
         let started = Instant::now();
         match loaded.result {
-            Ok(mut scene) => {
-                if let Some(color) = self.color {
-                    scene.desc.color = color;
-                }
+            Ok(scene) => {
                 let report = sync_scene(world, &scene);
                 for warning in &scene.warnings {
                     log::warn!(

@@ -73,6 +73,36 @@ pub enum LightDesc {
     Point(PointLightDesc),
     Directional(DirectionalLightDesc),
     Spot(SpotLightDesc),
+    Headlight(HeadlightDesc),
+}
+
+/// A light at the eye: a directional light shining the way the camera looks, which follows the
+/// camera as it moves, so every face turned to the viewer is lit (F3D's and MeshLab's
+/// headlight). What a bare model opens with beside its key and fill; the viewer's L key turns it
+/// off and on. It casts no shadows and has no marker.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeadlightDesc {
+    #[serde(default)]
+    pub ambient: Rgb,
+    #[serde(default = "default_headlight_diffuse")]
+    pub diffuse: Rgb,
+    #[serde(default)]
+    pub specular: Rgb,
+}
+
+impl Default for HeadlightDesc {
+    fn default() -> Self {
+        Self {
+            ambient: [0.0; 3],
+            diffuse: default_headlight_diffuse(),
+            specular: [0.0; 3],
+        }
+    }
+}
+
+fn default_headlight_diffuse() -> Rgb {
+    [0.3; 3]
 }
 
 /// A point light that shines into a cone: full inside `inner_degrees` of its direction, fading

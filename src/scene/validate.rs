@@ -138,6 +138,7 @@ pub fn validate(desc: &SceneDesc) -> Vec<String> {
                 );
                 ("directional", [d.ambient, d.diffuse, d.specular])
             }
+            LightDesc::Headlight(h) => ("headlight", [h.ambient, h.diffuse, h.specular]),
         };
         for (term, colour) in ["ambient", "diffuse", "specular"].iter().zip(colours) {
             check(

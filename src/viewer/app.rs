@@ -532,7 +532,7 @@ fn scene_world(
         let _ = proxy.send_event(FilesChanged);
     };
     let mut reloader =
-        Reloader::start_loading(&options.scene, limits, wake).with_color(options.color);
+        Reloader::start_loading_with(&options.scene, limits, options.overrides, wake);
     if options.frames.is_some() {
         reloader.wait_for_first(&mut world);
         if let Some(problems) = reloader.error() {

@@ -18,7 +18,6 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::WindowId;
 
-use crate::core::color::ColorMode;
 use crate::render;
 use app::{FrameResult, Viewer};
 use input::Command;
@@ -46,8 +45,8 @@ pub struct ViewOptions {
     /// Render this many frames, then exit (with `screenshot`, saving the last one).
     pub frames: Option<u32>,
     pub screenshot: Option<PathBuf>,
-    /// The colour pipeline, whatever the scene says; `None` follows the scene.
-    pub color: Option<ColorMode>,
+    /// What the command line asks over the scene (`--color`, `--background`, `--up`).
+    pub overrides: crate::assets::Overrides,
     pub lighting: render::Lighting,
     /// The scene time the viewer starts at, in seconds.
     pub start_time: f64,

@@ -22,4 +22,4 @@ mod view;
 pub use controller::CameraController;
 pub use input::{CameraInput, CameraMode};
 pub use settings::ControllerSettings;
-pub use view::{OrbitPose, ViewInfo};
+pub use view::{FRAMED_SHARE, Framing, OrbitPose, ViewInfo};

@@ -44,6 +44,108 @@ impl ViewInfo {
     }
 }
 
+/// How much of the view's half-height (or half-width) a framed model may reach: a margin round it.
+pub const FRAMED_SHARE: f64 = 0.9;
+
+/// The view directions a framing looks along.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Framing {
+    /// The way the camera looks.
+    pub forward: DVec3,
+    /// Above, on screen.
+    pub up: DVec3,
+    pub tan_half_fov_y: f64,
+    /// Width over height.
+    pub aspect: f64,
+}
+
+impl Framing {
+    /// Where to look and from how far so every one of `points` lies within [`FRAMED_SHARE`] of
+    /// the view, the points' projection centred in it: the model fitted to the view, as F3D frames
+    /// one, rather than its bounding sphere (which leaves a long or flat model small). Points may
+    /// be every vertex of a model, or the corners of its bounds. `None` where the directions or
+    /// the view give no fit, or there are no finite points.
+    pub fn fit<P>(&self, points: P) -> Option<(DVec3, f64)>
+    where
+        P: IntoIterator<Item = DVec3> + Clone,
+    {
+        let forward = self.forward.try_normalize()?;
+        let right = forward.cross(self.up).try_normalize()?;
+        let axes = (right, right.cross(forward), forward);
+        let tan_y = self.tan_half_fov_y * FRAMED_SHARE;
+        let tan_x = tan_y * self.aspect;
+        if !(tan_y > 0.0 && tan_x > 0.0 && tan_x.is_finite()) {
+            return None;
+        }
+        let (lo, hi) = points
+            .clone()
+            .into_iter()
+            .filter(|p| p.is_finite())
+            .fold(None, |bounds: Option<(DVec3, DVec3)>, p| {
+                Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
+            })?;
+        // Fitted about the bounds' centre, then about the middle of what that view shows, so
+        // a lopsided model is not pushed to one side.
+        let mut centre = (lo + hi) * 0.5;
+        let floor = (hi - lo).length() * 1e-3;
+        for _ in 0..2 {
+            let distance =
+                fitting_distance(points.clone(), centre, axes, (tan_x, tan_y))?.max(floor);
+            let (mid_x, mid_y) = projected_middle(points.clone(), centre, distance, axes)?;
+            centre += (axes.0 * mid_x + axes.1 * mid_y) * distance;
+        }
+        let distance = fitting_distance(points, centre, axes, (tan_x, tan_y))?.max(floor);
+        (distance.is_finite() && distance > 0.0).then_some((centre, distance))
+    }
+}
+
+/// The least distance before `centre` along `forward` from which every point is within the
+/// tangents `(tan_x, tan_y)` of the view's axis.
+fn fitting_distance(
+    points: impl IntoIterator<Item = DVec3>,
+    centre: DVec3,
+    (right, up, forward): (DVec3, DVec3, DVec3),
+    (tan_x, tan_y): (f64, f64),
+) -> Option<f64> {
+    let distance = points
+        .into_iter()
+        .filter(|p| p.is_finite())
+        .map(|point| {
+            let offset = point - centre;
+            // The eye is `distance` before the centre: a point `ahead` beyond it is that much
+            // deeper, and may be that much further off the axis.
+            let needed = (offset.dot(up).abs() / tan_y).max(offset.dot(right).abs() / tan_x);
+            needed - offset.dot(forward)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    distance.is_finite().then_some(distance)
+}
+
+/// The middle of the points' projection seen from `distance` before `centre`, in tangents of
+/// the view's axis.
+fn projected_middle(
+    points: impl IntoIterator<Item = DVec3>,
+    centre: DVec3,
+    distance: f64,
+    (right, up, forward): (DVec3, DVec3, DVec3),
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for point in points.into_iter().filter(|p| p.is_finite()) {
+        let offset = point - centre;
+        let depth = distance + offset.dot(forward);
+        if depth <= 0.0 {
+            continue;
+        }
+        for (axis, along) in [right, up].into_iter().enumerate() {
+            let tangent = offset.dot(along) / depth;
+            lo[axis] = lo[axis].min(tangent);
+            hi[axis] = hi[axis].max(tangent);
+        }
+    }
+    let middle = |axis: usize| (lo[axis] + hi[axis]) * 0.5;
+    (lo[0] <= hi[0] && lo[1] <= hi[1]).then(|| (middle(0), middle(1)))
+}
+
 /// A camera pose about a target: the eye sits `distance` behind `target` along the view
 /// direction, which is turned `yaw` radians about the up axis from the initial view and
 /// `pitch` radians above the horizontal.
