@@ -302,3 +302,10 @@ fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: b
     select_entity(in.slot);
     return shade_gouraud(in, front_facing, sample_maps(in.uv));
 }
+
+// The edges overlay (`--edges`): each triangle's outline, drawn through vs_main with the
+// triangles rasterized as lines, in one colour.
+@fragment
+fn fs_edge() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.02, 0.02, 0.02, 1.0);
+}

@@ -658,3 +658,140 @@ fn a_scene_or_model_dropped_on_the_window_opens_in_it() {
     );
     assert!(viewer.is_running());
 }
+
+#[test]
+fn g_m_and_l_turn_the_grid_the_edges_and_the_headlight() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    let mut viewer = small_viewer(display, dir.path(), &[bunny().to_str().unwrap()]);
+    let window = viewer.window(display);
+    let expected = rendered(&bunny(), (160, 120), &[]);
+    grab_until(display, &window, "the bunny never showed", |shot| {
+        looks_like(shot, &expected)
+    });
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    for (key, shown, flag) in [("g", "— grid —", "--grid"), ("m", "— edges —", "--edges")] {
+        xdotool(display, &["key", key]);
+        title_with(display, &window, shown);
+        let with = rendered(&bunny(), (160, 120), &[flag]);
+        assert!(!looks_like(&with, &expected), "{flag} changes nothing");
+        grab_until(
+            display,
+            &window,
+            &format!("{key} never drew as {flag}"),
+            |shot| looks_like(shot, &with),
+        );
+        xdotool(display, &["key", key]);
+        grab_until(
+            display,
+            &window,
+            &format!("{key} again never took it away"),
+            |shot| looks_like(shot, &expected),
+        );
+    }
+    let brightness =
+        |image: &image::RgbaImage| image.pixels().map(|p| u64::from(p.0[1])).sum::<u64>();
+    xdotool(display, &["key", "l"]);
+    title_with(display, &window, "— headlight off —");
+    grab_until(display, &window, "L never dimmed the bunny", |shot| {
+        !looks_like(shot, &expected) && brightness(shot) < brightness(&expected)
+    });
+    xdotool(display, &["key", "l"]);
+    grab_until(display, &window, "L again never lit it as before", |shot| {
+        looks_like(shot, &expected)
+    });
+    assert_eq!(complaints(&viewer), "");
+}
+
+#[test]
+fn screenshots_can_be_larger_than_the_window() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    let mut viewer = small_viewer(
+        display,
+        dir.path(),
+        &[bunny().to_str().unwrap(), "--screenshot-scale", "3"],
+    );
+    let window = viewer.window(display);
+    let shown = rendered(&bunny(), (160, 120), &[]);
+    grab_until(display, &window, "the bunny never showed", |shot| {
+        looks_like(shot, &shown)
+    });
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    let saved = screenshot(display, dir.path(), 1);
+    assert_eq!(saved.dimensions(), (480, 360));
+    assert!(
+        looks_like(&saved, &rendered(&bunny(), (480, 360), &[])),
+        "the large screenshot is not the scene drawn at 480x360"
+    );
+    assert_eq!(complaints(&viewer), "");
+}
+
+#[test]
+fn a_slow_moving_frame_is_drawn_small_and_the_frame_after_the_drag_whole() {
+    let Some(server) = session(Needs::Xdotool) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    // Every moving frame is over a budget of a millisecond.
+    let mut viewer = small_viewer(
+        display,
+        dir.path(),
+        &[bunny().to_str().unwrap(), "--moving-budget", "1"],
+    );
+    let window = viewer.window(display);
+    let still = rendered(&bunny(), (160, 120), &[]);
+    grab_until(display, &window, "the bunny never showed", |shot| {
+        looks_like(shot, &still)
+    });
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    xdotool(
+        display,
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "40",
+            "60",
+            "mousedown",
+            "1",
+        ],
+    );
+    let started = Instant::now();
+    let mut x = 40;
+    while !title(display, &window).contains("moving: 1/") {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the title never said the frame was drawn small: {}",
+            title(display, &window)
+        );
+        x = if x >= 120 { 40 } else { x + 4 };
+        xdotool(
+            display,
+            &["mousemove", "--window", &window, &x.to_string(), "60"],
+        );
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    xdotool(display, &["mouseup", "1"]);
+    // Once the glide ends the frame is whole again: the window shows what a screenshot (always
+    // drawn whole) of the same moment shows.
+    let started = Instant::now();
+    while title(display, &window).contains("moving") {
+        assert!(started.elapsed() < Duration::from_secs(20), "still moving");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let shown = grab(display, &window);
+    let saved = screenshot(display, dir.path(), 1);
+    assert!(
+        looks_like(&shown, &saved),
+        "the frame after the drag is not drawn whole"
+    );
+    assert_eq!(complaints(&viewer), "");
+}

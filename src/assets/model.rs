@@ -357,7 +357,10 @@ mod tests {
                 let right = forward.cross(camera_up).normalize();
                 let screen_up = right.cross(forward);
                 // Above the model: the eye is on the up side of its centre.
-                assert!((eye - target).dot(camera_up) > 0.0, "{up:?}: seen from below");
+                assert!(
+                    (eye - target).dot(camera_up) > 0.0,
+                    "{up:?}: seen from below"
+                );
                 let tan_half_fov = (f64::from(camera.fov_y).to_radians() * 0.5).tan();
                 let mut widest: f64 = 0.0;
                 for corner in box_corners(lo, hi) {
@@ -369,10 +372,16 @@ mod tests {
                         camera.near,
                         camera.far
                     );
-                    let reach = (to_corner.dot(right).abs().max(to_corner.dot(screen_up).abs())
+                    let reach = (to_corner
+                        .dot(right)
+                        .abs()
+                        .max(to_corner.dot(screen_up).abs())
                         / depth)
                         / tan_half_fov;
-                    assert!(reach <= FRAMED_SHARE + 1e-6, "{up:?} {corner} reaches {reach}");
+                    assert!(
+                        reach <= FRAMED_SHARE + 1e-6,
+                        "{up:?} {corner} reaches {reach}"
+                    );
                     widest = widest.max(reach);
                 }
                 // Not cautious: the box touches the margin.
@@ -389,7 +398,11 @@ mod tests {
         assert_eq!("+Z".parse(), Ok(UpAxis::PlusZ));
         assert_eq!("-x".parse(), Ok(UpAxis::MinusX));
         assert_eq!("y".parse(), Ok(UpAxis::PlusY));
-        assert!("up".parse::<UpAxis>().unwrap_err().contains("+x, -x, +y, -y, +z or -z"));
+        assert!(
+            "up".parse::<UpAxis>()
+                .unwrap_err()
+                .contains("+x, -x, +y, -y, +z or -z")
+        );
         assert_eq!(UpAxis::PlusZ.turn(DVec3::Y), [0.0, 0.0, 1.0]);
         assert_eq!(UpAxis::MinusX.turn(DVec3::Y), [-1.0, 0.0, 0.0]);
     }

@@ -9,6 +9,7 @@ mod frame;
 pub mod heap;
 mod load;
 mod many_cubes;
+mod moving;
 mod reload;
 
 use std::time::Duration;
@@ -17,6 +18,7 @@ pub use entities::entities;
 pub use frame::frame_cost;
 pub use load::{generated_obj, obj_loading};
 pub use many_cubes::{many_parts_obj, write_many_cubes};
+pub use moving::moving_frame_cost;
 pub use reload::reload_latency;
 
 fn ms(duration: Duration) -> f64 {

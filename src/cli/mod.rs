@@ -18,7 +18,7 @@ use crate::assets::{self, AssetCache, Limits, LoadedScene, Reading};
 use crate::core::color::ColorMode;
 use crate::core::error::{DIAGNOSTICS, Problems, Severity};
 use crate::core::material;
-use crate::ecs::components::{MeshId, PartOf, Surface};
+use crate::ecs::components::{MeshId, PartOf, Surface, ViewAids};
 use crate::output;
 use crate::render::{self, Gpu, RenderSettings};
 use crate::scene::LightDesc;
@@ -136,6 +136,15 @@ pub enum Command {
         /// With --frames, save the last frame to this PNG or JPEG.
         #[arg(long, requires = "frames")]
         screenshot: Option<PathBuf>,
+        /// Screenshots (P, --screenshot) are drawn again offscreen at this many times the
+        /// window's width and height, 1 to 8: a 4K image from a small window.
+        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8))]
+        screenshot_scale: u32,
+        /// While the camera moves, frames slower than this many milliseconds are drawn at a
+        /// lower resolution (down to a quarter a side) and scaled up; the frame after it stops
+        /// is whole. 0: always whole.
+        #[arg(long, value_name = "MS", default_value_t = 50.0)]
+        moving_budget: f64,
     },
     /// Print one line per entity (name, triangles, material and where it came from) and the
     /// lights.
@@ -238,6 +247,10 @@ pub enum BenchCommand {
         /// Also a generated OBJ of this many cubes, each a part with a mesh of its own (0: none).
         #[arg(long, default_value_t = 0)]
         parts: usize,
+        /// Instead: the viewer's frames while the camera moves, drawn whole and drawn small and
+        /// scaled up (as the viewer does when whole frames are slow), the camera orbiting.
+        #[arg(long, conflicts_with = "parts")]
+        interactive: bool,
     },
 }
 
@@ -281,13 +294,18 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             scenes,
             frames,
             parts,
+            interactive,
         } => {
             let (frames, parts) = if quick {
                 (3, parts.min(500))
             } else {
                 (frames.max(1), parts)
             };
-            crate::bench::frame_cost(&scenes, parts, frames)
+            if interactive {
+                crate::bench::moving_frame_cost(&scenes, frames)
+            } else {
+                crate::bench::frame_cost(&scenes, parts, frames)
+            }
         }
     };
     table
@@ -331,6 +349,13 @@ pub struct LookArgs {
     /// +y]. A scene file's camera says its own up.
     #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
     pub up: Option<assets::model::UpAxis>,
+    /// Draw a ground grid under the scene, with the x, y and z directions (red, green, blue)
+    /// from its centre (G in the viewer).
+    #[arg(long)]
+    pub grid: bool,
+    /// Draw every triangle's edges over the scene (M in the viewer).
+    #[arg(long)]
+    pub edges: bool,
 }
 
 /// `R,G,B` as three numbers.
@@ -373,6 +398,13 @@ impl LookArgs {
             background: self.background,
             up: self.up.unwrap_or_default(),
         })
+    }
+
+    fn aids(&self) -> ViewAids {
+        ViewAids {
+            grid: self.grid,
+            edges: self.edges,
+        }
     }
 
     fn lighting(&self) -> render::Lighting {
@@ -446,6 +478,8 @@ pub fn run(cli: Cli) -> ExitCode {
             time,
             frames,
             screenshot,
+            screenshot_scale,
+            moving_budget,
         } => {
             let scene = scene_path(scene.as_deref());
             look.overrides("view", &scene).and_then(|overrides| {
@@ -455,7 +489,10 @@ pub fn run(cli: Cli) -> ExitCode {
                     msaa: frame.msaa,
                     frames,
                     screenshot,
+                    screenshot_scale,
+                    moving_budget_seconds: moving_budget / 1e3,
                     overrides,
+                    aids: look.aids(),
                     lighting: look.lighting(),
                     start_time: time,
                 })
@@ -657,7 +694,8 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     // which would otherwise come on top of both (a million objects: 2.7 GB at the peak, under
     // 2 GB without it), and what reading it left behind goes before the World is filled.
     release_freed_memory();
-    let world = crate::ecs::scene_world(&loaded);
+    let mut world = crate::ecs::scene_world(&loaded);
+    world.insert_resource(job.look.aids());
     drop(loaded);
     release_freed_memory();
     let mut renderer = render::SceneRenderer::with_world(gpu, world, settings)
@@ -802,6 +840,16 @@ fn view_command(options: crate::viewer::ViewOptions) -> Result<(), Failure> {
         .validate()
         .map_err(|e| bad_argument("view", e.to_string()))?;
     check_scene_time("view", options.start_time)?;
+    let budget = options.moving_budget_seconds;
+    if !(budget.is_finite() && budget >= 0.0) {
+        return Err(bad_argument(
+            "view",
+            format!(
+                "--moving-budget {} must be a finite number of milliseconds, 0 or more",
+                budget * 1e3
+            ),
+        ));
+    }
     if let Some(screenshot) = &options.screenshot {
         output::StillFormat::of(screenshot).map_err(|e| bad_argument("view", e))?;
     }

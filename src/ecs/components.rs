@@ -341,6 +341,14 @@ pub struct Meshes(pub Vec<Arc<MeshData>>);
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Textures(pub Vec<Arc<TextureImage>>);
 
+/// What is drawn over the scene to help read it, when asked (`--grid`, `--edges`, the viewer's
+/// G and M keys): a ground grid with the axes, and every triangle's edges. Without it, neither.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ViewAids {
+    pub grid: bool,
+    pub edges: bool,
+}
+
 /// Scene-wide look.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct SceneLook {

@@ -44,6 +44,50 @@ pub fn rig_from_scene_camera(world: &mut World) {
     }
 }
 
+/// The viewer's L key: turns the headlights off, or on again, and returns whether they shine
+/// now. A scene that declares none gets the default headlight (`scene::HeadlightDesc`) for as
+/// long as it is open, beside its own lights, where the shader has room for another light.
+pub fn toggle_headlight(world: &mut World) -> bool {
+    let has_one = world
+        .query::<&components::Headlight>()
+        .iter(world)
+        .next()
+        .is_some();
+    let shining = world
+        .get_resource::<components::HeadlightsOn>()
+        .is_none_or(|on| on.0);
+    if has_one {
+        world.insert_resource(components::HeadlightsOn(!shining));
+        return !shining;
+    }
+    let lights = world.query::<&components::Light>().iter(world).count();
+    if lights >= crate::scene::MAX_LIGHTS {
+        log::warn!(
+            "no headlight: the scene has {lights} lights already, as many as the shader takes"
+        );
+        return false;
+    }
+    let colour_mode = world
+        .get_resource::<components::SceneLook>()
+        .map_or_else(Default::default, |look| look.color);
+    let desc = crate::scene::HeadlightDesc::default();
+    let linear = |written: crate::scene::Rgb| colour_mode.linear(written.into());
+    let headlight = components::Headlight {
+        ambient: linear(desc.ambient),
+        diffuse: linear(desc.diffuse),
+        specular: linear(desc.specular),
+    };
+    // Aimed by `aim_headlights` before it is drawn.
+    world.spawn((
+        Name::new("headlight"),
+        headlight,
+        headlight.light(glam::Vec3::NEG_Z, true),
+        crate::core::transform::Transform::default(),
+    ));
+    world.insert_resource(components::HeadlightsOn(true));
+    true
+}
+
 /// Adds the interactive systems (camera and clock); the viewer runs them, `phong render` does
 /// not. They run only where their resources exist, the clock only in animated scenes.
 pub fn add_interactive_systems(schedule: &mut Schedule) {

@@ -191,7 +191,14 @@ impl Reloader {
     ) -> Self {
         let (sender, loads) = channel();
         let progress = Arc::new(LoadProgress::default());
-        let signals = loader::spawn(scene_path, limits, overrides, progress.clone(), sender, wake);
+        let signals = loader::spawn(
+            scene_path,
+            limits,
+            overrides,
+            progress.clone(),
+            sender,
+            wake,
+        );
         Self {
             loads,
             signals,

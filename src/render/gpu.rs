@@ -99,9 +99,12 @@ impl Gpu {
             // than the WebGPU defaults, and the renderer sizes its buffers from these.
             required_limits: limits(&adapter),
             // Timestamps only the report reads; multi-draws naming their first instance draw
-            // many meshes in one call. Each asked for where the adapter has it.
+            // many meshes in one call; triangles drawn as lines are the edges overlay. Each
+            // asked for where the adapter has it.
             required_features: adapter.features()
-                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::INDIRECT_FIRST_INSTANCE),
+                & (wgpu::Features::TIMESTAMP_QUERY
+                    | wgpu::Features::INDIRECT_FIRST_INSTANCE
+                    | wgpu::Features::POLYGON_MODE_LINE),
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;

@@ -1,6 +1,7 @@
 //! Rendering: device setup ([`gpu`]), the Phong pass and its uploads ([`phong`]), what a frame
-//! draws into ([`target`]), offscreen targets and readback ([`offscreen`]), and a World ready
-//! to draw headless ([`scene_renderer`]).
+//! draws into ([`target`]), offscreen targets and readback ([`offscreen`]), frames drawn small
+//! and scaled up while the camera moves ([`preview`]), and a World ready to draw headless
+//! ([`scene_renderer`]).
 //!
 //! Reads components and resources of the World and owns every wgpu object. It never opens a
 //! file: what it draws arrives through `ecs`.
@@ -9,6 +10,7 @@ pub mod gpu;
 pub(crate) mod gpu_types;
 pub mod offscreen;
 pub mod phong;
+pub mod preview;
 pub mod scene_renderer;
 pub mod target;
 mod timer;

@@ -4,6 +4,7 @@
 use bevy_ecs::prelude::*;
 use image::RgbaImage;
 
+use super::preview::Preview;
 use super::timer::GpuTimer;
 use super::{
     FrameViews, Gpu, OffscreenTarget, PhongRenderer, RenderError, RenderSettings, TargetFormat,
@@ -28,6 +29,8 @@ pub struct SceneRenderer {
     follows_color_mode: bool,
     /// Made on the first timed frame where the adapter has timestamps, then reused.
     timer: Option<GpuTimer>,
+    /// Made on the first frame drawn small.
+    preview: Option<Preview>,
 }
 
 impl SceneRenderer {
@@ -125,6 +128,7 @@ impl SceneRenderer {
             format,
             follows_color_mode: false,
             timer: None,
+            preview: None,
         })
     }
 
@@ -159,8 +163,9 @@ impl SceneRenderer {
     }
 
     /// Runs one frame of systems and records its draw, with timestamps around the pass when
-    /// `timer` is given.
-    fn record_frame(&mut self, timer: Option<&GpuTimer>) -> wgpu::CommandEncoder {
+    /// `timer` is given, or, with `divisor` above 1, drawn that many times smaller and scaled
+    /// up ([`Preview`]).
+    fn record_frame(&mut self, timer: Option<&GpuTimer>, divisor: u32) -> wgpu::CommandEncoder {
         self.follow_color_mode();
         self.schedule.run(&mut self.world);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
@@ -168,6 +173,23 @@ impl SceneRenderer {
             timestamps: timer.map(|t| &t.queries),
             ..self.target.views()
         };
+        if divisor > 1 {
+            let size = self.size();
+            if !self
+                .preview
+                .as_ref()
+                .is_some_and(|p| p.fits(self.format, size, divisor))
+            {
+                self.preview = Some(Preview::new(&self.gpu, self.format, size, divisor));
+            }
+            let preview = self.preview.as_ref().expect("made above");
+            let output = views.resolve.unwrap_or(views.color);
+            self.world
+                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                    preview.draw(&mut renderer, world, &mut encoder, output);
+                });
+            return encoder;
+        }
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
                 renderer.draw(world, &mut encoder, views);
@@ -181,13 +203,27 @@ impl SceneRenderer {
     /// Draws one frame and waits until the GPU is done, reading no pixels back: what the
     /// report times. The GPU time comes from timestamp queries where the adapter has them.
     pub fn draw_and_wait(&mut self) -> Result<FrameTiming, RenderError> {
-        if self.timer.is_none() && self.gpu.has_timestamps() {
+        self.timed_frame(1)
+    }
+
+    /// Like [`Self::draw_and_wait`], the frame drawn `divisor` times smaller and scaled up, as
+    /// the viewer draws while the camera moves; no GPU time.
+    pub fn preview_and_wait(&mut self, divisor: u32) -> Result<FrameTiming, RenderError> {
+        self.timed_frame(divisor)
+    }
+
+    fn timed_frame(&mut self, divisor: u32) -> Result<FrameTiming, RenderError> {
+        if self.timer.is_none() && self.gpu.has_timestamps() && divisor == 1 {
             self.timer = Some(GpuTimer::new(&self.gpu));
         }
         // Out of `self` while the frame borrows it, and back after.
-        let timer = self.timer.take();
+        let timer = if divisor == 1 {
+            self.timer.take()
+        } else {
+            None
+        };
         let started = std::time::Instant::now();
-        let encoder = self.record_frame(timer.as_ref());
+        let encoder = self.record_frame(timer.as_ref(), divisor);
         self.gpu.queue.submit([encoder.finish()]);
         let cpu = started.elapsed();
         self.gpu
@@ -196,14 +232,22 @@ impl SceneRenderer {
             .map_err(|e| RenderError::Device(e.to_string()))?;
         let wall = started.elapsed();
         let gpu = timer.as_ref().map(|t| t.read(&self.gpu)).transpose()?;
-        self.timer = timer;
+        if timer.is_some() {
+            self.timer = timer;
+        }
         self.check()?;
         Ok(FrameTiming { cpu, wall, gpu })
     }
 
     /// Draws one frame and returns its pixels.
     pub fn render(&mut self) -> Result<RgbaImage, RenderError> {
-        let encoder = self.record_frame(None);
+        self.render_divided(1)
+    }
+
+    /// Draws one frame `divisor` times smaller, scaled up to the frame's size, as the viewer
+    /// shows it while the camera moves, and returns its pixels.
+    pub fn render_divided(&mut self, divisor: u32) -> Result<RgbaImage, RenderError> {
+        let encoder = self.record_frame(None, divisor);
         let image = self
             .target
             .read_back(&self.gpu.device, &self.gpu.queue, encoder)?;
@@ -213,7 +257,7 @@ impl SceneRenderer {
 
     /// Draws one frame of a [`Self::probing`] renderer and returns its unclamped pixels.
     pub fn render_float(&mut self) -> Result<Vec<[f32; 4]>, RenderError> {
-        let encoder = self.record_frame(None);
+        let encoder = self.record_frame(None, 1);
         let pixels = self
             .target
             .read_back_float(&self.gpu.device, &self.gpu.queue, encoder)?;

@@ -23,9 +23,12 @@ use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
 use crate::core::repeats::RepeatFilter;
 use crate::ecs::Interact;
-use crate::ecs::components::{CameraRig, FrameInput, Meshes, Playback, SceneLook, Textures};
+use crate::ecs::components::{
+    CameraRig, FrameInput, HeadlightsOn, Meshes, Playback, SceneLook, Textures, ViewAids,
+};
 use crate::output::StillFormat;
 use crate::reload::{HotReload, ReloadOutcome, Reloader, apply_reload};
+use crate::render::preview::{Pacing, Preview};
 use crate::render::{self, Gpu, OffscreenTarget, PhongRenderer, RenderError};
 
 pub(super) enum FrameResult {
@@ -68,6 +71,12 @@ pub(super) struct Viewer {
     failures: PresentFailures,
     /// What the viewer logs that may come every frame: said once, then counted.
     said: RepeatFilter,
+    /// The grid and edges asked for, kept across scenes opened in the window.
+    aids: ViewAids,
+    /// How long frames take, and how small a moving one is drawn.
+    pacing: Pacing,
+    /// The small target moving frames are drawn in, where they must be.
+    preview: Option<Preview>,
 }
 
 /// How many frames in a row may fail to reach the window before the viewer gives up: with
@@ -159,6 +168,9 @@ impl Viewer {
             device_problem: None,
             failures: PresentFailures::default(),
             said: RepeatFilter::default(),
+            aids: options.aids,
+            pacing: Pacing::with_budget(options.moving_budget_seconds),
+            preview: None,
         };
         viewer.insert_renderer()?;
         viewer.update_title();
@@ -181,6 +193,7 @@ impl Viewer {
         log::info!("opening {}", path.display());
         self.options.scene = path;
         self.world = scene_world(&self.options, self.gpu.asset_limits(), self.proxy.clone())?;
+        self.world.insert_resource(self.aids);
         // Systems belong to the World they first ran in.
         self.schedule = frame_schedule();
         self.scene_name = display_name(&self.options.scene);
@@ -222,7 +235,12 @@ impl Viewer {
             .world
             .get_resource::<CameraRig>()
             .is_some_and(|rig| !rig.0.is_settled());
-        self.frames.is_some() || playing || gliding || self.input.fly_move() != Vec3::ZERO
+        // A preview is followed by a whole frame once the camera stops.
+        self.frames.is_some()
+            || playing
+            || gliding
+            || self.pacing.previewed
+            || self.input.fly_move() != Vec3::ZERO
     }
 
     pub fn frame(&mut self) -> Result<FrameResult, ViewerError> {
@@ -240,6 +258,7 @@ impl Viewer {
             Acquired::Hidden => return Ok(FrameResult::Continue),
         };
         let (camera_input, commands) = self.input.take();
+        let steered = camera_input != CameraInput::default();
         let input =
             self.clock
                 .frame_input(camera_input, self.frames_presented, self.surface.size());
@@ -254,12 +273,6 @@ impl Viewer {
             return Ok(FrameResult::Continue);
         }
 
-        let output = frame.texture.create_view(&Default::default());
-        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        self.world
-            .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                renderer.draw(world, &mut encoder, self.surface.views(&output));
-            });
         let last_scripted = self.frames.is_some_and(|n| self.frames_presented + 1 >= n);
         let save_to = if last_scripted && self.screenshot.is_some() {
             self.screenshot.clone()
@@ -268,6 +281,38 @@ impl Viewer {
         } else {
             None
         };
+        let gliding = self
+            .world
+            .get_resource::<CameraRig>()
+            .is_some_and(|rig| !rig.0.is_settled());
+        // A scripted run and a screenshot are drawn whole.
+        let divisor = if (steered || gliding) && self.frames.is_none() && save_to.is_none() {
+            self.pacing.divisor()
+        } else {
+            1
+        };
+        let output = frame.texture.create_view(&Default::default());
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        if divisor > 1 {
+            let (target, size) = (self.surface.target(), self.surface.size());
+            if !self
+                .preview
+                .as_ref()
+                .is_some_and(|p| p.fits(target, size, divisor))
+            {
+                self.preview = Some(Preview::new(&self.gpu, target, size, divisor));
+            }
+            let preview = self.preview.as_ref().expect("made above");
+            self.world
+                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                    preview.draw(&mut renderer, world, &mut encoder, &output);
+                });
+        } else {
+            self.world
+                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                    renderer.draw(world, &mut encoder, self.surface.views(&output));
+                });
+        }
         let image = match save_to {
             Some(path) => Some((self.read_frame(encoder, &frame.texture)?, path)),
             None => {
@@ -298,6 +343,8 @@ impl Viewer {
         }
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
+        self.pacing
+            .presented(divisor, steered || gliding, Instant::now());
         self.frames_presented += 1;
         if self.failures.in_a_row > 0 {
             self.failures.presented();
@@ -375,8 +422,16 @@ impl Viewer {
                 Command::Screenshot => self.screenshot_pending = true,
                 Command::ToggleHelp => self.show_help = !self.show_help,
                 Command::ToggleTiming => self.show_timing = !self.show_timing,
+                Command::ToggleHeadlight => {
+                    crate::ecs::toggle_headlight(&mut self.world);
+                }
+                Command::ToggleGrid => self.aids.grid = !self.aids.grid,
+                Command::ToggleEdges => self.aids.edges = !self.aids.edges,
                 Command::Quit => {}
             }
+        }
+        if self.world.get_resource::<ViewAids>() != Some(&self.aids) {
+            self.world.insert_resource(self.aids);
         }
     }
 
@@ -448,8 +503,15 @@ impl Viewer {
                     .as_ref()
                     .map(|why| format!("CANNOT DRAW: {why}"))
             });
+        let headlight_off = self
+            .world
+            .get_resource::<HeadlightsOn>()
+            .is_some_and(|on| !on.0);
         let title = Title {
             scene: self.scene_name.clone(),
+            preview: Some(self.pacing.divisor()).filter(|_| self.pacing.previewed),
+            aids: self.aids,
+            headlight_off,
             loading: hot.reloader().is_loading().then(|| Loading {
                 took: self.opened_at.elapsed(),
                 progress: hot.reloader().progress(),
@@ -490,14 +552,15 @@ impl Viewer {
     }
 
     /// The pixels of the frame just recorded: copied from the surface where it allows, else
-    /// drawn once more offscreen in the same format.
+    /// (or larger, with `--screenshot-scale`) drawn once more offscreen in the same format.
     fn read_frame(
         &mut self,
         mut encoder: wgpu::CommandEncoder,
         surface_texture: &wgpu::Texture,
     ) -> Result<image::RgbaImage, ViewerError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        if self.surface.copyable() {
+        let scale = self.options.screenshot_scale.max(1);
+        if self.surface.copyable() && scale == 1 {
             return Ok(render::read_texture(
                 device,
                 queue,
@@ -505,7 +568,13 @@ impl Viewer {
                 surface_texture,
             )?);
         }
-        let offscreen = OffscreenTarget::new(device, self.surface.target(), self.surface.size());
+        // The same view, as large as the device's textures allow.
+        let largest = device.limits().max_texture_dimension_2d;
+        let (width, height) = self.surface.size();
+        let fits = (largest / width.max(height).max(1)).max(1);
+        let scale = scale.min(fits);
+        let size = (width * scale, height * scale);
+        let offscreen = OffscreenTarget::new(device, self.surface.target(), size);
         self.world
             .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
                 renderer.draw(world, &mut encoder, offscreen.views());
@@ -541,6 +610,7 @@ fn scene_world(
     }
     world.insert_non_send(HotReload::new(reloader));
     world.insert_resource(Playback::starting_at(options.start_time));
+    world.insert_resource(options.aids);
     world.insert_resource(FrameInput {
         camera: CameraInput::default(),
         ..FrameInput::default()
@@ -569,6 +639,12 @@ struct Loading {
 #[derive(Clone, Debug, PartialEq)]
 struct Title {
     scene: String,
+    /// The frame shown was drawn this many times smaller, the camera moving.
+    preview: Option<u32>,
+    /// The grid and edges shown.
+    aids: ViewAids,
+    /// The user turned the headlight off (L).
+    headlight_off: bool,
     /// How far the first load has got, while it runs.
     loading: Option<Loading>,
     /// None until a scene has given the viewer a camera.
@@ -609,6 +685,18 @@ impl Title {
         }
         if self.paused {
             parts.push("paused".to_string());
+        }
+        if let Some(divisor) = self.preview {
+            parts.push(format!("moving: 1/{divisor} resolution"));
+        }
+        for (shown, what) in [
+            (self.aids.grid, "grid"),
+            (self.aids.edges, "edges"),
+            (self.headlight_off, "headlight off"),
+        ] {
+            if shown {
+                parts.push(what.to_string());
+            }
         }
         if self.speed != 1.0 {
             parts.push(format!("time ×{}", self.speed));

@@ -22,6 +22,9 @@ pub(super) enum Command {
     Screenshot,
     ToggleHelp,
     ToggleTiming,
+    ToggleHeadlight,
+    ToggleGrid,
+    ToggleEdges,
 }
 
 /// Input gathered between frames.
@@ -98,6 +101,9 @@ impl Input {
                     KeyCode::KeyP => Some(Command::Screenshot),
                     KeyCode::KeyH => Some(Command::ToggleHelp),
                     KeyCode::KeyT => Some(Command::ToggleTiming),
+                    KeyCode::KeyL => Some(Command::ToggleHeadlight),
+                    KeyCode::KeyG => Some(Command::ToggleGrid),
+                    KeyCode::KeyM => Some(Command::ToggleEdges),
                     _ => None,
                 };
                 self.commands.extend(command);

@@ -25,13 +25,13 @@ use input::Command;
 /// The keys, as `--help` and the README show them.
 pub const CONTROLS: &str = "left-drag orbit · right/middle-drag pan · wheel zoom · F frame all · R reset view · \
 Space pause · [ ] slower/faster · P screenshot · Tab fly mode (WASD, Q/E down/up, drag to look) · \
-T frame time · H help · Esc quit · drop a .ron or .obj file to open it";
+L headlight · G grid · M edges · T frame time · H help · Esc quit · drop a .ron or .obj file to open it";
 
 /// The keys in few words, as H shows them in the title.
-pub const SHORT_CONTROLS: &str = "drag orbit · right-drag pan · wheel zoom · F frame · R reset · Space pause · [ ] speed · P shot · Tab fly · T timing · Esc quit";
+pub const SHORT_CONTROLS: &str = "drag orbit · right-drag pan · wheel zoom · F frame · R reset · Space pause · [ ] speed · P shot · Tab fly · L light · G grid · M edges · T timing · Esc quit";
 
 /// The same in fly mode, where the mouse and keys steer the eye.
-pub const SHORT_FLY_CONTROLS: &str = "WASD move · Q/E down/up · drag look · F frame · R reset · Space pause · [ ] speed · P shot · Tab orbit · T timing · Esc quit";
+pub const SHORT_FLY_CONTROLS: &str = "WASD move · Q/E down/up · drag look · F frame · R reset · Space pause · [ ] speed · P shot · Tab orbit · L light · G grid · M edges · T timing · Esc quit";
 
 /// Frames per second of scene time when `--frames` is given, so scripted runs are
 /// reproducible: frame k shows k / 60 s, as `phong render --time` does.
@@ -45,8 +45,14 @@ pub struct ViewOptions {
     /// Render this many frames, then exit (with `screenshot`, saving the last one).
     pub frames: Option<u32>,
     pub screenshot: Option<PathBuf>,
+    /// Screenshots are drawn again offscreen at this many times the window's size.
+    pub screenshot_scale: u32,
+    /// Moving frames slower than this are drawn smaller ([`crate::render::preview`]); 0: never.
+    pub moving_budget_seconds: f64,
     /// What the command line asks over the scene (`--color`, `--background`, `--up`).
     pub overrides: crate::assets::Overrides,
+    /// The grid and edges to start with (`--grid`, `--edges`); G and M turn them.
+    pub aids: crate::ecs::components::ViewAids,
     pub lighting: render::Lighting,
     /// The scene time the viewer starts at, in seconds.
     pub start_time: f64,

@@ -77,13 +77,12 @@ impl Framing {
         if !(tan_y > 0.0 && tan_x > 0.0 && tan_x.is_finite()) {
             return None;
         }
-        let (lo, hi) = points
-            .clone()
-            .into_iter()
-            .filter(|p| p.is_finite())
-            .fold(None, |bounds: Option<(DVec3, DVec3)>, p| {
+        let (lo, hi) = points.clone().into_iter().filter(|p| p.is_finite()).fold(
+            None,
+            |bounds: Option<(DVec3, DVec3)>, p| {
                 Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            })?;
+            },
+        )?;
         // Fitted about the bounds' centre, then about the middle of what that view shows, so
         // a lopsided model is not pushed to one side.
         let mut centre = (lo + hi) * 0.5;

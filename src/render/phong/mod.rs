@@ -11,6 +11,7 @@
 //! records a call per pipeline and maps however many entities and meshes there are (else a
 //! call per batch in view).
 
+mod aids;
 mod arena;
 mod culling;
 mod draws;
@@ -35,7 +36,7 @@ use crate::core::mesh::box_under;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::{
-    Camera, Light, LightMarker, MeshId, SceneLook, Surface, WorldMatrices,
+    Camera, Light, LightMarker, MeshId, SceneLook, Surface, ViewAids, WorldMatrices,
 };
 use arena::MeshArena;
 use draws::DrawCalls;
@@ -67,11 +68,11 @@ struct Batch {
     instances: std::ops::Range<u32>,
 }
 
-/// The casters' bounds, which shadow maps are fitted to, and the counts of slot writes, draw
-/// lists and mesh uploads they were taken at: taken again only when an entity moved, came or
-/// went, or a mesh changed.
+/// The bounds of every drawn part, which shadow maps and the grid are fitted to, and the counts
+/// of slot writes, draw lists and mesh uploads they were taken at: taken again only when an
+/// entity moved, came or went, or a mesh changed.
 #[derive(Clone, Copy)]
-struct ShadowBounds {
+struct SceneBounds {
     taken_at: (u64, u64, u64),
     bounds: Option<(DVec3, DVec3)>,
 }
@@ -110,7 +111,9 @@ pub struct PhongRenderer {
     blank: Option<wgpu::TextureView>,
     /// Only while some light casts shadows.
     shadow_maps: Option<shadows::ShadowMaps>,
-    shadow_bounds: Option<ShadowBounds>,
+    scene_bounds: Option<SceneBounds>,
+    /// The grid and edges, built when first asked for.
+    aids: aids::Aids,
     /// The device refused shadows once: they are not tried again.
     shadows_refused: bool,
     anisotropic: bool,
@@ -186,7 +189,8 @@ impl PhongRenderer {
             map_groups: HashMap::new(),
             blank: None,
             shadow_maps: None,
-            shadow_bounds: None,
+            scene_bounds: None,
+            aids: aids::Aids::default(),
             shadows_refused: false,
             anisotropic: true,
             meshes: MeshArena::default(),
@@ -356,6 +360,11 @@ impl PhongRenderer {
         if let Some(camera) = &camera {
             self.draw_shadows(world, encoder, camera, &lights, &shadow_layers);
         }
+        let asked = world
+            .get_resource::<ViewAids>()
+            .copied()
+            .unwrap_or_default();
+        self.prepare_aids(world, asked, camera.as_ref());
 
         let background = world
             .get_resource::<SceneLook>()
@@ -437,6 +446,40 @@ impl PhongRenderer {
             }
             self.draw_calls += self.main_draws.record(&mut pass, group, instances);
         }
+        if let Some(edges) = self.aids.edges().filter(|_| asked.edges) {
+            pass.set_pipeline(edges);
+            for group in &self.main_draws.groups {
+                self.main_draws.record(&mut pass, group, instances);
+            }
+        }
+        if asked.grid {
+            self.aids.draw_grid(&mut pass);
+        }
+    }
+
+    /// Builds what the aids asked for need, and this frame's grid.
+    fn prepare_aids(&mut self, world: &mut World, asked: ViewAids, camera: Option<&Camera>) {
+        let wanted = (asked.edges, asked.grid);
+        if wanted == (false, false) {
+            return;
+        }
+        let target = self.pipelines.target();
+        let refused = self
+            .aids
+            .prepare(&self.gpu, &self.pipelines, target, wanted);
+        self.problems.extend(refused);
+        if let (true, Some(camera)) = (asked.grid, camera) {
+            let lines = self
+                .scene_bounds(world)
+                .map(|bounds| aids::grid_lines(bounds, camera.up.as_dvec3(), camera.eye))
+                .unwrap_or_default();
+            self.aids.write_grid(&self.gpu, &lines);
+        }
+    }
+
+    /// How many pipelines the grid and edges hold: none until asked for.
+    pub fn aid_pipeline_count(&self) -> usize {
+        self.aids.pipeline_count()
     }
 
     /// Builds the draw list again where entities joined, left or changed mesh or maps: every
@@ -600,6 +643,10 @@ impl PhongRenderer {
         lights: &[(Light, DVec3)],
         first_layers: &[Option<ShadowSlot>],
     ) {
+        if self.shadow_maps.is_none() {
+            return;
+        }
+        let bounds = self.scene_bounds(world);
         let (Some(maps), Some(pipelines), Some(instances)) = (
             &self.shadow_maps,
             self.pipelines.shadows(),
@@ -634,28 +681,6 @@ impl PhongRenderer {
                 made_for,
             );
         }
-        // The scene's bounds, from every part the camera could see.
-        let taken_at = (
-            self.stats.object_slots,
-            self.stats.draw_lists,
-            self.stats.meshes,
-        );
-        let bounds = match self.shadow_bounds {
-            Some(kept) if kept.taken_at == taken_at => kept.bounds,
-            _ => {
-                let bounds = world
-                    .query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>()
-                    .iter(world)
-                    .filter_map(|(mesh, matrices)| {
-                        let model = matrices.0.as_ref().ok()?.model();
-                        let (lo, hi) = self.meshes.get(mesh.0)?.bounds?;
-                        Some(box_under(lo, hi, model))
-                    })
-                    .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
-                self.shadow_bounds = Some(ShadowBounds { taken_at, bounds });
-                bounds
-            }
-        };
         let Some(bounds) = bounds else {
             return;
         };
@@ -700,6 +725,32 @@ impl PhongRenderer {
                 self.shadow_draws.record(&mut pass, group, instances);
             }
         }
+    }
+
+    /// The bounds of every drawn part but the light markers, taken again only when an entity
+    /// moved, came or went, or a mesh changed.
+    fn scene_bounds(&mut self, world: &mut World) -> Option<(DVec3, DVec3)> {
+        let taken_at = (
+            self.stats.object_slots,
+            self.stats.draw_lists,
+            self.stats.meshes,
+        );
+        if let Some(kept) = self.scene_bounds
+            && kept.taken_at == taken_at
+        {
+            return kept.bounds;
+        }
+        let bounds = world
+            .query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>()
+            .iter(world)
+            .filter_map(|(mesh, matrices)| {
+                let model = matrices.0.as_ref().ok()?.model();
+                let (lo, hi) = self.meshes.get(mesh.0)?.bounds?;
+                Some(box_under(lo, hi, model))
+            })
+            .reduce(|(l1, h1), (l2, h2)| (l1.min(l2), h1.max(h2)));
+        self.scene_bounds = Some(SceneBounds { taken_at, bounds });
+        bounds
     }
 
     /// Whether shadow maps exist: only while some light casts shadows.

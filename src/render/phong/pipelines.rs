@@ -389,6 +389,16 @@ impl Pipelines {
         &self.library.object_layout
     }
 
+    /// The shader without shadows, for what draws through its vertex stage besides the pass.
+    pub fn shader(&self) -> &wgpu::ShaderModule {
+        &self.library.shader
+    }
+
+    /// The vertex and instance buffers' layouts, as the pass's draws bind them.
+    pub fn vertex_buffers(&self) -> [Option<wgpu::VertexBufferLayout<'static>>; 2] {
+        [Some(vertex_layout()), Some(instance_layout())]
+    }
+
     /// Whether the pipelines draw shadows; switching on takes the shadow pass's pipeline too
     /// (its error, if the device refused it), switching off lets go of the shadowed pipelines.
     pub fn set_shadowed(&mut self, gpu: &Gpu, shadowed: bool) -> Option<String> {
@@ -422,6 +432,10 @@ impl Pipelines {
     /// Chooses what the pipelines draw into.
     pub fn set_target(&mut self, target: TargetFormat) {
         self.target = target;
+    }
+
+    pub fn target(&self) -> TargetFormat {
+        self.target
     }
 
     /// How many pipelines this renderer took (or was refused) so far.
