@@ -14,7 +14,8 @@
 // terms per vertex instead.
 
 // MAX_LIGHTS, the length of the light array, is written before this file by the renderer
-// from the one number the Rust side holds (scene::MAX_LIGHTS).
+// from the one number the Rust side holds (scene::MAX_LIGHTS); LIGHT_COUNT, how many of them
+// the scene uses, is set per pipeline.
 
 struct Light {
     // xyz: position relative to the eye (w = 1) or the direction the light travels (w = 0).
@@ -40,7 +41,7 @@ struct Globals {
     view_proj: mat4x4<f32>,
     eye_high: vec4<f32>,
     eye_low: vec4<f32>,
-    // x: how many of `lights` are in use; y: 1 for Blinn-Phong's specular term.
+    // y: 1 for Blinn-Phong's specular term (the light count is the pipeline's LIGHT_COUNT).
     options: vec4<u32>,
     lights: array<Light, MAX_LIGHTS>,
 }
@@ -70,16 +71,27 @@ struct Material {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-// Every drawn entity and every material they use. Each entry point first selects the entity
-// its instance names, so the functions below read `object` and `material` as the part drawn.
+// Every drawn entity and every material they use. The vertex stage reads its instance's entity;
+// the fragment stage reads only the material, by the index the vertex stage passes on.
 @group(1) @binding(0) var<storage, read> objects: array<Object>;
 @group(1) @binding(1) var<storage, read> materials: array<Material>;
-var<private> object: Object;
-var<private> material: Material;
 
-fn select_entity(slot: u32) {
-    object = objects[slot];
-    material = materials[object.material];
+// The light count of the scene the pipeline draws: a pipeline-overridable constant, so the loop
+// over lights has a count the shader compiler knows (and unrolls).
+override LIGHT_COUNT: u32 = 1u;
+
+// What a fragment needs of its entity, in one flat integer from the vertex stage: its
+// material's index, times two, plus 1 where its model matrix mirrors.
+fn entity_surface(object: Object) -> u32 {
+    return object.material * 2u + object.mirrored;
+}
+
+fn material_of(surface: u32) -> Material {
+    return materials[surface / 2u];
+}
+
+fn mirrors(surface: u32) -> bool {
+    return (surface & 1u) == 1u;
 }
 
 @group(2) @binding(0) var diffuse_map: texture_2d<f32>;
@@ -90,8 +102,14 @@ fn select_entity(slot: u32) {
 struct VertexInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
     // Per instance: the entity's index in `objects`.
+    @location(3) slot: u32,
+}
+
+struct TexturedVertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
     @location(3) slot: u32,
 }
 
@@ -100,28 +118,44 @@ struct VertexOutput {
     // Relative to the eye.
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+    @location(3) @interpolate(flat) surface: u32,
+}
+
+struct TexturedVertexOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) @interpolate(flat) slot: u32,
+    @location(3) @interpolate(flat) surface: u32,
 }
 
 // Where a vertex is relative to the eye.
-fn from_eye(position: vec3<f32>) -> vec3<f32> {
+fn from_eye(object: Object, position: vec3<f32>) -> vec3<f32> {
     let offset = (object.translation_high.xyz - globals.eye_high.xyz)
         + (object.translation_low.xyz - globals.eye_low.xyz);
     return object.linear * position + offset;
 }
 
+// Where a vertex lands, relative to the eye and on screen, and its normal.
+fn place(object: Object, position: vec3<f32>, normal: vec3<f32>) -> VertexOutput {
+    let from_eye = from_eye(object, position);
+    return VertexOutput(
+        globals.view_proj * vec4<f32>(from_eye, 1.0),
+        from_eye,
+        object.normal_matrix * normal,
+        entity_surface(object),
+    );
+}
+
 @vertex
 fn vs_main(in: VertexInput) -> VertexOutput {
-    select_entity(in.slot);
-    let position = from_eye(in.position);
-    var out: VertexOutput;
-    out.clip = globals.view_proj * vec4<f32>(position, 1.0);
-    out.world_position = position;
-    out.normal = object.normal_matrix * in.normal;
-    out.uv = in.uv;
-    out.slot = in.slot;
-    return out;
+    return place(objects[in.slot], in.position, in.normal);
+}
+
+@vertex
+fn vs_textured(in: TexturedVertexInput) -> TexturedVertexOutput {
+    let placed = place(objects[in.slot], in.position, in.normal);
+    return TexturedVertexOutput(placed.clip, placed.world_position, placed.normal, in.uv, placed.surface);
 }
 
 // normalize() of a zero vector is NaN; a fallback keeps every pixel finite.
@@ -155,9 +189,9 @@ struct Terms {
     specular: vec3<f32>,
 }
 
-fn light_terms(position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms {
+fn light_terms(material: Material, position: vec3<f32>, normal: vec3<f32>, view: vec3<f32>) -> Terms {
     var terms = Terms(vec3<f32>(0.0), vec3<f32>(0.0));
-    for (var i = 0u; i < globals.options.x; i = i + 1u) {
+    for (var i = 0u; i < LIGHT_COUNT; i = i + 1u) {
         let light = globals.lights[i];
         var to_light = -light.position.xyz;
         var falloff = 1.0;
@@ -201,8 +235,8 @@ fn view_direction(position: vec3<f32>) -> vec3<f32> {
 }
 
 // Front faces wind counter-clockwise; a mirroring model matrix turns that around on screen.
-fn facing_viewer(front_facing: bool) -> bool {
-    return front_facing != (object.mirrored == 1u);
+fn facing_viewer(front_facing: bool, surface: u32) -> bool {
+    return front_facing != mirrors(surface);
 }
 
 // What the maps multiply each term by: white where a part has no maps.
@@ -224,34 +258,33 @@ fn sample_maps(uv: vec2<f32>) -> Tints {
     );
 }
 
-fn combine(ambient_diffuse: vec3<f32>, specular: vec3<f32>, tints: Tints) -> vec4<f32> {
+fn combine(material: Material, ambient_diffuse: vec3<f32>, specular: vec3<f32>, tints: Tints) -> vec4<f32> {
     return vec4<f32>(material.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, 1.0);
 }
 
-fn shade(position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tints: Tints) -> vec4<f32> {
+fn shade(surface: u32, position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tints: Tints) -> vec4<f32> {
+    let material = material_of(surface);
     let view = view_direction(position);
     var normal = safe_normalize(interpolated_normal, view);
-    if (!facing_viewer(front_facing)) {
+    if (!facing_viewer(front_facing, surface)) {
         normal = -normal;
     }
-    let terms = light_terms(position, normal, view);
-    return combine(terms.ambient_diffuse, terms.specular, tints);
+    let terms = light_terms(material, position, normal, view);
+    return combine(material, terms.ambient_diffuse, terms.specular, tints);
 }
 
 @fragment
 fn fs_untextured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    select_entity(in.slot);
-    return shade(in.world_position, in.normal, front_facing, untinted());
+    return shade(in.surface, in.world_position, in.normal, front_facing, untinted());
 }
 
 @fragment
-fn fs_textured(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    select_entity(in.slot);
-    return shade(in.world_position, in.normal, front_facing, sample_maps(in.uv));
+fn fs_textured(in: TexturedVertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return shade(in.surface, in.world_position, in.normal, front_facing, sample_maps(in.uv));
 }
 
 // Per-vertex (Gouraud) lighting: the same terms at each vertex, for both sides of the surface,
-// interpolated across the triangle; the fragment only picks a side and applies the texture.
+// interpolated across the triangle; the fragment only picks a side and applies the maps.
 struct GouraudOutput {
     @builtin(position) clip: vec4<f32>,
     @location(0) front_ambient_diffuse: vec3<f32>,
@@ -259,17 +292,18 @@ struct GouraudOutput {
     @location(2) back_ambient_diffuse: vec3<f32>,
     @location(3) back_specular: vec3<f32>,
     @location(4) uv: vec2<f32>,
-    @location(5) @interpolate(flat) slot: u32,
+    @location(5) @interpolate(flat) surface: u32,
 }
 
 @vertex
-fn vs_gouraud(in: VertexInput) -> GouraudOutput {
-    select_entity(in.slot);
-    let position = from_eye(in.position);
+fn vs_gouraud(in: TexturedVertexInput) -> GouraudOutput {
+    let object = objects[in.slot];
+    let material = materials[object.material];
+    let position = from_eye(object, in.position);
     let view = view_direction(position);
     let normal = safe_normalize(object.normal_matrix * in.normal, view);
-    let front = light_terms(position, normal, view);
-    let back = light_terms(position, -normal, view);
+    let front = light_terms(material, position, normal, view);
+    let back = light_terms(material, position, -normal, view);
     var out: GouraudOutput;
     out.clip = globals.view_proj * vec4<f32>(position, 1.0);
     out.front_ambient_diffuse = front.ambient_diffuse;
@@ -277,29 +311,27 @@ fn vs_gouraud(in: VertexInput) -> GouraudOutput {
     out.back_ambient_diffuse = back.ambient_diffuse;
     out.back_specular = back.specular;
     out.uv = in.uv;
-    out.slot = in.slot;
+    out.surface = entity_surface(object);
     return out;
 }
 
 fn shade_gouraud(in: GouraudOutput, front_facing: bool, tints: Tints) -> vec4<f32> {
     var ambient_diffuse = in.back_ambient_diffuse;
     var specular = in.back_specular;
-    if (facing_viewer(front_facing)) {
+    if (facing_viewer(front_facing, in.surface)) {
         ambient_diffuse = in.front_ambient_diffuse;
         specular = in.front_specular;
     }
-    return combine(ambient_diffuse, specular, tints);
+    return combine(material_of(in.surface), ambient_diffuse, specular, tints);
 }
 
 @fragment
 fn fs_gouraud_untextured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    select_entity(in.slot);
     return shade_gouraud(in, front_facing, untinted());
 }
 
 @fragment
 fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    select_entity(in.slot);
     return shade_gouraud(in, front_facing, sample_maps(in.uv));
 }
 

@@ -1,5 +1,7 @@
-//! Frame cost: the engine's frame against a bare path drawing the same triangles with the same
-//! shader, camera, lights, size and samples from one vertex buffer, with one draw and no ECS.
+//! Frame cost: the engine's frame against an independent bare program drawing the same
+//! triangles with the same camera, lights, materials, size and samples ([`Bare`]), and against
+//! the same triangles in one draw through the engine's own shader (which shows what the
+//! engine's shader costs, not what drawing them costs).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -7,7 +9,8 @@ use std::time::Instant;
 
 use wgpu::util::DeviceExt;
 
-use super::{many_parts_obj, ms, percentile};
+use super::bare::Bare;
+use super::{many_parts_obj, ms, percentile, process_cpu_ms};
 use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
@@ -15,11 +18,12 @@ use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
 use crate::render::{Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
-/// cubes unless 0), `frames` frames of the engine and of the one-draw path, taken in turns,
-/// each timed from recording to the GPU's end; p50s.
+/// cubes unless 0), at 4x MSAA and at one sample, `frames` frames of the engine, of the
+/// engine-shader one-draw path and of the independent [`Bare`] program, taken in turns, each
+/// timed from recording to the GPU's end; p50s. At 4x MSAA the engine is also timed with a
+/// draw call per batch where it has multi-draws.
 pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Result<String> {
     let gpu = Gpu::headless()?;
-    let settings = RenderSettings::sized(800, 600, 4);
     let mut scenes: Vec<(PathBuf, String)> = scenes
         .iter()
         .map(|path| (path.clone(), path.display().to_string()))
@@ -35,35 +39,53 @@ pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Re
         scenes.push((generated, format!("generated, {parts} parts")));
     }
     let mut out = format!(
-        "frame cost: 800x600 4x MSAA on {}, p50 of {frames} frames each\n\
-         engine = systems + uploads + recording + submit + GPU; one-draw = the same triangles,\n\
-         shader, camera and lights from one vertex buffer in one draw, no ECS (the baseline);\n\
-         each scene drawn with multi-draws, then with a draw call per batch\n\n\
-         | scene | entities | triangles | draw calls | engine CPU ms | engine ms | one-draw ms | engine / one-draw |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        "frame cost: 800x600 on {}, p50 of {frames} frames each\n\
+         engine = systems + uploads + recording + submit + GPU; bare = an independent wgpu program\n\
+         of one vertex buffer, one pipeline and one draw, its shader written for the scene's light\n\
+         count (the baseline: it shares no code with the engine); one-draw = the same triangles\n\
+         in one draw through the engine's own shader and layouts; engine / bare in wall time, and\n\
+         (in brackets) in the process's CPU time, every thread's, which is the frame's work on a\n\
+         software adapter; off = pixels of the engine's image more than 2 levels from the bare one's\n\n\
+         | scene | MSAA | draws | entities | triangles | draw calls | engine CPU ms | engine ms | one-draw ms | bare ms | engine / bare | off |\n\
+         | --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         gpu.describe()
     );
     for (path, shown) in &scenes {
         let scene = crate::assets::load_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let ways: &[bool] = if gpu.has_multi_draw() {
-            &[true, false]
-        } else {
-            &[false]
-        };
-        for &multi_draw in ways {
+        let mut ways = vec![(4, gpu.has_multi_draw())];
+        if gpu.has_multi_draw() {
+            ways.push((4, false));
+        }
+        ways.push((1, gpu.has_multi_draw()));
+        for (msaa, multi_draw) in ways {
             let settings = RenderSettings {
                 multi_draw,
-                ..settings
+                ..RenderSettings::sized(800, 600, msaa)
             };
             let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings)?;
-            renderer.render()?;
+            let engine_image = renderer.render()?;
             let one_draw = OneDraw::new(&mut renderer)?;
-            let (mut engine_cpu, mut engine, mut bare) = (Vec::new(), Vec::new(), Vec::new());
+            let (format, size) = (renderer.target_format(), renderer.size());
+            let bare = Bare::new(&gpu, &mut renderer.world, format, size);
+            let off = match &bare {
+                Ok(bare) => format!("{}", pixels_off(&engine_image, &bare.image(&gpu)?)),
+                Err(_) => "—".into(),
+            };
+            let (mut engine_cpu, mut engine, mut one, mut bare_ms) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let (mut engine_work, mut bare_work) = (Vec::new(), Vec::new());
             for _ in 0..frames {
+                let before = process_cpu_ms();
                 let timing = renderer.draw_and_wait()?;
+                engine_work.push(process_cpu_ms() - before);
                 engine_cpu.push(ms(timing.cpu));
                 engine.push(ms(timing.wall));
-                bare.push(one_draw.frame_ms(&gpu)?);
+                one.push(one_draw.frame_ms(&gpu)?);
+                if let Ok(bare) = &bare {
+                    let before = process_cpu_ms();
+                    bare_ms.push(bare.frame_ms(&gpu)?);
+                    bare_work.push(process_cpu_ms() - before);
+                }
             }
             let entities = renderer
                 .world
@@ -71,17 +93,37 @@ pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Re
                 .iter(&renderer.world)
                 .count();
             let draw_calls = renderer.world.resource::<PhongRenderer>().draw_calls();
-            let (engine, bare) = (percentile(&engine, 50.0), percentile(&bare, 50.0));
+            let engine = percentile(&engine, 50.0);
+            let (bare_cell, ratio) = match &bare {
+                Ok(_) => {
+                    let bare = percentile(&bare_ms, 50.0);
+                    let work = percentile(&engine_work, 50.0) / percentile(&bare_work, 50.0);
+                    (
+                        format!("{bare:.1}"),
+                        format!("{:.2} ({work:.2})", engine / bare),
+                    )
+                }
+                Err(why) => (format!("— ({why})"), "—".into()),
+            };
             let _ = writeln!(
                 out,
-                "| {shown} | {entities} | {} | {draw_calls} | {:.2} | {engine:.1} | {bare:.1} | {:.2} |",
+                "| {shown} | {msaa} | {} | {entities} | {} | {draw_calls} | {:.2} | {engine:.1} | {:.1} | {bare_cell} | {ratio} | {off} |",
+                if multi_draw { "multi" } else { "per batch" },
                 one_draw.index_count / 3,
                 percentile(&engine_cpu, 50.0),
-                engine / bare
+                percentile(&one, 50.0),
             );
         }
     }
     Ok(out)
+}
+
+/// How many pixels differ by more than 2 levels in a channel.
+fn pixels_off(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| p.0[c].abs_diff(q.0[c]) > 2))
+        .count()
 }
 
 /// The p50 of `frames` one-draw frames of what `renderer` drew last; `None` for an empty scene.
@@ -225,13 +267,18 @@ impl OneDraw {
         let vertex_attributes =
             wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
         let instance_attributes = wgpu::vertex_attr_array![3 => Uint32];
+        let constants = [("LIGHT_COUNT", lights.len() as f64)];
+        let specialised = wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            ..Default::default()
+        };
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("one draw"),
             layout: Some(&pipeline_layout),
             vertex: wgpu::VertexState {
                 module: &shader,
                 entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                compilation_options: specialised.clone(),
                 buffers: &[
                     Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -260,7 +307,7 @@ impl OneDraw {
             fragment: Some(wgpu::FragmentState {
                 module: &shader,
                 entry_point: Some("fs_untextured"),
-                compilation_options: Default::default(),
+                compilation_options: specialised,
                 targets: &[Some(format.color.into())],
             }),
             multiview_mask: None,

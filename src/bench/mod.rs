@@ -4,6 +4,7 @@
 //! Owns the measuring loops and the scenes they generate; the work measured is the engine's own
 //! (the real file watcher, the reloader, the loader, the renderer). One file per benchmark.
 
+mod bare;
 mod entities;
 mod frame;
 pub mod heap;
@@ -23,6 +24,24 @@ pub use reload::reload_latency;
 
 fn ms(duration: Duration) -> f64 {
     duration.as_secs_f64() * 1e3
+}
+
+/// The CPU time every thread of this process has used so far, in ms: on a software adapter,
+/// which rasterizes on the CPU's cores, a frame's work, steadier than its wall time on a shared
+/// machine. Zero where the clock is missing.
+fn process_cpu_ms() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut now = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes one timespec, which `now` is.
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut now) } == 0 {
+            return now.tv_sec as f64 * 1e3 + now.tv_nsec as f64 / 1e6;
+        }
+    }
+    0.0
 }
 
 /// The sample at percentile `p` (nearest rank) of `samples`, which must not be empty.

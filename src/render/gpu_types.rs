@@ -93,7 +93,6 @@ impl GlobalsRaw {
         };
         for (slot, (light, position, shadows)) in raw.lights.iter_mut().zip(lights) {
             *slot = LightRaw::new(light, position - camera.eye, shadows);
-            raw.options[0] += 1;
         }
         raw
     }

@@ -323,6 +323,9 @@ impl PhongRenderer {
             .map(|(light, transform)| (*light, transform.translation))
             .collect();
         let (shadow_layers, layer_count) = shadows::assign_layers(lights.iter().map(|(l, _)| l));
+        // The globals hold at most MAX_LIGHTS (validation refuses more).
+        self.pipelines
+            .set_light_count(lights.len().min(crate::scene::MAX_LIGHTS) as u32);
         self.prepare_shadows(layer_count);
         if let Some(camera) = &camera {
             let shading = world

@@ -52,13 +52,16 @@ pub enum Lighting {
     PerVertex,
 }
 
-/// What a pipeline of the pass is built for.
+/// What a pipeline of the pass is built for: each field a way its shader is specialised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     variant: Variant,
     lighting: Lighting,
     target: TargetFormat,
     shadowed: bool,
+    /// The lights the shader loops over (`LIGHT_COUNT`), so the loop's count is known when the
+    /// device compiles it.
+    lights: u32,
 }
 
 /// What every Phong pass on one device draws with: the shaders, the bind group layouts and each
@@ -300,11 +303,25 @@ impl PipelineLibrary {
             immediate_size: 0,
         });
         let module = shadows.as_ref().map_or(&self.shader, |s| &s.shader);
-        let (vertex_entry, fragment_entry) = match (key.lighting, key.variant) {
-            (Lighting::PerFragment, Variant::Untextured) => ("vs_main", "fs_untextured"),
-            (Lighting::PerFragment, Variant::Textured) => ("vs_main", "fs_textured"),
-            (Lighting::PerVertex, Variant::Untextured) => ("vs_gouraud", "fs_gouraud_untextured"),
-            (Lighting::PerVertex, Variant::Textured) => ("vs_gouraud", "fs_gouraud_textured"),
+        // An untextured part's vertices are read without their texture coordinates.
+        let (vertex_entry, fragment_entry, vertices) = match (key.lighting, key.variant) {
+            (Lighting::PerFragment, Variant::Untextured) => {
+                ("vs_main", "fs_untextured", untextured_vertex_layout())
+            }
+            (Lighting::PerFragment, Variant::Textured) => {
+                ("vs_textured", "fs_textured", vertex_layout())
+            }
+            (Lighting::PerVertex, Variant::Untextured) => {
+                ("vs_gouraud", "fs_gouraud_untextured", vertex_layout())
+            }
+            (Lighting::PerVertex, Variant::Textured) => {
+                ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
+            }
+        };
+        let constants = [("LIGHT_COUNT", f64::from(key.lights))];
+        let specialised = wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            ..Default::default()
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(fragment_entry),
@@ -312,8 +329,8 @@ impl PipelineLibrary {
             vertex: wgpu::VertexState {
                 module,
                 entry_point: Some(vertex_entry),
-                compilation_options: Default::default(),
-                buffers: &[Some(vertex_layout()), Some(instance_layout())],
+                compilation_options: specialised.clone(),
+                buffers: &[Some(vertices), Some(instance_layout())],
             },
             // Two-sided: nothing is culled, the shader turns back faces' normals around.
             primitive: wgpu::PrimitiveState {
@@ -337,7 +354,7 @@ impl PipelineLibrary {
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some(fragment_entry),
-                compilation_options: Default::default(),
+                compilation_options: specialised,
                 targets: &[Some(wgpu::ColorTargetState {
                     format: key.target.color,
                     blend: None,
@@ -356,6 +373,8 @@ pub(super) struct Pipelines {
     library: Arc<PipelineLibrary>,
     target: TargetFormat,
     lighting: Lighting,
+    /// The scene's light count, which the pipelines are specialised to.
+    lights: u32,
     /// Taken with this renderer's first textured pipeline or upload: an untextured scene never
     /// holds one.
     texture_layout: Option<wgpu::BindGroupLayout>,
@@ -375,6 +394,7 @@ impl Pipelines {
             library: PipelineLibrary::of(gpu)?,
             target,
             lighting: Lighting::default(),
+            lights: 0,
             texture_layout: None,
             taken: HashMap::new(),
             shadows: None,
@@ -394,9 +414,9 @@ impl Pipelines {
         &self.library.shader
     }
 
-    /// The vertex and instance buffers' layouts, as the pass's draws bind them.
+    /// The vertex and instance buffers' layouts, as an untextured draw of the pass binds them.
     pub fn vertex_buffers(&self) -> [Option<wgpu::VertexBufferLayout<'static>>; 2] {
-        [Some(vertex_layout()), Some(instance_layout())]
+        [Some(untextured_vertex_layout()), Some(instance_layout())]
     }
 
     /// Whether the pipelines draw shadows; switching on takes the shadow pass's pipeline too
@@ -429,6 +449,11 @@ impl Pipelines {
         self.lighting = lighting;
     }
 
+    /// Chooses the light count the pipelines loop over: the scene's.
+    pub fn set_light_count(&mut self, lights: u32) {
+        self.lights = lights;
+    }
+
     /// Chooses what the pipelines draw into.
     pub fn set_target(&mut self, target: TargetFormat) {
         self.target = target;
@@ -454,6 +479,7 @@ impl Pipelines {
             lighting: self.lighting,
             target: self.target,
             shadowed: self.shadows.is_some(),
+            lights: self.lights,
         }
     }
 
@@ -485,6 +511,17 @@ impl Pipelines {
     /// A pipeline [`Self::prepare`] has taken, `None` where the device refused it.
     pub fn get(&self, variant: Variant) -> Option<&wgpu::RenderPipeline> {
         self.taken.get(&self.key(variant))?.as_ref().ok()
+    }
+}
+
+/// The vertex buffer as an untextured draw reads it: position and normal, the uv left out.
+fn untextured_vertex_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
     }
 }
 
