@@ -41,24 +41,25 @@ struct Globals {
     view_proj: mat4x4<f32>,
     eye_high: vec4<f32>,
     eye_low: vec4<f32>,
-    // y: 1 for Blinn-Phong's specular term (the light count is the pipeline's LIGHT_COUNT).
-    options: vec4<u32>,
     lights: array<Light, MAX_LIGHTS>,
 }
 
-// One entity: where it is and which material it has. Its translation comes as the high and
-// low f32 parts of an f64.
-struct Object {
+// One entity, an instance-rate vertex attribute per field: where it is and which material it
+// has. Its translation comes as the high and low f32 parts of an f64.
+struct Entity {
     // The model's 3x3 part (rotation and scale), as columns.
-    linear: mat3x3<f32>,
-    translation_high: vec3<f32>,
-    // Its index in `materials`.
-    material: u32,
-    translation_low: vec3<f32>,
-    // 1 when the model matrix mirrors, so front faces wind the other way on screen.
-    mirrored: u32,
+    @location(3) linear_x: vec3<f32>,
+    @location(4) linear_y: vec3<f32>,
+    @location(5) linear_z: vec3<f32>,
+    @location(6) translation_high: vec3<f32>,
+    @location(7) translation_low: vec3<f32>,
     // Inverse-transpose of the model's 3x3, as columns.
-    normal_matrix: mat3x3<f32>,
+    @location(8) normal_x: vec3<f32>,
+    @location(9) normal_y: vec3<f32>,
+    @location(10) normal_z: vec3<f32>,
+    // Its material's index in `materials`, times two, plus 1 when the model matrix mirrors (so
+    // front faces wind the other way on screen): what the fragment stage gets of it.
+    @location(11) surface: u32,
 }
 
 // A material, shared by index between the entities that have it.
@@ -71,20 +72,17 @@ struct Material {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-// Every drawn entity and every material they use. The vertex stage reads its instance's entity;
-// the fragment stage reads only the material, by the index the vertex stage passes on.
-@group(1) @binding(0) var<storage, read> objects: array<Object>;
-@group(1) @binding(1) var<storage, read> materials: array<Material>;
+// Every material the drawn entities use; the fragment stage reads its own by the index the
+// vertex stage passes on.
+@group(1) @binding(0) var<storage, read> materials: array<Material>;
 
-// The light count of the scene the pipeline draws: a pipeline-overridable constant, so the loop
-// over lights has a count the shader compiler knows (and unrolls).
+// What the lights of the scene the pipeline draws ask for, as pipeline-overridable constants, so
+// the shader compiler knows the loop's count (and unrolls it) and leaves out the terms no light
+// has: a spot's cone, falloff with distance; and which specular term the scene's shading takes.
 override LIGHT_COUNT: u32 = 1u;
-
-// What a fragment needs of its entity, in one flat integer from the vertex stage: its
-// material's index, times two, plus 1 where its model matrix mirrors.
-fn entity_surface(object: Object) -> u32 {
-    return object.material * 2u + object.mirrored;
-}
+override SPOTS: bool = true;
+override FALLOFF: bool = true;
+override BLINN: bool = false;
 
 fn material_of(surface: u32) -> Material {
     return materials[surface / 2u];
@@ -102,15 +100,12 @@ fn mirrors(surface: u32) -> bool {
 struct VertexInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    // Per instance: the entity's index in `objects`.
-    @location(3) slot: u32,
 }
 
 struct TexturedVertexInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) slot: u32,
 }
 
 struct VertexOutput {
@@ -130,31 +125,35 @@ struct TexturedVertexOutput {
 }
 
 // Where a vertex is relative to the eye.
-fn from_eye(object: Object, position: vec3<f32>) -> vec3<f32> {
-    let offset = (object.translation_high.xyz - globals.eye_high.xyz)
-        + (object.translation_low.xyz - globals.eye_low.xyz);
-    return object.linear * position + offset;
+fn from_eye(entity: Entity, position: vec3<f32>) -> vec3<f32> {
+    let offset = (entity.translation_high - globals.eye_high.xyz)
+        + (entity.translation_low - globals.eye_low.xyz);
+    return mat3x3<f32>(entity.linear_x, entity.linear_y, entity.linear_z) * position + offset;
+}
+
+fn normal_in_world(entity: Entity, normal: vec3<f32>) -> vec3<f32> {
+    return mat3x3<f32>(entity.normal_x, entity.normal_y, entity.normal_z) * normal;
 }
 
 // Where a vertex lands, relative to the eye and on screen, and its normal.
-fn place(object: Object, position: vec3<f32>, normal: vec3<f32>) -> VertexOutput {
-    let from_eye = from_eye(object, position);
+fn place(entity: Entity, position: vec3<f32>, normal: vec3<f32>) -> VertexOutput {
+    let from_eye = from_eye(entity, position);
     return VertexOutput(
         globals.view_proj * vec4<f32>(from_eye, 1.0),
         from_eye,
-        object.normal_matrix * normal,
-        entity_surface(object),
+        normal_in_world(entity, normal),
+        entity.surface,
     );
 }
 
 @vertex
-fn vs_main(in: VertexInput) -> VertexOutput {
-    return place(objects[in.slot], in.position, in.normal);
+fn vs_main(in: VertexInput, entity: Entity) -> VertexOutput {
+    return place(entity, in.position, in.normal);
 }
 
 @vertex
-fn vs_textured(in: TexturedVertexInput) -> TexturedVertexOutput {
-    let placed = place(objects[in.slot], in.position, in.normal);
+fn vs_textured(in: TexturedVertexInput, entity: Entity) -> TexturedVertexOutput {
+    let placed = place(entity, in.position, in.normal);
     return TexturedVertexOutput(placed.clip, placed.world_position, placed.normal, in.uv, placed.surface);
 }
 
@@ -197,7 +196,7 @@ fn light_terms(material: Material, position: vec3<f32>, normal: vec3<f32>, view:
         var falloff = 1.0;
         if (light.position.w == 1.0) {
             to_light = light.position.xyz - position;
-            if (light.attenuation.w == 1.0) {
+            if (FALLOFF && light.attenuation.w == 1.0) {
                 let d = length(to_light);
                 falloff = 1.0 / max(light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d, 1e-30);
             }
@@ -206,13 +205,13 @@ fn light_terms(material: Material, position: vec3<f32>, normal: vec3<f32>, view:
         let l = safe_normalize(to_light, normal);
         var cone = 1.0;
         // A light on the surface is as fully lit there as a point light's would be.
-        if (light.spot_direction.w == 1.0 && dot(to_light, to_light) > 1e-30) {
+        if (SPOTS && light.spot_direction.w == 1.0 && dot(to_light, to_light) > 1e-30) {
             // A hard edge (inner = outer) is a step, not a division by zero.
             let width = max(light.cone.x - light.cone.y, 1e-7);
             cone = clamp((dot(-l, light.spot_direction.xyz) - light.cone.y) / width, 0.0, 1.0);
         }
         var highlight = 0.0;
-        if (globals.options.y == 1u) {
+        if (BLINN) {
             // Light exactly behind the point, along the view: no halfway direction, no highlight.
             highlight = max(dot(normal, safe_normalize(l + view, vec3<f32>(0.0))), 0.0);
         } else {
@@ -296,12 +295,11 @@ struct GouraudOutput {
 }
 
 @vertex
-fn vs_gouraud(in: TexturedVertexInput) -> GouraudOutput {
-    let object = objects[in.slot];
-    let material = materials[object.material];
-    let position = from_eye(object, in.position);
+fn vs_gouraud(in: TexturedVertexInput, entity: Entity) -> GouraudOutput {
+    let material = material_of(entity.surface);
+    let position = from_eye(entity, in.position);
     let view = view_direction(position);
-    let normal = safe_normalize(object.normal_matrix * in.normal, view);
+    let normal = safe_normalize(normal_in_world(entity, in.normal), view);
     let front = light_terms(material, position, normal, view);
     let back = light_terms(material, position, -normal, view);
     var out: GouraudOutput;
@@ -311,7 +309,7 @@ fn vs_gouraud(in: TexturedVertexInput) -> GouraudOutput {
     out.back_ambient_diffuse = back.ambient_diffuse;
     out.back_specular = back.specular;
     out.uv = in.uv;
-    out.surface = entity_surface(object);
+    out.surface = entity.surface;
     return out;
 }
 

@@ -61,7 +61,6 @@ fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 
 
 // The shadow pass: parts' depth as one light's layer sees them.
 @vertex
-fn vs_shadow(in: VertexInput) -> @builtin(position) vec4<f32> {
-    let object = objects[in.slot];
-    return shadow_layers.view_proj[shadow_pass.layer.x] * vec4<f32>(from_eye(object, in.position), 1.0);
+fn vs_shadow(in: VertexInput, entity: Entity) -> @builtin(position) vec4<f32> {
+    return shadow_layers.view_proj[shadow_pass.layer.x] * vec4<f32>(from_eye(entity, in.position), 1.0);
 }

@@ -203,22 +203,25 @@ fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
 }
 
 #[test]
-fn more_entities_than_one_buffer_binding_holds_are_reported_once_and_the_rest_drawn() {
-    // 100 entity slots of 128 bytes fit; the scene has 150 quads, side by side, each moving.
-    let Some(gpu) = smaller_gpu(|l| l.max_storage_buffer_binding_size = 100 * 128) else {
+fn more_entities_than_one_buffer_holds_are_reported_once_and_the_rest_drawn() {
+    // Buffers of 25,600 bytes at most: the frame's readback (20 rows of 300 pixels of 4 bytes,
+    // each row padded to 1,280) just fits, and 256 instance records of 100 bytes (`gpu_types`'
+    // own tests hold the size). The scene has 300 tall quads side by side, one a pixel, each
+    // moving.
+    let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 1280 * 20) else {
         return;
     };
-    let objects: String = (0..150)
+    let objects: String = (0..300)
         .map(|i| {
             format!(
-                "(obj: \"quad.obj\", transform: (translate: ({}, 0, 0), scale: 0.45),
-                animations: [Oscillate(direction: (0, 1, 0), amplitude: 0.01, period: 10)]),",
-                i
+                "(obj: \"quad.obj\", transform: (translate: ({i}, 0, 0), scale: (0.45, 5, 1)),
+                animations: [Oscillate(direction: (0, 1, 0), amplitude: 0.01, period: 10)]),"
             )
         })
         .collect();
+    // 300 units across 300 pixels: 20 units high at 8 away.
     let scene = format!(
-        "Scene(camera: (eye: (74.5, 0, 8), target: (74.5, 0, 0), fov_y: 70),
+        "Scene(camera: (eye: (149.5, 0, 8), target: (149.5, 0, 0), fov_y: 102.68),
             lights: [Directional(direction: (0, 0, -1))], objects: [{objects}])"
     );
     let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
@@ -227,12 +230,12 @@ fn more_entities_than_one_buffer_binding_holds_are_reported_once_and_the_rest_dr
     let message = gpu_error(renderer.render());
     assert!(
         message.contains(
-            "150 entities are more than the 100 one buffer binding of this device holds; those past them are not drawn"
+            "300 entities are more than the 256 one buffer of this device holds; those past them are not drawn"
         ),
         "{message}"
     );
-    // Said once, though every quad moves every frame; the first 100 quads are drawn (quad 99
-    // ends near x = 197), the last 50 not.
+    // Said once, though every quad moves every frame; the first 256 quads are drawn, the last
+    // 44 not.
     renderer.set_time(1.0);
     let image = renderer.render().expect("the next frame draws");
     let lit = |x0: u32, x1: u32| {
@@ -240,6 +243,10 @@ fn more_entities_than_one_buffer_binding_holds_are_reported_once_and_the_rest_dr
             .filter(|&x| image.get_pixel(x, 10).0[..3].iter().any(|&c| c > 40))
             .count()
     };
-    assert!(lit(0, 190) > 50, "the first quads are drawn");
-    assert_eq!(lit(205, 300), 0, "the quads past the binding are not");
+    assert!(
+        lit(0, 254) > 245,
+        "the first quads are drawn: {}",
+        lit(0, 254)
+    );
+    assert_eq!(lit(258, 300), 0, "the quads past the buffer are not");
 }

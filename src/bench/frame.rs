@@ -14,7 +14,7 @@ use super::{many_parts_obj, ms, percentile, process_cpu_ms};
 use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
-use crate::render::gpu_types::{GlobalsRaw, MaterialRaw, ObjectRaw};
+use crate::render::gpu_types::{GlobalsRaw, InstanceRaw, MaterialRaw};
 use crate::render::{Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
@@ -179,7 +179,6 @@ impl OneDraw {
         let globals = GlobalsRaw::new(
             &camera,
             size.0 as f32 / size.1 as f32,
-            look.shading,
             lights.iter().map(|(light, at)| (light, *at, None)),
         );
         let meshes = world.resource::<Meshes>().0.clone();
@@ -196,7 +195,7 @@ impl OneDraw {
             append_in_world(&mut merged, mesh, matrices);
         }
         let surface = first_surface.ok_or_else(|| anyhow::anyhow!("the scene draws nothing"))?;
-        let object = ObjectRaw::new(&DrawMatrices::of(&Transform::default())?, 0);
+        let instance = InstanceRaw::new(&DrawMatrices::of(&Transform::default())?, 0);
         let material = MaterialRaw::new(&surface);
 
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -255,10 +254,7 @@ impl OneDraw {
             wgpu::BufferBindingType::Uniform,
             bytemuck::bytes_of(&globals),
         )]);
-        let (objects_layout, objects) = group_of(&[
-            (storage, bytemuck::bytes_of(&object)),
-            (storage, bytemuck::bytes_of(&material)),
-        ]);
+        let (objects_layout, objects) = group_of(&[(storage, bytemuck::bytes_of(&material))]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: None,
             bind_group_layouts: &[Some(&globals_layout), Some(&objects_layout)],
@@ -266,8 +262,9 @@ impl OneDraw {
         });
         let vertex_attributes =
             wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-        let instance_attributes = wgpu::vertex_attr_array![3 => Uint32];
-        let constants = [("LIGHT_COUNT", lights.len() as f64)];
+        let instance_attributes = InstanceRaw::attributes(3);
+        let constants =
+            crate::render::phong::shader_constants(lights.iter().map(|(l, _)| l), look.shading);
         let specialised = wgpu::PipelineCompilationOptions {
             constants: &constants,
             ..Default::default()
@@ -286,7 +283,7 @@ impl OneDraw {
                         attributes: &vertex_attributes,
                     }),
                     Some(wgpu::VertexBufferLayout {
-                        array_stride: 4,
+                        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
                         step_mode: wgpu::VertexStepMode::Instance,
                         attributes: &instance_attributes,
                     }),
@@ -333,7 +330,7 @@ impl OneDraw {
                 bytemuck::cast_slice(&merged.indices),
                 wgpu::BufferUsages::INDEX,
             ),
-            instance: buffer(bytemuck::bytes_of(&0u32), wgpu::BufferUsages::VERTEX),
+            instance: buffer(bytemuck::bytes_of(&instance), wgpu::BufferUsages::VERTEX),
             index_count: merged.indices.len() as u32,
             target: OffscreenTarget::new(device, format, size),
             background: wgpu::Color {

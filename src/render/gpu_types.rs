@@ -6,12 +6,12 @@
 //! are at most 16), objects carry their translation as a pair of f32s that the shader takes the
 //! eye's pair from, so an object's slot does not change when the camera moves.
 
-use glam::{DVec3, Mat3, Mat4, Vec3};
+use glam::{DVec3, Vec3};
 
 use super::phong::ShadowSlot;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
-use crate::scene::{MAX_LIGHTS, Shading};
+use crate::scene::MAX_LIGHTS;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -32,19 +32,25 @@ pub struct GlobalsRaw {
     view_proj: [[f32; 4]; 4],
     eye_high: [f32; 4],
     eye_low: [f32; 4],
-    options: [u32; 4],
     lights: [LightRaw; MAX_LIGHTS],
 }
 
+/// One entity as the vertex stage reads it, an instance-rate vertex attribute each field: where
+/// it is and which material it has. Read as instance attributes rather than from a storage
+/// buffer by index, because a software rasterizer fetches an instance's attributes once and
+/// gathers an indexed buffer's fields vertex by vertex (on lavapipe the gather was half the
+/// cost of drawing the bunny).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct ObjectRaw {
-    linear: [[f32; 4]; 3],
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct InstanceRaw {
+    /// The model's 3x3 part (rotation and scale), as columns.
+    linear: [[f32; 3]; 3],
     translation_high: [f32; 3],
-    material: u32,
     translation_low: [f32; 3],
-    mirrored: u32,
-    normal_matrix: [[f32; 4]; 3],
+    /// Inverse-transpose of the model's 3x3, as columns.
+    normal_matrix: [[f32; 3]; 3],
+    /// The material's index times two, plus 1 where the model matrix mirrors.
+    surface: u32,
 }
 
 /// A material, which any number of entities share by index.
@@ -61,11 +67,6 @@ fn rgb(v: Vec3) -> [f32; 4] {
     v.extend(0.0).to_array()
 }
 
-fn columns(m: Mat3) -> [[f32; 4]; 3] {
-    let padded = Mat4::from_mat3(m).to_cols_array_2d();
-    [padded[0], padded[1], padded[2]]
-}
-
 /// An f64 position as two f32s whose sum it is, to one part in 2^48: the shader subtracts the
 /// eye's pair from an object's pair by parts, so what it keeps of a position a billion units
 /// out is its offset from the eye, exact to the f32 rounding of that offset.
@@ -78,17 +79,14 @@ impl GlobalsRaw {
     pub fn new<'a>(
         camera: &Camera,
         aspect: f32,
-        shading: Shading,
         lights: impl Iterator<Item = (&'a Light, DVec3, Option<ShadowSlot>)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
         let (eye_high, eye_low) = (rgb(eye_high), rgb(eye_low));
-        let blinn_phong = u32::from(shading == Shading::BlinnPhong);
         let mut raw = Self {
             view_proj: (camera.projection(aspect) * camera.view_rotation()).to_cols_array_2d(),
             eye_high,
             eye_low,
-            options: [0, blinn_phong, 0, 0],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
         for (slot, (light, position, shadows)) in raw.lights.iter_mut().zip(lights) {
@@ -144,22 +142,45 @@ impl LightRaw {
     }
 }
 
-impl ObjectRaw {
+impl InstanceRaw {
     /// `material` is the index of the entity's material in the material buffer.
     pub fn new(matrices: &DrawMatrices, material: u32) -> Self {
         let (high, low) = split(matrices.translation);
         Self {
-            linear: columns(matrices.linear),
+            linear: matrices.linear.to_cols_array_2d(),
             translation_high: high.to_array(),
-            material,
             translation_low: low.to_array(),
-            mirrored: u32::from(matrices.mirrored),
-            normal_matrix: columns(matrices.normal),
+            normal_matrix: matrices.normal.to_cols_array_2d(),
+            surface: material * 2 + u32::from(matrices.mirrored),
         }
     }
 
     pub fn material(&self) -> u32 {
-        self.material
+        self.surface / 2
+    }
+
+    /// The instance buffer's attributes, from shader location `first` on: the linear part's
+    /// columns, the translation's high and low parts, the normal matrix's columns, the surface.
+    pub fn attributes(first: u32) -> [wgpu::VertexAttribute; 9] {
+        use std::mem::offset_of;
+        let vec3 = wgpu::VertexFormat::Float32x3;
+        let column = |field: usize, i: usize| (field + i * 12) as u64;
+        let at = [
+            (vec3, column(offset_of!(Self, linear), 0)),
+            (vec3, column(offset_of!(Self, linear), 1)),
+            (vec3, column(offset_of!(Self, linear), 2)),
+            (vec3, offset_of!(Self, translation_high) as u64),
+            (vec3, offset_of!(Self, translation_low) as u64),
+            (vec3, column(offset_of!(Self, normal_matrix), 0)),
+            (vec3, column(offset_of!(Self, normal_matrix), 1)),
+            (vec3, column(offset_of!(Self, normal_matrix), 2)),
+            (wgpu::VertexFormat::Uint32, offset_of!(Self, surface) as u64),
+        ];
+        std::array::from_fn(|i| wgpu::VertexAttribute {
+            format: at[i].0,
+            offset: at[i].1,
+            shader_location: first + i as u32,
+        })
     }
 }
 
@@ -198,6 +219,36 @@ mod tests {
         };
     }
 
+    /// The instance record is the shader's `Entity`: each attribute at its field, in order of
+    /// location, packed to 100 bytes.
+    #[test]
+    fn instance_attributes_lie_on_the_record_fields() {
+        assert_eq!(size_of::<InstanceRaw>(), 100);
+        let attributes = InstanceRaw::attributes(3);
+        let offsets: Vec<u64> = attributes.iter().map(|a| a.offset).collect();
+        assert_eq!(offsets, [0, 12, 24, 36, 48, 60, 72, 84, 96]);
+        let locations: Vec<u32> = attributes.iter().map(|a| a.shader_location).collect();
+        assert_eq!(locations, (3..12).collect::<Vec<_>>());
+        let module = naga::front::wgsl::parse_str(&crate::render::phong::shader_source())
+            .expect("the shader parses");
+        let (_, entity) = module
+            .types
+            .iter()
+            .find(|(_, ty)| ty.name.as_deref() == Some("Entity"))
+            .expect("the shader's Entity");
+        let naga::TypeInner::Struct { members, .. } = &entity.inner else {
+            panic!("Entity is a struct");
+        };
+        let bound: Vec<Option<naga::Binding>> = members.iter().map(|m| m.binding.clone()).collect();
+        for (binding, attribute) in bound.iter().zip(&attributes) {
+            assert!(
+                matches!(binding, Some(naga::Binding::Location { location, .. }) if *location == attribute.shader_location),
+                "{binding:?} against {attribute:?}"
+            );
+        }
+        assert_eq!(bound.len(), attributes.len());
+    }
+
     /// Every uniform struct matches the shader's own: naga reads `shaders/phong.wgsl` as the
     /// device gets it, with and without `shadows.wgsl`, and lays its structs out by the WGSL
     /// rules.
@@ -233,15 +284,7 @@ mod tests {
                 cone,
                 shadow
             ),
-            layout!(GlobalsRaw: view_proj, eye_high, eye_low, options, lights),
-            layout!(
-                ObjectRaw: linear,
-                translation_high,
-                material,
-                translation_low,
-                mirrored,
-                normal_matrix
-            ),
+            layout!(GlobalsRaw: view_proj, eye_high, eye_low, lights),
             layout!(MaterialRaw: ambient, diffuse, specular, emission),
         ];
         for (rust_name, size, fields) in rust {

@@ -197,7 +197,7 @@ fn edges_pipeline(gpu: &Gpu, pipelines: &Pipelines, target: TargetFormat) -> wgp
         label: Some("edges"),
         bind_group_layouts: &[
             Some(pipelines.globals_layout()),
-            Some(pipelines.object_layout()),
+            Some(pipelines.material_layout()),
         ],
         immediate_size: 0,
     });

@@ -70,7 +70,8 @@ pub(super) fn world_sphere(matrices: &DrawMatrices, (center, radius): (Vec3, f32
 pub(super) struct Visible {
     /// Each batch's visible instances, in the batches' order.
     pub ranges: Vec<Range<u32>>,
-    pub instances: Option<wgpu::Buffer>,
+    /// Their records, in that order.
+    pub instances: super::instances::InstanceRecords,
     pub count: usize,
     /// The view and the counts of slot writes and draw lists the list was made for.
     pub made_for: Option<([f32; 16], [f64; 3], u64, u64)>,

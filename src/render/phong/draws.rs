@@ -15,7 +15,7 @@ use crate::core::material::Maps;
 use crate::render::Gpu;
 
 const ARGS_BYTES: u64 = std::mem::size_of::<DrawIndexedIndirectArgs>() as u64;
-const INSTANCE_BYTES: u64 = std::mem::size_of::<u32>() as u64;
+const INSTANCE_BYTES: u64 = std::mem::size_of::<crate::render::gpu_types::InstanceRaw>() as u64;
 
 /// Batches next to each other that bind the same pipeline and maps.
 pub(super) struct DrawGroup {

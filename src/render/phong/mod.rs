@@ -15,6 +15,7 @@ mod aids;
 mod arena;
 mod culling;
 mod draws;
+mod instances;
 mod mipmaps;
 mod pipelines;
 mod shadows;
@@ -41,9 +42,19 @@ use crate::ecs::components::{
 use arena::MeshArena;
 use draws::DrawCalls;
 pub use pipelines::Lighting;
-// The one-draw baseline of `phong bench frame` draws with the engine's own shader.
+// The one-draw path of `phong bench frame` draws with the engine's own shader, specialised as
+// the pass specialises it.
 #[cfg(any(test, feature = "tools"))]
 pub(crate) use pipelines::shader_source;
+
+/// The constants the pass's pipelines specialise its shader with, for `lights` and `shading`.
+#[cfg(feature = "tools")]
+pub(crate) fn shader_constants<'a>(
+    lights: impl Iterator<Item = &'a Light>,
+    shading: crate::scene::Shading,
+) -> [(&'static str, f64); 4] {
+    pipelines::LightFeatures::of(lights, shading).constants()
+}
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
 use pipelines::{Pipelines, Variant};
@@ -80,12 +91,12 @@ struct SceneBounds {
 /// The frame's draws, built when they change.
 struct DrawList {
     batches: Vec<Batch>,
-    /// Every batch's instances, each an entity's slot, in batch order.
-    instances: Option<wgpu::Buffer>,
     /// Entities joined, left or changed mesh or maps since the list was built.
     stale: bool,
-    /// What `instances` holds, for culling.
+    /// Every batch's instances, each an entity's slot, in batch order.
     slots: Vec<u32>,
+    /// Their records, in that order: what the shadow passes draw (only while shadows are on).
+    instances: instances::InstanceRecords,
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -166,7 +177,7 @@ impl PhongRenderer {
                     resource: globals_buffer.as_entire_binding(),
                 }],
             });
-            let objects = ObjectSlots::new(device, pipelines.object_layout());
+            let objects = ObjectSlots::new(device, pipelines.material_layout());
             (globals_buffer, globals_bind_group, objects)
         });
         let (globals_buffer, globals_bind_group, objects) = made.map_err(set_up)?;
@@ -179,9 +190,9 @@ impl PhongRenderer {
             objects,
             draw_list: DrawList {
                 batches: Vec::new(),
-                instances: None,
                 stale: true,
                 slots: Vec::new(),
+                instances: Default::default(),
             },
             visible: culling::Visible::default(),
             sampler: None,
@@ -323,18 +334,19 @@ impl PhongRenderer {
             .map(|(light, transform)| (*light, transform.translation))
             .collect();
         let (shadow_layers, layer_count) = shadows::assign_layers(lights.iter().map(|(l, _)| l));
-        // The globals hold at most MAX_LIGHTS (validation refuses more).
+        let shading = world
+            .get_resource::<SceneLook>()
+            .map_or_else(Default::default, |look| look.shading);
         self.pipelines
-            .set_light_count(lights.len().min(crate::scene::MAX_LIGHTS) as u32);
+            .set_light_features(pipelines::LightFeatures::of(
+                lights.iter().map(|(light, _)| light),
+                shading,
+            ));
         self.prepare_shadows(layer_count);
         if let Some(camera) = &camera {
-            let shading = world
-                .get_resource::<SceneLook>()
-                .map_or_else(Default::default, |look| look.shading);
             let globals = GlobalsRaw::new(
                 camera,
                 aspect,
-                shading,
                 lights
                     .iter()
                     .zip(&shadow_layers)
@@ -413,7 +425,8 @@ impl PhongRenderer {
             pass.set_bind_group(3, &maps.main_group, &[]);
         }
         self.draw_calls = 0;
-        let (Some(instances), Some(_)) = (&self.visible.instances, camera) else {
+        let (Some(instances), Some(_)) = (&self.visible.instances.buffer, camera) else {
+            self.objects.changed.clear();
             return;
         };
         let made_for = (self.visible.version, self.meshes.generation);
@@ -458,6 +471,9 @@ impl PhongRenderer {
         if asked.grid {
             self.aids.draw_grid(&mut pass);
         }
+        drop(pass);
+        // Every instance buffer has taken the records written this frame.
+        self.objects.changed.clear();
     }
 
     /// Builds what the aids asked for need, and this frame's grid.
@@ -528,12 +544,6 @@ impl PhongRenderer {
         }
         self.draw_list.batches = batches;
         self.draw_list.slots = entries.iter().map(|&(_, slot)| slot).collect();
-        self.stats.buffers += write_instances(
-            &self.gpu,
-            &mut self.draw_list.instances,
-            "instances",
-            &self.draw_list.slots,
-        );
     }
 
     /// Works out which instances of the draw list `camera` sees, where the view, a slot or
@@ -587,12 +597,15 @@ impl PhongRenderer {
             self.visible.ranges.push(start..visible.len() as u32);
         }
         self.visible.count = visible.len();
-        self.stats.buffers += write_instances(
+        let sent = self.visible.instances.update(
             &self.gpu,
-            &mut self.visible.instances,
             "visible instances",
-            &visible,
+            visible,
+            self.objects.records(),
+            &self.objects.changed,
         );
+        self.stats.object_writes += sent.writes;
+        self.stats.buffers += sent.buffers;
     }
 
     /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
@@ -650,10 +663,19 @@ impl PhongRenderer {
             return;
         }
         let bounds = self.scene_bounds(world);
+        let sent = self.draw_list.instances.update(
+            &self.gpu,
+            "instances",
+            self.draw_list.slots.clone(),
+            self.objects.records(),
+            &self.objects.changed,
+        );
+        self.stats.object_writes += sent.writes;
+        self.stats.buffers += sent.buffers;
         let (Some(maps), Some(pipelines), Some(instances)) = (
             &self.shadow_maps,
             self.pipelines.shadows(),
-            &self.draw_list.instances,
+            &self.draw_list.instances.buffer,
         ) else {
             return;
         };
@@ -778,9 +800,11 @@ fn grow_and_write(
     let mut made = 0;
     if buffer.as_ref().is_none_or(|b| b.size() < needed) {
         made = 1;
+        // Room to grow, within what one buffer of the device may hold.
+        let largest = gpu.device.limits().max_buffer_size;
         *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: needed.next_power_of_two(),
+            size: needed.next_power_of_two().min(largest).max(needed),
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         }));
@@ -789,15 +813,4 @@ fn grow_and_write(
         gpu.queue.write_buffer(buffer, 0, bytes);
     }
     made
-}
-
-/// Writes instance `slots` into `buffer` (see [`grow_and_write`]).
-fn write_instances(
-    gpu: &Gpu,
-    buffer: &mut Option<wgpu::Buffer>,
-    label: &str,
-    slots: &[u32],
-) -> u64 {
-    let bytes = bytemuck::cast_slice(slots);
-    grow_and_write(gpu, buffer, label, wgpu::BufferUsages::VERTEX, bytes)
 }

@@ -6,9 +6,11 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
 use crate::core::mesh::Vertex;
+use crate::ecs::components::{Light, LightKind};
 use crate::render::Gpu;
+use crate::render::gpu_types::InstanceRaw;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
-use crate::scene::MAX_LIGHTS;
+use crate::scene::{MAX_LIGHTS, Shading};
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
 const SHADOWS: &str = include_str!("../../../shaders/shadows.wgsl");
@@ -59,9 +61,51 @@ struct PipelineKey {
     lighting: Lighting,
     target: TargetFormat,
     shadowed: bool,
-    /// The lights the shader loops over (`LIGHT_COUNT`), so the loop's count is known when the
-    /// device compiles it.
-    lights: u32,
+    lights: LightFeatures,
+}
+
+/// What the scene's lights and shading ask of the shader, each a pipeline-overridable constant
+/// (`LIGHT_COUNT`, `SPOTS`, `FALLOFF`, `BLINN`), so the device compiles a loop of known count and
+/// a scene pays only for the light terms it has.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(super) struct LightFeatures {
+    pub count: u32,
+    /// Some light is a spot: cones are worked out.
+    pub spots: bool,
+    /// Some light falls off with distance.
+    pub falloff: bool,
+    /// Blinn-Phong's specular term rather than Phong's.
+    pub blinn: bool,
+}
+
+impl LightFeatures {
+    pub fn of<'a>(lights: impl Iterator<Item = &'a Light>, shading: Shading) -> Self {
+        let mut features = Self {
+            blinn: shading == Shading::BlinnPhong,
+            ..Self::default()
+        };
+        for light in lights.take(MAX_LIGHTS) {
+            features.count += 1;
+            let (spot, attenuation) = match light.kind {
+                LightKind::Point { attenuation } => (false, attenuation),
+                LightKind::Directional { .. } => (false, None),
+                LightKind::Spot { attenuation, .. } => (true, attenuation),
+            };
+            features.spots |= spot;
+            features.falloff |= attenuation.is_some();
+        }
+        features
+    }
+
+    pub fn constants(&self) -> [(&'static str, f64); 4] {
+        let flag = |on: bool| f64::from(u8::from(on));
+        [
+            ("LIGHT_COUNT", f64::from(self.count)),
+            ("SPOTS", flag(self.spots)),
+            ("FALLOFF", flag(self.falloff)),
+            ("BLINN", flag(self.blinn)),
+        ]
+    }
 }
 
 /// What every Phong pass on one device draws with: the shaders, the bind group layouts and each
@@ -71,8 +115,8 @@ pub(super) struct PipelineLibrary {
     shader: wgpu::ShaderModule,
     /// Group 0: the camera and lights.
     globals_layout: wgpu::BindGroupLayout,
-    /// Group 1: every entity's slot (0) and every material they use (1), in storage buffers.
-    object_layout: wgpu::BindGroupLayout,
+    /// Group 1: every material the entities use, in a storage buffer.
+    material_layout: wgpu::BindGroupLayout,
     /// Group 2: the maps (diffuse, specular, emission) and their sampler; made with the first
     /// textured pipeline or upload on the device.
     texture_layout: OnceLock<wgpu::BindGroupLayout>,
@@ -119,12 +163,11 @@ impl PipelineLibrary {
                 label: Some("globals"),
                 entries: &[buffer_entry(wgpu::BufferBindingType::Uniform)],
             }),
-            object_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("objects"),
-                entries: &[0, 1].map(|binding| wgpu::BindGroupLayoutEntry {
-                    binding,
-                    ..buffer_entry(wgpu::BufferBindingType::Storage { read_only: true })
-                }),
+            material_layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("materials"),
+                entries: &[buffer_entry(wgpu::BufferBindingType::Storage {
+                    read_only: true,
+                })],
             }),
             texture_layout: OnceLock::new(),
             shadows: OnceLock::new(),
@@ -229,7 +272,7 @@ impl PipelineLibrary {
                 label: Some("shadow pass"),
                 bind_group_layouts: &[
                     Some(&self.globals_layout),
-                    Some(&self.object_layout),
+                    Some(&self.material_layout),
                     None,
                     Some(&pass_layout),
                 ],
@@ -286,7 +329,7 @@ impl PipelineLibrary {
         let shadow_layout = shadows.as_ref().map(|s| &s.main_layout);
         let layouts = [
             Some(&self.globals_layout),
-            Some(&self.object_layout),
+            Some(&self.material_layout),
             texture_layout,
             shadow_layout,
         ];
@@ -318,7 +361,7 @@ impl PipelineLibrary {
                 ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
             }
         };
-        let constants = [("LIGHT_COUNT", f64::from(key.lights))];
+        let constants = key.lights.constants();
         let specialised = wgpu::PipelineCompilationOptions {
             constants: &constants,
             ..Default::default()
@@ -373,8 +416,8 @@ pub(super) struct Pipelines {
     library: Arc<PipelineLibrary>,
     target: TargetFormat,
     lighting: Lighting,
-    /// The scene's light count, which the pipelines are specialised to.
-    lights: u32,
+    /// What the scene's lights ask for, which the pipelines are specialised to.
+    lights: LightFeatures,
     /// Taken with this renderer's first textured pipeline or upload: an untextured scene never
     /// holds one.
     texture_layout: Option<wgpu::BindGroupLayout>,
@@ -394,7 +437,7 @@ impl Pipelines {
             library: PipelineLibrary::of(gpu)?,
             target,
             lighting: Lighting::default(),
-            lights: 0,
+            lights: LightFeatures::default(),
             texture_layout: None,
             taken: HashMap::new(),
             shadows: None,
@@ -405,8 +448,8 @@ impl Pipelines {
         &self.library.globals_layout
     }
 
-    pub fn object_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.library.object_layout
+    pub fn material_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.library.material_layout
     }
 
     /// The shader without shadows, for what draws through its vertex stage besides the pass.
@@ -449,8 +492,8 @@ impl Pipelines {
         self.lighting = lighting;
     }
 
-    /// Chooses the light count the pipelines loop over: the scene's.
-    pub fn set_light_count(&mut self, lights: u32) {
+    /// Chooses what the pipelines' light loop is specialised to: the scene's lights.
+    pub fn set_light_features(&mut self, lights: LightFeatures) {
         self.lights = lights;
     }
 
@@ -536,13 +579,13 @@ fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
     }
 }
 
-/// The instance buffer: each instance's slot in the entity buffer, as the draw list writes them.
+/// The instance buffer: each instance's entity, as `InstanceRaw` lays it out.
 fn instance_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Uint32];
+    static ATTRIBUTES: OnceLock<[wgpu::VertexAttribute; 9]> = OnceLock::new();
     wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<u32>() as u64,
+        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
         step_mode: wgpu::VertexStepMode::Instance,
-        attributes: &ATTRIBUTES,
+        attributes: ATTRIBUTES.get_or_init(|| InstanceRaw::attributes(3)),
     }
 }
 

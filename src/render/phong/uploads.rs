@@ -16,17 +16,15 @@ use crate::core::texture::TextureImage;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
 use crate::render::Gpu;
-use crate::render::gpu_types::{MaterialRaw, ObjectRaw};
+use crate::render::gpu_types::{InstanceRaw, MaterialRaw};
 use crate::render::target::eight_bit_format;
 
-/// How many entity slots the entity buffer starts with; it doubles as needed.
-const INITIAL_OBJECT_SLOTS: u64 = 64;
-/// Likewise for materials.
+/// How many materials the material buffer starts with; it doubles as needed.
 const INITIAL_MATERIAL_SLOTS: u64 = 16;
 
 /// Slots this close together go up in one write, the unchanged ones between them included:
 /// a few hundred bytes more beat another write call.
-const MERGE_GAP: u32 = 8;
+pub(super) const MERGE_GAP: u32 = 8;
 
 /// How much the renderer has copied to the GPU and made there since it was made: what tests and
 /// benchmarks read to tell that unchanged data is not uploaded again and that a frame makes no
@@ -37,7 +35,8 @@ pub struct UploadStats {
     pub textures: u64,
     /// Entity slots written on the CPU side.
     pub object_slots: u64,
-    /// Writes of the entity buffer: contiguous runs of changed slots.
+    /// Writes of entity records to the instance buffers: the changed ones in contiguous runs,
+    /// or a buffer whole where what it holds changed.
     pub object_writes: u64,
     /// Buffers made for entity slots, instance lists and draw arguments (meshes aside).
     pub buffers: u64,
@@ -67,7 +66,8 @@ impl GpuImage {
 }
 
 /// A storage buffer and the CPU copy it is sent from: written slot by slot on the CPU, sent in
-/// contiguous runs, and grown (everything sent again) when a slot lies past its end.
+/// contiguous runs, and grown (everything sent again) when a slot lies past its end. What the
+/// materials are kept in.
 struct Mirrored<T> {
     /// What the items are, for labels and messages: "entities", "materials".
     what: &'static str,
@@ -128,8 +128,8 @@ impl<T: bytemuck::Pod> Mirrored<T> {
         Ok(true)
     }
 
-    /// Sends what was set since the last send; returns the writes made.
-    fn send(&mut self, queue: &wgpu::Queue) -> u64 {
+    /// Sends what was set since the last send.
+    fn send(&mut self, queue: &wgpu::Queue) {
         let size = std::mem::size_of::<T>();
         let send = |first: usize, last: usize| {
             queue.write_buffer(
@@ -137,21 +137,18 @@ impl<T: bytemuck::Pod> Mirrored<T> {
                 (first * size) as u64,
                 bytemuck::cast_slice(&self.items[first..=last]),
             );
-            1
         };
-        let writes = if !self.dirty.is_empty() && self.dirty.len() >= self.items.len() {
+        if !self.dirty.is_empty() && self.dirty.len() >= self.items.len() {
             // Every slot, most likely (a slot set twice counts twice): one write, unsorted.
-            send(0, self.items.len() - 1)
+            send(0, self.items.len() - 1);
         } else {
             self.dirty.sort_unstable();
             self.dirty.dedup();
-            self.dirty
-                .chunk_by(|a, b| b - a <= MERGE_GAP)
-                .map(|run| send(run[0] as usize, run[run.len() - 1] as usize))
-                .sum()
-        };
+            for run in self.dirty.chunk_by(|a, b| b - a <= MERGE_GAP) {
+                send(run[0] as usize, run[run.len() - 1] as usize);
+            }
+        }
         self.dirty.clear();
-        writes
     }
 }
 
@@ -164,10 +161,14 @@ fn storage_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer
     })
 }
 
-/// Every drawn entity's shader data, a slot each, and the materials they use, each once, in two
-/// storage buffers, with CPU copies so that what a frame changes goes up in a few writes.
+/// Every drawn entity's instance data, a slot each, kept on the CPU (the instance buffers that
+/// draws read are filled from it, see `instances`), and the materials they use, each once, in a
+/// storage buffer with a CPU copy, so what a frame changes goes up in a few writes.
 pub(super) struct ObjectSlots {
-    objects: Mirrored<ObjectRaw>,
+    /// By slot.
+    records: Vec<InstanceRaw>,
+    /// Slots written since the instance buffers last took them.
+    pub changed: Vec<u32>,
     materials: Mirrored<MaterialRaw>,
     material_index: HashMap<[u32; 16], u32>,
     pub bind_group: wgpu::BindGroup,
@@ -178,17 +179,17 @@ pub(super) struct ObjectSlots {
     free: Vec<u32>,
     /// A slot was given out or taken back since the draw list was built.
     pub membership_changed: bool,
-    /// More entities than one binding holds were reported: said once, not every frame.
+    /// More entities than one instance buffer holds were reported: said once, not every frame.
     overflow_reported: bool,
 }
 
 impl ObjectSlots {
     pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Self {
-        let objects = Mirrored::new(device, "entities", INITIAL_OBJECT_SLOTS);
         let materials = Mirrored::new(device, "materials", INITIAL_MATERIAL_SLOTS);
         Self {
-            bind_group: bind_group(device, layout, &objects.buffer, &materials.buffer),
-            objects,
+            bind_group: bind_group(device, layout, &materials.buffer),
+            records: Vec::new(),
+            changed: Vec::new(),
             materials,
             material_index: HashMap::new(),
             slot_of: EntityHashMap::default(),
@@ -197,6 +198,11 @@ impl ObjectSlots {
             membership_changed: false,
             overflow_reported: false,
         }
+    }
+
+    /// Every slot's record, by slot.
+    pub fn records(&self) -> &[InstanceRaw] {
+        &self.records
     }
 
     /// Sets `entity`'s slot (a freed one first, if it has none) and its bounding sphere, from
@@ -219,15 +225,19 @@ impl ObjectSlots {
                 (slot, false)
             }
         };
-        let material = match self.objects.items.get(slot as usize) {
-            Some(object) if known && !surface.is_changed() => object.material(),
+        let material = match self.records.get(slot as usize) {
+            Some(record) if known && !surface.is_changed() => record.material(),
             _ => self.material(MaterialRaw::new(surface)),
         };
-        self.objects.set(slot, ObjectRaw::new(matrices, material));
+        let at = slot as usize;
+        if self.records.len() <= at {
+            self.records.resize(at + 1, bytemuck::Zeroable::zeroed());
+        }
+        self.records[at] = InstanceRaw::new(matrices, material);
+        self.changed.push(slot);
         let sphere = mesh_sphere.map_or((DVec3::ZERO, f32::INFINITY), |local| {
             super::culling::world_sphere(matrices, local)
         });
-        let at = slot as usize;
         if self.spheres.len() <= at {
             self.spheres.resize(at + 1, (DVec3::ZERO, f32::INFINITY));
         }
@@ -261,90 +271,70 @@ impl ObjectSlots {
         }
     }
 
-    /// Takes back every slot from `first` on: what a buffer that cannot grow leaves undrawn.
+    /// Takes back every slot from `first` on: what an instance buffer that cannot hold them
+    /// leaves undrawn.
     fn take_back_from(&mut self, first: usize) {
         self.slot_of.retain(|_, slot| (*slot as usize) < first);
         self.free.retain(|&slot| (slot as usize) < first);
-        self.objects.dirty.retain(|&slot| (slot as usize) < first);
-        self.objects.items.truncate(first);
+        self.changed.retain(|&slot| (slot as usize) < first);
+        self.records.truncate(first);
         self.spheres.truncate(first);
         self.membership_changed = true;
     }
 
-    /// Sends what was written since the last flush, growing the buffers first where needed;
-    /// entities past what one binding holds are taken back, and reported once. Returns the
-    /// writes made and the buffers made.
+    /// Sends the materials written since the last flush, growing their buffer first where
+    /// needed; entities past what one instance buffer holds are taken back, and reported once.
+    /// Returns the buffers made.
     fn flush(
         &mut self,
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
         problems: &mut Vec<String>,
-    ) -> (u64, u64) {
-        let most = |item_size: usize| {
-            let limits = gpu.device.limits();
-            let bytes = limits
-                .max_storage_buffer_binding_size
-                .min(limits.max_buffer_size);
-            (bytes / item_size as u64) as usize
-        };
-        let most_entities = most(std::mem::size_of::<ObjectRaw>());
-        if self.objects.items.len() > most_entities {
+    ) -> u64 {
+        let limits = gpu.device.limits();
+        let most_entities = (limits.max_buffer_size / std::mem::size_of::<InstanceRaw>() as u64)
+            .min(u64::from(u32::MAX)) as usize;
+        if self.records.len() > most_entities {
             if !self.overflow_reported {
                 problems.push(format!(
-                    "{} entities are more than the {most_entities} one buffer binding of this device holds; those past them are not drawn",
-                    self.objects.items.len()
+                    "{} entities are more than the {most_entities} one buffer of this device holds; those past them are not drawn",
+                    self.records.len()
                 ));
                 self.overflow_reported = true;
             }
             self.take_back_from(most_entities);
         }
-        let objects_grown = self.objects.grow(gpu, most_entities).unwrap_or_else(|e| {
-            problems.push(format!("{e}; the entities past its end are not drawn"));
-            self.take_back_from(self.objects.capacity());
-            false
-        });
-        let materials_grown = self
+        let most_materials = (limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            / std::mem::size_of::<MaterialRaw>() as u64) as usize;
+        let grown = self
             .materials
-            .grow(gpu, most(std::mem::size_of::<MaterialRaw>()))
+            .grow(gpu, most_materials)
             .unwrap_or_else(|e| {
                 problems.push(e);
                 false
             });
-        if objects_grown || materials_grown {
-            self.bind_group = bind_group(
-                &gpu.device,
-                layout,
-                &self.objects.buffer,
-                &self.materials.buffer,
-            );
+        if grown {
+            self.bind_group = bind_group(&gpu.device, layout, &self.materials.buffer);
         }
-        let writes = self.objects.send(&gpu.queue) + self.materials.send(&gpu.queue);
-        (
-            writes,
-            u64::from(objects_grown) + u64::from(materials_grown),
-        )
+        self.materials.send(&gpu.queue);
+        u64::from(grown)
     }
 }
 
 fn bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    objects: &wgpu::Buffer,
     materials: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
     device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("objects"),
+        label: Some("materials"),
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: objects.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: materials.as_entire_binding(),
-            },
-        ],
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: materials.as_entire_binding(),
+        }],
     })
 }
 
@@ -638,11 +628,10 @@ pub fn upload_objects(
         }
     }
     renderer.draw_list.stale |= draws_changed;
-    let (writes, made) = objects.flush(
+    let made = objects.flush(
         &renderer.gpu,
-        renderer.pipelines.object_layout(),
+        renderer.pipelines.material_layout(),
         &mut renderer.problems,
     );
-    renderer.stats.object_writes += writes;
     renderer.stats.buffers += made;
 }

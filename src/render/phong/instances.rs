@@ -1,0 +1,93 @@
+//! The instance buffers draws read entities from: each holds the records of a list of slots in
+//! draw order (the instances the camera sees, for the main pass; every caster, for the shadow
+//! passes), as instance-rate vertex attributes. A list that changes is written whole; a list
+//! that stays, only where a record in it changed, in contiguous runs.
+
+use super::grow_and_write;
+use super::uploads::MERGE_GAP;
+use crate::render::Gpu;
+use crate::render::gpu_types::InstanceRaw;
+
+/// What slot marks a slot that is not in the list.
+const ABSENT: u32 = u32::MAX;
+
+#[derive(Default)]
+pub(super) struct InstanceRecords {
+    pub buffer: Option<wgpu::Buffer>,
+    /// The slots whose records the buffer holds, in its order.
+    order: Vec<u32>,
+    /// By slot: where in `order` it is, or [`ABSENT`].
+    place_of: Vec<u32>,
+}
+
+/// What bringing an instance buffer up to date took.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Sent {
+    pub writes: u64,
+    pub buffers: u64,
+}
+
+impl InstanceRecords {
+    /// Makes the buffer hold `records` (by slot) of the slots in `order`: written whole where
+    /// the order is new, else only the records of `changed` slots (those written since the
+    /// last call) that it holds.
+    pub fn update(
+        &mut self,
+        gpu: &Gpu,
+        label: &str,
+        order: Vec<u32>,
+        records: &[InstanceRaw],
+        changed: &[u32],
+    ) -> Sent {
+        if order != self.order || self.buffer.is_none() {
+            self.place_of.clear();
+            for (place, &slot) in order.iter().enumerate() {
+                let at = slot as usize;
+                if self.place_of.len() <= at {
+                    self.place_of.resize(at + 1, ABSENT);
+                }
+                self.place_of[at] = place as u32;
+            }
+            self.order = order;
+            let gathered: Vec<InstanceRaw> = self
+                .order
+                .iter()
+                .map(|&slot| records[slot as usize])
+                .collect();
+            if gathered.is_empty() {
+                return Sent::default();
+            }
+            let buffers = grow_and_write(
+                gpu,
+                &mut self.buffer,
+                label,
+                wgpu::BufferUsages::VERTEX,
+                bytemuck::cast_slice(&gathered),
+            );
+            return Sent { writes: 1, buffers };
+        }
+        let Some(buffer) = &self.buffer else {
+            return Sent::default();
+        };
+        let mut places: Vec<u32> = changed
+            .iter()
+            .filter_map(|&slot| self.place_of.get(slot as usize).copied())
+            .filter(|&place| place != ABSENT)
+            .collect();
+        places.sort_unstable();
+        places.dedup();
+        let size = std::mem::size_of::<InstanceRaw>() as u64;
+        let mut writes = 0;
+        for run in places.chunk_by(|a, b| b - a <= MERGE_GAP) {
+            let (first, last) = (run[0] as usize, run[run.len() - 1] as usize);
+            let gathered: Vec<InstanceRaw> = self.order[first..=last]
+                .iter()
+                .map(|&slot| records[slot as usize])
+                .collect();
+            gpu.queue
+                .write_buffer(buffer, first as u64 * size, bytemuck::cast_slice(&gathered));
+            writes += 1;
+        }
+        Sent { writes, buffers: 0 }
+    }
+}
