@@ -633,6 +633,58 @@ fn bench_load_measures_files_tobj_reads_only_in_part() {
 }
 
 #[test]
+fn check_and_inspect_open_no_graphics_device_unless_a_limit_asks_for_one() {
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"quad.obj\")])",
+        ),
+        (
+            "wide.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [
+                (obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"wide.png\"))])",
+        ),
+    ]);
+    // Past WebGPU's default 8192 a side, within what lavapipe and desktop GPUs take.
+    image::RgbaImage::new(9000, 1)
+        .save(dir.path().join("wide.png"))
+        .unwrap();
+    let run = |args: &[&str], backend: Option<&str>| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_phong"));
+        command
+            .args(args)
+            .current_dir(dir.path())
+            .env("XDG_RUNTIME_DIR", common::runtime_dir());
+        if let Some(backend) = backend {
+            command.env("WGPU_BACKEND", backend);
+        }
+        command.output().unwrap()
+    };
+    for command in ["check", "inspect"] {
+        // -v logs the adapter whenever a device is made.
+        let output = run(&["-v", command, "scene.ron"], None);
+        assert!(output.status.success(), "{}", stderr(&output));
+        assert!(
+            !stderr(&output).contains("graphics adapter"),
+            "{command} opened a device:\n{}",
+            stderr(&output)
+        );
+        // Nor needs one: with no backend at all it still answers.
+        let output = run(&[command, "scene.ron"], Some("bogus"));
+        assert!(output.status.success(), "{}", stderr(&output));
+    }
+    // The wide texture is past the defaults: the device is asked, and takes it.
+    let output = run(&["-v", "check", "wide.ron"], None);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("graphics adapter"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
 fn a_wgpu_backend_that_names_nothing_is_refused_as_such() {
     let dir = tempfile::tempdir().unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_phong"))

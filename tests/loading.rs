@@ -191,6 +191,20 @@ fn bunny_scene_loads_the_whole_scan_as_one_part() {
 }
 
 #[test]
+fn the_bare_bunny_smoothed_holds_about_a_vertex_per_position() {
+    let scene = load(&common::repo().join("assets/bunny/stanford-bunny.obj"));
+    let mesh = &scene.objects[0].parts[0].mesh;
+    // 35,947 `v` lines; each triangle corner had a vertex of its own (208,353) before welding.
+    let positions = 35_947;
+    assert!(
+        mesh.vertices.len() as f64 <= 1.1 * positions as f64,
+        "{} vertices for {positions} positions",
+        mesh.vertices.len()
+    );
+    assert_eq!(mesh.indices.len(), 69_451 * 3);
+}
+
+#[test]
 fn textured_crates_scene_loads_one_shared_texture() {
     let scene = load(&repo().join("scenes/textured_crates.ron"));
     assert_eq!(scene.textures.len(), 1);

@@ -525,9 +525,11 @@ pub fn run(cli: Cli) -> ExitCode {
             look,
             quiet: cli.quiet,
         }),
-        Command::Inspect { scene } => load(scene.as_deref(), device_limits())
-            .map(|s| print!("{}", inspect(&s)))
-            .map_err(Failure::from),
+        Command::Inspect { scene } => {
+            load_without_drawing(&scene_path(scene.as_deref()), &Default::default())
+                .map(|s| print!("{}", inspect(&s)))
+                .map_err(Failure::from)
+        }
         Command::Check { scene } => check_command(scene.as_deref()),
         Command::Bench { quick, what } => bench_command(what, quick),
         Command::Report {
@@ -595,16 +597,32 @@ fn load_with(
     Ok(loaded)
 }
 
-/// The limits of this machine's graphics device, or every WebGPU device's where there is none:
-/// what `check` and `inspect` hold assets to.
-fn device_limits() -> Limits {
-    Gpu::headless().map_or_else(
-        |e| {
-            log::info!("checking against WebGPU's default limits: {e}");
-            Limits::default()
-        },
-        |gpu| gpu.asset_limits(),
-    )
+/// Loads a scene for a command that draws nothing (`check`, `inspect`, `init`), printing its
+/// warnings: against the limits every WebGPU device has, so no graphics device is opened (44 ms
+/// and 75 MiB on lavapipe). Only a scene that fails so is read again against this machine's
+/// device, where that holds more: a texture past 8192 pixels a side, say.
+fn load_without_drawing(
+    scene: &Path,
+    overrides: &assets::Overrides,
+) -> Result<LoadedScene, Problems> {
+    let read = |limits| assets::load_scene_with(scene, &mut AssetCache::new(limits), overrides);
+    let loaded = read(Limits::default()).or_else(|problems| {
+        let wider = Gpu::headless()
+            .ok()
+            .map(|gpu| gpu.asset_limits())
+            .filter(|device| {
+                device.max_texture_side > Limits::default().max_texture_side
+                    || device.max_buffer_bytes > Limits::default().max_buffer_bytes
+            });
+        match wider {
+            Some(limits) => read(limits),
+            None => Err(problems),
+        }
+    })?;
+    for warning in &loaded.warnings {
+        log::warn!(target: DIAGNOSTICS, "{}", warning.diagnostic(Severity::Warning));
+    }
+    Ok(loaded)
 }
 
 /// `--time` of `command`: a scene time is finite and not negative.
@@ -930,7 +948,7 @@ fn stability_command() -> Result<(), Failure> {
 }
 
 fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
-    let loaded = load(scene, device_limits())?;
+    let loaded = load_without_drawing(&scene_path(scene), &Default::default())?;
     let triangles = loaded.triangle_count();
     let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
     println!(
@@ -1160,7 +1178,7 @@ fn init_command(
         up,
         ..Default::default()
     };
-    let loaded = load_with(model, device_limits(), &overrides)?;
+    let loaded = load_without_drawing(model, &overrides)?;
     let folder = match output.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),

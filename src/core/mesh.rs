@@ -51,6 +51,34 @@ impl MeshData {
         self.indices.len() / 3
     }
 
+    /// Makes vertices that are the same in every bit (position, normal, uv) one, keeping the
+    /// first of each in its order: what smoothing leaves, a vertex per face corner that agrees
+    /// with its neighbours', becomes about a vertex per position. Draws the same triangles.
+    pub fn weld(&mut self) {
+        let mut first_of: std::collections::HashMap<[u32; 8], u32, foldhash::fast::RandomState> =
+            std::collections::HashMap::with_capacity_and_hasher(
+                self.vertices.len(),
+                Default::default(),
+            );
+        let mut became = Vec::with_capacity(self.vertices.len());
+        let mut kept = Vec::with_capacity(self.vertices.len());
+        for vertex in &self.vertices {
+            let next = kept.len() as u32;
+            let index = *first_of.entry(bytemuck::cast(*vertex)).or_insert(next);
+            if index == next {
+                kept.push(*vertex);
+            }
+            became.push(index);
+        }
+        if kept.len() == self.vertices.len() {
+            return;
+        }
+        for index in &mut self.indices {
+            *index = became[*index as usize];
+        }
+        self.vertices = kept;
+    }
+
     /// The size of the vertex buffer this mesh needs.
     pub fn vertex_bytes(&self) -> u64 {
         (self.vertices.len() * std::mem::size_of::<Vertex>()) as u64

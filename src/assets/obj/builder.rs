@@ -78,6 +78,7 @@ impl MeshBuilder {
                     if let Some(group) = rule.smoothing_group {
                         self.flat_corners.push(FlatCorner {
                             vertex: index,
+                            position: corner.position.0,
                             group,
                         });
                     }

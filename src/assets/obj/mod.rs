@@ -387,7 +387,11 @@ impl ReadSoFar {
             parts[index].face_count += run.iter().map(|s| s.face_count).sum::<usize>();
             segments_of_part[index].extend(run.into_iter().map(|s| s.mesh));
         }
-        for (part, mesh) in parts.iter_mut().zip(pieces::concatenated(segments_of_part)) {
+        let smoothed = matches!(options.normals, Normals::Smooth(_));
+        for (part, mut mesh) in parts.iter_mut().zip(pieces::concatenated(segments_of_part)) {
+            if smoothed {
+                mesh.weld();
+            }
             part.mesh = Arc::new(mesh);
         }
         parts.retain(|part| part.face_count > 0);

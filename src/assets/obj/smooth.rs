@@ -1,19 +1,24 @@
 //! Smooth normals for faces the file gives none: each corner's normal is the angle-weighted sum
 //! of the face normals meeting at its position, over the faces of its smoothing group whose
-//! normal lies within the crease angle of its own.
+//! normal lies within the crease angle of its own. (Corners that then agree are welded into one
+//! vertex once a part's pieces are joined: `MeshData::weld`.)
 //!
 //! Angle weights (Thürmer and Wüthrich) make the result independent of how a polygon is split
 //! into triangles: a quad's two triangles together weigh what the quad's corner angle does.
+
+use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
 
 use crate::core::mesh::MeshData;
 
 /// A corner lit by its face's own normal, waiting to be smoothed: the vertex of one run's mesh
-/// that the builder made for it, and the smoothing group of its face.
+/// that the builder made for it, the file's position it stands on, and the smoothing group of
+/// its face.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct FlatCorner {
     pub vertex: u32,
+    pub position: u32,
     /// 0 is `s off`: the corner stays flat.
     pub group: u32,
 }
@@ -23,62 +28,127 @@ pub(super) struct FlatCorner {
 /// by more than `crease_degrees`.
 pub(super) fn smooth(meshes: &mut [(&mut MeshData, &[FlatCorner])], crease_degrees: f32) {
     let cos_crease = f64::from(crease_degrees).to_radians().cos();
-    let mut corners: Vec<Corner> = Vec::new();
+    let corners = flat_corners(meshes);
+    // Corners grouped by place in one counting pass: a place's corners lie together in
+    // `order`, `first[place]..first[place + 1]`.
+    let places = corners
+        .iter()
+        .map(|c| c.place)
+        .max()
+        .map_or(0, |p| p as usize + 1);
+    let mut first = vec![0u32; places + 1];
+    for corner in &corners {
+        first[corner.place as usize + 1] += 1;
+    }
+    for place in 0..places {
+        first[place + 1] += first[place];
+    }
+    let mut next = first.clone();
+    let mut order = vec![0u32; corners.len()];
+    for (i, corner) in corners.iter().enumerate() {
+        let at = &mut next[corner.place as usize];
+        order[*at as usize] = i as u32;
+        *at += 1;
+    }
+    let mut at_place: Vec<&Corner> = Vec::new();
+    for place in 0..places {
+        at_place.clear();
+        at_place.extend(
+            order[first[place] as usize..first[place + 1] as usize]
+                .iter()
+                .map(|&i| &corners[i as usize]),
+        );
+        at_place.sort_unstable_by_key(|c| c.group);
+        for same_group in at_place.chunk_by(|a, b| a.group == b.group) {
+            smooth_one_place(meshes, same_group, cos_crease);
+        }
+    }
+}
+
+/// Every flat corner still to be smoothed, with its place: corners at one position (written
+/// once or several times in the file) share a place, whichever mesh they are in.
+fn flat_corners(meshes: &[(&mut MeshData, &[FlatCorner])]) -> Vec<Corner> {
+    let mut place_of_bits: HashMap<[u32; 3], u32, foldhash::fast::RandomState> = HashMap::default();
+    // The place of each file position met so far, or `NONE`: most corners share a position
+    // with others, so few are looked up by their bits.
+    const NONE: u32 = u32::MAX;
+    let mut place_of_position: Vec<u32> = Vec::new();
+    let mut corners = Vec::new();
     for (mesh_index, (mesh, flat)) in meshes.iter().enumerate() {
-        // The angle each flat vertex's face has there: NaN for vertices not to be smoothed.
-        let mut angle_at = vec![f64::NAN; mesh.vertices.len()];
-        for corner in flat.iter().filter(|c| c.group != 0) {
-            angle_at[corner.vertex as usize] = 0.0;
-        }
-        for triangle in mesh.indices.chunks_exact(3) {
-            let position =
-                |i: usize| Vec3::from(mesh.vertices[triangle[i] as usize].position).as_dvec3();
-            for (i, &vertex) in triangle.iter().enumerate() {
-                let angle = &mut angle_at[vertex as usize];
-                if angle.is_nan() {
-                    continue;
-                }
-                let (a, b, c) = (position(i), position((i + 1) % 3), position((i + 2) % 3));
-                let corner_angle = (b - a).angle_between(c - a);
-                // A corner of a triangle with no area has no angle to weigh by.
-                if corner_angle.is_finite() {
-                    *angle += corner_angle;
-                }
-            }
-        }
+        let angles = corner_angles(mesh, flat);
         for corner in flat.iter().filter(|c| c.group != 0) {
             let vertex = &mesh.vertices[corner.vertex as usize];
-            corners.push(Corner {
+            let position = corner.position as usize;
+            if place_of_position.len() <= position {
+                place_of_position.resize(position + 1, NONE);
+            }
+            if place_of_position[position] == NONE {
+                let next = place_of_bits.len() as u32;
                 // -0 and 0 are one place: adding 0 turns the one into the other.
-                place: (vertex.position.map(|c| (c + 0.0).to_bits()), corner.group),
-                mesh: mesh_index,
+                let bits = vertex.position.map(|c| (c + 0.0).to_bits());
+                place_of_position[position] = *place_of_bits.entry(bits).or_insert(next);
+            }
+            corners.push(Corner {
+                place: place_of_position[position],
+                group: corner.group,
+                mesh: mesh_index as u32,
                 vertex: corner.vertex,
                 normal: Vec3::from(vertex.normal).as_dvec3(),
-                angle: angle_at[corner.vertex as usize],
+                angle: angles[corner.vertex as usize],
             });
         }
     }
-    // Corners at one place in one group become neighbours.
-    corners.sort_unstable_by_key(|c| c.place);
-    for same_place in corners.chunk_by(|a, b| a.place == b.place) {
-        // The crease test is quadratic in the corners at a place. A real mesh has a handful
-        // there; a hostile file could put a million, which then share one normal.
-        let creased = same_place.len() <= MAX_CORNERS_CREASED;
-        let all: DVec3 = same_place.iter().map(|c| c.normal * c.angle).sum();
-        for corner in same_place {
-            let sum: DVec3 = if creased {
-                same_place
-                    .iter()
-                    .filter(|other| other.normal.dot(corner.normal) >= cos_crease)
-                    .map(|other| other.normal * other.angle)
-                    .sum()
-            } else {
-                all
-            };
-            if let Some(smooth) = sum.try_normalize() {
-                meshes[corner.mesh].0.vertices[corner.vertex as usize].normal =
-                    smooth.as_vec3().to_array();
+    corners
+}
+
+/// The angle each flat vertex's face has at it (0 for vertices not to be smoothed).
+fn corner_angles(mesh: &MeshData, flat: &[FlatCorner]) -> Vec<f64> {
+    let mut angle_at = vec![f64::NAN; mesh.vertices.len()];
+    for corner in flat.iter().filter(|c| c.group != 0) {
+        angle_at[corner.vertex as usize] = 0.0;
+    }
+    for triangle in mesh.indices.chunks_exact(3) {
+        let position =
+            |i: usize| Vec3::from(mesh.vertices[triangle[i] as usize].position).as_dvec3();
+        for (i, &vertex) in triangle.iter().enumerate() {
+            let angle = &mut angle_at[vertex as usize];
+            if angle.is_nan() {
+                continue;
             }
+            let (a, b, c) = (position(i), position((i + 1) % 3), position((i + 2) % 3));
+            let corner_angle = (b - a).angle_between(c - a);
+            // A corner of a triangle with no area has no angle to weigh by.
+            if corner_angle.is_finite() {
+                *angle += corner_angle;
+            }
+        }
+    }
+    angle_at
+}
+
+/// Smooths the corners of one place and smoothing group.
+fn smooth_one_place(
+    meshes: &mut [(&mut MeshData, &[FlatCorner])],
+    corners: &[&Corner],
+    cos_crease: f64,
+) {
+    // The crease test is quadratic in the corners at a place. A real mesh has a handful
+    // there; a hostile file could put a million, which then share one normal.
+    let creased = corners.len() <= MAX_CORNERS_CREASED;
+    let all: DVec3 = corners.iter().map(|c| c.normal * c.angle).sum();
+    for corner in corners {
+        let sum: DVec3 = if creased {
+            corners
+                .iter()
+                .filter(|other| other.normal.dot(corner.normal) >= cos_crease)
+                .map(|other| other.normal * other.angle)
+                .sum()
+        } else {
+            all
+        };
+        if let Some(smooth) = sum.try_normalize() {
+            meshes[corner.mesh as usize].0.vertices[corner.vertex as usize].normal =
+                smooth.as_vec3().to_array();
         }
     }
 }
@@ -88,9 +158,10 @@ const MAX_CORNERS_CREASED: usize = 1024;
 
 /// A flat corner while it is smoothed.
 struct Corner {
-    /// Its position's bits and its smoothing group: corners that may share a normal.
-    place: ([u32; 3], u32),
-    mesh: usize,
+    /// Corners at one place in one smoothing group may share a normal.
+    place: u32,
+    group: u32,
+    mesh: u32,
     vertex: u32,
     /// Its face's normal.
     normal: DVec3,
@@ -164,7 +235,8 @@ f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
             .filter(|(p, _)| *p == DVec3::ZERO)
             .map(|(_, n)| n)
             .collect();
-        assert_eq!(at_origin.len(), 2);
+        // The two faces' corners there agree now: one vertex.
+        assert_eq!(at_origin.len(), 1);
         for normal in at_origin {
             assert!(
                 (normal - expected).length() < 1e-6,
@@ -255,6 +327,35 @@ f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
             "flat faces are {:.2}° off",
             worst_flat.to_degrees()
         );
+    }
+
+    #[test]
+    fn corners_that_agree_after_smoothing_are_one_vertex_and_those_that_differ_stay_apart() {
+        // A smooth strip of four quads: 10 positions, 16 corners.
+        let strip = "v 0 0 0\nv 1 0 0.1\nv 2 0 0\nv 3 0 0.1\nv 4 0 0
+v 0 1 0\nv 1 1 0.1\nv 2 1 0\nv 3 1 0.1\nv 4 1 0
+f 1 2 7 6\nf 2 3 8 7\nf 3 4 9 8\nf 4 5 10 9\n";
+        let obj = read(strip, Normals::Smooth(60.0));
+        let mesh = &obj.parts[0].mesh;
+        assert_eq!(mesh.vertices.len(), 10, "a vertex per position");
+        assert_eq!(mesh.indices.len(), 8 * 3);
+        assert!(
+            mesh.indices
+                .iter()
+                .all(|&i| (i as usize) < mesh.vertices.len())
+        );
+        // The same strip with its uvs running on across the first two quads and starting
+        // again at x = 2 (a seam), its last quad `s off`: welded where the uvs agree, two
+        // vertices either side of the seam, and the flat quad's four corners its own.
+        let seamed = "v 0 0 0\nv 1 0 0.1\nv 2 0 0\nv 3 0 0.1\nv 4 0 0
+v 0 1 0\nv 1 1 0.1\nv 2 1 0\nv 3 1 0.1\nv 4 1 0
+vt 0 0\nvt 0.5 0\nvt 1 0\nvt 0 1\nvt 0.5 1\nvt 1 1\nvt 0 0\nvt 0.5 0\nvt 0 1\nvt 0.5 1
+f 1/1 2/2 7/5 6/4\nf 2/2 3/3 8/6 7/5\nf 3/7 4/8 9/10 8/9\ns off\nf 4 5 10 9\n";
+        let obj = read(seamed, Normals::Smooth(60.0));
+        let vertices: usize = obj.parts.iter().map(|p| p.mesh.vertices.len()).sum();
+        // Positions 1, 2, 6, 7 one each; 3 and 8 two each; 4 and 9 one each and the flat
+        // quad's; 5 and 10 the flat quad's.
+        assert_eq!(vertices, 4 + 4 + 2 + 4);
     }
 
     #[test]
