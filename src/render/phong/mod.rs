@@ -1,15 +1,17 @@
-//! The Phong render pass: GPU copies of meshes, textures and per-entity uniforms, kept current by
+//! The Phong render pass: GPU copies of meshes, textures and entity records, kept current by
 //! systems that upload only what changed (`uploads`), the pipelines (`pipelines`), and the
 //! draw that reads them.
 //!
-//! Per-entity data lives in one storage buffer, a slot per entity, written only where an entity
-//! changed. Entities that share pipeline, maps and mesh are drawn as one instanced draw: the
-//! draw list (one run of instances per batch, each instance naming its slot) is built when
-//! entities join, leave or change mesh or maps, and kept otherwise. Every mesh lies in one
-//! vertex and one index buffer (`arena`), so the batches sharing pipeline and maps go to the
-//! device as one multi-draw (`draws`) where it has them: a still frame makes no buffer and
-//! records a call per pipeline and maps however many entities and meshes there are (else a
-//! call per batch in view).
+//! Each entity's record (matrices, material index) is kept on the CPU, a slot per entity,
+//! written only where an entity changed; draws read records as instance-rate vertex
+//! attributes from instance buffers (`instances`) holding them in draw order. Entities that
+//! share pipeline, maps and mesh are drawn as one instanced draw: the draw list (one run of
+//! instances per batch) is built when entities join, leave or change mesh or maps, and kept
+//! otherwise. Every mesh lies in one vertex and one index buffer (`arena`), so the batches
+//! sharing pipeline and maps go to the device as one multi-draw (`draws`) where it has them: a
+//! still frame makes no buffer and records a call per pipeline and maps however many entities
+//! and meshes there are (else a call per batch in view). The grid and edges (`aids`) are drawn
+//! over the scene only when asked.
 
 mod aids;
 mod arena;
