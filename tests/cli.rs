@@ -685,6 +685,41 @@ fn check_and_inspect_open_no_graphics_device_unless_a_limit_asks_for_one() {
 }
 
 #[test]
+fn without_a_runtime_folder_phong_prints_only_its_own_lines() {
+    // Where XDG_RUNTIME_DIR is unset (a container, a CI job), Mesa would begin every command
+    // with "error: XDG_RUNTIME_DIR is invalid or not set in the environment."
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["render", "--width", "32", "--height", "24"][..],
+        &[
+            "-v",
+            "render",
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "-o",
+            "again.png",
+        ],
+    ] {
+        let output = Command::new(env!("CARGO_BIN_EXE_phong"))
+            .args(args)
+            .current_dir(dir.path())
+            .env_remove("XDG_RUNTIME_DIR")
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap();
+        let said = stderr(&output);
+        assert!(!said.contains("XDG_RUNTIME_DIR"), "{args:?}: {said}");
+        assert!(
+            said.lines().all(|line| line.starts_with("phong")),
+            "{args:?}: a line not phong's own:\n{said}"
+        );
+    }
+}
+
+#[test]
 fn a_wgpu_backend_that_names_nothing_is_refused_as_such() {
     let dir = tempfile::tempdir().unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_phong"))
