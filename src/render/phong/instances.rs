@@ -3,13 +3,14 @@
 //! passes), as instance-rate vertex attributes. A list that changes is written whole; a list
 //! that stays, only where a record in it changed, in contiguous runs.
 
-use super::grow_and_write;
 use super::uploads::MERGE_GAP;
 use crate::render::Gpu;
 use crate::render::gpu_types::InstanceRaw;
 
 /// What slot marks a slot that is not in the list.
 const ABSENT: u32 = u32::MAX;
+
+const RECORD: usize = std::mem::size_of::<InstanceRaw>();
 
 #[derive(Default)]
 pub(super) struct InstanceRecords {
@@ -49,21 +50,21 @@ impl InstanceRecords {
                 self.place_of[at] = place as u32;
             }
             self.order = order;
-            let gathered: Vec<InstanceRaw> = self
-                .order
-                .iter()
-                .map(|&slot| records[slot as usize])
-                .collect();
-            if gathered.is_empty() {
+            if self.order.is_empty() {
                 return Sent::default();
             }
-            let buffers = grow_and_write(
-                gpu,
-                &mut self.buffer,
-                label,
-                wgpu::BufferUsages::VERTEX,
-                bytemuck::cast_slice(&gathered),
-            );
+            let size = (self.order.len() * RECORD) as u64;
+            let buffers = grow(gpu, &mut self.buffer, label, size);
+            let buffer = self.buffer.as_ref().expect("grown above");
+            // Straight into the queue's staging memory: no copy of the whole list on the heap
+            // beside the records it is gathered from.
+            if let Some(mut staging) = gpu.queue.write_buffer_with(
+                buffer,
+                0,
+                wgpu::BufferSize::new(size).expect("not empty"),
+            ) {
+                gather(staging.slice(..), &self.order, records);
+            }
             return Sent { writes: 1, buffers };
         }
         let Some(buffer) = &self.buffer else {
@@ -90,4 +91,30 @@ impl InstanceRecords {
         }
         Sent { writes, buffers: 0 }
     }
+}
+
+/// Makes `buffer` hold `size` bytes, made again (twice as large, within the device's largest)
+/// where it does not; how many buffers it made.
+fn grow(gpu: &Gpu, buffer: &mut Option<wgpu::Buffer>, label: &str, size: u64) -> u64 {
+    if buffer.as_ref().is_some_and(|b| b.size() >= size) {
+        return 0;
+    }
+    let largest = gpu.device.limits().max_buffer_size;
+    *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.next_power_of_two().min(largest).max(size),
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    }));
+    1
+}
+
+/// Writes the records of `order`'s slots into `into`, one after another.
+fn gather(into: wgpu::WriteOnly<'_, [u8]>, order: &[u32], records: &[InstanceRaw]) {
+    let (into, _) = into.into_chunks::<RECORD>();
+    into.write_iter(
+        order
+            .iter()
+            .map(|&slot| bytemuck::cast::<InstanceRaw, [u8; RECORD]>(records[slot as usize])),
+    );
 }
