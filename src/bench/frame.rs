@@ -1,5 +1,5 @@
 //! Frame cost: the engine's frame against an independent bare program drawing the same
-//! triangles with the same camera, lights, materials, size and samples ([`Bare`]), and against
+//! triangles with the same camera, lights, materials, size and samples (`bare.rs`), and against
 //! the same triangles in one draw through the engine's own shader (which shows what the
 //! engine's shader costs, not what drawing them costs).
 
@@ -19,7 +19,7 @@ use crate::render::{Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRe
 
 /// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
 /// cubes unless 0), at 4x MSAA and at one sample, `frames` frames of the engine, of the
-/// engine-shader one-draw path and of the independent [`Bare`] program, taken in turns, each
+/// engine-shader one-draw path and of the independent bare program (`bench/bare.rs`), taken in turns, each
 /// timed from recording to the GPU's end; p50s. At 4x MSAA the engine is also timed with a
 /// draw call per batch where it has multi-draws.
 pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Result<String> {
