@@ -11,8 +11,11 @@ mod common;
 
 use std::path::Path;
 
+use std::sync::Arc;
+
 use phong::assets;
 use phong::core::error::Severity;
+use phong::core::texture::TextureImage;
 
 /// What loading the scene in `folder` says, with the folder's path left out of file names.
 fn outcome(folder: &Path) -> String {
@@ -24,7 +27,12 @@ fn outcome(folder: &Path) -> String {
                     "object {:?}: groups {:?}",
                     object.name, object.reading
                 ))
-                .chain(object.parts.iter().map(part_line))
+                .chain(
+                    object
+                        .parts
+                        .iter()
+                        .map(|part| part_line(part, &scene.textures)),
+                )
             }))
             .chain(
                 scene
@@ -45,12 +53,32 @@ fn outcome(folder: &Path) -> String {
         + "\n"
 }
 
-/// A part as the corpus shows it: name, triangles, and the material's name, source and terms.
-fn part_line(part: &assets::LoadedPart) -> String {
+/// A part as the corpus shows it: name, triangles, the material's name, source and terms, and
+/// each map's size and first pixel, so a texture read in another format or through another
+/// spelling of its name is seen to be read.
+fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> String {
+    let maps = &part.maps;
+    let shown: String = [
+        ("map_Kd", maps.diffuse),
+        ("map_Ks", maps.specular),
+        ("map_Ke", maps.emission),
+    ]
+    .into_iter()
+    .filter_map(|(role, index)| {
+        let image = &textures[index?];
+        let [r, g, b, a] = image.rgba[..4] else {
+            unreachable!("an image has a pixel")
+        };
+        Some(format!(
+            " {role} {}x{} first pixel ({r} {g} {b} {a})",
+            image.width, image.height
+        ))
+    })
+    .collect();
     let material = &part.material;
     let rgb = |v: glam::Vec3| format!("({} {} {})", v.x, v.y, v.z);
     format!(
-        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}",
+        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}",
         part.name,
         part.mesh.triangle_count(),
         material.name,

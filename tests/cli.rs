@@ -185,7 +185,8 @@ fn malformed_mtl_and_missing_mtl_are_named() {
         &["check", "scene.ron"],
         &[
             "a.mtl:2: error: Kd component 'zero' is not a number",
-            "nothing.mtl: error: cannot read MTL file (mtllib on b.obj:1): no such file",
+            // A model shipped without its MTL loads, as peers load it.
+            "nothing.mtl: warning: cannot read MTL file (mtllib on b.obj:1): no such file; the materials it would define are missing",
         ],
     );
 }
@@ -200,13 +201,28 @@ fn a_missing_texture_names_the_file_and_the_material() {
                 objects: [(obj: \"quad.obj\", material: Inline(diffuse: (1, 1, 1), texture: \"wood.png\"))])",
         ),
     ]);
+    // Drawn without it, as peers draw a model whose texture is missing, and said.
+    let output = phong(dir.path(), &["render", "scene.ron"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains(
+            "wood.png: warning: cannot read texture: no such file (diffuse texture of material 'quad/quad'); drawn without it"
+        ),
+        "{}",
+        stderr(&output)
+    );
+    // --strict makes it an error, as every warning.
     assert_input_error(
         dir.path(),
-        &["render", "scene.ron"],
+        &["render", "scene.ron", "--strict"],
         &[
-            "wood.png: error: cannot read texture",
-            "diffuse texture of material 'quad/quad'",
+            "wood.png: error: cannot read texture: no such file (diffuse texture of material 'quad/quad')",
         ],
+    );
+    assert_input_error(
+        dir.path(),
+        &["check", "scene.ron", "--strict"],
+        &["wood.png: error: cannot read texture"],
     );
 }
 
@@ -407,8 +423,10 @@ fn an_oversized_or_undecodable_texture_is_refused_before_the_gpu_sees_it() {
         dir.path(),
         &["check", "scene.ron"],
         &[
+            // Too large for any device: the scene must change.
             "wide.png: error: texture is 100000x1: each side must be 1..=",
-            "broken.png: error: cannot decode texture",
+            // Not an image: the part is drawn without it.
+            "broken.png: warning: cannot decode texture",
         ],
     );
 }

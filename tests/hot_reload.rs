@@ -184,20 +184,39 @@ fn edits_reach_the_world_and_broken_edits_keep_the_last_good_scene() {
         world.resource::<Textures>().0[0].rgba[..3] == [10, 20, 30]
     });
 
-    // 6. A missing texture is an error; the old texture stays until the file is back.
+    // 6. A missing texture is a soft problem: the scene reloads, the part drawn without it and
+    //    the warning kept with the scene, until the file is back.
     std::fs::remove_file(dir.path().join("wood.png")).unwrap();
     reload_until(
         &mut reloader,
         &mut world,
-        "missing texture reported",
-        |outcome, _| matches!(outcome, ReloadOutcome::Failed(p) if p.to_string().contains("wood.png: error: cannot read texture")),
+        "missing texture warned about",
+        |outcome, _| matches!(outcome, ReloadOutcome::Applied { .. }),
     );
-    assert_eq!(world.resource::<Textures>().0[0].rgba[..3], [10, 20, 30]);
+    assert!(reloader.error().is_none());
+    let warnings = &reloader.scene().unwrap().warnings;
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.to_string().contains("wood.png: cannot read texture")),
+        "{warnings:?}"
+    );
+    let mut maps = world.query::<(&Name, &Surface)>();
+    assert!(
+        maps.iter(&world)
+            .filter(|(name, _)| name.as_str() == "quad")
+            .all(|(_, s)| s.maps.diffuse.is_none()),
+        "the crate's quad is drawn without its texture"
+    );
     write_png(&dir.path().join("wood.png"), [1, 2, 3]);
     reload_until(&mut reloader, &mut world, "texture back", |_, world| {
-        world.resource::<Textures>().0[0].rgba[..3] == [1, 2, 3]
+        world
+            .resource::<Textures>()
+            .0
+            .first()
+            .is_some_and(|t| t.rgba[..3] == [1, 2, 3])
     });
-    assert!(reloader.error().is_none());
+    assert!(reloader.scene().unwrap().warnings.is_empty());
 }
 
 #[test]

@@ -307,6 +307,78 @@ fn every_peer_loader_test_model_loads_or_is_refused_clearly() {
 }
 
 #[test]
+fn assimps_ring_face_is_clipped_into_the_ring_and_keeps_its_hole() {
+    // LightWave's export: one face runs round the outside, along a bridge to the inside, round
+    // it the other way and back. In the plane x = -1.146; its area by the shoelace formula.
+    let path = repo().join("tests/fixtures/assimp/concave_polygon.obj");
+    let bytes = std::fs::read(&path).unwrap();
+    let text = String::from_utf8_lossy(&bytes);
+    let positions: Vec<[f64; 2]> = text
+        .lines()
+        .filter_map(|line| line.strip_prefix("v "))
+        .map(|rest| {
+            let xyz: Vec<f64> = rest
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            [xyz[1], xyz[2]]
+        })
+        .collect();
+    let outline: Vec<[f64; 2]> = text
+        .lines()
+        .find_map(|line| line.strip_prefix("f "))
+        .unwrap()
+        .split_whitespace()
+        .map(|corner| positions[corner.split('/').next().unwrap().parse::<usize>().unwrap() - 1])
+        .collect();
+    assert_eq!(outline.len(), 66);
+    let shoelace = |points: &[[f64; 2]]| {
+        (0..points.len())
+            .map(|k| {
+                let ([ax, ay], [bx, by]) = (points[k], points[(k + 1) % points.len()]);
+                ax * by - bx * ay
+            })
+            .sum::<f64>()
+            .abs()
+            / 2.0
+    };
+    let ring_area = shoelace(&outline);
+
+    let file = read_obj(&path);
+    let mesh = &file.parts[0].mesh;
+    assert_eq!(
+        mesh.triangle_count(),
+        64,
+        "a polygon of 66 corners, 2 of them repeated"
+    );
+    let corner = |k: u32| {
+        let [_, y, z] = mesh.vertices[k as usize].position;
+        glam::DVec2::new(f64::from(y), f64::from(z))
+    };
+    let triangles: Vec<[glam::DVec2; 3]> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| [corner(t[0]), corner(t[1]), corner(t[2])])
+        .collect();
+    let covered: f64 = triangles
+        .iter()
+        .map(|[a, b, c]| (*b - *a).perp_dot(*c - *a).abs() / 2.0)
+        .sum();
+    assert!(
+        (covered - ring_area).abs() < 1e-4 * ring_area,
+        "the triangles cover {covered}, the ring {ring_area}"
+    );
+    // The ring's centre, inside the hole, is under no triangle.
+    let centre = glam::DVec2::new(2.4, 2.35);
+    let under = |[a, b, c]: &[glam::DVec2; 3]| {
+        let side = |p: glam::DVec2, q: glam::DVec2| (q - p).perp_dot(centre - p);
+        let signs = [side(*a, *b), side(*b, *c), side(*c, *a)];
+        signs.iter().all(|s| *s > 0.0) || signs.iter().all(|s| *s < 0.0)
+    };
+    assert!(!triangles.iter().any(under), "a triangle covers the hole");
+}
+
+#[test]
 fn tobj_cornell_box_with_objects_and_two_mtllibs_loads_by_object_name() {
     let file = read_obj(&repo().join("tests/fixtures/tobj/obj/cornell_box.obj"));
     let names: Vec<&str> = file.parts.iter().map(|p| p.name.as_str()).collect();
@@ -405,6 +477,15 @@ fn standard_files_give_the_parts_and_triangles_tobj_gives() {
         // `l` is a polyline; tobj reads it as a face and splits it into triangles.
         ("line-prim.obj", "tobj makes triangles of lines"),
     ];
+    // Files with concave faces, which tobj fans from their first corner and phong clips: the
+    // same parts and triangle counts, other triangles. A ring as one 66-corner face, fanned over
+    // its hole; tinyobjloader's issue 319 (concave faces triangulated wrong), faces where one
+    // fan triangle winds against its polygon.
+    let concave = [
+        "concave_polygon.obj",
+        "issue-319-002.obj",
+        "issue-319-003.obj",
+    ];
     let fixtures = repo().join("tests/fixtures");
     let (mut compared, mut closing) = (Vec::new(), Vec::new());
     for path in common::files_under(&fixtures, "obj") {
@@ -436,9 +517,10 @@ fn standard_files_give_the_parts_and_triangles_tobj_gives() {
             parts(&theirs),
             "{name}: parts and triangle counts"
         );
-        assert!(
+        assert_eq!(
             mine == theirs,
-            "{name}: triangle positions differ from tobj's"
+            !concave.contains(&name.as_str()),
+            "{name}: triangle positions differ from tobj's, or a concave face is fanned"
         );
         compared.push(name);
     }

@@ -123,7 +123,8 @@ fn decodes_within_limits_or_names_its_file(bytes: &[u8]) -> Result<bool, TestCas
             prop_assert_eq!(image.rgba.len(), (image.width * image.height * 4) as usize);
             Ok(true)
         }
-        Err(e) => {
+        Err(refused) => {
+            let e = refused.error();
             prop_assert_eq!(&e.path, Path::new("t.png"));
             let says_why = [
                 "cannot read texture: ",
@@ -166,13 +167,15 @@ fn a_damaged_png_decodes_within_limits_or_is_refused() {
     );
 }
 
-/// Polygons with valid indices always load, into exactly the triangles of their fans, less the
-/// polygons dropped for having no area: every polygon of two distinct corners or fewer, and
-/// others only when their area, worked out here from the fan's cross products, is next to nothing
-/// (rounding decides a polygon that goes back over itself, such as 1 2 3 2).
+/// Polygons with valid indices always load, each (in a group of its own) into at most n - 2
+/// triangles whose vector areas add up to the polygon's (Newell's sum, worked out here): a fan
+/// and a correct ear clipping of any polygon, planar or not, both do, so a triangle lost, doubled
+/// or wound the wrong way shows. Dropped are every polygon of two distinct corners or fewer, and
+/// others only when their area is next to nothing (rounding decides a polygon that goes back over
+/// itself, such as 1 2 3 2).
 #[test]
-fn valid_polygons_give_their_fan_triangles() {
-    proptest!(ProptestConfig::with_cases(200), |(polygons in prop::collection::vec(prop::collection::vec(1usize..=8, 3..7), 1..20))| {
+fn valid_polygons_give_triangles_covering_their_vector_area() {
+    proptest!(ProptestConfig::with_cases(300), |(polygons in prop::collection::vec(prop::collection::vec(1usize..=8, 3..9), 1..20))| {
         let mut obj = String::new();
         let mut positions = Vec::new();
         for i in 0..8 {
@@ -181,37 +184,36 @@ fn valid_polygons_give_their_fan_triangles() {
             obj.push_str(&format!("v {} {} {}\n", position[0], position[1], position[2]));
             positions.push(glam::DVec3::from(position.map(f64::from)));
         }
-        for polygon in &polygons {
+        for (k, polygon) in polygons.iter().enumerate() {
             let corners: Vec<String> = polygon.iter().map(usize::to_string).collect();
-            obj.push_str(&format!("f {}\n", corners.join(" ")));
+            obj.push_str(&format!("g p{k}\nf {}\n", corners.join(" ")));
         }
         let scene = load(vec![("scene.ron", SCENE.as_bytes().to_vec()), ("m.obj", obj.into_bytes())]);
         let scene = scene.map_err(|p| TestCaseError::fail(p.to_string()))?;
-        let triangles: usize = scene.objects.iter().flat_map(|o| &o.parts).map(|p| p.mesh.triangle_count()).sum();
-        // The faces follow the 8 vertex lines, one a line.
-        let dropped: Vec<usize> = scene
-            .warnings
-            .iter()
-            .filter(|w| w.message.contains("no area"))
-            .map(|w| w.line.expect("a dropped face names its line") - 9)
-            .collect();
-        let mut expected = 0;
+        let parts: std::collections::HashMap<&str, &assets::LoadedPart> =
+            scene.objects.iter().flat_map(|o| &o.parts).map(|p| (p.name.as_str(), p)).collect();
         for (k, polygon) in polygons.iter().enumerate() {
-            let corner = |i: usize| positions[polygon[i] - 1] - positions[polygon[0] - 1];
-            let doubled_area = (1..polygon.len() - 1)
-                .map(|i| corner(i).cross(corner(i + 1)))
-                .sum::<glam::DVec3>()
-                .length();
+            let at = |i: usize| positions[polygon[i % polygon.len()] - 1];
+            let vector_area: glam::DVec3 =
+                (0..polygon.len()).map(|i| at(i).cross(at(i + 1)) / 2.0).sum();
             let distinct = polygon.iter().collect::<std::collections::HashSet<_>>().len();
-            if distinct <= 2 {
-                prop_assert!(dropped.contains(&k), "face {k} {polygon:?} lies on a line but was kept");
-            }
-            if dropped.contains(&k) {
-                prop_assert!(doubled_area < 1e-9, "face {k} {polygon:?} dropped with area {doubled_area}");
-            } else {
-                expected += polygon.len() - 2;
-            }
+            let Some(part) = parts.get(format!("p{k}").as_str()) else {
+                prop_assert!(vector_area.length() < 1e-6, "face {k} {polygon:?} dropped with area {vector_area}");
+                continue;
+            };
+            prop_assert!(distinct > 2, "face {k} {polygon:?} lies on a line but was kept");
+            let mesh = &part.mesh;
+            prop_assert!(mesh.triangle_count() <= polygon.len() - 2);
+            let corner = |i: u32| glam::Vec3::from(mesh.vertices[i as usize].position).as_dvec3();
+            let covered: glam::DVec3 = mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| (corner(t[1]) - corner(t[0])).cross(corner(t[2]) - corner(t[0])) / 2.0)
+                .sum();
+            prop_assert!(
+                (covered - vector_area).length() < 1e-5,
+                "face {k} {polygon:?}: triangles cover {covered}, the polygon {vector_area}"
+            );
         }
-        prop_assert_eq!(triangles, expected);
     });
 }

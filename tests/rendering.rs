@@ -218,6 +218,89 @@ fn the_light_marker_is_drawn_unlit_in_the_light_colour() {
     assert_close(pixel(&image, 50, 50), [0.6; 3], ONE_LEVEL, "marker");
 }
 
+/// Whether `p` is inside `outline` by the even-odd rule, from the outline alone; and its
+/// distance to the nearest edge.
+fn inside_polygon(outline: &[[f64; 2]], p: [f64; 2]) -> (bool, f64) {
+    let (mut inside, mut nearest) = (false, f64::INFINITY);
+    for (k, &a) in outline.iter().enumerate() {
+        let b = outline[(k + 1) % outline.len()];
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+        {
+            inside = !inside;
+        }
+        let (a, b, p) = (
+            glam::DVec2::from(a),
+            glam::DVec2::from(b),
+            glam::DVec2::from(p),
+        );
+        let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+        nearest = nearest.min(p.distance(a + (b - a) * t));
+    }
+    (inside, nearest)
+}
+
+#[test]
+fn concave_faces_and_a_ring_face_cover_exactly_their_outline() {
+    // Drawn in the ambient colour alone, the image is the polygon's coverage: compared pixel by
+    // pixel with an even-odd test on the outline, off its edges.
+    let circle = |radius: f64, k: usize, n: usize| {
+        let angle = k as f64 * std::f64::consts::TAU / n as f64;
+        [radius * angle.cos(), radius * angle.sin()]
+    };
+    let u_shape = vec![
+        [-0.2, 0.6],
+        [-0.6, 0.6],
+        [-0.6, -0.6],
+        [0.6, -0.6],
+        [0.6, 0.6],
+        [0.2, 0.6],
+        [0.2, -0.2],
+        [-0.2, -0.2],
+    ];
+    let mut ring: Vec<[f64; 2]> = (0..=32).map(|k| circle(0.7, k % 32, 32)).collect();
+    ring.extend((0..=32).map(|k| circle(0.35, (32 - k) % 32, 32)));
+    for (what, outline) in [("U", u_shape), ("ring", ring)] {
+        let mut obj: String = outline
+            .iter()
+            .map(|[x, y]| format!("v {x} {y} 0\n"))
+            .collect();
+        let corners: Vec<String> = (1..=outline.len()).map(|k| k.to_string()).collect();
+        obj.push_str(&format!("f {}\n", corners.join(" ")));
+        let scene = format!(
+            "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: {FOV_Y}), background: (0, 0, 0),
+                lights: [Point(position: (0, 0, 1), ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0), marker: false)],
+                objects: [(obj: \"face.obj\", material: Inline(ambient: (0.8, 0.6, 0.4), diffuse: (0, 0, 0), specular: (0, 0, 0)))])"
+        );
+        let dir = folder_with(&[("face.obj", &obj), ("scene.ron", &scene)]);
+        let image = render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1);
+        let pixel_size = 2.0 * 2.0 * (FOV_Y.to_radians() / 2.0).tan() / f64::from(SIZE);
+        let (mut checked, mut inside_count) = (0, 0);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let hit = hit_on_quad_plane(2.0, x, y);
+                let (inside, nearest) = inside_polygon(&outline, [hit.x, hit.y]);
+                if nearest < 1.5 * pixel_size {
+                    continue;
+                }
+                let expected = if inside { [0.8, 0.6, 0.4] } else { [0.0; 3] };
+                assert_close(
+                    pixel(&image, x, y),
+                    expected,
+                    ONE_LEVEL,
+                    &format!("{what} at ({x}, {y})"),
+                );
+                checked += 1;
+                inside_count += usize::from(inside);
+            }
+        }
+        assert!(
+            checked > 8000 && inside_count > 1500,
+            "{what}: {checked} pixels checked, {inside_count} inside"
+        );
+    }
+}
+
 #[test]
 fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
     // The quad lies in z = 0, so scaling z to 0 leaves it covering the centre: were it drawn,
@@ -355,9 +438,10 @@ fn an_emission_map_multiplies_the_emission() {
 
 #[test]
 fn a_specular_map_multiplies_ks_and_is_read_as_strengths_not_srgb_colour() {
-    // Ns 0: the highlight term is 1 everywhere, so the pixel is Ls * Ks * the map's value.
+    // Ns 0.0001: the highlight term is 1 to within 0.0002 wherever R·V > 0, as it is over the
+    // whole quad, so the pixel is Ls * Ks * the map's value. (Ns 0 itself means no highlight.)
     let image = render_mapped_quad(
-        "newmtl m\nKa 0 0 0\nKd 0 0 0\nKs 1 1 1\nNs 0\nmap_Ks map.png\n",
+        "newmtl m\nKa 0 0 0\nKd 0 0 0\nKs 1 1 1\nNs 0.0001\nmap_Ks map.png\n",
         "ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (1, 1, 1)",
         "Srgb",
     );

@@ -795,3 +795,59 @@ fn a_slow_moving_frame_is_drawn_small_and_the_frame_after_the_drag_whole() {
     );
     assert_eq!(complaints(&viewer), "");
 }
+
+#[test]
+fn a_missing_texture_is_a_warning_in_the_title_and_the_part_still_draws() {
+    let Some(server) = session(Needs::Display) else {
+        return;
+    };
+    let display = &server.display;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
+         vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3 4/4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("quad.mtl"),
+        "newmtl wood\nKa 0.2 0.2 0.2\nKd 1 1 1\nmap_Kd wood.png\n",
+    )
+    .unwrap();
+    let scene = dir.path().join("scene.ron");
+    std::fs::write(&scene, "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [(obj: \"quad.obj\")])").unwrap();
+    let mut viewer = small_viewer(display, dir.path(), &["scene.ron"]);
+    let window = viewer.window(display);
+    let warned = title_with(display, &window, "warning");
+    assert!(
+        warned.contains("warning: ") && warned.contains("wood.png: cannot read texture"),
+        "{warned:?}"
+    );
+    let untextured = rendered(&scene, (160, 120), &[]);
+    let shown = grab_until(
+        display,
+        &window,
+        "the quad is not drawn without its texture",
+        |shot| looks_like(shot, &untextured),
+    );
+    assert!(shown.pixels().filter(|p| p.0[0] > 100).count() > 1000);
+
+    // The texture arrives: the warning goes and the quad takes its colour.
+    image::RgbaImage::from_pixel(4, 4, image::Rgba([0, 0, 255, 255]))
+        .save(dir.path().join("wood.png"))
+        .unwrap();
+    let started = Instant::now();
+    while title(display, &window).contains("warning") {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the warning outlived the texture's arrival: {}",
+            title(display, &window)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let textured = rendered(&scene, (160, 120), &[]);
+    grab_until(display, &window, "the texture never showed", |shot| {
+        looks_like(shot, &textured)
+    });
+    assert!(viewer.is_running());
+}

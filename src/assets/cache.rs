@@ -43,6 +43,25 @@ impl AssetCache {
     }
 
     /// Reads a file for the current load, noting what it held.
+    /// Like [`Self::read`], and where `path` is not there, the one file beside it whose name
+    /// differs only in case (as models made on Windows name their files): its bytes, and which
+    /// file that was.
+    pub(super) fn read_as_named(
+        &mut self,
+        path: &Path,
+        kind: FileKind,
+    ) -> Result<(Vec<u8>, u64, Option<std::path::PathBuf>), ReadError> {
+        match self.read(path, kind) {
+            Err(ReadError::NotFound) => match super::source::differing_in_case(path) {
+                Some(other) => self
+                    .read(&other, kind)
+                    .map(|(bytes, hash)| (bytes, hash, Some(other))),
+                None => Err(ReadError::NotFound),
+            },
+            read => read.map(|(bytes, hash)| (bytes, hash, None)),
+        }
+    }
+
     pub(super) fn read(
         &mut self,
         path: &Path,
@@ -215,12 +234,12 @@ impl<R: Read> Read for Hashing<R> {
 
 /// Looks `key` up in `cache`, parsing `bytes` (whose hash is `hash`) with `parse` when new or
 /// changed.
-pub(super) fn cached<K: Hash + Eq + Clone, T>(
+pub(super) fn cached<K: Hash + Eq + Clone, T, E>(
     cache: &mut HashMap<K, (u64, Arc<T>)>,
     key: &K,
     (bytes, hash): (Vec<u8>, u64),
-    parse: impl FnOnce(&[u8]) -> Result<T, InputError>,
-) -> Result<Arc<T>, InputError> {
+    parse: impl FnOnce(&[u8]) -> Result<T, E>,
+) -> Result<Arc<T>, E> {
     if let Some((known, value)) = cache.get(key)
         && *known == hash
     {

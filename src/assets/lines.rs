@@ -3,8 +3,10 @@
 //! One rule for `#`: a line whose first character is `#` is a comment; in a statement of
 //! numbers or indices a token starting with `#` ends it; a name (of a group, a material, a file)
 //! runs to the end of the line, so `usemtl Material #25` names "Material #25", as 3ds Max writes
-//! it and tobj reads it. Lines are bytes: one that is not UTF-8 costs only a name it is in, and
-//! the error says which byte.
+//! it and tobj reads it. Lines are bytes: a name that is not UTF-8 is read with U+FFFD in place
+//! of what is not, and a warning says which byte.
+
+use std::borrow::Cow;
 
 /// A problem on one line: what is wrong and, where it points at one, the 1-based byte.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -55,19 +57,49 @@ pub(super) fn tokens(rest: &[u8]) -> impl Iterator<Item = &[u8]> {
         .take_while(|t| t[0] != b'#')
 }
 
-/// A name that runs to the end of the line, as text; `line` is the whole line, so a byte that
-/// is not UTF-8 can be placed in it.
-pub(super) fn name<'a>(line: &'a [u8], rest: &'a [u8]) -> Result<&'a str, LineError> {
-    std::str::from_utf8(rest).map_err(|e| {
-        let offset = rest.as_ptr() as usize - line.as_ptr() as usize;
-        LineError {
-            message: format!(
-                "the name is not UTF-8 text (byte 0x{:02X})",
-                rest[e.valid_up_to()]
-            ),
-            byte: Some(offset + e.valid_up_to() + 1),
+/// A name that runs to the end of the line, as text. Bytes that are not UTF-8 (a Latin-1 é,
+/// as older exporters write) are read as U+FFFD, as tobj's and Blender's readers read them, and
+/// said in `not_utf8`, placed in `line` (the whole line).
+pub(super) fn name<'a>(line: &'a [u8], rest: &'a [u8]) -> Name<'a> {
+    match std::str::from_utf8(rest) {
+        Ok(text) => Name {
+            text: Cow::Borrowed(text),
+            not_utf8: None,
+        },
+        Err(e) => {
+            let offset = rest.as_ptr() as usize - line.as_ptr() as usize;
+            let text = String::from_utf8_lossy(rest);
+            let not_utf8 = LineError {
+                message: format!(
+                    "the name is not UTF-8 text (byte 0x{:02X}); read as '{text}'",
+                    rest[e.valid_up_to()]
+                ),
+                byte: Some(offset + e.valid_up_to() + 1),
+            };
+            Name {
+                text: Cow::Owned(text.into_owned()),
+                not_utf8: Some(not_utf8),
+            }
         }
-    })
+    }
+}
+
+/// A name as [`name`] reads it.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Name<'a> {
+    pub text: Cow<'a, str>,
+    /// What was not UTF-8 in it, to warn of.
+    pub not_utf8: Option<LineError>,
+}
+
+impl Name<'static> {
+    /// A name that is text already.
+    pub fn plain(text: &'static str) -> Self {
+        Self {
+            text: Cow::Borrowed(text),
+            not_utf8: None,
+        }
+    }
 }
 
 /// Parses the first N numbers of a statement, which may carry more (`v x y z w`, vertex colours).
@@ -185,9 +217,16 @@ mod tests {
     }
 
     #[test]
-    fn a_name_that_is_not_utf8_names_its_byte() {
-        let error = name(b"usemtl caf\xE9", &b"usemtl caf\xE9"[7..]).unwrap_err();
-        assert_eq!(error.byte, Some(11));
-        assert_eq!(error.message, "the name is not UTF-8 text (byte 0xE9)");
+    fn a_name_that_is_not_utf8_is_read_lossily_and_names_its_byte() {
+        let line = b"usemtl caf\xE9 au lait";
+        let read = name(line, &line[7..]);
+        assert_eq!(read.text, "caf\u{FFFD} au lait");
+        let warning = read.not_utf8.expect("a warning");
+        assert_eq!(warning.byte, Some(11));
+        assert_eq!(
+            warning.message,
+            "the name is not UTF-8 text (byte 0xE9); read as 'caf\u{FFFD} au lait'"
+        );
+        assert_eq!(name(line, &line[7..10]).not_utf8, None);
     }
 }

@@ -9,11 +9,13 @@ use std::sync::Arc;
 use super::cache::{AssetCache, ObjError, cached};
 use super::obj::{self, ObjFile, ObjPart, ReadOptions};
 use super::source::FileKind;
+use super::texture::TextureRefusal;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, MapRole, Maps, Material, MaterialSource};
 use crate::core::texture::TextureImage;
 use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc};
+use LibraryRefusal::{Broken, Unread};
 
 /// Reads what `desc` names, relative to `scene_path`, through `cache`.
 pub(super) fn load(
@@ -259,24 +261,26 @@ impl Loader<'_> {
             return known.clone();
         }
         let problems_before = self.problems.len();
-        let materials = self.material_libraries(obj_path, libraries);
+        let (materials, every_library_read) = self.material_libraries(obj_path, libraries);
         let found = Libraries {
             materials: Arc::new(materials),
-            complete: self.problems.len() == problems_before,
+            complete: every_library_read && self.problems.len() == problems_before,
         };
         self.libraries.insert(obj_path.to_path_buf(), found.clone());
         found
     }
 
-    /// Every material defined by the OBJ's `mtllib` lines, by name; the first definition wins.
-    /// A line listing several files needs one of them to exist, as in tinyobjloader.
+    /// Every material defined by the OBJ's `mtllib` lines, by name (the first definition wins),
+    /// and whether every line found a library. A line listing several files needs one of them
+    /// to exist, as in tinyobjloader.
     fn material_libraries(
         &mut self,
         obj_path: &Path,
         libraries: &[obj::MaterialLibrary],
-    ) -> HashMap<String, (Material, PathBuf)> {
+    ) -> (HashMap<String, (Material, PathBuf)>, bool) {
         let folder = obj_path.parent().unwrap_or(Path::new(""));
         let mut materials = HashMap::new();
+        let mut every_library_read = true;
         for library in libraries {
             let mut loaded_any = false;
             let mut errors = Vec::new();
@@ -286,16 +290,27 @@ impl Loader<'_> {
                     Some(known) => Ok(known.clone()),
                     None => self
                         .cache
-                        .read(file, FileKind::Mtl)
+                        .read_as_named(file, FileKind::Mtl)
+                        .map(|(bytes, hash, other)| {
+                            if let Some(other) = other {
+                                self.took_instead(file, &other, "MTL file");
+                            }
+                            (bytes, hash)
+                        })
                         .map_err(|e| {
                             let asked =
                                 format!("mtllib on {}:{}", obj_path.display(), library.line);
-                            InputError::new(file, format!("cannot read MTL file ({asked}): {e}"))
+                            Unread(InputError::new(
+                                file,
+                                format!("cannot read MTL file ({asked}): {e}"),
+                            ))
                         })
                         .and_then(|bytes| {
+                            // A library that is there but broken is the file's to mend.
                             cached(&mut self.cache.mtls, file, bytes, |bytes| {
                                 mtl::parse_mtl(bytes, file)
                             })
+                            .map_err(Broken)
                         })
                         .inspect(|found| {
                             self.warnings.extend(found.warnings.iter().cloned());
@@ -303,6 +318,10 @@ impl Loader<'_> {
                         }),
                 };
                 match loaded {
+                    Err(Broken(e)) => {
+                        loaded_any = true;
+                        self.problems.push(e);
+                    }
                     Ok(found) => {
                         loaded_any = true;
                         for (name, material) in found.materials.iter() {
@@ -315,15 +334,21 @@ impl Loader<'_> {
                             });
                         }
                     }
-                    Err(e) => errors.push(e),
+                    Err(Unread(e)) => errors.push(e),
                 }
             }
-            // A line naming several libraries needs one of them, as in tinyobjloader.
+            // A line naming several libraries needs one of them, as in tinyobjloader. A model
+            // shipped without its MTL loads as tobj, Blender and trimesh load it: its faces
+            // in the default material.
             if !loaded_any {
-                self.problems.extend(errors);
+                self.warnings.extend(errors.into_iter().map(|mut e| {
+                    e.message.push_str("; the materials it would define are missing, so the faces using them get the default material");
+                    e
+                }));
+                every_library_read = false;
             }
         }
-        materials
+        (materials, every_library_read)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -377,6 +402,10 @@ impl Loader<'_> {
                         (m.clone(), source)
                     })
                     .map_err(|e| InputError::at_line(obj_path, preset.line, e.to_string())),
+                // `usemtl` naming nothing was warned of where the OBJ was read.
+                (None, Some((name, _))) if name.is_empty() => {
+                    Ok((Material::fallback(), MaterialSource::Fallback))
+                }
                 (None, Some((name, line))) => match libraries.get(name) {
                     Some((m, file)) => Ok((m.clone(), MaterialSource::Mtl(file.clone()))),
                     None => {
@@ -405,6 +434,18 @@ impl Loader<'_> {
         result.map_err(|e| self.problems.push(e)).ok()
     }
 
+    /// `named` was not there and `other`, beside it, was read in its place: said, and watched.
+    fn took_instead(&mut self, named: &Path, other: &Path, what: &str) {
+        self.list(other);
+        self.warnings.push(InputError::new(
+            named,
+            format!(
+                "no such file; took {}, whose name differs only in letter case, as the {what}",
+                other.display()
+            ),
+        ));
+    }
+
     fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
         if let Some(&known) = self.texture_index.get(path) {
             return known;
@@ -413,8 +454,19 @@ impl Loader<'_> {
         let limits = self.cache.limits;
         let loaded = self
             .cache
-            .read(path, FileKind::Texture)
-            .map_err(|e| InputError::new(path, format!("cannot read texture: {e}")))
+            .read_as_named(path, FileKind::Texture)
+            .map(|(bytes, hash, other)| {
+                if let Some(other) = other {
+                    self.took_instead(path, &other, &format!("{role} texture"));
+                }
+                (bytes, hash)
+            })
+            .map_err(|e| {
+                TextureRefusal::Unreadable(InputError::new(
+                    path,
+                    format!("cannot read texture: {e}"),
+                ))
+            })
             .and_then(|bytes| {
                 cached(
                     &mut self.cache.textures,
@@ -423,6 +475,7 @@ impl Loader<'_> {
                     |bytes| texture::decode_texture(bytes, path, &limits),
                 )
             });
+        let of = format!("{role} texture of material '{material_name}'");
         match loaded {
             Ok(image) => {
                 self.textures.push(image);
@@ -430,17 +483,29 @@ impl Loader<'_> {
                     .insert(path.to_path_buf(), Some(self.textures.len() - 1));
                 Some(self.textures.len() - 1)
             }
-            Err(mut e) => {
-                e.message = format!(
-                    "{} ({role} texture of material '{material_name}')",
-                    e.message
-                );
+            Err(TextureRefusal::TooLarge(mut e)) => {
+                e.message = format!("{} ({of})", e.message);
                 self.problems.push(e);
+                self.texture_index.insert(path.to_path_buf(), None);
+                None
+            }
+            // Drawn without it, as peers draw a model whose texture is missing or unreadable.
+            Err(TextureRefusal::Unreadable(mut e)) => {
+                e.message = format!("{} ({of}); drawn without it", e.message);
+                self.warnings.push(e);
                 self.texture_index.insert(path.to_path_buf(), None);
                 None
             }
         }
     }
+}
+
+/// Why a library of an `mtllib` line gave no materials.
+enum LibraryRefusal {
+    /// It could not be read (not there, say): the OBJ loads without its materials.
+    Unread(InputError),
+    /// It was read and is broken: an error.
+    Broken(InputError),
 }
 
 /// The materials of one OBJ's `mtllib` lines, by name, with the file each came from.

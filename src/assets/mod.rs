@@ -22,7 +22,7 @@ use std::sync::Arc;
 
 use crate::core::animation::Animation;
 use crate::core::color::ColorMode;
-use crate::core::error::{InputError, Problems};
+use crate::core::error::{InputError, Problems, summarize};
 use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
@@ -111,6 +111,9 @@ pub struct Overrides {
     /// Which way is up in a bare model (`--up`): its camera and lights stand that way. A scene
     /// file's camera says its own.
     pub up: model::UpAxis,
+    /// Every warning is an error (`--strict`): a scene that loads only with a default in place
+    /// of something it names (a missing MTL or texture, say) does not load.
+    pub strict: bool,
 }
 
 impl Overrides {
@@ -143,7 +146,19 @@ pub fn load_scene_with(
     cache: &mut AssetCache,
     overrides: &Overrides,
 ) -> Result<LoadedScene, Problems> {
-    let mut scene = read_scene(path, cache, overrides.up)?;
+    let mut scene = read_scene(path, cache, overrides.up).map_err(|mut problems| {
+        let warnings = summarize(std::mem::take(&mut problems.warnings));
+        if overrides.strict {
+            problems.errors.extend(warnings);
+        } else {
+            problems.warnings = warnings;
+        }
+        problems
+    })?;
+    scene.warnings = summarize(std::mem::take(&mut scene.warnings));
+    if overrides.strict && !scene.warnings.is_empty() {
+        return Err(Problems::from(scene.warnings));
+    }
     overrides.apply(&mut scene);
     Ok(scene)
 }
@@ -156,10 +171,16 @@ fn read_scene(
     if model::is_model(path) {
         return model::load(path, cache, up).map(with_view_warnings);
     }
+    if let Some(format) = model::other_format(path, None) {
+        return Err(model::refuse_other_format(path, format).into());
+    }
     cache.begin_load(path);
     let (bytes, _) = cache
         .read(path, source::FileKind::Scene)
         .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
+    if let Some(format) = model::other_format(path, Some(&bytes)) {
+        return Err(model::refuse_other_format(path, format).into());
+    }
     let desc = parse_scene_bytes(&bytes, path)?;
     let invalid = scene::validation_errors(&desc, path);
     if invalid.is_empty() {

@@ -30,6 +30,50 @@ pub fn is_scene_file(path: &Path) -> bool {
     has_extension(path, "ron")
 }
 
+/// The 3D format other than OBJ and RON that `path` is, by its extension or, given them, its
+/// first bytes: so a PLY handed over as a scene is named as one rather than read as bad RON.
+pub fn other_format(path: &Path, bytes: Option<&[u8]>) -> Option<&'static str> {
+    const BY_EXTENSION: &[(&str, &str)] = &[
+        ("ply", "PLY"),
+        ("stl", "STL"),
+        ("gltf", "glTF"),
+        ("glb", "glTF"),
+        ("fbx", "FBX"),
+        ("3ds", "3DS"),
+        ("dae", "COLLADA"),
+        ("usd", "USD"),
+        ("usda", "USD"),
+        ("usdz", "USD"),
+    ];
+    if let Some((_, format)) = BY_EXTENSION
+        .iter()
+        .find(|(extension, _)| has_extension(path, extension))
+    {
+        return Some(format);
+    }
+    let bytes = bytes?;
+    let starts = |magic: &[u8]| bytes.starts_with(magic);
+    if starts(b"ply\n") || starts(b"ply\r\n") {
+        Some("PLY")
+    } else if starts(b"glTF") {
+        Some("glTF")
+    } else if starts(b"Kaydara FBX Binary") {
+        Some("FBX")
+    } else if starts(b"solid ") && bytes.windows(6).take(1024).any(|w| w == b"facet ") {
+        Some("STL")
+    } else {
+        None
+    }
+}
+
+/// What phong says of a file in another 3D format.
+pub fn refuse_other_format(path: &Path, format: &str) -> InputError {
+    InputError::new(
+        path,
+        format!("phong reads Wavefront OBJ models and RON scenes; this is a {format} file"),
+    )
+}
+
 fn has_extension(path: &Path, extension: &str) -> bool {
     path.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case(extension))

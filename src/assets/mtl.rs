@@ -2,8 +2,11 @@
 //!
 //! Read here rather than through tobj, which panics on a legal one-value colour (`Kd 0.5`, grey),
 //! names no line in its errors, and refuses a whole file for one byte that is not UTF-8.
-//! Statements that do not change the Phong surface (dissolve, illumination models, PBR
-//! extensions, maps other than `map_Kd`, `map_Ks` and `map_Ke`) are read past.
+//! Read: `newmtl`, `Ka`, `Kd`, `Ks`, `Ke`, `Ns`, `illum` (0 and 1 have no highlight) and the
+//! maps `map_Kd`, `map_Ks`, `map_Ke`. Every other statement that changes a surface's look
+//! elsewhere (transparency, bump and normal maps, PBR extensions, words no MTL reader knows) is
+//! read past with a warning, once a file for each keyword; those that mean nothing to an opaque
+//! Phong surface (`Ni`, `Tf`, `Kt`, `sharpness`, `d 1`, `Tr 0`) without one.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -33,87 +36,187 @@ pub struct MtlFile {
 /// OBJs in several folders, and is parsed once for all of them).
 pub fn parse_mtl(bytes: &[u8], path: &Path) -> Result<MtlFile, InputError> {
     let mut file = MtlFile::default();
-    let mut current: Option<Material> = None;
+    let mut reading = Reading::default();
     for (line, content) in lines::lines(bytes) {
-        let outcome = statement(content, &mut current, &mut file.materials);
-        match outcome {
-            Ok(None) => {}
-            Ok(Some(warning)) => file.warnings.push(InputError::at_line(path, line, warning)),
-            Err(e) => {
-                return Err(InputError {
-                    column: e.byte,
-                    ..InputError::at_line(path, line, e.message)
-                });
-            }
+        let outcome = reading.statement(content, &mut file.materials);
+        for warning in reading.warnings.drain(..) {
+            file.warnings.push(InputError {
+                column: warning.byte,
+                ..InputError::at_line(path, line, warning.message)
+            });
+        }
+        if let Err(e) = outcome {
+            return Err(InputError {
+                column: e.byte,
+                ..InputError::at_line(path, line, e.message)
+            });
         }
     }
-    if let Some(material) = current {
+    if let Some(material) = reading.finish() {
         file.materials.insert(material.name.clone(), material);
     }
     Ok(file)
 }
 
-/// Reads one line into `current` (or starts a new material); returns a warning for a line that
-/// is read past.
-fn statement(
-    line: &[u8],
-    current: &mut Option<Material>,
-    done: &mut HashMap<String, Material>,
-) -> Result<Option<String>, LineError> {
-    let (keyword, rest) = split_keyword(line);
-    if keyword == b"newmtl" {
-        if rest.is_empty() {
-            return Err("newmtl needs a material name".into());
-        }
-        let name = name(line, rest)?;
-        if let Some(finished) = current.replace(new_material(name)) {
-            done.insert(finished.name.clone(), finished);
-        }
-        return Ok(None);
-    }
-    let keyword_text = String::from_utf8_lossy(keyword);
-    let Some(material) = current.as_mut() else {
-        return Ok(Some(format!(
-            "'{keyword_text}' before any newmtl belongs to no material; read past"
-        )));
+/// What phong reads past that changes how a surface looks in other renderers, by keyword: said
+/// once a file, at its first line. Statements that mean nothing to a Phong surface without
+/// transparency (`Ni`, `Tf`, `Kt`, `sharpness`) are read past without a word, and so are `d 1`
+/// and `Tr 0`, which say the surface is opaque.
+const NOT_DRAWN: &[(&[u8], &str)] = &[
+    (b"d", "dissolve (transparency)"),
+    (b"Tr", "transparency"),
+    (b"map_d", "an alpha map"),
+    (b"map_Bump", "a bump map"),
+    (b"map_bump", "a bump map"),
+    (b"bump", "a bump map"),
+    (b"norm", "a normal map"),
+    (b"disp", "a displacement map"),
+    (b"decal", "a decal map"),
+    (b"map_Ka", "an ambient map"),
+    (b"map_Ns", "a shininess map"),
+    (b"refl", "a reflection map"),
+];
+
+/// Read past without a word: nothing a Phong surface shows.
+const NOTHING_TO_DRAW: &[&[u8]] = &[b"Ni", b"Tf", b"Kt", b"sharpness"];
+
+/// Whether a `d` or `Tr` line says the surface is fully opaque.
+fn opaque(keyword: &[u8], rest: &[u8]) -> bool {
+    let Ok([value]) = lines::numbers::<1>(rest, "value") else {
+        return false;
     };
     match keyword {
-        b"Ka" | b"Kd" | b"Ks" | b"Ke" => {
-            let Some(colour) = colour(rest, &keyword_text)? else {
-                return Ok(Some(format!(
-                    "{keyword_text}: spectral and CIE XYZ colours are not supported; the default is kept"
-                )));
-            };
-            let slot = match keyword {
-                b"Ka" => &mut material.ambient,
-                b"Kd" => &mut material.diffuse,
-                b"Ks" => &mut material.specular,
-                _ => &mut material.emission,
-            };
-            *slot = colour;
-        }
-        b"Ns" => {
-            let [shininess] = lines::numbers::<1>(rest, "Ns")?;
-            if !(shininess.is_finite() && shininess >= 0.0) {
-                return Err(format!("Ns {shininess} must be finite and non-negative").into());
-            }
-            material.shininess = shininess;
-        }
-        b"map_Kd" | b"map_Ks" | b"map_Ke" => {
-            let value = name(line, rest)?;
-            let keyword = String::from_utf8_lossy(keyword);
-            let file = texture_file_name(value)
-                .ok_or_else(|| format!("{keyword} '{value}' names options but no image file"))?;
-            let role = match keyword.as_ref() {
-                "map_Kd" => MapRole::Diffuse,
-                "map_Ks" => MapRole::Specular,
-                _ => MapRole::Emission,
-            };
-            *material.maps.get_mut(role) = Some(PathBuf::from(file));
-        }
-        _ => {}
+        b"d" => value >= 1.0,
+        b"Tr" => value <= 0.0,
+        _ => false,
     }
-    Ok(None)
+}
+
+/// The state of one file's reading: the material being defined, and what to warn of.
+#[derive(Default)]
+struct Reading {
+    current: Option<Material>,
+    /// The current material's `illum`, applied when it is finished (it may come before `Ks`).
+    illum: Option<f32>,
+    warnings: Vec<LineError>,
+    /// Keywords read past and warned of already.
+    said: Vec<Vec<u8>>,
+}
+
+impl Reading {
+    /// The material being defined, done: `illum 0` and `1` mean no highlight, as does `Ns 0`,
+    /// which exporters write for none (read as an exponent, pow(x, 0) = 1 would wash the whole
+    /// surface in Ks).
+    fn finish(&mut self) -> Option<Material> {
+        let mut material = self.current.take()?;
+        let illum = self.illum.take();
+        if illum.is_some_and(|model| model < 2.0) || material.shininess == 0.0 {
+            material.specular = Vec3::ZERO;
+        }
+        Some(material)
+    }
+
+    /// Reads one line into the current material (or starts a new one); what is read past goes to
+    /// `warnings`.
+    fn statement(
+        &mut self,
+        line: &[u8],
+        done: &mut HashMap<String, Material>,
+    ) -> Result<(), LineError> {
+        let (keyword, rest) = split_keyword(line);
+        if keyword == b"newmtl" {
+            if rest.is_empty() {
+                return Err("newmtl needs a material name".into());
+            }
+            let name = name(line, rest);
+            self.warnings.extend(name.not_utf8);
+            if let Some(finished) = self.finish() {
+                done.insert(finished.name.clone(), finished);
+            }
+            self.current = Some(new_material(&name.text));
+            return Ok(());
+        }
+        let keyword_text = String::from_utf8_lossy(keyword);
+        let Some(material) = self.current.as_mut() else {
+            self.warnings.push(
+                format!("'{keyword_text}' before any newmtl belongs to no material; read past")
+                    .into(),
+            );
+            return Ok(());
+        };
+        match keyword {
+            b"Ka" | b"Kd" | b"Ks" | b"Ke" => {
+                let Some(colour) = colour(rest, &keyword_text)? else {
+                    self.warnings.push(
+                        format!(
+                            "{keyword_text}: spectral and CIE XYZ colours are not supported; the default is kept"
+                        )
+                        .into(),
+                    );
+                    return Ok(());
+                };
+                let slot = match keyword {
+                    b"Ka" => &mut material.ambient,
+                    b"Kd" => &mut material.diffuse,
+                    b"Ks" => &mut material.specular,
+                    _ => &mut material.emission,
+                };
+                *slot = colour;
+            }
+            b"Ns" => {
+                let [shininess] = lines::numbers::<1>(rest, "Ns")?;
+                if !(shininess.is_finite() && shininess >= 0.0) {
+                    return Err(format!("Ns {shininess} must be finite and non-negative").into());
+                }
+                material.shininess = shininess;
+            }
+            b"illum" => {
+                let [model] = lines::numbers::<1>(rest, "illum")?;
+                self.illum = Some(model);
+            }
+            b"map_Kd" | b"map_Ks" | b"map_Ke" => {
+                let value = name(line, rest);
+                self.warnings.extend(value.not_utf8);
+                let value = value.text;
+                let keyword = String::from_utf8_lossy(keyword);
+                let mut file = texture_file_name(&value).ok_or_else(|| {
+                    format!("{keyword} '{value}' names options but no image file")
+                })?;
+                if let Some(separated) =
+                    crate::assets::source::with_backslashes_as_separators(&file)
+                {
+                    self.warnings.push(
+                        format!("{keyword} '{file}': read with its backslashes as folder separators, as '{separated}'")
+                            .into(),
+                    );
+                    file = separated;
+                }
+                let role = match keyword.as_ref() {
+                    "map_Kd" => MapRole::Diffuse,
+                    "map_Ks" => MapRole::Specular,
+                    _ => MapRole::Emission,
+                };
+                *material.maps.get_mut(role) = Some(PathBuf::from(file));
+            }
+            other if NOTHING_TO_DRAW.contains(&other) || opaque(other, rest) => {}
+            other => {
+                if !self.said.iter().any(|k| k == other) {
+                    self.said.push(other.to_vec());
+                    let what = NOT_DRAWN
+                        .iter()
+                        .find(|(k, _)| *k == other)
+                        .map_or(String::new(), |(_, what)| format!(" ({what})"));
+                    self.warnings.push(
+                        format!(
+                            "'{keyword_text}'{what}: not drawn by phong, here or further in this file"
+                        )
+                        .into(),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 fn new_material(name: &str) -> Material {
@@ -245,10 +348,12 @@ mod tests {
         ] {
             assert_eq!(parse(text).unwrap_err().to_string(), expected, "{text:?}");
         }
-        let latin1 = parse_mtl(b"newmtl caf\xE9\n", Path::new("m.mtl")).unwrap_err();
+        // A name that is not UTF-8 is read lossily, with a warning placing the byte.
+        let latin1 = parse_mtl(b"newmtl caf\xE9\n", Path::new("m.mtl")).unwrap();
+        assert!(latin1.materials.contains_key("caf\u{FFFD}"));
         assert_eq!(
-            latin1.to_string(),
-            "m.mtl:1:11: the name is not UTF-8 text (byte 0xE9)"
+            latin1.warnings[0].to_string(),
+            "m.mtl:1:11: the name is not UTF-8 text (byte 0xE9); read as 'caf\u{FFFD}'"
         );
     }
 

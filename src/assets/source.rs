@@ -114,6 +114,39 @@ pub fn normalize(path: &Path) -> PathBuf {
     out
 }
 
+/// A file name as Windows exporters write it, with backslashes between folders
+/// (`.\textures\wood.png`), as a path of this system; `None` where it has none (or this system
+/// takes them as they are).
+pub fn with_backslashes_as_separators(name: &str) -> Option<String> {
+    (std::path::MAIN_SEPARATOR == '/' && name.contains('\\')).then(|| name.replace('\\', "/"))
+}
+
+/// The one file in `path`'s folder whose name matches its file name but for letter case (a
+/// model made on Windows names `Wood.PNG` what lies there as `wood.png`); `None` where there is
+/// none, or more than one.
+pub fn differing_in_case(path: &Path) -> Option<PathBuf> {
+    if is_builtin(path) {
+        return None;
+    }
+    let wanted = path.file_name()?.to_str()?.to_lowercase();
+    let folder = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    let mut found = std::fs::read_dir(folder)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|entry| entry.path())
+        .filter(|candidate| {
+            candidate
+                .file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.to_lowercase() == wanted)
+        });
+    let first = found.next()?;
+    found.next().is_none().then_some(first)
+}
+
 /// An input opened to be read as a stream, a leading UTF-8 byte-order mark left out: a large
 /// OBJ is parsed a window at a time and never held whole.
 pub struct Source {

@@ -8,25 +8,55 @@ use super::Limits;
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
 
-/// Decodes an encoded image (PNG, JPEG); `path` names it in errors.
+/// Why an image was not taken.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureRefusal {
+    /// Larger than the graphics device takes: the scene cannot be drawn as it is.
+    TooLarge(InputError),
+    /// Not there, or not an image phong reads: the parts using it are drawn without it, as
+    /// peers draw a model whose texture is missing.
+    Unreadable(InputError),
+}
+
+impl TextureRefusal {
+    /// What is wrong, naming the image.
+    pub fn error(&self) -> &InputError {
+        match self {
+            Self::TooLarge(e) | Self::Unreadable(e) => e,
+        }
+    }
+}
+
+/// Decodes an encoded image (PNG, JPEG, GIF, BMP, TGA, TIFF, WebP, Radiance HDR, whose values are
+/// clamped to 0–1); `path` names it in errors.
 pub fn decode_texture(
     bytes: &[u8],
     path: &Path,
     limits: &Limits,
-) -> Result<TextureImage, InputError> {
-    let error = |message: String| InputError::new(path, message);
+) -> Result<TextureImage, TextureRefusal> {
+    let error = |message: String| TextureRefusal::Unreadable(InputError::new(path, message));
     let side = limits.max_texture_side;
     let reader = || {
-        image::ImageReader::new(Cursor::new(bytes))
+        let mut reader = image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
-            .map_err(|e| error(format!("cannot read texture: {e}")))
+            .map_err(|e| error(format!("cannot read texture: {e}")))?;
+        // A TGA has no signature to know it by: its extension says.
+        if reader.format().is_none()
+            && let Ok(format) = image::ImageFormat::from_path(path)
+        {
+            reader.set_format(format);
+        }
+        Ok(reader)
     };
     let (width, height) = reader()?
         .into_dimensions()
         .map_err(|e| error(format!("cannot decode texture: {e}")))?;
     if width == 0 || height == 0 || width > side || height > side {
-        return Err(error(format!(
-            "texture is {width}x{height}: each side must be 1..={side} pixels, the most the graphics device takes"
+        return Err(TextureRefusal::TooLarge(InputError::new(
+            path,
+            format!(
+                "texture is {width}x{height}: each side must be 1..={side} pixels, the most the graphics device takes"
+            ),
         )));
     }
     let mut decode_limits = image::Limits::default();

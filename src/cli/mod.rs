@@ -157,6 +157,10 @@ pub enum Command {
     Check {
         /// The scene file (RON) or a bare model (OBJ) [default: the built-in Cornell box].
         scene: Option<PathBuf>,
+        /// Make every warning an error (exit 2): for scripts and CI that want a scene to load
+        /// with nothing put in place of what it names.
+        #[arg(long)]
+        strict: bool,
     },
     /// Write the scene a bare model opens in as an editable, commented RON file.
     Init {
@@ -356,6 +360,10 @@ pub struct LookArgs {
     /// Draw every triangle's edges over the scene (M in the viewer).
     #[arg(long)]
     pub edges: bool,
+    /// Make every warning an error: a scene that loads only by putting a default in place of
+    /// something it names (a missing MTL file or texture) does not load (exit 2).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// `R,G,B` as three numbers.
@@ -397,6 +405,7 @@ impl LookArgs {
             color: self.color_mode(),
             background: self.background,
             up: self.up.unwrap_or_default(),
+            strict: self.strict,
         })
     }
 
@@ -530,7 +539,7 @@ pub fn run(cli: Cli) -> ExitCode {
                 .map(|s| print!("{}", inspect(&s)))
                 .map_err(Failure::from)
         }
-        Command::Check { scene } => check_command(scene.as_deref()),
+        Command::Check { scene, strict } => check_command(scene.as_deref(), strict),
         Command::Bench { quick, what } => bench_command(what, quick),
         Command::Report {
             scene,
@@ -947,8 +956,12 @@ fn stability_command() -> Result<(), Failure> {
     }
 }
 
-fn check_command(scene: Option<&Path>) -> Result<(), Failure> {
-    let loaded = load_without_drawing(&scene_path(scene), &Default::default())?;
+fn check_command(scene: Option<&Path>, strict: bool) -> Result<(), Failure> {
+    let overrides = assets::Overrides {
+        strict,
+        ..Default::default()
+    };
+    let loaded = load_without_drawing(&scene_path(scene), &overrides)?;
     let triangles = loaded.triangle_count();
     let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
     println!(

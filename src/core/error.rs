@@ -79,6 +79,53 @@ impl fmt::Display for InputError {
     }
 }
 
+/// The same warnings as `warnings`, one line for each message a file repeats: the first place
+/// it was found, with how many lines said it and where the first few are (`face has no area;
+/// dropped (200 such lines; first at lines 12, 40, 77)`), so 200 zero-area faces make one line.
+/// Order is kept by each message's first place.
+pub fn summarize(warnings: Vec<InputError>) -> Vec<InputError> {
+    const SHOWN: usize = 3;
+    let mut order: Vec<(PathBuf, String)> = Vec::new();
+    let mut places: std::collections::HashMap<(PathBuf, String), Vec<InputError>> =
+        std::collections::HashMap::new();
+    for warning in warnings {
+        let key = (warning.path.clone(), warning.message.clone());
+        let found = places.entry(key.clone()).or_default();
+        if found.is_empty() {
+            order.push(key);
+        }
+        found.push(warning);
+    }
+    order
+        .into_iter()
+        .filter_map(|key| {
+            let mut found = places.remove(&key)?;
+            let count = found.len();
+            let mut first = found.swap_remove(0);
+            if count > 1 {
+                let mut lines: Vec<usize> = std::iter::once(&first)
+                    .chain(found.iter())
+                    .filter_map(|w| w.line)
+                    .collect();
+                lines.sort_unstable();
+                lines.dedup();
+                let shown: Vec<String> = lines.iter().take(SHOWN).map(|l| l.to_string()).collect();
+                first.line = lines.first().copied().or(first.line);
+                first.message = if shown.is_empty() {
+                    format!("{} ({count} times)", first.message)
+                } else {
+                    format!(
+                        "{} ({count} such lines; first at lines {})",
+                        first.message,
+                        shown.join(", ")
+                    )
+                };
+            }
+            Some(first)
+        })
+        .collect()
+}
+
 /// Why a scene did not load: every error found, in the order found, and the warnings found
 /// beside them, so one run tells the user everything (errors first).
 #[derive(Debug, Clone, PartialEq, Default, thiserror::Error)]
@@ -116,5 +163,35 @@ impl From<Vec<InputError>> for Problems {
 impl From<InputError> for Problems {
     fn from(error: InputError) -> Self {
         vec![error].into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_warning_many_lines_repeat_is_one_line_with_its_count_and_first_places() {
+        let at = |line, message: &str| InputError::at_line(Path::new("capsule.obj"), line, message);
+        let warnings = vec![
+            at(77, "face has no area; dropped"),
+            at(12, "face has no area; dropped"),
+            InputError::new(Path::new("a.mtl"), "'d': phong does not draw it"),
+            at(40, "face has no area; dropped"),
+            at(90, "face has no area; dropped"),
+            at(5, "s takes a smoothing group number"),
+        ];
+        let lines: Vec<String> = summarize(warnings)
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        assert_eq!(
+            lines,
+            [
+                "capsule.obj:12: face has no area; dropped (4 such lines; first at lines 12, 40, 77)",
+                "a.mtl: 'd': phong does not draw it",
+                "capsule.obj:5: s takes a smoothing group number",
+            ]
+        );
     }
 }

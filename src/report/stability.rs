@@ -275,9 +275,20 @@ fn ensure(ok: bool, message: impl FnOnce() -> String) -> Result<(), String> {
     if ok { Ok(()) } else { Err(message()) }
 }
 
-/// How many of the probe's warnings hold `text`.
+/// How many lines the probe's warnings holding `text` speak of: a warning said of many lines
+/// is one summary, `… (N such lines; first at lines …)`.
 fn warnings_with(probe: &Probe, text: &str) -> usize {
-    probe.warnings.iter().filter(|w| w.contains(text)).count()
+    probe
+        .warnings
+        .iter()
+        .filter(|w| w.contains(text))
+        .map(|w| {
+            w.split_once(" (")
+                .and_then(|(_, rest)| rest.split_once(" such lines"))
+                .and_then(|(count, _)| count.parse().ok())
+                .unwrap_or(1)
+        })
+        .sum()
 }
 
 /// The unit normal of a polygon's vector area, summed as cross products over the fan from its
@@ -369,25 +380,28 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "non-planar and concave polygons",
-            handling: "Newell's method gives the average plane's normal for both; the polygon is fan-split from its first vertex, which sees all of it, so every triangle winds the polygon's way",
+            handling: "Newell's method gives the average plane's normal for both; a polygon whose fan from its first corner would wind against it (here a U, whose first corner cannot see the notch) is ear-clipped in that plane instead, so every triangle winds the polygon's way",
             run: |gpu| {
                 let corners = [
+                    [1.0, 3.0, 0.0],
+                    [0.0, 3.0, 0.2],
                     [0.0, 0.0, 0.0],
-                    [2.0, 0.0, 0.0],
-                    [1.0, 0.5, 0.0],
-                    [2.0, 2.0, 0.3],
-                    [0.0, 2.0, -0.3],
+                    [3.0, 0.0, -0.2],
+                    [3.0, 3.0, 0.0],
+                    [2.0, 3.0, 0.1],
+                    [2.0, 1.0, 0.0],
+                    [1.0, 1.0, 0.0],
                 ];
                 let obj: String = corners
                     .iter()
                     .map(|[x, y, z]| format!("v {x} {y} {z}\n"))
-                    .chain(["f 1 2 3 4 5\n".to_string()])
+                    .chain(["f 1 2 3 4 5 6 7 8\n".to_string()])
                     .collect();
                 let mut probe = probe(
                     gpu,
                     &[("p.obj", &obj)],
                     &scene(
-                        "eye: (1, 1, 5), target: (1, 1, 0)",
+                        "eye: (1.5, 1.5, 6), target: (1.5, 1.5, 0)",
                         LIGHT,
                         &object("p.obj", ""),
                     ),
@@ -407,11 +421,11 @@ pub fn cases() -> Vec<Case> {
                         .map(|k| Vec3::from(mesh.vertices[t[k] as usize].position).as_dvec3());
                     let winding = (b - a).cross(c - a).dot(expected);
                     ensure(winding > 0.0, || {
-                        format!("a fan triangle winds against the polygon: {winding}")
+                        format!("a triangle winds against the polygon: {winding}")
                     })?;
                 }
                 Ok(format!(
-                    "Newell normal {expected:.4}, {} fan triangles all winding with it; {}",
+                    "Newell normal {expected:.4}, {} triangles all winding with it; {}",
                     mesh.triangle_count(),
                     probe.against_reference()?
                 ))

@@ -502,6 +502,15 @@ impl Viewer {
                     .why
                     .as_ref()
                     .map(|why| format!("CANNOT DRAW: {why}"))
+            })
+            .or_else(|| {
+                // A soft problem loads (a missing texture, say); the title still says so.
+                let warnings = &hot.reloader().scene()?.warnings;
+                let first = warnings.first()?;
+                Some(match warnings.len() {
+                    1 => format!("warning: {first}"),
+                    n => format!("{n} warnings, first: {first}"),
+                })
             });
         let headlight_off = self
             .world

@@ -1,9 +1,11 @@
-//! Faces → one part's triangle mesh: fan split, normals from the file or by Newell's method, and
-//! vertices shared where every attribute agrees.
+//! Faces → one part's triangle mesh: polygons split into triangles (a fan where the fan lies
+//! inside the polygon, ear clipping in the polygon's plane where it would not), normals from the
+//! file or by Newell's method, and vertices shared where every attribute agrees.
 
 use std::collections::HashMap;
 
-use glam::{DVec3, Vec3};
+use earcut::Earcut;
+use glam::{DVec2, DVec3, Vec3};
 
 use super::Corner;
 use super::smooth::FlatCorner;
@@ -18,7 +20,7 @@ pub(super) struct NormalRule {
     pub smoothing_group: Option<u32>,
 }
 
-/// Fan-splits faces into one run's mesh. Vertices with a normal from the file are shared where
+/// Splits faces into one run's mesh. Vertices with a normal from the file are shared where
 /// position, texture coordinate and normal all agree; a face lit by its own normal gets vertices
 /// of its own, which no other face could share, so they are not looked up at all.
 #[derive(Default)]
@@ -31,6 +33,8 @@ pub(super) struct MeshBuilder {
     indices: Vec<u32>,
     /// The corners lit by their face's normal, where the rule asked for them.
     pub flat_corners: Vec<FlatCorner>,
+    /// Ear clipping's state and one polygon's corners in its plane, kept between faces.
+    ear_clipping: EarClipping,
 }
 
 const NO_UV: u32 = u32::MAX;
@@ -87,14 +91,86 @@ impl MeshBuilder {
             };
             self.indices.push(index);
         }
-        for i in 1..self.indices.len() - 1 {
-            let (first, a, b) = (self.indices[0], self.indices[i], self.indices[i + 1]);
-            self.mesh.indices.extend([first, a, b]);
+        let corners = &self.indices;
+        if fan_lies_inside(&self.positions, face_normal) {
+            for i in 1..corners.len() - 1 {
+                self.mesh
+                    .indices
+                    .extend([corners[0], corners[i], corners[i + 1]]);
+            }
+        } else {
+            self.ear_clipping.split(&self.positions, face_normal);
+            let triangles = self.ear_clipping.triangles.iter();
+            self.mesh
+                .indices
+                .extend(triangles.map(|&k| corners[k as usize]));
         }
         if repaired_normal {
             FaceOutcome::NormalRepaired
         } else {
             FaceOutcome::Added
+        }
+    }
+}
+
+/// Whether every triangle of the fan from the first corner winds the polygon's way (faces the
+/// side of its Newell normal), as for every convex polygon and every polygon the first corner
+/// sees whole: then the fan covers exactly the polygon. A triangle is always its own fan.
+fn fan_lies_inside(polygon: &[Vec3], normal: Vec3) -> bool {
+    let origin = polygon[0].as_dvec3();
+    let normal = normal.as_dvec3();
+    polygon.len() == 3
+        || polygon[1..].windows(2).all(|pair| {
+            let (a, b) = (pair[0].as_dvec3() - origin, pair[1].as_dvec3() - origin);
+            a.cross(b).dot(normal) >= 0.0
+        })
+}
+
+/// Ear clipping (mapbox's earcut, through the `earcut` crate) of a polygon projected onto the
+/// plane of its Newell normal: concave polygons, slightly non-planar ones, and a ring given as
+/// one polygon whose outline runs out to its hole and back along a bridge edge, keeping the hole.
+#[derive(Default)]
+struct EarClipping {
+    earcut: Earcut<f64>,
+    in_plane: Vec<[f64; 2]>,
+    /// Triples of corner numbers, each winding the polygon's way.
+    triangles: Vec<u32>,
+}
+
+impl EarClipping {
+    /// Fills `triangles`. What earcut cannot cut whole (a polygon that crosses itself: the
+    /// triangles it finds do not add up to the polygon's area) is fanned as before, which
+    /// covers the same vector area.
+    fn split(&mut self, polygon: &[Vec3], normal: Vec3) {
+        let normal = normal.as_dvec3();
+        let (u, v) = normal.any_orthonormal_pair();
+        let v = if u.cross(v).dot(normal) < 0.0 { -v } else { v };
+        let origin = polygon[0].as_dvec3();
+        self.in_plane.clear();
+        self.in_plane.extend(polygon.iter().map(|p| {
+            let p = p.as_dvec3() - origin;
+            [p.dot(u), p.dot(v)]
+        }));
+        let area = |[a, b, c]: [usize; 3]| {
+            let [a, b, c] = [a, b, c].map(|k| DVec2::from(self.in_plane[k]));
+            (b - a).perp_dot(c - a) / 2.0
+        };
+        let polygon_area: f64 = (1..polygon.len() - 1).map(|i| area([0, i, i + 1])).sum();
+        self.earcut
+            .earcut(self.in_plane.iter().copied(), &[], &mut self.triangles);
+        let mut covered = 0.0;
+        for triangle in self.triangles.chunks_exact_mut(3) {
+            let signed = area([0, 1, 2].map(|k| triangle[k] as usize));
+            if signed < 0.0 {
+                triangle.swap(1, 2);
+            }
+            covered += signed.abs();
+        }
+        if self.triangles.is_empty() || (covered - polygon_area).abs() > 1e-6 * polygon_area {
+            self.triangles.clear();
+            for i in 1..polygon.len() as u32 - 1 {
+                self.triangles.extend([0, i, i + 1]);
+            }
         }
     }
 }

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 
-use crate::assets::lines::{LineError, floats, name, numbers, split_keyword, tokens};
+use crate::assets::lines::{LineError, Name, floats, name, numbers, split_keyword, tokens};
 
 /// One line of an OBJ file that matters to the triangles drawn.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,14 +17,15 @@ pub(super) enum Statement<'a> {
     /// The corners as written; [`corners`] reads them.
     Face(&'a [u8]),
     /// `g NAME` ("default" when no name is given).
-    Group(&'a str),
+    Group(Name<'a>),
     /// `o NAME`.
-    Object(&'a str),
-    UseMtl(&'a str),
+    Object(Name<'a>),
+    /// `usemtl NAME`; an empty name where none is given.
+    UseMtl(Name<'a>),
     /// File names as written; `\ ` escapes a space inside a name.
     MtlLib(Vec<String>),
     /// The original program's `material PRESET`.
-    Preset(&'a str),
+    Preset(Name<'a>),
     /// `s N`: the smoothing group of the faces after it; `s off` and `s 0` are none (0).
     /// `None` for a group that is not a number.
     Smoothing(Option<u32>),
@@ -66,20 +67,30 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
             Statement::Normal(Vec3::new(x, y, z))
         }
         b"f" => Statement::Face(rest),
-        b"g" if rest.is_empty() => Statement::Group("default"),
-        b"g" => Statement::Group(name(line, rest)?),
-        b"o" => Statement::Object(name(line, rest)?),
-        b"usemtl" if rest.is_empty() => return Err("usemtl needs a material name".into()),
-        b"usemtl" => Statement::UseMtl(name(line, rest)?),
+        b"g" if rest.is_empty() => Statement::Group(Name::plain("default")),
+        b"g" => Statement::Group(name(line, rest)),
+        b"o" => Statement::Object(name(line, rest)),
+        b"usemtl" => Statement::UseMtl(name(line, rest)),
         b"mtllib" => {
-            let files = split_escaped(name(line, rest)?);
+            // A file name that is not UTF-8 is not the file: refused, not guessed at.
+            let files = std::str::from_utf8(rest)
+                .map(split_escaped)
+                .map_err(|e| LineError {
+                    message: format!(
+                        "the file name is not UTF-8 text (byte 0x{:02X})",
+                        rest[e.valid_up_to()]
+                    ),
+                    byte: Some(
+                        rest.as_ptr() as usize - line.as_ptr() as usize + e.valid_up_to() + 1,
+                    ),
+                })?;
             if files.is_empty() {
                 return Err("mtllib needs a file name".into());
             }
             Statement::MtlLib(files)
         }
         b"material" if rest.is_empty() => return Err("material needs a preset name".into()),
-        b"material" => Statement::Preset(name(line, rest)?),
+        b"material" => Statement::Preset(name(line, rest)),
         b"s" => Statement::Smoothing(match rest {
             b"off" => Some(0),
             group => std::str::from_utf8(group).ok().and_then(|g| g.parse().ok()),
@@ -201,12 +212,15 @@ mod tests {
         }
         assert_eq!(
             statement(b"g  left wall").unwrap(),
-            Statement::Group("left wall")
+            Statement::Group(Name::plain("left wall"))
         );
-        assert_eq!(statement(b"g").unwrap(), Statement::Group("default"));
+        assert_eq!(
+            statement(b"g").unwrap(),
+            Statement::Group(Name::plain("default"))
+        );
         assert_eq!(
             statement(b"usemtl Material #25").unwrap(),
-            Statement::UseMtl("Material #25")
+            Statement::UseMtl(Name::plain("Material #25"))
         );
         assert_eq!(statement(b"s off").unwrap(), Statement::Smoothing(Some(0)));
         assert_eq!(statement(b"s 3").unwrap(), Statement::Smoothing(Some(3)));

@@ -15,7 +15,8 @@
 //! merged into one part.
 //!
 //! # Geometry
-//! Polygons become triangle fans (first vertex with each following pair). A face without normals
+//! A polygon becomes the fan from its first corner where every fan triangle winds its way, and is
+//! ear-clipped in its plane where one would not (`builder`). A face without normals
 //! in the file gets its polygon normal by Newell's method, which follows the winding and stays
 //! right for concave and slightly non-planar polygons; zero, NaN and infinite normals in the file
 //! are replaced by it too. Faces with no area (the Newell normal vanishes) are dropped with a
@@ -85,7 +86,7 @@ pub struct ObjPart {
     /// The `usemtl` material name and the line that set it.
     pub usemtl: Option<(String, usize)>,
     pub preset: Option<PresetLine>,
-    /// Polygons as written in the file (before the fan split), not counting dropped ones.
+    /// Polygons as written in the file (before they are split), not counting dropped ones.
     pub face_count: usize,
     /// Shared, so a reload that finds the file unchanged hands the renderer the same mesh.
     pub mesh: Arc<MeshData>,
@@ -446,19 +447,42 @@ impl<'a> Reader<'a> {
         {
             self.read.saw_a_statement = true;
         }
+        if let Statement::Group(name)
+        | Statement::Object(name)
+        | Statement::UseMtl(name)
+        | Statement::Preset(name) = &statement
+            && let Some(not_utf8) = &name.not_utf8
+        {
+            self.read.warnings.push(InputError {
+                column: not_utf8.byte,
+                ..InputError::at_line(self.path, line, not_utf8.message.clone())
+            });
+        }
         let events = &mut self.read.events;
         match statement {
             Statement::Position(_) | Statement::TexCoord(_) | Statement::Normal(_) => {}
             Statement::Face(rest) => self.face(rest, line)?,
             Statement::Group(name) => events.push(Event::Group {
-                name: name.to_string(),
+                name: name.text.into_owned(),
                 line,
             }),
             Statement::Object(name) => events.push(Event::Object {
-                name: name.to_string(),
+                name: name.text.into_owned(),
             }),
+            // Blender and tobj read the faces after it as having no material.
+            Statement::UseMtl(name) if name.text.is_empty() => {
+                self.read.warnings.push(InputError::at_line(
+                    self.path,
+                    line,
+                    "usemtl names no material; the faces after it get the default material",
+                ));
+                events.push(Event::UseMtl {
+                    name: String::new(),
+                    line,
+                });
+            }
             Statement::UseMtl(name) => events.push(Event::UseMtl {
-                name: name.to_string(),
+                name: name.text.into_owned(),
                 line,
             }),
             Statement::MtlLib(files) => {
@@ -476,7 +500,7 @@ impl<'a> Reader<'a> {
                     );
                 }
                 events.push(Event::Preset(PresetLine {
-                    name: name.to_string(),
+                    name: name.text.into_owned(),
                     line,
                 }));
             }
@@ -494,15 +518,48 @@ impl<'a> Reader<'a> {
     fn face(&mut self, rest: &[u8], line: usize) -> Result<(), LineError> {
         let mut corners = std::mem::take(&mut self.corners);
         corners.clear();
+        // Indices into attributes the file has none of (before this line): that attribute is
+        // left out of the face, as trimesh leaves it out; indices past those it has are errors.
+        let mut lacking: Vec<&str> = Vec::new();
         for corner in lexer::corners(rest) {
-            corners.push(self.resolve(corner?)?);
+            let mut corner = corner?;
+            let mut lacks = |what| {
+                if !lacking.contains(&what) {
+                    lacking.push(what);
+                }
+            };
+            if corner.uv.is_some() && self.defined.uvs == 0 {
+                corner.uv = None;
+                lacks("texture coordinates");
+            }
+            if corner.normal.is_some() && self.defined.normals == 0 {
+                corner.normal = None;
+                lacks("normals");
+            }
+            corners.push(self.resolve(corner)?);
         }
+        if !lacking.is_empty() {
+            self.read.warnings.push(InputError::at_line(
+                self.path,
+                line,
+                format!(
+                    "the face names {}, which the file has none of before it; read without them",
+                    lacking.join(" and ")
+                ),
+            ));
+        }
+        // Among good faces, as exporters leave one behind: dropped, as tobj and Blender drop it.
         if corners.len() < 3 {
-            return Err(format!(
-                "a face needs at least 3 vertices, this one has {}",
-                corners.len()
-            )
-            .into());
+            self.read.warnings.push(InputError::at_line(
+                self.path,
+                line,
+                format!(
+                    "a face needs at least 3 vertices, this one has {}; dropped",
+                    corners.len()
+                ),
+            ));
+            self.corners = corners;
+            return Ok(());
         }
         // A face right after a face joins its run; after any naming line it starts one.
         if !matches!(self.read.events.last(), Some(Event::Faces { .. })) {
@@ -722,6 +779,146 @@ mod tests {
         assert_eq!(flipped.parts[0].mesh.vertices[0].normal, [0.0, 0.0, -1.0]);
     }
 
+    /// An OBJ of one polygon in z = 0 through `outline`, in order.
+    fn polygon_obj(outline: &[[f64; 2]]) -> String {
+        let mut obj: String = outline
+            .iter()
+            .map(|[x, y]| format!("v {x} {y} 0\n"))
+            .collect();
+        let corners: Vec<String> = (1..=outline.len()).map(|k| k.to_string()).collect();
+        obj.push_str(&format!("f {}\n", corners.join(" ")));
+        obj
+    }
+
+    /// Whether `p` is inside `outline` by the even-odd rule (a bridge edge, run both ways,
+    /// crosses nothing), worked out from the outline alone.
+    fn inside(outline: &[[f64; 2]], [px, py]: [f64; 2]) -> bool {
+        let mut inside = false;
+        for (k, &[ax, ay]) in outline.iter().enumerate() {
+            let [bx, by] = outline[(k + 1) % outline.len()];
+            if (ay > py) != (by > py) && px < ax + (py - ay) / (by - ay) * (bx - ax) {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+
+    /// Checks that the mesh's triangles cover exactly the polygon: each winds its way (facing +z),
+    /// and on a grid of points none is covered twice and those covered are those inside.
+    fn assert_covers_exactly(mesh: &MeshData, outline: &[[f64; 2]]) {
+        let corner = |k: u32| {
+            let [x, y, _] = mesh.vertices[k as usize].position;
+            glam::DVec2::new(f64::from(x), f64::from(y))
+        };
+        let triangles: Vec<[glam::DVec2; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [corner(t[0]), corner(t[1]), corner(t[2])])
+            .collect();
+        for [a, b, c] in &triangles {
+            assert!(
+                (*b - *a).perp_dot(*c - *a) >= 0.0,
+                "a triangle winds against the polygon"
+            );
+        }
+        let (lo, hi) = outline
+            .iter()
+            .fold((glam::DVec2::MAX, glam::DVec2::MIN), |(lo, hi), &p| {
+                (lo.min(p.into()), hi.max(p.into()))
+            });
+        for i in 0..60 {
+            for j in 0..60 {
+                // Off the grid of the outline's corners, so no point sits on an edge.
+                let p = lo + (hi - lo) * glam::DVec2::new(i as f64 + 0.37, j as f64 + 0.61) / 60.0;
+                let covering = triangles
+                    .iter()
+                    .filter(|[a, b, c]| {
+                        [(*a, *b), (*b, *c), (*c, *a)]
+                            .iter()
+                            .all(|(from, to)| (*to - *from).perp_dot(p - *from) > 0.0)
+                    })
+                    .count();
+                assert_eq!(
+                    covering,
+                    usize::from(inside(outline, p.into())),
+                    "point {p} covered {covering} times"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn convex_polygons_stay_fans_and_concave_ones_are_ear_clipped() {
+        let convex = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [3.0, 1.0],
+            [2.0, 2.0],
+            [0.0, 2.0],
+            [-1.0, 1.0],
+        ];
+        let fan = parse(&polygon_obj(&convex));
+        assert_eq!(
+            fan.parts[0].mesh.indices,
+            [0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 5]
+        );
+        // A U whose first corner cannot see the inside of the notch: a fan would cover it.
+        let u = [
+            [1.0, 3.0],
+            [0.0, 3.0],
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 3.0],
+            [2.0, 3.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+        ];
+        let clipped = parse(&polygon_obj(&u));
+        assert_eq!(clipped.parts[0].mesh.triangle_count(), u.len() - 2);
+        assert_covers_exactly(&clipped.parts[0].mesh, &u);
+        // A star, concave at every other corner, and wound the other way: clipped in its plane.
+        let star: Vec<[f64; 2]> = (0..10)
+            .rev()
+            .map(|k| {
+                let (radius, angle) = (if k % 2 == 0 { 2.0 } else { 0.7 }, k as f64 * 0.6283);
+                [radius * angle.cos(), radius * angle.sin()]
+            })
+            .collect();
+        let clipped = parse(&polygon_obj(&star));
+        let mesh = &clipped.parts[0].mesh;
+        assert_eq!(mesh.vertices[0].normal, [0.0, 0.0, -1.0]);
+        let mirrored: Vec<[f64; 2]> = star.iter().map(|&[x, y]| [x, -y]).collect();
+        let mut flipped = MeshData::clone(mesh);
+        flipped
+            .vertices
+            .iter_mut()
+            .for_each(|v| v.position[1] = -v.position[1]);
+        assert_covers_exactly(&flipped, &mirrored);
+    }
+
+    #[test]
+    fn a_ring_given_as_one_polygon_with_a_bridge_keeps_its_hole() {
+        // 32 corners out, along the bridge to 32 corners in the other way, and back: 66 corners,
+        // as the ring face of the model.
+        let circle = |radius: f64, k: usize| {
+            let angle = k as f64 * std::f64::consts::TAU / 32.0;
+            [radius * angle.cos(), radius * angle.sin()]
+        };
+        let mut ring: Vec<[f64; 2]> = (0..=32).map(|k| circle(2.0, k % 32)).collect();
+        ring.extend((0..=32).map(|k| circle(1.0, (32 - k) % 32)));
+        assert_eq!(ring.len(), 66);
+        let obj = parse(&polygon_obj(&ring));
+        assert_covers_exactly(&obj.parts[0].mesh, &ring);
+        assert!(!inside(&ring, [0.0, 0.0]), "the oracle sees the hole");
+    }
+
+    #[test]
+    fn a_polygon_that_crosses_itself_is_fanned() {
+        // A bow tie: no triangulation covers it; the fan covers its vector area, as before.
+        let obj = parse("v 0 0 0\nv 2 2 0\nv 3 0 0\nv 0 1 0\nf 1 2 3 4\n");
+        assert_eq!(obj.parts[0].mesh.indices, [0, 1, 2, 0, 2, 3]);
+    }
+
     #[test]
     fn negative_indices_count_back_and_file_normals_are_used() {
         let obj = parse(&format!(
@@ -775,11 +972,6 @@ mod tests {
                 "vertex index '99999999999999999999' is too large",
             ),
             ("v 0 0 0\n\nf 0 1 1\n", 3, "index 0 is invalid"),
-            (
-                "v 0 0 0\nf 1 1\n",
-                2,
-                "a face needs at least 3 vertices, this one has 2",
-            ),
             ("material gold\n", 1, "material line before any face"),
         ];
         for (text, line, message) in cases {
@@ -788,6 +980,50 @@ mod tests {
             assert!(err.message.contains(message), "{text:?}: {}", err.message);
             assert!(err.to_string().starts_with(&format!("bad.obj:{line}: ")));
         }
+    }
+
+    #[test]
+    fn soft_problems_read_on_with_a_warning_each() {
+        let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\ng caf\xE9\nusemtl\nf 1/1/1 2/2/2 3/3/3\n";
+        let file = read_obj(
+            &text[..],
+            text.len() as u64,
+            Path::new("soft.obj"),
+            ReadOptions {
+                groups: Groups::Standard,
+                normals: Normals::File,
+            },
+            None,
+        )
+        .expect("soft problems are not errors");
+        let warnings: Vec<String> = file.warnings.iter().map(ToString::to_string).collect();
+        assert_eq!(
+            warnings,
+            [
+                "soft.obj:4: a face needs at least 3 vertices, this one has 2; dropped",
+                "soft.obj:5:6: the name is not UTF-8 text (byte 0xE9); read as 'caf\u{FFFD}'",
+                "soft.obj:6: usemtl names no material; the faces after it get the default material",
+                "soft.obj:7: the face names texture coordinates and normals, which the file has none of before it; read without them",
+            ]
+        );
+        assert_eq!(file.parts.len(), 1);
+        assert_eq!(file.parts[0].name, "caf\u{FFFD}");
+        assert_eq!(file.parts[0].mesh.triangle_count(), 1);
+        assert!(!file.parts[0].mesh.has_uvs);
+        // What is there but out of range is still an error: the file is broken, not short.
+        let broken = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/3\n";
+        let error = read_obj(
+            &broken[..],
+            broken.len() as u64,
+            Path::new("broken.obj"),
+            ReadOptions {
+                groups: Groups::Standard,
+                normals: Normals::File,
+            },
+            None,
+        )
+        .unwrap_err();
+        assert!(error.to_string().starts_with("broken.obj:5: "), "{error}");
     }
 
     #[test]
