@@ -4,7 +4,9 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use common::{QUAD_OBJ, assert_close, folder_with, load, pixel, pixel_at, render};
+use common::{
+    QUAD_OBJ, assert_close, folder_with, inside_polygon, load, pixel, pixel_at, polygon_obj, render,
+};
 use glam::DVec3;
 use phong::assets::source::builtin_scene_path;
 use phong::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
@@ -218,28 +220,6 @@ fn the_light_marker_is_drawn_unlit_in_the_light_colour() {
     assert_close(pixel(&image, 50, 50), [0.6; 3], ONE_LEVEL, "marker");
 }
 
-/// Whether `p` is inside `outline` by the even-odd rule, from the outline alone; and its
-/// distance to the nearest edge.
-fn inside_polygon(outline: &[[f64; 2]], p: [f64; 2]) -> (bool, f64) {
-    let (mut inside, mut nearest) = (false, f64::INFINITY);
-    for (k, &a) in outline.iter().enumerate() {
-        let b = outline[(k + 1) % outline.len()];
-        if (a[1] > p[1]) != (b[1] > p[1])
-            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-        {
-            inside = !inside;
-        }
-        let (a, b, p) = (
-            glam::DVec2::from(a),
-            glam::DVec2::from(b),
-            glam::DVec2::from(p),
-        );
-        let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-        nearest = nearest.min(p.distance(a + (b - a) * t));
-    }
-    (inside, nearest)
-}
-
 #[test]
 fn concave_faces_and_a_ring_face_cover_exactly_their_outline() {
     // Drawn in the ambient colour alone, the image is the polygon's coverage: compared pixel by
@@ -261,12 +241,7 @@ fn concave_faces_and_a_ring_face_cover_exactly_their_outline() {
     let mut ring: Vec<[f64; 2]> = (0..=32).map(|k| circle(0.7, k % 32, 32)).collect();
     ring.extend((0..=32).map(|k| circle(0.35, (32 - k) % 32, 32)));
     for (what, outline) in [("U", u_shape), ("ring", ring)] {
-        let mut obj: String = outline
-            .iter()
-            .map(|[x, y]| format!("v {x} {y} 0\n"))
-            .collect();
-        let corners: Vec<String> = (1..=outline.len()).map(|k| k.to_string()).collect();
-        obj.push_str(&format!("f {}\n", corners.join(" ")));
+        let obj = polygon_obj(&outline);
         let scene = format!(
             "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: {FOV_Y}), background: (0, 0, 0),
                 lights: [Point(position: (0, 0, 1), ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0), marker: false)],

@@ -134,3 +134,36 @@ pub fn stdout(output: &Output) -> String {
 pub fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
+
+/// An OBJ of one polygon in z = 0 through `outline`, in order.
+pub fn polygon_obj(outline: &[[f64; 2]]) -> String {
+    let mut obj: String = outline
+        .iter()
+        .map(|[x, y]| format!("v {x} {y} 0\n"))
+        .collect();
+    let corners: Vec<String> = (1..=outline.len()).map(|k| k.to_string()).collect();
+    obj.push_str(&format!("f {}\n", corners.join(" ")));
+    obj
+}
+
+/// Whether `p` is inside `outline` by the even-odd rule (a bridge edge, run both ways, crosses
+/// nothing), worked out from the outline alone; and its distance to the nearest edge.
+pub fn inside_polygon(outline: &[[f64; 2]], p: [f64; 2]) -> (bool, f64) {
+    let (mut inside, mut nearest) = (false, f64::INFINITY);
+    for (k, &a) in outline.iter().enumerate() {
+        let b = outline[(k + 1) % outline.len()];
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+        {
+            inside = !inside;
+        }
+        let (a, b, p) = (
+            glam::DVec2::from(a),
+            glam::DVec2::from(b),
+            glam::DVec2::from(p),
+        );
+        let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+        nearest = nearest.min(p.distance(a + (b - a) * t));
+    }
+    (inside, nearest)
+}

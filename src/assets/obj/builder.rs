@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use earcut::Earcut;
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec3, Vec3};
 
 use super::Corner;
 use super::smooth::FlatCorner;
@@ -138,35 +138,34 @@ struct EarClipping {
 }
 
 impl EarClipping {
-    /// Fills `triangles`. What earcut cannot cut whole (a polygon that crosses itself: the
-    /// triangles it finds do not add up to the polygon's area) is fanned as before, which
-    /// covers the same vector area.
+    /// Fills `triangles`. Where earcut's triangles do not add up to the polygon's vector area
+    /// (a polygon that crosses itself in its plane, which no triangulation covers), the polygon
+    /// is fanned as before: the fan always covers its vector area.
     fn split(&mut self, polygon: &[Vec3], normal: Vec3) {
+        let origin = polygon[0].as_dvec3();
+        let at = |k: usize| polygon[k].as_dvec3() - origin;
         let normal = normal.as_dvec3();
         let (u, v) = normal.any_orthonormal_pair();
         let v = if u.cross(v).dot(normal) < 0.0 { -v } else { v };
-        let origin = polygon[0].as_dvec3();
         self.in_plane.clear();
-        self.in_plane.extend(polygon.iter().map(|p| {
-            let p = p.as_dvec3() - origin;
-            [p.dot(u), p.dot(v)]
-        }));
-        let area = |[a, b, c]: [usize; 3]| {
-            let [a, b, c] = [a, b, c].map(|k| DVec2::from(self.in_plane[k]));
-            (b - a).perp_dot(c - a) / 2.0
-        };
-        let polygon_area: f64 = (1..polygon.len() - 1).map(|i| area([0, i, i + 1])).sum();
+        self.in_plane
+            .extend((0..polygon.len()).map(|k| [at(k).dot(u), at(k).dot(v)]));
         self.earcut
             .earcut(self.in_plane.iter().copied(), &[], &mut self.triangles);
-        let mut covered = 0.0;
+        // Twice the vector area of a triangle of corners.
+        let spanned = |[a, b, c]: [usize; 3]| (at(b) - at(a)).cross(at(c) - at(a));
+        let polygon_area: DVec3 = (1..polygon.len() - 1).map(|i| spanned([0, i, i + 1])).sum();
+        let mut covered = DVec3::ZERO;
         for triangle in self.triangles.chunks_exact_mut(3) {
-            let signed = area([0, 1, 2].map(|k| triangle[k] as usize));
-            if signed < 0.0 {
+            let mut corners = [0, 1, 2].map(|k| triangle[k] as usize);
+            if spanned(corners).dot(normal) < 0.0 {
                 triangle.swap(1, 2);
+                corners.swap(1, 2);
             }
-            covered += signed.abs();
+            covered += spanned(corners);
         }
-        if self.triangles.is_empty() || (covered - polygon_area).abs() > 1e-6 * polygon_area {
+        let off = (covered - polygon_area).length();
+        if self.triangles.is_empty() || off > 1e-6 * polygon_area.length() {
             self.triangles.clear();
             for i in 1..polygon.len() as u32 - 1 {
                 self.triangles.extend([0, i, i + 1]);
