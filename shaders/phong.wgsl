@@ -108,6 +108,15 @@ struct TexturedVertexInput {
     @location(2) uv: vec2<f32>,
 }
 
+// A coloured mesh's vertex (`v x y z r g b`): its colour comes from a buffer of its own, which
+// only scenes with coloured meshes make.
+struct ColoredVertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(12) color: vec3<f32>,
+}
+
 struct VertexOutput {
     @builtin(position) clip: vec4<f32>,
     // Relative to the eye.
@@ -122,6 +131,15 @@ struct TexturedVertexOutput {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) surface: u32,
+}
+
+struct ColoredVertexOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) surface: u32,
+    @location(4) color: vec3<f32>,
 }
 
 // Where a vertex is relative to the eye.
@@ -155,6 +173,12 @@ fn vs_main(in: VertexInput, entity: Entity) -> VertexOutput {
 fn vs_textured(in: TexturedVertexInput, entity: Entity) -> TexturedVertexOutput {
     let placed = place(entity, in.position, in.normal);
     return TexturedVertexOutput(placed.clip, placed.world_position, placed.normal, in.uv, placed.surface);
+}
+
+@vertex
+fn vs_colored(in: ColoredVertexInput, entity: Entity) -> ColoredVertexOutput {
+    let placed = place(entity, in.position, in.normal);
+    return ColoredVertexOutput(placed.clip, placed.world_position, placed.normal, in.uv, placed.surface, in.color);
 }
 
 // normalize() of a zero vector is NaN; a fallback keeps every pixel finite.
@@ -282,6 +306,14 @@ fn fs_textured(in: TexturedVertexOutput, @builtin(front_facing) front_facing: bo
     return shade(in.surface, in.world_position, in.normal, front_facing, sample_maps(in.uv));
 }
 
+// A vertex colour multiplies the ambient and diffuse terms, as a diffuse map does.
+@fragment
+fn fs_colored(in: ColoredVertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    var tints = sample_maps(in.uv);
+    tints.diffuse *= in.color;
+    return shade(in.surface, in.world_position, in.normal, front_facing, tints);
+}
+
 // Per-vertex (Gouraud) lighting: the same terms at each vertex, for both sides of the surface,
 // interpolated across the triangle; the fragment only picks a side and applies the maps.
 struct GouraudOutput {
@@ -296,10 +328,23 @@ struct GouraudOutput {
 
 @vertex
 fn vs_gouraud(in: TexturedVertexInput, entity: Entity) -> GouraudOutput {
+    return gouraud(entity, in.position, in.normal, in.uv);
+}
+
+// A vertex colour multiplies the ambient and diffuse terms at the vertex.
+@vertex
+fn vs_gouraud_colored(in: ColoredVertexInput, entity: Entity) -> GouraudOutput {
+    var out = gouraud(entity, in.position, in.normal, in.uv);
+    out.front_ambient_diffuse *= in.color;
+    out.back_ambient_diffuse *= in.color;
+    return out;
+}
+
+fn gouraud(entity: Entity, vertex_position: vec3<f32>, vertex_normal: vec3<f32>, uv: vec2<f32>) -> GouraudOutput {
     let material = material_of(entity.surface);
-    let position = from_eye(entity, in.position);
+    let position = from_eye(entity, vertex_position);
     let view = view_direction(position);
-    let normal = safe_normalize(normal_in_world(entity, in.normal), view);
+    let normal = safe_normalize(normal_in_world(entity, vertex_normal), view);
     let front = light_terms(material, position, normal, view);
     let back = light_terms(material, position, -normal, view);
     var out: GouraudOutput;
@@ -308,7 +353,7 @@ fn vs_gouraud(in: TexturedVertexInput, entity: Entity) -> GouraudOutput {
     out.front_specular = front.specular;
     out.back_ambient_diffuse = back.ambient_diffuse;
     out.back_specular = back.specular;
-    out.uv = in.uv;
+    out.uv = uv;
     out.surface = entity.surface;
     return out;
 }

@@ -53,9 +53,9 @@ fn outcome(folder: &Path) -> String {
         + "\n"
 }
 
-/// A part as the corpus shows it: name, triangles, the material's name, source and terms, and
-/// each map's size and first pixel, so a texture read in another format or through another
-/// spelling of its name is seen to be read.
+/// A part as the corpus shows it: name, triangles, the material's name, source and terms, each
+/// map's size and first pixel, so a texture read in another format or through another spelling
+/// of its name is seen to be read, and the first vertex colour where there are colours.
 fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> String {
     let maps = &part.maps;
     let shown: String = [
@@ -75,10 +75,14 @@ fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> Strin
         ))
     })
     .collect();
+    let colors = match part.mesh.colors.first() {
+        Some([r, g, b]) => format!(" vertex colours, first ({r} {g} {b})"),
+        None => String::new(),
+    };
     let material = &part.material;
     let rgb = |v: glam::Vec3| format!("({} {} {})", v.x, v.y, v.z);
     format!(
-        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}",
+        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}{colors}",
         part.name,
         part.mesh.triangle_count(),
         material.name,

@@ -353,6 +353,15 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
         )),
         "{text}"
     );
+    assert!(!text.contains("vertex colours"), "{text}");
+    // A part whose positions carry colours says so.
+    let cube = common::repo().join("tests/fixtures/assimp/cube_with_vertexcolors.obj");
+    let text = stdout(&phong(dir.path(), &["inspect", cube.to_str().unwrap()]));
+    let part = text
+        .lines()
+        .find(|l| l.starts_with("cube "))
+        .unwrap_or_default();
+    assert!(part.ends_with(", vertex colours"), "{text}");
 }
 
 #[test]

@@ -176,6 +176,28 @@ fn diffuse_specular_and_emission_maps_on_the_gpu_agree_with_the_reference() {
 }
 
 #[test]
+fn assimps_vertex_coloured_cube_agrees_with_the_reference_in_both_colour_modes() {
+    // The cube of `v x y z r g b` lines, seen across a corner, on an uncoloured quad drawn by
+    // the plain pipeline beside it. In Srgb the colours are read as sRGB, as material colours.
+    let cube = common::repo().join("tests/fixtures/assimp/cube_with_vertexcolors.obj");
+    for color in ["Direct", "Srgb"] {
+        let scene = format!(
+            "Scene(camera: (eye: (2.4, 1.9, 2.8), target: (0.5, 0.5, 0.5)), color: {color},
+                lights: [Point(position: (2, 3, 2), ambient: (0.3, 0.3, 0.3), diffuse: (0.8, 0.8, 0.8), specular: (0.5, 0.5, 0.5))],
+                objects: [
+                    (obj: {cube:?}, material: Inline(ambient: (1, 1, 1), diffuse: (1, 1, 1), specular: (0.3, 0.3, 0.3), shininess: 20)),
+                    (obj: \"quad.obj\", transform: (translate: (0.5, -0.01, 0.5), rotate: (axis: (1, 0, 0), degrees: -90), scale: 2)),
+                ])"
+        );
+        let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
+        let loaded = load(&dir.path().join("scene.ron"));
+        assert!(!loaded.objects[0].parts[0].mesh.colors.is_empty());
+        let masked = gpu_against_reference(&loaded, 160, 120, 4);
+        assert!(masked.psnr_db >= 50.0, "{color}: {masked:?}");
+    }
+}
+
+#[test]
 fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
     let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
     let (w, h) = (200, 150);

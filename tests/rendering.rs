@@ -9,7 +9,7 @@ use common::{
 };
 use glam::DVec3;
 use phong::assets::source::builtin_scene_path;
-use phong::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
+use phong::render::{Gpu, Lighting, PhongRenderer, RenderSettings, SceneRenderer};
 
 const ONE_LEVEL: f64 = 1.0 / 255.0;
 const SIZE: u32 = 101;
@@ -273,6 +273,49 @@ fn concave_faces_and_a_ring_face_cover_exactly_their_outline() {
             checked > 8000 && inside_count > 1500,
             "{what}: {checked} pixels checked, {inside_count} inside"
         );
+    }
+}
+
+#[test]
+fn vertex_colours_multiply_ambient_and_diffuse_interpolated_across_the_face() {
+    // Red on the left corners, blue on the right: along x the colour is (1 - t, 0, t) on both
+    // triangles, so each pixel is Ka * La * colour + Kd * Ld * (N·L) * colour, worked here.
+    let obj = "v -1 -1 0 1 0 0\nv 1 -1 0 0 0 1\nv 1 1 0 0 0 1\nv -1 1 0 1 0 0\nf 1 2 3 4\n";
+    let scene = format!(
+        "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: {FOV_Y}), background: (0, 0, 0),
+            lights: [Point(position: (0, 0, 1), ambient: (0.5, 0.5, 0.5), diffuse: (0.4, 0.4, 0.4), specular: (1, 1, 1), marker: false)],
+            objects: [(obj: \"face.obj\", material: Inline(ambient: (0.8, 0.8, 0.8), diffuse: (1, 0.5, 1), specular: (0, 0, 0)))])"
+    );
+    let dir = folder_with(&[("face.obj", obj), ("scene.ron", &scene)]);
+    let loaded = load(&dir.path().join("scene.ron"));
+    for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
+        let settings = RenderSettings {
+            lighting,
+            ..RenderSettings::sized(SIZE, SIZE, 1)
+        };
+        let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &loaded, settings).unwrap();
+        let image = renderer.render().unwrap();
+        let phong = renderer.world.resource::<PhongRenderer>();
+        assert!(phong.has_color_resources());
+        assert_eq!(phong.pipeline_count(), 1, "the coloured pipeline alone");
+        for (x, y) in [(50, 50), (20, 50), (80, 30), (35, 70), (65, 60)] {
+            let hit = hit_on_quad_plane(2.0, x, y);
+            let t = (hit.x + 1.0) / 2.0;
+            let color = [1.0 - t, 0.0, t];
+            // Per vertex, N·L is the corners' (each 1/√3 off the light's axis), interpolated.
+            let n_l = match lighting {
+                Lighting::PerFragment => (DVec3::new(0.0, 0.0, 1.0) - hit).normalize().z,
+                Lighting::PerVertex => 1.0 / 3f64.sqrt(),
+            };
+            let kd = [1.0, 0.5, 1.0];
+            let expected = [0, 1, 2].map(|c| (0.8 * 0.5 + kd[c] * 0.4 * n_l) * color[c]);
+            assert_close(
+                pixel(&image, x, y),
+                expected,
+                ONE_LEVEL,
+                &format!("{lighting:?} ({x}, {y})"),
+            );
+        }
     }
 }
 
@@ -807,6 +850,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     let phong = renderer.world.resource::<PhongRenderer>();
     assert!(!phong.has_texture_resources());
     assert!(!phong.has_shadow_resources(), "no light asks for shadows");
+    assert!(!phong.has_color_resources(), "no mesh has vertex colours");
     assert_eq!(phong.pipeline_count(), 1);
 
     let crates = load(&common::repo().join("scenes/textured_crates.ron"));
@@ -1393,6 +1437,43 @@ fn a_colour_mode_switch_draws_in_the_new_mode_and_uploads_no_mesh_again() {
         2 * built,
         "both targets' pipelines kept"
     );
+}
+
+/// Vertex colours are stored as the colour mode reads them: after a switch, a coloured mesh
+/// draws what a renderer made in the new mode draws, without its mesh uploaded again.
+#[test]
+fn a_colour_mode_switch_decodes_vertex_colours_again() {
+    use phong::core::color::ColorMode;
+    let cube = common::repo().join("tests/fixtures/assimp/cube_with_vertexcolors.obj");
+    let scene = format!(
+        "Scene(camera: (eye: (2.4, 1.9, 2.8), target: (0.5, 0.5, 0.5)), lights: [Point(position: (2, 3, 2))],
+            objects: [(obj: {cube:?}, material: Inline(ambient: (1, 1, 1), diffuse: (1, 1, 1)))])"
+    );
+    let dir = folder_with(&[("scene.ron", &scene)]);
+    let direct = load(&dir.path().join("scene.ron"));
+    let mut srgb = direct.clone();
+    srgb.desc.color = ColorMode::Srgb;
+    let made_srgb = render(&srgb, 96, 72, 1);
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &direct,
+        RenderSettings::sized(96, 72, 1),
+    )
+    .unwrap();
+    assert!(renderer.render().unwrap() == render(&direct, 96, 72, 1));
+    let meshes = renderer
+        .world
+        .resource::<PhongRenderer>()
+        .upload_stats()
+        .meshes;
+    phong::ecs::sync::sync_scene(&mut renderer.world, &srgb);
+    assert!(renderer.render().unwrap() == made_srgb, "switched to Srgb");
+    let after = renderer
+        .world
+        .resource::<PhongRenderer>()
+        .upload_stats()
+        .meshes;
+    assert_eq!(after, meshes, "no mesh uploaded again");
 }
 
 /// Shadow maps are fitted to the casters' bounds, which are taken again only when something

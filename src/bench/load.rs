@@ -119,6 +119,7 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
                 let indices = (0..vertices.len() as u32).collect();
                 return MeshData {
                     vertices,
+                    colors: Vec::new(),
                     indices,
                     has_uvs,
                 };
@@ -132,6 +133,7 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
                 .collect();
             MeshData {
                 vertices,
+                colors: Vec::new(),
                 indices: mesh.indices,
                 has_uvs,
             }

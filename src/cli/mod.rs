@@ -1065,12 +1065,18 @@ pub fn inspect(scene: &LoadedScene) -> String {
     );
     let mut parts = world.query_filtered::<(&Name, Option<&PartOf>, &MeshId, &Surface), Without<crate::ecs::components::LightMarker>>();
     for (name, object, mesh, surface) in parts.iter(&world) {
+        let mesh = &meshes[mesh.0 as usize];
+        let colored = if mesh.colors.is_empty() {
+            ""
+        } else {
+            ", vertex colours"
+        };
         let _ = writeln!(
             out,
-            "{:<22} {:<16} {:>9}  {:<18} {}",
+            "{:<22} {:<16} {:>9}  {:<18} {}{colored}",
             name.as_str(),
             object.map_or("", |o| o.0.as_str()),
-            meshes[mesh.0 as usize].triangle_count(),
+            mesh.triangle_count(),
             surface.material.name,
             surface.source
         );

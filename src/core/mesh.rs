@@ -18,6 +18,9 @@ pub struct Vertex {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
     pub vertices: Vec<Vertex>,
+    /// A colour per vertex (`v x y z r g b`), as written: it multiplies the ambient and diffuse
+    /// colour. Empty for a mesh without colours, which then costs nothing for them.
+    pub colors: Vec<[f32; 3]>,
     pub indices: Vec<u32>,
     /// Whether any vertex carries real texture coordinates.
     pub has_uvs: bool,
@@ -51,22 +54,26 @@ impl MeshData {
         self.indices.len() / 3
     }
 
-    /// Makes vertices that are the same in every bit (position, normal, uv) one, keeping the
-    /// first of each in its order: what smoothing leaves, a vertex per face corner that agrees
-    /// with its neighbours', becomes about a vertex per position. Draws the same triangles.
+    /// Makes vertices that are the same in every bit (position, normal, uv, colour) one,
+    /// keeping the first of each in its order: what smoothing leaves, a vertex per face corner
+    /// that agrees with its neighbours', becomes about a vertex per position. Draws the same
+    /// triangles.
     pub fn weld(&mut self) {
-        let mut first_of: std::collections::HashMap<[u32; 8], u32, foldhash::fast::RandomState> =
+        type Bits = ([u32; 8], [u32; 3]);
+        let mut first_of: std::collections::HashMap<Bits, u32, foldhash::fast::RandomState> =
             std::collections::HashMap::with_capacity_and_hasher(
                 self.vertices.len(),
                 Default::default(),
             );
         let mut became = Vec::with_capacity(self.vertices.len());
         let mut kept = Vec::with_capacity(self.vertices.len());
-        for vertex in &self.vertices {
+        for (k, vertex) in self.vertices.iter().enumerate() {
             let next = kept.len() as u32;
-            let index = *first_of.entry(bytemuck::cast(*vertex)).or_insert(next);
+            let color = self.colors.get(k).map_or([0; 3], |c| bytemuck::cast(*c));
+            let bits = (bytemuck::cast(*vertex), color);
+            let index = *first_of.entry(bits).or_insert(next);
             if index == next {
-                kept.push(*vertex);
+                kept.push(k);
             }
             became.push(index);
         }
@@ -76,7 +83,15 @@ impl MeshData {
         for index in &mut self.indices {
             *index = became[*index as usize];
         }
-        self.vertices = kept;
+        self.vertices = kept.iter().map(|&k| self.vertices[k]).collect();
+        if !self.colors.is_empty() {
+            self.colors = kept.iter().map(|&k| self.colors[k]).collect();
+        }
+    }
+
+    /// The colour of vertex `k`: white where the mesh has none.
+    pub fn color(&self, k: usize) -> [f32; 3] {
+        self.colors.get(k).copied().unwrap_or([1.0; 3])
     }
 
     /// The size of the vertex buffer this mesh needs.

@@ -126,6 +126,8 @@ struct Corner {
     world: DVec3,
     normal: DVec3,
     uv: DVec2,
+    /// The vertex colour, as lighting reads it (white where the mesh has none).
+    color: DVec3,
 }
 
 impl Corner {
@@ -135,6 +137,7 @@ impl Corner {
             world: self.world.lerp(other.world, t),
             normal: self.normal.lerp(other.normal, t),
             uv: self.uv.lerp(other.uv, t),
+            color: self.color.lerp(other.color, t),
         }
     }
 }
@@ -296,11 +299,16 @@ impl SceneSnapshot {
             let corner = |index: u32| {
                 let v = &mesh.vertices[index as usize];
                 let world = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
+                let written = DVec3::from(mesh.color(index as usize).map(f64::from));
                 Corner {
                     clip: view_proj * world.extend(1.0),
                     world,
                     normal: normal_matrix * glam::Vec3::from(v.normal).as_dvec3(),
                     uv: glam::Vec2::from(v.uv).as_dvec2(),
+                    color: match look.color {
+                        ColorMode::Direct => written,
+                        ColorMode::Srgb => written.map(srgb_decode),
+                    },
                 }
             };
             for t in mesh.indices.chunks_exact(3) {
@@ -542,7 +550,7 @@ impl SceneSnapshot {
             specular += light.specular * m.specular * power * direct * falloff;
         }
         m.emission * tint(MapRole::Emission)
-            + ambient_diffuse * tint(MapRole::Diffuse)
+            + ambient_diffuse * tint(MapRole::Diffuse) * blend(|c| c.color)
             + specular * tint(MapRole::Specular)
     }
 

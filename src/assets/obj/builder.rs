@@ -89,6 +89,13 @@ impl MeshBuilder {
                     index
                 }
             };
+            // Colours are per position, so a shared vertex already has its own; a new one gets
+            // its corner's (the ones before the file's first colour white).
+            let (vertices, colors) = (&self.mesh.vertices, &mut self.mesh.colors);
+            if colors.len() < vertices.len() && (corner.color.is_some() || !colors.is_empty()) {
+                colors.resize(vertices.len() - 1, [1.0; 3]);
+                colors.push(corner.color.unwrap_or([1.0; 3]));
+            }
             self.indices.push(index);
         }
         let corners = &self.indices;

@@ -5,12 +5,16 @@
 
 use glam::Vec3;
 
-use crate::assets::lines::{LineError, Name, floats, name, numbers, split_keyword, tokens};
+use crate::assets::lines::{
+    LineError, Name, component, floats, name, numbers, split_keyword, tokens,
+};
 
 /// One line of an OBJ file that matters to the triangles drawn.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) enum Statement<'a> {
-    Position(Vec3),
+    /// A position, with the colour written after it (`v x y z r g b`, as MeshLab and scanners
+    /// write; `v x y z w r g b` too), in 0..=1.
+    Position(Vec3, Option<[f32; 3]>),
     TexCoord([f32; 2]),
     /// Bad normals are repaired when a face uses them, so NaN is allowed here.
     Normal(Vec3),
@@ -34,6 +38,29 @@ pub(super) enum Statement<'a> {
     Other(&'a [u8]),
 }
 
+/// The colour after a position, where one is written: three numbers after x y z, or after
+/// x y z w. Written 0..=1, or 0..=255 where a channel is above 1 (as some scanners write).
+fn vertex_color(rest: &[u8]) -> Result<Option<[f32; 3]>, String> {
+    let count = tokens(rest).count();
+    if count != 6 && count != 7 {
+        return Ok(None);
+    }
+    let mut color = [0.0; 3];
+    for (channel, token) in color.iter_mut().zip(tokens(rest).skip(count - 3)) {
+        *channel = component(token, "vertex colour")?;
+        if !channel.is_finite() || *channel < 0.0 {
+            return Err(format!(
+                "vertex colour component {} must be a number from 0 to 1 (or 255)",
+                String::from_utf8_lossy(token)
+            ));
+        }
+    }
+    if color.iter().any(|&c| c > 1.0) {
+        color = color.map(|c| (c / 255.0).min(1.0));
+    }
+    Ok(Some(color))
+}
+
 /// One corner of a face as written: 1-based indices, or negative ones counting back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct RawCorner<'a> {
@@ -50,7 +77,7 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
     Ok(match keyword {
         b"v" => {
             let [x, y, z] = floats::<3>(rest, "vertex")?;
-            Statement::Position(Vec3::new(x, y, z))
+            Statement::Position(Vec3::new(x, y, z), vertex_color(rest)?)
         }
         b"vt" => {
             // `vt u` alone means v = 0; given a second value, it must be a number too.
@@ -197,8 +224,27 @@ mod tests {
     fn statements_read_their_numbers_and_names() {
         assert_eq!(
             statement(b"v 1 2 3 0.5").unwrap(),
-            Statement::Position(Vec3::new(1.0, 2.0, 3.0))
+            Statement::Position(Vec3::new(1.0, 2.0, 3.0), None)
         );
+        let color = |line: &[u8]| match statement(line) {
+            Ok(Statement::Position(_, color)) => Ok(color),
+            other => Err(format!("{other:?}")),
+        };
+        assert_eq!(color(b"v 1 2 3 0.5 0.25 1"), Ok(Some([0.5, 0.25, 1.0])));
+        assert_eq!(color(b"v 1 2 3 1 0.5 0.25 1"), Ok(Some([0.5, 0.25, 1.0])));
+        assert_eq!(color(b"v 0 0 0 255 51 0"), Ok(Some([1.0, 0.2, 0.0])));
+        assert_eq!(
+            color(b"v 0 0 0 1 0.5"),
+            Ok(None),
+            "five numbers say no colour"
+        );
+        for bad in [
+            &b"v 0 0 0 0.5 x 1"[..],
+            b"v 0 0 0 0.5 -1 1",
+            b"v 0 0 0 nan 0 0",
+        ] {
+            assert!(color(bad).is_err(), "{:?}", String::from_utf8_lossy(bad));
+        }
         assert_eq!(
             statement(b"vt 0.25").unwrap(),
             Statement::TexCoord([0.25, 0.0])

@@ -16,10 +16,11 @@
 //!
 //! # Geometry
 //! A polygon becomes the fan from its first corner where every fan triangle winds its way, and is
-//! ear-clipped in its plane where one would not (`builder`). A face without normals
-//! in the file gets its polygon normal by Newell's method, which follows the winding and stays
-//! right for concave and slightly non-planar polygons; zero, NaN and infinite normals in the file
-//! are replaced by it too. Faces with no area (the Newell normal vanishes) are dropped with a
+//! ear-clipped in its plane where one would not (`builder`). A position may carry a colour
+//! (`v x y z r g b`); a mesh keeps one per vertex only where its file has them. A face without
+//! normals in the file gets its polygon normal by Newell's method, which follows the winding and
+//! stays right for concave and slightly non-planar polygons; zero, NaN and infinite normals in the
+//! file are replaced by it too. Faces with no area (the Newell normal vanishes) are dropped with a
 //! warning: they cover no pixel and have no direction to light.
 //!
 //! # Memory
@@ -249,6 +250,8 @@ fn read_faces(
 #[derive(Clone, Copy, Debug)]
 struct Corner {
     position: (u32, Vec3),
+    /// The position's colour, where the file gives positions colours.
+    color: Option<[f32; 3]>,
     uv: Option<(u32, [f32; 2])>,
     normal: Option<(u32, Vec3)>,
 }
@@ -258,9 +261,25 @@ struct Corner {
 #[derive(Default)]
 struct Attributes {
     positions: Vec<Vec3>,
+    /// Empty until a position of the piece has a colour; from then on one per position, white
+    /// for those written without.
+    colors: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
     normals: Vec<Vec3>,
 }
+
+impl Attributes {
+    fn push_position(&mut self, position: Vec3, color: Option<[f32; 3]>) {
+        if color.is_some() || !self.colors.is_empty() {
+            self.colors.resize(self.positions.len(), WHITE);
+            self.colors.push(color.unwrap_or(WHITE));
+        }
+        self.positions.push(position);
+    }
+}
+
+/// The colour of a position written without one, in a file whose other positions have them.
+const WHITE: [f32; 3] = [1.0; 3];
 
 /// Consecutive faces with no naming statement between them, built as they are read.
 #[derive(Default)]
@@ -460,7 +479,7 @@ impl<'a> Reader<'a> {
         }
         let events = &mut self.read.events;
         match statement {
-            Statement::Position(_) | Statement::TexCoord(_) | Statement::Normal(_) => {}
+            Statement::Position(..) | Statement::TexCoord(_) | Statement::Normal(_) => {}
             Statement::Face(rest) => self.face(rest, line)?,
             Statement::Group(name) => events.push(Event::Group {
                 name: name.text.into_owned(),
@@ -608,6 +627,7 @@ impl<'a> Reader<'a> {
         let position = resolve(corner.position, defined.positions, "vertex")?;
         Ok(Corner {
             position: (position, attributes.position(position)),
+            color: attributes.color(position),
             uv: corner
                 .uv
                 .map(|i| resolve(i, defined.uvs, "texture coordinate"))
@@ -777,6 +797,69 @@ mod tests {
         // Clockwise winding gives the opposite normal.
         let flipped = parse("v 0 0 0\nv 0 1 0\nv 1 0 0\nf 1 2 3\n");
         assert_eq!(flipped.parts[0].mesh.vertices[0].normal, [0.0, 0.0, -1.0]);
+    }
+
+    #[test]
+    fn vertex_colours_reach_their_vertices_and_files_without_them_hold_none() {
+        let plain = parse(&format!("{QUAD}f 1 2 3\n"));
+        assert!(plain.parts[0].mesh.colors.is_empty());
+        // The first position has no colour: white, beside the others' (0..=255 read as such).
+        let obj = "v 0 0 0\nv 1 0 0 1 0 0\nv 1 1 0 0 255 0\nv 0 1 0 0 0 0.5\nf 1 2 3 4\n";
+        let mesh = &parse(obj).parts[0].mesh;
+        assert_eq!(mesh.colors.len(), mesh.vertices.len());
+        let by_position: Vec<([f32; 3], [f32; 3])> = (0..mesh.vertices.len())
+            .map(|k| (mesh.vertices[k].position, mesh.colors[k]))
+            .collect();
+        for (position, color) in [
+            ([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]),
+            ([1.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            ([1.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
+            ([0.0, 1.0, 0.0], [0.0, 0.0, 0.5]),
+        ] {
+            assert!(
+                by_position.contains(&(position, color)),
+                "{position:?}: {by_position:?}"
+            );
+        }
+        // Smoothed and welded, every vertex keeps its position's colour.
+        let options = ReadOptions {
+            groups: Groups::Auto,
+            normals: Normals::Smooth(60.0),
+        };
+        let cube_path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/assimp/cube_with_vertexcolors.obj");
+        let bytes = std::fs::read(&cube_path).unwrap();
+        let written: Vec<([f32; 3], [f32; 3])> = String::from_utf8_lossy(&bytes)
+            .lines()
+            .filter_map(|line| line.strip_prefix("v "))
+            .map(|rest| {
+                let n: Vec<f32> = rest
+                    .split_whitespace()
+                    .map(|x| x.parse().unwrap())
+                    .collect();
+                ([n[0], n[1], n[2]], [n[3], n[4], n[5]])
+            })
+            .collect();
+        for normals in [Normals::default(), options.normals] {
+            let file = read_obj(
+                &bytes[..],
+                bytes.len() as u64,
+                &cube_path,
+                ReadOptions { normals, ..options },
+                None,
+            )
+            .unwrap();
+            let mesh = &file.parts[0].mesh;
+            assert_eq!(mesh.colors.len(), mesh.vertices.len());
+            for (k, vertex) in mesh.vertices.iter().enumerate() {
+                assert!(
+                    written.contains(&(vertex.position, mesh.colors[k])),
+                    "{normals:?}: vertex {k} at {:?} has {:?}",
+                    vertex.position,
+                    mesh.colors[k]
+                );
+            }
+        }
     }
 
     #[test]

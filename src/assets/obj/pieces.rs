@@ -92,7 +92,7 @@ pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> 
         };
         read.has_attributes = true;
         match statement {
-            Ok(Statement::Position(p)) => attributes.positions.push(p),
+            Ok(Statement::Position(p, color)) => attributes.push_position(p, color),
             Ok(Statement::TexCoord(uv)) => attributes.uvs.push(uv),
             Ok(Statement::Normal(n)) => attributes.normals.push(n),
             Ok(_) => {}
@@ -104,6 +104,7 @@ pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> 
     }
     // Kept until the file is read: none keeps the spare room it grew with.
     read.attributes.positions.shrink_to_fit();
+    read.attributes.colors.shrink_to_fit();
     read.attributes.uvs.shrink_to_fit();
     read.attributes.normals.shrink_to_fit();
     if let Some(progress) = progress {
@@ -201,6 +202,13 @@ fn joined_mesh(segments: Vec<MeshData>) -> MeshData {
     let mut mesh = segments.next().unwrap_or_default();
     for segment in segments {
         let base = mesh.vertices.len() as u32;
+        if !segment.colors.is_empty() || !mesh.colors.is_empty() {
+            // Vertices of a segment without colours are white beside those with.
+            mesh.colors.resize(mesh.vertices.len(), [1.0; 3]);
+            grow_for(&mut mesh.colors, segment.vertices.len(), vertex_count);
+            mesh.colors
+                .extend((0..segment.vertices.len()).map(|k| segment.color(k)));
+        }
         grow_for(&mut mesh.vertices, segment.vertices.len(), vertex_count);
         mesh.vertices.extend_from_slice(&segment.vertices);
         grow_for(&mut mesh.indices, segment.indices.len(), index_count);

@@ -112,7 +112,8 @@ pub(super) struct PieceStart {
 pub(super) enum Finished<F> {
     Attributes {
         index: usize,
-        read: PieceAttributes,
+        /// Boxed: the attributes' lists beside a face pass's few fields.
+        read: Box<PieceAttributes>,
         bytes: Vec<u8>,
     },
     Faces {
@@ -253,6 +254,12 @@ impl<'a> AttributeLookup<'a> {
         attributes.positions[at]
     }
 
+    /// The position's colour, `None` where its piece has no coloured position.
+    pub fn color(&self, index: u32) -> Option<[f32; 3]> {
+        let (attributes, at) = self.find(0, index, |c| c.positions, |a| a.positions.len());
+        attributes.colors.get(at).copied()
+    }
+
     pub fn uv(&self, index: u32) -> [f32; 2] {
         let (attributes, at) = self.find(1, index, |c| c.uvs, |a| a.uvs.len());
         attributes.uvs[at]
@@ -362,7 +369,7 @@ where
                 };
                 match done {
                     Finished::Attributes { index, read, bytes } => {
-                        first_passes.insert(index, (read, bytes));
+                        first_passes.insert(index, (*read, bytes));
                         while next.stopped_after.is_none()
                             && let Some((mut read, bytes)) = first_passes.remove(&next.started)
                         {
@@ -428,7 +435,7 @@ fn run<F>(
     match job {
         Job::Attributes { index, bytes } => Finished::Attributes {
             index,
-            read: super::pieces::read_attributes(&bytes, progress),
+            read: Box::new(super::pieces::read_attributes(&bytes, progress)),
             bytes,
         },
         Job::Faces {

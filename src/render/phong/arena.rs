@@ -5,17 +5,23 @@
 //! The arena is packed again whenever the scene's mesh list changes (a reload): the meshes it
 //! already held are copied on the GPU into the new buffers, only new ones come from the CPU,
 //! and no gap is left where a mesh went away.
+//!
+//! Where a mesh has vertex colours, a third buffer holds a colour for every vertex of the arena
+//! (white for meshes without), as lighting reads it in the scene's colour mode; a scene without
+//! coloured meshes makes none.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::core::color::ColorMode;
 use crate::core::mesh::{MeshData, Vertex};
 use crate::render::Gpu;
 
 const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
 const INDEX_BYTES: u64 = std::mem::size_of::<u32>() as u64;
+const COLOR_BYTES: u64 = std::mem::size_of::<[f32; 3]>() as u64;
 
 /// Where one mesh lies in the arena.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +38,8 @@ pub(super) struct GpuMesh {
 pub(super) struct ArenaBuffers {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
+    /// Where a mesh has vertex colours: one per vertex of the arena, in `colors_for`'s mode.
+    pub colors: Option<(wgpu::Buffer, ColorMode)>,
 }
 
 #[derive(Default)]
@@ -51,16 +59,44 @@ impl MeshArena {
         self.meshes.get(mesh as usize)?.1.as_ref()
     }
 
-    /// Holds exactly `wanted`, in its order: unchanged, or packed again. Returns how many
-    /// meshes were written from the CPU; what the device refused goes to `problems`, and its
-    /// meshes are not drawn.
-    pub fn sync(&mut self, gpu: &Gpu, wanted: &[Arc<MeshData>], problems: &mut Vec<String>) -> u64 {
+    /// Whether mesh `mesh` has vertex colours (and is drawn with them).
+    pub fn has_colors(&self, mesh: u32) -> bool {
+        self.meshes
+            .get(mesh as usize)
+            .is_some_and(|(mesh, place)| place.is_some() && !mesh.colors.is_empty())
+    }
+
+    /// Whether the arena holds vertex colours stored for another mode than `mode`.
+    pub fn colors_not_in(&self, mode: ColorMode) -> bool {
+        self.buffers
+            .as_ref()
+            .and_then(|buffers| buffers.colors.as_ref())
+            .is_some_and(|(_, stored)| *stored != mode)
+    }
+
+    /// Holds exactly `wanted`, in its order: unchanged, or packed again; the vertex colours in
+    /// `color_mode`. Returns how many meshes were written from the CPU; what the device refused
+    /// goes to `problems`, and its meshes are not drawn.
+    pub fn sync(
+        &mut self,
+        gpu: &Gpu,
+        wanted: &[Arc<MeshData>],
+        color_mode: ColorMode,
+        problems: &mut Vec<String>,
+    ) -> u64 {
         let unchanged = wanted.len() == self.meshes.len()
             && wanted
                 .iter()
                 .zip(&self.meshes)
                 .all(|(mesh, (held, _))| Arc::ptr_eq(mesh, held));
         if unchanged {
+            if let Some(buffers) = &mut self.buffers
+                && let Some((colors, mode)) = &mut buffers.colors
+                && *mode != color_mode
+            {
+                write_colors(gpu, colors, &self.meshes, color_mode);
+                *mode = color_mode;
+            }
             return 0;
         }
         let held: HashMap<*const MeshData, GpuMesh> = self
@@ -90,6 +126,20 @@ impl MeshArena {
                     wgpu::BufferUsages::INDEX,
                     index_count * INDEX_BYTES,
                 ),
+                colors: self
+                    .meshes
+                    .iter()
+                    .any(|(mesh, place)| place.is_some() && !mesh.colors.is_empty())
+                    .then(|| {
+                        let colors = arena_buffer(
+                            gpu,
+                            "mesh vertex colours",
+                            wgpu::BufferUsages::VERTEX,
+                            vertex_count * COLOR_BYTES,
+                        );
+                        write_colors(gpu, &colors, &self.meshes, color_mode);
+                        (colors, color_mode)
+                    }),
             };
             let written = self.fill(gpu, &buffers, &held, old.as_ref());
             (buffers, written)
@@ -174,6 +224,28 @@ impl MeshArena {
         gpu.queue.submit([encoder.finish()]);
         written
     }
+}
+
+/// Writes every placed mesh's vertex colours into `colors` at its vertices' places, white for
+/// a mesh without, as lighting in `mode` reads them: from the CPU, since a coloured scene's
+/// colours are few beside its vertices and a change of mode decodes them all again.
+fn write_colors(
+    gpu: &Gpu,
+    colors: &wgpu::Buffer,
+    meshes: &[(Arc<MeshData>, Option<GpuMesh>)],
+    mode: ColorMode,
+) {
+    let mut all = Vec::new();
+    for (mesh, place) in meshes {
+        if place.is_some() {
+            all.extend(
+                (0..mesh.vertices.len())
+                    .map(|k| mode.linear(glam::Vec3::from(mesh.color(k))).to_array()),
+            );
+        }
+    }
+    gpu.queue
+        .write_buffer(colors, 0, bytemuck::cast_slice(&all));
 }
 
 /// Each mesh's place, one after another, and the vertices and indices of all of them; a mesh

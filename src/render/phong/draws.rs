@@ -144,6 +144,9 @@ impl DrawCalls {
             return false;
         };
         pass.set_vertex_buffer(0, buffers.vertices.slice(..));
+        if let Some((colors, _)) = &buffers.colors {
+            pass.set_vertex_buffer(2, colors.slice(..));
+        }
         pass.set_index_buffer(buffers.indices.slice(..), wgpu::IndexFormat::Uint32);
         if self.indirect.is_some() {
             pass.set_vertex_buffer(1, instances.slice(..));

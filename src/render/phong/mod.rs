@@ -319,6 +319,14 @@ impl PhongRenderer {
         self.pipelines.has_texture_layout() || !self.map_groups.is_empty()
     }
 
+    /// Whether a buffer of vertex colours was made (only for a scene with coloured meshes).
+    pub fn has_color_resources(&self) -> bool {
+        self.meshes
+            .buffers
+            .as_ref()
+            .is_some_and(|buffers| buffers.colors.is_some())
+    }
+
     /// Records the pass into `encoder`; `frame` must match the target the renderer was made for.
     pub fn draw(
         &mut self,
@@ -363,7 +371,18 @@ impl PhongRenderer {
         if let Some(camera) = &camera {
             self.cull(camera, aspect);
         }
-        for variant in [Variant::Untextured, Variant::Textured] {
+        // A coloured part without maps binds blank ones, which no texture upload made.
+        let colored: Vec<Maps<u32>> = self
+            .draw_list
+            .batches
+            .iter()
+            .filter(|b| b.key.variant == Variant::Colored)
+            .filter_map(|b| b.key.maps)
+            .collect();
+        for maps in colored {
+            self.prepare_maps(maps);
+        }
+        for variant in Variant::ALL {
             if self
                 .draw_list
                 .batches
@@ -518,11 +537,13 @@ impl PhongRenderer {
             .iter(world)
             .filter_map(|(entity, mesh, surface, marker)| {
                 let slot = *self.objects.slot_of.get(&entity)?;
-                let maps = (!surface.maps.is_empty()).then(|| surface.maps.map(|_, t| Some(t.0)));
-                let variant = if maps.is_some() {
-                    Variant::Textured
-                } else {
-                    Variant::Untextured
+                let colored = self.meshes.has_colors(mesh.0);
+                let maps = (colored || !surface.maps.is_empty())
+                    .then(|| surface.maps.map(|_, t| Some(t.0)));
+                let variant = match (colored, maps.is_some()) {
+                    (true, _) => Variant::Colored,
+                    (false, true) => Variant::Textured,
+                    (false, false) => Variant::Untextured,
                 };
                 let key = BatchKey {
                     variant,

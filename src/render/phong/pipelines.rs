@@ -37,11 +37,21 @@ pub(crate) fn shadowed_shader_source() -> String {
     )
 }
 
-/// Draws with the textured pipeline or the plain one.
+/// Draws with the plain pipeline, the textured one, or the one for meshes with vertex colours
+/// (which binds the maps too, blank where a part has none, and the arena's colour buffer).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(super) enum Variant {
     Untextured,
     Textured,
+    Colored,
+}
+
+impl Variant {
+    pub const ALL: [Variant; 3] = [Variant::Untextured, Variant::Textured, Variant::Colored];
+
+    pub fn binds_maps(self) -> bool {
+        self != Variant::Untextured
+    }
 }
 
 /// Where the Phong terms are evaluated.
@@ -321,10 +331,10 @@ impl PipelineLibrary {
 
     fn build(&self, gpu: &Gpu, key: PipelineKey) -> wgpu::RenderPipeline {
         let device = &gpu.device;
-        let texture_layout = match key.variant {
-            Variant::Untextured => None,
-            Variant::Textured => Some(self.texture_layout(device)),
-        };
+        let texture_layout = key
+            .variant
+            .binds_maps()
+            .then(|| self.texture_layout(device));
         let shadows = key.shadowed.then(|| self.shadows(gpu));
         let shadow_layout = shadows.as_ref().map(|s| &s.main_layout);
         let layouts = [
@@ -360,7 +370,14 @@ impl PipelineLibrary {
             (Lighting::PerVertex, Variant::Textured) => {
                 ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
             }
+            (Lighting::PerFragment, Variant::Colored) => {
+                ("vs_colored", "fs_colored", vertex_layout())
+            }
+            (Lighting::PerVertex, Variant::Colored) => {
+                ("vs_gouraud_colored", "fs_gouraud_textured", vertex_layout())
+            }
         };
+        let colors = (key.variant == Variant::Colored).then(color_layout);
         let constants = key.lights.constants();
         let specialised = wgpu::PipelineCompilationOptions {
             constants: &constants,
@@ -373,7 +390,7 @@ impl PipelineLibrary {
                 module,
                 entry_point: Some(vertex_entry),
                 compilation_options: specialised.clone(),
-                buffers: &[Some(vertices), Some(instance_layout())],
+                buffers: &[Some(vertices), Some(instance_layout()), colors],
             },
             // Two-sided: nothing is culled, the shader turns back faces' normals around.
             primitive: wgpu::PrimitiveState {
@@ -542,7 +559,7 @@ impl Pipelines {
         if self.taken.contains_key(&key) {
             return None;
         }
-        if variant == Variant::Textured {
+        if variant.binds_maps() {
             self.texture_layout(&gpu.device);
         }
         let pipeline = self.library.pipeline(gpu, key);
@@ -574,6 +591,16 @@ fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
+    }
+}
+
+/// The arena's colour buffer: one colour a vertex, beside the vertex buffer (slot 2).
+fn color_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![12 => Float32x3];
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<[f32; 3]>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes: &ATTRIBUTES,
     }

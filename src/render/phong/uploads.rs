@@ -367,7 +367,9 @@ fn sync_by_identity<T, G>(
 
 impl PhongRenderer {
     fn sync_meshes(&mut self, meshes: &Meshes) {
-        self.stats.meshes += self.meshes.sync(&self.gpu, &meshes.0, &mut self.problems);
+        self.stats.meshes +=
+            self.meshes
+                .sync(&self.gpu, &meshes.0, self.color_mode, &mut self.problems);
     }
 
     /// Keeps each image's GPU copies while the image stays; a new or changed image gets an
@@ -381,7 +383,7 @@ impl PhongRenderer {
     }
 
     /// Makes the bind group of one set of maps, uploading the images it needs.
-    fn prepare_maps(&mut self, maps: Maps<u32>) {
+    pub(super) fn prepare_maps(&mut self, maps: Maps<u32>) {
         if self.map_groups.contains_key(&maps) {
             return;
         }
@@ -549,11 +551,12 @@ type ObjectData = (
     Ref<'static, MeshId>,
 );
 
-/// Uploads meshes the renderer has not seen (all of them after a reload replaces the list).
-/// A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
+/// Uploads meshes the renderer has not seen (all of them after a reload replaces the list),
+/// and vertex colours again after a change of colour mode. A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
 /// everything.
 pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
-    if meshes.is_changed() || renderer.fresh {
+    let recolor = renderer.meshes.colors_not_in(renderer.color_mode);
+    if meshes.is_changed() || renderer.fresh || recolor {
         renderer.sync_meshes(&meshes);
     }
 }
