@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use super::cache::{AssetCache, ObjError, cached};
 use super::obj::{self, ObjFile, ObjPart, ReadOptions};
-use super::source::FileKind;
+use super::source::{FileKind, ReadError};
 use super::texture::TextureRefusal;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
@@ -289,14 +289,7 @@ impl Loader<'_> {
                 let loaded = match self.mtls.get(file) {
                     Some(known) => Ok(known.clone()),
                     None => self
-                        .cache
-                        .read_as_named(file, FileKind::Mtl)
-                        .map(|(bytes, hash, other)| {
-                            if let Some(other) = other {
-                                self.took_instead(file, &other, "MTL file");
-                            }
-                            (bytes, hash)
-                        })
+                        .read_as_named(file, FileKind::Mtl, "MTL file")
                         .map_err(|e| {
                             let asked =
                                 format!("mtllib on {}:{}", obj_path.display(), library.line);
@@ -434,16 +427,26 @@ impl Loader<'_> {
         result.map_err(|e| self.problems.push(e)).ok()
     }
 
-    /// `named` was not there and `other`, beside it, was read in its place: said, and watched.
-    fn took_instead(&mut self, named: &Path, other: &Path, what: &str) {
-        self.list(other);
-        self.warnings.push(InputError::new(
-            named,
-            format!(
-                "no such file; took {}, whose name differs only in letter case, as the {what}",
-                other.display()
-            ),
-        ));
+    /// Reads `path` through the cache, or where it is not there the file beside it whose name
+    /// differs only in letter case: that one is said as taken for `what`, and watched.
+    fn read_as_named(
+        &mut self,
+        path: &Path,
+        kind: FileKind,
+        what: &str,
+    ) -> Result<(Vec<u8>, u64), ReadError> {
+        let (bytes, hash, other) = self.cache.read_as_named(path, kind)?;
+        if let Some(other) = other {
+            self.list(&other);
+            self.warnings.push(InputError::new(
+                path,
+                format!(
+                    "no such file; took {}, whose name differs only in letter case, as the {what}",
+                    other.display()
+                ),
+            ));
+        }
+        Ok((bytes, hash))
     }
 
     fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
@@ -453,14 +456,7 @@ impl Loader<'_> {
         self.list(path);
         let limits = self.cache.limits;
         let loaded = self
-            .cache
-            .read_as_named(path, FileKind::Texture)
-            .map(|(bytes, hash, other)| {
-                if let Some(other) = other {
-                    self.took_instead(path, &other, &format!("{role} texture"));
-                }
-                (bytes, hash)
-            })
+            .read_as_named(path, FileKind::Texture, &format!("{role} texture"))
             .map_err(|e| {
                 TextureRefusal::Unreadable(InputError::new(
                     path,

@@ -171,14 +171,14 @@ fn read_scene(
     if model::is_model(path) {
         return model::load(path, cache, up).map(with_view_warnings);
     }
-    if let Some(format) = model::other_format(path, None) {
+    if let Some(format) = model::other_format_named(path) {
         return Err(model::refuse_other_format(path, format).into());
     }
     cache.begin_load(path);
     let (bytes, _) = cache
         .read(path, source::FileKind::Scene)
         .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
-    if let Some(format) = model::other_format(path, Some(&bytes)) {
+    if let Some(format) = model::other_format_within(&bytes) {
         return Err(model::refuse_other_format(path, format).into());
     }
     let desc = parse_scene_bytes(&bytes, path)?;

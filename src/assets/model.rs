@@ -30,9 +30,9 @@ pub fn is_scene_file(path: &Path) -> bool {
     has_extension(path, "ron")
 }
 
-/// The 3D format other than OBJ and RON that `path` is, by its extension or, given them, its
-/// first bytes: so a PLY handed over as a scene is named as one rather than read as bad RON.
-pub fn other_format(path: &Path, bytes: Option<&[u8]>) -> Option<&'static str> {
+/// The 3D format other than OBJ and RON that `path`'s extension names: so a PLY handed over as a
+/// scene is named as one rather than read as bad RON.
+pub fn other_format_named(path: &Path) -> Option<&'static str> {
     const BY_EXTENSION: &[(&str, &str)] = &[
         ("ply", "PLY"),
         ("stl", "STL"),
@@ -45,13 +45,14 @@ pub fn other_format(path: &Path, bytes: Option<&[u8]>) -> Option<&'static str> {
         ("usda", "USD"),
         ("usdz", "USD"),
     ];
-    if let Some((_, format)) = BY_EXTENSION
+    BY_EXTENSION
         .iter()
         .find(|(extension, _)| has_extension(path, extension))
-    {
-        return Some(format);
-    }
-    let bytes = bytes?;
+        .map(|(_, format)| *format)
+}
+
+/// The 3D format other than OBJ and RON that a file's first bytes say it is, whatever its name.
+pub fn other_format_within(bytes: &[u8]) -> Option<&'static str> {
     let starts = |magic: &[u8]| bytes.starts_with(magic);
     if starts(b"ply\n") || starts(b"ply\r\n") {
         Some("PLY")

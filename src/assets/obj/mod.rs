@@ -693,6 +693,11 @@ mod tests {
         parse_as(text, Groups::Auto)
     }
 
+    /// Reads `bytes` as the stream of the file `path`, as `options` say.
+    fn read_as(bytes: &[u8], path: &Path, options: ReadOptions) -> Result<ObjFile, InputError> {
+        read_obj(bytes, bytes.len() as u64, path, options, None)
+    }
+
     fn names(obj: &ObjFile) -> Vec<&str> {
         obj.parts.iter().map(|p| p.name.as_str()).collect()
     }
@@ -841,14 +846,7 @@ mod tests {
             })
             .collect();
         for normals in [Normals::default(), options.normals] {
-            let file = read_obj(
-                &bytes[..],
-                bytes.len() as u64,
-                &cube_path,
-                ReadOptions { normals, ..options },
-                None,
-            )
-            .unwrap();
+            let file = read_as(&bytes, &cube_path, ReadOptions { normals, ..options }).unwrap();
             let mesh = &file.parts[0].mesh;
             assert_eq!(mesh.colors.len(), mesh.vertices.len());
             for (k, vertex) in mesh.vertices.iter().enumerate() {
@@ -928,17 +926,12 @@ mod tests {
     #[test]
     fn soft_problems_read_on_with_a_warning_each() {
         let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\ng caf\xE9\nusemtl\nf 1/1/1 2/2/2 3/3/3\n";
-        let file = read_obj(
-            &text[..],
-            text.len() as u64,
-            Path::new("soft.obj"),
-            ReadOptions {
-                groups: Groups::Standard,
-                normals: Normals::File,
-            },
-            None,
-        )
-        .expect("soft problems are not errors");
+        let standard = ReadOptions {
+            groups: Groups::Standard,
+            normals: Normals::File,
+        };
+        let file =
+            read_as(text, Path::new("soft.obj"), standard).expect("soft problems are not errors");
         let warnings: Vec<String> = file.warnings.iter().map(ToString::to_string).collect();
         assert_eq!(
             warnings,
@@ -955,17 +948,7 @@ mod tests {
         assert!(!file.parts[0].mesh.has_uvs);
         // What is there but out of range is still an error: the file is broken, not short.
         let broken = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/3\n";
-        let error = read_obj(
-            &broken[..],
-            broken.len() as u64,
-            Path::new("broken.obj"),
-            ReadOptions {
-                groups: Groups::Standard,
-                normals: Normals::File,
-            },
-            None,
-        )
-        .unwrap_err();
+        let error = read_as(broken, Path::new("broken.obj"), standard).unwrap_err();
         assert!(error.to_string().starts_with("broken.obj:5: "), "{error}");
     }
 
