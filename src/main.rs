@@ -10,7 +10,10 @@ static ALLOCATOR: phong::bench::heap::CountingAllocator = phong::bench::heap::Co
 
 fn main() -> ExitCode {
     give_mesa_a_runtime_dir();
-    let cli = phong::cli::Cli::parse();
+    let cli = match phong::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(refusal) => return phong::cli::refused(&refusal),
+    };
     cli.init_logging();
     phong::cli::run(cli)
 }

@@ -2,15 +2,20 @@
 //! GIF), the image format its extension names, checked before anything is drawn, and writes
 //! that leave the whole file or nothing.
 //!
+//! Every file being written is known until it is in place, so that a process told to stop can
+//! remove what it left unfinished ([`remove_unfinished`]).
+//!
 //! Knows images and paths only; what is drawn is the caller's business.
 
 use std::cell::RefCell;
+use std::ffi::{OsStr, OsString};
 use std::fmt;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::str::FromStr;
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, ImageFormat, RgbaImage};
@@ -104,6 +109,19 @@ impl StillFormat {
     }
 }
 
+/// Where a render of `scene` goes when `-o` names nothing: in the current folder, the scene's
+/// own name (every byte of it) and `.png`; `_{frame:04}.png` for a sequence, `_turntable.gif`
+/// for a turntable.
+pub fn default_path(scene: &Path, sequence: bool, turntable: bool) -> PathBuf {
+    let mut name = scene.file_stem().unwrap_or_default().to_os_string();
+    name.push(match (sequence, turntable) {
+        (false, _) => ".png",
+        (true, false) => "_{frame:04}.png",
+        (true, true) => "_turntable.gif",
+    });
+    PathBuf::from(name)
+}
+
 /// What `-o` names.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Output {
@@ -141,7 +159,6 @@ impl Output {
                 path.join("out.png").display()
             ));
         }
-        let text = path.to_string_lossy();
         let format = match ImageFormat::from_path(path) {
             Ok(ImageFormat::Gif) => None,
             _ => Some(StillFormat::of(path).map_err(|_| {
@@ -152,7 +169,7 @@ impl Output {
             })?),
         };
         // Other braces are a name's own: `renders{v2}/a.png` is a plain path.
-        let has_pattern = text.contains(FramePattern::MARK);
+        let has_pattern = FramePattern::holds_mark(path.as_os_str().as_encoded_bytes());
         let names = match (format, sequence, has_pattern) {
             (None, _, true) => {
                 return Err(format!(
@@ -165,7 +182,7 @@ impl Output {
                     path: path.to_path_buf(),
                 });
             }
-            (Some(_), true, true) => Names::Numbered(FramePattern::parse(&text)?),
+            (Some(_), true, true) => Names::Numbered(FramePattern::parse(path.as_os_str())?),
             (Some(_), true, false) => {
                 return Err(format!(
                     "{}: a sequence needs {{frame}} in the file name (frame_{{frame:04}}.png), or a .gif",
@@ -285,52 +302,69 @@ impl FrameSink {
     }
 }
 
-/// A file name with one `{frame}` or `{frame:0N}` in it (F3D's convention).
+/// A file name with one `{frame}` or `{frame:0N}` in it (F3D's convention). The name around
+/// it is kept byte for byte, whatever the file system allows in it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FramePattern {
-    before: String,
+    before: OsString,
     /// The digits frame numbers are padded to with zeros: 0 pads nothing.
     width: usize,
-    after: String,
+    after: OsString,
 }
 
 impl FramePattern {
     /// What starts the frame number in a name.
-    const MARK: &str = "{frame";
+    const MARK: &[u8] = b"{frame";
 
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let bad = || format!("{text}: write the frame number as {{frame}} or {{frame:04}}, once");
-        let open = text.find(Self::MARK).ok_or_else(bad)?;
-        let close = open + text[open..].find('}').ok_or_else(bad)?;
-        let width = match &text[open + 1..close] {
-            "frame" => 0,
-            spec => {
-                let digits = spec.strip_prefix("frame:0").ok_or_else(bad)?;
-                digits
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|w| *w <= 10)
-                    .ok_or_else(bad)?
-            }
+    fn holds_mark(name: &[u8]) -> bool {
+        name.windows(Self::MARK.len()).any(|w| w == Self::MARK)
+    }
+
+    pub fn parse(name: &OsStr) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "{}: write the frame number as {{frame}} or {{frame:04}}, once",
+                Path::new(name).display()
+            )
         };
-        let after = &text[close + 1..];
-        if after.contains(Self::MARK) {
+        let bytes = name.as_encoded_bytes();
+        let open = bytes
+            .windows(Self::MARK.len())
+            .position(|w| w == Self::MARK)
+            .ok_or_else(bad)?;
+        let close = open
+            + bytes[open..]
+                .iter()
+                .position(|&b| b == b'}')
+                .ok_or_else(bad)?;
+        let width = match &bytes[open + 1..close] {
+            b"frame" => 0,
+            spec => std::str::from_utf8(spec)
+                .ok()
+                .and_then(|spec| spec.strip_prefix("frame:0"))
+                .and_then(|digits| digits.parse::<usize>().ok())
+                .filter(|w| *w <= 10)
+                .ok_or_else(bad)?,
+        };
+        let after = &bytes[close + 1..];
+        if Self::holds_mark(after) {
             return Err(bad());
         }
+        // SAFETY: both pieces come from `as_encoded_bytes` of one OsStr, split just before the
+        // ASCII `{` and just after the ASCII `}`, which the standard library allows.
+        let piece = |bytes: &[u8]| unsafe { OsStr::from_encoded_bytes_unchecked(bytes) }.to_owned();
         Ok(Self {
-            before: text[..open].to_string(),
+            before: piece(&bytes[..open]),
             width,
-            after: after.to_string(),
+            after: piece(after),
         })
     }
 
     pub fn path(&self, frame: u32) -> PathBuf {
-        PathBuf::from(format!(
-            "{}{frame:0width$}{}",
-            self.before,
-            self.after,
-            width = self.width
-        ))
+        let mut name = self.before.clone();
+        name.push(format!("{frame:0width$}", width = self.width));
+        name.push(&self.after);
+        PathBuf::from(name)
     }
 }
 
@@ -348,7 +382,7 @@ pub fn write_still(image: &RgbaImage, path: &Path, format: StillFormat) -> Resul
     };
     written.map_err(|e| cannot_write(path, e))?;
     writer.flush().map_err(|e| cannot_write(path, e))?;
-    put_in_place(temporary, path)
+    temporary.put_in_place()
 }
 
 /// Writes `bytes` to `path` as a whole or not at all, as [`write_still`] does.
@@ -357,7 +391,7 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
     file.write_all(bytes)
         .and_then(|()| file.flush())
         .map_err(|e| cannot_write(path, e))?;
-    put_in_place(temporary, path)
+    temporary.put_in_place()
 }
 
 /// A looping animated GIF, written frame by frame into a temporary file and moved into place by
@@ -365,7 +399,7 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
 pub struct GifWriter {
     encoder: GifEncoder<KeepsErrors>,
     first_error: Rc<RefCell<Option<io::Error>>>,
-    temporary: TempPath,
+    temporary: Unfinished,
     path: PathBuf,
     centiseconds: u16,
 }
@@ -423,7 +457,7 @@ impl GifWriter {
         if let Some(error) = self.first_error.take() {
             return Err(cannot_write(&self.path, error));
         }
-        put_in_place(self.temporary, &self.path)
+        self.temporary.put_in_place()
     }
 }
 
@@ -462,9 +496,58 @@ impl Drop for KeepsErrors {
     }
 }
 
+/// A file being written: a temporary file beside its destination, removed when dropped
+/// unfinished, and listed in [`UNFINISHED`] until then.
+struct Unfinished {
+    temporary: Option<TempPath>,
+    listed: PathBuf,
+    destination: PathBuf,
+}
+
+/// Every [`Unfinished`] file of the process: its temporary path and its destination.
+static UNFINISHED: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
+
+fn unfinished() -> MutexGuard<'static, Vec<(PathBuf, PathBuf)>> {
+    // A list of paths is whole whatever panicked while holding it.
+    UNFINISHED.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl Unfinished {
+    fn put_in_place(mut self) -> Result<(), String> {
+        let temporary = self.temporary.take().expect("put in place once");
+        temporary
+            .persist(&self.destination)
+            .map_err(|e| cannot_write(&self.destination, e.error))
+    }
+}
+
+impl Drop for Unfinished {
+    fn drop(&mut self) {
+        // Removed (when unfinished) before it leaves the list, so that a signal between the
+        // two finds nothing left behind.
+        drop(self.temporary.take());
+        unfinished().retain(|(listed, _)| *listed != self.listed);
+    }
+}
+
+/// Removes every file this process was writing and had not finished, and keeps any other from
+/// being started: for a process about to exit on a signal, which runs no destructors. Returns
+/// the destinations left unwritten.
+pub fn remove_unfinished() -> Vec<PathBuf> {
+    let list = unfinished();
+    let destinations = list
+        .iter()
+        .filter(|(temporary, _)| std::fs::remove_file(temporary).is_ok())
+        .map(|(_, destination)| destination.clone())
+        .collect();
+    // Held until the process ends: a writer that starts a file now waits for that.
+    std::mem::forget(list);
+    destinations
+}
+
 /// A temporary file in the destination's folder (made if missing), so the final rename never
 /// crosses file systems.
-fn temporary_beside(path: &Path) -> Result<(File, TempPath), String> {
+fn temporary_beside(path: &Path) -> Result<(File, Unfinished), String> {
     let folder = match path.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),
@@ -477,16 +560,21 @@ fn temporary_beside(path: &Path) -> Result<(File, TempPath), String> {
     // new file is, the umask deciding.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    Ok(builder
+    // Made and listed under the lock, so no file is made unseen by `remove_unfinished`.
+    let mut list = unfinished();
+    let (file, temporary) = builder
         .tempfile_in(folder)
         .map_err(|e| format!("cannot write into {}: {e}", folder.display()))?
-        .into_parts())
-}
-
-fn put_in_place(temporary: TempPath, path: &Path) -> Result<(), String> {
-    temporary
-        .persist(path)
-        .map_err(|e| cannot_write(path, e.error))
+        .into_parts();
+    list.push((temporary.to_path_buf(), path.to_path_buf()));
+    Ok((
+        file,
+        Unfinished {
+            listed: temporary.to_path_buf(),
+            temporary: Some(temporary),
+            destination: path.to_path_buf(),
+        },
+    ))
 }
 
 fn cannot_write(path: &Path, error: impl fmt::Display) -> String {

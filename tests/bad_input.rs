@@ -4,8 +4,12 @@
 //! naming the file (and line and byte where there is one) and what is wrong, then the warnings. Files no repository
 //! can hold (a FIFO, a device) are made here.
 //!
-//! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` files afresh and then
-//! fails, so a blessing run never passes; read every changed line before committing it.
+//! Each line is shown as a terminal shows it (control characters escaped). The `terminal-*`
+//! cases, whose names and paths hold bytes a terminal acts on, also keep in `printed` exactly
+//! what `phong check` prints for them, stdout then stderr.
+//!
+//! `PHONG_BLESS=1 cargo test --test bad_input` writes the `expected` and `printed` files afresh
+//! and then fails, so a blessing run never passes; read every changed line before committing it.
 
 mod common;
 
@@ -15,6 +19,7 @@ use std::sync::Arc;
 
 use phong::assets;
 use phong::core::error::Severity;
+use phong::core::terminal;
 use phong::core::texture::TextureImage;
 
 /// What loading the scene in `folder` says, with the folder's path left out of file names.
@@ -41,16 +46,33 @@ fn outcome(folder: &Path) -> String {
                     .map(|w| w.diagnostic(Severity::Warning)),
             )
             .collect(),
-        // Errors, then what the failed load also warned of (Problems' own Display).
-        Err(problems) => vec![problems.to_string()],
+        // Errors, then what the failed load also warned of.
+        Err(problems) => problems.diagnostics(),
     };
     // A folder itself (named as `.`) has no slash after it.
     let folder_itself = folder.display().to_string();
     lines
+        .iter()
+        .map(|line| terminal::visible(line))
+        .collect::<Vec<_>>()
         .join("\n")
         .replace(&prefix, "")
         .replace(&folder_itself, ".")
         + "\n"
+}
+
+/// What `phong check scene.ron` prints in `folder`, stdout then stderr, checked to hold no byte
+/// a terminal acts on but the line breaks.
+fn printed(folder: &Path) -> Vec<u8> {
+    let output = common::phong(folder, &["check", "scene.ron"]);
+    let shown = [output.stdout, output.stderr].concat();
+    let text = String::from_utf8_lossy(&shown);
+    assert!(
+        !text.chars().any(|c| c != '\n' && c.is_control()),
+        "{}: phong check printed a control character: {text:?}",
+        folder.display()
+    );
+    shown
 }
 
 /// A part as the corpus shows it: name, triangles, the material's name, source and terms, each
@@ -112,6 +134,24 @@ fn every_case_of_the_corpus_says_exactly_what_is_expected() {
     assert!(cases.len() >= 40, "the corpus holds {} cases", cases.len());
     let mut wrong = Vec::new();
     for case in &cases {
+        let printed_path = case.join("printed");
+        let terminal_case = case
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with("terminal-");
+        if terminal_case {
+            let shown = printed(case);
+            if bless {
+                std::fs::write(&printed_path, &shown).unwrap();
+            } else if std::fs::read(&printed_path).ok().as_ref() != Some(&shown) {
+                wrong.push(format!(
+                    "{}: phong check printed\n{}",
+                    case.display(),
+                    String::from_utf8_lossy(&shown)
+                ));
+            }
+        }
         let said = outcome(case);
         let expected_path = case.join("expected");
         if bless {

@@ -109,18 +109,40 @@ fn bad_arguments_are_input_errors() {
             &["render", "--turntable", "-1s"],
             "\"-1s\" is not a time above 0",
         ),
-        // A benchmark's inputs are checked before it measures anything.
+        // A benchmark's inputs are loaded before it measures anything, and said as every
+        // command says them.
         (
             &["bench", "load", "nothere.obj"],
-            "phong bench: error: cannot read nothere.obj: no such file",
+            "nothere.obj: error: cannot read OBJ file: no such file",
         ),
         (
             &["bench", "frame", "."],
-            "phong bench: error: cannot read .: a folder, not a regular file",
+            ".: error: cannot read scene file: a folder, not a regular file",
         ),
         (
+            &["bench", "reload", "--obj", "nothere.obj"],
+            "nothere.obj: error: cannot read OBJ file: no such file",
+        ),
+        // Sizes are bounded before anything is allocated for them.
+        (
             &["bench", "entities", "--counts", "10,0"],
-            "--counts: every count is 1 or more entities",
+            "invalid value '0' for '--counts <COUNTS>': a whole number from 1 to 2000000",
+        ),
+        (
+            &["bench", "entities", "--counts", "100000000"],
+            "invalid value '100000000' for '--counts <COUNTS>': a whole number from 1 to 2000000",
+        ),
+        (
+            &["bench", "load", "--triangles", "1000000000"],
+            "invalid value '1000000000' for '--triangles <TRIANGLES>': a whole number from 1 to 20000000",
+        ),
+        (
+            &["bench", "frame", "--parts", "100000000"],
+            "invalid value '100000000' for '--parts <PARTS>': a whole number from 0 to 1000000",
+        ),
+        (
+            &["bench", "frame", "--frames", "0"],
+            "invalid value '0' for '--frames <FRAMES>': a whole number from 1 to 100000",
         ),
     ] {
         assert_input_error(dir.path(), args, &[said]);

@@ -472,3 +472,72 @@ fn init_writes_the_scene_a_bare_model_opens_in_and_keeps_an_existing_file() {
         QUAD_OBJ
     );
 }
+
+/// SIGINT, SIGTERM and SIGHUP at moments spread over a run: phong exits with the shell's code
+/// for the signal (or has finished), leaves no temporary file, every image it wrote is whole,
+/// and an unfinished GIF is not written at all.
+#[test]
+fn a_signal_at_any_moment_leaves_whole_files_and_no_temporary_one() {
+    let scene = animated_scene();
+    // Moments from just after start-up to past the end of a short run, different for each
+    // signal and output (a fixed spread, so a failure comes back on the next run).
+    let mut moment_ms = 150u64;
+    for (signal, code) in [
+        (libc::SIGINT, 130),
+        (libc::SIGTERM, 143),
+        (libc::SIGHUP, 129),
+    ] {
+        for output in ["frame_{frame:03}.png", "out.gif"] {
+            for _ in 0..2 {
+                moment_ms = 100 + (moment_ms * 7 + 311) % 2900;
+                let dir = tempfile::tempdir().unwrap();
+                let child = std::process::Command::new(env!("CARGO_BIN_EXE_phong"))
+                    .current_dir(dir.path())
+                    .env("XDG_RUNTIME_DIR", common::runtime_dir())
+                    .args(["render", &scene, "--frames", "1500", "-o", output])
+                    .args(["--width", "160", "--height", "120"])
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap();
+                std::thread::sleep(std::time::Duration::from_millis(moment_ms));
+                // SAFETY: kill sends a signal to the child this test started and still owns.
+                unsafe { libc::kill(child.id() as i32, signal) };
+                let ended = child.wait_with_output().unwrap();
+                let said = String::from_utf8_lossy(&ended.stderr);
+                let what = format!("signal {signal} at {moment_ms} ms, -o {output}: {said}");
+                let finished = ended.status.success();
+                assert!(finished || ended.status.code() == Some(code), "{what}");
+                let names = names_in(dir.path());
+                assert!(
+                    !names.iter().any(|n| n.starts_with(".phong-")),
+                    "{what}: {names:?}"
+                );
+                if output.ends_with(".gif") {
+                    assert_eq!(names.contains(&"out.gif".to_string()), finished, "{what}");
+                    if finished {
+                        let gif = std::fs::File::open(dir.path().join("out.gif")).unwrap();
+                        let decoder =
+                            image::codecs::gif::GifDecoder::new(std::io::BufReader::new(gif))
+                                .unwrap();
+                        assert_eq!(decoder.into_frames().count(), 1500, "{what}");
+                    } else {
+                        assert!(
+                            said.contains("out.gif was not finished and is not written"),
+                            "{what}"
+                        );
+                    }
+                } else {
+                    for name in &names {
+                        assert_eq!(
+                            open(&dir.path().join(name)).dimensions(),
+                            (160, 120),
+                            "{what}"
+                        );
+                    }
+                    assert!(finished || names.len() < 1500, "{what}");
+                }
+            }
+        }
+    }
+}

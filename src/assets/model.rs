@@ -254,7 +254,8 @@ fn description(path: &Path, up: UpAxis) -> SceneDesc {
 
 /// A model's scene, as loading the model made it, as the commented RON file `phong init`
 /// writes: the same description, with `obj` as given, so the file loads into exactly this scene.
-pub fn scene_ron(scene: &SceneDesc, obj: &Path) -> String {
+/// `obj` is written as a RON string, escaped, so any name comes back as it was.
+pub fn scene_ron(scene: &SceneDesc, obj: &str) -> String {
     let position = |v: [f64; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
     let colour = |v: [f32; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
     let camera = &scene.camera;
@@ -304,7 +305,7 @@ Scene(
 {lights}    ],
     objects: [
         (
-            obj: {obj:?},
+            obj: {obj},
             groups: {groups:?}, // how `g` lines name parts: Auto, Standard or Closing
             // Faces without normals in the file are smoothed, split where they meet at more
             // than this many degrees; File keeps them flat.
@@ -314,7 +315,8 @@ Scene(
     ],
 )
 ",
-        name = obj.file_name().unwrap_or_default().to_string_lossy(),
+        // A comment ends at a line break: the name in it is made visible, with none left.
+        name = crate::core::terminal::visible(obj.rsplit(['/', '\\']).next().unwrap_or(obj)),
         eye = position(camera.eye),
         target = position(camera.target),
         up = position(camera.up),
@@ -324,7 +326,7 @@ Scene(
         background = colour(scene.background),
         color = scene.color,
         shading = scene.shading,
-        obj = obj.to_string_lossy(),
+        obj = ron::to_string(obj).expect("a string is always written"),
         groups = object.groups,
         normals = object.normals,
     )

@@ -237,11 +237,16 @@ fn copy_builtin_cornell_box(to: &Path) -> anyhow::Result<PathBuf> {
 
 /// Copies the plain files beside `obj` (its MTL and textures) into `to`; returns the OBJ's name.
 fn copy_folder_files(obj: &Path, to: &Path) -> anyhow::Result<PathBuf> {
-    let folder = obj.parent().unwrap_or(Path::new("."));
-    for entry in std::fs::read_dir(folder)? {
-        let path = entry?.path();
+    let folder = match obj.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    let cannot_read = |e| anyhow::anyhow!("cannot read the folder {}: {e}", folder.display());
+    for entry in std::fs::read_dir(folder).map_err(cannot_read)? {
+        let path = entry.map_err(cannot_read)?.path();
         if path.is_file() {
-            std::fs::copy(&path, to.join(path.file_name().unwrap_or_default()))?;
+            std::fs::copy(&path, to.join(path.file_name().unwrap_or_default()))
+                .map_err(|e| anyhow::anyhow!("cannot copy {}: {e}", path.display()))?;
         }
     }
     Ok(PathBuf::from(obj.file_name().unwrap_or_default()))

@@ -5,8 +5,11 @@
 //! 1 anything else (no graphics device, a device error). The work itself lives in the library
 //! modules.
 
+mod signals;
+
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -18,6 +21,7 @@ use crate::assets::{self, AssetCache, Limits, LoadedScene, Reading};
 use crate::core::color::ColorMode;
 use crate::core::error::{DIAGNOSTICS, Problems, Severity};
 use crate::core::material;
+use crate::core::terminal;
 use crate::ecs::components::{MeshId, PartOf, Surface, ViewAids};
 use crate::output;
 use crate::render::{self, Gpu, RenderSettings};
@@ -57,18 +61,17 @@ impl Cli {
         env_logger::Builder::new()
             .parse_filters(&filter)
             .format(|out, record| {
+                let message = record.args().to_string();
+                let message = terminal::visible(&message);
                 if record.target() == crate::core::error::DIAGNOSTICS {
-                    return std::io::Write::write_fmt(out, format_args!("{}\n", record.args()));
+                    return writeln!(out, "{message}");
                 }
                 let level = match record.level() {
                     log::Level::Warn => "warning".to_string(),
                     other => other.as_str().to_lowercase(),
                 };
                 let source = record.target().split("::").next().unwrap_or("phong");
-                std::io::Write::write_fmt(
-                    out,
-                    format_args!("{source}: {level}: {}\n", record.args()),
-                )
+                writeln!(out, "{source}: {level}: {message}")
             })
             .init();
     }
@@ -213,8 +216,8 @@ pub enum BenchCommand {
         /// built-in Cornell box].
         #[arg(long)]
         obj: Option<PathBuf>,
-        /// Edits of each kind.
-        #[arg(long, default_value_t = 20)]
+        /// Edits of each kind, 1 to 10,000.
+        #[arg(long, default_value_t = 20, value_parser = bounded(1, 10_000))]
         edits: usize,
     },
     /// OBJ reading: the engine's whole OBJ path against bare tobj plus the same vertex build,
@@ -223,21 +226,26 @@ pub enum BenchCommand {
         /// OBJ files to read besides the generated one.
         files: Vec<PathBuf>,
         /// Triangles in the generated OBJ, at least (a square grid of quads with texture
-        /// coordinates and normals).
-        #[arg(long, default_value_t = 2_000_000)]
+        /// coordinates and normals), 1 to 20,000,000 (a 1.2 GB OBJ).
+        #[arg(long, default_value_t = 2_000_000, value_parser = bounded(1, 20_000_000))]
         triangles: usize,
     },
     /// Many entities: the many-cubes grid (a cube and an octahedron in four presets) at each
     /// count: load, first frame, per-frame CPU and GPU time against a one-draw baseline.
     Entities {
-        /// Entity counts, comma-separated.
-        #[arg(long, value_delimiter = ',', default_values_t = [1, 1_000, 10_000, 100_000])]
+        /// Entity counts, comma-separated, each 1 to 2,000,000.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_values_t = [1, 1_000, 10_000, 100_000],
+            value_parser = bounded(1, 2_000_000)
+        )]
         counts: Vec<usize>,
         /// Every entity spins, so every slot changes every frame.
         #[arg(long)]
         animated: bool,
-        /// Frames timed at each count.
-        #[arg(long, default_value_t = 30)]
+        /// Frames timed at each count, 1 to 100,000.
+        #[arg(long, default_value_t = 30, value_parser = bounded(1, 100_000))]
         frames: usize,
     },
     /// Frame cost: the engine's frame against one draw of the same triangles with the same
@@ -245,11 +253,12 @@ pub enum BenchCommand {
     Frame {
         /// Scenes or OBJ models [default: the built-in Cornell box].
         scenes: Vec<PathBuf>,
-        /// Frames timed for each.
-        #[arg(long, default_value_t = 30)]
+        /// Frames timed for each, 1 to 100,000.
+        #[arg(long, default_value_t = 30, value_parser = bounded(1, 100_000))]
         frames: usize,
-        /// Also a generated OBJ of this many cubes, each a part with a mesh of its own (0: none).
-        #[arg(long, default_value_t = 0)]
+        /// Also a generated OBJ of this many cubes, each a part with a mesh of its own (0: none),
+        /// at most 1,000,000.
+        #[arg(long, default_value_t = 0, value_parser = bounded(0, 1_000_000))]
         parts: usize,
         /// Instead: the viewer's frames while the camera moves, drawn whole and drawn small and
         /// scaled up (as the viewer does when whole frames are slow), the camera orbiting.
@@ -267,17 +276,9 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
         BenchCommand::Entities { .. } => Vec::new(),
     };
     check_bench_inputs(&named)?;
-    if let BenchCommand::Entities { counts, .. } = &what
-        && counts.contains(&0)
-    {
-        return Err(bad_argument(
-            "bench",
-            "--counts: every count is 1 or more entities".to_string(),
-        ));
-    }
     let table = match what {
         BenchCommand::Reload { obj, edits } => {
-            crate::bench::reload_latency(obj.as_deref(), if quick { 2 } else { edits.max(1) })
+            crate::bench::reload_latency(obj.as_deref(), if quick { 2 } else { edits })
         }
         BenchCommand::Load { files, triangles } => {
             crate::bench::obj_loading(&files, if quick { 20_000 } else { triangles })
@@ -290,7 +291,7 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             let (counts, frames) = if quick {
                 (vec![1, 1_000], 3)
             } else {
-                (counts, frames.max(1))
+                (counts, frames)
             };
             crate::bench::entities(&counts, animated, frames)
         }
@@ -303,7 +304,7 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             let (frames, parts) = if quick {
                 (3, parts.min(500))
             } else {
-                (frames.max(1), parts)
+                (frames, parts)
             };
             if interactive {
                 crate::bench::moving_frame_cost(&scenes, frames)
@@ -313,7 +314,7 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
         }
     };
     table
-        .map(|table| print!("{table}"))
+        .map(|table| terminal::print_text(&table))
         .map_err(|e| Failure::Other(e.to_string()))
 }
 
@@ -324,16 +325,23 @@ fn frame_count(text: &str) -> Result<u32, String> {
     })
 }
 
-/// The files a benchmark reads, checked before seconds of measuring: one that cannot be read is
-/// the user's mistake, named (exit 2), as for the other commands.
+/// The files a benchmark reads, loaded once before seconds of measuring: one that does not load
+/// is the user's to mend, said as every command says it (exit 2).
 fn check_bench_inputs(paths: &[&Path]) -> Result<(), Failure> {
     for path in paths {
-        // An OBJ's size limit is the largest of the kinds a benchmark reads.
-        source::open(path, source::FileKind::Obj).map_err(|why| {
-            bad_argument("bench", format!("cannot read {}: {why}", path.display()))
-        })?;
+        load_without_drawing(path, &Default::default())?;
     }
     Ok(())
+}
+
+/// A size a benchmark allocates for, bounded before anything is: `min` to `max`.
+fn bounded(min: usize, max: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |text| {
+        text.parse()
+            .ok()
+            .filter(|n| (min..=max).contains(n))
+            .ok_or_else(|| format!("a whole number from {min} to {max} is needed"))
+    }
 }
 
 /// How the scene is shaded, shared by `render` and `view`.
@@ -472,7 +480,21 @@ impl From<Problems> for Failure {
     }
 }
 
+/// What clap says of arguments it could not take (or of `--help` and `--version`), printed as
+/// every other line is: an argument quoted back may hold any byte.
+pub fn refused(refusal: &clap::Error) -> ExitCode {
+    // Plain text: clap's colours would be escaped as any other control character.
+    let text = refusal.render().to_string();
+    if refusal.use_stderr() {
+        terminal::eprint_each(text.lines());
+    } else {
+        terminal::print_text(&text);
+    }
+    ExitCode::from(u8::try_from(refusal.exit_code()).unwrap_or(2))
+}
+
 pub fn run(cli: Cli) -> ExitCode {
+    signals::remove_unfinished_files_on_stop();
     // No command is `phong view`, with its defaults.
     let command = cli.command.unwrap_or_else(|| {
         Cli::parse_from(["phong", "view"])
@@ -536,7 +558,7 @@ pub fn run(cli: Cli) -> ExitCode {
         }),
         Command::Inspect { scene } => {
             load_without_drawing(&scene_path(scene.as_deref()), &Default::default())
-                .map(|s| print!("{}", inspect(&s)))
+                .map(|s| terminal::print_text(&inspect(&s)))
                 .map_err(Failure::from)
         }
         Command::Check { scene, strict } => check_command(scene.as_deref(), strict),
@@ -560,18 +582,18 @@ pub fn run(cli: Cli) -> ExitCode {
             up,
         } => init_command(&model, output, force, up.unwrap_or_default()),
         Command::Materials => {
-            print!("{}", materials_table());
+            terminal::print_text(&materials_table());
             Ok(())
         }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(problems)) => {
-            eprintln!("{problems}");
+            terminal::eprint_each(problems.diagnostics().iter().map(String::as_str));
             ExitCode::from(2)
         }
         Err(Failure::Other(message)) => {
-            eprintln!("phong: error: {message}");
+            terminal::eprint(&format!("phong: error: {message}"));
             ExitCode::from(1)
         }
     }
@@ -690,14 +712,9 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
         When::Sequence { turntable, .. } => (true, turntable),
     };
     let scene_path = scene_path(job.scene.as_deref());
-    let output_path = job.output.unwrap_or_else(|| {
-        let stem = scene_path.file_stem().unwrap_or_default().to_string_lossy();
-        PathBuf::from(match (sequence, turntable) {
-            (false, _) => format!("{stem}.png"),
-            (true, None) => format!("{stem}_{{frame:04}}.png"),
-            (true, Some(_)) => format!("{stem}_turntable.gif"),
-        })
-    });
+    let output_path = job
+        .output
+        .unwrap_or_else(|| output::default_path(&scene_path, sequence, turntable.is_some()));
     let output =
         output::Output::parse(&output_path, sequence).map_err(|e| bad_argument("render", e))?;
 
@@ -748,7 +765,8 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     let mut sink = output::FrameSink::open(output, fps).map_err(unwritable)?;
     let progress = progress_bar(frames.count(), job.quiet || !sequence);
     for (frame, seconds) in frames.times() {
-        progress.set_message(sink.destination(frame).display().to_string());
+        let destination = sink.destination(frame).display().to_string();
+        progress.set_message(terminal::visible(&destination).into_owned());
         renderer.set_time(seconds);
         let image = renderer
             .render()
@@ -758,7 +776,10 @@ fn render_command(job: RenderJob) -> Result<(), Failure> {
     }
     progress.finish_and_clear();
     let wrote = sink.finish().map_err(unwritable)?;
-    println!("wrote {wrote}, {}x{}", settings.width, settings.height);
+    terminal::print(&format!(
+        "wrote {wrote}, {}x{}",
+        settings.width, settings.height
+    ));
     Ok(())
 }
 
@@ -930,10 +951,11 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
         map.save(&path)
             .map_err(|e| bad_argument("report", format!("cannot write {}: {e}", path.display())))?;
     }
-    println!(
-        "{markdown}\nwrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",
+    terminal::print_text(&markdown);
+    terminal::print(&format!(
+        "wrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",
         out.display()
-    );
+    ));
     Ok(())
 }
 
@@ -943,10 +965,10 @@ fn stability_command() -> Result<(), Failure> {
         .iter()
         .map(|case| crate::report::stability::run(case, &gpu))
         .collect();
-    print!("{}", crate::report::stability::markdown(&results));
+    terminal::print_text(&crate::report::stability::markdown(&results));
     let failed = results.iter().filter(|r| !r.passed).count();
     if failed == 0 {
-        println!("\n{} passed, 0 failed", results.len());
+        terminal::print_text(&format!("\n{} passed, 0 failed", results.len()));
         Ok(())
     } else {
         Err(Failure::Other(format!(
@@ -964,7 +986,7 @@ fn check_command(scene: Option<&Path>, strict: bool) -> Result<(), Failure> {
     let loaded = load_without_drawing(&scene_path(scene), &overrides)?;
     let triangles = loaded.triangle_count();
     let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
-    println!(
+    terminal::print(&format!(
         "{}: ok ({}, {}, {}, {}, {})",
         loaded.path.display(),
         count(loaded.objects.len(), "object"),
@@ -972,7 +994,7 @@ fn check_command(scene: Option<&Path>, strict: bool) -> Result<(), Failure> {
         count(triangles, "triangle"),
         count(loaded.desc.lights.len(), "light"),
         count(loaded.warnings.len(), "warning"),
-    );
+    ));
     Ok(())
 }
 
@@ -1005,10 +1027,10 @@ fn write_textures(out: &mut String, scene: &LoadedScene) {
         let _ = writeln!(
             out,
             "  {}: {}x{}, {}",
-            file.display(),
+            terminal::visible(&file.display().to_string()),
             image.width,
             image.height,
-            uses.join(", ")
+            terminal::visible(&uses.join(", "))
         );
     }
 }
@@ -1028,7 +1050,9 @@ fn count(n: usize, thing: &str) -> String {
 pub fn inspect(scene: &LoadedScene) -> String {
     let mut world = crate::ecs::scene_world(scene);
     let meshes = world.resource::<crate::ecs::components::Meshes>().0.clone();
-    let mut out = format!("scene {}\nobjects\n", scene.path.display());
+    // Names from files are made visible here: one holding a newline would start a row.
+    let shown = |text: &dyn std::fmt::Display| terminal::visible(&text.to_string()).into_owned();
+    let mut out = format!("scene {}\nobjects\n", shown(&scene.path.display()));
     for object in &scene.objects {
         let groups = match object.reading {
             Reading::Standard => "standard".to_string(),
@@ -1053,8 +1077,8 @@ pub fn inspect(scene: &LoadedScene) -> String {
         let _ = writeln!(
             out,
             "  {}: {}, {}, groups read {groups}, {bounds}",
-            object.name,
-            object.obj.display(),
+            shown(&object.name),
+            shown(&object.obj.display()),
             count(object.parts.len(), "part"),
         );
     }
@@ -1074,11 +1098,11 @@ pub fn inspect(scene: &LoadedScene) -> String {
         let _ = writeln!(
             out,
             "{:<22} {:<16} {:>9}  {:<18} {}{colored}",
-            name.as_str(),
-            object.map_or("", |o| o.0.as_str()),
+            shown(&name.as_str()),
+            shown(&object.map_or("", |o| o.0.as_str())),
             mesh.triangle_count(),
-            surface.material.name,
-            surface.source
+            shown(&surface.material.name),
+            shown(&surface.source)
         );
     }
     write_textures(&mut out, scene);
@@ -1174,8 +1198,9 @@ fn init_command(
         ));
     }
     let output = output.unwrap_or_else(|| {
-        let stem = model.file_stem().unwrap_or_default().to_string_lossy();
-        PathBuf::from(format!("{stem}.ron"))
+        let mut name = model.file_stem().unwrap_or_default().to_os_string();
+        name.push(".ron");
+        PathBuf::from(name)
     });
     // Also what keeps `-o MODEL.obj --force` from writing the scene over the model.
     if !assets::model::is_scene_file(&output) {
@@ -1204,13 +1229,23 @@ fn init_command(
     };
     std::fs::create_dir_all(folder)
         .map_err(|e| bad_argument("init", format!("cannot create {}: {e}", folder.display())))?;
-    let text = assets::model::scene_ron(&loaded.desc, &relative_to(folder, model));
+    let obj = relative_to(folder, model);
+    let Some(obj) = obj.to_str() else {
+        return Err(bad_argument(
+            "init",
+            format!(
+                "{}: the name is not UTF-8, and a RON scene names its model in UTF-8 text: rename the model, or link it under a UTF-8 name",
+                model.display()
+            ),
+        ));
+    };
+    let text = assets::model::scene_ron(&loaded.desc, obj);
     output::write_file(&output, text.as_bytes()).map_err(|e| bad_argument("init", e))?;
-    println!(
+    terminal::print(&format!(
         "wrote {}: open it with `phong view {}`",
         output.display(),
         output.display()
-    );
+    ));
     Ok(())
 }
 

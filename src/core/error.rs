@@ -134,20 +134,21 @@ pub struct Problems {
     pub warnings: Vec<InputError>,
 }
 
-impl fmt::Display for Problems {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl Problems {
+    /// Every diagnostic line, errors first.
+    pub fn diagnostics(&self) -> Vec<String> {
         let errors = self.errors.iter().map(|e| e.diagnostic(Severity::Error));
         let warnings = self
             .warnings
             .iter()
             .map(|w| w.diagnostic(Severity::Warning));
-        for (i, line) in errors.chain(warnings).enumerate() {
-            if i > 0 {
-                writeln!(f)?;
-            }
-            f.write_str(&line)?;
-        }
-        Ok(())
+        errors.chain(warnings).collect()
+    }
+}
+
+impl fmt::Display for Problems {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diagnostics().join("\n"))
     }
 }
 

@@ -59,22 +59,29 @@ impl MeshData {
     /// that agrees with its neighbours', becomes about a vertex per position. Draws the same
     /// triangles.
     pub fn weld(&mut self) {
-        type Bits = ([u32; 8], [u32; 3]);
-        let mut first_of: std::collections::HashMap<Bits, u32, foldhash::fast::RandomState> =
-            std::collections::HashMap::with_capacity_and_hasher(
-                self.vertices.len(),
-                Default::default(),
-            );
-        let mut became = Vec::with_capacity(self.vertices.len());
-        let mut kept = Vec::with_capacity(self.vertices.len());
-        for (k, vertex) in self.vertices.iter().enumerate() {
-            let next = kept.len() as u32;
+        let bits = |k: usize| -> ([u32; 8], [u32; 3]) {
             let color = self.colors.get(k).map_or([0; 3], |c| bytemuck::cast(*c));
-            let bits = (bytemuck::cast(*vertex), color);
-            let index = *first_of.entry(bits).or_insert(next);
-            if index == next {
-                kept.push(k);
-            }
+            (bytemuck::cast(self.vertices[k]), color)
+        };
+        let hasher = foldhash::fast::FixedState::default();
+        let hash = |k: usize| std::hash::BuildHasher::hash_one(&hasher, bits(k));
+        // The table holds only the index of each vertex kept, and grows with them: a mesh of
+        // 3e7 corners that weld to 3 vertices needs 3 slots, not 3e7 keys of 44 bytes (3.3 GB).
+        let mut first_of = hashbrown::HashTable::<u32>::new();
+        let mut became = Vec::with_capacity(self.vertices.len());
+        let mut kept: Vec<u32> = Vec::new();
+        for k in 0..self.vertices.len() {
+            let index = *first_of
+                .entry(
+                    hash(k),
+                    |&kept_at| bits(kept[kept_at as usize] as usize) == bits(k),
+                    |&kept_at| hash(kept[kept_at as usize] as usize),
+                )
+                .or_insert_with(|| {
+                    kept.push(k as u32);
+                    kept.len() as u32 - 1
+                })
+                .get();
             became.push(index);
         }
         if kept.len() == self.vertices.len() {
@@ -83,9 +90,9 @@ impl MeshData {
         for index in &mut self.indices {
             *index = became[*index as usize];
         }
-        self.vertices = kept.iter().map(|&k| self.vertices[k]).collect();
+        self.vertices = kept.iter().map(|&k| self.vertices[k as usize]).collect();
         if !self.colors.is_empty() {
-            self.colors = kept.iter().map(|&k| self.colors[k]).collect();
+            self.colors = kept.iter().map(|&k| self.colors[k as usize]).collect();
         }
     }
 

@@ -35,6 +35,11 @@ pub enum ReloadOutcome {
     Failed(Problems),
 }
 
+impl ReloadOutcome {
+    /// What a failed reload adds after its problems.
+    pub const KEEPING: &str = "(keeping the last good scene)";
+}
+
 impl std::fmt::Display for ReloadOutcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -69,7 +74,7 @@ impl std::fmt::Display for ReloadOutcome {
                 }
                 Ok(())
             }
-            Self::Failed(problems) => write!(f, "{problems}\n(keeping the last good scene)"),
+            Self::Failed(problems) => write!(f, "{problems}\n{}", Self::KEEPING),
         }
     }
 }

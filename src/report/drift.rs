@@ -450,7 +450,6 @@ mod tests {
         let rows = animation_drift(&cyclic());
         assert_eq!(rows.len(), HORIZONS.len());
         for row in &rows {
-            println!("{row:?}");
             assert!(row.worst_position_error < 1e-6, "{row:?}");
             assert!(row.worst_rotation_error_radians < 1e-6, "{row:?}");
         }
@@ -491,7 +490,6 @@ mod tests {
         let rows = camera_smoothing_stability();
         assert_eq!(rows.len(), SMOOTHING_FRAME_TIMES.len());
         for row in &rows {
-            println!("{row:?}");
             assert!(
                 (row.remaining_after_one_second - row.closed_form).abs() < 1e-9,
                 "{row:?}"

@@ -22,6 +22,7 @@ use crate::assets::{Limits, ProgressReport};
 use crate::core::camera::{CameraInput, CameraMode};
 use crate::core::color::ColorMode;
 use crate::core::repeats::RepeatFilter;
+use crate::core::terminal;
 use crate::ecs::Interact;
 use crate::ecs::components::{
     CameraRig, FrameInput, HeadlightsOn, Meshes, Playback, SceneLook, Textures, ViewAids,
@@ -329,12 +330,12 @@ impl Viewer {
             let written = StillFormat::of(&path)
                 .and_then(|format| crate::output::write_still(&image, &path, format));
             match written {
-                Ok(()) => println!(
+                Ok(()) => terminal::print(&format!(
                     "wrote {} ({}x{})",
                     path.display(),
                     image.width(),
                     image.height()
-                ),
+                )),
                 // The script's one result: without it the run failed.
                 Err(why) if last_scripted => return Err(ViewerError::Unwritable(why)),
                 // A key's screenshot: the viewer goes on.
@@ -447,12 +448,12 @@ impl Viewer {
         // What loaded the reloader logs; what failed is the user's to see.
         for outcome in outcomes {
             if let ReloadOutcome::Failed(problems) = outcome {
+                let mut lines = problems.diagnostics();
+                // Broken at launch, there is no last good scene to keep.
                 if has_scene {
-                    eprintln!("{outcome}");
-                } else {
-                    // Broken at launch, there is no last good scene to keep.
-                    eprintln!("{problems}");
+                    lines.push(ReloadOutcome::KEEPING.to_string());
                 }
+                terminal::eprint_each(lines.iter().map(String::as_str));
             }
         }
         let switched = self.follow_color_mode()?;
@@ -744,14 +745,11 @@ fn frame_schedule() -> Schedule {
 const MAX_TITLE_CHARS: usize = 200;
 
 /// `text` as a window title: control characters (winit refuses a NUL, and a message quoting a
-/// broken file may hold any byte) shown as U+FFFD, and the length kept within
-/// [`MAX_TITLE_CHARS`].
+/// broken file may hold any byte) made [`visible`](terminal::visible) as on a terminal, and the
+/// length kept within [`MAX_TITLE_CHARS`].
 fn window_title(text: &str) -> String {
-    let mut title: String = text
-        .chars()
-        .map(|c| if c.is_control() { '\u{FFFD}' } else { c })
-        .take(MAX_TITLE_CHARS)
-        .collect();
+    let text = terminal::visible(text);
+    let mut title: String = text.chars().take(MAX_TITLE_CHARS).collect();
     if text.chars().count() > MAX_TITLE_CHARS {
         title.pop();
         title.push('…');
@@ -808,7 +806,7 @@ mod tests {
 
     #[test]
     fn titles_hold_no_control_characters_and_stay_short() {
-        assert_eq!(window_title("a\0b\nc"), "a\u{FFFD}b\u{FFFD}c");
+        assert_eq!(window_title("a\0b\nc\u{1b}"), "a\\u{0}b\\nc\\e");
         let long = "x".repeat(500);
         let title = window_title(&long);
         assert_eq!(title.chars().count(), MAX_TITLE_CHARS);

@@ -112,7 +112,7 @@ f 1/1 2/2 3/3 4/4
 ";
 
 /// Runs the `phong` binary in `cwd`; a panic fails the test whatever the command.
-pub fn phong(cwd: &Path, args: &[&str]) -> Output {
+pub fn phong<A: AsRef<std::ffi::OsStr> + std::fmt::Debug>(cwd: &Path, args: &[A]) -> Output {
     let output = Command::new(env!("CARGO_BIN_EXE_phong"))
         .args(args)
         .current_dir(cwd)

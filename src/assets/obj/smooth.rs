@@ -28,6 +28,10 @@ pub(super) struct FlatCorner {
 /// by more than `crease_degrees`.
 pub(super) fn smooth(meshes: &mut [(&mut MeshData, &[FlatCorner])], crease_degrees: f32) {
     let cos_crease = f64::from(crease_degrees).to_radians().cos();
+    let angles: Vec<Vec<f64>> = meshes
+        .iter()
+        .map(|(mesh, flat)| corner_angles(mesh, flat))
+        .collect();
     let corners = flat_corners(meshes);
     // Corners grouped by place in one counting pass: a place's corners lie together in
     // `order`, `first[place]..first[place + 1]`.
@@ -51,6 +55,7 @@ pub(super) fn smooth(meshes: &mut [(&mut MeshData, &[FlatCorner])], crease_degre
         *at += 1;
     }
     let mut at_place: Vec<&Corner> = Vec::new();
+    let mut faces = Vec::new();
     for place in 0..places {
         at_place.clear();
         at_place.extend(
@@ -60,7 +65,14 @@ pub(super) fn smooth(meshes: &mut [(&mut MeshData, &[FlatCorner])], crease_degre
         );
         at_place.sort_unstable_by_key(|c| c.group);
         for same_group in at_place.chunk_by(|a, b| a.group == b.group) {
-            smooth_one_place(meshes, same_group, cos_crease);
+            // Every face normal of the place is read before any corner's is smoothed.
+            faces.clear();
+            faces.extend(same_group.iter().map(|c| {
+                let normal = meshes[c.mesh as usize].0.vertices[c.vertex as usize].normal;
+                let angle = angles[c.mesh as usize][c.vertex as usize];
+                (Vec3::from(normal).as_dvec3(), angle)
+            }));
+            smooth_one_place(meshes, same_group, &faces, cos_crease);
         }
     }
 }
@@ -73,9 +85,10 @@ fn flat_corners(meshes: &[(&mut MeshData, &[FlatCorner])]) -> Vec<Corner> {
     // with others, so few are looked up by their bits.
     const NONE: u32 = u32::MAX;
     let mut place_of_position: Vec<u32> = Vec::new();
-    let mut corners = Vec::new();
+    let smoothed = |flat: &[FlatCorner]| flat.iter().filter(|c| c.group != 0).count();
+    // Exactly as many as there are: a file of 10^7 faces has 3 * 10^7 of them.
+    let mut corners = Vec::with_capacity(meshes.iter().map(|(_, flat)| smoothed(flat)).sum());
     for (mesh_index, (mesh, flat)) in meshes.iter().enumerate() {
-        let angles = corner_angles(mesh, flat);
         for corner in flat.iter().filter(|c| c.group != 0) {
             let vertex = &mesh.vertices[corner.vertex as usize];
             let position = corner.position as usize;
@@ -93,8 +106,6 @@ fn flat_corners(meshes: &[(&mut MeshData, &[FlatCorner])]) -> Vec<Corner> {
                 group: corner.group,
                 mesh: mesh_index as u32,
                 vertex: corner.vertex,
-                normal: Vec3::from(vertex.normal).as_dvec3(),
-                angle: angles[corner.vertex as usize],
             });
         }
     }
@@ -126,22 +137,24 @@ fn corner_angles(mesh: &MeshData, flat: &[FlatCorner]) -> Vec<f64> {
     angle_at
 }
 
-/// Smooths the corners of one place and smoothing group.
+/// Smooths the corners of one place and smoothing group, given each one's face normal and its
+/// face's angle at it.
 fn smooth_one_place(
     meshes: &mut [(&mut MeshData, &[FlatCorner])],
     corners: &[&Corner],
+    faces: &[(DVec3, f64)],
     cos_crease: f64,
 ) {
     // The crease test is quadratic in the corners at a place. A real mesh has a handful
     // there; a hostile file could put a million, which then share one normal.
     let creased = corners.len() <= MAX_CORNERS_CREASED;
-    let all: DVec3 = corners.iter().map(|c| c.normal * c.angle).sum();
-    for corner in corners {
+    let all: DVec3 = faces.iter().map(|(normal, angle)| *normal * *angle).sum();
+    for (corner, (own, _)) in corners.iter().zip(faces) {
         let sum: DVec3 = if creased {
-            corners
+            faces
                 .iter()
-                .filter(|other| other.normal.dot(corner.normal) >= cos_crease)
-                .map(|other| other.normal * other.angle)
+                .filter(|(normal, _)| normal.dot(*own) >= cos_crease)
+                .map(|(normal, angle)| *normal * *angle)
                 .sum()
         } else {
             all
@@ -156,17 +169,14 @@ fn smooth_one_place(
 /// The most corners at one place whose faces are told apart by the crease angle.
 const MAX_CORNERS_CREASED: usize = 1024;
 
-/// A flat corner while it is smoothed.
+/// A flat corner while it is smoothed: 16 bytes, since a large file has tens of millions. Its
+/// face's normal is its vertex's until smoothed, its face's angle at it in `corner_angles`.
 struct Corner {
     /// Corners at one place in one smoothing group may share a normal.
     place: u32,
     group: u32,
     mesh: u32,
     vertex: u32,
-    /// Its face's normal.
-    normal: DVec3,
-    /// Its face's angle at it.
-    angle: f64,
 }
 
 #[cfg(test)]
