@@ -15,12 +15,12 @@ use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
 use super::ms;
+use crate::core::lighting::Shading;
 use crate::core::transform::Transform;
 use crate::ecs::components::{
     Camera, Light, LightKind, MeshId, Meshes, SceneLook, Surface, WorldMatrices,
 };
 use crate::render::{Gpu, TargetFormat};
-use crate::scene::Shading;
 
 /// The bare program for one scene, ready to draw frames.
 pub struct Bare {

@@ -11,6 +11,7 @@ pub mod animation;
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod lighting;
 pub mod material;
 pub mod mesh;
 pub mod repeats;

@@ -9,11 +9,11 @@ use glam::{DVec3, Mat4, Vec3};
 use crate::core::animation::{self, Animation};
 use crate::core::camera::{CameraController, CameraInput, ControllerSettings};
 use crate::core::color::ColorMode;
+use crate::core::lighting::Shading;
 use crate::core::material::{Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::{DrawMatrices, SingularTransform, Transform};
-use crate::scene::Shading;
 
 /// Which description in the scene file an entity comes from ("cornell box/tallBox", "light 0"):
 /// a reload updates the entity with the same key in place.

@@ -61,7 +61,7 @@ pub fn toggle_headlight(world: &mut World) -> bool {
         return !shining;
     }
     let lights = world.query::<&components::Light>().iter(world).count();
-    if lights >= crate::scene::MAX_LIGHTS {
+    if lights >= crate::core::lighting::MAX_LIGHTS {
         log::warn!(
             "no headlight: the scene has {lights} lights already, as many as the shader takes"
         );

@@ -13,11 +13,11 @@ use rayon::prelude::*;
 use bevy_ecs::prelude::*;
 
 use crate::core::color::ColorMode;
+use crate::core::lighting::Shading;
 use crate::core::material::{MapRole, Maps};
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::*;
-use crate::scene::Shading;
 
 /// Size and supersampling of a reference render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -8,31 +8,38 @@
 
 use glam::{DVec3, Vec3};
 
-use super::phong::ShadowSlot;
+use crate::core::lighting::MAX_LIGHTS;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
-use crate::scene::MAX_LIGHTS;
+
+/// Where a light's shadows are kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowSlot {
+    pub first_layer: u32,
+    /// Six layers, one per axis direction, where true; else one.
+    pub cube: bool,
+}
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct LightRaw {
-    position: [f32; 4],
-    ambient: [f32; 4],
-    diffuse: [f32; 4],
-    specular: [f32; 4],
-    attenuation: [f32; 4],
-    spot_direction: [f32; 4],
-    cone: [f32; 4],
-    shadow: [f32; 4],
+    pub(crate) position: [f32; 4],
+    pub(crate) ambient: [f32; 4],
+    pub(crate) diffuse: [f32; 4],
+    pub(crate) specular: [f32; 4],
+    pub(crate) attenuation: [f32; 4],
+    pub(crate) spot_direction: [f32; 4],
+    pub(crate) cone: [f32; 4],
+    pub(crate) shadow: [f32; 4],
 }
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GlobalsRaw {
-    view_proj: [[f32; 4]; 4],
-    eye_high: [f32; 4],
-    eye_low: [f32; 4],
-    lights: [LightRaw; MAX_LIGHTS],
+    pub(crate) view_proj: [[f32; 4]; 4],
+    pub(crate) eye_high: [f32; 4],
+    pub(crate) eye_low: [f32; 4],
+    pub(crate) lights: [LightRaw; MAX_LIGHTS],
 }
 
 /// One entity as the vertex stage reads it, an instance-rate vertex attribute each field: where
@@ -44,23 +51,23 @@ pub struct GlobalsRaw {
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct InstanceRaw {
     /// The model's 3x3 part (rotation and scale), as columns.
-    linear: [[f32; 3]; 3],
-    translation_high: [f32; 3],
-    translation_low: [f32; 3],
+    pub(crate) linear: [[f32; 3]; 3],
+    pub(crate) translation_high: [f32; 3],
+    pub(crate) translation_low: [f32; 3],
     /// Inverse-transpose of the model's 3x3, as columns.
-    normal_matrix: [[f32; 3]; 3],
+    pub(crate) normal_matrix: [[f32; 3]; 3],
     /// The material's index times two, plus 1 where the model matrix mirrors.
-    surface: u32,
+    pub(crate) surface: u32,
 }
 
 /// A material, which any number of entities share by index.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct MaterialRaw {
-    ambient: [f32; 4],
-    diffuse: [f32; 4],
-    specular: [f32; 4],
-    emission: [f32; 4],
+    pub(crate) ambient: [f32; 4],
+    pub(crate) diffuse: [f32; 4],
+    pub(crate) specular: [f32; 4],
+    pub(crate) emission: [f32; 4],
 }
 
 fn rgb(v: Vec3) -> [f32; 4] {
@@ -199,110 +206,5 @@ impl MaterialRaw {
     /// the scene's validation demands, so equal bits are equal values).
     pub fn bits(&self) -> [u32; 16] {
         bytemuck::cast(*self)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use std::mem::{offset_of, size_of};
-
-    use super::*;
-
-    /// A struct's size and its fields' names and offsets, as Rust lays them out.
-    macro_rules! layout {
-        ($name:ident: $($field:ident),+) => {
-            (
-                stringify!($name),
-                size_of::<$name>() as u32,
-                vec![$((stringify!($field), offset_of!($name, $field) as u32)),+],
-            )
-        };
-    }
-
-    /// The instance record is the shader's `Entity`: each attribute at its field, in order of
-    /// location, packed to 100 bytes.
-    #[test]
-    fn instance_attributes_lie_on_the_record_fields() {
-        assert_eq!(size_of::<InstanceRaw>(), 100);
-        let attributes = InstanceRaw::attributes(3);
-        let offsets: Vec<u64> = attributes.iter().map(|a| a.offset).collect();
-        assert_eq!(offsets, [0, 12, 24, 36, 48, 60, 72, 84, 96]);
-        let locations: Vec<u32> = attributes.iter().map(|a| a.shader_location).collect();
-        assert_eq!(locations, (3..12).collect::<Vec<_>>());
-        let module = naga::front::wgsl::parse_str(&crate::render::phong::shader_source())
-            .expect("the shader parses");
-        let (_, entity) = module
-            .types
-            .iter()
-            .find(|(_, ty)| ty.name.as_deref() == Some("Entity"))
-            .expect("the shader's Entity");
-        let naga::TypeInner::Struct { members, .. } = &entity.inner else {
-            panic!("Entity is a struct");
-        };
-        let bound: Vec<Option<naga::Binding>> = members.iter().map(|m| m.binding.clone()).collect();
-        for (binding, attribute) in bound.iter().zip(&attributes) {
-            assert!(
-                matches!(binding, Some(naga::Binding::Location { location, .. }) if *location == attribute.shader_location),
-                "{binding:?} against {attribute:?}"
-            );
-        }
-        assert_eq!(bound.len(), attributes.len());
-    }
-
-    /// Every uniform struct matches the shader's own: naga reads `shaders/phong.wgsl` as the
-    /// device gets it, with and without `shadows.wgsl`, and lays its structs out by the WGSL
-    /// rules.
-    #[test]
-    fn layouts_match_the_shader_as_naga_reads_it() {
-        for source in [
-            crate::render::phong::shader_source(),
-            crate::render::phong::shadowed_shader_source(),
-        ] {
-            check_layouts(&source);
-        }
-    }
-
-    fn check_layouts(source: &str) {
-        let module = naga::front::wgsl::parse_str(source).expect("the shader parses");
-        // Bindings, stages and types, as the device would check them.
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .expect("the shader validates");
-        let mut layouter = naga::proc::Layouter::default();
-        layouter.update(module.to_ctx()).unwrap();
-        let rust = [
-            layout!(
-                LightRaw: position,
-                ambient,
-                diffuse,
-                specular,
-                attenuation,
-                spot_direction,
-                cone,
-                shadow
-            ),
-            layout!(GlobalsRaw: view_proj, eye_high, eye_low, lights),
-            layout!(MaterialRaw: ambient, diffuse, specular, emission),
-        ];
-        for (rust_name, size, fields) in rust {
-            let shader_name = rust_name.trim_end_matches("Raw");
-            let (handle, ty) = module
-                .types
-                .iter()
-                .find(|(_, ty)| ty.name.as_deref() == Some(shader_name))
-                .unwrap_or_else(|| panic!("no struct {shader_name} in the shader"));
-            let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-                panic!("{shader_name} is not a struct");
-            };
-            let shader_fields: Vec<(&str, u32)> = members
-                .iter()
-                .map(|m| (m.name.as_deref().unwrap_or(""), m.offset))
-                .collect();
-            assert_eq!(shader_fields, fields, "{shader_name}: fields and offsets");
-            assert_eq!(layouter[handle].size, size, "{shader_name}: size");
-        }
     }
 }

@@ -19,8 +19,7 @@ use crate::core::error::{InputError, Problems};
 use crate::core::transform::Transform;
 pub use validate::{validate, warnings};
 
-/// The most lights a scene may hold; the shader's light array has this many slots.
-pub const MAX_LIGHTS: usize = 16;
+pub use crate::core::lighting::{MAX_LIGHTS, Shading};
 
 pub type Rgb = [f32; 3];
 /// Positions and directions: f64, so a scene far from the origin keeps its precision.
@@ -136,18 +135,6 @@ pub struct SpotLightDesc {
     /// Applied in order to the light's position; the direction stays.
     #[serde(default)]
     pub animations: Vec<Animation>,
-}
-
-/// How the specular highlight is worked.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-pub enum Shading {
-    /// pow(max(R·V, 0), shininess), R the light reflected about the normal: the original
-    /// program's model.
-    #[default]
-    Phong,
-    /// pow(max(N·H, 0), shininess), H halfway between the light and the eye: Blinn's, which
-    /// keeps a highlight at grazing angles. The same exponent gives a broader highlight.
-    BlinnPhong,
 }
 
 /// The three Phong intensities of a light.

@@ -3,9 +3,12 @@
 //! passes), as instance-rate vertex attributes. A list that changes is written whole; a list
 //! that stays, only where a record in it changed, in contiguous runs.
 
-use super::uploads::MERGE_GAP;
 use crate::render::Gpu;
 use crate::render::gpu_types::InstanceRaw;
+
+/// Slots this close together go up in one write, the unchanged ones between them included:
+/// a few hundred bytes more beat another write call.
+pub(super) const MERGE_GAP: u32 = 8;
 
 /// What slot marks a slot that is not in the list.
 const ABSENT: u32 = u32::MAX;

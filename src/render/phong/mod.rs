@@ -18,6 +18,8 @@ mod arena;
 mod culling;
 mod draws;
 mod instances;
+#[cfg(test)]
+mod layouts;
 mod mipmaps;
 mod pipelines;
 mod shadows;
@@ -53,14 +55,14 @@ pub(crate) use pipelines::shader_source;
 #[cfg(feature = "tools")]
 pub(crate) fn shader_constants<'a>(
     lights: impl Iterator<Item = &'a Light>,
-    shading: crate::scene::Shading,
+    shading: crate::core::lighting::Shading,
 ) -> [(&'static str, f64); 4] {
     pipelines::LightFeatures::of(lights, shading).constants()
 }
+use crate::render::gpu_types::ShadowSlot;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
 use pipelines::{Pipelines, Variant};
-pub use shadows::ShadowSlot;
 use uploads::{GpuImage, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
@@ -270,7 +272,7 @@ impl PhongRenderer {
         self.pipelines.count_on_device()
     }
 
-    /// Whether `entity` has a uniform slot: every drawn part has one, a part that cannot be
+    /// Whether `entity` has a record slot: every drawn part has one, a part that cannot be
     /// drawn (a singular transform) never gets one.
     pub fn has_slot(&self, entity: Entity) -> bool {
         self.objects.slot_of.contains_key(&entity)

@@ -5,12 +5,12 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
+use crate::core::lighting::{MAX_LIGHTS, Shading};
 use crate::core::mesh::Vertex;
 use crate::ecs::components::{Light, LightKind};
 use crate::render::Gpu;
 use crate::render::gpu_types::InstanceRaw;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
-use crate::scene::{MAX_LIGHTS, Shading};
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
 const SHADOWS: &str = include_str!("../../../shaders/shadows.wgsl");

@@ -6,8 +6,9 @@
 use glam::{DMat4, DVec3, Mat4};
 use wgpu::util::DeviceExt;
 
+use crate::core::lighting::MAX_LIGHTS;
 use crate::ecs::components::{Light, LightKind};
-use crate::scene::MAX_LIGHTS;
+use crate::render::gpu_types::ShadowSlot;
 
 /// Layers enough for every light to be a point light.
 pub const MAX_SHADOW_LAYERS: usize = MAX_LIGHTS * 6;
@@ -19,14 +20,6 @@ pub const SHADOW_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth3
 /// point light is: one perspective map that wide would spread its texels thin, and past 90°
 /// could not hold the cone at all.
 const WIDEST_SINGLE_MAP_SPOT_DEGREES: f32 = 60.0;
-
-/// Where a light's shadows are kept.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ShadowSlot {
-    pub first_layer: u32,
-    /// Six layers, one per axis direction, where true; else one.
-    pub cube: bool,
-}
 
 /// Whether a shadow-casting light needs a cube of layers.
 fn uses_cube(light: &Light) -> bool {

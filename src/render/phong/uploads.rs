@@ -10,6 +10,7 @@ use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
+use super::instances::MERGE_GAP;
 use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
 use crate::core::texture::TextureImage;
@@ -21,10 +22,6 @@ use crate::render::target::eight_bit_format;
 
 /// How many materials the material buffer starts with; it doubles as needed.
 const INITIAL_MATERIAL_SLOTS: u64 = 16;
-
-/// Slots this close together go up in one write, the unchanged ones between them included:
-/// a few hundred bytes more beat another write call.
-pub(super) const MERGE_GAP: u32 = 8;
 
 /// How much the renderer has copied to the GPU and made there since it was made: what tests and
 /// benchmarks read to tell that unchanged data is not uploaded again and that a frame makes no
