@@ -288,3 +288,77 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
         image.len()
     );
 }
+
+/// A unit cube from (-0.5, 0, -0.5) to (0.5, 1, 0.5), standing on y = 0, faces outward.
+const CUBE_ON_FLOOR_OBJ: &str = "\
+v -0.5 0 -0.5
+v 0.5 0 -0.5
+v 0.5 1 -0.5
+v -0.5 1 -0.5
+v -0.5 0 0.5
+v 0.5 0 0.5
+v 0.5 1 0.5
+v -0.5 1 0.5
+g cube
+f 1 4 3 2
+f 5 6 7 8
+f 1 5 8 4
+f 2 3 7 6
+f 4 8 7 3
+f 1 2 6 5
+";
+
+/// The pixels the shadows of `scene` darken in the reference: its image against the same scene
+/// with `shadows: false`.
+fn shadowed_pixels(with: &str, without: &str, files: &[(&str, &str)]) -> (f64, usize) {
+    let (w, h) = (160, 120);
+    let scene_of = |text: &str| {
+        let dir = folder_with(&[files, &[("scene.ron", text)]].concat());
+        load(&dir.path().join("scene.ron"))
+    };
+    let scene = scene_of(with);
+    let truth = reference_of(&scene, w, h, 4);
+    let masked = off_edges(&gpu_image(&scene, w, h), &truth);
+    let lit = reference_of(&scene_of(without), w, h, 4);
+    let darker = (0..(w * h) as usize)
+        .filter(|&i| {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            let (lit, shadowed) = (lit.pixel(x, y), truth.pixel(x, y));
+            (0..3).all(|c| lit[c] - shadowed[c] > 10.0 / 255.0)
+        })
+        .count();
+    (masked.psnr_db, darker)
+}
+
+#[test]
+fn a_narrow_spot_and_a_point_light_beside_its_caster_shadow_as_shadow_rays_do() {
+    let floor =
+        "(obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -90), scale: 4))";
+    let files = [("quad.obj", QUAD_OBJ), ("cube.obj", CUBE_ON_FLOOR_OBJ)];
+    // A spot of 25°, narrower than the 60° past which a spot gets a cube, slanting down onto a
+    // cube from the side, its direction three units long.
+    let spot = |shadows: bool| {
+        format!(
+            "Scene(camera: (eye: (0, 4, 5), target: (-0.5, 0, 0)),
+                lights: [Spot(position: (2, 2.5, 0), direction: (-2, -2.5, 0), inner_degrees: 20, outer_degrees: 25, ambient: (0.1, 0.1, 0.1), shadows: {shadows})],
+                objects: [{floor}, (obj: \"cube.obj\", transform: (scale: 0.8))])"
+        )
+    };
+    let (psnr, darker) = shadowed_pixels(&spot(true), &spot(false), &files);
+    assert!(psnr >= 45.0, "spot: {psnr:.1} dB");
+    assert!(darker > 300, "spot: only {darker} pixels in shadow");
+    // A point light with its caster on its +x side and a wall behind that to take the shadow:
+    // the cube map's +x face alone sees the cube.
+    let point = |shadows: bool| {
+        format!(
+            "Scene(camera: (eye: (0, 3, 6), target: (1.2, 0.5, 0)),
+                lights: [Point(position: (0, 0.8, 0), ambient: (0.1, 0.1, 0.1), shadows: {shadows})],
+                objects: [{floor},
+                    (obj: \"quad.obj\", transform: (translate: (3, 1, 0), rotate: (axis: (0, 1, 0), degrees: -90), scale: 2)),
+                    (obj: \"cube.obj\", transform: (translate: (1.4, 0, 0), scale: 0.6))])"
+        )
+    };
+    let (psnr, darker) = shadowed_pixels(&point(true), &point(false), &files);
+    assert!(psnr >= 45.0, "point: {psnr:.1} dB");
+    assert!(darker > 300, "point: only {darker} pixels in shadow");
+}

@@ -237,3 +237,62 @@ fn a_long_mixed_run_of_edits_ends_with_the_world_the_last_files_give() {
     let mut expected = phong::ecs::scene_world(&fresh);
     assert_eq!(summary(&mut world), summary(&mut expected));
 }
+
+#[test]
+fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| -> PathBuf { dir.path().join(name) };
+    std::fs::write(path("a.obj"), obj(3)).unwrap();
+    std::fs::write(path("b.obj"), obj(2)).unwrap();
+    std::fs::write(path("b.mtl"), mtl(1.0)).unwrap();
+    std::fs::write(path("scene.ron"), scene("ruby", "a.obj")).unwrap();
+    let mut world = World::new();
+    let mut reloader = Reloader::start(&path("scene.ron"), Limits::default(), &mut world, || {});
+    assert!(reloader.error().is_none(), "{:?}", reloader.error());
+
+    for round in 0..6u32 {
+        // A version of the OBJ large enough to take a while to read...
+        save(&path("a.obj"), &obj(1_500_000), Save::Write);
+        let asked = std::time::Instant::now();
+        while reloader.progress().is_none() {
+            assert!(
+                asked.elapsed() < OUTCOME_WITHIN,
+                "round {round}: no load began"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        // ... and, at a moment further into its load each round, an edit of the same file, the
+        // scene or the MTL.
+        std::thread::sleep(Duration::from_millis(u64::from(round) * 15));
+        assert!(
+            reloader.progress().is_some(),
+            "round {round}: the load ended too soon"
+        );
+        match round % 3 {
+            0 => save(&path("a.obj"), &obj(5), Save::Write),
+            1 => save(
+                &path("scene.ron"),
+                &scene(PRESETS[round as usize % 4], "a.obj"),
+                Save::Write,
+            ),
+            _ => save(&path("b.mtl"), &mtl(round as f32 / 10.0), Save::Write),
+        }
+        // Every load applies, and the last one gives what the files now hold.
+        let mut applied = 0;
+        while let Some(outcome) = reloader.wait(&mut world, Duration::from_secs(2)) {
+            assert!(
+                matches!(outcome, ReloadOutcome::Applied { .. }),
+                "round {round}: {outcome}"
+            );
+            applied += 1;
+        }
+        assert!(applied >= 1, "round {round}: nothing was loaded");
+        let fresh = phong::assets::load_scene(&path("scene.ron")).unwrap();
+        let mut expected = phong::ecs::scene_world(&fresh);
+        assert_eq!(
+            summary(&mut world),
+            summary(&mut expected),
+            "round {round}: the World is not what the files give"
+        );
+    }
+}

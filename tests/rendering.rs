@@ -759,7 +759,7 @@ fn a_spot_light_lights_its_cone_fully_its_edge_smoothly_and_beyond_only_ambientl
         "Scene(
             camera: (eye: (0, 0, {eye_z}), target: (0, 0, 0), fov_y: {FOV_Y}),
             background: (0, 0, 0),
-            lights: [Spot(position: (0, 0, 1), direction: (0, 0, -1), inner_degrees: {inner}, outer_degrees: {outer},
+            lights: [Spot(position: (0, 0, 1), direction: (0, 0, -4), inner_degrees: {inner}, outer_degrees: {outer},
                           ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}), specular: ({ls}, {ls}, {ls}), marker: false)],
             objects: [(obj: \"quad.obj\", material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))],
         )",
@@ -771,6 +771,7 @@ fn a_spot_light_lights_its_cone_fully_its_edge_smoothly_and_beyond_only_ambientl
         ld = m.ld,
         ls = m.ls,
     );
+    // The direction is written four units long: only where it points counts.
     let image = render_quad_scene(&scene, 1);
     let eye = DVec3::new(0.0, 0.0, eye_z);
     let mut seen = [false; 3];

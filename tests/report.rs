@@ -101,5 +101,6 @@ fn drift_after_a_simulated_year_is_within_1e_6_of_the_closed_form() {
         .take(2)
         .map(|c| c.trim().parse().unwrap())
         .collect();
-    assert!(cells[0] < 1e-6 && cells[1] < 1e-6, "{year}");
+    // The bounds the drift unit test sets from what the f64 clock achieves.
+    assert!(cells[0] < 1e-8 && cells[1] < 2e-7, "{year}");
 }

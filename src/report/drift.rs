@@ -445,13 +445,23 @@ mod tests {
         scene_of(&borrowed)
     }
 
+    /// Bounds set from what the f64 clock achieves with frames that land between whole
+    /// milliseconds (`FRAME_LATENESS_NANOS`): 2e-16 of the motion after a second, 5.4e-9 after
+    /// a year, the turn within 7.4e-8 rad (a quaternion of f32s holds no better). A clock kept in
+    /// f32 is 2.5e-8 off after one second, 1.4e-5 after a minute.
+    const POSITION_BOUND: f64 = 1e-8;
+    const ROTATION_BOUND_RADIANS: f64 = 2e-7;
+
     #[test]
-    fn the_viewers_clock_keeps_every_curve_within_a_millionth_for_a_year() {
+    fn the_viewers_clock_keeps_every_curve_within_what_f64_allows_for_a_year() {
         let rows = animation_drift(&cyclic());
         assert_eq!(rows.len(), HORIZONS.len());
         for row in &rows {
-            assert!(row.worst_position_error < 1e-6, "{row:?}");
-            assert!(row.worst_rotation_error_radians < 1e-6, "{row:?}");
+            assert!(row.worst_position_error < POSITION_BOUND, "{row:?}");
+            assert!(
+                row.worst_rotation_error_radians < ROTATION_BOUND_RADIANS,
+                "{row:?}"
+            );
         }
         assert_eq!(rows.last().unwrap().seconds, 31_536_000.0);
     }
