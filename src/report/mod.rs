@@ -137,7 +137,9 @@ impl Flip {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
     /// Masked PSNR of 50 dB or more and a mean ꟻLIP under 0.02 (what wgpu's shadow example is
-    /// held to against its golden image).
+    /// held to against its golden image). Like with like: 50 dB is an RMSE of 0.8 of a level,
+    /// which an 8-bit image can reach against the rounded reference, as it could not if
+    /// rounding's own 59 dB were in the count.
     MatchesTheReference,
     /// A mean ꟻLIP under 0.04 (what wgpu's other examples are held to).
     MinorDifferences,
@@ -172,9 +174,34 @@ pub struct Rung {
     pub setting: String,
     /// Every timed frame, in milliseconds, sorted.
     pub times_ms: Vec<f64>,
+    /// For an 8-bit image, compared with the reference rounded to 8 bits (like with like): what
+    /// rounding alone would cost it against the unrounded reference. `None` for a float image,
+    /// compared with the unrounded reference.
+    pub eight_bit_floor: Option<EightBitFloor>,
     pub whole: ErrorStats,
     pub edges_masked: ErrorStats,
     pub flip: Flip,
+}
+
+/// The PSNR of the reference rounded to 8 bits against itself unrounded, over all pixels and off
+/// the silhouettes: the most an exact 8-bit image could score against the unrounded reference
+/// (about 59 dB: rounding's RMSE is 1/sqrt(12) of a level).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EightBitFloor {
+    pub whole_db: f64,
+    pub masked_db: f64,
+}
+
+/// `truth` as an 8-bit target would hold it: each channel rounded to a level.
+fn rounded_to_eight_bits(truth: &ReferenceImage) -> ReferenceImage {
+    ReferenceImage {
+        pixels: truth
+            .pixels
+            .iter()
+            .map(|p| p.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() / 255.0))
+            .collect(),
+        ..truth.clone()
+    }
 }
 
 impl Rung {
@@ -226,6 +253,11 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
             },
         );
         let masked = |i: usize| !truth.edges[i];
+        let truth_in_eight_bits = rounded_to_eight_bits(&truth);
+        let floor = EightBitFloor {
+            whole_db: ErrorStats::between(&truth_in_eight_bits.pixels, &truth, |_| true).psnr_db,
+            masked_db: ErrorStats::between(&truth_in_eight_bits.pixels, &truth, masked).psnr_db,
+        };
         for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
             for msaa in [1, 4] {
                 // Isotropic, as the reference filters.
@@ -261,8 +293,9 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
                     size,
                     setting: format!("MSAA {msaa}, {lighting_name}"),
                     times_ms: sorted_ms(times),
-                    whole: ErrorStats::between(&image, &truth, |_| true),
-                    edges_masked: ErrorStats::between(&image, &truth, masked),
+                    eight_bit_floor: Some(floor),
+                    whole: ErrorStats::between(&image, &truth_in_eight_bits, |_| true),
+                    edges_masked: ErrorStats::between(&image, &truth_in_eight_bits, masked),
                     flip,
                 };
                 keep_worst(&rung, map);
@@ -289,6 +322,7 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
                 size,
                 setting: format!("{} spp", samples_per_axis * samples_per_axis),
                 times_ms: sorted_ms(times),
+                eight_bit_floor: None,
                 whole: ErrorStats::between(&image.pixels, &truth, |_| true),
                 edges_masked: ErrorStats::between(&image.pixels, &truth, masked),
                 flip,
@@ -321,16 +355,20 @@ pub fn ladder_markdown(rungs: &[Rung], truth_samples_per_axis: u32) -> String {
     let mut out = format!(
         "Error against run time: every image against the f64 reference at {} samples per pixel.\n\
          PSNR and RMSE over all pixels, then with silhouette pixels masked out; ꟻLIP (perceptual,\n\
-         0 = no visible difference) over all pixels. Times: median, and fastest to slowest frame.\n\n\
-         | renderer | size | setting | median ms | min–max ms | RMSE | PSNR dB | max abs | > 1/255 | masked RMSE | masked PSNR dB | masked max abs | masked > 1/255 | ꟻLIP mean | ꟻLIP p99 | verdict |\n\
-         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n",
+         0 = no visible difference) over all pixels. Times: median, and fastest to slowest frame.\n\
+         Like is compared with like: the GPU's 8-bit images with the reference rounded to 8 bits,\n\
+         the reference's own float images with it unrounded. The 8-bit floor beside each PSNR is\n\
+         what rounding alone costs against the unrounded reference, the most an 8-bit image could\n\
+         score were it compared so (— for a float image).\n\n\
+         | renderer | size | setting | median ms | min–max ms | RMSE | PSNR dB | 8-bit floor dB | max abs | > 1/255 | masked RMSE | masked PSNR dB | masked 8-bit floor dB | masked max abs | masked > 1/255 | ꟻLIP mean | ꟻLIP p99 | verdict |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n",
         truth_samples_per_axis * truth_samples_per_axis
     );
     for r in rungs {
         let (fastest, slowest) = r.spread_ms();
         let _ = writeln!(
             out,
-            "| {} | {}x{} | {} | {:.2} | {:.2}–{:.2} | {:.5} | {} | {:.4} | {:.2} % | {:.5} | {} | {:.4} | {:.2} % | {:.4} | {:.4} | {} |",
+            "| {} | {}x{} | {} | {:.2} | {:.2}–{:.2} | {:.5} | {} | {} | {:.4} | {:.2} % | {:.5} | {} | {} | {:.4} | {:.2} % | {:.4} | {:.4} | {} |",
             r.renderer,
             r.size.0,
             r.size.1,
@@ -340,10 +378,12 @@ pub fn ladder_markdown(rungs: &[Rung], truth_samples_per_axis: u32) -> String {
             slowest,
             r.whole.rmse,
             db(r.whole.psnr_db),
+            r.eight_bit_floor.map_or("—".into(), |f| db(f.whole_db)),
             r.whole.max_abs,
             100.0 * r.whole.share_over_one_level,
             r.edges_masked.rmse,
             db(r.edges_masked.psnr_db),
+            r.eight_bit_floor.map_or("—".into(), |f| db(f.masked_db)),
             r.edges_masked.max_abs,
             100.0 * r.edges_masked.share_over_one_level,
             r.flip.mean,
@@ -401,13 +441,13 @@ pub fn verdicts(rungs: &[Rung]) -> String {
 
 pub fn ladder_csv(rungs: &[Rung]) -> String {
     let mut out = String::from(
-        "renderer,width,height,setting,median_ms,min_ms,max_ms,rmse,psnr_db,max_abs,share_over_one_level,masked_rmse,masked_psnr_db,masked_max_abs,masked_share_over_one_level,flip_mean,flip_p99\n",
+        "renderer,width,height,setting,median_ms,min_ms,max_ms,rmse,psnr_db,eight_bit_floor_db,max_abs,share_over_one_level,masked_rmse,masked_psnr_db,masked_eight_bit_floor_db,masked_max_abs,masked_share_over_one_level,flip_mean,flip_p99\n",
     );
     for r in rungs {
         let (fastest, slowest) = r.spread_ms();
         let _ = writeln!(
             out,
-            "\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.renderer,
             r.size.0,
             r.size.1,
@@ -417,10 +457,14 @@ pub fn ladder_csv(rungs: &[Rung]) -> String {
             slowest,
             r.whole.rmse,
             r.whole.psnr_db,
+            r.eight_bit_floor
+                .map_or(String::new(), |f| f.whole_db.to_string()),
             r.whole.max_abs,
             r.whole.share_over_one_level,
             r.edges_masked.rmse,
             r.edges_masked.psnr_db,
+            r.eight_bit_floor
+                .map_or(String::new(), |f| f.masked_db.to_string()),
             r.edges_masked.max_abs,
             r.edges_masked.share_over_one_level,
             r.flip.mean,
@@ -659,5 +703,33 @@ mod tests {
         assert_eq!(labels, ["0.001", "0.002", "0.005", "0.01", "0.02"]);
         assert_eq!(tick(0.0100000000000001), "0.01");
         assert_eq!(tick(3e-5), "3e-5");
+    }
+
+    /// A smooth ramp of values between the levels, as a reference holds them.
+    fn ramp() -> ReferenceImage {
+        let (width, height) = (256, 64);
+        ReferenceImage {
+            width,
+            height,
+            pixels: (0..width * height)
+                .map(|i| {
+                    let t = f64::from(i) / f64::from(width * height);
+                    [t, 1.0 - t, (t * 7.3).fract()]
+                })
+                .collect(),
+            edges: vec![false; (width * height) as usize],
+        }
+    }
+
+    #[test]
+    fn an_exact_eight_bit_image_is_exact_like_with_like_and_at_the_floor_against_floats() {
+        let truth = ramp();
+        let exact = rounded_to_eight_bits(&truth);
+        let like_with_like = ErrorStats::between(&exact.pixels, &exact, |_| true);
+        assert!(like_with_like.psnr_db.is_infinite(), "{like_with_like:?}");
+        // Rounding to a level costs an RMSE of 1/sqrt(12) of it: 20 log10(255 sqrt(12)) dB.
+        let floor = ErrorStats::between(&exact.pixels, &truth, |_| true).psnr_db;
+        let expected = 20.0 * (255.0 * 12f64.sqrt()).log10();
+        assert!((floor - expected).abs() < 0.1, "{floor} vs {expected}");
     }
 }
