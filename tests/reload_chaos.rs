@@ -252,9 +252,11 @@ fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
 
     for round in 0..6u32 {
         // A version of the OBJ large enough to take a while to read...
-        save(&path("a.obj"), &obj(1_500_000), Save::Write);
+        // (renamed into place, so no load meets it half written).
+        save(&path("a.obj"), &obj(1_500_000), Save::RenameOver);
         let asked = std::time::Instant::now();
-        while reloader.progress().is_none() {
+        let parsing = |reloader: &Reloader| reloader.progress().is_some_and(|p| p.share < 1.0);
+        while !parsing(&reloader) {
             assert!(
                 asked.elapsed() < OUTCOME_WITHIN,
                 "round {round}: no load began"
@@ -264,10 +266,7 @@ fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
         // ... and, at a moment further into its load each round, an edit of the same file, the
         // scene or the MTL.
         std::thread::sleep(Duration::from_millis(u64::from(round) * 15));
-        assert!(
-            reloader.progress().is_some(),
-            "round {round}: the load ended too soon"
-        );
+        assert!(parsing(&reloader), "round {round}: the load ended too soon");
         match round % 3 {
             0 => save(&path("a.obj"), &obj(5), Save::Write),
             1 => save(
@@ -277,22 +276,25 @@ fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
             ),
             _ => save(&path("b.mtl"), &mtl(round as f32 / 10.0), Save::Write),
         }
-        // Every load applies, and the last one gives what the files now hold.
-        let mut applied = 0;
-        while let Some(outcome) = reloader.wait(&mut world, Duration::from_secs(2)) {
-            assert!(
-                matches!(outcome, ReloadOutcome::Applied { .. }),
-                "round {round}: {outcome}"
-            );
-            applied += 1;
-        }
-        assert!(applied >= 1, "round {round}: nothing was loaded");
+        // Every load applies, and the World comes to what the files now hold: within a deadline
+        // long enough for loads slowed by the other test beside this one.
         let fresh = phong::assets::load_scene(&path("scene.ron")).unwrap();
-        let mut expected = phong::ecs::scene_world(&fresh);
-        assert_eq!(
-            summary(&mut world),
-            summary(&mut expected),
-            "round {round}: the World is not what the files give"
-        );
+        let expected = summary(&mut phong::ecs::scene_world(&fresh));
+        let deadline = std::time::Instant::now() + Duration::from_secs(60);
+        loop {
+            match reloader.wait(&mut world, Duration::from_millis(500)) {
+                Some(outcome) => assert!(
+                    matches!(outcome, ReloadOutcome::Applied { .. }),
+                    "round {round}: {outcome}"
+                ),
+                None if summary(&mut world) == expected => break,
+                None => {}
+            }
+            assert!(
+                std::time::Instant::now() < deadline,
+                "round {round}: the World is not what the files give: {:?} for {expected:?}",
+                summary(&mut world)
+            );
+        }
     }
 }

@@ -184,13 +184,17 @@ impl LoaderThread {
             let result =
                 assets::load_scene_with(&self.scene_path, &mut self.cache, &self.overrides);
             let files = self.files_to_watch(&result);
-            let new: Vec<PathBuf> = files
+            // A file new to the watcher may have changed before it was watched; and a load that
+            // failed may have read a file while an editor rewrote it (a version that never
+            // existed whole, not one to report): either is read again. A good load that raced
+            // an edit needs nothing, as the watcher reports the edit.
+            let suspect: Vec<PathBuf> = files
                 .iter()
-                .filter(|f| !self.watched.contains(*f))
+                .filter(|f| result.is_err() || !self.watched.contains(*f))
                 .cloned()
                 .collect();
             self.watch(files);
-            let raced = self.cache.changed_since_load(&new);
+            let raced = self.cache.changed_since_load(&suspect);
             if raced.is_empty() || attempt == MAX_ATTEMPTS {
                 return result;
             }
