@@ -7,7 +7,7 @@
 //!
 //! | layer | owns |
 //! | --- | --- |
-//! | [`core`] | plain types and maths: transform, material, mesh, texture image, colour mode, animation curves, camera controller, input errors, text as a terminal shows it |
+//! | [`core`] | plain types and maths: transform, material, mesh, texture image, colour mode, animation curves, camera controller, the lighting model's shading and light count, input errors, text as a terminal shows it |
 //! | [`scene`] | the RON format: serde types, parsing with file:line:col, validation |
 //! | [`assets`] | files → CPU data: reading bytes, OBJ, MTL, images, materials decided, the content cache |
 //! | [`ecs`] | the World: components, bringing it in step with a loaded scene, the frame systems |
