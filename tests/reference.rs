@@ -197,6 +197,18 @@ fn assimps_vertex_coloured_cube_agrees_with_the_reference_in_both_colour_modes()
     }
 }
 
+/// The pixels where `shadowed` is darker than `lit` by more than 10 levels in every channel.
+fn darker_pixels(
+    lit: &phong::reference::ReferenceImage,
+    shadowed: &phong::reference::ReferenceImage,
+) -> usize {
+    lit.pixels
+        .iter()
+        .zip(&shadowed.pixels)
+        .filter(|(lit, shadowed)| (0..3).all(|c| lit[c] - shadowed[c] > 10.0 / 255.0))
+        .count()
+}
+
 #[test]
 fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
     let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
@@ -214,13 +226,7 @@ fn the_shadowed_cornell_box_on_the_gpu_agrees_with_shadow_rays() {
         h,
         4,
     );
-    let darker = (0..(w * h) as usize)
-        .filter(|&i| {
-            let (x, y) = (i as u32 % w, i as u32 / w);
-            let (lit, shadowed) = (unshadowed.pixel(x, y), truth.pixel(x, y));
-            (0..3).all(|c| lit[c] - shadowed[c] > 10.0 / 255.0)
-        })
-        .count();
+    let darker = darker_pixels(&unshadowed, &truth);
     // The boxes' shadows on the floor and walls: about 3 % of the frame.
     assert!(
         darker * 50 > (w * h) as usize,
@@ -320,13 +326,7 @@ fn shadowed_pixels(with: &str, without: &str, files: &[(&str, &str)]) -> (f64, u
     let truth = reference_of(&scene, w, h, 4);
     let masked = off_edges(&gpu_image(&scene, w, h), &truth);
     let lit = reference_of(&scene_of(without), w, h, 4);
-    let darker = (0..(w * h) as usize)
-        .filter(|&i| {
-            let (x, y) = (i as u32 % w, i as u32 / w);
-            let (lit, shadowed) = (lit.pixel(x, y), truth.pixel(x, y));
-            (0..3).all(|c| lit[c] - shadowed[c] > 10.0 / 255.0)
-        })
-        .count();
+    let darker = darker_pixels(&lit, &truth);
     (masked.psnr_db, darker)
 }
 

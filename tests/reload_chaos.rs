@@ -125,18 +125,23 @@ impl Dice {
     }
 }
 
+/// The first version of the files in `dir`, loaded by a reloader watching them.
+fn start_in(dir: &Path) -> (World, Reloader) {
+    std::fs::write(dir.join("a.obj"), obj(3)).unwrap();
+    std::fs::write(dir.join("b.obj"), obj(2)).unwrap();
+    std::fs::write(dir.join("b.mtl"), mtl(1.0)).unwrap();
+    std::fs::write(dir.join("scene.ron"), scene("ruby", "a.obj")).unwrap();
+    let mut world = World::new();
+    let reloader = Reloader::start(&dir.join("scene.ron"), Limits::default(), &mut world, || {});
+    assert!(reloader.error().is_none(), "{:?}", reloader.error());
+    (world, reloader)
+}
+
 #[test]
 fn a_long_mixed_run_of_edits_ends_with_the_world_the_last_files_give() {
     let dir = tempfile::tempdir().unwrap();
     let path = |name: &str| -> PathBuf { dir.path().join(name) };
-    std::fs::write(path("a.obj"), obj(3)).unwrap();
-    std::fs::write(path("b.obj"), obj(2)).unwrap();
-    std::fs::write(path("b.mtl"), mtl(1.0)).unwrap();
-    std::fs::write(path("scene.ron"), scene("ruby", "a.obj")).unwrap();
-
-    let mut world = World::new();
-    let mut reloader = Reloader::start(&path("scene.ron"), Limits::default(), &mut world, || {});
-    assert!(reloader.error().is_none(), "{:?}", reloader.error());
+    let (mut world, mut reloader) = start_in(dir.path());
 
     let mut dice = Dice(7);
     let mut broken: Option<Broken> = None;
@@ -242,13 +247,7 @@ fn a_long_mixed_run_of_edits_ends_with_the_world_the_last_files_give() {
 fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
     let dir = tempfile::tempdir().unwrap();
     let path = |name: &str| -> PathBuf { dir.path().join(name) };
-    std::fs::write(path("a.obj"), obj(3)).unwrap();
-    std::fs::write(path("b.obj"), obj(2)).unwrap();
-    std::fs::write(path("b.mtl"), mtl(1.0)).unwrap();
-    std::fs::write(path("scene.ron"), scene("ruby", "a.obj")).unwrap();
-    let mut world = World::new();
-    let mut reloader = Reloader::start(&path("scene.ron"), Limits::default(), &mut world, || {});
-    assert!(reloader.error().is_none(), "{:?}", reloader.error());
+    let (mut world, mut reloader) = start_in(dir.path());
 
     for round in 0..6u32 {
         // A version of the OBJ large enough to take a while to read...
