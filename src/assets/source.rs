@@ -118,6 +118,25 @@ pub fn normalize(path: &Path) -> PathBuf {
     out
 }
 
+/// `file` as seen from `folder`, with `..` where it lies outside it, so a scene written in
+/// `folder` keeps finding its model when both move together. Worked on the text of the paths,
+/// as the loader resolves them (a symbolic link is not followed, so `mtllib` is looked for where
+/// the model is named); the absolute path where a folder cannot be known.
+pub fn relative_to(folder: &Path, file: &Path) -> PathBuf {
+    let absolute = |p: &Path| std::path::absolute(p).map(|p| normalize(&p));
+    let (Ok(from), Ok(to)) = (absolute(folder), absolute(file)) else {
+        return file.to_path_buf();
+    };
+    let shared = from
+        .components()
+        .zip(to.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut relative: PathBuf = from.components().skip(shared).map(|_| "..").collect();
+    relative.extend(to.components().skip(shared));
+    relative
+}
+
 /// A file name as Windows exporters write it, with backslashes between folders
 /// (`.\textures\wood.png`), as a path of this system; `None` where it has none (or this system
 /// takes them as they are).

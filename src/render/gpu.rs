@@ -181,6 +181,21 @@ impl Gpu {
         }
     }
 
+    /// This machine's [`asset_limits`](Self::asset_limits) where they hold more than every
+    /// WebGPU device's ([`Limits::default`]), a device opened only to ask: what a command that
+    /// draws nothing tries after a scene fails the default limits (a texture past 8192 pixels a
+    /// side, say). `None` without a device, or where it holds no more.
+    pub fn wider_asset_limits() -> Option<Limits> {
+        let every_device = Limits::default();
+        Self::headless()
+            .ok()
+            .map(|gpu| gpu.asset_limits())
+            .filter(|device| {
+                device.max_texture_side > every_device.max_texture_side
+                    || device.max_buffer_bytes > every_device.max_buffer_bytes
+            })
+    }
+
     pub fn has_timestamps(&self) -> bool {
         self.device
             .features()

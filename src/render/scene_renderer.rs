@@ -14,7 +14,7 @@ use crate::assets::LoadedScene;
 use crate::core::color::ColorMode;
 use crate::ecs::{
     self,
-    components::{SceneClock, SceneLook},
+    components::{SceneClock, SceneLook, ViewAids},
 };
 
 /// A World holding a scene, ready to draw: the entities, the renderer resource and the frame
@@ -40,6 +40,25 @@ impl SceneRenderer {
         settings: RenderSettings,
     ) -> Result<Self, RenderError> {
         Self::with_world(gpu, ecs::scene_world(scene), settings)
+    }
+
+    /// Draws `scene` with the view `aids`, taking the loaded scene so it is gone before the GPU
+    /// work starts: the World holds all the frames need, and the loaded scene would otherwise
+    /// come on top of both (a million objects: 2.7 GB at the peak, under 2 GB without it).
+    pub fn owning(
+        gpu: Gpu,
+        scene: LoadedScene,
+        aids: ViewAids,
+        settings: RenderSettings,
+    ) -> Result<Self, RenderError> {
+        // What reading the scene left behind goes before the World is filled, and the scene
+        // itself before the GPU is asked for anything.
+        release_freed_memory();
+        let mut world = ecs::scene_world(&scene);
+        world.insert_resource(aids);
+        drop(scene);
+        release_freed_memory();
+        Self::with_world(gpu, world, settings)
     }
 
     /// Draws a World that already holds a scene (one kept current by hot reload, say).
@@ -304,4 +323,16 @@ pub fn render_scene_at(
     let mut renderer = SceneRenderer::new(gpu, scene, settings)?;
     renderer.set_time(seconds);
     renderer.render()
+}
+
+/// Hands the memory freed so far back to the system. A loaded scene is millions of small
+/// allocations; freed, most of them stay with the C allocator, which would count toward the
+/// peak again when the GPU driver (lavapipe's, on the CPU) asks the system for its own.
+fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim takes a byte count to keep and touches only the allocator's free
+    // lists, which it locks.
+    unsafe {
+        libc::malloc_trim(0);
+    }
 }

@@ -21,6 +21,17 @@ pub struct Spin {
 }
 
 impl Spin {
+    /// A camera at `eye` going once round `target` about `up` in `period` seconds, starting
+    /// where it stands: a turntable.
+    pub fn turntable(eye: [f64; 3], target: [f64; 3], up: [f64; 3], period: f64) -> Self {
+        Self {
+            axis: up,
+            period,
+            phase_degrees: 0.0,
+            pivot: (dvec(&target) - dvec(&eye)).into(),
+        }
+    }
+
     /// Every reason the curve cannot be evaluated, each naming the field.
     pub fn validate(&self) -> Vec<String> {
         let mut problems = Vec::new();

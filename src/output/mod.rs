@@ -1,6 +1,7 @@
 //! Where rendered images go: the output path (one file, a `{frame}` pattern, or an animated
-//! GIF), the image format its extension names, checked before anything is drawn, and writes
-//! that leave the whole file or nothing.
+//! GIF), the image format its extension names, checked before anything is drawn, writes that
+//! leave the whole file or nothing, and which frames a sequence draws at what scene time
+//! ([`Frames`]).
 //!
 //! Every file being written is known until it is in place, so that a process told to stop can
 //! remove what it left unfinished ([`remove_unfinished`]).
@@ -20,6 +21,9 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, ImageFormat, RgbaImage};
 use tempfile::TempPath;
+
+mod frames;
+pub use frames::Frames;
 
 /// The frames of a sequence: `A..B` (B not included), `A..=B`, or `N` for `0..N`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
