@@ -5,9 +5,10 @@
 //! the scene file places it, and as if the image were three times wider than high: a warning
 //! then holds for every window and `--width` a user is likely to choose.
 
-use glam::DVec3;
+use glam::{DMat4, DVec3};
 
-use crate::core::mesh::box_corners;
+use crate::core::mesh::{MeshData, Vertex, box_corners};
+use crate::scene::CameraDesc;
 
 use super::LoadedScene;
 
@@ -20,87 +21,24 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
     if !camera.animations.is_empty() || !camera.target_animations.is_empty() {
         return Vec::new();
     }
-    let eye = DVec3::from(camera.eye);
-    let forward = (DVec3::from(camera.target) - eye).normalize();
-    let right = forward.cross(DVec3::from(camera.up)).normalize();
-    let up = right.cross(forward);
-    let tan_y = (f64::from(camera.fov_y).to_radians() / 2.0).tan();
-    let tan_x = tan_y * WIDEST_ASPECT;
-    let (near, far) = (f64::from(camera.near), f64::from(camera.far));
-    let in_view_space = |p: DVec3| {
-        let d = p - eye;
-        DVec3::new(d.dot(right), d.dot(up), d.dot(forward))
-    };
-    // Each still part as the corners of its own box, moved into view space (x right, y up, z
-    // the depth ahead): a part is out of view when they all lie beyond one plane.
-    let parts: Vec<(Vec<DVec3>, &crate::core::mesh::MeshData, glam::DMat4)> = scene
-        .objects
-        .iter()
-        .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
-        .flat_map(|object| {
-            let model = object.transform.transform().matrix();
-            object.parts.iter().filter_map(move |part| {
-                let (lo, hi) = part.mesh.bounds()?;
-                let corners = box_corners(lo.as_dvec3(), hi.as_dvec3())
-                    .iter()
-                    .map(|&corner| in_view_space(model.transform_point3(corner)))
-                    .collect();
-                Some((corners, &*part.mesh, model))
-            })
-        })
-        .collect();
+    let view = View::of(camera);
+    let parts = still_parts(scene, &view);
     if parts.is_empty() {
         return Vec::new();
     }
-    let out_by =
-        |corners: &[DVec3], beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
-    let mut in_view = 0;
-    let (mut too_near, mut too_far) = (0, 0);
-    // The farthest any vertex ahead reaches: the far plane cuts what lies beyond it; and
-    // whether a vertex in view lies nearer than the near plane, which cuts it away.
-    let mut deepest: f64 = 0.0;
-    let mut cut_by_near = false;
-    for (corners, mesh, model) in &parts {
-        let sides = out_by(corners, &|c| c.x > c.z.max(0.0) * tan_x)
-            || out_by(corners, &|c| -c.x > c.z.max(0.0) * tan_x)
-            || out_by(corners, &|c| c.y > c.z.max(0.0) * tan_y)
-            || out_by(corners, &|c| -c.y > c.z.max(0.0) * tan_y);
-        if sides || out_by(corners, &|c| c.z <= 0.0) {
-            continue;
-        }
-        if corners.iter().any(|c| c.z > far) {
-            // The box reaches past far: only the vertices tell whether the part does.
-            deepest = mesh.vertices.iter().fold(deepest, |d, v| {
-                let p = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
-                d.max(in_view_space(p).z)
-            });
-        }
-        if corners.iter().any(|c| c.z > 0.0 && c.z < near) && !cut_by_near {
-            cut_by_near = mesh.vertices.iter().any(|v| {
-                let c =
-                    in_view_space(model.transform_point3(glam::Vec3::from(v.position).as_dvec3()));
-                c.z > 0.0 && c.z < near && c.x.abs() <= c.z * tan_x && c.y.abs() <= c.z * tan_y
-            });
-        }
-        if out_by(corners, &|c| c.z > far) {
-            too_far += 1;
-        } else if out_by(corners, &|c| c.z < near) {
-            too_near += 1;
-        } else {
-            in_view += 1;
-        }
-    }
+    let seen = Survey::of(&view, &parts);
+    let (near, far) = (view.near, view.far);
     let mut warnings = Vec::new();
     let at = format!(
         "the camera at {:?} looking at {:?}",
         camera.eye, camera.target
     );
-    if in_view == 0 {
-        warnings.push(if too_far > 0 {
+    if seen.in_view == 0 {
+        warnings.push(if seen.too_far > 0 {
             format!(
                 "nothing is drawn: every part lies beyond camera.far {far} of {at}; raise far or move the camera closer"
             )
-        } else if too_near > 0 {
+        } else if seen.too_near > 0 {
             format!(
                 "nothing is drawn: every part lies nearer than camera.near {near} to {at}; lower near or move the camera back"
             )
@@ -110,16 +48,143 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
                 camera.fov_y
             )
         });
-    } else if deepest > far {
+    } else if seen.deepest > far {
         warnings.push(format!(
             "camera.far {far} cuts the scene, which reaches {} ahead of the camera: parts beyond it are not drawn",
-            (deepest * 1e3).round() / 1e3
+            (seen.deepest * 1e3).round() / 1e3
         ));
     }
-    if in_view > 0 && cut_by_near {
+    if seen.in_view > 0 && seen.cut_by_near {
         warnings.push(format!(
             "camera.near {near} cuts away parts nearer than it in the view of {at}: lower near or move the camera back"
         ));
     }
     warnings
+}
+
+/// The camera's view space (x right, y up, z the depth ahead) and the planes that bound it.
+struct View {
+    eye: DVec3,
+    right: DVec3,
+    up: DVec3,
+    forward: DVec3,
+    tan_x: f64,
+    tan_y: f64,
+    near: f64,
+    far: f64,
+}
+
+impl View {
+    fn of(camera: &CameraDesc) -> Self {
+        let eye = DVec3::from(camera.eye);
+        let forward = (DVec3::from(camera.target) - eye).normalize();
+        let right = forward.cross(DVec3::from(camera.up)).normalize();
+        let tan_y = (f64::from(camera.fov_y).to_radians() / 2.0).tan();
+        Self {
+            eye,
+            right,
+            up: right.cross(forward),
+            forward,
+            tan_x: tan_y * WIDEST_ASPECT,
+            tan_y,
+            near: f64::from(camera.near),
+            far: f64::from(camera.far),
+        }
+    }
+
+    fn in_view_space(&self, p: DVec3) -> DVec3 {
+        let d = p - self.eye;
+        DVec3::new(d.dot(self.right), d.dot(self.up), d.dot(self.forward))
+    }
+
+    /// Vertex `v` of a mesh placed by `model`, in view space.
+    fn vertex(&self, model: &DMat4, v: &Vertex) -> DVec3 {
+        self.in_view_space(model.transform_point3(glam::Vec3::from(v.position).as_dvec3()))
+    }
+}
+
+/// A still part: the corners of its own box in view space, its mesh and where it is placed.
+struct StillPart<'a> {
+    corners: Vec<DVec3>,
+    mesh: &'a MeshData,
+    model: DMat4,
+}
+
+fn still_parts<'a>(scene: &'a LoadedScene, view: &View) -> Vec<StillPart<'a>> {
+    scene
+        .objects
+        .iter()
+        .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
+        .flat_map(|object| {
+            let model = object.transform.transform().matrix();
+            object.parts.iter().filter_map(move |part| {
+                let (lo, hi) = part.mesh.bounds()?;
+                let corners = box_corners(lo.as_dvec3(), hi.as_dvec3())
+                    .iter()
+                    .map(|&corner| view.in_view_space(model.transform_point3(corner)))
+                    .collect();
+                Some(StillPart {
+                    corners,
+                    mesh: &part.mesh,
+                    model,
+                })
+            })
+        })
+        .collect()
+}
+
+/// Where the still parts lie against the view: a part is out of view when all its box's
+/// corners lie beyond one plane.
+#[derive(Default)]
+struct Survey {
+    in_view: usize,
+    too_near: usize,
+    too_far: usize,
+    /// The farthest any vertex ahead reaches: the far plane cuts what lies beyond it.
+    deepest: f64,
+    /// Whether a vertex in view lies nearer than the near plane, which cuts it away.
+    cut_by_near: bool,
+}
+
+impl Survey {
+    fn of(view: &View, parts: &[StillPart]) -> Self {
+        let (tan_x, tan_y, near, far) = (view.tan_x, view.tan_y, view.near, view.far);
+        let mut seen = Self::default();
+        for StillPart {
+            corners,
+            mesh,
+            model,
+        } in parts
+        {
+            let out_by = |beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
+            let sides = out_by(&|c| c.x > c.z.max(0.0) * tan_x)
+                || out_by(&|c| -c.x > c.z.max(0.0) * tan_x)
+                || out_by(&|c| c.y > c.z.max(0.0) * tan_y)
+                || out_by(&|c| -c.y > c.z.max(0.0) * tan_y);
+            if sides || out_by(&|c| c.z <= 0.0) {
+                continue;
+            }
+            if corners.iter().any(|c| c.z > far) {
+                // The box reaches past far: only the vertices tell whether the part does.
+                seen.deepest = mesh
+                    .vertices
+                    .iter()
+                    .fold(seen.deepest, |d, v| d.max(view.vertex(model, v).z));
+            }
+            if corners.iter().any(|c| c.z > 0.0 && c.z < near) && !seen.cut_by_near {
+                seen.cut_by_near = mesh.vertices.iter().any(|v| {
+                    let c = view.vertex(model, v);
+                    c.z > 0.0 && c.z < near && c.x.abs() <= c.z * tan_x && c.y.abs() <= c.z * tan_y
+                });
+            }
+            if out_by(&|c| c.z > far) {
+                seen.too_far += 1;
+            } else if out_by(&|c| c.z < near) {
+                seen.too_near += 1;
+            } else {
+                seen.in_view += 1;
+            }
+        }
+        seen
+    }
 }

@@ -287,26 +287,10 @@ pub(super) fn read_pieces<R: Read, P, F: Send, E>(
 where
     P: Fn(&[u8], &[StatementLine], PieceStart, &AttributeLookup<'_>) -> F + Sync,
 {
-    let first_two = [cutter.next_piece(), cutter.next_piece()];
     let queue = Queue::default();
-    let mut next = Next {
-        read: 0,
-        started: 0,
-        joined: 0,
-        stopped_after: None,
-        all_read: false,
-    };
-    for piece in first_two {
-        match piece.map_err(&read_error)? {
-            Some(bytes) => {
-                queue.push(Job::Attributes {
-                    index: next.read,
-                    bytes,
-                });
-                next.read += 1;
-            }
-            None => next.all_read = true,
-        }
+    let mut next = Next::default();
+    for _ in 0..2 {
+        next.read_piece(cutter, &queue).map_err(&read_error)?;
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     // A file of one piece, or a machine of one core, is read on this thread. Otherwise this
@@ -337,24 +321,10 @@ where
         // Hands out passes and joins their results until the pieces are through or one fails.
         let mut coordinate = || -> Result<(), E> {
             loop {
-                while !next.all_read
-                    && next.stopped_after.is_none()
-                    && next.read - next.joined < in_flight
-                {
-                    match cutter.next_piece() {
-                        Ok(Some(bytes)) => {
-                            queue.push(Job::Attributes {
-                                index: next.read,
-                                bytes,
-                            });
-                            next.read += 1;
-                        }
-                        Ok(None) => next.all_read = true,
-                        Err(e) => return Err(read_error(e)),
-                    }
+                while next.may_read(in_flight) {
+                    next.read_piece(cutter, &queue).map_err(&read_error)?;
                 }
-                let last = next.stopped_after.map_or(next.read, |piece| piece + 1);
-                if (next.all_read || next.stopped_after.is_some()) && next.joined == last {
+                if next.is_through() {
                     return Ok(());
                 }
                 let own_job = if workers == 0 { queue.try_take() } else { None };
@@ -370,30 +340,12 @@ where
                 match done {
                     Finished::Attributes { index, read, bytes } => {
                         first_passes.insert(index, (*read, bytes));
-                        while next.stopped_after.is_none()
-                            && let Some((mut read, bytes)) = first_passes.remove(&next.started)
-                        {
-                            let (start, go_on) = on_attributes(&mut read);
-                            let statements = std::mem::take(&mut read.statements);
-                            if Counts::of(&read.attributes) != Counts::default()
-                                && let Ok(mut chunks) = table.0.write()
-                            {
-                                chunks.push(Chunk {
-                                    start: start.defined,
-                                    attributes: Arc::new(std::mem::take(&mut read.attributes)),
-                                });
-                            }
-                            queue.push(Job::Faces {
-                                index: next.started,
-                                bytes,
-                                statements,
-                                start,
-                            });
-                            if !go_on {
-                                next.stopped_after = Some(next.started);
-                            }
-                            next.started += 1;
-                        }
+                        next.start_second_passes(
+                            &mut first_passes,
+                            &mut on_attributes,
+                            &table,
+                            &queue,
+                        );
                     }
                     Finished::Faces { index, read, bytes } => {
                         cutter.recycle(bytes);
@@ -414,6 +366,7 @@ where
 
 /// How far the pieces have got: read from the stream, through their first pass in order, and
 /// joined after their second.
+#[derive(Default)]
 struct Next {
     read: usize,
     started: usize,
@@ -422,6 +375,71 @@ struct Next {
     stopped_after: Option<usize>,
     /// The stream has no piece left.
     all_read: bool,
+}
+
+impl Next {
+    /// Queues the stream's next piece for its first pass, or notes that none is left.
+    fn read_piece<R: Read>(&mut self, cutter: &mut Cutter<R>, queue: &Queue) -> io::Result<()> {
+        match cutter.next_piece()? {
+            Some(bytes) => {
+                queue.push(Job::Attributes {
+                    index: self.read,
+                    bytes,
+                });
+                self.read += 1;
+            }
+            None => self.all_read = true,
+        }
+        Ok(())
+    }
+
+    /// Whether another piece is to be read now: one is left, none stopped the reading, and
+    /// fewer than `in_flight` are read but not joined.
+    fn may_read(&self, in_flight: usize) -> bool {
+        !self.all_read && self.stopped_after.is_none() && self.read - self.joined < in_flight
+    }
+
+    /// Every piece there is to read has been joined.
+    fn is_through(&self) -> bool {
+        let last = self.stopped_after.map_or(self.read, |piece| piece + 1);
+        (self.all_read || self.stopped_after.is_some()) && self.joined == last
+    }
+
+    /// Gives each piece whose first pass is through, in file order, to `on_attributes`, puts
+    /// its attributes in the table and queues its second pass; none after a piece that stops
+    /// the reading.
+    fn start_second_passes(
+        &mut self,
+        first_passes: &mut BTreeMap<usize, (PieceAttributes, Vec<u8>)>,
+        on_attributes: &mut impl FnMut(&mut PieceAttributes) -> (PieceStart, bool),
+        table: &AttributeTable,
+        queue: &Queue,
+    ) {
+        while self.stopped_after.is_none()
+            && let Some((mut read, bytes)) = first_passes.remove(&self.started)
+        {
+            let (start, go_on) = on_attributes(&mut read);
+            let statements = std::mem::take(&mut read.statements);
+            if Counts::of(&read.attributes) != Counts::default()
+                && let Ok(mut chunks) = table.0.write()
+            {
+                chunks.push(Chunk {
+                    start: start.defined,
+                    attributes: Arc::new(std::mem::take(&mut read.attributes)),
+                });
+            }
+            queue.push(Job::Faces {
+                index: self.started,
+                bytes,
+                statements,
+                start,
+            });
+            if !go_on {
+                self.stopped_after = Some(self.started);
+            }
+            self.started += 1;
+        }
+    }
 }
 
 /// One pass, on the thread that took it.
