@@ -14,7 +14,7 @@
 // terms per vertex instead.
 
 // MAX_LIGHTS, the length of the light array, is written before this file by the renderer
-// from the one number the Rust side holds (scene::MAX_LIGHTS); LIGHT_COUNT, how many of them
+// from the one number the Rust side holds (core::lighting::MAX_LIGHTS); LIGHT_COUNT, how many of them
 // the scene uses, is set per pipeline.
 
 struct Light {

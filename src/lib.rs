@@ -7,14 +7,14 @@
 //!
 //! | layer | owns |
 //! | --- | --- |
-//! | [`core`] | plain types and maths: transform, material, mesh, texture image, colour mode, animation curves, camera controller, the lighting model's shading and light count, input errors, text as a terminal shows it |
+//! | [`core`] | plain types and maths: transform, material, mesh, texture image, colour mode, animation curves, camera controller, the lighting model's shading and light count, input errors, text as a terminal shows it, the filter that says a repeating message once |
 //! | [`scene`] | the RON format: serde types, parsing with file:line:col, validation |
 //! | [`assets`] | files → CPU data: reading bytes, OBJ, MTL, images, materials decided, the content cache |
 //! | [`ecs`] | the World: components, bringing it in step with a loaded scene, the frame systems |
 //! | [`render`] | wgpu: device, the Phong pass, uploads, offscreen targets and readback |
 //! | [`reference`](mod@reference) | the f64 CPU rasterizer, ground truth for tests and the report (feature `tools`) |
 //! | [`reload`] | the file watcher and the hot-reload policy |
-//! | [`output`] | image files out: the names and formats `-o` and `--screenshot` give, written whole or not at all, removed when unfinished at a signal |
+//! | [`output`] | files out: the names and formats `-o` and `--screenshot` give, written whole or not at all (images, and `init`'s scene), removed when unfinished at a signal; which frames a sequence draws at what scene time |
 //! | [`report`], [`bench`](mod@bench) | measurement: error ladder, drift, stability suite, benchmarks (feature `tools`) |
 //! | [`viewer`] | the winit window loop |
 //! | [`cli`] | the command line (feature `tools`) |

@@ -42,7 +42,6 @@ impl AssetCache {
         self.last_files = vec![scene.to_path_buf()];
     }
 
-    /// Reads a file for the current load, noting what it held.
     /// Like [`Self::read`], and where `path` is not there, the one file beside it whose name
     /// differs only in case (as models made on Windows name their files): its bytes, and which
     /// file that was.
@@ -62,6 +61,7 @@ impl AssetCache {
         }
     }
 
+    /// Reads a file for the current load, noting what it held.
     pub(super) fn read(
         &mut self,
         path: &Path,

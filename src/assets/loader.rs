@@ -108,8 +108,8 @@ struct Loader<'a> {
     files: Vec<PathBuf>,
     /// What `files` holds, so a file many objects share is listed (and watched) once.
     listed: HashSet<PathBuf>,
-    /// Each OBJ read so far in this load (`None`: it failed, and that is reported), with its
-    /// material libraries: a scene of a thousand copies of one model reads it once.
+    /// Each OBJ read so far in this load (`None`: it failed, and that is reported): a scene of
+    /// a thousand copies of one model reads it once.
     objs: HashMap<(PathBuf, ReadOptions), Option<Arc<ObjFile>>>,
     libraries: HashMap<PathBuf, Libraries>,
     /// Each MTL file read so far in this load: many OBJs naming one library read it once, and

@@ -2,7 +2,7 @@
 //!
 //! The scene made for it holds the model with its MTL materials, read as sRGB and smooth where
 //! the file gives no normals, a key and a fill light and a headlight, and a camera that fits the
-//! model's bounds to the view from a three-quarter view with near and far fitted to them, all
+//! model's vertices to the view from a three-quarter view with near and far fitted to them, all
 //! standing on the up axis asked for. Owns only that
 //! description (and its RON text, for `phong init`); reading the model is the loader's.
 

@@ -1,4 +1,6 @@
-//! The `phong` command line: argument parsing and one small function per subcommand.
+//! The `phong` command line: what clap reads (`args`), one small function per subcommand (`render`
+//! and `init` in files of their own), the tables `inspect` and `materials` print
+//! (`tables`), and what a stop signal does (`signals`).
 //!
 //! Owns what the user types and what is printed back, and the exit codes: 0 success, 2 bad
 //! input (a scene or asset problem, bad arguments, or an output path that cannot be written),

@@ -1,7 +1,8 @@
 //! What phong does when told to stop (SIGINT, SIGTERM, SIGHUP): removes the files it had not
 //! finished writing, says which, and exits with the shell's code for the signal (128 + its
-//! number: 130, 143, 129). Frames already written are whole files and stay; a GIF is one file,
-//! written at the end, so an interrupted one is not written at all.
+//! number: 130, 143, 129). Frames already written are whole files and stay; a GIF grows in a
+//! temporary file put in place only when it is finished, so an interrupted one is removed and
+//! never appears.
 
 use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;

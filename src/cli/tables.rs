@@ -59,8 +59,8 @@ pub(super) fn count(n: usize, thing: &str) -> String {
     }
 }
 
-/// One line per drawn entity, read from the World the scene spawns, then the lights as the scene
-/// file writes them. Numbers are shown to six significant digits: what the scene said, not its
+/// The scene's objects, one line per drawn entity (read from the World the scene spawns), the
+/// textures and their uses, then the lights as the scene file writes them. Numbers are shown to six significant digits: what the scene said, not its
 /// f32 rounding.
 pub(super) fn inspect(scene: &LoadedScene) -> String {
     let mut out = format!("scene {}\n", shown(&scene.path.display()));

@@ -54,7 +54,7 @@ pub struct Surface {
     pub source: MaterialSource,
 }
 
-/// A light; point lights take their position from the entity's [`Transform`].
+/// A light; point and spot lights take their position from the entity's [`Transform`].
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
@@ -109,7 +109,7 @@ impl Headlight {
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct HeadlightsOn(pub bool);
 
-/// The small cube that shows where a point light is.
+/// The small cube that shows where a point or spot light is.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LightMarker {
     pub light: Entity,

@@ -186,7 +186,7 @@ fn plan_parts(
     bounds
 }
 
-/// One entity per light, and a marker cube beside each point light that wants one.
+/// One entity per light, and a marker cube beside each point or spot light that wants one.
 fn plan_lights(
     lights: &[LightDesc],
     camera: &CameraDesc,

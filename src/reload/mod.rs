@@ -187,7 +187,7 @@ impl Reloader {
     }
 
     /// Like [`Self::start_loading`], every version loaded with the command line's `overrides`
-    /// over what it says (`--color`, `--background`, `--up`).
+    /// over what it says (`--color`, `--background`, `--up`, `--strict`).
     pub fn start_loading_with(
         scene_path: &Path,
         limits: Limits,

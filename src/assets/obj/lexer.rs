@@ -33,7 +33,7 @@ pub(super) enum Statement<'a> {
     /// `s N`: the smoothing group of the faces after it; `s off` and `s 0` are none (0).
     /// `None` for a group that is not a number.
     Smoothing(Option<u32>),
-    /// Any other statement, by its keyword: smoothing groups, lines, points, free-form
+    /// Any other statement, by its keyword: lines, points, free-form
     /// geometry, extensions, or words that are not OBJ at all.
     Other(&'a [u8]),
 }

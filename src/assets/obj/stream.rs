@@ -5,8 +5,8 @@
 //! defined before the piece, so it may start as soon as the pieces before it are through their
 //! first pass, not when all pieces in sight are. The calling thread reads the file and hands
 //! out the passes to a worker a core; pieces are joined in file order, on the calling thread. A
-//! few pieces a core are in flight at once: beside what it yields, a file of any size costs a
-//! few megabytes.
+//! few pieces a core are in flight at once: beside what it yields and its vertex attributes, a
+//! file of any size costs a few megabytes.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::io::{self, Read};

@@ -262,7 +262,7 @@ impl CameraController {
             }
         };
         // Easing a long pan from close in, the target leaves the origin faster than the distance
-        // grows: the shown pose must keep the f32 margin too.
+        // grows: the shown pose must keep the distance margin too.
         let next = self.constrained(OrbitPose {
             target,
             yaw,

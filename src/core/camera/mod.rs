@@ -6,7 +6,7 @@
 //! [`CameraController::eye`], [`CameraController::target`] and [`CameraController::up`] into the
 //! scene's `Camera` component.
 //!
-//! Poses are kept in f64 although the `Camera` is f32: exponential smoothing in f32 stalls a few
+//! Poses are kept in f64, as the `Camera`'s eye and target are: exponential smoothing in f32 stalls a few
 //! ulps short of its goal when the target is far from the origin relative to the distance, and a
 //! camera that never settles keeps the viewer redrawing forever.
 //!
