@@ -1,15 +1,15 @@
 //! `phong report`: how far the GPU image is from the f64 reference for the time it takes, how
 //! animated values drift as a run gets long, and the stability suite.
 //!
-//! Owns the measuring and the tables (Markdown, CSV, an SVG plot). The renders are the engine's
-//! own: `render` for the GPU, `reference` for the ground truth.
+//! Owns the measuring and the tables (Markdown, CSV, and in `plot` an SVG plot). The renders are
+//! the engine's own: `render` for the GPU, `reference` for the ground truth.
 
 pub mod drift;
 pub mod exact;
+mod plot;
 pub mod stability;
 
 use std::fmt::Write as _;
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
@@ -18,6 +18,8 @@ use crate::assets::LoadedScene;
 use crate::ecs::components::Animated;
 use crate::reference::{ReferenceImage, ReferenceSettings, render_reference};
 use crate::render::{Gpu, Lighting, RenderError, RenderSettings, SceneRenderer};
+
+pub use plot::plot_ladder;
 
 /// How much to measure: the full ladder by hand, a small one in tests.
 #[derive(Clone, Debug, PartialEq)]
@@ -226,18 +228,6 @@ pub struct Ladder {
 pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, RenderError> {
     let mut rungs = Vec::new();
     let mut worst: Option<(f64, String, image::RgbImage)> = None;
-    let mut keep_worst = |rung: &Rung, map: image::RgbImage| {
-        if worst
-            .as_ref()
-            .is_none_or(|(mean, _, _)| rung.flip.mean > *mean)
-        {
-            let label = format!(
-                "{} {}x{} {}",
-                rung.renderer, rung.size.0, rung.size.1, rung.setting
-            );
-            worst = Some((rung.flip.mean, label, map));
-        }
-    };
     // One device for every renderer of the ladder: making one costs more than a small frame.
     let gpu = Gpu::headless()?;
     for &size in &plan.sizes {
@@ -252,82 +242,19 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
                 samples_per_axis: plan.truth_samples_per_axis,
             },
         );
-        let masked = |i: usize| !truth.edges[i];
-        let truth_in_eight_bits = rounded_to_eight_bits(&truth);
-        let floor = EightBitFloor {
-            whole_db: ErrorStats::between(&truth_in_eight_bits.pixels, &truth, |_| true).psnr_db,
-            masked_db: ErrorStats::between(&truth_in_eight_bits.pixels, &truth, masked).psnr_db,
-        };
-        for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
-            for msaa in [1, 4] {
-                // Isotropic, as the reference filters.
-                let settings = RenderSettings {
-                    lighting,
-                    anisotropic: false,
-                    ..RenderSettings::sized(size.0, size.1, msaa)
-                };
-                let mut renderer = SceneRenderer::new(gpu.clone(), scene, settings)?;
-                for _ in 0..3 {
-                    renderer.render()?;
-                }
-                let mut times = Vec::with_capacity(plan.frames);
-                let mut clock = "wall";
-                for _ in 0..plan.frames {
-                    let timing = renderer.draw_and_wait()?;
-                    times.push(match timing.gpu {
-                        Some(gpu) => {
-                            clock = "GPU timestamps";
-                            gpu
-                        }
-                        None => timing.wall,
-                    });
-                }
-                let image = unit_rgb(&renderer.render()?);
-                let lighting_name = match lighting {
-                    Lighting::PerFragment => "per-fragment",
-                    Lighting::PerVertex => "per-vertex",
-                };
-                let (flip, map) = Flip::between(&image, &truth);
-                let rung = Rung {
-                    renderer: format!("GPU ({}; {clock})", renderer.gpu.describe()),
-                    size,
-                    setting: format!("MSAA {msaa}, {lighting_name}"),
-                    times_ms: sorted_ms(times),
-                    eight_bit_floor: Some(floor),
-                    whole: ErrorStats::between(&image, &truth_in_eight_bits, |_| true),
-                    edges_masked: ErrorStats::between(&image, &truth_in_eight_bits, masked),
-                    flip,
-                };
-                keep_worst(&rung, map);
-                rungs.push(rung);
+        let on_the_gpu = gpu_rungs(&gpu, scene, size, plan.frames, &truth)?;
+        let on_the_reference = reference_rungs(&mut truth_world.world, size, &truth);
+        for (rung, map) in on_the_gpu.into_iter().chain(on_the_reference) {
+            if worst
+                .as_ref()
+                .is_none_or(|(mean, _, _)| rung.flip.mean > *mean)
+            {
+                let label = format!(
+                    "{} {}x{} {}",
+                    rung.renderer, rung.size.0, rung.size.1, rung.setting
+                );
+                worst = Some((rung.flip.mean, label, map));
             }
-        }
-        for samples_per_axis in [1, 2, 4] {
-            let settings = ReferenceSettings {
-                width: size.0,
-                height: size.1,
-                samples_per_axis,
-            };
-            let mut times = Vec::new();
-            let mut image = None;
-            for _ in 0..3 {
-                let started = Instant::now();
-                image = Some(render_reference(&mut truth_world.world, settings));
-                times.push(started.elapsed());
-            }
-            let image = image.expect("rendered three times");
-            let (flip, map) = Flip::between(&image.pixels, &truth);
-            let rung = Rung {
-                renderer: "reference (f64 CPU)".into(),
-                size,
-                setting: format!("{} spp", samples_per_axis * samples_per_axis),
-                times_ms: sorted_ms(times),
-                eight_bit_floor: None,
-                whole: ErrorStats::between(&image.pixels, &truth, |_| true),
-                edges_masked: ErrorStats::between(&image.pixels, &truth, masked),
-                flip,
-            };
-            keep_worst(&rung, map);
             rungs.push(rung);
         }
     }
@@ -335,6 +262,117 @@ pub fn error_ladder(scene: &LoadedScene, plan: &LadderPlan) -> Result<Ladder, Re
         rungs,
         worst_flip_map: worst.map(|(_, label, map)| (label, map)),
     })
+}
+
+/// The GPU's rungs at `size`, each with its ꟻLIP error map: per-fragment and per-vertex
+/// lighting at 1 and 4 samples, each 8-bit image against `truth` rounded to 8 bits.
+fn gpu_rungs(
+    gpu: &Gpu,
+    scene: &LoadedScene,
+    size: (u32, u32),
+    frames: usize,
+    truth: &ReferenceImage,
+) -> Result<Vec<(Rung, image::RgbImage)>, RenderError> {
+    let masked = |i: usize| !truth.edges[i];
+    let truth_in_eight_bits = rounded_to_eight_bits(truth);
+    let floor = EightBitFloor {
+        whole_db: ErrorStats::between(&truth_in_eight_bits.pixels, truth, |_| true).psnr_db,
+        masked_db: ErrorStats::between(&truth_in_eight_bits.pixels, truth, masked).psnr_db,
+    };
+    let mut measured = Vec::new();
+    for lighting in [Lighting::PerFragment, Lighting::PerVertex] {
+        for msaa in [1, 4] {
+            // Isotropic, as the reference filters.
+            let settings = RenderSettings {
+                lighting,
+                anisotropic: false,
+                ..RenderSettings::sized(size.0, size.1, msaa)
+            };
+            let mut renderer = SceneRenderer::new(gpu.clone(), scene, settings)?;
+            for _ in 0..3 {
+                renderer.render()?;
+            }
+            let (times, clock) = timed_frames(&mut renderer, frames)?;
+            let image = unit_rgb(&renderer.render()?);
+            let lighting_name = match lighting {
+                Lighting::PerFragment => "per-fragment",
+                Lighting::PerVertex => "per-vertex",
+            };
+            let (flip, map) = Flip::between(&image, truth);
+            let rung = Rung {
+                renderer: format!("GPU ({}; {clock})", renderer.gpu.describe()),
+                size,
+                setting: format!("MSAA {msaa}, {lighting_name}"),
+                times_ms: sorted_ms(times),
+                eight_bit_floor: Some(floor),
+                whole: ErrorStats::between(&image, &truth_in_eight_bits, |_| true),
+                edges_masked: ErrorStats::between(&image, &truth_in_eight_bits, masked),
+                flip,
+            };
+            measured.push((rung, map));
+        }
+    }
+    Ok(measured)
+}
+
+/// `frames` frames of `renderer`, each waited for, and the clock that timed them: the GPU's
+/// timestamps where it has them, the wall's where not.
+fn timed_frames(
+    renderer: &mut SceneRenderer,
+    frames: usize,
+) -> Result<(Vec<Duration>, &'static str), RenderError> {
+    let mut times = Vec::with_capacity(frames);
+    let mut clock = "wall";
+    for _ in 0..frames {
+        let timing = renderer.draw_and_wait()?;
+        times.push(match timing.gpu {
+            Some(gpu) => {
+                clock = "GPU timestamps";
+                gpu
+            }
+            None => timing.wall,
+        });
+    }
+    Ok((times, clock))
+}
+
+/// The reference's own rungs at `size`, each with its ꟻLIP error map: 1, 4 and 16 samples per
+/// pixel, each rendered from `world` three times, its float image against `truth` unrounded.
+fn reference_rungs(
+    world: &mut World,
+    size: (u32, u32),
+    truth: &ReferenceImage,
+) -> Vec<(Rung, image::RgbImage)> {
+    let masked = |i: usize| !truth.edges[i];
+    let mut measured = Vec::new();
+    for samples_per_axis in [1, 2, 4] {
+        let settings = ReferenceSettings {
+            width: size.0,
+            height: size.1,
+            samples_per_axis,
+        };
+        let mut times = Vec::new();
+        let mut image = None;
+        for _ in 0..3 {
+            let started = Instant::now();
+            image = Some(render_reference(world, settings));
+            times.push(started.elapsed());
+        }
+        let image = image.expect("rendered three times");
+        let (flip, map) = Flip::between(&image.pixels, truth);
+        let rung = Rung {
+            renderer: "reference (f64 CPU)".into(),
+            size,
+            setting: format!("{} spp", samples_per_axis * samples_per_axis),
+            times_ms: sorted_ms(times),
+            eight_bit_floor: None,
+            whole: ErrorStats::between(&image.pixels, truth, |_| true),
+            edges_masked: ErrorStats::between(&image.pixels, truth, masked),
+            flip,
+        };
+        measured.push((rung, map));
+    }
+    measured
 }
 
 fn sorted_ms(times: Vec<Duration>) -> Vec<f64> {
@@ -474,172 +512,6 @@ pub fn ladder_csv(rungs: &[Rung]) -> String {
     out
 }
 
-/// A tick of a log axis as a reader writes it: 0.01, 0.2, 15, 3e-5.
-fn tick(value: f64) -> String {
-    if value == 0.0 || !value.is_finite() {
-        return format!("{value}");
-    }
-    let magnitude = value.abs().log10().floor();
-    if !(-3.0..=5.0).contains(&magnitude) {
-        return format!("{value:.0e}");
-    }
-    // Two significant digits, with no trailing zeros: 0.0100000000000001 reads 0.01.
-    let decimals = (1.0 - magnitude).max(0.0) as usize;
-    let text = format!("{value:.decimals$}");
-    if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        text
-    }
-}
-
-/// Ticks at 1, 2 and 5 of every decade between `lo` and `hi`, so a log axis always reads.
-fn one_two_five_ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let mut ticks = Vec::new();
-    let mut decade = 10f64.powf(lo.log10().floor());
-    while decade <= hi {
-        for step in [1.0, 2.0, 5.0] {
-            let value = decade * step;
-            if (lo..=hi).contains(&value) {
-                ticks.push(value);
-            }
-        }
-        decade *= 10.0;
-    }
-    ticks
-}
-
-/// Error against time on log-log axes. Each setting has a colour and a line through its sizes;
-/// a hollow point is the smallest size and a filled one each larger, at the median frame time,
-/// with a whisker from the fastest to the slowest frame.
-pub fn plot_ladder(rungs: &[Rung], path: &Path) -> Result<(), String> {
-    use plotters::prelude::*;
-    const PALETTE: [RGBColor; 8] = [
-        RGBColor(31, 119, 180),
-        RGBColor(23, 60, 120),
-        RGBColor(255, 127, 14),
-        RGBColor(140, 70, 20),
-        RGBColor(44, 160, 44),
-        RGBColor(20, 100, 60),
-        RGBColor(120, 120, 120),
-        RGBColor(214, 39, 40),
-    ];
-    let positive = |v: f64| v.max(1e-6);
-    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for r in rungs {
-        let (fastest, slowest) = r.spread_ms();
-        let y = positive(r.whole.rmse);
-        (x_lo, x_hi) = (x_lo.min(positive(fastest)), x_hi.max(positive(slowest)));
-        (y_lo, y_hi) = (y_lo.min(y), y_hi.max(y));
-    }
-    let (x_range, y_range) = ((x_lo / 1.3)..(x_hi * 1.3), (y_lo / 1.3)..(y_hi * 1.3));
-    let mut settings: Vec<(String, String)> = Vec::new();
-    let mut sizes: Vec<(u32, u32)> = Vec::new();
-    for r in rungs {
-        let setting = (r.renderer.clone(), r.setting.clone());
-        if !settings.contains(&setting) {
-            settings.push(setting);
-        }
-        if !sizes.contains(&r.size) {
-            sizes.push(r.size);
-        }
-    }
-    sizes.sort_by_key(|&(w, h)| u64::from(w) * u64::from(h));
-    let size_note = match sizes.split_first() {
-        Some((smallest, rest)) if !rest.is_empty() => format!(
-            "; hollow {}x{}, filled {}",
-            smallest.0,
-            smallest.1,
-            rest.iter()
-                .map(|(w, h)| format!("{w}x{h}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        _ => String::new(),
-    };
-    let root = SVGBackend::new(path, (1000, 620)).into_drawing_area();
-    let fail = |e: &dyn std::fmt::Display| e.to_string();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("error against run time; whiskers: fastest to slowest frame{size_note}"),
-            ("sans-serif", 17),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            x_range
-                .clone()
-                .log_scale()
-                .with_key_points(one_two_five_ticks(x_range.start, x_range.end)),
-            y_range
-                .clone()
-                .log_scale()
-                .with_key_points(one_two_five_ticks(y_range.start, y_range.end)),
-        )
-        .map_err(|e| fail(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("time per frame (ms)")
-        .y_desc("RMSE against the reference, whole frame")
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()
-        .map_err(|e| fail(&e))?;
-    for (i, (renderer, setting)) in settings.iter().enumerate() {
-        let colour = PALETTE[i % PALETTE.len()];
-        let mut ours: Vec<&Rung> = rungs
-            .iter()
-            .filter(|r| &r.renderer == renderer && &r.setting == setting)
-            .collect();
-        ours.sort_by_key(|r| u64::from(r.size.0) * u64::from(r.size.1));
-        let point = |r: &Rung| (positive(r.median_ms()), positive(r.whole.rmse));
-        chart
-            .draw_series(LineSeries::new(
-                ours.iter().map(|r| point(r)),
-                colour.stroke_width(1),
-            ))
-            .map_err(|e| fail(&e))?;
-        chart
-            .draw_series(ours.iter().map(|r| {
-                let (fastest, slowest) = r.spread_ms();
-                let y = positive(r.whole.rmse);
-                PathElement::new(
-                    vec![(positive(fastest), y), (positive(slowest), y)],
-                    colour.stroke_width(2),
-                )
-            }))
-            .map_err(|e| fail(&e))?;
-        let who = if renderer.starts_with("GPU") {
-            "GPU"
-        } else {
-            "reference"
-        };
-        chart
-            .draw_series(ours.iter().enumerate().map(|(k, r)| {
-                let style = if k == 0 {
-                    colour.stroke_width(2)
-                } else {
-                    colour.filled()
-                };
-                Circle::new(point(r), 5, style)
-            }))
-            .map_err(|e| fail(&e))?
-            .label(format!("{who}: {setting}"))
-            .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.9))
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))?;
-    Ok(())
-}
-
 /// The drift table for every animated entity of the scene.
 pub fn drift_markdown(scene: &LoadedScene) -> String {
     let mut world = crate::ecs::scene_world(scene);
@@ -689,21 +561,6 @@ pub fn smoothing_markdown() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn log_ticks_read_as_a_person_writes_them() {
-        assert_eq!(
-            one_two_five_ticks(0.3, 60.0),
-            [0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0]
-        );
-        let labels: Vec<String> = one_two_five_ticks(0.0009, 0.03)
-            .into_iter()
-            .map(tick)
-            .collect();
-        assert_eq!(labels, ["0.001", "0.002", "0.005", "0.01", "0.02"]);
-        assert_eq!(tick(0.0100000000000001), "0.01");
-        assert_eq!(tick(3e-5), "3e-5");
-    }
 
     /// A smooth ramp of values between the levels, as a reference holds them.
     fn ramp() -> ReferenceImage {
