@@ -29,10 +29,7 @@ pub struct Bare {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
-    colour: wgpu::TextureView,
-    resolve: Option<wgpu::TextureView>,
-    depth: wgpu::TextureView,
-    resolved: wgpu::Texture,
+    targets: Targets,
     background: wgpu::Color,
 }
 
@@ -44,6 +41,28 @@ struct BareVertex {
     normal: [f32; 3],
     material: u32,
 }
+
+/// A material as the shader's four vec4s: ambient, diffuse, specular with the shininess in w,
+/// emission.
+type BareMaterial = [[f32; 4]; 4];
+
+/// Every drawn part's triangles, moved into place on the CPU, and each distinct material once.
+struct Triangles {
+    vertices: Vec<BareVertex>,
+    indices: Vec<u32>,
+    materials: Vec<BareMaterial>,
+}
+
+/// What a frame draws into: the colour target (multisampled where the target is), the
+/// single-sample texture it resolves to and that is read back, and the depth buffer.
+struct Targets {
+    colour: wgpu::TextureView,
+    resolve: Option<wgpu::TextureView>,
+    depth: wgpu::TextureView,
+    resolved: wgpu::Texture,
+}
+
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 impl Bare {
     /// The bare program for what `world` holds, drawn at `size` into `target`; why not, for a
@@ -72,193 +91,27 @@ impl Bare {
         if lights.iter().any(|(light, _)| light.shadows) {
             return Err("it casts no shadows".into());
         }
-        let meshes = world.resource::<Meshes>().0.clone();
-        let mut materials: Vec<[[f32; 4]; 4]> = Vec::new();
-        let (mut vertices, mut indices) = (Vec::new(), Vec::new());
-        for (mesh, matrices, surface) in world
-            .query::<(&MeshId, &WorldMatrices, &Surface)>()
-            .iter(world)
-        {
-            if !surface.maps.is_empty() {
-                return Err("it samples no textures".into());
-            }
-            let (Ok(matrices), Some(mesh)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
-                continue;
-            };
-            let m = &surface.material;
-            let material = [
-                m.ambient.extend(0.0).to_array(),
-                m.diffuse.extend(0.0).to_array(),
-                m.specular.extend(m.shininess).to_array(),
-                m.emission.extend(0.0).to_array(),
-            ];
-            let index = materials
-                .iter()
-                .position(|known| *known == material)
-                .unwrap_or_else(|| {
-                    materials.push(material);
-                    materials.len() - 1
-                }) as u32;
-            let first = vertices.len() as u32;
-            vertices.extend(mesh.vertices.iter().map(|v| {
-                let position = matrices.linear.as_dmat3() * Vec3::from(v.position).as_dvec3()
-                    + matrices.translation
-                    - camera.eye;
-                BareVertex {
-                    position: position.as_vec3().to_array(),
-                    normal: (matrices.normal * Vec3::from(v.normal)).to_array(),
-                    material: index,
-                }
-            }));
-            // A mirroring transform turns the winding round: turned back, so front faces stay
-            // front faces as the model has them.
-            for triangle in mesh.indices.chunks_exact(3) {
-                let [a, b, c] = [triangle[0], triangle[1], triangle[2]].map(|i| first + i);
-                indices.extend(if matrices.mirrored {
-                    [a, c, b]
-                } else {
-                    [a, b, c]
-                });
-            }
-        }
-        if indices.is_empty() {
-            return Err("the scene draws nothing".into());
-        }
+        let triangles = Triangles::gather(world, camera.eye)?;
         let device = &gpu.device;
-        let source = shader(lights.len(), materials.len(), look.shading);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("bare"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        // view_proj, then each light's seven vec4s, then each material's four.
-        let aspect = size.0 as f32 / size.1 as f32;
-        let mut uniform: Vec<[f32; 4]> = (camera.projection(aspect) * camera.view_rotation())
-            .to_cols_array_2d()
-            .to_vec();
-        for (light, at) in &lights {
-            uniform.extend(light_vectors(light, *at - camera.eye));
-        }
-        for material in &materials {
-            uniform.extend(material);
-        }
-        let buffer = |contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("bare"),
-                contents,
-                usage,
-            })
-        };
-        let uniform_buffer = buffer(bytemuck::cast_slice(&uniform), wgpu::BufferUsages::UNIFORM);
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("bare"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let uniforms = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("bare"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform_buffer.as_entire_binding(),
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("bare"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
-        let depth_format = wgpu::TextureFormat::Depth32Float;
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("bare"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<BareVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            // Reversed Z, as the engine's camera projects.
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: depth_format,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: target.sample_count,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs"),
-                compilation_options: Default::default(),
-                targets: &[Some(target.color.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let texture = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let resolved = texture(
-            "bare colour",
-            target.color,
-            1,
-            attachment | wgpu::TextureUsages::COPY_SRC,
-        );
-        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let (colour, resolve) = if target.sample_count > 1 {
-            let multisampled = texture("bare msaa", target.color, target.sample_count, attachment);
-            (view(&multisampled), Some(view(&resolved)))
-        } else {
-            (view(&resolved), None)
-        };
-        let depth = view(&texture(
-            "bare depth",
-            depth_format,
-            target.sample_count,
-            attachment,
-        ));
+        let vectors = uniform_vectors(&camera, &lights, &triangles.materials, size);
+        let (layout, uniforms) = uniform_group(device, &vectors);
+        let source = shader(lights.len(), triangles.materials.len(), look.shading);
         let background = look.background.as_dvec3();
         Ok(Self {
-            pipeline,
+            pipeline: pipeline(device, &layout, source, target),
             uniforms,
-            vertices: buffer(bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
-            indices: buffer(bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX),
-            index_count: indices.len() as u32,
-            colour,
-            resolve,
-            depth,
-            resolved,
+            vertices: buffer(
+                device,
+                bytemuck::cast_slice(&triangles.vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: buffer(
+                device,
+                bytemuck::cast_slice(&triangles.indices),
+                wgpu::BufferUsages::INDEX,
+            ),
+            index_count: triangles.indices.len() as u32,
+            targets: Targets::new(device, target, size),
             background: wgpu::Color {
                 r: background.x,
                 g: background.y,
@@ -274,16 +127,16 @@ impl Bare {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("bare"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.colour,
+                    view: &self.targets.colour,
                     depth_slice: None,
-                    resolve_target: self.resolve.as_ref(),
+                    resolve_target: self.targets.resolve.as_ref(),
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(self.background),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
+                    view: &self.targets.depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(0.0),
                         store: wgpu::StoreOp::Discard,
@@ -318,9 +171,236 @@ impl Bare {
             &gpu.device,
             &gpu.queue,
             encoder,
-            &self.resolved,
+            &self.targets.resolved,
         )?)
     }
+}
+
+impl Triangles {
+    /// The parts `world` draws, their positions relative to `eye`; why not, for a part with
+    /// textures or a scene with nothing to draw.
+    fn gather(world: &mut bevy_ecs::world::World, eye: DVec3) -> Result<Self, String> {
+        let meshes = world.resource::<Meshes>().0.clone();
+        let mut materials: Vec<BareMaterial> = Vec::new();
+        let (mut vertices, mut indices) = (Vec::new(), Vec::new());
+        for (mesh, matrices, surface) in world
+            .query::<(&MeshId, &WorldMatrices, &Surface)>()
+            .iter(world)
+        {
+            if !surface.maps.is_empty() {
+                return Err("it samples no textures".into());
+            }
+            let (Ok(matrices), Some(mesh)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
+                continue;
+            };
+            let m = &surface.material;
+            let material = [
+                m.ambient.extend(0.0).to_array(),
+                m.diffuse.extend(0.0).to_array(),
+                m.specular.extend(m.shininess).to_array(),
+                m.emission.extend(0.0).to_array(),
+            ];
+            let index = materials
+                .iter()
+                .position(|known| *known == material)
+                .unwrap_or_else(|| {
+                    materials.push(material);
+                    materials.len() - 1
+                }) as u32;
+            let first = vertices.len() as u32;
+            vertices.extend(mesh.vertices.iter().map(|v| {
+                let position = matrices.linear.as_dmat3() * Vec3::from(v.position).as_dvec3()
+                    + matrices.translation
+                    - eye;
+                BareVertex {
+                    position: position.as_vec3().to_array(),
+                    normal: (matrices.normal * Vec3::from(v.normal)).to_array(),
+                    material: index,
+                }
+            }));
+            // A mirroring transform turns the winding round: turned back, so front faces stay
+            // front faces as the model has them.
+            for triangle in mesh.indices.chunks_exact(3) {
+                let [a, b, c] = [triangle[0], triangle[1], triangle[2]].map(|i| first + i);
+                indices.extend(if matrices.mirrored {
+                    [a, c, b]
+                } else {
+                    [a, b, c]
+                });
+            }
+        }
+        if indices.is_empty() {
+            return Err("the scene draws nothing".into());
+        }
+        Ok(Self {
+            vertices,
+            indices,
+            materials,
+        })
+    }
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, target: TargetFormat, size: (u32, u32)) -> Self {
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let resolved = texture(
+            "bare colour",
+            target.color,
+            1,
+            attachment | wgpu::TextureUsages::COPY_SRC,
+        );
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let (colour, resolve) = if target.sample_count > 1 {
+            let multisampled = texture("bare msaa", target.color, target.sample_count, attachment);
+            (view(&multisampled), Some(view(&resolved)))
+        } else {
+            (view(&resolved), None)
+        };
+        let depth = view(&texture(
+            "bare depth",
+            DEPTH_FORMAT,
+            target.sample_count,
+            attachment,
+        ));
+        Self {
+            colour,
+            resolve,
+            depth,
+            resolved,
+        }
+    }
+}
+
+fn buffer(device: &wgpu::Device, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("bare"),
+        contents,
+        usage,
+    })
+}
+
+/// The shader's uniforms: view_proj, then each light's seven vec4s, then each material's four.
+fn uniform_vectors(
+    camera: &Camera,
+    lights: &[(Light, DVec3)],
+    materials: &[BareMaterial],
+    size: (u32, u32),
+) -> Vec<[f32; 4]> {
+    let aspect = size.0 as f32 / size.1 as f32;
+    let mut vectors: Vec<[f32; 4]> = (camera.projection(aspect) * camera.view_rotation())
+        .to_cols_array_2d()
+        .to_vec();
+    for (light, at) in lights {
+        vectors.extend(light_vectors(light, *at - camera.eye));
+    }
+    for material in materials {
+        vectors.extend(material);
+    }
+    vectors
+}
+
+/// The one bind group, of one uniform buffer holding `vectors`, and its layout.
+fn uniform_group(
+    device: &wgpu::Device,
+    vectors: &[[f32; 4]],
+) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let uniform_buffer = buffer(
+        device,
+        bytemuck::cast_slice(vectors),
+        wgpu::BufferUsages::UNIFORM,
+    );
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("bare"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("bare"),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform_buffer.as_entire_binding(),
+        }],
+    });
+    (layout, group)
+}
+
+/// The one pipeline: `source`'s WGSL over [`BareVertex`]es, into `target`.
+fn pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    source: String,
+    target: TargetFormat,
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("bare"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("bare"),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("bare"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<BareVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        // Reversed Z, as the engine's camera projects.
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: target.sample_count,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(target.color.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// A light as the shader's seven vec4s: position relative to the eye (w 1) or the direction

@@ -15,7 +15,9 @@ use crate::core::mesh::{MeshData, Vertex};
 use crate::core::transform::{DrawMatrices, Transform};
 use crate::ecs::components::{Camera, Light, MeshId, Meshes, SceneLook, Surface, WorldMatrices};
 use crate::render::gpu_types::{GlobalsRaw, InstanceRaw, MaterialRaw};
-use crate::render::{Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer};
+use crate::render::{
+    Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer, TargetFormat,
+};
 
 /// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
 /// cubes unless 0), at 4x MSAA and at one sample, `frames` frames of the engine, of the
@@ -181,156 +183,46 @@ impl OneDraw {
             size.0 as f32 / size.1 as f32,
             lights.iter().map(|(light, at)| (light, *at, None)),
         );
-        let meshes = world.resource::<Meshes>().0.clone();
-        let mut merged = MeshData::default();
-        let mut first_surface = None;
-        for (mesh, matrices, surface) in world
-            .query::<(&MeshId, &WorldMatrices, &Surface)>()
-            .iter(world)
-        {
-            let (Ok(matrices), Some(mesh)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
-                continue;
-            };
-            first_surface.get_or_insert_with(|| surface.clone());
-            append_in_world(&mut merged, mesh, matrices);
-        }
-        let surface = first_surface.ok_or_else(|| anyhow::anyhow!("the scene draws nothing"))?;
+        let (merged, surface) = merged_in_world(world)?;
         let instance = InstanceRaw::new(&DrawMatrices::of(&Transform::default())?, 0);
         let material = MaterialRaw::new(&surface);
-
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("one-draw phong.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::render::phong::shader_source().into()),
-        });
-        // A group of buffers, one binding each, from their types and contents.
-        let group_of = |buffers: &[(wgpu::BufferBindingType, &[u8])]| {
-            let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..)
-                .zip(buffers)
-                .map(|(binding, &(ty, _))| wgpu::BindGroupLayoutEntry {
-                    binding,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                })
-                .collect();
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: None,
-                entries: &entries,
-            });
-            let buffers: Vec<wgpu::Buffer> = buffers
-                .iter()
-                .map(|&(ty, contents)| {
-                    let usage = match ty {
-                        wgpu::BufferBindingType::Uniform => wgpu::BufferUsages::UNIFORM,
-                        _ => wgpu::BufferUsages::STORAGE,
-                    };
-                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: None,
-                        contents,
-                        usage,
-                    })
-                })
-                .collect();
-            let entries: Vec<wgpu::BindGroupEntry> = (0..)
-                .zip(&buffers)
-                .map(|(binding, buffer)| wgpu::BindGroupEntry {
-                    binding,
-                    resource: buffer.as_entire_binding(),
-                })
-                .collect();
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: None,
-                layout: &layout,
-                entries: &entries,
-            });
-            (layout, group)
-        };
         let storage = wgpu::BufferBindingType::Storage { read_only: true };
-        let (globals_layout, globals) = group_of(&[(
-            wgpu::BufferBindingType::Uniform,
-            bytemuck::bytes_of(&globals),
-        )]);
-        let (objects_layout, objects) = group_of(&[(storage, bytemuck::bytes_of(&material))]);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: None,
-            bind_group_layouts: &[Some(&globals_layout), Some(&objects_layout)],
-            immediate_size: 0,
-        });
-        let vertex_attributes =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-        let instance_attributes = InstanceRaw::attributes(3);
+        let (globals_layout, globals) = buffer_group(
+            device,
+            &[(
+                wgpu::BufferBindingType::Uniform,
+                bytemuck::bytes_of(&globals),
+            )],
+        );
+        let (objects_layout, objects) =
+            buffer_group(device, &[(storage, bytemuck::bytes_of(&material))]);
         let constants =
             crate::render::phong::shader_constants(lights.iter().map(|(l, _)| l), look.shading);
-        let specialised = wgpu::PipelineCompilationOptions {
-            constants: &constants,
-            ..Default::default()
-        };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("one draw"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: specialised.clone(),
-                buffers: &[
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &vertex_attributes,
-                    }),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &instance_attributes,
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: crate::render::target::DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: format.sample_count,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_untextured"),
-                compilation_options: specialised,
-                targets: &[Some(format.color.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let buffer = |contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: None,
-                contents,
-                usage,
-            })
-        };
         let background = look.background.as_dvec3();
         Ok(Self {
             globals,
             objects,
-            pipeline,
+            pipeline: pipeline(
+                device,
+                [&globals_layout, &objects_layout],
+                &constants,
+                format,
+            ),
             vertices: buffer(
+                device,
                 bytemuck::cast_slice(&merged.vertices),
                 wgpu::BufferUsages::VERTEX,
             ),
             indices: buffer(
+                device,
                 bytemuck::cast_slice(&merged.indices),
                 wgpu::BufferUsages::INDEX,
             ),
-            instance: buffer(bytemuck::bytes_of(&instance), wgpu::BufferUsages::VERTEX),
+            instance: buffer(
+                device,
+                bytemuck::bytes_of(&instance),
+                wgpu::BufferUsages::VERTEX,
+            ),
             index_count: merged.indices.len() as u32,
             target: OffscreenTarget::new(device, format, size),
             background: wgpu::Color {
@@ -383,6 +275,148 @@ impl OneDraw {
         gpu.device.poll(wgpu::PollType::wait_indefinitely())?;
         Ok(ms(started.elapsed()))
     }
+}
+
+/// Every drawn part of `world` in one mesh, in world space, and the surface of the first: the
+/// one material the single draw has.
+fn merged_in_world(world: &mut bevy_ecs::world::World) -> anyhow::Result<(MeshData, Surface)> {
+    let meshes = world.resource::<Meshes>().0.clone();
+    let mut merged = MeshData::default();
+    let mut first_surface = None;
+    for (mesh, matrices, surface) in world
+        .query::<(&MeshId, &WorldMatrices, &Surface)>()
+        .iter(world)
+    {
+        let (Ok(matrices), Some(mesh)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
+            continue;
+        };
+        first_surface.get_or_insert_with(|| surface.clone());
+        append_in_world(&mut merged, mesh, matrices);
+    }
+    let surface = first_surface.ok_or_else(|| anyhow::anyhow!("the scene draws nothing"))?;
+    Ok((merged, surface))
+}
+
+fn buffer(device: &wgpu::Device, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents,
+        usage,
+    })
+}
+
+/// A group of buffers, one binding each, from their types and contents; and its layout.
+fn buffer_group(
+    device: &wgpu::Device,
+    buffers: &[(wgpu::BufferBindingType, &[u8])],
+) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..)
+        .zip(buffers)
+        .map(|(binding, &(ty, _))| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: None,
+        entries: &entries,
+    });
+    let buffers: Vec<wgpu::Buffer> = buffers
+        .iter()
+        .map(|&(ty, contents)| {
+            let usage = match ty {
+                wgpu::BufferBindingType::Uniform => wgpu::BufferUsages::UNIFORM,
+                _ => wgpu::BufferUsages::STORAGE,
+            };
+            buffer(device, contents, usage)
+        })
+        .collect();
+    let entries: Vec<wgpu::BindGroupEntry> = (0..)
+        .zip(&buffers)
+        .map(|(binding, buffer)| wgpu::BindGroupEntry {
+            binding,
+            resource: buffer.as_entire_binding(),
+        })
+        .collect();
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &layout,
+        entries: &entries,
+    });
+    (layout, group)
+}
+
+/// The engine's shader, specialised by `constants` for the scene's lights and shading, over the
+/// globals and objects groups, drawing untextured into `format`.
+fn pipeline(
+    device: &wgpu::Device,
+    [globals, objects]: [&wgpu::BindGroupLayout; 2],
+    constants: &[(&str, f64)],
+    format: TargetFormat,
+) -> wgpu::RenderPipeline {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("one-draw phong.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(crate::render::phong::shader_source().into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: None,
+        bind_group_layouts: &[Some(globals), Some(objects)],
+        immediate_size: 0,
+    });
+    let vertex_attributes =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+    let instance_attributes = InstanceRaw::attributes(3);
+    let specialised = wgpu::PipelineCompilationOptions {
+        constants,
+        ..Default::default()
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("one draw"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &shader,
+            entry_point: Some("vs_main"),
+            compilation_options: specialised.clone(),
+            buffers: &[
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &vertex_attributes,
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &instance_attributes,
+                }),
+            ],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: crate::render::target::DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: format.sample_count,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &shader,
+            entry_point: Some("fs_untextured"),
+            compilation_options: specialised,
+            targets: &[Some(format.color.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// Appends `mesh` as `matrices` place it: positions in world space (rounded to f32 here, where

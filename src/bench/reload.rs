@@ -65,15 +65,7 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
     let mut renderer = SceneRenderer::with_world(gpu, world, settings)?;
     renderer.render()?;
 
-    let mut baseline = Series {
-        name: "frame, no edit (baseline)".into(),
-        samples: Vec::new(),
-    };
-    for _ in 0..edits {
-        let started = Instant::now();
-        renderer.render()?;
-        baseline.samples.push(ms(started.elapsed()));
-    }
+    let baseline = unedited_frames(&mut renderer, edits)?;
     let [scene_applied, scene_edits] = edit_latencies(
         "scene file: material edit",
         edits,
@@ -91,7 +83,60 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         |i| std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n")),
     )?;
 
-    // The viewer's loop while a load runs on the loader thread: apply what finished, draw.
+    let [frames_meanwhile, applying_frames] =
+        frames_while_loading(edits, &mut reloader, &mut renderer, |i| {
+            std::fs::write(&obj_path, format!("{obj_text}\n# drawn meanwhile {i}\n"))
+        })?;
+
+    let mut table = format!(
+        "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
+         first load {:.1} ms; each edit is timed from its file written, and the watcher's {} ms \
+         debounce is part of it; both ratios divide by the baseline's p50\n\n\
+         | what | n | p50 ms | p95 ms | max ms | p50 / baseline | max / baseline |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        shown,
+        renderer.gpu.describe(),
+        ms(first_load),
+        crate::reload::DEBOUNCE.as_millis(),
+    );
+    write_rows(
+        &mut table,
+        &baseline,
+        &[
+            &scene_applied,
+            &scene_edits,
+            &obj_applied,
+            &obj_edits,
+            &frames_meanwhile,
+            &applying_frames,
+        ],
+    );
+    Ok(table)
+}
+
+/// `frames` frames drawn with no edit, each read back: the baseline every ratio divides by.
+fn unedited_frames(renderer: &mut SceneRenderer, frames: usize) -> anyhow::Result<Series> {
+    let mut baseline = Series {
+        name: "frame, no edit (baseline)".into(),
+        samples: Vec::new(),
+    };
+    for _ in 0..frames {
+        let started = Instant::now();
+        renderer.render()?;
+        baseline.samples.push(ms(started.elapsed()));
+    }
+    Ok(baseline)
+}
+
+/// The viewer's loop while a load runs on the loader thread, for each of `edits` OBJ edits
+/// made by `edit(i)`: apply what finished, draw. The slowest frame drawn before the parsed OBJ
+/// is applied, and the frame that applies it.
+fn frames_while_loading(
+    edits: usize,
+    reloader: &mut Reloader,
+    renderer: &mut SceneRenderer,
+    mut edit: impl FnMut(usize) -> std::io::Result<()>,
+) -> anyhow::Result<[Series; 2]> {
     let mut frames_meanwhile = Series {
         name: "frame while the OBJ is parsed again (slowest of each edit)".into(),
         samples: Vec::new(),
@@ -101,7 +146,7 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         samples: Vec::new(),
     };
     for i in 0..edits {
-        std::fs::write(&obj_path, format!("{obj_text}\n# drawn meanwhile {i}\n"))?;
+        edit(i)?;
         let deadline = Instant::now() + Duration::from_secs(30);
         let mut slowest: f64 = 0.0;
         loop {
@@ -129,28 +174,13 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         }
         frames_meanwhile.samples.push(slowest);
     }
+    Ok([frames_meanwhile, applying_frames])
+}
 
-    let mut table = format!(
-        "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
-         first load {:.1} ms; each edit is timed from its file written, and the watcher's {} ms \
-         debounce is part of it; both ratios divide by the baseline's p50\n\n\
-         | what | n | p50 ms | p95 ms | max ms | p50 / baseline | max / baseline |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-        shown,
-        renderer.gpu.describe(),
-        ms(first_load),
-        crate::reload::DEBOUNCE.as_millis(),
-    );
+/// A row for the baseline and one for each of `others`, both ratios against the baseline's p50.
+fn write_rows(table: &mut String, baseline: &Series, others: &[&Series]) {
     let base = baseline.percentile(50.0);
-    for series in [
-        &baseline,
-        &scene_applied,
-        &scene_edits,
-        &obj_applied,
-        &obj_edits,
-        &frames_meanwhile,
-        &applying_frames,
-    ] {
+    for series in std::iter::once(baseline).chain(others.iter().copied()) {
         let _ = writeln!(
             table,
             "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
@@ -163,7 +193,6 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
             series.percentile(100.0) / base
         );
     }
-    Ok(table)
 }
 
 /// The camera a bare model opens with, seeing the whole of `obj`, as RON, and its eye, where
