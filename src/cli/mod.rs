@@ -328,43 +328,15 @@ fn report_command(scene: Option<&Path>, out: &Path, quick: bool) -> Result<(), F
     } else {
         crate::report::LadderPlan::full()
     };
-    let ladder =
-        crate::report::error_ladder(&loaded, &plan).map_err(|e| Failure::Other(e.to_string()))?;
-    let rungs = &ladder.rungs;
-    let worst = ladder
-        .worst_flip_map
-        .as_ref()
-        .map_or(String::new(), |(label, _)| {
-            format!("The ꟻLIP error map of the worst setting, {label}: flip_worst.png.\n\n")
-        });
-    let markdown = format!(
-        "# phong report: {}\n\n{}\n{worst}{}\n{}",
-        loaded.path.display(),
-        crate::report::ladder_markdown(rungs, plan.truth_samples_per_axis),
-        crate::report::drift_markdown(&loaded),
-        crate::report::smoothing_markdown()
-    );
-    let write = |name: &str, text: &str| {
-        std::fs::write(out.join(name), text).map_err(|e| {
-            bad_argument(
-                "report",
-                format!("cannot write {}: {e}", out.join(name).display()),
-            )
-        })
-    };
-    write("report.md", &markdown)?;
-    write("ladder.csv", &crate::report::ladder_csv(rungs))?;
-    crate::report::plot_ladder(rungs, &out.join("error_vs_time.svg"))
-        .map_err(|e| bad_argument("report", e))?;
-    if let Some((_, map)) = &ladder.worst_flip_map {
-        let path = out.join("flip_worst.png");
-        map.save(&path)
-            .map_err(|e| bad_argument("report", format!("cannot write {}: {e}", path.display())))?;
-    }
+    let markdown = crate::report::write_report(&loaded, &plan, out).map_err(|e| match e {
+        crate::report::ReportError::Unwritable(why) => bad_argument("report", why),
+        crate::report::ReportError::Render(e) => Failure::Other(e.to_string()),
+    })?;
     terminal::print_text(&markdown);
     terminal::print(&format!(
-        "wrote {}/report.md, ladder.csv, error_vs_time.svg, flip_worst.png",
-        out.display()
+        "wrote {}/{}",
+        out.display(),
+        crate::report::REPORT_FILES
     ));
     Ok(())
 }

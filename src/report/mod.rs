@@ -1,11 +1,13 @@
 //! `phong report`: how far the GPU image is from the f64 reference for the time it takes, how
 //! animated values drift as a run gets long, and the stability suite.
 //!
-//! Owns the measuring and the tables (Markdown, CSV, and in `plot` an SVG plot). The renders are
+//! Owns the measuring and the tables (Markdown, CSV, and in `plot` an SVG plot), and in `files`
+//! the report's files. The renders are
 //! the engine's own: `render` for the GPU, `reference` for the ground truth.
 
 pub mod drift;
 pub mod exact;
+mod files;
 mod plot;
 pub mod stability;
 
@@ -19,6 +21,7 @@ use crate::ecs::components::Animated;
 use crate::reference::{ReferenceImage, ReferenceSettings, render_reference};
 use crate::render::{Gpu, Lighting, RenderError, RenderSettings, SceneRenderer};
 
+pub use files::{REPORT_FILES, ReportError, write_report};
 pub use plot::plot_ladder;
 
 /// How much to measure: the full ladder by hand, a small one in tests.
