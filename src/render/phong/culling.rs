@@ -8,9 +8,12 @@
 
 use std::ops::Range;
 
+use bevy_tasks::{ComputeTaskPool, ParallelSlice, TaskPool};
 use glam::{DVec3, Mat4, Vec3, Vec4};
 
+use super::PhongRenderer;
 use crate::core::transform::DrawMatrices;
+use crate::ecs::components::Camera;
 
 /// The six planes of a view, inward-facing, from its eye-relative view-projection matrix
 /// (Gribb and Hartmann): left, right, bottom, top, and the two depth planes, which clip space
@@ -77,6 +80,70 @@ pub(super) struct Visible {
     pub made_for: Option<([f32; 16], [f64; 3], u64, u64)>,
     /// Counts the times the list was worked out, for the draws made from it.
     pub version: u64,
+}
+
+impl PhongRenderer {
+    /// Works out which instances of the draw list `camera` sees, where the view, a slot or
+    /// the list changed since the last time.
+    pub(super) fn cull(&mut self, camera: &Camera, aspect: f32) {
+        let view_projection = camera.projection(aspect) * camera.view_rotation();
+        let made_for = (
+            view_projection.to_cols_array(),
+            camera.eye.to_array(),
+            self.stats.object_slots,
+            self.stats.draw_lists,
+        );
+        if self.visible.made_for == Some(made_for) {
+            return;
+        }
+        self.visible.made_for = Some(made_for);
+        self.visible.version += 1;
+        let frustum = Frustum::new(view_projection);
+        // Which instances are seen, over the cores: every entity of an animated scene moves
+        // every frame, and this is the one loop over all of them here.
+        let objects = &self.objects;
+        let seen: Vec<bool> = self
+            .draw_list
+            .slots
+            .par_chunk_map(
+                ComputeTaskPool::get_or_init(TaskPool::default),
+                8192,
+                |_, slots| {
+                    slots
+                        .iter()
+                        .map(|&slot| {
+                            objects.sphere(slot).is_none_or(|(center, radius)| {
+                                frustum.holds((center - camera.eye).as_vec3(), radius)
+                            })
+                        })
+                        .collect::<Vec<bool>>()
+                },
+            )
+            .concat();
+        let mut visible = Vec::with_capacity(self.draw_list.slots.len());
+        self.visible.ranges.clear();
+        for batch in &self.draw_list.batches {
+            let start = visible.len() as u32;
+            let range = batch.instances.start as usize..batch.instances.end as usize;
+            visible.extend(
+                self.draw_list.slots[range.clone()]
+                    .iter()
+                    .zip(&seen[range])
+                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
+            );
+            self.visible.ranges.push(start..visible.len() as u32);
+        }
+        self.visible.count = visible.len();
+        let sent = self.visible.instances.update(
+            &self.gpu,
+            "visible instances",
+            visible,
+            self.objects.records(),
+            &self.objects.changed,
+        );
+        self.stats.object_writes += sent.writes;
+        self.stats.buffers += sent.buffers;
+    }
 }
 
 #[cfg(test)]

@@ -1,17 +1,20 @@
 //! The Phong render pass: GPU copies of meshes, textures and entity records, kept current by
 //! systems that upload only what changed (`uploads`), the pipelines (`pipelines`), and the
-//! draw that reads them.
+//! draw that reads them: where a light casts shadows, a shadow pass into its layers of the
+//! shadow maps (`shadow_pass`, drawing into `shadows`), then the main pass.
 //!
 //! Each entity's record (matrices, material index) is kept on the CPU, a slot per entity,
 //! written only where an entity changed; draws read records as instance-rate vertex
-//! attributes from instance buffers (`instances`) holding them in draw order. Entities that
+//! attributes from instance buffers (`instances`) holding them in draw order, and the
+//! materials, which entities share by that index, from one storage buffer. Entities that
 //! share pipeline, maps and mesh are drawn as one instanced draw: the draw list (one run of
 //! instances per batch) is built when entities join, leave or change mesh or maps, and kept
-//! otherwise. Every mesh lies in one vertex and one index buffer (`arena`), so the batches
-//! sharing pipeline and maps go to the device as one multi-draw (`draws`) where it has them: a
-//! still frame makes no buffer and records a call per pipeline and maps however many entities
-//! and meshes there are (else a call per batch in view). The grid and edges (`aids`) are drawn
-//! over the scene only when asked.
+//! otherwise; the main pass draws only the instances of it the camera sees (`culling`). Every
+//! mesh lies in one vertex and one index buffer (`arena`), so the batches sharing pipeline and
+//! maps go to the device as one multi-draw (`draws`) where it has them: a still frame makes no
+//! buffer and records a call per pipeline and maps however many entities and meshes there are
+//! (else a call per batch in view). The grid and edges (`aids`) are drawn over the scene only
+//! when asked.
 
 mod aids;
 mod arena;
@@ -22,6 +25,7 @@ mod instances;
 mod layouts;
 mod mipmaps;
 mod pipelines;
+mod shadow_pass;
 mod shadows;
 mod uploads;
 
@@ -29,13 +33,13 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use bevy_tasks::{ComputeTaskPool, ParallelSlice, TaskPool};
-use glam::{DVec3, Mat4};
+use glam::{DVec3, Vec3};
 
-use super::gpu_types::GlobalsRaw;
+use super::gpu_types::{GlobalsRaw, ShadowSlot};
 use super::target::{FrameViews, TargetFormat};
 use super::{Gpu, RenderError};
 use crate::core::color::ColorMode;
+use crate::core::lighting::Shading;
 use crate::core::material::Maps;
 use crate::core::mesh::box_under;
 use crate::core::texture::TextureImage;
@@ -50,21 +54,20 @@ pub use pipelines::Lighting;
 // the pass specialises it.
 #[cfg(any(test, feature = "tools"))]
 pub(crate) use pipelines::shader_source;
-
-/// The constants the pass's pipelines specialise its shader with, for `lights` and `shading`.
-#[cfg(feature = "tools")]
-pub(crate) fn shader_constants<'a>(
-    lights: impl Iterator<Item = &'a Light>,
-    shading: crate::core::lighting::Shading,
-) -> [(&'static str, f64); 4] {
-    pipelines::LightFeatures::of(lights, shading).constants()
-}
-use crate::render::gpu_types::ShadowSlot;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
 use pipelines::{Pipelines, Variant};
 use uploads::{GpuImage, ObjectSlots};
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
+
+/// The constants the pass's pipelines specialise its shader with, for `lights` and `shading`.
+#[cfg(feature = "tools")]
+pub(crate) fn shader_constants<'a>(
+    lights: impl Iterator<Item = &'a Light>,
+    shading: Shading,
+) -> [(&'static str, f64); 4] {
+    pipelines::LightFeatures::of(lights, shading).constants()
+}
 
 /// What entities must share to be drawn as instances of one draw, in the order batches are
 /// drawn: by pipeline, then maps, so binds change least.
@@ -330,6 +333,8 @@ impl PhongRenderer {
     }
 
     /// Records the pass into `encoder`; `frame` must match the target the renderer was made for.
+    /// The shadow pass comes first where a light casts shadows, then the main pass with the
+    /// aids asked for.
     pub fn draw(
         &mut self,
         world: &mut World,
@@ -340,22 +345,51 @@ impl PhongRenderer {
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         // Without a camera (no scene has loaded yet) the frame is the background alone.
         let camera = world.query::<&Camera>().iter(world).next().copied();
+        let look = world
+            .get_resource::<SceneLook>()
+            .copied()
+            .unwrap_or_default();
+        let (lights, shadow_layers) =
+            self.prepare_lights(world, camera.as_ref(), aspect, look.shading);
+        self.update_draw_list(world);
+        if let Some(camera) = &camera {
+            self.cull(camera, aspect);
+        }
+        self.prepare_batches();
+        if let Some(camera) = &camera {
+            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers);
+        }
+        let asked = world
+            .get_resource::<ViewAids>()
+            .copied()
+            .unwrap_or_default();
+        self.prepare_aids(world, asked, camera.as_ref());
+        self.draw_main(encoder, frame, look.background, camera.is_some(), asked);
+    }
+
+    /// The scene's lights with their positions, and each one's shadow layers. The pipelines
+    /// are specialised to them and shadow maps made to hold their layers; with a camera, the
+    /// globals (camera and lights) are written.
+    fn prepare_lights(
+        &mut self,
+        world: &mut World,
+        camera: Option<&Camera>,
+        aspect: f32,
+        shading: Shading,
+    ) -> (Vec<(Light, DVec3)>, Vec<Option<ShadowSlot>>) {
         let lights: Vec<(Light, DVec3)> = world
             .query::<(&Light, &Transform)>()
             .iter(world)
             .map(|(light, transform)| (*light, transform.translation))
             .collect();
         let (shadow_layers, layer_count) = shadows::assign_layers(lights.iter().map(|(l, _)| l));
-        let shading = world
-            .get_resource::<SceneLook>()
-            .map_or_else(Default::default, |look| look.shading);
         self.pipelines
             .set_light_features(pipelines::LightFeatures::of(
                 lights.iter().map(|(light, _)| light),
                 shading,
             ));
         self.prepare_shadows(layer_count);
-        if let Some(camera) = &camera {
+        if let Some(camera) = camera {
             let globals = GlobalsRaw::new(
                 camera,
                 aspect,
@@ -368,11 +402,12 @@ impl PhongRenderer {
                 .queue
                 .write_buffer(&self.globals_buffer, 0, bytemuck::bytes_of(&globals));
         }
+        (lights, shadow_layers)
+    }
 
-        self.update_draw_list(world);
-        if let Some(camera) = &camera {
-            self.cull(camera, aspect);
-        }
+    /// What the draw list's batches bind: the pipeline of each variant in it (what the device
+    /// refuses is reported), and maps for the coloured parts.
+    fn prepare_batches(&mut self) {
         // A coloured part without maps binds blank ones, which no texture upload made.
         let colored: Vec<Maps<u32>> = self
             .draw_list
@@ -395,60 +430,25 @@ impl PhongRenderer {
                     .extend(self.pipelines.prepare(&self.gpu, variant));
             }
         }
-        if let Some(camera) = &camera {
-            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers);
-        }
-        let asked = world
-            .get_resource::<ViewAids>()
-            .copied()
-            .unwrap_or_default();
-        self.prepare_aids(world, asked, camera.as_ref());
+    }
 
-        let background = world
-            .get_resource::<SceneLook>()
-            .copied()
-            .unwrap_or_default()
-            .background;
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("phong"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: frame.color,
-                depth_slice: None,
-                resolve_target: frame.resolve,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: background.x.into(),
-                        g: background.y.into(),
-                        b: background.z.into(),
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: frame.depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: frame
-                .timestamps
-                .map(|query_set| wgpu::RenderPassTimestampWrites {
-                    query_set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+    /// The main pass: `background`, then (with a camera) every visible batch with its pipeline
+    /// and maps, then the edges and grid where `asked`.
+    fn draw_main(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: FrameViews<'_>,
+        background: Vec3,
+        has_camera: bool,
+        asked: ViewAids,
+    ) {
+        let mut pass = begin_main_pass(encoder, frame, background);
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         if let Some(maps) = &self.shadow_maps {
             pass.set_bind_group(3, &maps.main_group, &[]);
         }
         self.draw_calls = 0;
-        let (Some(instances), Some(_)) = (&self.visible.instances.buffer, camera) else {
+        let (Some(instances), true) = (&self.visible.instances.buffer, has_camera) else {
             self.objects.changed.clear();
             return;
         };
@@ -571,212 +571,6 @@ impl PhongRenderer {
         self.draw_list.slots = entries.iter().map(|&(_, slot)| slot).collect();
     }
 
-    /// Works out which instances of the draw list `camera` sees, where the view, a slot or
-    /// the list changed since the last time.
-    fn cull(&mut self, camera: &Camera, aspect: f32) {
-        let view_projection = camera.projection(aspect) * camera.view_rotation();
-        let made_for = (
-            view_projection.to_cols_array(),
-            camera.eye.to_array(),
-            self.stats.object_slots,
-            self.stats.draw_lists,
-        );
-        if self.visible.made_for == Some(made_for) {
-            return;
-        }
-        self.visible.made_for = Some(made_for);
-        self.visible.version += 1;
-        let frustum = culling::Frustum::new(view_projection);
-        // Which instances are seen, over the cores: every entity of an animated scene moves
-        // every frame, and this is the one loop over all of them here.
-        let objects = &self.objects;
-        let seen: Vec<bool> = self
-            .draw_list
-            .slots
-            .par_chunk_map(
-                ComputeTaskPool::get_or_init(TaskPool::default),
-                8192,
-                |_, slots| {
-                    slots
-                        .iter()
-                        .map(|&slot| {
-                            objects.sphere(slot).is_none_or(|(center, radius)| {
-                                frustum.holds((center - camera.eye).as_vec3(), radius)
-                            })
-                        })
-                        .collect::<Vec<bool>>()
-                },
-            )
-            .concat();
-        let mut visible = Vec::with_capacity(self.draw_list.slots.len());
-        self.visible.ranges.clear();
-        for batch in &self.draw_list.batches {
-            let start = visible.len() as u32;
-            let range = batch.instances.start as usize..batch.instances.end as usize;
-            visible.extend(
-                self.draw_list.slots[range.clone()]
-                    .iter()
-                    .zip(&seen[range])
-                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
-            );
-            self.visible.ranges.push(start..visible.len() as u32);
-        }
-        self.visible.count = visible.len();
-        let sent = self.visible.instances.update(
-            &self.gpu,
-            "visible instances",
-            visible,
-            self.objects.records(),
-            &self.objects.changed,
-        );
-        self.stats.object_writes += sent.writes;
-        self.stats.buffers += sent.buffers;
-    }
-
-    /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
-    /// them in all).
-    /// A device that refuses the shadow pipeline or maps leaves the scene drawn without
-    /// shadows (said once), rather than dark or broken.
-    fn prepare_shadows(&mut self, layers: u32) {
-        let wanted = layers > 0 && !self.shadows_refused;
-        if let Some(refused) = self.pipelines.set_shadowed(&self.gpu, wanted) {
-            self.refuse_shadows(refused);
-            return;
-        }
-        let fits = self
-            .shadow_maps
-            .as_ref()
-            .is_some_and(|maps| maps.layer_count() == layers);
-        if !wanted {
-            self.shadow_maps = None;
-        } else if !fits && let Some(pipelines) = self.pipelines.shadows() {
-            let made = self.gpu.scoped(|| {
-                shadows::ShadowMaps::new(
-                    &self.gpu.device,
-                    self.gpu.adapter.get_info().backend,
-                    layers,
-                    &pipelines.main_layout,
-                    &pipelines.pass_layout,
-                )
-            });
-            match made {
-                Ok(maps) => self.shadow_maps = Some(maps),
-                Err(e) => self.refuse_shadows(format!("the shadow maps: {e}")),
-            }
-        }
-    }
-
-    fn refuse_shadows(&mut self, why: String) {
-        self.problems
-            .push(format!("{why}; the scene is drawn without shadows"));
-        self.shadows_refused = true;
-        self.shadow_maps = None;
-        self.pipelines.set_shadowed(&self.gpu, false);
-    }
-
-    /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
-    /// its layers.
-    fn draw_shadows(
-        &mut self,
-        world: &mut World,
-        encoder: &mut wgpu::CommandEncoder,
-        camera: &Camera,
-        lights: &[(Light, DVec3)],
-        first_layers: &[Option<ShadowSlot>],
-    ) {
-        if self.shadow_maps.is_none() {
-            return;
-        }
-        let bounds = self.scene_bounds(world);
-        let sent = self.draw_list.instances.update(
-            &self.gpu,
-            "instances",
-            self.draw_list.slots.clone(),
-            self.objects.records(),
-            &self.objects.changed,
-        );
-        self.stats.object_writes += sent.writes;
-        self.stats.buffers += sent.buffers;
-        let (Some(maps), Some(pipelines), Some(instances)) = (
-            &self.shadow_maps,
-            self.pipelines.shadows(),
-            &self.draw_list.instances.buffer,
-        ) else {
-            return;
-        };
-        let Ok(pipeline) = &pipelines.depth else {
-            return;
-        };
-        let made_for = (self.stats.draw_lists, self.meshes.generation);
-        if !self.shadow_draws.is_current(made_for) {
-            // Every caster, in one group: the depth pass binds no maps.
-            let casters = self
-                .draw_list
-                .batches
-                .iter()
-                .filter(|b| b.key.casts_shadows)
-                .map(|b| {
-                    let key = BatchKey {
-                        variant: Variant::Untextured,
-                        maps: None,
-                        ..b.key
-                    };
-                    (key, b.instances.clone())
-                });
-            self.stats.buffers += self.shadow_draws.rebuild(
-                &self.gpu,
-                self.multi_draw,
-                casters,
-                &self.meshes,
-                made_for,
-            );
-        }
-        let Some(bounds) = bounds else {
-            return;
-        };
-        let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
-        for ((light, at), slot) in lights.iter().zip(first_layers) {
-            if let Some(slot) = slot {
-                for (k, view) in shadows::light_views(light, *at, camera.eye, bounds)
-                    .into_iter()
-                    .enumerate()
-                {
-                    matrices[slot.first_layer as usize + k] = view.to_cols_array_2d();
-                }
-            }
-        }
-        self.gpu
-            .queue
-            .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
-        for (layer, view) in maps.layer_views.iter().enumerate() {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow pass"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if !self.shadow_draws.bind(&mut pass, &self.meshes, instances) {
-                continue;
-            }
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &self.globals_bind_group, &[]);
-            pass.set_bind_group(1, &self.objects.bind_group, &[]);
-            pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
-            for group in &self.shadow_draws.groups {
-                self.shadow_draws.record(&mut pass, group, instances);
-            }
-        }
-    }
-
     /// The bounds of every drawn part but the light markers, taken again only when an entity
     /// moved, came or went, or a mesh changed.
     fn scene_bounds(&mut self, world: &mut World) -> Option<(DVec3, DVec3)> {
@@ -807,6 +601,49 @@ impl PhongRenderer {
     pub fn has_shadow_resources(&self) -> bool {
         self.shadow_maps.is_some() || self.pipelines.shadows().is_some()
     }
+}
+
+/// The main pass into `frame`: colour cleared to `background`, depth to the far plane (0, as
+/// depth is reversed), timestamps written where the frame asks for them.
+fn begin_main_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    frame: FrameViews<'_>,
+    background: Vec3,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("phong"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: frame.color,
+            depth_slice: None,
+            resolve_target: frame.resolve,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: background.x.into(),
+                    g: background.y.into(),
+                    b: background.z.into(),
+                    a: 1.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: frame.depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: frame
+            .timestamps
+            .map(|query_set| wgpu::RenderPassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(0),
+                end_of_pass_write_index: Some(1),
+            }),
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// Writes `bytes` into `buffer`, made (larger, for `usage`) first where they do not fit; how

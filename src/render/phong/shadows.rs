@@ -1,7 +1,8 @@
 //! Shadow maps, made only in a scene where some light casts shadows: one depth layer per
 //! directional or spot light, six per point light (a cube, one face per axis direction). Each
 //! frame the layers' light matrices are worked out relative to the eye, in f64 as every position
-//! is, and the parts' depth is drawn into the layers before the main pass reads them.
+//! is, and the parts' depth is drawn into the layers (by `shadow_pass`) before the main pass
+//! reads them.
 
 use glam::{DMat4, DVec3, Mat4};
 use wgpu::util::DeviceExt;
@@ -211,36 +212,7 @@ impl ShadowMaps {
                 },
             ],
         });
-        // Each layer's index at its own offset: the pass picks its layer by dynamic offset, as
-        // instances already name the entities.
-        let layer_stride = device.limits().min_uniform_buffer_offset_alignment.max(16);
-        let mut indices = vec![0u32; MAX_SHADOW_LAYERS * layer_stride as usize / 4];
-        for layer in 0..MAX_SHADOW_LAYERS {
-            indices[layer * layer_stride as usize / 4] = layer as u32;
-        }
-        let layer_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("shadow layer indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let pass_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow pass"),
-            layout: pass_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: matrices.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &layer_indices,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(16),
-                    }),
-                },
-            ],
-        });
+        let (pass_group, layer_stride) = pass_group(device, pass_layout, &matrices);
         Self {
             layer_views,
             matrices,
@@ -258,6 +230,46 @@ impl ShadowMaps {
     pub fn layer_count(&self) -> u32 {
         self.layer_views.len() as u32
     }
+}
+
+/// The shadow pass's group 3 (the light matrices and every layer's index), and the stride
+/// between the indices: the dynamic offset that binds layer k is k strides.
+fn pass_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    matrices: &wgpu::Buffer,
+) -> (wgpu::BindGroup, u32) {
+    // Each layer's index at its own offset: the pass picks its layer by dynamic offset, as
+    // instances already name the entities.
+    let layer_stride = device.limits().min_uniform_buffer_offset_alignment.max(16);
+    let mut indices = vec![0u32; MAX_SHADOW_LAYERS * layer_stride as usize / 4];
+    for layer in 0..MAX_SHADOW_LAYERS {
+        indices[layer * layer_stride as usize / 4] = layer as u32;
+    }
+    let layer_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("shadow layer indices"),
+        contents: bytemuck::cast_slice(&indices),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow pass"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: matrices.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &layer_indices,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(16),
+                }),
+            },
+        ],
+    });
+    (group, layer_stride)
 }
 
 #[cfg(test)]

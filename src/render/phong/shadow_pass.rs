@@ -1,0 +1,178 @@
+//! The shadow pass, each frame: shadow maps and their pipelines made or let go as the lights
+//! ask, each shadow-casting light's views fitted to the scene, and every caster's depth drawn
+//! into the light's layers, before the main pass reads them. What the maps are and how a
+//! light's views are worked out is `shadows`'; this records nothing of the main pass.
+
+use bevy_ecs::prelude::*;
+use glam::{DVec3, Mat4};
+
+use super::pipelines::Variant;
+use super::{BatchKey, PhongRenderer, shadows};
+use crate::ecs::components::{Camera, Light};
+use crate::render::gpu_types::ShadowSlot;
+
+impl PhongRenderer {
+    /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
+    /// them in all).
+    /// A device that refuses the shadow pipeline or maps leaves the scene drawn without
+    /// shadows (said once), rather than dark or broken.
+    pub(super) fn prepare_shadows(&mut self, layers: u32) {
+        let wanted = layers > 0 && !self.shadows_refused;
+        if let Some(refused) = self.pipelines.set_shadowed(&self.gpu, wanted) {
+            self.refuse_shadows(refused);
+            return;
+        }
+        let fits = self
+            .shadow_maps
+            .as_ref()
+            .is_some_and(|maps| maps.layer_count() == layers);
+        if !wanted {
+            self.shadow_maps = None;
+        } else if !fits && let Some(pipelines) = self.pipelines.shadows() {
+            let made = self.gpu.scoped(|| {
+                shadows::ShadowMaps::new(
+                    &self.gpu.device,
+                    self.gpu.adapter.get_info().backend,
+                    layers,
+                    &pipelines.main_layout,
+                    &pipelines.pass_layout,
+                )
+            });
+            match made {
+                Ok(maps) => self.shadow_maps = Some(maps),
+                Err(e) => self.refuse_shadows(format!("the shadow maps: {e}")),
+            }
+        }
+    }
+
+    fn refuse_shadows(&mut self, why: String) {
+        self.problems
+            .push(format!("{why}; the scene is drawn without shadows"));
+        self.shadows_refused = true;
+        self.shadow_maps = None;
+        self.pipelines.set_shadowed(&self.gpu, false);
+    }
+
+    /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
+    /// its layers (`first_layers`, by light).
+    pub(super) fn draw_shadows(
+        &mut self,
+        world: &mut World,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &Camera,
+        lights: &[(Light, DVec3)],
+        first_layers: &[Option<ShadowSlot>],
+    ) {
+        if self.shadow_maps.is_none() {
+            return;
+        }
+        let bounds = self.scene_bounds(world);
+        let sent = self.draw_list.instances.update(
+            &self.gpu,
+            "instances",
+            self.draw_list.slots.clone(),
+            self.objects.records(),
+            &self.objects.changed,
+        );
+        self.stats.object_writes += sent.writes;
+        self.stats.buffers += sent.buffers;
+        let (Some(maps), Some(pipelines), Some(instances)) = (
+            &self.shadow_maps,
+            self.pipelines.shadows(),
+            &self.draw_list.instances.buffer,
+        ) else {
+            return;
+        };
+        let Ok(pipeline) = &pipelines.depth else {
+            return;
+        };
+        let made_for = (self.stats.draw_lists, self.meshes.generation);
+        if !self.shadow_draws.is_current(made_for) {
+            // Every caster, in one group: the depth pass binds no maps.
+            let casters = self
+                .draw_list
+                .batches
+                .iter()
+                .filter(|b| b.key.casts_shadows)
+                .map(|b| {
+                    let key = BatchKey {
+                        variant: Variant::Untextured,
+                        maps: None,
+                        ..b.key
+                    };
+                    (key, b.instances.clone())
+                });
+            self.stats.buffers += self.shadow_draws.rebuild(
+                &self.gpu,
+                self.multi_draw,
+                casters,
+                &self.meshes,
+                made_for,
+            );
+        }
+        let Some(bounds) = bounds else {
+            return;
+        };
+        let matrices = layer_matrices(lights, first_layers, camera.eye, bounds);
+        self.gpu
+            .queue
+            .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
+        for (layer, view) in maps.layer_views.iter().enumerate() {
+            let mut pass = begin_layer_pass(encoder, view);
+            if !self.shadow_draws.bind(&mut pass, &self.meshes, instances) {
+                continue;
+            }
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.globals_bind_group, &[]);
+            pass.set_bind_group(1, &self.objects.bind_group, &[]);
+            pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
+            for group in &self.shadow_draws.groups {
+                self.shadow_draws.record(&mut pass, group, instances);
+            }
+        }
+    }
+}
+
+/// Every layer's light matrix, as the maps' matrix buffer holds them: each shadow-casting
+/// light's views at its first layer on, the identity in layers no light uses.
+fn layer_matrices(
+    lights: &[(Light, DVec3)],
+    first_layers: &[Option<ShadowSlot>],
+    eye: DVec3,
+    bounds: (DVec3, DVec3),
+) -> Vec<[[f32; 4]; 4]> {
+    let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
+    for ((light, at), slot) in lights.iter().zip(first_layers) {
+        if let Some(slot) = slot {
+            for (k, view) in shadows::light_views(light, *at, eye, bounds)
+                .into_iter()
+                .enumerate()
+            {
+                matrices[slot.first_layer as usize + k] = view.to_cols_array_2d();
+            }
+        }
+    }
+    matrices
+}
+
+/// A depth-only pass into one layer of the maps, cleared to the far plane.
+fn begin_layer_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    layer: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("shadow pass"),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: layer,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
