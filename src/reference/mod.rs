@@ -6,18 +6,27 @@
 //! It reads the same World the renderer reads (components and resources) and shares no code
 //! with the wgpu path or the shader, so agreeing with it is an independent check of both.
 //! Tiles of the image are rendered in parallel with rayon.
+//!
+//! Here: what is read from the World, the tiles, and the shading of each sample; `raster`
+//! clips triangles and finds the surface each sample sees, `textures` samples the maps.
 
-use glam::{DVec2, DVec3, DVec4};
-use rayon::prelude::*;
+mod raster;
+mod textures;
+
+use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
+use glam::{DMat4, DVec2, DVec3};
+use rayon::prelude::*;
 
 use crate::core::color::ColorMode;
 use crate::core::lighting::Shading;
 use crate::core::material::{MapRole, Maps};
-use crate::core::texture::TextureImage;
+use crate::core::mesh::MeshData;
 use crate::core::transform::Transform;
 use crate::ecs::components::*;
+use raster::{Corner, Hit, ScreenTriangle, clip, perspective_weights, screen_weights, to_screen};
+use textures::ImageChains;
 
 /// Size and supersampling of a reference render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,42 +128,6 @@ struct Material {
     mirrored: bool,
 }
 
-/// A triangle corner after the vertex stage.
-#[derive(Clone, Copy)]
-struct Corner {
-    clip: DVec4,
-    world: DVec3,
-    normal: DVec3,
-    uv: DVec2,
-    /// The vertex colour, as lighting reads it (white where the mesh has none).
-    color: DVec3,
-}
-
-impl Corner {
-    fn lerp(&self, other: &Corner, t: f64) -> Corner {
-        Corner {
-            clip: self.clip.lerp(other.clip, t),
-            world: self.world.lerp(other.world, t),
-            normal: self.normal.lerp(other.normal, t),
-            uv: self.uv.lerp(other.uv, t),
-            color: self.color.lerp(other.color, t),
-        }
-    }
-}
-
-/// A clipped triangle in screen space, ready to rasterize.
-struct ScreenTriangle {
-    /// Pixel coordinates (y down), NDC depth, and 1/w per corner.
-    screen: [DVec3; 3],
-    inverse_w: [f64; 3],
-    corners: [Corner; 3],
-    front_facing: bool,
-    surface: usize,
-    material: usize,
-    min: DVec2,
-    max: DVec2,
-}
-
 /// Everything the reference needs from the World, in f64.
 struct SceneSnapshot {
     settings: ReferenceSettings,
@@ -178,17 +151,6 @@ struct Tile {
     pixels: Vec<([f64; 3], bool)>,
 }
 
-/// What the nearest surface at one sample is.
-#[derive(Clone, Copy)]
-struct Hit {
-    depth: f64,
-    triangle: usize,
-    weights: [f64; 3],
-    /// Where on screen the sample is, in pixels: textures take their level of detail from how
-    /// fast coordinates change across pixels there.
-    at: DVec2,
-}
-
 const BACKGROUND: usize = usize::MAX;
 
 impl SceneSnapshot {
@@ -200,147 +162,33 @@ impl SceneSnapshot {
             .expect("a scene has a camera");
         let look = *world.resource::<SceneLook>();
         let meshes = world.resource::<Meshes>().0.clone();
-        let textures = world
+        let images = world
             .get_resource::<Textures>()
             .map(|t| t.0.clone())
             .unwrap_or_default();
         let lights: Vec<Light> = world
             .query::<(&crate::ecs::components::Light, &Transform)>()
             .iter(world)
-            .map(|(light, transform)| {
-                let (vector, point, attenuation, spot) = match light.kind {
-                    LightKind::Point { attenuation } => (
-                        transform.translation,
-                        true,
-                        attenuation.map(|a| a.as_dvec3()),
-                        None,
-                    ),
-                    LightKind::Directional { direction } => {
-                        (direction.as_dvec3(), false, None, None)
-                    }
-                    LightKind::Spot {
-                        direction,
-                        cos_inner,
-                        cos_outer,
-                        attenuation,
-                    } => (
-                        transform.translation,
-                        true,
-                        attenuation.map(|a| a.as_dvec3()),
-                        Some((
-                            direction.as_dvec3(),
-                            f64::from(cos_inner),
-                            f64::from(cos_outer),
-                        )),
-                    ),
-                };
-                Light {
-                    vector,
-                    point,
-                    attenuation,
-                    spot,
-                    shadows: light.shadows,
-                    ambient: light.ambient.as_dvec3(),
-                    diffuse: light.diffuse.as_dvec3(),
-                    specular: light.specular.as_dvec3(),
-                }
-            })
+            .map(|(light, transform)| Light::new(light, transform.translation))
             .collect();
-        let eye = camera.eye;
-        let aspect = f64::from(settings.width) / f64::from(settings.height);
-        let view_proj =
-            glam::dcamera::rh::proj::directx::perspective(
-                f64::from(camera.fov_y_degrees).to_radians(),
-                aspect,
-                f64::from(camera.near),
-                f64::from(camera.far),
-            ) * glam::dcamera::rh::view::look_at_mat4(eye, camera.target, camera.up.as_dvec3());
-
-        // Every triangle that can shadow, in world space: on screen or not, a light's marker
-        // aside (it would hide its own light).
-        let lights_cast_shadows = lights.iter().any(|l: &Light| l.shadows);
-        let mut occluders = Vec::new();
-        let mut casting = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
-        for (mesh, matrices) in casting.iter(world).filter(|_| lights_cast_shadows) {
-            let Ok(matrices) = matrices.0 else { continue };
-            let model = matrices.model();
-            let mesh = &meshes[mesh.0 as usize];
-            let at = |i: u32| {
-                model.transform_point3(
-                    glam::Vec3::from(mesh.vertices[i as usize].position).as_dvec3(),
-                )
-            };
-            occluders.extend(
-                mesh.indices
-                    .chunks_exact(3)
-                    .map(|t| [at(t[0]), at(t[1]), at(t[2])]),
-            );
-        }
-        let mut materials = Vec::new();
-        let mut triangles = Vec::new();
-        let mut drawn = world.query::<(&MeshId, &WorldMatrices, &Surface)>();
-        for (surface_index, (mesh, matrices, surface)) in drawn.iter(world).enumerate() {
-            let Ok(matrices) = matrices.0 else { continue };
-            let model = matrices.model();
-            // Worked here from the model matrix, not taken from the engine's own normal matrix.
-            let normal_matrix = matrices.linear_f64().inverse().transpose();
-            let m = &surface.material;
-            materials.push(Material {
-                ambient: m.ambient.as_dvec3(),
-                diffuse: m.diffuse.as_dvec3(),
-                specular: m.specular.as_dvec3(),
-                shininess: f64::from(m.shininess),
-                emission: m.emission.as_dvec3(),
-                maps: surface.maps.map(|_, t| Some(t.0 as usize)),
-                mirrored: normal_matrix.determinant() < 0.0,
-            });
-            let material = materials.len() - 1;
-            let mesh = &meshes[mesh.0 as usize];
-            let corner = |index: u32| {
-                let v = &mesh.vertices[index as usize];
-                let world = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
-                let written = DVec3::from(mesh.color(index as usize).map(f64::from));
-                Corner {
-                    clip: view_proj * world.extend(1.0),
-                    world,
-                    normal: normal_matrix * glam::Vec3::from(v.normal).as_dvec3(),
-                    uv: glam::Vec2::from(v.uv).as_dvec2(),
-                    color: match look.color {
-                        ColorMode::Direct => written,
-                        ColorMode::Srgb => written.map(srgb_decode),
-                    },
-                }
-            };
-            for t in mesh.indices.chunks_exact(3) {
-                let polygon = clip([corner(t[0]), corner(t[1]), corner(t[2])]);
-                for i in 1..polygon.len().saturating_sub(1) {
-                    if let Some(triangle) = to_screen(
-                        [polygon[0], polygon[i], polygon[i + 1]],
-                        settings,
-                        surface_index,
-                        material,
-                    ) {
-                        triangles.push(triangle);
-                    }
-                }
-            }
-        }
-        let textures = textures
+        let occluders = if lights.iter().any(|l| l.shadows) {
+            occluders(world, &meshes)
+        } else {
+            Vec::new()
+        };
+        let view_proj = view_projection(&camera, settings);
+        let (materials, triangles) = surfaces(world, &meshes, view_proj, look.color, settings);
+        let textures = images
             .iter()
             .enumerate()
-            .map(|(i, image)| ImageChains {
-                colour: MipLevel::chain(image, look.color),
-                // Read otherwise only in Srgb mode, and only where a specular map uses it.
-                data: (look.color == ColorMode::Srgb
-                    && materials
-                        .iter()
-                        .any(|m: &Material| m.maps.specular == Some(i)))
-                .then(|| MipLevel::chain(image, ColorMode::Direct)),
+            .map(|(i, image)| {
+                let specular = materials.iter().any(|m| m.maps.specular == Some(i));
+                ImageChains::new(image, look.color, specular)
             })
             .collect();
         Self {
             settings,
-            eye,
+            eye: camera.eye,
             background: look.background.as_dvec3(),
             color: look.color,
             shading: look.shading,
@@ -408,55 +256,6 @@ impl SceneSnapshot {
         }
     }
 
-    fn rasterize(
-        &self,
-        index: usize,
-        x0: u32,
-        y0: u32,
-        tw: u32,
-        th: u32,
-        hits: &mut [Option<Hit>],
-    ) {
-        let t = &self.triangles[index];
-        let n = self.settings.samples_per_axis;
-        let [a, b, c] = t.screen;
-        let first_x = (t.min.x.floor() as i64).max(i64::from(x0));
-        let last_x = (t.max.x.ceil() as i64).min(i64::from(x0 + tw) - 1);
-        let first_y = (t.min.y.floor() as i64).max(i64::from(y0));
-        let last_y = (t.max.y.ceil() as i64).min(i64::from(y0 + th) - 1);
-        for py in first_y..=last_y {
-            for px in first_x..=last_x {
-                for sy in 0..n {
-                    for sx in 0..n {
-                        let p = DVec3::new(
-                            px as f64 + (f64::from(sx) + 0.5) / f64::from(n),
-                            py as f64 + (f64::from(sy) + 0.5) / f64::from(n),
-                            0.0,
-                        );
-                        let l = screen_weights(t, p);
-                        if l.iter().any(|&v| v < 0.0) {
-                            continue;
-                        }
-                        let depth = l[0] * a.z + l[1] * b.z + l[2] * c.z;
-                        let slot = (((py - i64::from(y0)) * i64::from(tw) + (px - i64::from(x0)))
-                            as usize)
-                            * (n * n) as usize
-                            + (sy * n + sx) as usize;
-                        if hits[slot].is_some_and(|h| h.depth <= depth) {
-                            continue;
-                        }
-                        hits[slot] = Some(Hit {
-                            depth,
-                            triangle: index,
-                            weights: perspective_weights(t, l),
-                            at: DVec2::new(p.x, p.y),
-                        });
-                    }
-                }
-            }
-        }
-    }
-
     /// The shader's lighting, in f64.
     fn shade(&self, hit: &Hit) -> DVec3 {
         let t = &self.triangles[hit.triangle];
@@ -484,7 +283,7 @@ impl SceneSnapshot {
         // What each map multiplies its term by; one where the part has none.
         let tint = |role: MapRole| {
             m.maps.get(role).map_or(DVec3::ONE, |&i| {
-                self.sample_texture(self.textures[i].read_as(role), uv, per_x, per_y)
+                self.textures[i].sample(role, uv, per_x, per_y)
             })
         };
         let mut ambient_diffuse = DVec3::ZERO;
@@ -576,152 +375,6 @@ impl SceneSnapshot {
                 && t < reach * (1.0 - 1e-9)
         })
     }
-
-    /// Trilinear filtering with repeat, as the GPU sampler: the level of detail from the
-    /// coordinates' change across a pixel (the larger of the two axes, in texels), then
-    /// bilinear samples of the two levels about it, blended.
-    fn sample_texture(&self, levels: &[MipLevel], uv: DVec2, per_x: DVec2, per_y: DVec2) -> DVec3 {
-        let size = DVec2::new(f64::from(levels[0].width), f64::from(levels[0].height));
-        let rho = (per_x * size).length().max((per_y * size).length());
-        let lod = rho.log2().clamp(0.0, (levels.len() - 1) as f64);
-        if !lod.is_finite() || lod == 0.0 {
-            return levels[0].bilinear(uv);
-        }
-        let below = lod.floor() as usize;
-        let above = (below + 1).min(levels.len() - 1);
-        levels[below]
-            .bilinear(uv)
-            .lerp(levels[above].bilinear(uv), lod - lod.floor())
-    }
-}
-
-/// An image's mip chain as colour, and as data where it differs (a specular map in Srgb mode).
-struct ImageChains {
-    colour: Vec<MipLevel>,
-    data: Option<Vec<MipLevel>>,
-}
-
-impl ImageChains {
-    fn read_as(&self, role: MapRole) -> &[MipLevel] {
-        match &self.data {
-            Some(data) if !role.is_colour() => data,
-            _ => &self.colour,
-        }
-    }
-}
-
-/// One level of a texture's mip chain, in linear f64 (sRGB texels decoded).
-struct MipLevel {
-    width: u32,
-    height: u32,
-    texels: Vec<DVec3>,
-}
-
-impl MipLevel {
-    /// Level 0 and every half-size level down to 1x1, each texel the mean of the 2x2 above.
-    fn chain(image: &TextureImage, color: ColorMode) -> Vec<MipLevel> {
-        let decode = |v: u8| {
-            let v = f64::from(v) / 255.0;
-            match color {
-                ColorMode::Direct => v,
-                ColorMode::Srgb => srgb_decode(v),
-            }
-        };
-        let mut chain = vec![MipLevel {
-            width: image.width,
-            height: image.height,
-            texels: image
-                .rgba
-                .chunks_exact(4)
-                .map(|t| DVec3::new(decode(t[0]), decode(t[1]), decode(t[2])))
-                .collect(),
-        }];
-        while let Some(last) = chain.last().filter(|l| l.width > 1 || l.height > 1) {
-            let (w, h) = ((last.width / 2).max(1), (last.height / 2).max(1));
-            // The area of texel (x, y) below that texel (sx, sy) above covers, per axis: the
-            // overlap of [sx, sx + 1) with [x, x + 1) scaled up to the level above.
-            let overlap = |below: u32, above_size: u32, below_size: u32, source: u32| {
-                let scale = f64::from(above_size) / f64::from(below_size);
-                let (start, end) = (f64::from(below) * scale, f64::from(below + 1) * scale);
-                (end.min(f64::from(source) + 1.0) - start.max(f64::from(source))).max(0.0) / scale
-            };
-            let texels = (0..h)
-                .flat_map(|y| (0..w).map(move |x| (x, y)))
-                .map(|(x, y)| {
-                    let mut sum = DVec3::ZERO;
-                    // At most three texels a side reach one below.
-                    let reach = |below: u32, above_size: u32| {
-                        (2 * below).saturating_sub(1)..(2 * below + 3).min(above_size)
-                    };
-                    for sy in reach(y, last.height) {
-                        let wy = overlap(y, last.height, h, sy);
-                        if wy == 0.0 {
-                            continue;
-                        }
-                        for sx in reach(x, last.width) {
-                            let wx = overlap(x, last.width, w, sx);
-                            sum += last.texels[(sy * last.width + sx) as usize] * wx * wy;
-                        }
-                    }
-                    sum
-                })
-                .collect();
-            chain.push(MipLevel {
-                width: w,
-                height: h,
-                texels,
-            });
-        }
-        chain
-    }
-
-    /// Bilinear filtering with repeat.
-    fn bilinear(&self, uv: DVec2) -> DVec3 {
-        let (w, h) = (i64::from(self.width), i64::from(self.height));
-        let x = uv.x * w as f64 - 0.5;
-        let y = uv.y * h as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let texel = |tx: i64, ty: i64| {
-            let (tx, ty) = (tx.rem_euclid(w), ty.rem_euclid(h));
-            self.texels[(ty * w + tx) as usize]
-        };
-        // Wrapped while still f64: a huge coordinate saturates i64, and x0 + 1 would overflow.
-        let (x0, y0) = (
-            x0.rem_euclid(w as f64) as i64,
-            y0.rem_euclid(h as f64) as i64,
-        );
-        let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
-        let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
-        top.lerp(bottom, fy)
-    }
-}
-
-/// The screen-space barycentric weights of `p` on the triangle's plane (negative outside it).
-fn screen_weights(t: &ScreenTriangle, p: DVec3) -> [f64; 3] {
-    let [a, b, c] = t.screen;
-    let area = edge(a, b, c);
-    [
-        edge(b, c, p) / area,
-        edge(c, a, p) / area,
-        edge(a, b, p) / area,
-    ]
-}
-
-/// Perspective-correct weights from screen-space ones: interpolate attribute/w, then divide.
-fn perspective_weights(t: &ScreenTriangle, l: [f64; 3]) -> [f64; 3] {
-    let p = [
-        l[0] * t.inverse_w[0],
-        l[1] * t.inverse_w[1],
-        l[2] * t.inverse_w[2],
-    ];
-    let total = p[0] + p[1] + p[2];
-    [p[0] / total, p[1] / total, p[2] / total]
-}
-
-/// Twice the signed area of (a, b, p) in pixel space.
-fn edge(a: DVec3, b: DVec3, p: DVec3) -> f64 {
-    (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)
 }
 
 fn safe_normalize(v: DVec3, fallback: DVec3) -> DVec3 {
@@ -733,67 +386,134 @@ fn safe_normalize(v: DVec3, fallback: DVec3) -> DVec3 {
     }
 }
 
-/// Clips a triangle to the near (z ≥ 0) and far (z ≤ w) planes of wgpu's clip space.
-fn clip(triangle: [Corner; 3]) -> Vec<Corner> {
-    let mut polygon = triangle.to_vec();
-    for plane in [|c: &Corner| c.clip.z, |c: &Corner| c.clip.w - c.clip.z] {
-        let mut out = Vec::with_capacity(polygon.len() + 1);
-        for (i, current) in polygon.iter().enumerate() {
-            let next = &polygon[(i + 1) % polygon.len()];
-            let (dc, dn) = (plane(current), plane(next));
-            if dc >= 0.0 {
-                out.push(*current);
-            }
-            if (dc >= 0.0) != (dn >= 0.0) {
-                out.push(current.lerp(next, dc / (dc - dn)));
-            }
-        }
-        polygon = out;
-        if polygon.len() < 3 {
-            return Vec::new();
+impl Light {
+    /// `light` at `at` (its position, which a directional light does without), in f64.
+    fn new(light: &crate::ecs::components::Light, at: DVec3) -> Self {
+        let (vector, point, attenuation, spot) = match light.kind {
+            LightKind::Point { attenuation } => (at, true, attenuation.map(|a| a.as_dvec3()), None),
+            LightKind::Directional { direction } => (direction.as_dvec3(), false, None, None),
+            LightKind::Spot {
+                direction,
+                cos_inner,
+                cos_outer,
+                attenuation,
+            } => (
+                at,
+                true,
+                attenuation.map(|a| a.as_dvec3()),
+                Some((
+                    direction.as_dvec3(),
+                    f64::from(cos_inner),
+                    f64::from(cos_outer),
+                )),
+            ),
+        };
+        Light {
+            vector,
+            point,
+            attenuation,
+            spot,
+            shadows: light.shadows,
+            ambient: light.ambient.as_dvec3(),
+            diffuse: light.diffuse.as_dvec3(),
+            specular: light.specular.as_dvec3(),
         }
     }
-    polygon
 }
 
-fn to_screen(
-    corners: [Corner; 3],
+/// The camera's view and projection for an image of `settings`' size: a standard projection,
+/// depth running from 0 at near to 1 at far.
+fn view_projection(camera: &Camera, settings: ReferenceSettings) -> DMat4 {
+    let aspect = f64::from(settings.width) / f64::from(settings.height);
+    glam::dcamera::rh::proj::directx::perspective(
+        f64::from(camera.fov_y_degrees).to_radians(),
+        aspect,
+        f64::from(camera.near),
+        f64::from(camera.far),
+    ) * glam::dcamera::rh::view::look_at_mat4(camera.eye, camera.target, camera.up.as_dvec3())
+}
+
+/// Every triangle that can shadow, in world space: on screen or not, a light's marker aside
+/// (it would hide its own light).
+fn occluders(world: &mut World, meshes: &[Arc<MeshData>]) -> Vec<[DVec3; 3]> {
+    let mut occluders = Vec::new();
+    let mut casting = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
+    for (mesh, matrices) in casting.iter(world) {
+        let Ok(matrices) = matrices.0 else { continue };
+        let model = matrices.model();
+        let mesh = &meshes[mesh.0 as usize];
+        let at = |i: u32| {
+            model.transform_point3(glam::Vec3::from(mesh.vertices[i as usize].position).as_dvec3())
+        };
+        occluders.extend(
+            mesh.indices
+                .chunks_exact(3)
+                .map(|t| [at(t[0]), at(t[1]), at(t[2])]),
+        );
+    }
+    occluders
+}
+
+/// Each drawn part's material, and its triangles through the vertex stage (`view_proj`,
+/// vertex colours read in `color` mode), clipped and put on screen; a triangle's surface is
+/// its part's place in the World's order.
+fn surfaces(
+    world: &mut World,
+    meshes: &[Arc<MeshData>],
+    view_proj: DMat4,
+    color: ColorMode,
     settings: ReferenceSettings,
-    surface: usize,
-    material: usize,
-) -> Option<ScreenTriangle> {
-    let (w, h) = (f64::from(settings.width), f64::from(settings.height));
-    let mut screen = [DVec3::ZERO; 3];
-    let mut inverse_w = [0.0; 3];
-    for (i, c) in corners.iter().enumerate() {
-        if c.clip.w <= 0.0 {
-            return None;
+) -> (Vec<Material>, Vec<ScreenTriangle>) {
+    let mut materials = Vec::new();
+    let mut triangles = Vec::new();
+    let mut drawn = world.query::<(&MeshId, &WorldMatrices, &Surface)>();
+    for (surface_index, (mesh, matrices, surface)) in drawn.iter(world).enumerate() {
+        let Ok(matrices) = matrices.0 else { continue };
+        let model = matrices.model();
+        // Worked here from the model matrix, not taken from the engine's own normal matrix.
+        let normal_matrix = matrices.linear_f64().inverse().transpose();
+        let m = &surface.material;
+        materials.push(Material {
+            ambient: m.ambient.as_dvec3(),
+            diffuse: m.diffuse.as_dvec3(),
+            specular: m.specular.as_dvec3(),
+            shininess: f64::from(m.shininess),
+            emission: m.emission.as_dvec3(),
+            maps: surface.maps.map(|_, t| Some(t.0 as usize)),
+            mirrored: normal_matrix.determinant() < 0.0,
+        });
+        let material = materials.len() - 1;
+        let mesh = &meshes[mesh.0 as usize];
+        let corner = |index: u32| {
+            let v = &mesh.vertices[index as usize];
+            let world = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
+            let written = DVec3::from(mesh.color(index as usize).map(f64::from));
+            Corner {
+                clip: view_proj * world.extend(1.0),
+                world,
+                normal: normal_matrix * glam::Vec3::from(v.normal).as_dvec3(),
+                uv: glam::Vec2::from(v.uv).as_dvec2(),
+                color: match color {
+                    ColorMode::Direct => written,
+                    ColorMode::Srgb => written.map(srgb_decode),
+                },
+            }
+        };
+        for t in mesh.indices.chunks_exact(3) {
+            let polygon = clip([corner(t[0]), corner(t[1]), corner(t[2])]);
+            for i in 1..polygon.len().saturating_sub(1) {
+                if let Some(triangle) = to_screen(
+                    [polygon[0], polygon[i], polygon[i + 1]],
+                    settings,
+                    surface_index,
+                    material,
+                ) {
+                    triangles.push(triangle);
+                }
+            }
         }
-        let ndc = c.clip.truncate() / c.clip.w;
-        screen[i] = DVec3::new((ndc.x + 1.0) * 0.5 * w, (1.0 - ndc.y) * 0.5 * h, ndc.z);
-        inverse_w[i] = 1.0 / c.clip.w;
     }
-    let area = edge(screen[0], screen[1], screen[2]);
-    if area == 0.0 || !area.is_finite() {
-        return None;
-    }
-    let min = screen
-        .iter()
-        .fold(DVec2::splat(f64::INFINITY), |m, p| m.min(p.truncate()));
-    let max = screen
-        .iter()
-        .fold(DVec2::splat(f64::NEG_INFINITY), |m, p| m.max(p.truncate()));
-    Some(ScreenTriangle {
-        screen,
-        inverse_w,
-        corners,
-        // Counter-clockwise in NDC (y up) is clockwise in pixel space (y down).
-        front_facing: area < 0.0,
-        surface,
-        material,
-        min,
-        max,
-    })
+    (materials, triangles)
 }
 
 /// The sRGB transfer function, written here again rather than taken from `core::color`: the
@@ -811,30 +531,5 @@ pub fn srgb_decode(encoded: f64) -> f64 {
         encoded / 12.92
     } else {
         ((encoded + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Repeat wraps any coordinate, however large: the texel read is the one the coordinate's
-    /// integer part wraps to (its fraction is gone at that size).
-    #[test]
-    fn bilinear_wraps_huge_coordinates_to_a_texel() {
-        let texels: Vec<DVec3> = (0..6).map(|i| DVec3::splat(f64::from(i))).collect();
-        let level = MipLevel {
-            width: 3,
-            height: 2,
-            texels,
-        };
-        // In exact integers (Python's, on the same doubles): floor(3e38 · 3 − 0.5) mod 3 = 1 and
-        // floor(−3e38 · 2 − 0.5) mod 2 = 0, so texel (1, 0).
-        assert_eq!(level.bilinear(DVec2::new(3e38, -3e38)), DVec3::ONE);
-        assert_eq!(level.bilinear(DVec2::new(0.5 / 3.0, 0.25)), DVec3::ZERO);
-        assert_eq!(
-            level.bilinear(DVec2::new(1.5 / 3.0, 1.5 / 2.0)),
-            DVec3::splat(4.0)
-        );
     }
 }
