@@ -5,7 +5,7 @@
 //! run the schedule, so input that arrives while no frame can be drawn waits for the next one.
 //! One-shot commands (screenshots) stay pending until a frame is presented.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -15,11 +15,13 @@ use winit::dpi::PhysicalSize;
 use winit::event_loop::{ActiveEventLoop, EventLoopProxy};
 use winit::window::Window;
 
+use super::failures::PresentFailures;
 use super::input::{Command, FrameClock, Input};
 use super::surface::{Acquired, WindowSurface};
-use super::{FilesChanged, SHORT_CONTROLS, SHORT_FLY_CONTROLS, ViewOptions, ViewerError};
-use crate::assets::{Limits, ProgressReport};
-use crate::core::camera::{CameraInput, CameraMode};
+use super::title::{Loading, ShownTitle, TITLE_REFRESH, Title};
+use super::{FilesChanged, ViewOptions, ViewerError};
+use crate::assets::Limits;
+use crate::core::camera::CameraInput;
 use crate::core::color::ColorMode;
 use crate::core::repeats::RepeatFilter;
 use crate::core::terminal;
@@ -54,7 +56,7 @@ pub(super) struct Viewer {
     /// How long the last presented frame took, input to present.
     frame_time: Option<Duration>,
     /// What the title shows now, and when it was set.
-    title: Option<(Title, Instant)>,
+    title: ShownTitle,
     /// When the scene the viewer opened started loading.
     opened_at: Instant,
     frames_presented: u32,
@@ -78,45 +80,6 @@ pub(super) struct Viewer {
     pacing: Pacing,
     /// The small target moving frames are drawn in, where they must be.
     preview: Option<Preview>,
-}
-
-/// How many frames in a row may fail to reach the window before the viewer gives up: with
-/// [`RETRY_AFTER`] between them, some seconds of a window that cannot show anything.
-pub(super) const MAX_FAILED_FRAMES: u32 = 100;
-
-/// How long a frame that could not be shown waits before it is tried again, so a window that
-/// cannot present does not spin.
-const RETRY_AFTER: Duration = Duration::from_millis(30);
-
-/// Frames in a row that could not be shown, and why the last one could not.
-#[derive(Debug, Default)]
-struct PresentFailures {
-    in_a_row: u32,
-    why: Option<String>,
-    /// When the next try is due.
-    retry_at: Option<Instant>,
-}
-
-impl PresentFailures {
-    /// Counts a frame that could not be shown; `Err` with the reason once there have been
-    /// [`MAX_FAILED_FRAMES`] in a row.
-    fn failed(&mut self, why: String, now: Instant) -> Result<(), String> {
-        self.in_a_row += 1;
-        self.retry_at = Some(now + RETRY_AFTER);
-        let given_up = self.in_a_row >= MAX_FAILED_FRAMES;
-        self.why = Some(why);
-        if given_up {
-            let why = self.why.as_deref().unwrap_or_default();
-            return Err(format!(
-                "the window could not show {MAX_FAILED_FRAMES} frames in a row: {why}"
-            ));
-        }
-        Ok(())
-    }
-
-    fn presented(&mut self) {
-        *self = Self::default();
-    }
 }
 
 impl Viewer {
@@ -159,7 +122,7 @@ impl Viewer {
             show_help: false,
             show_timing: false,
             frame_time: None,
-            title: None,
+            title: ShownTitle::default(),
             opened_at: Instant::now(),
             frames_presented: 0,
             frames: options.frames,
@@ -275,45 +238,21 @@ impl Viewer {
         }
 
         let last_scripted = self.frames.is_some_and(|n| self.frames_presented + 1 >= n);
-        let save_to = if last_scripted && self.screenshot.is_some() {
-            self.screenshot.clone()
-        } else if self.screenshot_pending {
-            Some(self.next_screenshot_path())
-        } else {
-            None
-        };
+        let save_to = self.save_to(last_scripted);
         let gliding = self
             .world
             .get_resource::<CameraRig>()
             .is_some_and(|rig| !rig.0.is_settled());
+        let moving = steered || gliding;
         // A scripted run and a screenshot are drawn whole.
-        let divisor = if (steered || gliding) && self.frames.is_none() && save_to.is_none() {
+        let divisor = if moving && self.frames.is_none() && save_to.is_none() {
             self.pacing.divisor()
         } else {
             1
         };
         let output = frame.texture.create_view(&Default::default());
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        if divisor > 1 {
-            let (target, size) = (self.surface.target(), self.surface.size());
-            if !self
-                .preview
-                .as_ref()
-                .is_some_and(|p| p.fits(target, size, divisor))
-            {
-                self.preview = Some(Preview::new(&self.gpu, target, size, divisor));
-            }
-            let preview = self.preview.as_ref().expect("made above");
-            self.world
-                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                    preview.draw(&mut renderer, world, &mut encoder, &output);
-                });
-        } else {
-            self.world
-                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
-                    renderer.draw(world, &mut encoder, self.surface.views(&output));
-                });
-        }
+        self.draw(&mut encoder, &output, divisor);
         let image = match save_to {
             Some(path) => Some((self.read_frame(encoder, &frame.texture)?, path)),
             None => {
@@ -327,25 +266,70 @@ impl Viewer {
             return Ok(FrameResult::Continue);
         }
         if let Some((image, path)) = image {
-            let written = StillFormat::of(&path)
-                .and_then(|format| crate::output::write_still(&image, &path, format));
-            match written {
-                Ok(()) => terminal::print(&format!(
-                    "wrote {} ({}x{})",
-                    path.display(),
-                    image.width(),
-                    image.height()
-                )),
-                // The script's one result: without it the run failed.
-                Err(why) if last_scripted => return Err(ViewerError::Unwritable(why)),
-                // A key's screenshot: the viewer goes on.
-                Err(why) => log::error!("{why}"),
-            }
+            write_screenshot(&image, &path, last_scripted)?;
         }
+        self.present(frame, divisor, moving, started);
+        Ok(if last_scripted {
+            FrameResult::Done
+        } else {
+            FrameResult::Continue
+        })
+    }
+
+    /// Where this frame is saved, if it is: a scripted run's last frame where the script asked,
+    /// a frame after P under the next free screenshot name.
+    fn save_to(&mut self, last_scripted: bool) -> Option<PathBuf> {
+        if last_scripted && self.screenshot.is_some() {
+            self.screenshot.clone()
+        } else if self.screenshot_pending {
+            Some(self.next_screenshot_path())
+        } else {
+            None
+        }
+    }
+
+    /// Records the frame into `output`: where `divisor` is above 1, drawn that many times
+    /// smaller and scaled up.
+    fn draw(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        divisor: u32,
+    ) {
+        if divisor > 1 {
+            let (target, size) = (self.surface.target(), self.surface.size());
+            if !self
+                .preview
+                .as_ref()
+                .is_some_and(|p| p.fits(target, size, divisor))
+            {
+                self.preview = Some(Preview::new(&self.gpu, target, size, divisor));
+            }
+            let preview = self.preview.as_ref().expect("made above");
+            self.world
+                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                    preview.draw(&mut renderer, world, encoder, output);
+                });
+        } else {
+            self.world
+                .resource_scope(|world, mut renderer: Mut<PhongRenderer>| {
+                    renderer.draw(world, encoder, self.surface.views(output));
+                });
+        }
+    }
+
+    /// Shows the frame recorded and takes note: the pacing's timing, the end of a run of
+    /// failures, a screenshot taken, the frame time in the title.
+    fn present(
+        &mut self,
+        frame: wgpu::SurfaceTexture,
+        divisor: u32,
+        moving: bool,
+        started: Instant,
+    ) {
         self.window().pre_present_notify();
         self.gpu.queue.present(frame);
-        self.pacing
-            .presented(divisor, steered || gliding, Instant::now());
+        self.pacing.presented(divisor, moving, Instant::now());
         self.frames_presented += 1;
         if self.failures.in_a_row > 0 {
             self.failures.presented();
@@ -357,11 +341,6 @@ impl Viewer {
         self.update_title();
         // Removal events are read within the frame they happen; without this they pile up.
         self.world.clear_trackers();
-        Ok(if last_scripted {
-            FrameResult::Done
-        } else {
-            FrameResult::Continue
-        })
     }
 
     /// Reports what the device refused while drawing the frame just recorded, in stderr (each
@@ -536,18 +515,7 @@ impl Viewer {
             frame_time: self.frame_time.filter(|_| self.show_timing),
             help: self.show_help,
         };
-        let now = Instant::now();
-        let due = match &self.title {
-            None => true,
-            Some((shown, at)) => {
-                shown.differs_beyond_timing(&title)
-                    || (*shown != title && now.duration_since(*at) >= TITLE_REFRESH)
-            }
-        };
-        if due {
-            self.window().set_title(&window_title(&title.text()));
-            self.title = Some((title, now));
-        }
+        self.title.show(self.surface.window(), title);
     }
 
     /// The first `phong-screenshot-N.png` in the current folder that does not exist yet, so
@@ -593,6 +561,28 @@ impl Viewer {
     }
 }
 
+/// Writes a frame saved from the window to `path`, and says so. A scripted run fails where it
+/// cannot (the image is its one result); a key's screenshot is reported and the viewer goes on.
+fn write_screenshot(
+    image: &image::RgbaImage,
+    path: &Path,
+    last_scripted: bool,
+) -> Result<(), ViewerError> {
+    let written =
+        StillFormat::of(path).and_then(|format| crate::output::write_still(image, path, format));
+    match written {
+        Ok(()) => terminal::print(&format!(
+            "wrote {} ({}x{})",
+            path.display(),
+            image.width(),
+            image.height()
+        )),
+        Err(why) if last_scripted => return Err(ViewerError::Unwritable(why)),
+        Err(why) => log::error!("{why}"),
+    }
+    Ok(())
+}
+
 /// The World the viewer starts with: the reloader loading the scene and then watching its
 /// files, playback and, once the scene has loaded, the camera rig. A scripted run waits for the
 /// first load, so its frames are of the scene, and a scene that does not load fails the run (a
@@ -630,108 +620,11 @@ fn scene_world(
 }
 
 /// The scene's file name, as the title shows it.
-fn display_name(path: &std::path::Path) -> String {
+fn display_name(path: &Path) -> String {
     path.file_name()
         .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned())
 }
 
-/// How often a title that counts time (loading, frame time) is set again.
-const TITLE_REFRESH: Duration = Duration::from_millis(250);
-
-/// The first load under way: for how long, and how far it has got.
-#[derive(Clone, Debug, Default, PartialEq)]
-struct Loading {
-    took: Duration,
-    progress: Option<ProgressReport>,
-}
-
-/// What the window title tells: the scene, then what the viewer is doing.
-#[derive(Clone, Debug, PartialEq)]
-struct Title {
-    scene: String,
-    /// The frame shown was drawn this many times smaller, the camera moving.
-    preview: Option<u32>,
-    /// The grid and edges shown.
-    aids: ViewAids,
-    /// The user turned the headlight off (L).
-    headlight_off: bool,
-    /// How far the first load has got, while it runs.
-    loading: Option<Loading>,
-    /// None until a scene has given the viewer a camera.
-    camera: Option<CameraMode>,
-    paused: bool,
-    speed: f64,
-    error: Option<String>,
-    /// Shown when the user asked for it (T).
-    frame_time: Option<Duration>,
-    help: bool,
-}
-
-impl Title {
-    fn text(&self) -> String {
-        let mut parts = vec![format!("phong — {}", self.scene)];
-        if let Some(loading) = &self.loading {
-            let what = loading.progress.as_ref().map_or(String::new(), |p| {
-                let name = p.file.file_name().unwrap_or_default().to_string_lossy();
-                format!(" {name} {:.0} %", p.share * 100.0)
-            });
-            parts.push(format!(
-                "loading{what}… {:.1} s",
-                loading.took.as_secs_f64()
-            ));
-        }
-        if let Some(error) = &self.error {
-            parts.push(error.clone());
-        }
-        if let Some(frame) = self.frame_time {
-            let ms = frame.as_secs_f64() * 1e3;
-            parts.push(format!("{ms:.1} ms ({:.0} fps)", 1e3 / ms.max(1e-3)));
-        }
-        if let Some(mode) = self.camera {
-            parts.push(match mode {
-                CameraMode::Orbit => "orbit".to_string(),
-                CameraMode::Fly => "fly".to_string(),
-            });
-        }
-        if self.paused {
-            parts.push("paused".to_string());
-        }
-        if let Some(divisor) = self.preview {
-            parts.push(format!("moving: 1/{divisor} resolution"));
-        }
-        for (shown, what) in [
-            (self.aids.grid, "grid"),
-            (self.aids.edges, "edges"),
-            (self.headlight_off, "headlight off"),
-        ] {
-            if shown {
-                parts.push(what.to_string());
-            }
-        }
-        if self.speed != 1.0 {
-            parts.push(format!("time ×{}", self.speed));
-        }
-        parts.push(if self.help {
-            match self.camera {
-                Some(CameraMode::Fly) => SHORT_FLY_CONTROLS.to_string(),
-                _ => SHORT_CONTROLS.to_string(),
-            }
-        } else {
-            "H help".to_string()
-        });
-        parts.join(" — ")
-    }
-
-    /// Whether anything other than the counting times changed: worth a new title at once.
-    fn differs_beyond_timing(&self, other: &Title) -> bool {
-        let still = |t: &Title| Title {
-            loading: t.loading.as_ref().map(|_| Loading::default()),
-            frame_time: t.frame_time.map(|_| Duration::ZERO),
-            ..t.clone()
-        };
-        still(self) != still(other)
-    }
-}
 /// The viewer's frame: reload, then the interactive and scene systems, then the uploads.
 fn frame_schedule() -> Schedule {
     let mut schedule = crate::ecs::frame_schedule();
@@ -739,22 +632,6 @@ fn frame_schedule() -> Schedule {
     crate::ecs::add_interactive_systems(&mut schedule);
     render::add_systems(&mut schedule);
     schedule
-}
-
-/// The longest title the viewer sets: window managers cut longer ones anyway.
-const MAX_TITLE_CHARS: usize = 200;
-
-/// `text` as a window title: control characters (winit refuses a NUL, and a message quoting a
-/// broken file may hold any byte) made [`visible`](terminal::visible) as on a terminal, and the
-/// length kept within [`MAX_TITLE_CHARS`].
-fn window_title(text: &str) -> String {
-    let text = terminal::visible(text);
-    let mut title: String = text.chars().take(MAX_TITLE_CHARS).collect();
-    if text.chars().count() > MAX_TITLE_CHARS {
-        title.pop();
-        title.push('…');
-    }
-    title
 }
 
 /// winit's OS errors begin "os error at FILE:LINE: ", a path into winit's own source that tells a
@@ -780,37 +657,5 @@ mod tests {
             "Failed to open connection to X server"
         );
         assert_eq!(without_source_location("no display"), "no display");
-    }
-
-    #[test]
-    fn a_window_that_cannot_show_frames_is_given_up_after_a_bounded_number_in_a_row() {
-        let mut failures = PresentFailures::default();
-        let now = Instant::now();
-        for _ in 1..MAX_FAILED_FRAMES {
-            failures.failed("timed out".into(), now).unwrap();
-        }
-        assert_eq!(failures.retry_at, Some(now + RETRY_AFTER), "not at once");
-        // One shown frame starts the count again.
-        failures.presented();
-        assert_eq!(failures.in_a_row, 0);
-        assert!(failures.why.is_none());
-        for _ in 1..MAX_FAILED_FRAMES {
-            failures.failed("lost".into(), now).unwrap();
-        }
-        let given_up = failures.failed("lost".into(), now).unwrap_err();
-        assert_eq!(
-            given_up,
-            format!("the window could not show {MAX_FAILED_FRAMES} frames in a row: lost")
-        );
-    }
-
-    #[test]
-    fn titles_hold_no_control_characters_and_stay_short() {
-        assert_eq!(window_title("a\0b\nc\u{1b}"), "a\\u{0}b\\nc\\e");
-        let long = "x".repeat(500);
-        let title = window_title(&long);
-        assert_eq!(title.chars().count(), MAX_TITLE_CHARS);
-        assert!(title.ends_with('…'));
-        assert_eq!(window_title("phong — scene.ron"), "phong — scene.ron");
     }
 }

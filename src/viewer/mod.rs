@@ -4,12 +4,15 @@
 //! The only module that knows about windows. It runs the same World, schedule and renderer as
 //! `phong render`; what it adds is input, time and files changing underneath. Split as wgpu's
 //! example framework splits a window app: `surface` wraps the window's surface, `input`
-//! turns winit events into the frame's input, `app` holds the state a frame works on, and this
-//! file is the event adapter.
+//! turns winit events into the frame's input, `app` holds the state a frame works on (with
+//! `title`, what the window's title says, and `failures`, the frames that could not be shown),
+//! and this file is the event adapter.
 
 mod app;
+mod failures;
 mod input;
 mod surface;
+mod title;
 
 use std::path::PathBuf;
 
