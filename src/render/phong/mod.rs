@@ -365,6 +365,8 @@ impl PhongRenderer {
             .unwrap_or_default();
         self.prepare_aids(world, asked, camera.as_ref());
         self.draw_main(encoder, frame, look.background, camera.is_some(), asked);
+        // Every instance buffer has taken the records written this frame, drawn or not.
+        self.objects.changed.clear();
     }
 
     /// The scene's lights with their positions, and each one's shadow layers. The pipelines
@@ -449,7 +451,6 @@ impl PhongRenderer {
         }
         self.draw_calls = 0;
         let (Some(instances), true) = (&self.visible.instances.buffer, has_camera) else {
-            self.objects.changed.clear();
             return;
         };
         let made_for = (self.visible.version, self.meshes.generation);
@@ -494,9 +495,6 @@ impl PhongRenderer {
         if asked.grid {
             self.aids.draw_grid(&mut pass);
         }
-        drop(pass);
-        // Every instance buffer has taken the records written this frame.
-        self.objects.changed.clear();
     }
 
     /// Builds what the aids asked for need, and this frame's grid.
