@@ -2,8 +2,8 @@
 //! must do to draw a scene's triangles with its lights and materials, sharing no shader, layout
 //! or pipeline code with the engine. One vertex buffer (position relative to the eye, normal,
 //! material index) and one index buffer, every part moved into place on the CPU; one pipeline
-//! whose WGSL is written for this scene alone: its number of lights, its specular model and
-//! which light terms it has, as constants; one draw call.
+//! whose WGSL is written for this scene alone: its light and material counts and its specular
+//! model as constants; one draw call.
 //!
 //! It draws what the engine draws for untextured scenes without shadows (light markers
 //! included); for others it says why it cannot, and the table shows no ratio.

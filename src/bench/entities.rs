@@ -24,7 +24,7 @@ struct Row {
 /// For each count: the scene file's load (what `phong check` does), the first frame (the World,
 /// the uploads, the pipelines, the pixels read back), then `frames` frames, each timed on the
 /// CPU (systems, uploads, recording, submit) and to the GPU's end. The baseline is the same
-/// triangles drawn by the bare one-draw path (see `frame`), so wall / one-draw is what the
+/// triangles drawn by the one-draw path (see `frame`), so wall / one-draw is what the
 /// entities cost beyond their pixels. Peak memory is the process's from the load to the last
 /// engine frame, the baseline's own copy of the triangles left out.
 pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Result<String> {

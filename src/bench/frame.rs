@@ -44,7 +44,7 @@ pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Re
         "frame cost: 800x600 on {}, p50 of {frames} frames each\n\
          engine = systems + uploads + recording + submit + GPU; bare = an independent wgpu program\n\
          of one vertex buffer, one pipeline and one draw, its shader written for the scene's light\n\
-         count (the baseline: it shares no code with the engine); one-draw = the same triangles\n\
+         count (the baseline: it shares no shader, layout or pipeline code with the engine); one-draw = the same triangles\n\
          in one draw through the engine's own shader and layouts; engine / bare in wall time, and\n\
          (in brackets) in the process's CPU time, every thread's, which is the frame's work on a\n\
          software adapter; off = pixels of the engine's image more than 2 levels from the bare one's\n\n\
@@ -128,7 +128,8 @@ fn pixels_off(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
         .count()
 }
 
-/// The p50 of `frames` one-draw frames of what `renderer` drew last; `None` for an empty scene.
+/// The p50 of `frames` one-draw frames of what `renderer` drew last; `None` where the drawn parts
+/// have no triangles, an error where nothing is drawn.
 pub(super) fn one_draw_frame_ms(
     renderer: &mut SceneRenderer,
     frames: usize,
@@ -143,7 +144,7 @@ pub(super) fn one_draw_frame_ms(
     Ok(Some(percentile(&times, 50.0)))
 }
 
-/// The bare path: every drawn part's triangles moved to world space on the CPU, in one vertex
+/// The one-draw path: every drawn part's triangles moved to world space on the CPU, in one vertex
 /// buffer, drawn once with the engine's shader as a single object with an identity transform.
 struct OneDraw {
     pipeline: wgpu::RenderPipeline,

@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The system allocator, keeping score of the allocations made, the bytes held now and the most
-/// held since the last [`heap_during`]. Three relaxed atomic operations an allocation: nothing
+/// held since the last [`heap_during`]. Four relaxed atomic operations an allocation: nothing
 /// a frame would notice.
 pub struct CountingAllocator;
 

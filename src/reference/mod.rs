@@ -1,6 +1,6 @@
 //! The ground truth: a CPU rasterizer in f64 of exactly the model the GPU path draws (same
 //! camera and perspective, triangles and normals, Phong terms, lights, attenuation, emission,
-//! two-sided rule and bilinear texture sampling) with N×N supersampling per pixel. Depth is
+//! two-sided rule and trilinear (mipmapped) texture sampling) with N×N supersampling per pixel. Depth is
 //! compared in f64 with a standard projection: the GPU's reversed-Z buffer sorts the same.
 //!
 //! It reads the same World the renderer reads (components and resources) and shares no code

@@ -66,7 +66,8 @@ struct MipLevel {
 }
 
 impl MipLevel {
-    /// Level 0 and every half-size level down to 1x1, each texel the mean of the 2x2 above.
+    /// Level 0 and every half-size level down to 1x1, each texel the area-weighted mean of the
+    /// texels above it covers (2x2, or up to 3 a side where a size is odd).
     fn chain(image: &TextureImage, color: ColorMode) -> Vec<MipLevel> {
         let decode = |v: u8| {
             let v = f64::from(v) / 255.0;

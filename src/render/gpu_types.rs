@@ -1,5 +1,6 @@
-//! The GPU-side layout of the shader's uniforms, in one visible place: each `repr(C)` struct
-//! mirrors a struct of `shaders/phong.wgsl` (a test holds them to naga's reading of it) and is
+//! The GPU-side layout of the shader's uniforms, instance records and materials, in one visible
+//! place: each `repr(C)` struct mirrors a struct of `shaders/phong.wgsl` (`phong/layouts.rs`
+//! holds them to naga's reading of it) and is
 //! made from components by its `new`.
 //!
 //! Positions reach the GPU relative to the eye: lights are moved there in f64 every frame (there

@@ -82,7 +82,8 @@ pub enum ViewerError {
     Other(String),
 }
 
-/// Sent by the file watcher's thread to wake the sleeping event loop.
+/// Sent by the reloader's loader thread when a load (first or reload) is ready, to wake the
+/// sleeping event loop.
 #[derive(Debug, Clone, Copy)]
 struct FilesChanged;
 

@@ -38,7 +38,7 @@ pub(super) struct GpuMesh {
 pub(super) struct ArenaBuffers {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
-    /// Where a mesh has vertex colours: one per vertex of the arena, in `colors_for`'s mode.
+    /// Where a mesh has vertex colours: one per vertex of the arena, in the colour mode kept beside it.
     pub colors: Option<(wgpu::Buffer, ColorMode)>,
 }
 

@@ -235,7 +235,7 @@ impl PhongRenderer {
 
     /// Draws into `target`, in `color_mode`, from the next frame. Meshes, entity slots and the
     /// pipelines built before stay (switching back builds nothing); only colour images are made
-    /// again in a new colour mode, as it decides how they are stored (sRGB-decoded or not) and
+    /// again and vertex colours written again in a new colour mode, as it decides how they are stored (sRGB-decoded or not) and
     /// averaged into mip levels.
     pub fn set_target(&mut self, target: TargetFormat, color_mode: ColorMode) {
         self.pipelines.set_target(target);
@@ -310,7 +310,7 @@ impl PhongRenderer {
         self.visible.count
     }
 
-    /// How many materials the entity buffer's slots share.
+    /// How many distinct materials the material buffer holds (entities share them by index).
     pub fn material_count(&self) -> usize {
         self.objects.material_count()
     }
@@ -523,8 +523,8 @@ impl PhongRenderer {
     }
 
     /// Builds the draw list again where entities joined, left or changed mesh or maps: every
-    /// entity with a slot, sorted into batches, and the instance buffer (made only when the
-    /// list outgrows it).
+    /// entity with a slot, sorted into batches; the instance buffers follow in `cull` and
+    /// `draw_shadows`.
     fn update_draw_list(&mut self, world: &mut World) {
         if !self.draw_list.stale && !self.objects.membership_changed {
             return;

@@ -1,5 +1,6 @@
 //! Shadow maps, made only in a scene where some light casts shadows: one depth layer per
-//! directional or spot light, six per point light (a cube, one face per axis direction). Each
+//! directional light or spot of at most 60°, six per point light or wider spot (a cube, one
+//! face per axis direction). Each
 //! frame the layers' light matrices are worked out relative to the eye, in f64 as every position
 //! is, and the parts' depth is drawn into the layers (by `shadow_pass`) before the main pass
 //! reads them.
@@ -55,7 +56,7 @@ pub fn assign_layers<'a>(
 }
 
 /// The light's views of the scene, each a projection of positions relative to the eye: one for
-/// a directional or spot light, six for a point light. `at` is the light's position, `bounds`
+/// a directional light or a spot of at most 60°, six for a point light or a wider spot. `at` is the light's position, `bounds`
 /// those of every part, both in world space.
 pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3)) -> Vec<Mat4> {
     let (lo, hi) = bounds;

@@ -35,7 +35,7 @@ pub struct UploadStats {
     /// Writes of entity records to the instance buffers: the changed ones in contiguous runs,
     /// or a buffer whole where what it holds changed.
     pub object_writes: u64,
-    /// Buffers made for entity slots, instance lists and draw arguments (meshes aside).
+    /// Buffers made for materials, instance lists and draw arguments (meshes aside).
     pub buffers: u64,
     /// Times the draw list was built: once, then whenever entities join, leave or change mesh
     /// or maps.
@@ -66,7 +66,7 @@ impl GpuImage {
 /// contiguous runs, and grown (everything sent again) when a slot lies past its end. What the
 /// materials are kept in.
 struct Mirrored<T> {
-    /// What the items are, for labels and messages: "entities", "materials".
+    /// What the items are, for labels and messages: "materials".
     what: &'static str,
     buffer: wgpu::Buffer,
     /// Longer than the buffer after a slot past its end was written, until the next flush.
@@ -588,7 +588,8 @@ pub fn upload_textures(
 
 /// Writes the slot of every entity whose matrices, material or mesh changed (of every entity,
 /// after the mesh list changed), frees the slots of entities that went away or can no longer be
-/// drawn (a singular transform), and sends what was written in a few contiguous writes. Runs
+/// drawn (a singular transform), and sends the new materials; the records reach the instance
+/// buffers in `cull` and `draw_shadows`. Runs
 /// after the mesh and texture uploads, which read `fresh` before this clears it.
 pub fn upload_objects(
     mut renderer: ResMut<PhongRenderer>,

@@ -16,7 +16,7 @@ use crate::report::exact;
 pub(super) fn zero_scale() -> Case {
     Case {
         name: "zero scale",
-        handling: "the model matrix is singular, so normals are undefined: the part is refused when its matrices are made and gets no uniform slot; the rest of the scene draws",
+        handling: "the model matrix is singular, so normals are undefined: the part is refused when its matrices are made and gets no record slot; the rest of the scene draws",
         run: |gpu| {
             let objects = format!(
                 "(name: \"flat\", obj: \"f.obj\", transform: (scale: (0, 0, 0))), {}",
@@ -171,7 +171,7 @@ pub(super) fn animation_at_a_billion_seconds() -> Case {
     }
 }
 
-/// A part must be refused as singular, get no uniform slot, and the rest of the scene draw.
+/// A part must be refused as singular, get no record slot, and the rest of the scene draw.
 fn singular_part_skipped(probe: &mut Probe, part: Entity) -> Result<(), String> {
     let matrices = probe
         .world
@@ -182,6 +182,6 @@ fn singular_part_skipped(probe: &mut Probe, part: Entity) -> Result<(), String> 
     })?;
     let renderer = probe.world.resource::<PhongRenderer>();
     ensure(!renderer.has_slot(part), || {
-        "the singular part got a uniform slot".into()
+        "the singular part got a record slot".into()
     })
 }
