@@ -93,20 +93,27 @@ impl DrawMatrices {
             return Err(SingularTransform::NotFinite);
         }
         let exact = linear.as_dmat3();
-        let det = exact.determinant();
+        // The inverse-transpose is the cofactor matrix over the determinant; only its
+        // direction matters (it is scaled to a largest entry of 1 below), so the cofactors
+        // serve, their sign set by the determinant's.
+        let cofactors = DMat3::from_cols(
+            exact.y_axis.cross(exact.z_axis),
+            exact.z_axis.cross(exact.x_axis),
+            exact.x_axis.cross(exact.y_axis),
+        );
+        let det = exact.x_axis.dot(cofactors.x_axis);
         let column_product = exact.x_axis.length() * exact.y_axis.length() * exact.z_axis.length();
         if !(column_product > 0.0 && det.abs() / column_product > Self::MIN_VOLUME_RATIO) {
             return Err(SingularTransform::Singular);
         }
-        let normal = exact.inverse().transpose();
-        let largest = normal
+        let largest = cofactors
             .to_cols_array()
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         Ok(Self {
             linear,
             translation: transform.translation,
-            normal: (normal * (1.0 / largest)).as_mat3(),
+            normal: (cofactors * (det.signum() / largest)).as_mat3(),
             mirrored: det < 0.0,
         })
     }

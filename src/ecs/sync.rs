@@ -337,6 +337,7 @@ fn posed(base: Transform, animations: Vec<Animation>, clock: f64) -> (Transform,
         return (base, None);
     }
     let now = animation::apply(&animations, &base, clock);
+    let animations = animations.into_iter().collect();
     (now, Some(Animated { base, animations }))
 }
 

@@ -1,7 +1,8 @@
 //! The instance buffers draws read entities from: each holds the records of a list of slots in
 //! draw order (the instances the camera sees, for the main pass; every entity of the draw list,
-//! for the shadow passes), as instance-rate vertex attributes. A list that changes is written whole; a list
-//! that stays, only where a record in it changed, in contiguous runs.
+//! for the shadow passes), as instance-rate vertex attributes. A list that changes is written
+//! whole, and so is one most of whose records changed; a list that stays, only where a record
+//! in it changed, in contiguous runs.
 
 use crate::render::Gpu;
 use crate::render::gpu_types::InstanceRaw;
@@ -33,8 +34,8 @@ pub(super) struct Sent {
 
 impl InstanceRecords {
     /// Makes the buffer hold `records` (by slot) of the slots in `order`: written whole where
-    /// the order is new, else only the records of `changed` slots (those written since the
-    /// last call) that it holds.
+    /// the order is new or most of what it holds changed, else only the records of `changed`
+    /// slots (those written since the last call) that it holds, in runs.
     pub fn update(
         &mut self,
         gpu: &Gpu,
@@ -43,7 +44,8 @@ impl InstanceRecords {
         records: &[InstanceRaw],
         changed: &[u32],
     ) -> Sent {
-        if order != self.order || self.buffer.is_none() {
+        let new_order = order != self.order || self.buffer.is_none();
+        if new_order {
             self.place_of.clear();
             for (place, &slot) in order.iter().enumerate() {
                 let at = slot as usize;
@@ -53,26 +55,22 @@ impl InstanceRecords {
                 self.place_of[at] = place as u32;
             }
             self.order = order;
-            if self.order.is_empty() {
-                return Sent::default();
-            }
-            let size = (self.order.len() * RECORD) as u64;
-            let buffers = grow(gpu, &mut self.buffer, label, size);
-            let buffer = self.buffer.as_ref().expect("grown above");
-            // Straight into the queue's staging memory: no copy of the whole list on the heap
-            // beside the records it is gathered from.
-            if let Some(mut staging) = gpu.queue.write_buffer_with(
-                buffer,
-                0,
-                wgpu::BufferSize::new(size).expect("not empty"),
-            ) {
-                gather(staging.slice(..), &self.order, records);
-            }
+        }
+        if self.order.is_empty() {
+            return Sent::default();
+        }
+        let buffers = grow(
+            gpu,
+            &mut self.buffer,
+            label,
+            (self.order.len() * RECORD) as u64,
+        );
+        let buffer = self.buffer.as_ref().expect("grown above");
+        // With every entity moving, finding and sorting the runs costs more than the one write.
+        if new_order || 2 * changed.len() >= self.order.len() {
+            write_gathered(gpu, buffer, 0, &self.order, records);
             return Sent { writes: 1, buffers };
         }
-        let Some(buffer) = &self.buffer else {
-            return Sent::default();
-        };
         let mut places: Vec<u32> = changed
             .iter()
             .filter_map(|&slot| self.place_of.get(slot as usize).copied())
@@ -80,19 +78,36 @@ impl InstanceRecords {
             .collect();
         places.sort_unstable();
         places.dedup();
-        let size = std::mem::size_of::<InstanceRaw>() as u64;
         let mut writes = 0;
         for run in places.chunk_by(|a, b| b - a <= MERGE_GAP) {
             let (first, last) = (run[0] as usize, run[run.len() - 1] as usize);
-            let gathered: Vec<InstanceRaw> = self.order[first..=last]
-                .iter()
-                .map(|&slot| records[slot as usize])
-                .collect();
-            gpu.queue
-                .write_buffer(buffer, first as u64 * size, bytemuck::cast_slice(&gathered));
+            write_gathered(gpu, buffer, first, &self.order[first..=last], records);
             writes += 1;
         }
-        Sent { writes, buffers: 0 }
+        Sent { writes, buffers }
+    }
+}
+
+/// Writes the records of `slots` into `buffer` from place `first` on, gathered straight into
+/// the queue's staging memory: no copy of them on the heap beside the records.
+fn write_gathered(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    first: usize,
+    slots: &[u32],
+    records: &[InstanceRaw],
+) {
+    let size = wgpu::BufferSize::new((slots.len() * RECORD) as u64).expect("not empty");
+    if let Some(mut staging) = gpu
+        .queue
+        .write_buffer_with(buffer, (first * RECORD) as u64, size)
+    {
+        let (into, _) = staging.slice(..).into_chunks::<RECORD>();
+        into.write_iter(
+            slots
+                .iter()
+                .map(|&slot| bytemuck::cast::<InstanceRaw, [u8; RECORD]>(records[slot as usize])),
+        );
     }
 }
 
@@ -110,14 +125,4 @@ fn grow(gpu: &Gpu, buffer: &mut Option<wgpu::Buffer>, label: &str, size: u64) ->
         mapped_at_creation: false,
     }));
     1
-}
-
-/// Writes the records of `order`'s slots into `into`, one after another.
-fn gather(into: wgpu::WriteOnly<'_, [u8]>, order: &[u32], records: &[InstanceRaw]) {
-    let (into, _) = into.into_chunks::<RECORD>();
-    into.write_iter(
-        order
-            .iter()
-            .map(|&slot| bytemuck::cast::<InstanceRaw, [u8; RECORD]>(records[slot as usize])),
-    );
 }

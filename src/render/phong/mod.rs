@@ -278,7 +278,7 @@ impl PhongRenderer {
     /// Whether `entity` has a record slot: every drawn part has one, a part that cannot be
     /// drawn (a singular transform) never gets one.
     pub fn has_slot(&self, entity: Entity) -> bool {
-        self.objects.slot_of.contains_key(&entity)
+        self.objects.slot_of.contains(entity)
     }
 
     /// How many instanced draws a frame makes: one per pipeline, maps and mesh that entities
@@ -536,7 +536,7 @@ impl PhongRenderer {
             .query::<(Entity, &MeshId, &Surface, Has<LightMarker>)>()
             .iter(world)
             .filter_map(|(entity, mesh, surface, marker)| {
-                let slot = *self.objects.slot_of.get(&entity)?;
+                let slot = self.objects.slot_of.get(entity)?;
                 let colored = self.meshes.has_colors(mesh.0);
                 let maps = (colored || !surface.maps.is_empty())
                     .then(|| surface.maps.map(|_, t| Some(t.0)));

@@ -4,7 +4,6 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
@@ -169,7 +168,7 @@ pub(super) struct ObjectSlots {
     materials: Mirrored<MaterialRaw>,
     material_index: HashMap<[u32; 16], u32>,
     pub bind_group: wgpu::BindGroup,
-    pub slot_of: EntityHashMap<u32>,
+    pub slot_of: SlotTable,
     /// Each slot's bounding sphere in the world (centre in f64), made when the slot is written:
     /// what culling tests.
     spheres: Vec<(DVec3, f32)>,
@@ -189,7 +188,7 @@ impl ObjectSlots {
             changed: Vec::new(),
             materials,
             material_index: HashMap::new(),
-            slot_of: EntityHashMap::default(),
+            slot_of: SlotTable::default(),
             spheres: Vec::new(),
             free: Vec::new(),
             membership_changed: false,
@@ -213,8 +212,8 @@ impl ObjectSlots {
         surface: &Ref<Surface>,
         mesh_sphere: Option<(Vec3, f32)>,
     ) {
-        let (slot, known) = match self.slot_of.get(&entity) {
-            Some(&slot) => (slot, true),
+        let (slot, known) = match self.slot_of.get(entity) {
+            Some(slot) => (slot, true),
             None => {
                 let slot = self.free.pop().unwrap_or(self.slot_of.len() as u32);
                 self.slot_of.insert(entity, slot);
@@ -262,7 +261,7 @@ impl ObjectSlots {
     }
 
     fn release(&mut self, entity: Entity) {
-        if let Some(slot) = self.slot_of.remove(&entity) {
+        if let Some(slot) = self.slot_of.remove(entity) {
             self.free.push(slot);
             self.membership_changed = true;
         }
@@ -271,7 +270,7 @@ impl ObjectSlots {
     /// Takes back every slot from `first` on: what an instance buffer that cannot hold them
     /// leaves undrawn.
     fn take_back_from(&mut self, first: usize) {
-        self.slot_of.retain(|_, slot| (*slot as usize) < first);
+        self.slot_of.retain(|slot| (slot as usize) < first);
         self.free.retain(|&slot| (slot as usize) < first);
         self.changed.retain(|&slot| (slot as usize) < first);
         self.records.truncate(first);
@@ -317,6 +316,60 @@ impl ObjectSlots {
         }
         self.materials.send(&gpu.queue);
         u64::from(grown)
+    }
+}
+
+/// Each entity's slot, found by the entity's index in the World, so the per-entity path of a
+/// frame hashes and probes nothing: a vector by entity index, as long as the largest index
+/// that has a slot.
+#[derive(Default)]
+pub(super) struct SlotTable {
+    /// By entity index: the entity (its generation tells a reused index apart) and its slot.
+    by_index: Vec<Option<(Entity, u32)>>,
+    len: usize,
+}
+
+impl SlotTable {
+    pub fn get(&self, entity: Entity) -> Option<u32> {
+        match self.by_index.get(entity.index_u32() as usize) {
+            Some(&Some((held, slot))) if held == entity => Some(slot),
+            _ => None,
+        }
+    }
+
+    pub fn contains(&self, entity: Entity) -> bool {
+        self.get(entity).is_some()
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    fn insert(&mut self, entity: Entity, slot: u32) {
+        let at = entity.index_u32() as usize;
+        if self.by_index.len() <= at {
+            self.by_index.resize(at + 1, None);
+        }
+        if self.by_index[at].replace((entity, slot)).is_none() {
+            self.len += 1;
+        }
+    }
+
+    fn remove(&mut self, entity: Entity) -> Option<u32> {
+        let slot = self.get(entity)?;
+        self.by_index[entity.index_u32() as usize] = None;
+        self.len -= 1;
+        Some(slot)
+    }
+
+    /// Keeps the entities whose slot `keep` says so.
+    fn retain(&mut self, mut keep: impl FnMut(u32) -> bool) {
+        for held in &mut self.by_index {
+            if held.is_some_and(|(_, slot)| !keep(slot)) {
+                *held = None;
+                self.len -= 1;
+            }
+        }
     }
 }
 
@@ -635,4 +688,42 @@ pub fn upload_objects(
         &mut renderer.problems,
     );
     renderer.stats.buffers += made;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_slot_belongs_to_its_entity_not_to_a_later_one_at_the_same_index() {
+        let entity = |index: u32, generation: u32| {
+            Entity::from_index_and_generation(
+                Entity::from_raw_u32(index).unwrap().index(),
+                bevy_ecs::entity::EntityGeneration::FIRST.after_versions(generation),
+            )
+        };
+        let (first, second) = (entity(1, 0), entity(5, 0));
+        let reused = entity(1, 1);
+        let mut slots = SlotTable::default();
+        slots.insert(first, 7);
+        slots.insert(second, 3);
+        assert_eq!(
+            (slots.get(first), slots.get(second), slots.len()),
+            (Some(7), Some(3), 2)
+        );
+        assert_eq!(
+            slots.get(reused),
+            None,
+            "a later entity at index 1 has no slot"
+        );
+        assert_eq!(slots.remove(reused), None);
+        assert_eq!(slots.remove(first), Some(7));
+        assert_eq!((slots.get(first), slots.len()), (None, 1));
+        slots.insert(reused, 9);
+        slots.retain(|slot| slot > 5);
+        assert_eq!(
+            (slots.get(second), slots.get(reused), slots.len()),
+            (None, Some(9), 1)
+        );
+    }
 }
