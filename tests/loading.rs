@@ -205,6 +205,35 @@ fn the_bare_bunny_smoothed_holds_about_a_vertex_per_position() {
 }
 
 #[test]
+fn a_load_that_draws_nothing_reads_flat_and_reports_what_a_drawn_one_does() {
+    let bunny = common::repo().join("assets/bunny/stanford-bunny.obj");
+    let drawn = load(&bunny);
+    let mut cache = assets::AssetCache::drawing_nothing(assets::Limits::default());
+    let checked = assets::load_scene_with(&bunny, &mut cache, &Default::default()).unwrap();
+    let summary = |scene: &assets::LoadedScene| {
+        let parts: Vec<_> = scene.objects[0]
+            .parts
+            .iter()
+            .map(|p| (p.name.clone(), p.mesh.triangle_count(), p.mesh.bounds()))
+            .collect();
+        (parts, scene.warnings.len(), scene.desc.camera.eye)
+    };
+    assert_eq!(summary(&checked), summary(&drawn));
+    // Each triangle's corners share its face's normal: nothing was smoothed or welded.
+    let flat = |mesh: &phong::core::mesh::MeshData| {
+        mesh.indices.chunks(3).all(|t| {
+            let normal = |i: u32| mesh.vertices[i as usize].normal;
+            normal(t[0]) == normal(t[1]) && normal(t[1]) == normal(t[2])
+        })
+    };
+    assert!(flat(&checked.objects[0].parts[0].mesh));
+    assert!(
+        !flat(&drawn.objects[0].parts[0].mesh),
+        "the bare bunny draws smoothed"
+    );
+}
+
+#[test]
 fn textured_crates_scene_loads_one_shared_texture() {
     let scene = load(&repo().join("scenes/textured_crates.ron"));
     assert_eq!(scene.textures.len(), 1);

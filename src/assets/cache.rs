@@ -33,6 +33,8 @@ pub struct AssetCache {
     memory: HashMap<PathBuf, Vec<u8>>,
     /// Where loads through this cache tell how far they have got.
     pub(super) progress: Option<Arc<LoadProgress>>,
+    /// Loads through this cache read every model flat: see [`Self::drawing_nothing`].
+    pub(super) flat_normals: bool,
 }
 
 impl AssetCache {
@@ -172,6 +174,18 @@ impl AssetCache {
         Self {
             limits,
             ..Self::default()
+        }
+    }
+
+    /// For a load nothing is drawn from (`check`, `inspect`, `init`): models are read with flat
+    /// normals whatever the scene asks. Parts, triangles, bounds, colours and warnings are the
+    /// same either way, and smoothing and welding were half of what a bare model's load cost
+    /// (`phong check` of the bunny: 86–95 ms with them, 46–47 without; tobj's whole process
+    /// loading it, 48–50).
+    pub fn drawing_nothing(limits: Limits) -> Self {
+        Self {
+            flat_normals: true,
+            ..Self::new(limits)
         }
     }
 

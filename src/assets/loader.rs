@@ -14,7 +14,7 @@ use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture}
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, MapRole, Maps, Material, MaterialSource};
 use crate::core::texture::TextureImage;
-use crate::scene::{self, MaterialDesc, ObjectDesc, SceneDesc};
+use crate::scene::{self, MaterialDesc, Normals, ObjectDesc, SceneDesc};
 use LibraryRefusal::{Broken, Unread};
 
 /// Reads what `desc` names, relative to `scene_path`, through `cache`.
@@ -148,7 +148,11 @@ impl Loader<'_> {
         }
         let reading = ReadOptions {
             groups: desc.groups,
-            normals: desc.normals,
+            normals: if self.cache.flat_normals {
+                Normals::Flat
+            } else {
+                desc.normals
+            },
         };
         let obj_file = self.obj_file(&obj_path, reading, index)?;
         let libraries = self.libraries_of(&obj_path, &obj_file.material_libraries);

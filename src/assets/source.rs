@@ -2,9 +2,9 @@
 //! binary so that `phong render` works from any folder.
 //!
 //! Every loader reads through here, from a [`Source`]: OBJ files as a stream, which their reader
-//! never holds whole, the others whole ([`Source::read_all`]). Paths under [`BUILTIN_ROOT`] are answered
-//! from the embedded files, named by their place in the repository. Only regular files are read
-//! (a folder, a FIFO or a device is refused before it is opened, so none can hang or flood the
+//! never holds whole, the others whole ([`Source::read_all`]). Paths under [`BUILTIN_ROOT`] are
+//! answered from the embedded files, named by their place in the repository. Only regular files are
+//! read (a folder, a FIFO or a device is refused before it is opened, so none can hang or flood the
 //! reader), and no more than the [`FileKind`]'s limit.
 
 use std::fmt;

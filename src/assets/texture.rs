@@ -1,5 +1,6 @@
-//! Texture images (diffuse, specular and emission maps), decoded to RGBA8 by `image` under the device's limits: the size is
-//! read from the image's header and refused before any pixel is decoded.
+//! Texture images (diffuse, specular and emission maps), decoded to RGBA8 by `image` under the
+//! device's limits: the size is read from the image's header and refused before any pixel is
+//! decoded.
 
 use std::io::Cursor;
 use std::path::Path;

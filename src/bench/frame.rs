@@ -19,11 +19,11 @@ use crate::render::{
     Gpu, OffscreenTarget, PhongRenderer, RenderSettings, SceneRenderer, TargetFormat,
 };
 
-/// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts`
-/// cubes unless 0), at 4x MSAA and at one sample, `frames` frames of the engine, of the
-/// engine-shader one-draw path and of the independent bare program (`bench/bare.rs`), taken in turns, each
-/// timed from recording to the GPU's end; p50s. At 4x MSAA the engine is also timed with a
-/// draw call per batch where it has multi-draws.
+/// For each scene (the built-in default when none is given, and [`many_parts_obj`] of `parts` cubes
+/// unless 0), at 4x MSAA and at one sample, `frames` frames of the engine, of the engine-shader
+/// one-draw path and of the independent bare program (`bench/bare.rs`), taken in turns, each timed
+/// from recording to the GPU's end; p50s. At 4x MSAA the engine is also timed with a draw call per
+/// batch where it has multi-draws.
 pub fn frame_cost(scenes: &[PathBuf], parts: usize, frames: usize) -> anyhow::Result<String> {
     let gpu = Gpu::headless()?;
     let mut scenes: Vec<(PathBuf, String)> = scenes

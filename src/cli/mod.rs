@@ -255,7 +255,9 @@ fn load_without_drawing(
     scene: &Path,
     overrides: &assets::Overrides,
 ) -> Result<LoadedScene, Problems> {
-    let read = |limits| assets::load_scene_with(scene, &mut AssetCache::new(limits), overrides);
+    let read = |limits| {
+        assets::load_scene_with(scene, &mut AssetCache::drawing_nothing(limits), overrides)
+    };
     let loaded = read(Limits::default()).or_else(|problems| match Gpu::wider_asset_limits() {
         Some(limits) => read(limits),
         None => Err(problems),

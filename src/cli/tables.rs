@@ -60,8 +60,8 @@ pub(super) fn count(n: usize, thing: &str) -> String {
 }
 
 /// The scene's objects, one line per drawn entity (read from the World the scene spawns), the
-/// textures and their uses, then the lights as the scene file writes them. Numbers are shown to six significant digits: what the scene said, not its
-/// f32 rounding.
+/// textures and their uses, then the lights as the scene file writes them. Numbers are shown to six
+/// significant digits: what the scene said, not its f32 rounding.
 pub(super) fn inspect(scene: &LoadedScene) -> String {
     let mut out = format!("scene {}\n", shown(&scene.path.display()));
     write_objects(&mut out, scene);

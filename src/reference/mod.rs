@@ -1,14 +1,14 @@
-//! The ground truth: a CPU rasterizer in f64 of exactly the model the GPU path draws (same
-//! camera and perspective, triangles and normals, Phong terms, lights, attenuation, emission,
-//! two-sided rule and trilinear (mipmapped) texture sampling) with N×N supersampling per pixel. Depth is
+//! The ground truth: a CPU rasterizer in f64 of exactly the model the GPU path draws (same camera
+//! and perspective, triangles and normals, Phong terms, lights, attenuation, emission, two-sided
+//! rule and trilinear (mipmapped) texture sampling) with N×N supersampling per pixel. Depth is
 //! compared in f64 with a standard projection: the GPU's reversed-Z buffer sorts the same.
 //!
-//! It reads the same World the renderer reads (components and resources) and shares no code
-//! with the wgpu path or the shader, so agreeing with it is an independent check of both.
-//! Tiles of the image are rendered in parallel with rayon.
+//! It reads the same World the renderer reads (components and resources) and shares no code with
+//! the wgpu path or the shader, so agreeing with it is an independent check of both. Tiles of the
+//! image are rendered in parallel with rayon.
 //!
-//! Here: what is read from the World, the tiles, and the shading of each sample; `raster`
-//! clips triangles and finds the surface each sample sees, `textures` samples the maps.
+//! Here: what is read from the World, the tiles, and the shading of each sample; `raster` clips
+//! triangles and finds the surface each sample sees, `textures` samples the maps.
 
 mod raster;
 mod textures;

@@ -116,9 +116,9 @@ pub struct ReadOptions {
 ///
 /// The file is cut into pieces as it is read, and each piece read in two passes over the cores
 /// (see `stream`): its attributes, then its faces against every attribute before them. Beside
-/// what it yields and its vertex attributes, a file costs a few megabytes however large it is. Pieces are cut by their
-/// bytes alone, so what a file yields, errors included, depends neither on how the stream
-/// delivers it nor on how many cores there are.
+/// what it yields and its vertex attributes, a file costs a few megabytes however large it is.
+/// Pieces are cut by their bytes alone, so what a file yields, errors included, depends neither
+/// on how the stream delivers it nor on how many cores there are.
 pub fn read_obj(
     source: impl Read,
     size: u64,

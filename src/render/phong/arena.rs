@@ -38,7 +38,8 @@ pub(super) struct GpuMesh {
 pub(super) struct ArenaBuffers {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
-    /// Where a mesh has vertex colours: one per vertex of the arena, in the colour mode kept beside it.
+    /// Where a mesh has vertex colours: one per vertex of the arena, in the colour mode kept beside
+    /// it.
     pub colors: Option<(wgpu::Buffer, ColorMode)>,
 }
 

@@ -235,8 +235,8 @@ impl PhongRenderer {
 
     /// Draws into `target`, in `color_mode`, from the next frame. Meshes, entity slots and the
     /// pipelines built before stay (switching back builds nothing); only colour images are made
-    /// again and vertex colours written again in a new colour mode, as it decides how they are stored (sRGB-decoded or not) and
-    /// averaged into mip levels.
+    /// again and vertex colours written again in a new colour mode, as it decides how they are
+    /// stored (sRGB-decoded or not) and averaged into mip levels.
     pub fn set_target(&mut self, target: TargetFormat, color_mode: ColorMode) {
         self.pipelines.set_target(target);
         if color_mode != self.color_mode {

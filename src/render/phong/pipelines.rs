@@ -137,8 +137,9 @@ pub(super) struct PipelineLibrary {
     built: Mutex<HashMap<PipelineKey, wgpu::RenderPipeline>>,
 }
 
-/// What a scene with shadows draws with besides: its shader, the layouts of group 3 (the maps
-/// for the main pass, the matrices and the layer index for the shadow pass) and the depth-only pipeline.
+/// What a scene with shadows draws with besides: its shader, the layouts of group 3 (the maps for
+/// the main pass, the matrices and the layer index for the shadow pass) and the depth-only
+/// pipeline.
 pub(super) struct ShadowPipelines {
     shader: wgpu::ShaderModule,
     pub main_layout: wgpu::BindGroupLayout,

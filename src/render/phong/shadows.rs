@@ -55,9 +55,9 @@ pub fn assign_layers<'a>(
     (slots, next)
 }
 
-/// The light's views of the scene, each a projection of positions relative to the eye: one for
-/// a directional light or a spot of at most 60°, six for a point light or a wider spot. `at` is the light's position, `bounds`
-/// those of every part, both in world space.
+/// The light's views of the scene, each a projection of positions relative to the eye: one for a
+/// directional light or a spot of at most 60°, six for a point light or a wider spot. `at` is the
+/// light's position, `bounds` those of every part, both in world space.
 pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3)) -> Vec<Mat4> {
     let (lo, hi) = bounds;
     let centre = (lo + hi) * 0.5 - eye;

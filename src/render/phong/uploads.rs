@@ -601,9 +601,9 @@ type ObjectData = (
     Ref<'static, MeshId>,
 );
 
-/// Uploads meshes the renderer has not seen (all of them after a reload replaces the list),
-/// and vertex colours again after a change of colour mode. A renderer inserted after the scene (a new one for a new colour mode) starts empty and takes
-/// everything.
+/// Uploads meshes the renderer has not seen (all of them after a reload replaces the list), and
+/// vertex colours again after a change of colour mode. A renderer inserted after the scene (a new
+/// one for a new colour mode) starts empty and takes everything.
 pub fn upload_meshes(mut renderer: ResMut<PhongRenderer>, meshes: Res<Meshes>) {
     let recolor = renderer.meshes.colors_not_in(renderer.color_mode);
     if meshes.is_changed() || renderer.fresh || recolor {
