@@ -659,6 +659,25 @@ fn a_scene_or_model_dropped_on_the_window_opens_in_it() {
     assert!(viewer.is_running());
 }
 
+/// Presses `key` until the title says `shown`: once, and once more if five seconds pass
+/// without it. In one CI run (debug build, 16 viewers beside each other on 2 cores) the first
+/// key sent after `windowfocus` never reached the viewer, its title unchanged for 20 s; what
+/// is tested is what a key does, so a press the X server lost is sent again, once. The viewer
+/// draws a key's effect within a frame, far under five seconds, so the second press cannot
+/// land on top of a first that was only slow.
+fn press_until_title(display: &str, window: &str, key: &str, shown: &str) {
+    xdotool(display, &["key", key]);
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(5) {
+        if title(display, window).contains(shown) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    xdotool(display, &["key", key]);
+    title_with(display, window, shown);
+}
+
 #[test]
 fn g_m_and_l_turn_the_grid_the_edges_and_the_headlight() {
     let Some(server) = session(Needs::Xdotool) else {
@@ -674,8 +693,7 @@ fn g_m_and_l_turn_the_grid_the_edges_and_the_headlight() {
     });
     xdotool(display, &["windowfocus", "--sync", &window]);
     for (key, shown, flag) in [("g", "— grid —", "--grid"), ("m", "— edges —", "--edges")] {
-        xdotool(display, &["key", key]);
-        title_with(display, &window, shown);
+        press_until_title(display, &window, key, shown);
         let with = rendered(&bunny(), (160, 120), &[flag]);
         assert!(!looks_like(&with, &expected), "{flag} changes nothing");
         grab_until(
@@ -694,8 +712,7 @@ fn g_m_and_l_turn_the_grid_the_edges_and_the_headlight() {
     }
     let brightness =
         |image: &image::RgbaImage| image.pixels().map(|p| u64::from(p.0[1])).sum::<u64>();
-    xdotool(display, &["key", "l"]);
-    title_with(display, &window, "— headlight off —");
+    press_until_title(display, &window, "l", "— headlight off —");
     grab_until(display, &window, "L never dimmed the bunny", |shot| {
         !looks_like(shot, &expected) && brightness(shot) < brightness(&expected)
     });
