@@ -231,16 +231,20 @@ fn scene_path(scene: Option<&Path>) -> PathBuf {
 
 /// Loads a scene, checking its assets against `limits`.
 fn load(scene: Option<&Path>, limits: Limits) -> Result<LoadedScene, Problems> {
-    load_with(&scene_path(scene), limits, &assets::Overrides::default())
+    load_with(
+        &scene_path(scene),
+        AssetCache::new(limits),
+        &assets::Overrides::default(),
+    )
 }
 
-/// Loads a scene with the command line's `overrides`, printing its warnings.
+/// Loads a scene through `cache` with the command line's `overrides`, printing its warnings.
 fn load_with(
     scene: &Path,
-    limits: Limits,
+    mut cache: AssetCache,
     overrides: &assets::Overrides,
 ) -> Result<LoadedScene, Problems> {
-    let loaded = assets::load_scene_with(scene, &mut AssetCache::new(limits), overrides)?;
+    let loaded = assets::load_scene_with(scene, &mut cache, overrides)?;
     for warning in &loaded.warnings {
         log::warn!(target: DIAGNOSTICS, "{}", warning.diagnostic(Severity::Warning));
     }
@@ -255,17 +259,11 @@ fn load_without_drawing(
     scene: &Path,
     overrides: &assets::Overrides,
 ) -> Result<LoadedScene, Problems> {
-    let read = |limits| {
-        assets::load_scene_with(scene, &mut AssetCache::drawing_nothing(limits), overrides)
-    };
-    let loaded = read(Limits::default()).or_else(|problems| match Gpu::wider_asset_limits() {
+    let read = |limits| load_with(scene, AssetCache::drawing_nothing(limits), overrides);
+    read(Limits::default()).or_else(|problems| match Gpu::wider_asset_limits() {
         Some(limits) => read(limits),
         None => Err(problems),
-    })?;
-    for warning in &loaded.warnings {
-        log::warn!(target: DIAGNOSTICS, "{}", warning.diagnostic(Severity::Warning));
-    }
-    Ok(loaded)
+    })
 }
 
 /// `--time` of `command`: a scene time is finite and not negative.

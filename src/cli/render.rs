@@ -3,6 +3,7 @@
 
 use super::args::RenderArgs;
 use super::{Failure, bad_argument, check_scene_time, load_with, scene_path};
+use crate::assets::AssetCache;
 use crate::core::animation::{Animation, Spin};
 use crate::core::terminal;
 use crate::output::{self, Frames};
@@ -98,7 +99,7 @@ pub(super) fn render_command(args: RenderArgs, quiet: bool) -> Result<(), Failur
 
     let overrides = args.look.overrides("render", &scene_path)?;
     let gpu = Gpu::headless().map_err(|e| Failure::Other(e.to_string()))?;
-    let mut loaded = load_with(&scene_path, gpu.asset_limits(), &overrides)?;
+    let mut loaded = load_with(&scene_path, AssetCache::new(gpu.asset_limits()), &overrides)?;
     if let Some(period) = turntable {
         let camera = &mut loaded.desc.camera;
         if !(camera.animations.is_empty() && camera.target_animations.is_empty()) {
