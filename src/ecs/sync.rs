@@ -306,10 +306,8 @@ impl Entities {
                 entity
             }
             None => {
-                let entity = world.spawn(SceneKey(key)).id();
-                apply(world, entity, wanted, &self.lights);
                 self.report.spawned += 1;
-                entity
+                spawn(world, key, wanted, &self.lights)
             }
         }
     }
@@ -396,6 +394,43 @@ fn sync_camera(world: &mut World, desc: &CameraDesc) -> bool {
         None => entity.remove::<AnimatedCamera>(),
     };
     true
+}
+
+/// A new entity with the wanted components. A part's come as one bundle, so it is moved into
+/// its archetype once: inserted one at a time, each of a million cubes was moved through seven
+/// archetypes on its way.
+fn spawn(
+    world: &mut World,
+    key: String,
+    wanted: Desired,
+    lights: &HashMap<String, Entity>,
+) -> Entity {
+    match wanted {
+        Desired {
+            name,
+            part_of: Some(part_of),
+            transform: Some(transform),
+            mesh: Some(mesh),
+            surface: Some(surface),
+            light: None,
+            headlight: None,
+            marker_of: None,
+            animated,
+        } => {
+            let matrices = WorldMatrices::of(&transform);
+            let bundle = (SceneKey(key), Name::new(name), part_of, transform, matrices);
+            let mut entity = world.spawn((bundle, mesh, surface));
+            if let Some(animated) = animated {
+                entity.insert(animated);
+            }
+            entity.id()
+        }
+        wanted => {
+            let entity = world.spawn(SceneKey(key)).id();
+            apply(world, entity, wanted, lights);
+            entity
+        }
+    }
 }
 
 /// Gives `entity` exactly the wanted components; returns whether anything changed.

@@ -1,6 +1,8 @@
 //! The checks a description must pass before anything is loaded from it: every value finite
 //! and in range, each problem naming its field.
 
+use std::fmt;
+
 use super::{
     CameraDesc, LightDesc, MAX_LIGHTS, MaterialDesc, Normals, ObjectDesc, SceneDesc, Vec3Desc,
 };
@@ -12,20 +14,18 @@ use crate::core::transform::{DrawMatrices, unit_direction};
 pub fn validate(desc: &SceneDesc) -> Vec<String> {
     let mut checks = Checks::default();
     check_camera(&mut checks, &desc.camera);
-    checks.check(
-        non_negative(&desc.background),
+    checks.check(non_negative(&desc.background), || {
         format!(
             "background {:?} must be finite and non-negative",
             desc.background
-        ),
-    );
-    checks.check(
-        desc.lights.len() <= MAX_LIGHTS,
+        )
+    });
+    checks.check(desc.lights.len() <= MAX_LIGHTS, || {
         format!(
             "the scene has {} lights; at most {MAX_LIGHTS} are supported",
             desc.lights.len()
-        ),
-    );
+        )
+    });
     for (i, light) in desc.lights.iter().enumerate() {
         check_light(&mut checks, i, light);
     }
@@ -44,13 +44,14 @@ struct Checks {
 }
 
 impl Checks {
-    fn check(&mut self, ok: bool, message: String) {
+    /// The message is only made for a failed check: a million objects pass theirs.
+    fn check(&mut self, ok: bool, message: impl FnOnce() -> String) {
         if !ok {
-            self.problems.push(message);
+            self.problems.push(message());
         }
     }
 
-    fn animations(&mut self, at: &str, animations: &[Animation]) {
+    fn animations(&mut self, at: impl fmt::Display, animations: &[Animation]) {
         for (i, animation) in animations.iter().enumerate() {
             self.of_animations.extend(
                 animation
@@ -68,19 +69,20 @@ fn check_camera(checks: &mut Checks, camera: &CameraDesc) {
         ("target", camera.target),
         ("up", camera.up),
     ] {
-        checks.check(
-            finite(&value),
-            format!("camera.{field} {value:?} is not finite"),
-        );
+        checks.check(finite(&value), || {
+            format!("camera.{field} {value:?} is not finite")
+        });
     }
-    checks.check(
-        camera.eye != camera.target,
-        "camera.eye equals camera.target: the view has no direction".into(),
-    );
+    checks.check(camera.eye != camera.target, || {
+        "camera.eye equals camera.target: the view has no direction".into()
+    });
     let view = glam::DVec3::from(camera.target) - glam::DVec3::from(camera.eye);
     checks.check(
         view.is_finite() || !(finite(&camera.eye) && finite(&camera.target)),
-        "camera.eye and camera.target are too far apart: their difference is beyond an f64".into(),
+        || {
+            "camera.eye and camera.target are too far apart: their difference is beyond an f64"
+                .into()
+        },
     );
     // By direction, so an eye 1e300 from its target is judged by where it looks, not by a
     // length that overflows.
@@ -94,26 +96,23 @@ fn check_camera(checks: &mut Checks, camera: &CameraDesc) {
             || !view.is_finite()
             || forward.cross(up).length_squared()
                 > 1e-12 * forward.length_squared() * up.length_squared(),
-        "camera.up is zero or parallel to the view direction".into(),
+        || "camera.up is zero or parallel to the view direction".into(),
     );
-    checks.check(
-        camera.fov_y > 0.0 && camera.fov_y < 180.0,
+    checks.check(camera.fov_y > 0.0 && camera.fov_y < 180.0, || {
         format!(
             "camera.fov_y {} must lie strictly between 0 and 180 degrees",
             camera.fov_y
-        ),
-    );
-    checks.check(
-        camera.near > 0.0 && camera.near.is_finite(),
-        format!("camera.near {} must be positive", camera.near),
-    );
-    checks.check(
-        camera.far > camera.near && camera.far.is_finite(),
+        )
+    });
+    checks.check(camera.near > 0.0 && camera.near.is_finite(), || {
+        format!("camera.near {} must be positive", camera.near)
+    });
+    checks.check(camera.far > camera.near && camera.far.is_finite(), || {
         format!(
             "camera.far {} must be finite and beyond near ({})",
             camera.far, camera.near
-        ),
-    );
+        )
+    });
     checks.animations("camera.animations", &camera.animations);
     checks.animations("camera.target_animations", &camera.target_animations);
 }
@@ -122,7 +121,7 @@ fn check_light(checks: &mut Checks, i: usize, light: &LightDesc) {
     let (kind, colours) = match light {
         LightDesc::Point(p) => {
             check_positioned_light(checks, i, p.position, p.attenuation);
-            checks.animations(&format!("lights[{i}].animations"), &p.animations);
+            checks.animations(format_args!("lights[{i}].animations"), &p.animations);
             ("point", [p.ambient, p.diffuse, p.specular])
         }
         LightDesc::Spot(s) => {
@@ -133,12 +132,12 @@ fn check_light(checks: &mut Checks, i: usize, light: &LightDesc) {
                     && (0.0..=90.0).contains(&s.outer_degrees)
                     && s.outer_degrees > 0.0
                     && s.inner_degrees <= s.outer_degrees,
-                format!(
+                || format!(
                     "lights[{i}] (spot) cone inner_degrees {} and outer_degrees {}: each is a half angle of 0 to 90 degrees, the outer above 0 and at least the inner",
                     s.inner_degrees, s.outer_degrees
                 ),
             );
-            checks.animations(&format!("lights[{i}].animations"), &s.animations);
+            checks.animations(format_args!("lights[{i}].animations"), &s.animations);
             ("spot", [s.ambient, s.diffuse, s.specular])
         }
         LightDesc::Directional(d) => {
@@ -148,10 +147,9 @@ fn check_light(checks: &mut Checks, i: usize, light: &LightDesc) {
         LightDesc::Headlight(h) => ("headlight", [h.ambient, h.diffuse, h.specular]),
     };
     for (term, colour) in ["ambient", "diffuse", "specular"].iter().zip(colours) {
-        checks.check(
-            non_negative(&colour),
-            format!("lights[{i}] ({kind}) {term} {colour:?} must be finite and non-negative"),
-        );
+        checks.check(non_negative(&colour), || {
+            format!("lights[{i}] ({kind}) {term} {colour:?} must be finite and non-negative")
+        });
     }
 }
 
@@ -162,77 +160,69 @@ fn check_positioned_light(
     position: Vec3Desc,
     attenuation: Option<[f32; 3]>,
 ) {
-    checks.check(
-        finite(&position),
-        format!("lights[{i}].position {position:?} is not finite"),
-    );
+    checks.check(finite(&position), || {
+        format!("lights[{i}].position {position:?} is not finite")
+    });
     if let Some(attenuation) = attenuation {
         checks.check(
             non_negative(&attenuation) && attenuation.iter().any(|x| *x > 0.0),
-            format!(
-                "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
-            ),
+            || {
+                format!(
+                    "lights[{i}].attenuation {attenuation:?} must be non-negative and not all zero"
+                )
+            },
         );
     }
 }
 
 fn check_direction(checks: &mut Checks, i: usize, direction: Vec3Desc) {
-    checks.check(
-        has_direction(direction),
+    checks.check(has_direction(direction), || {
         format!(
             "lights[{i}].direction {direction:?} must be finite and long enough to have a direction"
-        ),
-    );
+        )
+    });
 }
 
 fn check_object(checks: &mut Checks, i: usize, object: &ObjectDesc) {
-    let at = format!("objects[{i}] ({})", object.display_name());
-    checks.check(
-        !object.obj.as_os_str().is_empty(),
-        format!("objects[{i}].obj is empty: name an OBJ file, relative to the scene file"),
-    );
+    let at = ObjectAt(i, object);
+    checks.check(!object.obj.as_os_str().is_empty(), || {
+        format!("objects[{i}].obj is empty: name an OBJ file, relative to the scene file")
+    });
     let t = &object.transform;
-    checks.check(
-        finite(&t.translate),
-        format!("{at} transform.translate {:?} is not finite", t.translate),
-    );
-    checks.check(
-        finite(&t.scale),
-        format!("{at} transform.scale {:?} is not finite", t.scale),
-    );
+    checks.check(finite(&t.translate), || {
+        format!("{at} transform.translate {:?} is not finite", t.translate)
+    });
+    checks.check(finite(&t.scale), || {
+        format!("{at} transform.scale {:?} is not finite", t.scale)
+    });
     if let Some(rotation) = &t.rotate {
         checks.check(
             finite(&rotation.axis) && rotation.degrees.is_finite(),
-            format!("{at} transform.rotate {rotation:?} is not finite"),
+            || format!("{at} transform.rotate {rotation:?} is not finite"),
         );
         checks.check(
             has_direction(rotation.axis) || rotation.degrees == 0.0,
-            format!(
+            || format!(
                 "{at} transform.rotate.axis is zero (or too short to normalize): a rotation needs an axis"
             ),
         );
     }
     if let Normals::Smooth(crease) = object.normals {
-        checks.check(
-            (0.0..=180.0).contains(&crease),
-            format!("{at} normals Smooth({crease}): the crease angle must be 0 to 180 degrees"),
-        );
+        checks.check((0.0..=180.0).contains(&crease), || {
+            format!("{at} normals Smooth({crease}): the crease angle must be 0 to 180 degrees")
+        });
     }
-    checks.animations(&format!("{at} animations"), &object.animations);
+    checks.animations(format_args!("{at} animations"), &object.animations);
     for (part, animations) in &object.part_animations {
-        checks.animations(&format!("{at} part_animations[\"{part}\"]"), animations);
+        checks.animations(format_args!("{at} part_animations[\"{part}\"]"), animations);
     }
     let materials = object
         .material
         .iter()
-        .map(|m| ("material".to_string(), m))
-        .chain(
-            object
-                .parts
-                .iter()
-                .map(|(part, m)| (format!("parts[\"{part}\"]"), m)),
-        );
-    for (field, material) in materials {
+        .map(|m| (None, m))
+        .chain(object.parts.iter().map(|(part, m)| (Some(part), m)));
+    for (part, material) in materials {
+        let field = || part.map_or("material".into(), |part| format!("parts[\"{part}\"]"));
         if let MaterialDesc::Inline(m) = material {
             for (term, colour) in [
                 ("ambient", m.ambient),
@@ -240,19 +230,30 @@ fn check_object(checks: &mut Checks, i: usize, object: &ObjectDesc) {
                 ("specular", m.specular),
                 ("emission", m.emission),
             ] {
-                checks.check(
-                    non_negative(&colour),
-                    format!("{at} {field} {term} {colour:?} must be finite and non-negative"),
-                );
+                checks.check(non_negative(&colour), || {
+                    format!(
+                        "{at} {} {term} {colour:?} must be finite and non-negative",
+                        field()
+                    )
+                });
             }
-            checks.check(
-                m.shininess.is_finite() && m.shininess >= 0.0,
+            checks.check(m.shininess.is_finite() && m.shininess >= 0.0, || {
                 format!(
-                    "{at} {field} shininess {} must be finite and non-negative",
+                    "{at} {} shininess {} must be finite and non-negative",
+                    field(),
                     m.shininess
-                ),
-            );
+                )
+            });
         }
+    }
+}
+
+/// Where in the description an object's problem is, written out only for a problem.
+struct ObjectAt<'a>(usize, &'a ObjectDesc);
+
+impl fmt::Display for ObjectAt<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "objects[{}] ({})", self.0, self.1.display_name())
     }
 }
 
