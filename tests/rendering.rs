@@ -1522,3 +1522,102 @@ fn shadow_maps_follow_a_caster_that_moved() {
         "the maps were fitted to the old bounds"
     );
 }
+
+/// A floor and a small caster over it, lit by a directional light (one shadow layer) and a
+/// point light straight above the caster (six): seven layers in all.
+fn two_shadowing_lights() -> tempfile::TempDir {
+    folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0.5, -2.5, 2.5), target: (0, 0, 0)), background: (0, 0, 0),
+                lights: [
+                    Directional(direction: (-1, 0.3, -1), diffuse: (0.4, 0.4, 0.4), shadows: true),
+                    Point(position: (0, 0, 2), diffuse: (0.6, 0.6, 0.6), shadows: true),
+                ],
+                objects: [
+                    (name: \"floor\", obj: \"quad.obj\", transform: (scale: 2)),
+                    (name: \"caster\", obj: \"quad.obj\", transform: (translate: (0, 0, 0.5), scale: 0.15)),
+                ])",
+        ),
+    ])
+}
+
+fn layers_drawn(renderer: &SceneRenderer) -> u64 {
+    renderer
+        .world
+        .resource::<PhongRenderer>()
+        .shadow_layers_drawn()
+}
+
+fn set_eye(renderer: &mut SceneRenderer, eye: DVec3) {
+    let world = &mut renderer.world;
+    for mut camera in world
+        .query::<&mut phong::ecs::components::Camera>()
+        .iter_mut(world)
+    {
+        camera.eye = eye;
+    }
+}
+
+/// Shadow layers are drawn again only when what they show changed: a camera going round a
+/// still scene draws none, and the frames it draws are those of a renderer that drew its
+/// layers from the new eye.
+#[test]
+fn a_camera_moving_round_a_still_shadowed_scene_draws_no_shadow_layer_again() {
+    let dir = two_shadowing_lights();
+    let scene = load(&dir.path().join("scene.ron"));
+    let settings = RenderSettings::sized(96, 96, 1);
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    renderer.render().unwrap();
+    assert_eq!(layers_drawn(&renderer), 7, "each layer drawn once");
+    let eyes = [(2.5, -1.0, 2.0), (-2.0, -2.0, 1.5), (-0.5, 2.5, 2.5)];
+    for eye in eyes.map(DVec3::from) {
+        set_eye(&mut renderer, eye);
+        let kept = renderer.render().unwrap();
+        let mut fresh = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+        set_eye(&mut fresh, eye);
+        assert!(
+            kept == fresh.render().unwrap(),
+            "kept layers draw what new ones do, from {eye}"
+        );
+    }
+    assert_eq!(layers_drawn(&renderer), 7, "no layer drawn again");
+}
+
+/// A caster that moves has the layers that see it drawn again, and only those: here the
+/// directional light's, and the face of the point light's cube that looks down on it.
+#[test]
+fn a_moving_caster_draws_again_only_the_shadow_layers_that_see_it() {
+    let dir = two_shadowing_lights();
+    let scene = load(&dir.path().join("scene.ron"));
+    let settings = RenderSettings::sized(96, 96, 1);
+    let shift_caster = |renderer: &mut SceneRenderer, x: f64| {
+        let world = &mut renderer.world;
+        let caster = world
+            .query::<(Entity, &phong::ecs::components::SceneKey)>()
+            .iter(world)
+            .find(|(_, key)| key.0.starts_with("caster"))
+            .map(|(entity, _)| entity)
+            .expect("the caster");
+        world
+            .get_mut::<phong::core::transform::Transform>(caster)
+            .unwrap()
+            .translation
+            .x = x;
+    };
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    let before = renderer.render().unwrap();
+    for (step, x) in [0.2, 0.4].into_iter().enumerate() {
+        shift_caster(&mut renderer, x);
+        let moved = renderer.render().unwrap();
+        assert_eq!(layers_drawn(&renderer), 7 + 2 * (step as u64 + 1));
+        let mut fresh = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+        shift_caster(&mut fresh, x);
+        assert!(
+            moved == fresh.render().unwrap(),
+            "the shadows followed the caster to {x}"
+        );
+        assert!(moved != before, "the shadows moved");
+    }
+}

@@ -19,7 +19,7 @@ pub use entities::entities;
 pub use frame::frame_cost;
 pub use load::{generated_obj, obj_loading};
 pub use many_cubes::{many_parts_obj, write_many_cubes};
-pub use moving::moving_frame_cost;
+pub use moving::{moving_frame_cost, orbit_shadow_cost};
 pub use reload::reload_latency;
 
 fn ms(duration: Duration) -> f64 {

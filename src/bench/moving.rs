@@ -1,7 +1,8 @@
 //! The viewer's frames while the camera moves: drawn whole, and as the viewer draws them (small
 //! and scaled up, at the divisor its [`Pacing`] settles on while whole frames take longer than
 //! [`MOVING_FRAME_BUDGET`]), the camera orbiting its target a little every frame, the two kinds
-//! taken in turns.
+//! taken in turns. And what shadows cost while the camera goes round a still scene: its
+//! frames with every light casting shadows against the same frames with none.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -10,9 +11,11 @@ use std::time::Instant;
 use glam::{DQuat, DVec3};
 
 use super::{ms, percentile};
+use crate::assets::LoadedScene;
 use crate::ecs::components::Camera;
 use crate::render::preview::{self, MOVING_FRAME_BUDGET, Pacing};
-use crate::render::{Gpu, RenderSettings, SceneRenderer};
+use crate::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
+use crate::scene::LightDesc;
 
 /// For each scene (the built-in one when none is given), `frames` moving frames of each kind at
 /// 800x600, 4x MSAA; p50s of recording to the GPU's end, and the divisor the viewer would draw
@@ -63,6 +66,74 @@ pub fn moving_frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<St
         );
     }
     Ok(out)
+}
+
+/// For each scene (the built-in one when none is given), `frames` frames of the camera going
+/// round it at 800x600, 4x MSAA, drawn with every light but headlights casting shadows and with
+/// none, in turns: p50s, their ratio, and the shadow layers drawn a frame, which a still scene
+/// draws once and keeps.
+pub fn orbit_shadow_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
+    let gpu = Gpu::headless()?;
+    let settings = RenderSettings::sized(800, 600, 4);
+    let scenes: Vec<PathBuf> = if scenes.is_empty() {
+        vec![crate::assets::source::builtin_scene_path()]
+    } else {
+        scenes.to_vec()
+    };
+    let mut out = format!(
+        "orbiting shadows: 800x600 4x MSAA on {}, p50 of {frames} frames each, the camera orbiting\n\
+         shadowed = every light but headlights casting shadows; unshadowed = none; layers = shadow\n\
+         layers drawn a frame while orbiting (a still scene draws them once, before the timing)\n\n\
+         | scene | shadowed ms | unshadowed ms | shadowed / unshadowed | layers a frame |\n\
+         | --- | ---: | ---: | ---: | ---: |\n",
+        gpu.describe(),
+    );
+    for path in &scenes {
+        let scene = crate::assets::load_scene(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut shadowed = SceneRenderer::new(gpu.clone(), &casting(&scene, true), settings)?;
+        let mut unshadowed = SceneRenderer::new(gpu.clone(), &casting(&scene, false), settings)?;
+        // Pipelines, uploads and the first shadow layers out of the way.
+        shadowed.draw_and_wait()?;
+        unshadowed.draw_and_wait()?;
+        let layers_before = layers_drawn(&shadowed);
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        for _ in 0..frames.max(1) {
+            orbit(&mut shadowed);
+            with.push(ms(shadowed.draw_and_wait()?.wall));
+            orbit(&mut unshadowed);
+            without.push(ms(unshadowed.draw_and_wait()?.wall));
+        }
+        let layers = (layers_drawn(&shadowed) - layers_before) as f64 / with.len() as f64;
+        let (with, without) = (percentile(&with, 50.0), percentile(&without, 50.0));
+        let _ = writeln!(
+            out,
+            "| {} | {with:.1} | {without:.1} | {:.2} | {layers:.1} |",
+            path.display(),
+            with / without
+        );
+    }
+    Ok(out)
+}
+
+/// `scene` with every light that can cast shadows casting them, or none.
+fn casting(scene: &LoadedScene, shadows: bool) -> LoadedScene {
+    let mut scene = scene.clone();
+    for light in &mut scene.desc.lights {
+        match light {
+            LightDesc::Point(light) => light.shadows = shadows,
+            LightDesc::Directional(light) => light.shadows = shadows,
+            LightDesc::Spot(light) => light.shadows = shadows,
+            LightDesc::Headlight(_) => {}
+        }
+    }
+    scene
+}
+
+fn layers_drawn(renderer: &SceneRenderer) -> u64 {
+    renderer
+        .world
+        .resource::<PhongRenderer>()
+        .shadow_layers_drawn()
 }
 
 /// One frame drawn `divisor` times smaller (whole at 1), waited for: its milliseconds.

@@ -206,6 +206,10 @@ pub enum BenchCommand {
         /// scaled up (as the viewer does when whole frames are slow), the camera orbiting.
         #[arg(long, conflicts_with = "parts")]
         interactive: bool,
+        /// Instead: frames of the camera going round each scene with every light casting
+        /// shadows, against the same frames with none.
+        #[arg(long, conflicts_with_all = ["parts", "interactive"])]
+        orbit_shadows: bool,
     },
 }
 

@@ -112,6 +112,7 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             frames,
             parts,
             interactive,
+            orbit_shadows,
         } => {
             let (frames, parts) = if quick {
                 (3, parts.min(500))
@@ -120,6 +121,8 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
             };
             if interactive {
                 crate::bench::moving_frame_cost(&scenes, frames)
+            } else if orbit_shadows {
+                crate::bench::orbit_shadow_cost(&scenes, frames)
             } else {
                 crate::bench::frame_cost(&scenes, parts, frames)
             }

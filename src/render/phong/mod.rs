@@ -27,6 +27,7 @@ mod mipmaps;
 mod pipelines;
 mod shadow_pass;
 mod shadows;
+mod slots;
 mod uploads;
 
 use std::collections::HashMap;
@@ -57,7 +58,8 @@ pub(crate) use pipelines::shader_source;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
 use pipelines::{Pipelines, Variant};
-use uploads::{GpuImage, ObjectSlots};
+use slots::ObjectSlots;
+use uploads::GpuImage;
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
 
 /// The constants the pass's pipelines specialise its shader with, for `lights` and `shading`.
@@ -129,6 +131,9 @@ pub struct PhongRenderer {
     blank: Option<wgpu::TextureView>,
     /// Only while some light casts shadows.
     shadow_maps: Option<shadows::ShadowMaps>,
+    /// Shadow layers drawn since the renderer was made: a layer is drawn again only when
+    /// its light, the scene's bounds or a caster it sees changed.
+    shadow_layers_drawn: u64,
     scene_bounds: Option<SceneBounds>,
     /// The grid and edges, built when first asked for.
     aids: aids::Aids,
@@ -207,6 +212,7 @@ impl PhongRenderer {
             map_groups: HashMap::new(),
             blank: None,
             shadow_maps: None,
+            shadow_layers_drawn: 0,
             scene_bounds: None,
             aids: aids::Aids::default(),
             shadows_refused: false,
@@ -365,8 +371,10 @@ impl PhongRenderer {
             .unwrap_or_default();
         self.prepare_aids(world, asked, camera.as_ref());
         self.draw_main(encoder, frame, look.background, camera.is_some(), asked);
-        // Every instance buffer has taken the records written this frame, drawn or not.
+        // Every instance buffer has taken the records written this frame, drawn or not, and
+        // every shadow layer has been drawn again where they moved.
         self.objects.changed.clear();
+        self.objects.moved.clear();
     }
 
     /// The scene's lights with their positions, and each one's shadow layers. The pipelines
@@ -598,6 +606,11 @@ impl PhongRenderer {
     /// Whether shadow maps exist: only while some light casts shadows.
     pub fn has_shadow_resources(&self) -> bool {
         self.shadow_maps.is_some() || self.pipelines.shadows().is_some()
+    }
+
+    /// Shadow layers drawn since the renderer was made.
+    pub fn shadow_layers_drawn(&self) -> u64 {
+        self.shadow_layers_drawn
     }
 }
 

@@ -1,12 +1,15 @@
 //! The shadow pass, each frame: shadow maps and their pipelines made or let go as the lights
 //! ask, each shadow-casting light's views fitted to the scene, and every caster's depth drawn
-//! into the light's layers, before the main pass reads them. What the maps are and how a
-//! light's views are worked out is `shadows`'; this records nothing of the main pass.
+//! into those of the light's layers that what changed reaches, before the main pass reads them.
+//! What the maps are and how a light's views are worked out is `shadows`'; this records
+//! nothing of the main pass.
 
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
+use super::culling::Frustum;
 use super::pipelines::Variant;
+use super::shadows::LayerSource;
 use super::{BatchKey, PhongRenderer, shadows};
 use crate::ecs::components::{Camera, Light};
 use crate::render::gpu_types::ShadowSlot;
@@ -43,6 +46,8 @@ impl PhongRenderer {
                 Err(e) => self.refuse_shadows(format!("the shadow maps: {e}")),
             }
         }
+        // What moved is what tells a layer to be drawn again; without maps, nothing to track.
+        self.objects.tracks_moves = self.shadow_maps.is_some();
     }
 
     fn refuse_shadows(&mut self, why: String) {
@@ -54,7 +59,8 @@ impl PhongRenderer {
     }
 
     /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
-    /// its layers (`first_layers`, by light).
+    /// its layers (`first_layers`, by light): those not drawn yet, those whose source changed,
+    /// and those that see a caster that moved this frame.
     pub(super) fn draw_shadows(
         &mut self,
         world: &mut World,
@@ -117,7 +123,18 @@ impl PhongRenderer {
         self.gpu
             .queue
             .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
+        let casters = (self.stats.draw_lists, self.meshes.generation);
+        let sources = layer_sources(lights, first_layers, bounds, casters, maps.drawn_from.len());
+        let mut drawn = Vec::new();
         for (layer, view) in maps.layer_views.iter().enumerate() {
+            let Some(source) = sources[layer] else {
+                continue;
+            };
+            let kept = maps.drawn_from[layer] == Some(source)
+                && !sees_any(&matrices[layer], &self.objects.moved, camera.eye);
+            if kept {
+                continue;
+            }
             let mut pass = begin_layer_pass(encoder, view);
             if !self.shadow_draws.bind(&mut pass, &self.meshes, instances) {
                 continue;
@@ -129,8 +146,47 @@ impl PhongRenderer {
             for group in &self.shadow_draws.groups {
                 self.shadow_draws.record(&mut pass, group, instances);
             }
+            drawn.push((layer, source));
+        }
+        self.shadow_layers_drawn += drawn.len() as u64;
+        if let Some(maps) = &mut self.shadow_maps {
+            for (layer, source) in drawn {
+                maps.drawn_from[layer] = Some(source);
+            }
         }
     }
+}
+
+/// What each layer is drawn from, by layer: `None` for a layer no light uses.
+fn layer_sources(
+    lights: &[(Light, DVec3)],
+    first_layers: &[Option<ShadowSlot>],
+    bounds: (DVec3, DVec3),
+    casters: (u64, u64),
+    layers: usize,
+) -> Vec<Option<LayerSource>> {
+    let mut sources = vec![None; layers];
+    for ((light, at), slot) in lights.iter().zip(first_layers) {
+        if let Some(slot) = slot {
+            let count = if slot.cube { 6 } else { 1 };
+            let first = slot.first_layer as usize;
+            sources[first..first + count].fill(Some(LayerSource {
+                kind: light.kind,
+                at: *at,
+                bounds,
+                casters,
+            }));
+        }
+    }
+    sources
+}
+
+/// Whether a layer whose eye-relative matrix is `matrix` sees any of `spheres` (world space).
+fn sees_any(matrix: &[[f32; 4]; 4], spheres: &[(DVec3, f32)], eye: DVec3) -> bool {
+    let frustum = Frustum::new(Mat4::from_cols_array_2d(matrix));
+    spheres
+        .iter()
+        .any(|&(center, radius)| frustum.holds((center - eye).as_vec3(), radius))
 }
 
 /// Every layer's light matrix, as the maps' matrix buffer holds them: each shadow-casting

@@ -2,8 +2,8 @@
 //! directional light or spot of at most 60°, six per point light or wider spot (a cube, one
 //! face per axis direction). Each
 //! frame the layers' light matrices are worked out relative to the eye, in f64 as every position
-//! is, and the parts' depth is drawn into the layers (by `shadow_pass`) before the main pass
-//! reads them.
+//! is, and the parts' depth is drawn (by `shadow_pass`) into each layer whose light, bounds or
+//! casters changed ([`LayerSource`]) before the main pass reads them.
 
 use glam::{DMat4, DVec3, Mat4};
 use wgpu::util::DeviceExt;
@@ -145,6 +145,23 @@ pub struct ShadowMaps {
     /// layer k binds it at `layer_offset(k)`.
     pub pass_group: wgpu::BindGroup,
     layer_stride: u32,
+    /// What each layer's depth was last drawn from (`None`: not drawn yet).
+    pub drawn_from: Vec<Option<LayerSource>>,
+}
+
+/// What a layer's depth is drawn from. The eye is not part of it: a layer's matrix is taken
+/// relative to the eye, but the light's view of the world it stands for, and so the depth the
+/// layer holds, does not move with the eye. While its source stays and no caster it sees
+/// moved, a layer is kept as drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerSource {
+    /// The light's kind, with its direction and cone (its attenuation too, which only costs a
+    /// redraw when it changes).
+    pub kind: LightKind,
+    pub at: DVec3,
+    pub bounds: (DVec3, DVec3),
+    /// The draw list and mesh arena the casters were drawn from, by their counts.
+    pub casters: (u64, u64),
 }
 
 impl ShadowMaps {
@@ -220,6 +237,7 @@ impl ShadowMaps {
             main_group,
             pass_group,
             layer_stride,
+            drawn_from: vec![None; layers as usize],
         }
     }
 
