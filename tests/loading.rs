@@ -205,7 +205,7 @@ fn the_bare_bunny_smoothed_holds_about_a_vertex_per_position() {
 }
 
 #[test]
-fn a_load_that_draws_nothing_reads_flat_and_reports_what_a_drawn_one_does() {
+fn a_load_that_draws_nothing_shares_vertices_by_position_and_reports_what_a_drawn_one_does() {
     let bunny = common::repo().join("assets/bunny/stanford-bunny.obj");
     let drawn = load(&bunny);
     let mut cache = assets::AssetCache::drawing_nothing(assets::Limits::default());
@@ -219,17 +219,15 @@ fn a_load_that_draws_nothing_reads_flat_and_reports_what_a_drawn_one_does() {
         (parts, scene.warnings.len(), scene.desc.camera.eye)
     };
     assert_eq!(summary(&checked), summary(&drawn));
-    // Each triangle's corners share its face's normal: nothing was smoothed or welded.
-    let flat = |mesh: &phong::core::mesh::MeshData| {
-        mesh.indices.chunks(3).all(|t| {
-            let normal = |i: u32| mesh.vertices[i as usize].normal;
-            normal(t[0]) == normal(t[1]) && normal(t[1]) == normal(t[2])
-        })
-    };
-    assert!(flat(&checked.objects[0].parts[0].mesh));
+    // Corners share a vertex by position (the bunny has no texture coordinates) within each
+    // piece of the file read on its own: far fewer vertices than corners, where reading flat
+    // makes one a corner (208,353), and a drawn mesh welds about one a position.
+    let mesh = &checked.objects[0].parts[0].mesh;
     assert!(
-        !flat(&drawn.objects[0].parts[0].mesh),
-        "the bare bunny draws smoothed"
+        mesh.vertices.len() * 3 < mesh.indices.len(),
+        "{} vertices for {} corners",
+        mesh.vertices.len(),
+        mesh.indices.len()
     );
 }
 
@@ -619,6 +617,7 @@ fn a_smoothing_group_holds_across_the_pieces_of_a_file() {
         let options = obj::ReadOptions {
             groups: Groups::Standard,
             normals: phong::scene::Normals::Smooth(180.0),
+            unlit: false,
         };
         let bytes = text.as_bytes();
         obj::read_obj(bytes, bytes.len() as u64, Path::new("s.obj"), options, None).unwrap()

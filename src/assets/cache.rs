@@ -33,8 +33,8 @@ pub struct AssetCache {
     memory: HashMap<PathBuf, Vec<u8>>,
     /// Where loads through this cache tell how far they have got.
     pub(super) progress: Option<Arc<LoadProgress>>,
-    /// Loads through this cache read every model flat: see [`Self::drawing_nothing`].
-    pub(super) flat_normals: bool,
+    /// Loads through this cache read every model unlit: see [`Self::drawing_nothing`].
+    pub(super) unlit: bool,
 }
 
 impl AssetCache {
@@ -177,14 +177,15 @@ impl AssetCache {
         }
     }
 
-    /// For a load nothing is drawn from (`check`, `inspect`, `init`): models are read with flat
-    /// normals whatever the scene asks. Parts, triangles, bounds, colours and warnings are the
-    /// same either way, and smoothing and welding were half of what a bare model's load cost
-    /// (`phong check` of the bunny: 86–95 ms with them, 46–47 without; tobj's whole process
-    /// loading it, 48–50).
+    /// For a load nothing is drawn from (`check`, `inspect`, `init`): models are read unlit
+    /// ([`ReadOptions::unlit`]) whatever normals the scene asks for. Parts, triangles, bounds,
+    /// colours, the framing camera and warnings are the same either way; smoothing and welding
+    /// were half of what a bare model's load cost (`phong check` of the bunny: 86–95 ms with
+    /// them, 46–47 read flat; tobj's whole process loading it, 48–50), and a vertex for each
+    /// corner made the framing fit a pass over six times the positions there are.
     pub fn drawing_nothing(limits: Limits) -> Self {
         Self {
-            flat_normals: true,
+            unlit: true,
             ..Self::new(limits)
         }
     }

@@ -148,11 +148,12 @@ impl Loader<'_> {
         }
         let reading = ReadOptions {
             groups: desc.groups,
-            normals: if self.cache.flat_normals {
+            normals: if self.cache.unlit {
                 Normals::Flat
             } else {
                 desc.normals
             },
+            unlit: self.cache.unlit,
         };
         let obj_file = self.obj_file(&obj_path, reading, index)?;
         let libraries = self.libraries_of(&obj_path, &obj_file.material_libraries);

@@ -18,6 +18,9 @@ pub(super) struct NormalRule {
     pub use_file: bool,
     /// Note the face's flat corners, in this smoothing group, to be smoothed later.
     pub smoothing_group: Option<u32>,
+    /// Corners without a file normal share a vertex by position and texture coordinate (see
+    /// `ReadOptions::unlit`).
+    pub unlit: bool,
 }
 
 /// Splits faces into one run's mesh. Vertices with a normal from the file are shared where
@@ -38,6 +41,8 @@ pub(super) struct MeshBuilder {
 }
 
 const NO_UV: u32 = u32::MAX;
+/// The normal index of an unlit corner's vertex: any face's normal will do.
+const UNLIT: u32 = u32::MAX;
 
 pub(super) enum FaceOutcome {
     Added,
@@ -73,6 +78,17 @@ impl MeshBuilder {
                     let key = (corner.position.0, corner.uv.map_or(NO_UV, |(i, _)| i), n);
                     *self.vertex_of.entry(key).or_insert_with(|| {
                         vertices.push(vertex(normal.normalize()));
+                        (vertices.len() - 1) as u32
+                    })
+                }
+                None if rule.unlit => {
+                    let key = (
+                        corner.position.0,
+                        corner.uv.map_or(NO_UV, |(i, _)| i),
+                        UNLIT,
+                    );
+                    *self.vertex_of.entry(key).or_insert_with(|| {
+                        vertices.push(vertex(face_normal));
                         (vertices.len() - 1) as u32
                     })
                 }

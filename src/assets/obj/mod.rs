@@ -99,6 +99,7 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
     let reading = ReadOptions {
         groups,
         normals: Normals::File,
+        unlit: false,
     };
     read_obj(bytes, bytes.len() as u64, path, reading, None)
 }
@@ -108,6 +109,10 @@ pub fn parse_obj(bytes: &[u8], path: &Path, groups: Groups) -> Result<ObjFile, I
 pub struct ReadOptions {
     pub groups: Groups,
     pub normals: Normals,
+    /// Nothing will light the meshes: corners the file does not give a normal share one vertex
+    /// wherever position and texture coordinate agree, with the normal of the first face that
+    /// made it. For a load that only counts, bounds and frames what it reads.
+    pub unlit: bool,
 }
 
 /// Reads an OBJ from `source` as a stream, as `options` say, telling `progress` how far it has
@@ -135,7 +140,7 @@ pub fn read_obj(
     stream::read_pieces(
         &mut stream::Cutter::new(source, size),
         &|bytes, statements, start, attributes| {
-            read_faces(bytes, statements, path, options.normals, attributes, start)
+            read_faces(bytes, statements, path, options, attributes, start)
         },
         progress,
         |piece| file.next_piece(piece),
@@ -226,11 +231,11 @@ fn read_faces(
     piece: &[u8],
     statements: &[pieces::StatementLine],
     path: &Path,
-    normals: Normals,
+    options: ReadOptions,
     attributes: &AttributeLookup<'_>,
     start: PieceStart,
 ) -> Result<ReadSoFar, InputError> {
-    let mut reader = Reader::new(path, normals, attributes, start);
+    let mut reader = Reader::new(path, options, attributes, start);
     for statement in statements {
         let line = start.first_line + statement.line as usize - 1;
         reader.defined = start.defined.at(statement);
@@ -431,6 +436,7 @@ struct Reader<'a> {
     attributes: &'a AttributeLookup<'a>,
     defined: Counts,
     normals: Normals,
+    unlit: bool,
     /// The `s` group of the faces being read: 1 until a file says otherwise, 0 for `s off`.
     smoothing_group: u32,
     /// Some piece before this one has faces.
@@ -444,7 +450,7 @@ struct Reader<'a> {
 impl<'a> Reader<'a> {
     fn new(
         path: &'a Path,
-        normals: Normals,
+        options: ReadOptions,
         attributes: &'a AttributeLookup<'a>,
         start: PieceStart,
     ) -> Self {
@@ -452,7 +458,8 @@ impl<'a> Reader<'a> {
             path,
             attributes,
             defined: start.defined,
-            normals,
+            normals: options.normals,
+            unlit: options.unlit,
             smoothing_group: start.smoothing_group,
             faces_before: start.faces_before,
             runs: Vec::new(),
@@ -592,6 +599,7 @@ impl<'a> Reader<'a> {
             use_file: self.normals != Normals::Flat,
             smoothing_group: matches!(self.normals, Normals::Smooth(_))
                 .then_some(self.smoothing_group),
+            unlit: self.unlit,
         };
         let outcome = run.builder.add_face(&corners, rule);
         if !matches!(outcome, FaceOutcome::NoArea) {

@@ -193,6 +193,7 @@ mod tests {
         let options = ReadOptions {
             groups: Groups::Standard,
             normals,
+            unlit: false,
         };
         let bytes = text.as_bytes();
         read_obj(bytes, bytes.len() as u64, Path::new("t.obj"), options, None).expect("parses")

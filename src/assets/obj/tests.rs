@@ -147,6 +147,7 @@ fn vertex_colours_reach_their_vertices_and_files_without_them_hold_none() {
     let options = ReadOptions {
         groups: Groups::Auto,
         normals: Normals::Smooth(60.0),
+        unlit: false,
     };
     let cube_path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/assimp/cube_with_vertexcolors.obj");
@@ -246,6 +247,7 @@ fn soft_problems_read_on_with_a_warning_each() {
     let standard = ReadOptions {
         groups: Groups::Standard,
         normals: Normals::File,
+        unlit: false,
     };
     let file =
         read_as(text, Path::new("soft.obj"), standard).expect("soft problems are not errors");

@@ -77,47 +77,79 @@ impl Framing {
         if !(tan_y > 0.0 && tan_x > 0.0 && tan_x.is_finite()) {
             return None;
         }
-        let (lo, hi) = points.clone().into_iter().filter(|p| p.is_finite()).fold(
-            None,
-            |bounds: Option<(DVec3, DVec3)>, p| {
-                Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            },
-        )?;
+        let reach = Reach::of(points.clone(), axes, (tan_x, tan_y))?;
         // Fitted about the bounds' centre, then about the middle of what that view shows, so
         // a lopsided model is not pushed to one side.
-        let mut centre = (lo + hi) * 0.5;
-        let floor = (hi - lo).length() * 1e-3;
+        let mut centre = (reach.lo + reach.hi) * 0.5;
+        let floor = (reach.hi - reach.lo).length() * 1e-3;
         for _ in 0..2 {
-            let distance =
-                fitting_distance(points.clone(), centre, axes, (tan_x, tan_y))?.max(floor);
+            let distance = reach.fitting_distance(centre)?.max(floor);
             let (mid_x, mid_y) = projected_middle(points.clone(), centre, distance, axes)?;
             centre += (axes.0 * mid_x + axes.1 * mid_y) * distance;
         }
-        let distance = fitting_distance(points, centre, axes, (tan_x, tan_y))?.max(floor);
+        let distance = reach.fitting_distance(centre)?.max(floor);
         (distance.is_finite() && distance > 0.0).then_some((centre, distance))
     }
 }
 
-/// The least distance before `centre` along `forward` from which every point is within the
-/// tangents `(tan_x, tan_y)` of the view's axis.
-fn fitting_distance(
-    points: impl IntoIterator<Item = DVec3>,
-    centre: DVec3,
-    (right, up, forward): (DVec3, DVec3, DVec3),
-    (tan_x, tan_y): (f64, f64),
-) -> Option<f64> {
-    let distance = points
-        .into_iter()
-        .filter(|p| p.is_finite())
-        .map(|point| {
-            let offset = point - centre;
-            // The eye is `distance` before the centre: a point `ahead` beyond it is that much
-            // deeper, and may be that much further off the axis.
-            let needed = (offset.dot(up).abs() / tan_y).max(offset.dot(right).abs() / tan_x);
-            needed - offset.dot(forward)
-        })
-        .fold(f64::NEG_INFINITY, f64::max);
-    distance.is_finite().then_some(distance)
+/// What one pass over the points leaves to fit them from: their bounds, and how far they reach
+/// toward each side of the view. The eye `distance` before a centre `c` sees a point within the
+/// view's tangents when, for each side's direction `a` (`±up / tan_y − forward` and
+/// `±right / tan_x − forward`), `a · (p − c) ≤ distance`: so the greatest `a · p` over the
+/// points, found once, gives the least distance for any centre without another pass.
+struct Reach {
+    lo: DVec3,
+    hi: DVec3,
+    /// A point of the model, which the reaches are measured from: far from the origin they keep
+    /// their digits.
+    origin: DVec3,
+    /// Each side's direction, with the greatest `a · (p − origin)` over the points.
+    sides: [(DVec3, f64); 4],
+}
+
+impl Reach {
+    /// `None` without a finite point.
+    fn of(
+        points: impl IntoIterator<Item = DVec3>,
+        (right, up, forward): (DVec3, DVec3, DVec3),
+        (tan_x, tan_y): (f64, f64),
+    ) -> Option<Self> {
+        let mut points = points.into_iter().filter(|p| p.is_finite());
+        let origin = points.next()?;
+        let directions = [
+            up / tan_y - forward,
+            -up / tan_y - forward,
+            right / tan_x - forward,
+            -right / tan_x - forward,
+        ];
+        let mut reach = Self {
+            lo: origin,
+            hi: origin,
+            origin,
+            sides: directions.map(|a| (a, 0.0)),
+        };
+        for point in points {
+            reach.lo = reach.lo.min(point);
+            reach.hi = reach.hi.max(point);
+            let offset = point - origin;
+            for (a, most) in &mut reach.sides {
+                *most = most.max(a.dot(offset));
+            }
+        }
+        Some(reach)
+    }
+
+    /// The least distance before `centre` along the view from which every point is within the
+    /// view's tangents.
+    fn fitting_distance(&self, centre: DVec3) -> Option<f64> {
+        let from_origin = centre - self.origin;
+        let distance = self
+            .sides
+            .iter()
+            .map(|(a, most)| most - a.dot(from_origin))
+            .fold(f64::NEG_INFINITY, f64::max);
+        distance.is_finite().then_some(distance)
+    }
 }
 
 /// The middle of the points' projection seen from `distance` before `centre`, in tangents of
