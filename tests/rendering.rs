@@ -1621,3 +1621,41 @@ fn a_moving_caster_draws_again_only_the_shadow_layers_that_see_it() {
         assert!(moved != before, "the shadows moved");
     }
 }
+
+/// Each shadow layer draws only the casters whose bounding sphere reaches into its view: a
+/// point light amid six small quads, one a unit out along each axis, draws one into each face
+/// of its cube, six in all where every caster in every face would be 36; and the picture is
+/// that of shadow rays (`reference.rs` holds each kind of light to them).
+#[test]
+fn each_face_of_a_point_lights_cube_draws_only_the_casters_on_its_side() {
+    let quad = |axis: &str, degrees: i32, at: (i32, i32, i32)| {
+        format!(
+            "(obj: \"quad.obj\", transform: (translate: {at:?}, rotate: (axis: {axis}, degrees: {degrees}), scale: 0.2))"
+        )
+    };
+    let casters = [
+        quad("(0, 1, 0)", 90, (1, 0, 0)),
+        quad("(0, 1, 0)", 90, (-1, 0, 0)),
+        quad("(1, 0, 0)", 90, (0, 1, 0)),
+        quad("(1, 0, 0)", 90, (0, -1, 0)),
+        quad("(1, 0, 0)", 0, (0, 0, 1)),
+        quad("(1, 0, 0)", 0, (0, 0, -1)),
+    ]
+    .join(", ");
+    let scene = format!(
+        "Scene(camera: (eye: (2.5, 2, 3), target: (0, 0, 0)),
+            lights: [Point(position: (0, 0, 0), shadows: true)], objects: [{casters}])"
+    );
+    let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
+    let scene = load(&dir.path().join("scene.ron"));
+    let mut renderer = SceneRenderer::new(
+        Gpu::headless().unwrap(),
+        &scene,
+        RenderSettings::sized(64, 64, 1),
+    )
+    .unwrap();
+    renderer.render().unwrap();
+    let pass = renderer.world.resource::<PhongRenderer>();
+    assert_eq!(pass.shadow_layers_drawn(), 6);
+    assert_eq!(pass.shadow_casters_drawn(), 6, "one caster a face");
+}

@@ -1,6 +1,6 @@
 //! Frustum culling: the main pass draws only the instances whose bounding sphere reaches into
-//! the camera's view. Shadow maps still draw every caster, as one out of view can shade what
-//! is in it.
+//! the camera's view, and each shadow layer (`shadow_pass`) the casters that reach into its
+//! light's view, in or out of the camera's: one out of view can shade what is in it.
 //!
 //! Spheres are taken relative to the eye, in f64 until the subtraction, so culling holds a
 //! billion units from the origin as it does at it. The visible list is worked out again only
@@ -68,6 +68,33 @@ pub(super) fn world_sphere(matrices: &DrawMatrices, (center, radius): (Vec3, f32
     )
 }
 
+/// Whether each of `slots`, by its world bounding sphere (`None`: never culled), reaches into
+/// `frustum` (an eye-relative view), worked out over the cores: every entity of an animated
+/// scene moves every frame, and this is the one loop over all of them in a frame.
+pub(super) fn seen_by(
+    frustum: &Frustum,
+    eye: DVec3,
+    slots: &[u32],
+    sphere: &(impl Fn(u32) -> Option<(DVec3, f32)> + Sync),
+) -> Vec<bool> {
+    slots
+        .par_chunk_map(
+            ComputeTaskPool::get_or_init(TaskPool::default),
+            8192,
+            |_, slots| {
+                slots
+                    .iter()
+                    .map(|&slot| {
+                        sphere(slot).is_none_or(|(center, radius)| {
+                            frustum.holds((center - eye).as_vec3(), radius)
+                        })
+                    })
+                    .collect::<Vec<bool>>()
+            },
+        )
+        .concat()
+}
+
 /// The instances the main pass draws, batch by batch, and what they were worked out from.
 #[derive(Default)]
 pub(super) struct Visible {
@@ -99,27 +126,9 @@ impl PhongRenderer {
         self.visible.made_for = Some(made_for);
         self.visible.version += 1;
         let frustum = Frustum::new(view_projection);
-        // Which instances are seen, over the cores: every entity of an animated scene moves
-        // every frame, and this is the one loop over all of them here.
         let objects = &self.objects;
-        let seen: Vec<bool> = self
-            .draw_list
-            .slots
-            .par_chunk_map(
-                ComputeTaskPool::get_or_init(TaskPool::default),
-                8192,
-                |_, slots| {
-                    slots
-                        .iter()
-                        .map(|&slot| {
-                            objects.sphere(slot).is_none_or(|(center, radius)| {
-                                frustum.holds((center - camera.eye).as_vec3(), radius)
-                            })
-                        })
-                        .collect::<Vec<bool>>()
-                },
-            )
-            .concat();
+        let sphere = |slot| objects.sphere(slot);
+        let seen = seen_by(&frustum, camera.eye, &self.draw_list.slots, &sphere);
         let mut visible = Vec::with_capacity(self.draw_list.slots.len());
         self.visible.ranges.clear();
         for batch in &self.draw_list.batches {

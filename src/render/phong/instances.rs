@@ -1,6 +1,6 @@
 //! The instance buffers draws read entities from: each holds the records of a list of slots in
-//! draw order (the instances the camera sees, for the main pass; every entity of the draw list,
-//! for the shadow passes), as instance-rate vertex attributes. A list that changes is written
+//! draw order (the instances the camera sees, for the main pass; the casters in a shadow layer's
+//! view, for that layer), as instance-rate vertex attributes. A list that changes is written
 //! whole, and so is one most of whose records changed; a list that stays, only where a record
 //! in it changed, in contiguous runs.
 

@@ -104,8 +104,6 @@ struct DrawList {
     stale: bool,
     /// Every batch's instances, each an entity's slot, in batch order.
     slots: Vec<u32>,
-    /// Their records, in that order: what the shadow passes draw (only while shadows are on).
-    instances: instances::InstanceRecords,
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -134,6 +132,8 @@ pub struct PhongRenderer {
     /// Shadow layers drawn since the renderer was made: a layer is drawn again only when
     /// its light, the scene's bounds or a caster it sees changed.
     shadow_layers_drawn: u64,
+    /// Caster instances drawn into those layers, each only into the layers it reaches into.
+    shadow_casters_drawn: u64,
     scene_bounds: Option<SceneBounds>,
     /// The grid and edges, built when first asked for.
     aids: aids::Aids,
@@ -146,8 +146,8 @@ pub struct PhongRenderer {
     multi_draw: bool,
     /// The main pass's draw calls, from the visible instances.
     main_draws: DrawCalls,
-    /// The shadow passes', from every caster.
-    shadow_draws: DrawCalls,
+    /// Each shadow layer's casters in view and their draw calls, by layer.
+    shadow_casters: Vec<shadow_pass::LayerCasters>,
     /// Draw calls the last frame's main pass recorded.
     draw_calls: usize,
     stats: UploadStats,
@@ -204,7 +204,6 @@ impl PhongRenderer {
                 batches: Vec::new(),
                 stale: true,
                 slots: Vec::new(),
-                instances: Default::default(),
             },
             visible: culling::Visible::default(),
             sampler: None,
@@ -213,6 +212,7 @@ impl PhongRenderer {
             blank: None,
             shadow_maps: None,
             shadow_layers_drawn: 0,
+            shadow_casters_drawn: 0,
             scene_bounds: None,
             aids: aids::Aids::default(),
             shadows_refused: false,
@@ -220,7 +220,7 @@ impl PhongRenderer {
             meshes: MeshArena::default(),
             multi_draw: gpu.has_multi_draw(),
             main_draws: DrawCalls::default(),
-            shadow_draws: DrawCalls::default(),
+            shadow_casters: Vec::new(),
             draw_calls: 0,
             stats: UploadStats::default(),
             problems: Vec::new(),
@@ -611,6 +611,11 @@ impl PhongRenderer {
     /// Shadow layers drawn since the renderer was made.
     pub fn shadow_layers_drawn(&self) -> u64 {
         self.shadow_layers_drawn
+    }
+
+    /// Caster instances drawn into shadow layers since the renderer was made.
+    pub fn shadow_casters_drawn(&self) -> u64 {
+        self.shadow_casters_drawn
     }
 }
 

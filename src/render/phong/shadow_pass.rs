@@ -7,11 +7,16 @@
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
-use super::culling::Frustum;
+use super::arena::MeshArena;
+use super::culling::{Frustum, seen_by};
+use super::draws::DrawCalls;
+use super::instances::{InstanceRecords, Sent};
 use super::pipelines::Variant;
 use super::shadows::LayerSource;
-use super::{BatchKey, PhongRenderer, shadows};
+use super::slots::ObjectSlots;
+use super::{BatchKey, DrawList, PhongRenderer, shadows};
 use crate::ecs::components::{Camera, Light};
+use crate::render::Gpu;
 use crate::render::gpu_types::ShadowSlot;
 
 impl PhongRenderer {
@@ -60,7 +65,8 @@ impl PhongRenderer {
 
     /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
     /// its layers (`first_layers`, by light): those not drawn yet, those whose source changed,
-    /// and those that see a caster that moved this frame.
+    /// and those that see a caster that moved this frame. Each layer draws only the casters
+    /// whose bounding sphere reaches into its view: a point light's face, those on its side.
     pub(super) fn draw_shadows(
         &mut self,
         world: &mut World,
@@ -72,51 +78,14 @@ impl PhongRenderer {
         if self.shadow_maps.is_none() {
             return;
         }
-        let bounds = self.scene_bounds(world);
-        let sent = self.draw_list.instances.update(
-            &self.gpu,
-            "instances",
-            self.draw_list.slots.clone(),
-            self.objects.records(),
-            &self.objects.changed,
-        );
-        self.stats.object_writes += sent.writes;
-        self.stats.buffers += sent.buffers;
-        let (Some(maps), Some(pipelines), Some(instances)) = (
-            &self.shadow_maps,
-            self.pipelines.shadows(),
-            &self.draw_list.instances.buffer,
-        ) else {
+        let Some(bounds) = self.scene_bounds(world) else {
+            return;
+        };
+        let (Some(maps), Some(pipelines)) = (&mut self.shadow_maps, self.pipelines.shadows())
+        else {
             return;
         };
         let Ok(pipeline) = &pipelines.depth else {
-            return;
-        };
-        let made_for = (self.stats.draw_lists, self.meshes.generation);
-        if !self.shadow_draws.is_current(made_for) {
-            // Every caster, in one group: the depth pass binds no maps.
-            let casters = self
-                .draw_list
-                .batches
-                .iter()
-                .filter(|b| b.key.casts_shadows)
-                .map(|b| {
-                    let key = BatchKey {
-                        variant: Variant::Untextured,
-                        maps: None,
-                        ..b.key
-                    };
-                    (key, b.instances.clone())
-                });
-            self.stats.buffers += self.shadow_draws.rebuild(
-                &self.gpu,
-                self.multi_draw,
-                casters,
-                &self.meshes,
-                made_for,
-            );
-        }
-        let Some(bounds) = bounds else {
             return;
         };
         let matrices = layer_matrices(lights, first_layers, camera.eye, bounds);
@@ -125,9 +94,10 @@ impl PhongRenderer {
             .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
         let casters = (self.stats.draw_lists, self.meshes.generation);
         let sources = layer_sources(lights, first_layers, bounds, casters, maps.drawn_from.len());
-        let mut drawn = Vec::new();
-        for (layer, view) in maps.layer_views.iter().enumerate() {
-            let Some(source) = sources[layer] else {
+        self.shadow_casters
+            .resize_with(maps.drawn_from.len(), Default::default);
+        for (layer, source) in sources.into_iter().enumerate() {
+            let Some(source) = source else {
                 continue;
             };
             let kept = maps.drawn_from[layer] == Some(source)
@@ -135,24 +105,101 @@ impl PhongRenderer {
             if kept {
                 continue;
             }
-            let mut pass = begin_layer_pass(encoder, view);
-            if !self.shadow_draws.bind(&mut pass, &self.meshes, instances) {
-                continue;
+            let frustum = Frustum::new(Mat4::from_cols_array_2d(&matrices[layer]));
+            let in_view = &mut self.shadow_casters[layer];
+            let sent = in_view.gather(
+                &self.gpu,
+                self.multi_draw,
+                (&frustum, camera.eye),
+                &self.draw_list,
+                &self.objects,
+                &self.meshes,
+            );
+            self.stats.buffers += sent.buffers;
+            self.stats.object_writes += sent.writes;
+            self.shadow_layers_drawn += 1;
+            self.shadow_casters_drawn += in_view.count as u64;
+            // Cleared whatever it holds: a layer none of whose casters is in view is empty.
+            let mut pass = begin_layer_pass(encoder, &maps.layer_views[layer]);
+            if let Some(instances) = &in_view.instances.buffer
+                && in_view.count > 0
+                && in_view.draws.bind(&mut pass, &self.meshes, instances)
+            {
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &self.globals_bind_group, &[]);
+                pass.set_bind_group(1, &self.objects.bind_group, &[]);
+                pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
+                for group in &in_view.draws.groups {
+                    in_view.draws.record(&mut pass, group, instances);
+                }
             }
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &self.globals_bind_group, &[]);
-            pass.set_bind_group(1, &self.objects.bind_group, &[]);
-            pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
-            for group in &self.shadow_draws.groups {
-                self.shadow_draws.record(&mut pass, group, instances);
-            }
-            drawn.push((layer, source));
+            drop(pass);
+            maps.drawn_from[layer] = Some(source);
         }
-        self.shadow_layers_drawn += drawn.len() as u64;
-        if let Some(maps) = &mut self.shadow_maps {
-            for (layer, source) in drawn {
-                maps.drawn_from[layer] = Some(source);
-            }
+    }
+}
+
+/// One shadow layer's casters: those whose bounding sphere reaches into its view, in draw-list
+/// order, with their draw calls; worked out each time the layer is drawn.
+#[derive(Default)]
+pub(super) struct LayerCasters {
+    instances: InstanceRecords,
+    draws: DrawCalls,
+    count: usize,
+    /// Counts the times the list was worked out, for its draws.
+    version: u64,
+}
+
+impl LayerCasters {
+    /// Works out which casters of the draw list reach into `view` (an eye-relative frustum and
+    /// the eye), and writes their records whole and their draws.
+    fn gather(
+        &mut self,
+        gpu: &Gpu,
+        multi_draw: bool,
+        (frustum, eye): (&Frustum, DVec3),
+        draw_list: &DrawList,
+        objects: &ObjectSlots,
+        meshes: &MeshArena,
+    ) -> Sent {
+        let seen = seen_by(frustum, eye, &draw_list.slots, &|slot| objects.sphere(slot));
+        let mut order = Vec::new();
+        let mut runs = Vec::new();
+        for batch in draw_list.batches.iter().filter(|b| b.key.casts_shadows) {
+            let start = order.len() as u32;
+            let range = batch.instances.start as usize..batch.instances.end as usize;
+            order.extend(
+                draw_list.slots[range.clone()]
+                    .iter()
+                    .zip(&seen[range])
+                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
+            );
+            // One group for every caster: the depth pass binds no maps.
+            let key = BatchKey {
+                variant: Variant::Untextured,
+                maps: None,
+                ..batch.key
+            };
+            runs.push((key, start..order.len() as u32));
+        }
+        self.count = order.len();
+        self.version += 1;
+        // Written whole, every record taken as changed: while the layer was kept, records it
+        // holds may have changed (with shadows off, say, when no move is tracked).
+        let every = order.clone();
+        let sent = self
+            .instances
+            .update(gpu, "shadow casters", order, objects.records(), &every);
+        let made = self.draws.rebuild(
+            gpu,
+            multi_draw,
+            runs.into_iter(),
+            meshes,
+            (self.version, meshes.generation),
+        );
+        Sent {
+            buffers: sent.buffers + made,
+            ..sent
         }
     }
 }
