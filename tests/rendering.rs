@@ -1477,6 +1477,21 @@ fn a_colour_mode_switch_decodes_vertex_colours_again() {
     assert_eq!(after, meshes, "no mesh uploaded again");
 }
 
+/// Moves the entity named `caster`, as a system of the app would.
+fn move_caster(renderer: &mut SceneRenderer, to: impl FnOnce(&mut DVec3)) {
+    let world = &mut renderer.world;
+    let caster = world
+        .query::<(Entity, &phong::ecs::components::SceneKey)>()
+        .iter(world)
+        .find(|(_, key)| key.0.starts_with("caster"))
+        .map(|(entity, _)| entity)
+        .expect("the caster");
+    let mut transform = world
+        .get_mut::<phong::core::transform::Transform>(caster)
+        .unwrap();
+    to(&mut transform.translation);
+}
+
 /// Shadow maps are fitted to the casters' bounds, which are taken again only when something
 /// moved: a renderer that drew the scene before its caster moved out of the old bounds draws,
 /// after it, exactly what a renderer that first sees the moved scene draws.
@@ -1496,20 +1511,7 @@ fn shadow_maps_follow_a_caster_that_moved() {
     ]);
     let scene = load(&dir.path().join("scene.ron"));
     let settings = RenderSettings::sized(96, 96, 1);
-    let lift_caster = |renderer: &mut SceneRenderer| {
-        let world = &mut renderer.world;
-        let caster = world
-            .query::<(Entity, &phong::ecs::components::SceneKey)>()
-            .iter(world)
-            .find(|(_, key)| key.0.starts_with("caster"))
-            .map(|(entity, _)| entity)
-            .expect("the caster");
-        world
-            .get_mut::<phong::core::transform::Transform>(caster)
-            .unwrap()
-            .translation
-            .z = 1.2;
-    };
+    let lift_caster = |renderer: &mut SceneRenderer| move_caster(renderer, |at| at.z = 1.2);
     let mut seen_before = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
     let before = seen_before.render().unwrap();
     lift_caster(&mut seen_before);
@@ -1592,20 +1594,7 @@ fn a_moving_caster_draws_again_only_the_shadow_layers_that_see_it() {
     let dir = two_shadowing_lights();
     let scene = load(&dir.path().join("scene.ron"));
     let settings = RenderSettings::sized(96, 96, 1);
-    let shift_caster = |renderer: &mut SceneRenderer, x: f64| {
-        let world = &mut renderer.world;
-        let caster = world
-            .query::<(Entity, &phong::ecs::components::SceneKey)>()
-            .iter(world)
-            .find(|(_, key)| key.0.starts_with("caster"))
-            .map(|(entity, _)| entity)
-            .expect("the caster");
-        world
-            .get_mut::<phong::core::transform::Transform>(caster)
-            .unwrap()
-            .translation
-            .x = x;
-    };
+    let shift_caster = |renderer: &mut SceneRenderer, x: f64| move_caster(renderer, |at| at.x = x);
     let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
     let before = renderer.render().unwrap();
     for (step, x) in [0.2, 0.4].into_iter().enumerate() {

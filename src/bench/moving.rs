@@ -21,13 +21,7 @@ use crate::scene::LightDesc;
 /// 800x600, 4x MSAA; p50s of recording to the GPU's end, and the divisor the viewer would draw
 /// at.
 pub fn moving_frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
-    let gpu = Gpu::headless()?;
-    let settings = RenderSettings::sized(800, 600, 4);
-    let scenes: Vec<PathBuf> = if scenes.is_empty() {
-        vec![crate::assets::source::builtin_scene_path()]
-    } else {
-        scenes.to_vec()
-    };
+    let (gpu, settings, scenes) = set_up(scenes)?;
     let mut out = format!(
         "moving frames: 800x600 4x MSAA on {}, p50 of {frames} frames each, the camera orbiting\n\
          whole = the frame as drawn still; moving = as the viewer draws it while the camera moves:\n\
@@ -73,13 +67,7 @@ pub fn moving_frame_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<St
 /// none, in turns: p50s, their ratio, and the shadow layers drawn a frame, which a still scene
 /// draws once and keeps.
 pub fn orbit_shadow_cost(scenes: &[PathBuf], frames: usize) -> anyhow::Result<String> {
-    let gpu = Gpu::headless()?;
-    let settings = RenderSettings::sized(800, 600, 4);
-    let scenes: Vec<PathBuf> = if scenes.is_empty() {
-        vec![crate::assets::source::builtin_scene_path()]
-    } else {
-        scenes.to_vec()
-    };
+    let (gpu, settings, scenes) = set_up(scenes)?;
     let mut out = format!(
         "orbiting shadows: 800x600 4x MSAA on {}, p50 of {frames} frames each, the camera orbiting\n\
          shadowed = every light but headlights casting shadows; unshadowed = none; layers = shadow\n\
@@ -134,6 +122,17 @@ fn layers_drawn(renderer: &SceneRenderer) -> u64 {
         .world
         .resource::<PhongRenderer>()
         .shadow_layers_drawn()
+}
+
+/// What both benchmarks draw with: the headless device, 800x600 at 4x MSAA, and the scenes
+/// asked for (the built-in one when none is).
+fn set_up(scenes: &[PathBuf]) -> anyhow::Result<(Gpu, RenderSettings, Vec<PathBuf>)> {
+    let scenes = if scenes.is_empty() {
+        vec![crate::assets::source::builtin_scene_path()]
+    } else {
+        scenes.to_vec()
+    };
+    Ok((Gpu::headless()?, RenderSettings::sized(800, 600, 4), scenes))
 }
 
 /// One frame drawn `divisor` times smaller (whole at 1), waited for: its milliseconds.
