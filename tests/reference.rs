@@ -362,3 +362,57 @@ fn a_narrow_spot_and_a_point_light_beside_its_caster_shadow_as_shadow_rays_do() 
     assert!(psnr >= 45.0, "point: {psnr:.1} dB");
     assert!(darker > 300, "point: only {darker} pixels in shadow");
 }
+
+/// Shadows at extreme scale: the point-light scene of the test above, and the same lit by a
+/// directional light, a millimetre and ten kilometres across, a million units from the origin,
+/// against shadow rays (48.3 and 46.4 dB at both scales, as at one unit: the reference's own
+/// rays once started a tenth of a unit off a millimetre scene there, and saw no shadow).
+#[test]
+fn shadows_a_millimetre_and_ten_kilometres_across_a_million_out_match_shadow_rays() {
+    let files = [("quad.obj", QUAD_OBJ), ("cube.obj", CUBE_ON_FLOOR_OBJ)];
+    for scale in [1e-3, 1e4] {
+        let offset = [1e6, 0.0, -1e6];
+        let at = |p: [f64; 3]| -> String {
+            let q: Vec<f64> = (0..3).map(|i| p[i] * scale + offset[i]).collect();
+            format!("({}, {}, {})", q[0], q[1], q[2])
+        };
+        let light = |shadows: bool, kind: &str| match kind {
+            "point" => format!(
+                "Point(position: {}, ambient: (0.1, 0.1, 0.1), shadows: {shadows})",
+                at([0.0, 0.8, 0.0])
+            ),
+            _ => format!(
+                "Directional(direction: (-1, -1.5, -0.5), ambient: (0.1, 0.1, 0.1), shadows: {shadows})"
+            ),
+        };
+        let scene = |shadows: bool, kind: &str| {
+            format!(
+                "Scene(camera: (eye: {}, target: {}, near: {}, far: {}),
+                    lights: [{}],
+                    objects: [
+                        (obj: \"quad.obj\", transform: (translate: {}, rotate: (axis: (1, 0, 0), degrees: -90), scale: {})),
+                        (obj: \"quad.obj\", transform: (translate: {}, rotate: (axis: (0, 1, 0), degrees: -90), scale: {})),
+                        (obj: \"cube.obj\", transform: (translate: {}, scale: {}))])",
+                at([0.0, 3.0, 6.0]),
+                at([1.2, 0.5, 0.0]),
+                0.05 * scale,
+                100.0 * scale,
+                light(shadows, kind),
+                at([0.0, 0.0, 0.0]),
+                4.0 * scale,
+                at([3.0, 1.0, 0.0]),
+                2.0 * scale,
+                at([1.4, 0.0, 0.0]),
+                0.6 * scale,
+            )
+        };
+        for kind in ["point", "directional"] {
+            let (psnr, darker) = shadowed_pixels(&scene(true, kind), &scene(false, kind), &files);
+            assert!(psnr >= 45.0, "{kind} at scale {scale}: {psnr:.1} dB");
+            assert!(
+                darker > 300,
+                "{kind} at scale {scale}: only {darker} pixels in shadow"
+            );
+        }
+    }
+}

@@ -334,13 +334,22 @@ impl SceneSnapshot {
             let shadowed = light.shadows && cone > 0.0 && (n_dot_l > 0.0 || power > 0.0) && {
                 let reach = if light.point { 1.0 } else { f64::INFINITY };
                 let ray = if light.point { to_light } else { l };
-                let scale = position.abs().max_element().max(to_light.length()).max(1.0);
+                // Off the surface by a ten-millionth of the scene as this point sees it (the
+                // way to a point light, or to the eye), and never by less than many roundings
+                // of where it lies: a scene a millimetre across a million units out is lifted
+                // a tenth of a nanometre, not a tenth of a unit.
+                let seen_across = if light.point {
+                    to_light.length()
+                } else {
+                    (self.eye - position).length()
+                };
+                let lift = (seen_across * 1e-7).max(position.abs().max_element() * 1e-13);
                 let off = if normal.dot(l) >= 0.0 {
                     normal
                 } else {
                     -normal
                 };
-                self.blocked(position + off * 1e-7 * scale, ray, reach)
+                self.blocked(position + off * lift, ray, reach)
             };
             let direct = if shadowed { 0.0 } else { cone };
             ambient_diffuse += (light.ambient * m.ambient
