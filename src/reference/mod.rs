@@ -331,26 +331,10 @@ impl SceneSnapshot {
             };
             // A shadow ray, from just off the surface on the light's side toward the light; not
             // traced where the light adds nothing anyway.
-            let shadowed = light.shadows && cone > 0.0 && (n_dot_l > 0.0 || power > 0.0) && {
-                let reach = if light.point { 1.0 } else { f64::INFINITY };
-                let ray = if light.point { to_light } else { l };
-                // Off the surface by a ten-millionth of the scene as this point sees it (the
-                // way to a point light, or to the eye), and never by less than many roundings
-                // of where it lies: a scene a millimetre across a million units out is lifted
-                // a tenth of a nanometre, not a tenth of a unit.
-                let seen_across = if light.point {
-                    to_light.length()
-                } else {
-                    (self.eye - position).length()
-                };
-                let lift = (seen_across * 1e-7).max(position.abs().max_element() * 1e-13);
-                let off = if normal.dot(l) >= 0.0 {
-                    normal
-                } else {
-                    -normal
-                };
-                self.blocked(position + off * lift, ray, reach)
-            };
+            let shadowed = light.shadows
+                && cone > 0.0
+                && (n_dot_l > 0.0 || power > 0.0)
+                && self.in_shadow(position, normal, (l, to_light), light.point);
             let direct = if shadowed { 0.0 } else { cone };
             ambient_diffuse += (light.ambient * m.ambient
                 + light.diffuse * m.diffuse * n_dot_l * direct)
@@ -360,6 +344,36 @@ impl SceneSnapshot {
         m.emission * tint(MapRole::Emission)
             + ambient_diffuse * tint(MapRole::Diffuse) * blend(|c| c.color)
             + specular * tint(MapRole::Specular)
+    }
+
+    /// Whether a shadow ray from `position` (on a surface facing `normal`) toward the light
+    /// meets an occluder: `l` is the unit direction to the light, `to_light` the way to a point
+    /// light (for a directional one, along it).
+    fn in_shadow(
+        &self,
+        position: DVec3,
+        normal: DVec3,
+        (l, to_light): (DVec3, DVec3),
+        point: bool,
+    ) -> bool {
+        let reach = if point { 1.0 } else { f64::INFINITY };
+        let ray = if point { to_light } else { l };
+        // Off the surface by a ten-millionth of the scene as this point sees it (the way to a
+        // point light, or to the eye), and never by less than many roundings of where it lies:
+        // a scene a millimetre across a million units out is lifted a tenth of a nanometre,
+        // not a tenth of a unit.
+        let seen_across = if point {
+            to_light.length()
+        } else {
+            (self.eye - position).length()
+        };
+        let lift = (seen_across * 1e-7).max(position.abs().max_element() * 1e-13);
+        let off = if normal.dot(l) >= 0.0 {
+            normal
+        } else {
+            -normal
+        };
+        self.blocked(position + off * lift, ray, reach)
     }
 
     /// Whether any occluder meets the ray `origin + t · ray` for t in (0, reach) (Möller and
