@@ -73,22 +73,13 @@ impl MeshBuilder {
             };
             self.mesh.has_uvs |= corner.uv.is_some();
             let vertices = &mut self.mesh.vertices;
-            let index = match file_normal {
+            // Shared by the file's normal, or where nothing will light it, by none.
+            let shared = file_normal.or_else(|| rule.unlit.then_some((UNLIT, face_normal)));
+            let index = match shared {
                 Some((n, normal)) => {
                     let key = (corner.position.0, corner.uv.map_or(NO_UV, |(i, _)| i), n);
                     *self.vertex_of.entry(key).or_insert_with(|| {
                         vertices.push(vertex(normal.normalize()));
-                        (vertices.len() - 1) as u32
-                    })
-                }
-                None if rule.unlit => {
-                    let key = (
-                        corner.position.0,
-                        corner.uv.map_or(NO_UV, |(i, _)| i),
-                        UNLIT,
-                    );
-                    *self.vertex_of.entry(key).or_insert_with(|| {
-                        vertices.push(vertex(face_normal));
                         (vertices.len() - 1) as u32
                     })
                 }

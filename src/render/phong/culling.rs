@@ -11,7 +11,7 @@ use std::ops::Range;
 use bevy_tasks::{ComputeTaskPool, ParallelSlice, TaskPool};
 use glam::{DVec3, Mat4, Vec3, Vec4};
 
-use super::PhongRenderer;
+use super::{Batch, PhongRenderer};
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::Camera;
 
@@ -44,6 +44,11 @@ impl Frustum {
         self.planes
             .iter()
             .all(|plane| plane.truncate().dot(center) + plane.w >= -radius)
+    }
+
+    /// [`Self::holds`] for a sphere with its centre in the world, the view's eye at `eye`.
+    pub fn holds_around(&self, eye: DVec3, (center, radius): (DVec3, f32)) -> bool {
+        self.holds((center - eye).as_vec3(), radius)
     }
 }
 
@@ -84,15 +89,35 @@ pub(super) fn seen_by(
             |_, slots| {
                 slots
                     .iter()
-                    .map(|&slot| {
-                        sphere(slot).is_none_or(|(center, radius)| {
-                            frustum.holds((center - eye).as_vec3(), radius)
-                        })
-                    })
+                    .map(|&slot| sphere(slot).is_none_or(|s| frustum.holds_around(eye, s)))
                     .collect::<Vec<bool>>()
             },
         )
         .concat()
+}
+
+/// The slots of `batches` (their runs of the draw list's `slots`) that `seen` keeps, batch
+/// after batch, and each batch's run of them.
+pub(super) fn seen_runs<'a>(
+    batches: impl Iterator<Item = &'a Batch>,
+    slots: &[u32],
+    seen: &[bool],
+) -> (Vec<u32>, Vec<Range<u32>>) {
+    let mut kept = Vec::with_capacity(slots.len());
+    let runs = batches
+        .map(|batch| {
+            let start = kept.len() as u32;
+            let range = batch.instances.start as usize..batch.instances.end as usize;
+            kept.extend(
+                slots[range.clone()]
+                    .iter()
+                    .zip(&seen[range])
+                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
+            );
+            start..kept.len() as u32
+        })
+        .collect();
+    (kept, runs)
 }
 
 /// The instances the main pass draws, batch by batch, and what they were worked out from.
@@ -129,19 +154,9 @@ impl PhongRenderer {
         let objects = &self.objects;
         let sphere = |slot| objects.sphere(slot);
         let seen = seen_by(&frustum, camera.eye, &self.draw_list.slots, &sphere);
-        let mut visible = Vec::with_capacity(self.draw_list.slots.len());
-        self.visible.ranges.clear();
-        for batch in &self.draw_list.batches {
-            let start = visible.len() as u32;
-            let range = batch.instances.start as usize..batch.instances.end as usize;
-            visible.extend(
-                self.draw_list.slots[range.clone()]
-                    .iter()
-                    .zip(&seen[range])
-                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
-            );
-            self.visible.ranges.push(start..visible.len() as u32);
-        }
+        let (visible, ranges) =
+            seen_runs(self.draw_list.batches.iter(), &self.draw_list.slots, &seen);
+        self.visible.ranges = ranges;
         self.visible.count = visible.len();
         let sent = self.visible.instances.update(
             &self.gpu,

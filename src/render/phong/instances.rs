@@ -44,6 +44,30 @@ impl InstanceRecords {
         records: &[InstanceRaw],
         changed: &[u32],
     ) -> Sent {
+        self.write(gpu, label, order, records, Some(changed))
+    }
+
+    /// Makes the buffer hold `records` (by slot) of the slots in `order`, written whole: for a
+    /// list whose records may have changed while nothing was told of it.
+    pub fn write_whole(
+        &mut self,
+        gpu: &Gpu,
+        label: &str,
+        order: Vec<u32>,
+        records: &[InstanceRaw],
+    ) -> Sent {
+        self.write(gpu, label, order, records, None)
+    }
+
+    /// `update`, or with no `changed` list, `write_whole`.
+    fn write(
+        &mut self,
+        gpu: &Gpu,
+        label: &str,
+        order: Vec<u32>,
+        records: &[InstanceRaw],
+        changed: Option<&[u32]>,
+    ) -> Sent {
         let new_order = order != self.order || self.buffer.is_none();
         if new_order {
             self.place_of.clear();
@@ -67,10 +91,12 @@ impl InstanceRecords {
         );
         let buffer = self.buffer.as_ref().expect("grown above");
         // With every entity moving, finding and sorting the runs costs more than the one write.
-        if new_order || 2 * changed.len() >= self.order.len() {
+        let Some(changed) =
+            changed.filter(|changed| !new_order && 2 * changed.len() < self.order.len())
+        else {
             write_gathered(gpu, buffer, 0, &self.order, records);
             return Sent { writes: 1, buffers };
-        }
+        };
         let mut places: Vec<u32> = changed
             .iter()
             .filter_map(|&slot| self.place_of.get(slot as usize).copied())

@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
 use super::arena::MeshArena;
-use super::culling::{Frustum, seen_by};
+use super::culling::{Frustum, seen_by, seen_runs};
 use super::draws::DrawCalls;
 use super::instances::{InstanceRecords, Sent};
 use super::pipelines::Variant;
@@ -100,12 +100,15 @@ impl PhongRenderer {
             let Some(source) = source else {
                 continue;
             };
-            let kept = maps.drawn_from[layer] == Some(source)
-                && !sees_any(&matrices[layer], &self.objects.moved, camera.eye);
-            if kept {
+            let frustum = Frustum::new(Mat4::from_cols_array_2d(&matrices[layer]));
+            let moved_in_view = self
+                .objects
+                .moved
+                .iter()
+                .any(|&sphere| frustum.holds_around(camera.eye, sphere));
+            if maps.drawn_from[layer] == Some(source) && !moved_in_view {
                 continue;
             }
-            let frustum = Frustum::new(Mat4::from_cols_array_2d(&matrices[layer]));
             let in_view = &mut self.shadow_casters[layer];
             let sent = in_view.gather(
                 &self.gpu,
@@ -163,37 +166,28 @@ impl LayerCasters {
         meshes: &MeshArena,
     ) -> Sent {
         let seen = seen_by(frustum, eye, &draw_list.slots, &|slot| objects.sphere(slot));
-        let mut order = Vec::new();
-        let mut runs = Vec::new();
-        for batch in draw_list.batches.iter().filter(|b| b.key.casts_shadows) {
-            let start = order.len() as u32;
-            let range = batch.instances.start as usize..batch.instances.end as usize;
-            order.extend(
-                draw_list.slots[range.clone()]
-                    .iter()
-                    .zip(&seen[range])
-                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
-            );
-            // One group for every caster: the depth pass binds no maps.
+        let casters = draw_list.batches.iter().filter(|b| b.key.casts_shadows);
+        let (order, runs) = seen_runs(casters.clone(), &draw_list.slots, &seen);
+        // One group for every caster: the depth pass binds no maps.
+        let runs = casters.zip(runs).map(|(batch, run)| {
             let key = BatchKey {
                 variant: Variant::Untextured,
                 maps: None,
                 ..batch.key
             };
-            runs.push((key, start..order.len() as u32));
-        }
+            (key, run)
+        });
         self.count = order.len();
         self.version += 1;
-        // Written whole, every record taken as changed: while the layer was kept, records it
-        // holds may have changed (with shadows off, say, when no move is tracked).
-        let every = order.clone();
+        // Written whole: while the layer was kept, records it holds may have changed (with
+        // shadows off, say, when no move is tracked).
         let sent = self
             .instances
-            .update(gpu, "shadow casters", order, objects.records(), &every);
+            .write_whole(gpu, "shadow casters", order, objects.records());
         let made = self.draws.rebuild(
             gpu,
             multi_draw,
-            runs.into_iter(),
+            runs,
             meshes,
             (self.version, meshes.generation),
         );
@@ -226,14 +220,6 @@ fn layer_sources(
         }
     }
     sources
-}
-
-/// Whether a layer whose eye-relative matrix is `matrix` sees any of `spheres` (world space).
-fn sees_any(matrix: &[[f32; 4]; 4], spheres: &[(DVec3, f32)], eye: DVec3) -> bool {
-    let frustum = Frustum::new(Mat4::from_cols_array_2d(matrix));
-    spheres
-        .iter()
-        .any(|&(center, radius)| frustum.holds((center - eye).as_vec3(), radius))
 }
 
 /// Every layer's light matrix, as the maps' matrix buffer holds them: each shadow-casting
