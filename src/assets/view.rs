@@ -22,11 +22,10 @@ pub(super) fn warnings(scene: &LoadedScene) -> Vec<String> {
         return Vec::new();
     }
     let view = View::of(camera);
-    let parts = still_parts(scene, &view);
-    if parts.is_empty() {
+    let seen = Survey::of(&view, still_parts(scene, &view));
+    if seen.surveyed == 0 {
         return Vec::new();
     }
-    let seen = Survey::of(&view, &parts);
     let (near, far) = (view.near, view.far);
     let mut warnings = Vec::new();
     let at = format!(
@@ -105,24 +104,27 @@ impl View {
 
 /// A still part: the corners of its own box in view space, its mesh and where it is placed.
 struct StillPart<'a> {
-    corners: Vec<DVec3>,
+    corners: [DVec3; 8],
     mesh: &'a MeshData,
     model: DMat4,
 }
 
-fn still_parts<'a>(scene: &'a LoadedScene, view: &View) -> Vec<StillPart<'a>> {
+/// Made one at a time as the survey goes: a million parts held side by side would be half a
+/// gigabyte on top of the loaded scene, at its peak.
+fn still_parts<'a>(
+    scene: &'a LoadedScene,
+    view: &'a View,
+) -> impl Iterator<Item = StillPart<'a>> + 'a {
     scene
         .objects
         .iter()
         .filter(|o| o.animations.is_empty() && o.part_animations.is_empty())
-        .flat_map(|object| {
+        .flat_map(move |object| {
             let model = object.transform.transform().matrix();
             object.parts.iter().filter_map(move |part| {
                 let (lo, hi) = part.mesh.bounds()?;
                 let corners = box_corners(lo.as_dvec3(), hi.as_dvec3())
-                    .iter()
-                    .map(|&corner| view.in_view_space(model.transform_point3(corner)))
-                    .collect();
+                    .map(|corner| view.in_view_space(model.transform_point3(corner)));
                 Some(StillPart {
                     corners,
                     mesh: &part.mesh,
@@ -130,13 +132,13 @@ fn still_parts<'a>(scene: &'a LoadedScene, view: &View) -> Vec<StillPart<'a>> {
                 })
             })
         })
-        .collect()
 }
 
 /// Where the still parts lie against the view: a part is out of view when all its box's
 /// corners lie beyond one plane.
 #[derive(Default)]
 struct Survey {
+    surveyed: usize,
     in_view: usize,
     too_near: usize,
     too_far: usize,
@@ -147,7 +149,7 @@ struct Survey {
 }
 
 impl Survey {
-    fn of(view: &View, parts: &[StillPart]) -> Self {
+    fn of<'a>(view: &View, parts: impl Iterator<Item = StillPart<'a>>) -> Self {
         let (tan_x, tan_y, near, far) = (view.tan_x, view.tan_y, view.near, view.far);
         let mut seen = Self::default();
         for StillPart {
@@ -156,6 +158,7 @@ impl Survey {
             model,
         } in parts
         {
+            seen.surveyed += 1;
             let out_by = |beyond: &dyn Fn(DVec3) -> bool| corners.iter().all(|c| beyond(*c));
             let sides = out_by(&|c| c.x > c.z.max(0.0) * tan_x)
                 || out_by(&|c| -c.x > c.z.max(0.0) * tan_x)
@@ -169,11 +172,11 @@ impl Survey {
                 seen.deepest = mesh
                     .vertices
                     .iter()
-                    .fold(seen.deepest, |d, v| d.max(view.vertex(model, v).z));
+                    .fold(seen.deepest, |d, v| d.max(view.vertex(&model, v).z));
             }
             if corners.iter().any(|c| c.z > 0.0 && c.z < near) && !seen.cut_by_near {
                 seen.cut_by_near = mesh.vertices.iter().any(|v| {
-                    let c = view.vertex(model, v);
+                    let c = view.vertex(&model, v);
                     c.z > 0.0 && c.z < near && c.x.abs() <= c.z * tan_x && c.y.abs() <= c.z * tan_y
                 });
             }

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 use super::{ms, peak_rss_mb, percentile, reset_peak_rss};
+use crate::ecs::components::ViewAids;
 use crate::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// What one count measured.
@@ -40,10 +41,11 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         let load = started.elapsed();
         let triangles = scene.triangle_count();
         let started = Instant::now();
-        let mut renderer = SceneRenderer::new(gpu.clone(), &scene, settings)?;
+        // As `phong render` does: the loaded scene goes once the World holds it.
+        let mut renderer =
+            SceneRenderer::owning(gpu.clone(), scene, ViewAids::default(), settings)?;
         renderer.render()?;
         let first_frame = started.elapsed();
-        drop(scene);
         let (mut cpu, mut wall) = (Vec::new(), Vec::new());
         for frame in 1..=frames {
             renderer.set_time(frame as f64 / 60.0);

@@ -47,12 +47,14 @@ impl SceneRenderer {
     /// come on top of both (a million objects: 2.7 GB at the peak, under 2 GB without it).
     pub fn owning(
         gpu: Gpu,
-        scene: LoadedScene,
+        mut scene: LoadedScene,
         aids: ViewAids,
         settings: RenderSettings,
     ) -> Result<Self, RenderError> {
         // What reading the scene left behind goes before the World is filled, and the scene
-        // itself before the GPU is asked for anything.
+        // itself before the GPU is asked for anything. The World is made from the loaded
+        // objects, so their descriptions as the file wrote them go first (a million: 0.4 GB).
+        drop(std::mem::take(&mut scene.desc.objects));
         release_freed_memory();
         let mut world = ecs::scene_world(&scene);
         world.insert_resource(aids);
