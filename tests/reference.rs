@@ -314,6 +314,63 @@ f 4 8 7 3
 f 1 2 6 5
 ";
 
+#[test]
+fn a_solid_mesh_shows_only_its_front_faces_from_outside_and_both_from_within_or_mirrored() {
+    // A closed cube wound outward is drawn with its back faces left out wherever that cannot
+    // show: the reference draws every face, so a view into its inside (from within, through
+    // the near plane cutting it open, or through a mirroring matrix) drawn one-sided would
+    // show background or the wrong walls.
+    let files = [("cube.obj", CUBE_ON_FLOOR_OBJ)];
+    let scene = |eye: &str, target: &str, near: f64, transform: &str| {
+        format!(
+            "Scene(camera: (eye: {eye}, target: {target}, near: {near}),
+                lights: [Directional(direction: (-0.4, -1, -0.7), ambient: (0.2, 0.2, 0.2))],
+                objects: [(obj: \"cube.obj\", material: Preset(\"ruby\"), transform: ({transform}))])"
+        )
+    };
+    let cases = [
+        (
+            "from outside",
+            scene("(1.5, 2, 3)", "(0, 0.5, 0)", 0.1, ""),
+            1,
+        ),
+        (
+            "from within",
+            scene("(0, 0.5, 0)", "(0.3, 0.4, -1)", 0.05, ""),
+            0,
+        ),
+        // The eye lies beyond the cube's bounding sphere, the near plane inside the cube.
+        (
+            "cut open by the near plane",
+            scene("(0, 0.5, 1.5)", "(0, 0.5, 0)", 1.2, ""),
+            0,
+        ),
+        (
+            "mirrored",
+            scene("(1.5, 2, 3)", "(0, 0.5, 0)", 0.1, "scale: (-1, 1, 1)"),
+            0,
+        ),
+    ];
+    let (w, h) = (160, 120);
+    for (case, text, front_only) in cases {
+        let dir = folder_with(&[files[0], ("scene.ron", &text)]);
+        let scene = load(&dir.path().join("scene.ron"));
+        let mut renderer = SceneRenderer::new(
+            Gpu::headless().unwrap(),
+            &scene,
+            RenderSettings::sized(w, h, 4),
+        )
+        .unwrap();
+        let image = unit_rgb(&renderer.render().unwrap());
+        let drawn = renderer.world.resource::<phong::render::PhongRenderer>();
+        assert_eq!(drawn.drawn_instances(), 1, "{case}");
+        assert_eq!(drawn.front_only_instances(), front_only, "{case}");
+        let truth = reference_from(&mut renderer, w, h, 4);
+        let masked = off_edges(&image, &truth);
+        assert!(masked.psnr_db >= 50.0, "{case}: {masked:?}");
+    }
+}
+
 /// The pixels the shadows of `scene` darken in the reference: its image against the same scene
 /// with `shadows: false`.
 fn shadowed_pixels(with: &str, without: &str, files: &[(&str, &str)]) -> (f64, usize) {

@@ -872,6 +872,45 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
 }
 
 #[test]
+fn solids_among_open_meshes_draw_front_faces_only_once_they_pay_for_a_second_pipeline() {
+    // The many-cubes grid (every mesh solid) with one open quad among it: a few hundred solid
+    // triangles are drawn two-sided by the quad's pipeline, a hundred thousand get their own.
+    let counts = |objects: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let path = phong::bench::write_many_cubes(dir.path(), objects, false).unwrap();
+        std::fs::write(dir.path().join("quad.obj"), QUAD_OBJ).unwrap();
+        let grid = std::fs::read_to_string(&path).unwrap();
+        let with_quad = grid.replacen(
+            "    objects: [\n",
+            "    objects: [\n        (obj: \"quad.obj\", transform: (translate: (0, 1, 0))),\n",
+            1,
+        );
+        std::fs::write(&path, with_quad).unwrap();
+        let scene = load(&path);
+        let mut renderer = SceneRenderer::new(
+            Gpu::headless().unwrap(),
+            &scene,
+            RenderSettings::sized(64, 48, 1),
+        )
+        .unwrap();
+        renderer.render().unwrap();
+        let phong = renderer.world.resource::<PhongRenderer>();
+        (
+            phong.drawn_instances(),
+            phong.front_only_instances(),
+            phong.pipeline_count(),
+        )
+    };
+    assert_eq!(counts(100), (101, 0, 1), "100 objects, 1,068 triangles");
+    let (drawn, front_only, pipelines) = counts(10_000);
+    assert_eq!(
+        (front_only, pipelines),
+        (drawn - 1, 2),
+        "10,000 objects, 106,668 triangles"
+    );
+}
+
+#[test]
 fn renderers_on_one_device_build_each_pipeline_once() {
     let gpu = Gpu::headless().unwrap();
     let settings = RenderSettings::sized(32, 24, 1);
@@ -893,11 +932,12 @@ fn renderers_on_one_device_build_each_pipeline_once() {
     assert!(first_image == second_image, "and draws the same");
 
     let crates = load(&common::repo().join("scenes/textured_crates.ron"));
+    // Crates and marker are all solid: drawn front faces only, by two pipelines both new.
     let (textured, _) = renderer_of(&gpu, &crates, settings);
-    assert_eq!(counts(&textured), (2, 2), "the textured pipeline is new");
+    assert_eq!(counts(&textured), (2, 3), "the textured pipeline is new");
     assert_eq!(
         counts(&first),
-        (1, 2),
+        (1, 3),
         "and on the device the first draws with"
     );
     let phong = first.world.resource::<PhongRenderer>();
@@ -909,7 +949,7 @@ fn renderers_on_one_device_build_each_pipeline_once() {
     let (multisampled, _) = renderer_of(&gpu, &cornell, RenderSettings::sized(32, 24, 4));
     assert_eq!(
         counts(&multisampled),
-        (1, 3),
+        (1, 4),
         "four samples: a pipeline of its own"
     );
     let (elsewhere, _) = renderer_of(&Gpu::headless().unwrap(), &cornell, settings);

@@ -1,5 +1,7 @@
 //! Triangle meshes as plain CPU data, ready to copy into a vertex buffer.
 
+use std::collections::HashMap;
+
 use glam::Vec3;
 
 /// One mesh vertex. `#[repr(C)]` so the renderer can hand the slice to the GPU as it is; the
@@ -96,6 +98,66 @@ impl MeshData {
         }
     }
 
+    /// Whether the mesh is solid: closed (every edge, by position, runs along exactly two
+    /// triangles, once each way) and each of its connected pieces wound outward (enclosing a
+    /// positive volume). Seen from outside, a solid's back faces all lie behind its front
+    /// ones, so the renderer may leave them out; a mesh with a hole, a stray or flipped face,
+    /// an inside-out piece or a doubled face is not solid and is drawn two-sided.
+    pub fn is_solid(&self) -> bool {
+        if self.indices.is_empty() || !self.indices.len().is_multiple_of(3) {
+            return false;
+        }
+        // Corners at one position are one point, whatever their normals or texture coordinates.
+        let mut point_of: HashMap<[u32; 3], u32, foldhash::fast::FixedState> = HashMap::default();
+        let points: Vec<u32> = self
+            .vertices
+            .iter()
+            .map(|v| {
+                let next = point_of.len() as u32;
+                *point_of.entry(bytemuck::cast(v.position)).or_insert(next)
+            })
+            .collect();
+        let corners = |t: &[u32]| [t[0], t[1], t[2]].map(|i| points[i as usize]);
+        let mut edges = Vec::with_capacity(self.indices.len());
+        for triangle in self.indices.chunks_exact(3) {
+            let [a, b, c] = corners(triangle);
+            if a == b || b == c || c == a {
+                return false;
+            }
+            edges.extend(
+                [(a, b), (b, c), (c, a)].map(|(from, to)| u64::from(from) << 32 | u64::from(to)),
+            );
+        }
+        edges.sort_unstable();
+        let each_once_each_way = edges.windows(2).all(|pair| pair[0] != pair[1])
+            && edges
+                .iter()
+                .all(|&edge| edges.binary_search(&edge.rotate_left(32)).is_ok());
+        if !each_once_each_way {
+            return false;
+        }
+        // The pieces, as sets of points joined by triangles, and the volume each encloses
+        // (six times it, about the first vertex to keep the products small).
+        let mut pieces = Pieces((0..point_of.len() as u32).collect());
+        for triangle in self.indices.chunks_exact(3) {
+            let [a, b, c] = corners(triangle);
+            pieces.join(a, b);
+            pieces.join(a, c);
+        }
+        let origin = glam::DVec3::from(glam::Vec3::from(self.vertices[0].position));
+        let at = |i: u32| {
+            glam::DVec3::from(glam::Vec3::from(self.vertices[i as usize].position)) - origin
+        };
+        let mut volume = vec![0.0f64; point_of.len()];
+        for triangle in self.indices.chunks_exact(3) {
+            let [a, b, c] = [triangle[0], triangle[1], triangle[2]].map(at);
+            volume[pieces.root(points[triangle[0] as usize]) as usize] += a.dot(b.cross(c));
+        }
+        self.indices
+            .chunks_exact(3)
+            .all(|triangle| volume[pieces.root(points[triangle[0] as usize]) as usize] > 0.0)
+    }
+
     /// The colour of vertex `k`: white where the mesh has none.
     pub fn color(&self, k: usize) -> [f32; 3] {
         self.colors.get(k).copied().unwrap_or([1.0; 3])
@@ -162,6 +224,25 @@ impl MeshData {
     }
 }
 
+/// Disjoint sets of points (union-find): each set's root is the point it is known by.
+struct Pieces(Vec<u32>);
+
+impl Pieces {
+    fn root(&mut self, mut point: u32) -> u32 {
+        while self.0[point as usize] != point {
+            let parent = self.0[point as usize];
+            self.0[point as usize] = self.0[parent as usize];
+            point = parent;
+        }
+        point
+    }
+
+    fn join(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.root(a), self.root(b));
+        self.0[a.max(b) as usize] = a.min(b);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,5 +259,62 @@ mod tests {
             assert!(geometric.dot(stored) > 0.999, "{geometric} vs {stored}");
         }
         assert_eq!(cube.bounds(), Some((Vec3::splat(-0.5), Vec3::splat(0.5))));
+    }
+
+    /// `mesh` with its triangles wound the other way, from `first` on.
+    fn flipped_from(mut mesh: MeshData, first: usize) -> MeshData {
+        for triangle in mesh.indices[first..].chunks_exact_mut(3) {
+            triangle.swap(1, 2);
+        }
+        mesh
+    }
+
+    /// `a` and `b` as one mesh, `b` moved along x by `dx`.
+    fn beside(a: &MeshData, b: &MeshData, dx: f32) -> MeshData {
+        let mut both = a.clone();
+        let base = both.vertices.len() as u32;
+        both.vertices.extend(b.vertices.iter().map(|v| Vertex {
+            position: [v.position[0] + dx, v.position[1], v.position[2]],
+            ..*v
+        }));
+        both.indices.extend(b.indices.iter().map(|i| base + i));
+        both
+    }
+
+    #[test]
+    fn a_closed_outward_mesh_is_solid_and_a_hole_a_flipped_face_or_an_inside_out_piece_is_not() {
+        let cube = MeshData::cube(0.5);
+        assert!(
+            cube.is_solid(),
+            "the cube, each face with vertices of its own"
+        );
+        let mut holed = cube.clone();
+        holed.indices.truncate(30);
+        assert!(!holed.is_solid(), "a face gone");
+        assert!(
+            !flipped_from(cube.clone(), 30).is_solid(),
+            "a face wound inward"
+        );
+        let inside_out = flipped_from(cube.clone(), 0);
+        assert!(!inside_out.is_solid(), "every face wound inward");
+        assert!(beside(&cube, &cube, 3.0).is_solid(), "two cubes apart");
+        assert!(
+            !beside(&cube, &inside_out, 3.0).is_solid(),
+            "a second piece inside out: its volume is negative, the sum's is not"
+        );
+        let mut doubled = cube.clone();
+        doubled.indices.truncate(6);
+        let back = flipped_from(doubled.clone(), 0).indices;
+        doubled.indices.extend(back);
+        assert!(
+            !doubled.is_solid(),
+            "one face both ways: closed, but encloses nothing"
+        );
+        let mut stray = cube.clone();
+        stray.indices.extend_from_slice(&cube.indices[..3]);
+        assert!(
+            !stray.is_solid(),
+            "a triangle twice: three faces along an edge"
+        );
     }
 }

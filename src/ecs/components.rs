@@ -147,6 +147,14 @@ impl Camera {
             self.near,
         )
     }
+
+    /// How far from the eye the near plane's corners lie, in an image `aspect` wide: nearer
+    /// than that, a surface may be cut away.
+    pub fn near_corner_distance(&self, aspect: f32) -> f64 {
+        let tan_y = (f64::from(self.fov_y_degrees).to_radians() / 2.0).tan();
+        let tan_x = tan_y * f64::from(aspect);
+        f64::from(self.near) * (1.0 + tan_x * tan_x + tan_y * tan_y).sqrt()
+    }
 }
 
 /// The camera as the scene file describes it; the live [`Camera`] may have been moved by the

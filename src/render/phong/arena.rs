@@ -33,6 +33,8 @@ pub(super) struct GpuMesh {
     /// The mesh's own bounds: what its entities' culling spheres and the shadow maps' fit are
     /// made from.
     pub bounds: Option<(Vec3, Vec3)>,
+    /// Whether the mesh is solid ([`MeshData::is_solid`]): its draws may leave back faces out.
+    pub solid: bool,
 }
 
 pub(super) struct ArenaBuffers {
@@ -58,6 +60,11 @@ pub(super) struct MeshArena {
 impl MeshArena {
     pub fn get(&self, mesh: u32) -> Option<&GpuMesh> {
         self.meshes.get(mesh as usize)?.1.as_ref()
+    }
+
+    /// Whether mesh `mesh` is held and solid.
+    pub fn is_solid(&self, mesh: u32) -> bool {
+        self.get(mesh).is_some_and(|place| place.solid)
     }
 
     /// Whether mesh `mesh` has vertex colours (and is drawn with them).
@@ -281,13 +288,13 @@ fn lay_out(
                 ));
                 return None;
             }
+            let was = held.get(&Arc::as_ptr(mesh));
             let place = GpuMesh {
                 base_vertex: vertex_count as i32,
                 first_index: index_count as u32,
                 index_count: indices as u32,
-                bounds: held
-                    .get(&Arc::as_ptr(mesh))
-                    .map_or_else(|| mesh.bounds(), |was| was.bounds),
+                bounds: was.map_or_else(|| mesh.bounds(), |was| was.bounds),
+                solid: was.map_or_else(|| mesh.is_solid(), |was| was.solid),
             };
             vertex_count += vertices;
             index_count += indices;

@@ -73,15 +73,39 @@ pub(super) fn world_sphere(matrices: &DrawMatrices, (center, radius): (Vec3, f32
     )
 }
 
-/// Whether each of `slots`, by its world bounding sphere (`None`: never culled), reaches into
-/// `frustum` (an eye-relative view), worked out over the cores: every entity of an animated
-/// scene moves every frame, and this is the one loop over all of them in a frame.
-pub(super) fn seen_by(
-    frustum: &Frustum,
-    eye: DVec3,
-    slots: &[u32],
-    sphere: &(impl Fn(u32) -> Option<(DVec3, f32)> + Sync),
-) -> Vec<bool> {
+/// How a view sees an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Sight {
+    /// Its bounding sphere lies out of the view.
+    Unseen,
+    /// In view, from outside: were its mesh solid, only its front faces could show.
+    FromOutside,
+    /// In view, from where even a solid mesh's back faces may show: the eye so near its
+    /// sphere that the near plane may cut it open, or through a mirroring matrix, which turns
+    /// its winding round on screen; or an instance without bounds, which is never culled.
+    Closely,
+}
+
+impl Frustum {
+    /// How the view from `eye` sees `sphere` (world centre and radius), where the near plane's
+    /// corners lie `near_reach` from the eye.
+    pub fn sight(&self, eye: DVec3, sphere: Option<(DVec3, f32)>, near_reach: f64) -> Sight {
+        match sphere {
+            None => Sight::Closely,
+            Some(sphere) if !self.holds_around(eye, sphere) => Sight::Unseen,
+            Some((center, radius))
+                if center.distance_squared(eye) > (f64::from(radius) + near_reach).powi(2) =>
+            {
+                Sight::FromOutside
+            }
+            Some(_) => Sight::Closely,
+        }
+    }
+}
+
+/// The sight of each of `slots`, worked out over the cores: every entity of an animated scene
+/// moves every frame, and this is the one loop over all of them in a frame.
+pub(super) fn sights(slots: &[u32], sight: &(impl Fn(u32) -> Sight + Sync)) -> Vec<Sight> {
     slots
         .par_chunk_map(
             ComputeTaskPool::get_or_init(TaskPool::default),
@@ -89,11 +113,19 @@ pub(super) fn seen_by(
             |_, slots| {
                 slots
                     .iter()
-                    .map(|&slot| sphere(slot).is_none_or(|s| frustum.holds_around(eye, s)))
-                    .collect::<Vec<bool>>()
+                    .map(|&slot| sight(slot))
+                    .collect::<Vec<Sight>>()
             },
         )
         .concat()
+}
+
+/// A batch's instances in view: its run of the kept slots, and whether every one of them is
+/// seen from outside.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct SeenRun {
+    pub instances: Range<u32>,
+    pub from_outside: bool,
 }
 
 /// The slots of `batches` (their runs of the draw list's `slots`) that `seen` keeps, batch
@@ -101,20 +133,24 @@ pub(super) fn seen_by(
 pub(super) fn seen_runs<'a>(
     batches: impl Iterator<Item = &'a Batch>,
     slots: &[u32],
-    seen: &[bool],
-) -> (Vec<u32>, Vec<Range<u32>>) {
+    seen: &[Sight],
+) -> (Vec<u32>, Vec<SeenRun>) {
     let mut kept = Vec::with_capacity(slots.len());
     let runs = batches
         .map(|batch| {
             let start = kept.len() as u32;
             let range = batch.instances.start as usize..batch.instances.end as usize;
-            kept.extend(
-                slots[range.clone()]
-                    .iter()
-                    .zip(&seen[range])
-                    .filter_map(|(&slot, &seen)| seen.then_some(slot)),
-            );
-            start..kept.len() as u32
+            let mut from_outside = true;
+            for (&slot, &sight) in slots[range.clone()].iter().zip(&seen[range]) {
+                if sight != Sight::Unseen {
+                    kept.push(slot);
+                    from_outside &= sight == Sight::FromOutside;
+                }
+            }
+            SeenRun {
+                instances: start..kept.len() as u32,
+                from_outside,
+            }
         })
         .collect();
     (kept, runs)
@@ -124,7 +160,7 @@ pub(super) fn seen_runs<'a>(
 #[derive(Default)]
 pub(super) struct Visible {
     /// Each batch's visible instances, in the batches' order.
-    pub ranges: Vec<Range<u32>>,
+    pub ranges: Vec<SeenRun>,
     /// Their records, in that order.
     pub instances: super::instances::InstanceRecords,
     pub count: usize,
@@ -151,9 +187,13 @@ impl PhongRenderer {
         self.visible.made_for = Some(made_for);
         self.visible.version += 1;
         let frustum = Frustum::new(view_projection);
+        let near_reach = camera.near_corner_distance(aspect);
         let objects = &self.objects;
-        let sphere = |slot| objects.sphere(slot);
-        let seen = seen_by(&frustum, camera.eye, &self.draw_list.slots, &sphere);
+        let sight = |slot| match frustum.sight(camera.eye, objects.sphere(slot), near_reach) {
+            Sight::FromOutside if objects.mirrors(slot) => Sight::Closely,
+            sight => sight,
+        };
+        let seen = sights(&self.draw_list.slots, &sight);
         let (visible, ranges) =
             seen_runs(self.draw_list.batches.iter(), &self.draw_list.slots, &seen);
         self.visible.ranges = ranges;

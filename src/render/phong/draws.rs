@@ -9,7 +9,7 @@ use std::ops::Range;
 use wgpu::util::DrawIndexedIndirectArgs;
 
 use super::arena::MeshArena;
-use super::pipelines::Variant;
+use super::pipelines::{Sides, Variant};
 use super::{BatchKey, grow_and_write};
 use crate::core::material::Maps;
 use crate::render::Gpu;
@@ -20,6 +20,7 @@ const INSTANCE_BYTES: u64 = std::mem::size_of::<crate::render::gpu_types::Instan
 /// Batches next to each other that bind the same pipeline and maps.
 pub(super) struct DrawGroup {
     pub variant: Variant,
+    pub sides: Sides,
     pub maps: Option<Maps<u32>>,
     /// Its draws in [`DrawCalls`]' arguments.
     draws: Range<u32>,
@@ -43,30 +44,35 @@ impl DrawCalls {
         self.made_for == Some(made_for)
     }
 
-    /// Works the calls out again: a draw for each batch (its key and run of the instance
-    /// buffer) that has instances and a mesh in `arena`. Returns the buffers made.
+    /// Works the calls out again: a draw for each batch (its key, the faces it shows and its
+    /// run of the instance buffer) that has instances and a mesh in `arena`. Returns the
+    /// buffers made.
     pub fn rebuild(
         &mut self,
         gpu: &Gpu,
         multi_draw: bool,
-        batches: impl Iterator<Item = (BatchKey, Range<u32>)>,
+        batches: impl Iterator<Item = (BatchKey, Sides, Range<u32>)>,
         arena: &MeshArena,
         made_for: (u64, u64),
     ) -> u64 {
         self.made_for = Some(made_for);
         self.args.clear();
         self.groups.clear();
-        for (key, run) in batches {
+        for (key, sides, run) in batches {
             let Some(mesh) = arena.get(key.mesh).filter(|_| !run.is_empty()) else {
                 continue;
             };
             let at = self.args.len() as u32;
             match self.groups.last_mut() {
-                Some(group) if (group.variant, group.maps) == (key.variant, key.maps) => {
+                Some(group)
+                    if (group.variant, group.sides, group.maps)
+                        == (key.variant, sides, key.maps) =>
+                {
                     group.draws.end = at + 1;
                 }
                 _ => self.groups.push(DrawGroup {
                     variant: key.variant,
+                    sides,
                     maps: key.maps,
                     draws: at..at + 1,
                 }),
@@ -97,6 +103,16 @@ impl DrawCalls {
             wgpu::BufferUsages::INDIRECT,
             &bytes,
         )
+    }
+
+    /// How many instances the groups drawing `sides` hold.
+    pub fn instances_showing(&self, sides: Sides) -> usize {
+        self.groups
+            .iter()
+            .filter(|group| group.sides == sides)
+            .flat_map(|group| &self.args[group.draws.start as usize..group.draws.end as usize])
+            .map(|draw| draw.instance_count as usize)
+            .sum()
     }
 
     /// Records `group`'s draws of the bound pipeline and maps, their instances from

@@ -57,7 +57,7 @@ pub use pipelines::Lighting;
 pub(crate) use pipelines::shader_source;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
-use pipelines::{Pipelines, Variant};
+use pipelines::{Pipelines, Sides, Variant};
 use slots::ObjectSlots;
 use uploads::GpuImage;
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
@@ -71,11 +71,20 @@ pub(crate) fn shader_constants<'a>(
     pipelines::LightFeatures::of(lights, shading).constants()
 }
 
+/// How many triangles of solid meshes make up for building the one-sided pipeline beside the
+/// two-sided one, where other meshes need that. On lavapipe the pipeline costs 0.13-0.15 s once,
+/// and leaving out the back half of 106,668 triangles (10,000 cubes, 800x600, 4x MSAA) saved
+/// 25-35 ms a frame: a viewer gains it back within a few frames. A scene of solids alone draws
+/// with the one-sided pipeline only.
+const FRONT_ONLY_WORTH_A_PIPELINE: usize = 100_000;
+
 /// What entities must share to be drawn as instances of one draw, in the order batches are
 /// drawn: by pipeline, then maps, so binds change least.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 struct BatchKey {
     variant: Variant,
+    /// Its mesh is solid: drawn front faces only while every instance is seen from outside.
+    solid: bool,
     maps: Option<Maps<u32>>,
     /// A light's marker casts no shadow: it would hide its own light.
     casts_shadows: bool,
@@ -104,6 +113,20 @@ struct DrawList {
     stale: bool,
     /// Every batch's instances, each an entity's slot, in batch order.
     slots: Vec<u32>,
+    /// Whether its solid batches draw front faces only while seen from outside: see
+    /// [`FRONT_ONLY_WORTH_A_PIPELINE`].
+    one_sided: bool,
+}
+
+impl DrawList {
+    /// The faces `batch` shows while every instance of it in view is seen from outside.
+    fn sides_from_outside(&self, batch: &Batch) -> Sides {
+        if self.one_sided && batch.key.solid {
+            Sides::Front
+        } else {
+            Sides::Both
+        }
+    }
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -204,6 +227,7 @@ impl PhongRenderer {
                 batches: Vec::new(),
                 stale: true,
                 slots: Vec::new(),
+                one_sided: false,
             },
             visible: culling::Visible::default(),
             sampler: None,
@@ -314,6 +338,12 @@ impl PhongRenderer {
     /// How many instances the last frame's main pass drew: those the camera sees.
     pub fn drawn_instances(&self) -> usize {
         self.visible.count
+    }
+
+    /// How many of them the last main pass drew front faces only: instances of solid meshes,
+    /// every one of their batch seen from outside.
+    pub fn front_only_instances(&self) -> usize {
+        self.main_draws.instances_showing(Sides::Front)
     }
 
     /// How many distinct materials the material buffer holds (entities share them by index).
@@ -429,17 +459,53 @@ impl PhongRenderer {
         for maps in colored {
             self.prepare_maps(maps);
         }
-        for variant in Variant::ALL {
-            if self
-                .draw_list
-                .batches
-                .iter()
-                .any(|b| b.key.variant == variant)
-            {
-                self.problems
-                    .extend(self.pipelines.prepare(&self.gpu, variant));
-            }
+        // Every batch's, in view or not, so one coming into view finds its pipeline built.
+        let mut wanted: Vec<(Variant, Sides)> = (self.draw_list.batches.iter())
+            .map(|batch| (batch.key.variant, self.draw_list.sides_from_outside(batch)))
+            .collect();
+        wanted.sort_unstable();
+        wanted.dedup();
+        for (variant, sides) in wanted {
+            self.problems
+                .extend(self.pipelines.prepare(&self.gpu, variant, sides));
         }
+    }
+
+    /// The main pass's draw calls, worked out again where the visible instances or the arena
+    /// changed, and the pipeline each group draws with: a solid mesh's batch shows front faces
+    /// only while every instance of it in view is seen from outside.
+    fn prepare_main_draws(&mut self) {
+        let made_for = (self.visible.version, self.meshes.generation);
+        if !self.main_draws.is_current(made_for) {
+            self.rebuild_main_draws(made_for);
+        }
+        // A solid batch seen from within draws both sides, which `prepare_batches` may not
+        // have foreseen.
+        for group in &self.main_draws.groups {
+            self.problems.extend(
+                self.pipelines
+                    .prepare(&self.gpu, group.variant, group.sides),
+            );
+        }
+    }
+
+    fn rebuild_main_draws(&mut self, made_for: (u64, u64)) {
+        let list = &self.draw_list;
+        let draws = list
+            .batches
+            .iter()
+            .zip(&self.visible.ranges)
+            .map(|(batch, seen)| {
+                let sides = if seen.from_outside {
+                    list.sides_from_outside(batch)
+                } else {
+                    Sides::Both
+                };
+                (batch.key, sides, seen.instances.clone())
+            });
+        self.stats.buffers +=
+            self.main_draws
+                .rebuild(&self.gpu, self.multi_draw, draws, &self.meshes, made_for);
     }
 
     /// The main pass: `background`, then (with a camera) every visible batch with its pipeline
@@ -452,6 +518,9 @@ impl PhongRenderer {
         has_camera: bool,
         asked: ViewAids,
     ) {
+        if has_camera {
+            self.prepare_main_draws();
+        }
         let mut pass = begin_main_pass(encoder, frame, background);
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         if let Some(maps) = &self.shadow_maps {
@@ -461,25 +530,14 @@ impl PhongRenderer {
         let (Some(instances), true) = (&self.visible.instances.buffer, has_camera) else {
             return;
         };
-        let made_for = (self.visible.version, self.meshes.generation);
-        if !self.main_draws.is_current(made_for) {
-            let batches = self.draw_list.batches.iter().map(|b| b.key);
-            self.stats.buffers += self.main_draws.rebuild(
-                &self.gpu,
-                self.multi_draw,
-                batches.zip(self.visible.ranges.iter().cloned()),
-                &self.meshes,
-                made_for,
-            );
-        }
         if !self.main_draws.bind(&mut pass, &self.meshes, instances) {
             return;
         }
         pass.set_bind_group(1, &self.objects.bind_group, &[]);
-        let mut bound: Option<Variant> = None;
+        let mut bound: Option<(Variant, Sides)> = None;
         for group in &self.main_draws.groups {
             // What the device refused is left out (and was reported when it was refused).
-            let Some(pipeline) = self.pipelines.get(group.variant) else {
+            let Some(pipeline) = self.pipelines.get(group.variant, group.sides) else {
                 continue;
             };
             if let Some(maps) = &group.maps {
@@ -488,9 +546,9 @@ impl PhongRenderer {
                     None => continue,
                 }
             }
-            if bound != Some(group.variant) {
+            if bound != Some((group.variant, group.sides)) {
                 pass.set_pipeline(pipeline);
-                bound = Some(group.variant);
+                bound = Some((group.variant, group.sides));
             }
             self.draw_calls += self.main_draws.record(&mut pass, group, instances);
         }
@@ -555,6 +613,7 @@ impl PhongRenderer {
                 };
                 let key = BatchKey {
                     variant,
+                    solid: self.meshes.is_solid(mesh.0),
                     maps,
                     casts_shadows: !marker,
                     mesh: mesh.0,
@@ -573,6 +632,18 @@ impl PhongRenderer {
             });
             start = end;
         }
+        let triangles = |batch: &Batch| {
+            let per_instance = self
+                .meshes
+                .get(batch.key.mesh)
+                .map_or(0, |m| m.index_count / 3);
+            batch.instances.len() * per_instance as usize
+        };
+        let solid_triangles: usize = (batches.iter().filter(|b| b.key.solid))
+            .map(triangles)
+            .sum();
+        self.draw_list.one_sided =
+            batches.iter().all(|b| b.key.solid) || solid_triangles >= FRONT_ONLY_WORTH_A_PIPELINE;
         self.draw_list.batches = batches;
         self.draw_list.slots = entries.iter().map(|&(_, slot)| slot).collect();
     }

@@ -8,10 +8,10 @@ use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
 use super::arena::MeshArena;
-use super::culling::{Frustum, seen_by, seen_runs};
+use super::culling::{Frustum, seen_runs, sights};
 use super::draws::DrawCalls;
 use super::instances::{InstanceRecords, Sent};
-use super::pipelines::Variant;
+use super::pipelines::{Sides, Variant};
 use super::shadows::LayerSource;
 use super::slots::ObjectSlots;
 use super::{BatchKey, DrawList, PhongRenderer, shadows};
@@ -165,7 +165,10 @@ impl LayerCasters {
         objects: &ObjectSlots,
         meshes: &MeshArena,
     ) -> Sent {
-        let seen = seen_by(frustum, eye, &draw_list.slots, &|slot| objects.sphere(slot));
+        // A layer draws both sides of every caster: how near its light is does not matter.
+        let seen = sights(&draw_list.slots, &|slot| {
+            frustum.sight(eye, objects.sphere(slot), 0.0)
+        });
         let casters = draw_list.batches.iter().filter(|b| b.key.casts_shadows);
         let (order, runs) = seen_runs(casters.clone(), &draw_list.slots, &seen);
         // One group for every caster: the depth pass binds no maps.
@@ -175,7 +178,7 @@ impl LayerCasters {
                 maps: None,
                 ..batch.key
             };
-            (key, run)
+            (key, Sides::Both, run.instances)
         });
         self.count = order.len();
         self.version += 1;

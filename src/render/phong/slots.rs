@@ -133,6 +133,9 @@ pub(super) struct ObjectSlots {
     /// Each slot's bounding sphere in the world (centre in f64), made when the slot is written:
     /// what culling tests.
     spheres: Vec<(DVec3, f32)>,
+    /// Whether each slot's matrix mirrors: beside the spheres, so culling reads neither the
+    /// records nor another cache line for it.
+    mirrors: Vec<bool>,
     free: Vec<u32>,
     /// A slot was given out or taken back since the draw list was built.
     pub membership_changed: bool,
@@ -153,6 +156,7 @@ impl ObjectSlots {
             material_index: HashMap::new(),
             slot_of: SlotTable::default(),
             spheres: Vec::new(),
+            mirrors: Vec::new(),
             free: Vec::new(),
             membership_changed: false,
             overflow_reported: false,
@@ -199,7 +203,9 @@ impl ObjectSlots {
         });
         if self.spheres.len() <= at {
             self.spheres.resize(at + 1, (DVec3::ZERO, f32::INFINITY));
+            self.mirrors.resize(at + 1, false);
         }
+        self.mirrors[at] = matrices.mirrored;
         let before = std::mem::replace(&mut self.spheres[at], sphere);
         if self.tracks_moves {
             if known && before != sphere {
@@ -212,6 +218,11 @@ impl ObjectSlots {
     /// The world bounding sphere of what `slot` holds, as last written.
     pub fn sphere(&self, slot: u32) -> Option<(DVec3, f32)> {
         self.spheres.get(slot as usize).copied()
+    }
+
+    /// Whether the matrix of what `slot` holds mirrors, as last written.
+    pub fn mirrors(&self, slot: u32) -> bool {
+        self.mirrors.get(slot as usize).copied().unwrap_or(false)
     }
 
     /// The index of `material` in the material buffer, added if it is new. Materials are kept
@@ -244,6 +255,7 @@ impl ObjectSlots {
         self.changed.retain(|&slot| (slot as usize) < first);
         self.records.truncate(first);
         self.spheres.truncate(first);
+        self.mirrors.truncate(first);
         self.membership_changed = true;
     }
 
