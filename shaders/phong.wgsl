@@ -53,13 +53,9 @@ struct Entity {
     @location(5) linear_z: vec3<f32>,
     @location(6) translation_high: vec3<f32>,
     @location(7) translation_low: vec3<f32>,
-    // Inverse-transpose of the model's 3x3, as columns.
-    @location(8) normal_x: vec3<f32>,
-    @location(9) normal_y: vec3<f32>,
-    @location(10) normal_z: vec3<f32>,
     // Its material's index in `materials`, times two, plus 1 when the model matrix mirrors (so
     // front faces wind the other way on screen): what the fragment stage gets of it.
-    @location(11) surface: u32,
+    @location(8) surface: u32,
 }
 
 // A material, shared by index between the entities that have it.
@@ -149,8 +145,22 @@ fn from_eye(entity: Entity, position: vec3<f32>) -> vec3<f32> {
     return mat3x3<f32>(entity.linear_x, entity.linear_y, entity.linear_z) * position + offset;
 }
 
+fn largest_magnitude(v: vec3<f32>) -> f32 {
+    return max(max(abs(v.x), abs(v.y)), abs(v.z));
+}
+
+// transpose(inverse(model)) from the cofactors of the model's 3x3: for columns a, b, c they are
+// the columns b×c, c×a, a×b, the inverse-transpose times the determinant, whose size the
+// normalisation after takes out and whose sign a mirroring matrix gives back. The columns are
+// scaled first so their largest entry is 1, keeping the products in f32's range at any scale.
+// Worked out here rather than sent: an instance record a third smaller.
 fn normal_in_world(entity: Entity, normal: vec3<f32>) -> vec3<f32> {
-    return mat3x3<f32>(entity.normal_x, entity.normal_y, entity.normal_z) * normal;
+    let largest = max(max(largest_magnitude(entity.linear_x), largest_magnitude(entity.linear_y)), largest_magnitude(entity.linear_z));
+    let a = entity.linear_x / largest;
+    let b = entity.linear_y / largest;
+    let c = entity.linear_z / largest;
+    let side = select(1.0, -1.0, mirrors(entity.surface));
+    return mat3x3<f32>(cross(b, c), cross(c, a), cross(a, b)) * normal * side;
 }
 
 // Where a vertex lands, relative to the eye and on screen, and its normal.

@@ -204,11 +204,11 @@ fn uniform_buffers_smaller_than_the_shader_needs_refuse_the_pass_clearly() {
 
 #[test]
 fn more_entities_than_one_buffer_holds_are_reported_once_and_the_rest_drawn() {
-    // Buffers of 25,600 bytes at most: the frame's readback (20 rows of 300 pixels of 4 bytes,
-    // each row padded to 1,280) just fits, and 256 instance records of 100 bytes (`gpu_types`'
+    // Buffers of 12,800 bytes at most: the frame's readback (10 rows of 300 pixels of 4 bytes,
+    // each row padded to 1,280) just fits, and 200 instance records of 64 bytes (`gpu_types`'
     // own tests hold the size). The scene has 300 tall quads side by side, one a pixel, each
     // moving.
-    let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 1280 * 20) else {
+    let Some(gpu) = smaller_gpu(|l| l.max_buffer_size = 1280 * 10) else {
         return;
     };
     let objects: String = (0..300)
@@ -219,34 +219,34 @@ fn more_entities_than_one_buffer_holds_are_reported_once_and_the_rest_drawn() {
             )
         })
         .collect();
-    // 300 units across 300 pixels: 20 units high at 8 away.
+    // 300 units across 300 pixels: 10 units high at 8 away.
     let scene = format!(
-        "Scene(camera: (eye: (149.5, 0, 8), target: (149.5, 0, 0), fov_y: 102.68),
+        "Scene(camera: (eye: (149.5, 0, 8), target: (149.5, 0, 0), fov_y: 64.0108),
             lights: [Directional(direction: (0, 0, -1))], objects: [{objects}])"
     );
     let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
     let scene = load(&dir.path().join("scene.ron"));
-    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(300, 20, 1)).unwrap();
+    let mut renderer = SceneRenderer::new(gpu, &scene, RenderSettings::sized(300, 10, 1)).unwrap();
     let message = gpu_error(renderer.render());
     assert!(
         message.contains(
-            "300 entities are more than the 256 one buffer of this device holds; those past them are not drawn"
+            "300 entities are more than the 200 one buffer of this device holds; those past them are not drawn"
         ),
         "{message}"
     );
-    // Said once, though every quad moves every frame; the first 256 quads are drawn, the last
-    // 44 not.
+    // Said once, though every quad moves every frame; the first 200 quads are drawn, the last
+    // 100 not.
     renderer.set_time(1.0);
     let image = renderer.render().expect("the next frame draws");
     let lit = |x0: u32, x1: u32| {
         (x0..x1)
-            .filter(|&x| image.get_pixel(x, 10).0[..3].iter().any(|&c| c > 40))
+            .filter(|&x| image.get_pixel(x, 5).0[..3].iter().any(|&c| c > 40))
             .count()
     };
     assert!(
-        lit(0, 254) > 245,
+        lit(0, 198) > 190,
         "the first quads are drawn: {}",
-        lit(0, 254)
+        lit(0, 198)
     );
-    assert_eq!(lit(258, 300), 0, "the quads past the buffer are not");
+    assert_eq!(lit(202, 300), 0, "the quads past the buffer are not");
 }

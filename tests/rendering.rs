@@ -199,6 +199,57 @@ fn non_uniform_scale_and_rotation_light_through_the_normal_matrix() {
 }
 
 #[test]
+fn a_tilted_face_stretched_unevenly_lights_through_the_inverse_transpose_at_any_scale() {
+    // A quad in the plane z = x / 2, stretched by (3, 1, 0.5): the world plane z = x / 12, whose
+    // normal the model matrix itself would turn the wrong way (towards (-3, 0, 1)). The normal
+    // matrix is made on the GPU from the model's cofactors, products of two scales; the scene
+    // scaled whole by 1e-12 and 1e12, camera and light with it, lights the same.
+    const TILTED_QUAD_OBJ: &str = "v -1 -1 -0.5\nv 1 -1 0.5\nv 1 1 0.5\nv -1 1 -0.5\nf 1 2 3 4\n";
+    let m = QUAD_MATERIAL;
+    let light = DVec3::new(0.5, 0.3, 1.0);
+    let scene = |s: f64| {
+        format!(
+            "Scene(camera: (eye: (0, 0, {}), target: (0, 0, 0), fov_y: {FOV_Y}, near: {}, far: {}),
+                lights: [Point(position: ({}, {}, {}), ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}),
+                    specular: ({ls}, {ls}, {ls}), marker: false)],
+                objects: [(obj: \"quad.obj\", transform: (scale: ({}, {s}, {})),
+                    material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))])",
+            2.0 * s,
+            0.1 * s,
+            10.0 * s,
+            light.x * s,
+            light.y * s,
+            light.z * s,
+            3.0 * s,
+            0.5 * s,
+            tuple(m.ka),
+            tuple(m.kd),
+            tuple(m.ks),
+            m.shininess,
+            la = m.la,
+            ld = m.ld,
+            ls = m.ls,
+        )
+    };
+    let normal = DVec3::new(-1.0 / 12.0, 0.0, 1.0);
+    let eye = DVec3::new(0.0, 0.0, 2.0);
+    for s in [1.0, 1e-12, 1e12] {
+        let dir = folder_with(&[("quad.obj", TILTED_QUAD_OBJ), ("scene.ron", &scene(s))]);
+        let image = render(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1);
+        for (x, y) in [(50, 50), (38, 56), (63, 44)] {
+            let ray = hit_on_quad_plane(eye.z, x, y) - eye;
+            let hit = eye + ray * (-(eye.dot(normal)) / ray.dot(normal));
+            assert_close(
+                pixel(&image, x, y),
+                phong(&m, hit, normal, eye, light),
+                ONE_LEVEL,
+                &format!("scale {s}, pixel ({x}, {y})"),
+            );
+        }
+    }
+}
+
+#[test]
 fn msaa_4_gives_the_same_interior_colour() {
     let scene = quad_scene(2.0, [0.0, 0.0, 1.0], "", "marker: false");
     let one = render_quad_scene(&scene, 1);

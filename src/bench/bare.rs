@@ -208,13 +208,16 @@ impl Triangles {
                     materials.len() - 1
                 }) as u32;
             let first = vertices.len() as u32;
+            let normal_matrix = matrices.linear_f64().inverse().transpose();
             vertices.extend(mesh.vertices.iter().map(|v| {
                 let position = matrices.linear.as_dmat3() * Vec3::from(v.position).as_dvec3()
                     + matrices.translation
                     - eye;
                 BareVertex {
                     position: position.as_vec3().to_array(),
-                    normal: (matrices.normal * Vec3::from(v.normal)).to_array(),
+                    normal: (normal_matrix * Vec3::from(v.normal).as_dvec3())
+                        .as_vec3()
+                        .to_array(),
                     material: index,
                 }
             }));

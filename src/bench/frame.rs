@@ -424,12 +424,15 @@ fn pipeline(
 /// the engine's shader takes them relative to the eye), normals through the normal matrix.
 fn append_in_world(merged: &mut MeshData, mesh: &MeshData, matrices: &DrawMatrices) {
     let first = merged.vertices.len() as u32;
+    let normal_matrix = matrices.linear_f64().inverse().transpose();
     merged.vertices.extend(mesh.vertices.iter().map(|v| {
         let position = matrices.linear.as_dmat3() * glam::Vec3::from(v.position).as_dvec3()
             + matrices.translation;
         Vertex {
             position: position.as_vec3().to_array(),
-            normal: (matrices.normal * glam::Vec3::from(v.normal)).to_array(),
+            normal: (normal_matrix * glam::Vec3::from(v.normal).as_dvec3())
+                .as_vec3()
+                .to_array(),
             uv: v.uv,
         }
     }));

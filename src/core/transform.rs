@@ -65,9 +65,6 @@ pub struct DrawMatrices {
     pub linear: Mat3,
     /// Where the part's origin is, in f64.
     pub translation: DVec3,
-    /// Inverse-transpose of `linear`, scaled so its largest entry is 1 (normals are normalised
-    /// after it, so only its direction matters and tiny scales cannot overflow).
-    pub normal: Mat3,
     /// The model matrix flips handedness (an odd number of negative scales): front faces wind
     /// the other way on screen.
     pub mirrored: bool,
@@ -92,28 +89,17 @@ impl DrawMatrices {
         if !(linear.is_finite() && transform.translation.is_finite()) {
             return Err(SingularTransform::NotFinite);
         }
+        // The normal matrix, transpose(inverse(linear)), is made from `linear` where it is
+        // used (the vertex stage, the reference); here only whether it exists.
         let exact = linear.as_dmat3();
-        // The inverse-transpose is the cofactor matrix over the determinant; only its
-        // direction matters (it is scaled to a largest entry of 1 below), so the cofactors
-        // serve, their sign set by the determinant's.
-        let cofactors = DMat3::from_cols(
-            exact.y_axis.cross(exact.z_axis),
-            exact.z_axis.cross(exact.x_axis),
-            exact.x_axis.cross(exact.y_axis),
-        );
-        let det = exact.x_axis.dot(cofactors.x_axis);
+        let det = exact.determinant();
         let column_product = exact.x_axis.length() * exact.y_axis.length() * exact.z_axis.length();
         if !(column_product > 0.0 && det.abs() / column_product > Self::MIN_VOLUME_RATIO) {
             return Err(SingularTransform::Singular);
         }
-        let largest = cofactors
-            .to_cols_array()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
         Ok(Self {
             linear,
             translation: transform.translation,
-            normal: (cofactors * (det.signum() / largest)).as_mat3(),
             mirrored: det < 0.0,
         })
     }
@@ -133,42 +119,13 @@ impl DrawMatrices {
 mod tests {
     use super::*;
 
-    fn transformed_normal(m: &DrawMatrices, n: Vec3) -> Vec3 {
-        (m.normal * n).normalize()
-    }
-
     #[test]
-    fn normal_matrix_keeps_normals_perpendicular_under_non_uniform_scale() {
-        let transform = Transform {
-            scale: Vec3::new(4.0, 1.0, 0.5),
-            rotation: Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7),
-            translation: DVec3::new(1.0, -2.0, 3.0),
-        };
-        let m = DrawMatrices::of(&transform).unwrap();
-        assert!(!m.mirrored);
-        // The plane x + y + z = 0 holds the tangents t1, t2 and has normal (1, 1, 1).
-        let (t1, t2, n) = (
-            Vec3::new(1.0, -1.0, 0.0),
-            Vec3::new(0.0, 1.0, -1.0),
-            Vec3::ONE,
-        );
-        let world_n = transformed_normal(&m, n);
-        for t in [t1, t2] {
-            let world_t = (m.linear * t).normalize();
-            assert!(world_n.dot(world_t).abs() < 1e-6, "{world_n} · {world_t}");
-        }
-    }
-
-    #[test]
-    fn negative_scale_mirrors_and_keeps_the_outward_normal() {
+    fn an_odd_number_of_negative_scales_mirrors() {
         let mirror = Transform {
             scale: Vec3::new(-1.0, 1.0, 1.0),
             ..Transform::default()
         };
-        let m = DrawMatrices::of(&mirror).unwrap();
-        assert!(m.mirrored);
-        // A face pointing +x now points -x: its normal must follow the geometry.
-        assert!((transformed_normal(&m, Vec3::X) - Vec3::NEG_X).length() < 1e-6);
+        assert!(DrawMatrices::of(&mirror).unwrap().mirrored);
         let twice = Transform {
             scale: Vec3::new(-1.0, -2.0, 1.0),
             ..Transform::default()
@@ -192,9 +149,7 @@ mod tests {
                 scale: Vec3::splat(s),
                 ..Transform::default()
             };
-            let m = DrawMatrices::of(&scaled).unwrap();
-            assert!(m.normal.is_finite());
-            assert!((transformed_normal(&m, Vec3::Y) - Vec3::Y).length() < 1e-6);
+            assert!(DrawMatrices::of(&scaled).is_ok(), "scale {s}");
         }
     }
 }

@@ -55,9 +55,8 @@ pub struct InstanceRaw {
     pub(crate) linear: [[f32; 3]; 3],
     pub(crate) translation_high: [f32; 3],
     pub(crate) translation_low: [f32; 3],
-    /// Inverse-transpose of the model's 3x3, as columns.
-    pub(crate) normal_matrix: [[f32; 3]; 3],
-    /// The material's index times two, plus 1 where the model matrix mirrors.
+    /// The material's index times two, plus 1 where the model matrix mirrors. The normal
+    /// matrix is not sent: the vertex stage makes it from `linear`'s cofactors.
     pub(crate) surface: u32,
 }
 
@@ -158,7 +157,6 @@ impl InstanceRaw {
             linear: matrices.linear.to_cols_array_2d(),
             translation_high: high.to_array(),
             translation_low: low.to_array(),
-            normal_matrix: matrices.normal.to_cols_array_2d(),
             surface: material * 2 + u32::from(matrices.mirrored),
         }
     }
@@ -168,8 +166,8 @@ impl InstanceRaw {
     }
 
     /// The instance buffer's attributes, from shader location `first` on: the linear part's
-    /// columns, the translation's high and low parts, the normal matrix's columns, the surface.
-    pub fn attributes(first: u32) -> [wgpu::VertexAttribute; 9] {
+    /// columns, the translation's high and low parts, the surface.
+    pub fn attributes(first: u32) -> [wgpu::VertexAttribute; 6] {
         use std::mem::offset_of;
         let vec3 = wgpu::VertexFormat::Float32x3;
         let column = |field: usize, i: usize| (field + i * 12) as u64;
@@ -179,9 +177,6 @@ impl InstanceRaw {
             (vec3, column(offset_of!(Self, linear), 2)),
             (vec3, offset_of!(Self, translation_high) as u64),
             (vec3, offset_of!(Self, translation_low) as u64),
-            (vec3, column(offset_of!(Self, normal_matrix), 0)),
-            (vec3, column(offset_of!(Self, normal_matrix), 1)),
-            (vec3, column(offset_of!(Self, normal_matrix), 2)),
             (wgpu::VertexFormat::Uint32, offset_of!(Self, surface) as u64),
         ];
         std::array::from_fn(|i| wgpu::VertexAttribute {

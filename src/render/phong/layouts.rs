@@ -18,15 +18,15 @@ macro_rules! layout {
 }
 
 /// The instance record is the shader's `Entity`: each attribute at its field, in order of
-/// location, packed to 100 bytes.
+/// location, packed to 64 bytes.
 #[test]
 fn instance_attributes_lie_on_the_record_fields() {
-    assert_eq!(size_of::<InstanceRaw>(), 100);
+    assert_eq!(size_of::<InstanceRaw>(), 64);
     let attributes = InstanceRaw::attributes(3);
     let offsets: Vec<u64> = attributes.iter().map(|a| a.offset).collect();
-    assert_eq!(offsets, [0, 12, 24, 36, 48, 60, 72, 84, 96]);
+    assert_eq!(offsets, [0, 12, 24, 36, 48, 60]);
     let locations: Vec<u32> = attributes.iter().map(|a| a.shader_location).collect();
-    assert_eq!(locations, (3..12).collect::<Vec<_>>());
+    assert_eq!(locations, (3..9).collect::<Vec<_>>());
     let module = naga::front::wgsl::parse_str(&super::shader_source()).expect("the shader parses");
     let (_, entity) = module
         .types

@@ -574,7 +574,7 @@ fn color_layout() -> wgpu::VertexBufferLayout<'static> {
 
 /// The instance buffer: each instance's entity, as `InstanceRaw` lays it out.
 fn instance_layout() -> wgpu::VertexBufferLayout<'static> {
-    static ATTRIBUTES: OnceLock<[wgpu::VertexAttribute; 9]> = OnceLock::new();
+    static ATTRIBUTES: OnceLock<[wgpu::VertexAttribute; 6]> = OnceLock::new();
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<InstanceRaw>() as u64,
         step_mode: wgpu::VertexStepMode::Instance,

@@ -170,7 +170,7 @@ fn check_components(world: &mut World) -> Result<(), String> {
     }
     for m in world.query::<&WorldMatrices>().iter(world) {
         if let Ok(m) = m.0
-            && !(m.linear.is_finite() && m.translation.is_finite() && m.normal.is_finite())
+            && !(m.linear.is_finite() && m.translation.is_finite())
         {
             return Err("drawn matrices are not finite".into());
         }
