@@ -184,7 +184,7 @@ impl OneDraw {
             size.0 as f32 / size.1 as f32,
             lights.iter().map(|(light, at)| (light, *at, None)),
         );
-        let (merged, surface) = merged_in_world(world)?;
+        let (merged, surface, solid) = merged_in_world(world)?;
         let instance = InstanceRaw::new(&DrawMatrices::of(&Transform::default())?, 0);
         let material = MaterialRaw::new(&surface);
         let storage = wgpu::BufferBindingType::Storage { read_only: true };
@@ -208,6 +208,7 @@ impl OneDraw {
                 [&globals_layout, &objects_layout],
                 &constants,
                 format,
+                solid,
             ),
             vertices: buffer(
                 device,
@@ -280,22 +281,33 @@ impl OneDraw {
 
 /// Every drawn part of `world` in one mesh, in world space, and the surface of the first: the
 /// one material the single draw has.
-fn merged_in_world(world: &mut bevy_ecs::world::World) -> anyhow::Result<(MeshData, Surface)> {
+/// Every drawn part in world space as one mesh, the first part's surface, and whether every
+/// part is solid and unmirrored: then the merged mesh is too, and is drawn front faces only, as
+/// the engine draws such parts.
+fn merged_in_world(
+    world: &mut bevy_ecs::world::World,
+) -> anyhow::Result<(MeshData, Surface, bool)> {
     let meshes = world.resource::<Meshes>().0.clone();
+    let mut solid_meshes = std::collections::HashMap::new();
     let mut merged = MeshData::default();
     let mut first_surface = None;
+    let mut all_solid = true;
     for (mesh, matrices, surface) in world
         .query::<(&MeshId, &WorldMatrices, &Surface)>()
         .iter(world)
     {
-        let (Ok(matrices), Some(mesh)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
+        let (Ok(matrices), Some(data)) = (&matrices.0, meshes.get(mesh.0 as usize)) else {
             continue;
         };
         first_surface.get_or_insert_with(|| surface.clone());
-        append_in_world(&mut merged, mesh, matrices);
+        let solid = *solid_meshes
+            .entry(mesh.0)
+            .or_insert_with(|| data.is_solid());
+        all_solid &= solid && !matrices.mirrored;
+        append_in_world(&mut merged, data, matrices);
     }
     let surface = first_surface.ok_or_else(|| anyhow::anyhow!("the scene draws nothing"))?;
-    Ok((merged, surface))
+    Ok((merged, surface, all_solid))
 }
 
 fn buffer(device: &wgpu::Device, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -354,12 +366,14 @@ fn buffer_group(
 }
 
 /// The engine's shader, specialised by `constants` for the scene's lights and shading, over the
-/// globals and objects groups, drawing untextured into `format`.
+/// globals and objects groups, drawing untextured into `format`; with `front_only`, back faces
+/// left out.
 fn pipeline(
     device: &wgpu::Device,
     [globals, objects]: [&wgpu::BindGroupLayout; 2],
     constants: &[(&str, f64)],
     format: TargetFormat,
+    front_only: bool,
 ) -> wgpu::RenderPipeline {
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("one-draw phong.wgsl"),
@@ -397,7 +411,10 @@ fn pipeline(
                 }),
             ],
         },
-        primitive: wgpu::PrimitiveState::default(),
+        primitive: wgpu::PrimitiveState {
+            cull_mode: front_only.then_some(wgpu::Face::Back),
+            ..Default::default()
+        },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: crate::render::target::DEPTH_FORMAT,
             depth_write_enabled: Some(true),
