@@ -14,12 +14,7 @@ fn reference_of(
     height: u32,
     n: u32,
 ) -> phong::reference::ReferenceImage {
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        scene,
-        RenderSettings::sized(width, height, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(scene, width, height, 1);
     renderer.render().unwrap();
     reference_from(&mut renderer, width, height, n)
 }
@@ -272,12 +267,7 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
     scene.desc.camera.eye = [0.0, 2.0, -21.0];
     scene.desc.camera.target = [-10.0, 0.0, -19.0];
     let (w, h) = (200, 150);
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 4),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&scene, w, h, 4);
     let image = unit_rgb(&renderer.render().unwrap());
     let drawn = renderer
         .world
@@ -355,12 +345,7 @@ fn a_solid_mesh_shows_only_its_front_faces_from_outside_and_both_from_within_or_
     for (case, text, front_only) in cases {
         let dir = folder_with(&[files[0], ("scene.ron", &text)]);
         let scene = load(&dir.path().join("scene.ron"));
-        let mut renderer = SceneRenderer::new(
-            Gpu::headless().unwrap(),
-            &scene,
-            RenderSettings::sized(w, h, 4),
-        )
-        .unwrap();
+        let mut renderer = common::renderer(&scene, w, h, 4);
         let image = unit_rgb(&renderer.render().unwrap());
         let drawn = renderer.world.resource::<phong::render::PhongRenderer>();
         assert_eq!(drawn.drawn_instances(), 1, "{case}");

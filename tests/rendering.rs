@@ -37,26 +37,36 @@ const QUAD_MATERIAL: Lit = Lit {
 
 /// A scene of the unit quad with [`QUAD_MATERIAL`], one point light and a camera on the z axis.
 fn quad_scene(eye_z: f64, light: [f64; 3], transform: &str, extra_light_fields: &str) -> String {
-    let m = QUAD_MATERIAL;
     format!(
         "Scene(
             camera: (eye: (0, 0, {eye_z}), target: (0, 0, 0), fov_y: {FOV_Y}),
             background: (0, 0, 0),
-            lights: [Point(position: ({}, {}, {}), ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}),
-                           specular: ({ls}, {ls}, {ls}), {extra_light_fields})],
-            objects: [(obj: \"quad.obj\", transform: ({transform}),
-                       material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))],
+            lights: [{}],
+            objects: [(obj: \"quad.obj\", transform: ({transform}), material: {})],
         )",
-        light[0],
-        light[1],
-        light[2],
+        quad_light(light, extra_light_fields),
+        quad_material(),
+    )
+}
+
+/// A point light at `at` in [`QUAD_MATERIAL`]'s light colours, with `extra_fields`.
+fn quad_light(at: [f64; 3], extra_fields: &str) -> String {
+    let (la, ld, ls) = (QUAD_MATERIAL.la, QUAD_MATERIAL.ld, QUAD_MATERIAL.ls);
+    format!(
+        "Point(position: {}, ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}), specular: ({ls}, {ls}, {ls}), {extra_fields})",
+        tuple(at)
+    )
+}
+
+/// [`QUAD_MATERIAL`] as the scene file writes it.
+fn quad_material() -> String {
+    let m = QUAD_MATERIAL;
+    format!(
+        "Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {})",
         tuple(m.ka),
         tuple(m.kd),
         tuple(m.ks),
-        m.shininess,
-        la = m.la,
-        ld = m.ld,
-        ls = m.ls,
+        m.shininess
     )
 }
 
@@ -205,30 +215,19 @@ fn a_tilted_face_stretched_unevenly_lights_through_the_inverse_transpose_at_any_
     // matrix is made on the GPU from the model's cofactors, products of two scales; the scene
     // scaled whole by 1e-12 and 1e12, camera and light with it, lights the same.
     const TILTED_QUAD_OBJ: &str = "v -1 -1 -0.5\nv 1 -1 0.5\nv 1 1 0.5\nv -1 1 -0.5\nf 1 2 3 4\n";
-    let m = QUAD_MATERIAL;
     let light = DVec3::new(0.5, 0.3, 1.0);
     let scene = |s: f64| {
         format!(
             "Scene(camera: (eye: (0, 0, {}), target: (0, 0, 0), fov_y: {FOV_Y}, near: {}, far: {}),
-                lights: [Point(position: ({}, {}, {}), ambient: ({la}, {la}, {la}), diffuse: ({ld}, {ld}, {ld}),
-                    specular: ({ls}, {ls}, {ls}), marker: false)],
-                objects: [(obj: \"quad.obj\", transform: (scale: ({}, {s}, {})),
-                    material: Inline(ambient: {}, diffuse: {}, specular: {}, shininess: {}))])",
+                lights: [{}],
+                objects: [(obj: \"quad.obj\", transform: (scale: ({}, {s}, {})), material: {})])",
             2.0 * s,
             0.1 * s,
             10.0 * s,
-            light.x * s,
-            light.y * s,
-            light.z * s,
+            quad_light((light * s).to_array(), "marker: false"),
             3.0 * s,
             0.5 * s,
-            tuple(m.ka),
-            tuple(m.kd),
-            tuple(m.ks),
-            m.shininess,
-            la = m.la,
-            ld = m.ld,
-            ls = m.ls,
+            quad_material(),
         )
     };
     let normal = DVec3::new(-1.0 / 12.0, 0.0, 1.0);
@@ -241,7 +240,7 @@ fn a_tilted_face_stretched_unevenly_lights_through_the_inverse_transpose_at_any_
             let hit = eye + ray * (-(eye.dot(normal)) / ray.dot(normal));
             assert_close(
                 pixel(&image, x, y),
-                phong(&m, hit, normal, eye, light),
+                phong(&QUAD_MATERIAL, hit, normal, eye, light),
                 ONE_LEVEL,
                 &format!("scale {s}, pixel ({x}, {y})"),
             );
@@ -892,12 +891,7 @@ fn built_in_cornell_box_regions_have_their_colours_and_no_nan_pixels() {
 #[test]
 fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     let scene = load(&builtin_scene_path());
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(32, 24, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&scene, 32, 24, 1);
     renderer.render().unwrap();
     let phong = renderer.world.resource::<PhongRenderer>();
     assert!(!phong.has_texture_resources());
@@ -906,12 +900,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     assert_eq!(phong.pipeline_count(), 1);
 
     let crates = load(&common::repo().join("scenes/textured_crates.ron"));
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &crates,
-        RenderSettings::sized(32, 24, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&crates, 32, 24, 1);
     renderer.render().unwrap();
     let phong = renderer.world.resource::<PhongRenderer>();
     assert!(phong.has_texture_resources());
@@ -938,12 +927,7 @@ fn solids_among_open_meshes_draw_front_faces_only_once_they_pay_for_a_second_pip
         );
         std::fs::write(&path, with_quad).unwrap();
         let scene = load(&path);
-        let mut renderer = SceneRenderer::new(
-            Gpu::headless().unwrap(),
-            &scene,
-            RenderSettings::sized(64, 48, 1),
-        )
-        .unwrap();
+        let mut renderer = common::renderer(&scene, 64, 48, 1);
         renderer.render().unwrap();
         let phong = renderer.world.resource::<PhongRenderer>();
         (
@@ -1356,12 +1340,7 @@ fn render_cornell_moved_by(g: &Similarity) -> (image::RgbaImage, SceneRenderer) 
     let dir = folder_with(&[("scene.ron", &cornell_moved_by(g))]);
     let scene = load(&dir.path().join("scene.ron"));
     let (w, h) = MOVED_SIZE;
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(w, h, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&scene, w, h, 1);
     (renderer.render().unwrap(), renderer)
 }
 
@@ -1546,12 +1525,7 @@ fn a_colour_mode_switch_decodes_vertex_colours_again() {
     let mut srgb = direct.clone();
     srgb.desc.color = ColorMode::Srgb;
     let made_srgb = render(&srgb, 96, 72, 1);
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &direct,
-        RenderSettings::sized(96, 72, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&direct, 96, 72, 1);
     assert!(renderer.render().unwrap() == render(&direct, 96, 72, 1));
     let meshes = renderer
         .world
@@ -1728,12 +1702,7 @@ fn each_face_of_a_point_lights_cube_draws_only_the_casters_on_its_side() {
     );
     let dir = folder_with(&[("quad.obj", QUAD_OBJ), ("scene.ron", &scene)]);
     let scene = load(&dir.path().join("scene.ron"));
-    let mut renderer = SceneRenderer::new(
-        Gpu::headless().unwrap(),
-        &scene,
-        RenderSettings::sized(64, 64, 1),
-    )
-    .unwrap();
+    let mut renderer = common::renderer(&scene, 64, 64, 1);
     renderer.render().unwrap();
     let pass = renderer.world.resource::<PhongRenderer>();
     assert_eq!(pass.shadow_layers_drawn(), 6);

@@ -68,6 +68,13 @@ pub fn load(path: &Path) -> LoadedScene {
     }
 }
 
+/// A renderer of `scene` on a fresh headless device, for tests that look into it after a frame.
+pub fn renderer(scene: &LoadedScene, width: u32, height: u32, msaa: u32) -> render::SceneRenderer {
+    let settings = RenderSettings::sized(width, height, msaa);
+    render::SceneRenderer::new(render::Gpu::headless().expect("a device"), scene, settings)
+        .expect("a renderer")
+}
+
 pub fn render(scene: &LoadedScene, width: u32, height: u32, msaa: u32) -> RgbaImage {
     render::render_scene(scene, RenderSettings::sized(width, height, msaa)).expect("render")
 }
