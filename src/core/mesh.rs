@@ -104,11 +104,15 @@ impl MeshData {
     /// ones, so the renderer may leave them out; a mesh with a hole, a stray or flipped face,
     /// an inside-out piece or a doubled face is not solid and is drawn two-sided.
     pub fn is_solid(&self) -> bool {
-        if self.indices.is_empty() || !self.indices.len().is_multiple_of(3) {
+        // Every edge of a closed mesh is two of its triangles' 3T sides, so T is even: half of
+        // the open meshes are told apart here, before the weld that costs the most.
+        let triangles = self.indices.len() / 3;
+        if triangles == 0 || !self.indices.len().is_multiple_of(3) || triangles % 2 == 1 {
             return false;
         }
         // Corners at one position are one point, whatever their normals or texture coordinates.
-        let mut point_of: HashMap<[u32; 3], u32, foldhash::fast::FixedState> = HashMap::default();
+        let mut point_of: HashMap<[u32; 3], u32, foldhash::fast::FixedState> =
+            HashMap::with_capacity_and_hasher(self.vertices.len(), Default::default());
         let points: Vec<u32> = self
             .vertices
             .iter()
