@@ -33,13 +33,19 @@ impl From<&str> for LineError {
 /// The lines of `bytes` with their 1-based numbers, trimmed, with blank and comment lines left
 /// out. `\r\n` endings are read like `\n`.
 pub(super) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
-    bytes
-        .split(|&b| b == b'\n')
-        .enumerate()
-        .filter_map(|(index, raw)| {
-            let content = raw.trim_ascii();
-            (!content.is_empty() && content[0] != b'#').then_some((index + 1, content))
-        })
+    let (mut start, mut number) = (0, 0);
+    // memchr finds line ends many bytes at a time: splitting byte by byte was a tenth of a load.
+    std::iter::from_fn(move || {
+        while start <= bytes.len() {
+            let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |at| start + at);
+            let content = bytes[start..end].trim_ascii();
+            (start, number) = (end + 1, number + 1);
+            if !content.is_empty() && content[0] != b'#' {
+                return Some((number, content));
+            }
+        }
+        None
+    })
 }
 
 /// The first word of a trimmed line, and the rest, trimmed.
@@ -104,8 +110,15 @@ impl Name<'static> {
 
 /// Parses the first N numbers of a statement, which may carry more (`v x y z w`, vertex colours).
 pub(super) fn numbers<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N], String> {
+    leading_numbers(&mut tokens(rest), what)
+}
+
+/// The first N numbers of `tokens`, which are left at the token after them.
+fn leading_numbers<'a, const N: usize>(
+    tokens: &mut impl Iterator<Item = &'a [u8]>,
+    what: &str,
+) -> Result<[f32; N], String> {
     let mut values = [0.0; N];
-    let mut tokens = tokens(rest);
     for (i, value) in values.iter_mut().enumerate() {
         let token = tokens
             .next()
@@ -127,9 +140,19 @@ pub(super) fn component(token: &[u8], what: &str) -> Result<f32, String> {
 
 /// Like [`numbers`], and refuses NaN and infinity, written so or too large for an f32.
 pub(super) fn floats<const N: usize>(rest: &[u8], what: &str) -> Result<[f32; N], String> {
-    let values = numbers::<N>(rest, what)?;
+    floats_then_tokens(rest, what).map(|(values, _)| values)
+}
+
+/// Like [`floats`], with the tokens after the N numbers: what follows them is read on from
+/// where they end, not tokenised again from the start of the line.
+pub(super) fn floats_then_tokens<'a, const N: usize>(
+    rest: &'a [u8],
+    what: &str,
+) -> Result<([f32; N], impl Iterator<Item = &'a [u8]>), String> {
+    let mut after = tokens(rest);
+    let values = leading_numbers::<N>(&mut after, what)?;
     let Some(bad) = values.iter().position(|v| !v.is_finite()) else {
-        return Ok(values);
+        return Ok((values, after));
     };
     let token = String::from_utf8_lossy(tokens(rest).nth(bad).unwrap_or_default());
     let written = values[bad].is_nan() || token.to_ascii_lowercase().contains("inf");

@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use crate::assets::lines::{
-    LineError, Name, component, floats, name, numbers, split_keyword, tokens,
+    LineError, Name, component, floats, floats_then_tokens, name, numbers, split_keyword, tokens,
 };
 
 /// One line of an OBJ file that matters to the triangles drawn.
@@ -40,13 +40,22 @@ pub(super) enum Statement<'a> {
 
 /// The colour after a position, where one is written: three numbers after x y z, or after
 /// x y z w. Written 0..=1, or 0..=255 where a channel is above 1 (as some scanners write).
-fn vertex_color(rest: &[u8]) -> Result<Option<[f32; 3]>, String> {
-    let count = tokens(rest).count();
-    if count != 6 && count != 7 {
+/// `after_xyz` are the line's tokens after its position.
+fn vertex_color<'a>(after_xyz: impl Iterator<Item = &'a [u8]>) -> Result<Option<[f32; 3]>, String> {
+    // `r g b` or `w r g b`; five tokens or more are not a colour.
+    let mut tail: [&[u8]; 4] = [b""; 4];
+    let mut count = 0;
+    for token in after_xyz.take(5) {
+        if let Some(slot) = tail.get_mut(count) {
+            *slot = token;
+        }
+        count += 1;
+    }
+    if count != 3 && count != 4 {
         return Ok(None);
     }
     let mut color = [0.0; 3];
-    for (channel, token) in color.iter_mut().zip(tokens(rest).skip(count - 3)) {
+    for (channel, token) in color.iter_mut().zip(&tail[count - 3..count]) {
         *channel = component(token, "vertex colour")?;
         if !channel.is_finite() || *channel < 0.0 {
             return Err(format!(
@@ -76,8 +85,8 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
     let (keyword, rest) = split_keyword(line);
     Ok(match keyword {
         b"v" => {
-            let [x, y, z] = floats::<3>(rest, "vertex")?;
-            Statement::Position(Vec3::new(x, y, z), vertex_color(rest)?)
+            let ([x, y, z], after_xyz) = floats_then_tokens::<3>(rest, "vertex")?;
+            Statement::Position(Vec3::new(x, y, z), vertex_color(after_xyz)?)
         }
         b"vt" => {
             // `vt u` alone means v = 0; given a second value, it must be a number too.

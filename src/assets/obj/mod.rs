@@ -633,9 +633,10 @@ impl<'a> Reader<'a> {
         };
         let attributes = self.attributes;
         let position = resolve(corner.position, defined.positions, "vertex")?;
+        let (at, color) = attributes.position(position);
         Ok(Corner {
-            position: (position, attributes.position(position)),
-            color: attributes.color(position),
+            position: (position, at),
+            color,
             uv: corner
                 .uv
                 .map(|i| resolve(i, defined.uvs, "texture coordinate"))

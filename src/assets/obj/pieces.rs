@@ -55,7 +55,7 @@ pub(super) struct StatementLine {
 /// The first pass over one piece.
 pub(super) fn read_attributes(piece: &[u8], progress: Option<&LoadProgress>) -> PieceAttributes {
     let mut read = PieceAttributes {
-        line_ends: piece.iter().filter(|&&b| b == b'\n').count(),
+        line_ends: memchr::memchr_iter(b'\n', piece).count(),
         ..PieceAttributes::default()
     };
     for (line, content) in lines::lines(piece) {

@@ -249,15 +249,10 @@ impl<'a> AttributeLookup<'a> {
         (&chunk.attributes, index - start(&chunk.start))
     }
 
-    pub fn position(&self, index: u32) -> Vec3 {
+    /// The position, with its colour where its piece has coloured positions.
+    pub fn position(&self, index: u32) -> (Vec3, Option<[f32; 3]>) {
         let (attributes, at) = self.find(0, index, |c| c.positions, |a| a.positions.len());
-        attributes.positions[at]
-    }
-
-    /// The position's colour, `None` where its piece has no coloured position.
-    pub fn color(&self, index: u32) -> Option<[f32; 3]> {
-        let (attributes, at) = self.find(0, index, |c| c.positions, |a| a.positions.len());
-        attributes.colors.get(at).copied()
+        (attributes.positions[at], attributes.colors.get(at).copied())
     }
 
     pub fn uv(&self, index: u32) -> [f32; 2] {
