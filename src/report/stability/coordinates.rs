@@ -1,8 +1,10 @@
 //! Cases of extreme extents: coordinates of 1e7 and 1e-7, a scene 1e9 units from the origin, a
-//! view 1000 times wider than high, and a depth range from 1e-6 to 1e9.
+//! view 1000 times wider than high, a depth range from 1e-6 to 1e9, and shadows a millimetre and
+//! ten kilometres across a million units out.
 
 use super::Case;
 use super::probe::{CAMERA, CUBE, LIGHT, QUAD, ensure, matches_reference, object, probe, scene};
+use crate::ecs::components::Light;
 use crate::reference::{ReferenceSettings, render_reference};
 
 pub(super) fn huge_coordinates() -> Case {
@@ -135,4 +137,84 @@ pub(super) fn wide_depth_range() -> Case {
             ))
         },
     }
+}
+
+pub(super) fn shadows_at_extreme_scale() -> Case {
+    Case {
+        name: "shadows of a scene 1e-3 and 1e4 across, 1e6 units from the origin",
+        handling: "a shadow layer's light matrix is made relative to the eye in f64 and fitted to the scene's bounds, so its depth keeps its digits at any size and distance; point (cube) and directional shadows match the f64 shadow rays to 45 dB off silhouettes (the 3x3 PCF penumbra against the rays' hard edge is the gap), and darken what the rays darken",
+        run: |gpu| {
+            let mut outcomes = Vec::new();
+            for scale in [1e-3, 1e4] {
+                for kind in ["point", "directional"] {
+                    let scene = shadowed_scene(scale, kind);
+                    let mut probe = probe(
+                        gpu,
+                        &[("q.obj", QUAD), ("c.obj", CUBE)],
+                        &scene,
+                        (160, 120),
+                        0.0,
+                    )
+                    .map_err(|e| format!("{kind} at {scale}: {e}"))?;
+                    let against = probe
+                        .against_reference_at(4, 45.0)
+                        .map_err(|e| format!("{kind} at {scale}: {e}"))?;
+                    // What the same World shows unshadowed: the render must be darker there.
+                    for mut light in probe.world.query::<&mut Light>().iter_mut(&mut probe.world) {
+                        light.shadows = false;
+                    }
+                    let unshadowed = probe.reference(4);
+                    let darker = probe
+                        .pixels
+                        .iter()
+                        .zip(&unshadowed.pixels)
+                        .filter(|(gpu, lit)| {
+                            (0..3).all(|c| lit[c] - f64::from(gpu[c]) > 10.0 / 255.0)
+                        })
+                        .count();
+                    ensure(darker > 300, || {
+                        format!("{kind} at {scale}: only {darker} pixels in shadow")
+                    })?;
+                    outcomes.push(format!(
+                        "{kind} at {scale}: {darker} pixels shadowed, {against}"
+                    ));
+                }
+            }
+            Ok(outcomes.join("; "))
+        },
+    }
+}
+
+/// A cube on a floor before a wall, lit by a `kind` light that casts its shadow on both, the
+/// whole `scale` times its size at one unit and a million units out.
+fn shadowed_scene(scale: f64, kind: &str) -> String {
+    let offset = [1e6, 0.0, -1e6];
+    let at = |p: [f64; 3]| {
+        let [x, y, z] = [0, 1, 2].map(|i| p[i] * scale + offset[i]);
+        format!("({x}, {y}, {z})")
+    };
+    let light = match kind {
+        "point" => format!(
+            "Point(position: {}, ambient: (0.1, 0.1, 0.1), shadows: true, marker: false)",
+            at([0.0, 0.8, 0.0])
+        ),
+        _ => "Directional(direction: (-1, -1.5, -0.5), ambient: (0.1, 0.1, 0.1), shadows: true)"
+            .to_string(),
+    };
+    format!(
+        "Scene(camera: (eye: {}, target: {}, near: {}, far: {}), background: (0, 0, 0), lights: [{light}], objects: [
+            (obj: \"q.obj\", transform: (translate: {}, rotate: (axis: (1, 0, 0), degrees: -90), scale: {})),
+            (obj: \"q.obj\", transform: (translate: {}, rotate: (axis: (0, 1, 0), degrees: -90), scale: {})),
+            (obj: \"c.obj\", transform: (translate: {}, scale: {}))])",
+        at([0.0, 3.0, 6.0]),
+        at([1.2, 0.5, 0.0]),
+        0.05 * scale,
+        100.0 * scale,
+        at([0.0, 0.0, 0.0]),
+        4.0 * scale,
+        at([3.0, 1.0, 0.0]),
+        2.0 * scale,
+        at([1.4, 0.3, 0.0]),
+        0.3 * scale,
+    )
 }

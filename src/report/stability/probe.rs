@@ -10,7 +10,7 @@ use crate::assets::{self, AssetCache, Limits};
 use crate::core::error::Problems;
 use crate::core::transform::Transform;
 use crate::ecs::components::{Camera, Light, MeshId, WorldMatrices};
-use crate::reference::{ReferenceSettings, render_reference};
+use crate::reference::{ReferenceImage, ReferenceSettings, render_reference};
 use crate::render::{Gpu, SceneRenderer};
 use crate::report::{ErrorStats, db};
 
@@ -75,32 +75,47 @@ impl Probe {
     /// The render against the f64 reference of the same World, off silhouettes, with both
     /// clamped to 0..=1 as an 8-bit target would: at least [`REFERENCE_DB`].
     pub(super) fn against_reference(&mut self) -> Result<String, String> {
-        let truth = render_reference(
-            &mut self.world,
-            ReferenceSettings {
-                width: self.width,
-                height: self.height,
-                samples_per_axis: 1,
-            },
-        );
+        self.against_reference_at(1, REFERENCE_DB)
+    }
+
+    /// Like [`Self::against_reference`], the reference taking N×N samples a pixel, and at least
+    /// `min_db` from it.
+    pub(super) fn against_reference_at(
+        &mut self,
+        samples_per_axis: u32,
+        min_db: f64,
+    ) -> Result<String, String> {
+        let truth = self.reference(samples_per_axis);
         let clamped: Vec<[f64; 3]> = self
             .pixels
             .iter()
             .map(|p| [0, 1, 2].map(|c| f64::from(p[c]).clamp(0.0, 1.0)))
             .collect();
         let stats = ErrorStats::between(&clamped, &truth, |i| !truth.edges[i]);
-        if stats.psnr_db >= REFERENCE_DB {
+        if stats.psnr_db >= min_db {
             Ok(format!(
                 "{} dB from the f64 reference off silhouettes",
                 db(stats.psnr_db)
             ))
         } else {
             Err(format!(
-                "{} dB from the f64 reference off silhouettes (at least {REFERENCE_DB} needed), worst {:.4}",
+                "{} dB from the f64 reference off silhouettes (at least {min_db} needed), worst {:.4}",
                 db(stats.psnr_db),
                 stats.max_abs
             ))
         }
+    }
+
+    /// The f64 reference of the probe's World, N×N samples a pixel.
+    pub(super) fn reference(&mut self, samples_per_axis: u32) -> ReferenceImage {
+        render_reference(
+            &mut self.world,
+            ReferenceSettings {
+                width: self.width,
+                height: self.height,
+                samples_per_axis,
+            },
+        )
     }
 
     /// The entity of the part named `name`.
