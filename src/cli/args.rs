@@ -190,8 +190,9 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 30, value_parser = bounded(1, 100_000))]
         frames: usize,
     },
-    /// Frame cost: the engine's frame against one draw of the same triangles with the same
-    /// shader, camera and lights, no ECS.
+    /// Frame cost: the engine's frame against a bare wgpu program drawing the same triangles
+    /// with a shader of its own (same camera, lights, materials, size and samples), and against
+    /// one draw of them through the engine's shader, no ECS.
     Frame {
         /// Scenes or OBJ models [default: the built-in Cornell box].
         scenes: Vec<PathBuf>,
