@@ -18,6 +18,11 @@ const EDITS: usize = 320;
 const PRESETS: [&str; 4] = ["ruby", "gold", "jade", "pearl"];
 /// Longer than any reload of these small files takes, debounce included.
 const OUTCOME_WITHIN: Duration = Duration::from_secs(5);
+/// How long a load of the large OBJ may take to begin: a check that the edit was seen at all,
+/// not of how soon (`phong bench reload` measures that). The loader runs at nice 10, so on
+/// cores that other work keeps busy it gets a tenth of their time, and a debug build's start
+/// once took more than 5 s there.
+const LOAD_BEGINS_WITHIN: Duration = Duration::from_secs(30);
 
 fn scene(preset: &str, obj: &str) -> String {
     format!(
@@ -257,7 +262,7 @@ fn an_edit_that_lands_while_a_load_runs_is_loaded_after_it() {
         let parsing = |reloader: &Reloader| reloader.progress().is_some_and(|p| p.share < 1.0);
         while !parsing(&reloader) {
             assert!(
-                asked.elapsed() < OUTCOME_WITHIN,
+                asked.elapsed() < LOAD_BEGINS_WITHIN,
                 "round {round}: no load began"
             );
             std::thread::sleep(Duration::from_millis(1));

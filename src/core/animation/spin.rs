@@ -51,8 +51,12 @@ impl Spin {
     pub fn apply(&self, pose: &mut ExactPose, time: f64) {
         let angle = cycle_angle(time, self.period, self.phase_degrees);
         let turn = DQuat::from_axis_angle(unit(&self.axis), angle);
-        let pivot = pose.translation + pose.rotation * (pose.scale * dvec(&self.pivot));
-        pose.translation = pivot + turn * (pose.translation - pivot);
+        // About the object's own origin (the usual spin) the translation stays as it is: what
+        // the swing below gives then, to the bit, without the work.
+        if self.pivot != [0.0; 3] {
+            let pivot = pose.translation + pose.rotation * (pose.scale * dvec(&self.pivot));
+            pose.translation = pivot + turn * (pose.translation - pivot);
+        }
         pose.rotation = turn * pose.rotation;
     }
 
