@@ -644,3 +644,46 @@ fn a_smoothing_group_holds_across_the_pieces_of_a_file() {
     // Each triangle has two corners on the shared edge.
     assert_eq!(smoothed_corners(&read(&faces)), 20_000 * 4);
 }
+
+/// The loader averages each image down as the scene reads it, so no frame does: a colour map
+/// in the scene's colour mode, a specular map's strengths as stored. A load that draws nothing
+/// averages none.
+#[test]
+fn a_drawn_load_makes_each_images_mip_chain_as_its_parts_read_it_and_a_check_makes_none() {
+    use phong::core::color::ColorMode;
+    let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3 4/4\n";
+    let mtl = "newmtl m\nKd 0.7 0.7 0.7\nKs 1 1 1\nmap_Kd wood.png\nmap_Ks stripes.png\n";
+    let scene = "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), color: Srgb,
+        lights: [Point(position: (0, 1, 2))], objects: [(obj: \"quad.obj\")])";
+    let dir = folder_with(&[("quad.obj", obj), ("quad.mtl", mtl), ("scene.ron", scene)]);
+    for name in ["wood.png", "stripes.png"] {
+        image::RgbaImage::from_fn(16, 8, |x, y| {
+            image::Rgba([(x * 16) as u8, (y * 32) as u8, 90, 255])
+        })
+        .save(dir.path().join(name))
+        .unwrap();
+    }
+    let path = dir.path().join("scene.ron");
+    let drawn = load(&path);
+    let maps = &drawn.objects[0].parts[0].maps;
+    let (diffuse, specular) = (
+        &drawn.textures[*maps.diffuse.as_ref().unwrap()],
+        &drawn.textures[*maps.specular.as_ref().unwrap()],
+    );
+    assert!(diffuse.has_mip_chain(ColorMode::Srgb) && !diffuse.has_mip_chain(ColorMode::Direct));
+    assert!(specular.has_mip_chain(ColorMode::Direct) && !specular.has_mip_chain(ColorMode::Srgb));
+    assert_eq!(
+        *diffuse.mip_chain(ColorMode::Srgb),
+        phong::core::mipmaps::smaller_levels(
+            diffuse.width,
+            diffuse.height,
+            &diffuse.rgba,
+            ColorMode::Srgb
+        )
+    );
+    let mut cache = assets::AssetCache::drawing_nothing(assets::Limits::default());
+    let checked = assets::load_scene_with(&path, &mut cache, &Default::default()).unwrap();
+    for image in &checked.textures {
+        assert!(!image.has_mip_chain(ColorMode::Srgb) && !image.has_mip_chain(ColorMode::Direct));
+    }
+}

@@ -23,7 +23,7 @@ use std::sync::Arc;
 use crate::core::animation::Animation;
 use crate::core::color::ColorMode;
 use crate::core::error::{InputError, Problems, summarize};
-use crate::core::material::{Maps, Material, MaterialSource};
+use crate::core::material::{MapRole, Maps, Material, MaterialSource};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::scene::{self, SceneDesc, TransformDesc};
@@ -160,7 +160,37 @@ pub fn load_scene_with(
         return Err(Problems::from(scene.warnings));
     }
     overrides.apply(&mut scene);
+    if !cache.unlit {
+        make_mip_chains(&scene);
+    }
     Ok(scene)
+}
+
+/// Makes each image's mip chain as the scene's parts read it (colour maps in the scene's
+/// colour mode, data maps as stored), images over the cores: an upload then copies levels, and
+/// no frame waits while an 8192² image is averaged down (2.5 s here). A chain outlives the
+/// load with its image, which the cache keeps while the file is unchanged.
+fn make_mip_chains(scene: &LoadedScene) {
+    let mut wanted: Vec<(usize, ColorMode)> = scene
+        .objects
+        .iter()
+        .flat_map(|object| &object.parts)
+        .flat_map(|part| {
+            MapRole::ALL.into_iter().filter_map(|role| {
+                let mode = if role.is_colour() {
+                    scene.desc.color
+                } else {
+                    ColorMode::Direct
+                };
+                part.maps.get(role).map(|&image| (image, mode))
+            })
+        })
+        .collect();
+    wanted.sort_unstable_by_key(|&(image, mode)| (image, mode == ColorMode::Srgb));
+    wanted.dedup();
+    obj::in_parallel(wanted, |(image, mode)| {
+        scene.textures[image].mip_chain(mode);
+    });
 }
 
 fn read_scene(

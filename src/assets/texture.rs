@@ -71,9 +71,9 @@ pub fn decode_texture(
         .decode()
         .map_err(|e| error(format!("cannot decode texture: {e}")))?
         .into_rgba8();
-    Ok(TextureImage {
-        width: image.width(),
-        height: image.height(),
-        rgba: image.into_raw(),
-    })
+    Ok(TextureImage::new(
+        image.width(),
+        image.height(),
+        image.into_raw(),
+    ))
 }

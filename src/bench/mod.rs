@@ -20,7 +20,7 @@ pub use frame::frame_cost;
 pub use load::{generated_obj, obj_loading};
 pub use many_cubes::{many_parts_obj, write_many_cubes};
 pub use moving::{moving_frame_cost, orbit_shadow_cost};
-pub use reload::reload_latency;
+pub use reload::{TextureEdits, reload_latency};
 
 fn ms(duration: Duration) -> f64 {
     duration.as_secs_f64() * 1e3

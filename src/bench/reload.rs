@@ -30,7 +30,11 @@ impl Series {
 /// largest is the slowest frame of the whole run. `obj` is the mesh to load (the built-in
 /// Cornell box when `None`), seen by the camera a bare model opens with; its folder's files are
 /// copied to a temp folder, which the real watcher then watches.
-pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String> {
+pub fn reload_latency(
+    obj: Option<&Path>,
+    edits: usize,
+    texture: TextureEdits,
+) -> anyhow::Result<String> {
     let dir = tempfile::tempdir()?;
     let (obj_name, shown) = match obj {
         Some(obj) => (
@@ -83,10 +87,16 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
         |i| std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n")),
     )?;
 
-    let [frames_meanwhile, applying_frames] =
-        frames_while_loading(edits, &mut reloader, &mut renderer, |i| {
-            std::fs::write(&obj_path, format!("{obj_text}\n# drawn meanwhile {i}\n"))
-        })?;
+    let [frames_meanwhile, applying_frames] = frames_while_loading(
+        [
+            "frame while the OBJ is parsed again",
+            "the frame that applies the parsed OBJ",
+        ],
+        edits,
+        &mut reloader,
+        &mut renderer,
+        |i| std::fs::write(&obj_path, format!("{obj_text}\n# drawn meanwhile {i}\n")),
+    )?;
 
     let mut table = format!(
         "reload latency: {} ({triangles} triangles), 800x600 4x MSAA on {}\n\
@@ -111,6 +121,89 @@ pub fn reload_latency(obj: Option<&Path>, edits: usize) -> anyhow::Result<String
             &applying_frames,
         ],
     );
+    table.push('\n');
+    table.push_str(&texture_edits(texture)?);
+    Ok(table)
+}
+
+/// The texture of [`texture_edits`]: its side in pixels, and how many times it is edited.
+#[derive(Clone, Copy, Debug)]
+pub struct TextureEdits {
+    pub side: u32,
+    pub edits: usize,
+}
+
+/// A hot reload of a large texture: the frames a viewer draws while a `side`² PNG on a quad
+/// loads again on the loader thread (read, decoded and averaged down there), the slowest of
+/// each edit and the frame that applies it, against the frame with no edit.
+fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<String> {
+    let dir = tempfile::tempdir()?;
+    let path = |name: &str| dir.path().join(name);
+    std::fs::write(
+        path("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         usemtl m\nf 1/1 2/2 3/3 4/4\n",
+    )?;
+    std::fs::write(path("quad.mtl"), "newmtl m\nKd 1 1 1\nmap_Kd map.png\n")?;
+    std::fs::write(
+        path("scene.ron"),
+        "Scene(camera: (eye: (0, 0, 2.5), target: (0, 0, 0)), color: Srgb,
+            lights: [Point(position: (0, 1, 2))], objects: [(obj: \"quad.obj\")])",
+    )?;
+    // Two versions, encoded once: each edit writes the one not there.
+    let versions = [0u32, 1].map(|version| {
+        let image = image::RgbaImage::from_fn(side, side, |x, y| {
+            let v = ((x ^ y) >> (version + 2)) as u8;
+            image::Rgba([v, (x >> 5) as u8, (y >> 5) as u8, 255])
+        });
+        let mut png = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new_with_quality(
+                &mut png,
+                image::codecs::png::CompressionType::Fast,
+                image::codecs::png::FilterType::Adaptive,
+            ),
+            &image,
+            side,
+            side,
+            image::ExtendedColorType::Rgba8,
+        )
+        .map(|()| png)
+    });
+    let [first, second] = versions;
+    let versions = [first?, second?];
+    std::fs::write(path("map.png"), &versions[0])?;
+
+    let mut world = World::new();
+    let gpu = Gpu::headless()?;
+    let scene_path = path("scene.ron");
+    let mut reloader = Reloader::start(&scene_path, gpu.asset_limits(), &mut world, || {});
+    if let Some(problems) = reloader.error() {
+        anyhow::bail!("{problems}");
+    }
+    let mut renderer = SceneRenderer::with_world(gpu, world, RenderSettings::sized(800, 600, 4))?;
+    renderer.render()?;
+    let baseline = unedited_frames(&mut renderer, edits)?;
+    let [frames_meanwhile, applying_frames] = frames_while_loading(
+        [
+            "frame while the texture is read again",
+            "the frame that applies the new texture",
+        ],
+        edits,
+        &mut reloader,
+        &mut renderer,
+        |i| std::fs::write(path("map.png"), &versions[(i + 1) % 2]),
+    )?;
+    let mut table = format!(
+        "texture edits: a {side}x{side} PNG on a quad, 800x600 4x MSAA\n\n\
+         | what | n | p50 ms | p95 ms | max ms | p50 / baseline | max / baseline |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+    );
+    write_rows(
+        &mut table,
+        &baseline,
+        &[&frames_meanwhile, &applying_frames],
+    );
     Ok(table)
 }
 
@@ -128,21 +221,22 @@ fn unedited_frames(renderer: &mut SceneRenderer, frames: usize) -> anyhow::Resul
     Ok(baseline)
 }
 
-/// The viewer's loop while a load runs on the loader thread, for each of `edits` OBJ edits
-/// made by `edit(i)`: apply what finished, draw. The slowest frame drawn before the parsed OBJ
-/// is applied, and the frame that applies it.
+/// The viewer's loop while a load runs on the loader thread, for each of `edits` edits made by
+/// `edit(i)`: apply what finished, draw. The slowest frame drawn before the load is applied, and
+/// the frame that applies it, named by `names`.
 fn frames_while_loading(
+    [meanwhile, applying]: [&str; 2],
     edits: usize,
     reloader: &mut Reloader,
     renderer: &mut SceneRenderer,
     mut edit: impl FnMut(usize) -> std::io::Result<()>,
 ) -> anyhow::Result<[Series; 2]> {
     let mut frames_meanwhile = Series {
-        name: "frame while the OBJ is parsed again (slowest of each edit)".into(),
+        name: format!("{meanwhile} (slowest of each edit)"),
         samples: Vec::new(),
     };
     let mut applying_frames = Series {
-        name: "the frame that applies the parsed OBJ".into(),
+        name: applying.into(),
         samples: Vec::new(),
     };
     for i in 0..edits {

@@ -152,7 +152,8 @@ pub struct ViewArgs {
 /// What `phong bench` measures.
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
-    /// Reload latency: file edit → change applied → frame drawn, p50 and p95.
+    /// Reload latency: file edit → change applied → frame drawn, p50 and p95; then the frames
+    /// drawn while an 8192x8192 texture is edited (at most 5 times) and loads again.
     Reload {
         /// The OBJ to load (its folder's files are copied to a temp folder) [default: the
         /// built-in Cornell box].

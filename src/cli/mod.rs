@@ -89,9 +89,14 @@ fn bench_command(what: BenchCommand, quick: bool) -> Result<(), Failure> {
     };
     check_bench_inputs(&named)?;
     let table = match what {
-        BenchCommand::Reload { obj, edits } => {
-            crate::bench::reload_latency(obj.as_deref(), if quick { 2 } else { edits })
-        }
+        BenchCommand::Reload { obj, edits } => crate::bench::reload_latency(
+            obj.as_deref(),
+            if quick { 2 } else { edits },
+            crate::bench::TextureEdits {
+                side: if quick { 1024 } else { 8192 },
+                edits: if quick { 2 } else { edits.min(5) },
+            },
+        ),
         BenchCommand::Load { files, triangles } => {
             crate::bench::obj_loading(&files, if quick { 20_000 } else { triangles })
         }

@@ -1,9 +1,93 @@
-//! Texture images as decoded pixels, ready to copy into a GPU texture.
+//! Texture images as decoded pixels, ready to copy into a GPU texture, with the mip chains
+//! made from them.
 
-/// Decoded RGBA8 pixels, rows top to bottom.
-#[derive(Clone, Debug, PartialEq)]
+use std::sync::{Arc, OnceLock};
+
+use crate::core::color::ColorMode;
+use crate::core::mipmaps;
+
+/// Decoded RGBA8 pixels, rows top to bottom. An image is not changed once made: parts share it
+/// behind an `Arc`, and its mip chains are kept with it.
+#[derive(Debug)]
 pub struct TextureImage {
     pub width: u32,
     pub height: u32,
     pub rgba: Vec<u8>,
+    /// The levels below the image (`mipmaps::smaller_levels`), averaged in linear light and as
+    /// stored: each made once, by the loader for the way the scene reads the image, and by an
+    /// upload only for another (after a switch of colour mode).
+    chains: [OnceLock<MipChain>; 2],
+}
+
+/// Every level of a mip chain after the first, in order, as RGBA8 rows.
+pub type MipChain = Arc<Vec<Vec<u8>>>;
+
+impl TextureImage {
+    pub fn new(width: u32, height: u32, rgba: Vec<u8>) -> Self {
+        Self {
+            width,
+            height,
+            rgba,
+            chains: Default::default(),
+        }
+    }
+
+    /// The levels below the image as `mode` averages them, made the first time they are asked
+    /// for.
+    pub fn mip_chain(&self, mode: ColorMode) -> MipChain {
+        self.chains[Self::chain_index(mode)]
+            .get_or_init(|| {
+                Arc::new(mipmaps::smaller_levels(
+                    self.width,
+                    self.height,
+                    &self.rgba,
+                    mode,
+                ))
+            })
+            .clone()
+    }
+
+    /// Whether the levels for `mode` are made already.
+    pub fn has_mip_chain(&self, mode: ColorMode) -> bool {
+        self.chains[Self::chain_index(mode)].get().is_some()
+    }
+
+    fn chain_index(mode: ColorMode) -> usize {
+        usize::from(mode == ColorMode::Srgb)
+    }
+}
+
+/// A copy is of the pixels: its chains are made again, should the copy's pixels change.
+impl Clone for TextureImage {
+    fn clone(&self) -> Self {
+        Self::new(self.width, self.height, self.rgba.clone())
+    }
+}
+
+/// Images are equal when their pixels are, whichever chains each has made.
+impl PartialEq for TextureImage {
+    fn eq(&self, other: &Self) -> bool {
+        (self.width, self.height, &self.rgba) == (other.width, other.height, &other.rgba)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chain_is_made_once_per_mode_and_not_carried_by_a_copy() {
+        let image = TextureImage::new(2, 2, [0, 64, 128, 255].repeat(4));
+        assert!(!image.has_mip_chain(ColorMode::Srgb));
+        let chain = image.mip_chain(ColorMode::Srgb);
+        assert_eq!(
+            *chain,
+            mipmaps::smaller_levels(2, 2, &image.rgba, ColorMode::Srgb)
+        );
+        assert!(Arc::ptr_eq(&chain, &image.mip_chain(ColorMode::Srgb)));
+        assert!(!image.has_mip_chain(ColorMode::Direct), "each mode its own");
+        let copy = image.clone();
+        assert_eq!(copy, image);
+        assert!(!copy.has_mip_chain(ColorMode::Srgb));
+    }
 }

@@ -54,6 +54,7 @@ use lexer::{RawCorner, Statement};
 use naming::Event;
 pub use naming::Reading;
 use pieces::Counts;
+pub(in crate::assets) use pieces::in_parallel;
 use stream::{AttributeLookup, PieceStart};
 
 /// What one OBJ file holds.

@@ -23,7 +23,6 @@ mod draws;
 mod instances;
 #[cfg(test)]
 mod layouts;
-mod mipmaps;
 mod pipelines;
 mod shadow_pass;
 mod shadows;

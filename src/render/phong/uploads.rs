@@ -4,11 +4,11 @@
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use wgpu::util::DeviceExt;
 
 use super::PhongRenderer;
 use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
+use crate::core::mipmaps;
 use crate::core::texture::TextureImage;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
 use crate::render::target::eight_bit_format;
@@ -166,11 +166,7 @@ impl PhongRenderer {
         if let Some(blank) = &self.blank {
             return blank.clone();
         }
-        let white = TextureImage {
-            width: 1,
-            height: 1,
-            rgba: vec![255; 4],
-        };
+        let white = TextureImage::new(1, 1, vec![255; 4]);
         let view = self.create_texture(&white, true);
         self.blank = Some(view.clone());
         view
@@ -220,36 +216,55 @@ impl PhongRenderer {
     }
 
     /// A colour image is stored as the scene's colour pipeline reads colour (sRGB-decoded in
-    /// Srgb mode); a data image (a specular map's strengths) as it is.
+    /// Srgb mode); a data image (a specular map's strengths) as it is. Its levels below come
+    /// from the image, where the loader made them off the frame thread.
     fn create_texture(&mut self, image: &TextureImage, colour: bool) -> wgpu::TextureView {
         let mode = if colour {
             self.color_mode
         } else {
             ColorMode::Direct
         };
-        let mut levels = image.rgba.clone();
-        for level in super::mipmaps::smaller_levels(image, mode) {
-            levels.extend(level);
-        }
-        let texture = self.gpu.device.create_texture_with_data(
-            &self.gpu.queue,
-            &wgpu::TextureDescriptor {
-                label: Some("map"),
-                size: wgpu::Extent3d {
-                    width: image.width,
-                    height: image.height,
+        let chain = image.mip_chain(mode);
+        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("map"),
+            size: wgpu::Extent3d {
+                width: image.width,
+                height: image.height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: mipmaps::level_count(image.width, image.height),
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: eight_bit_format(mode),
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let levels = std::iter::once(&image.rgba).chain(chain.iter());
+        for (level, texels) in (0u32..).zip(levels) {
+            let (width, height) = (
+                (image.width >> level).max(1),
+                (image.height >> level).max(1),
+            );
+            self.gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: level,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                texels,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(width * 4),
+                    rows_per_image: Some(height),
+                },
+                wgpu::Extent3d {
+                    width,
+                    height,
                     depth_or_array_layers: 1,
                 },
-                mip_level_count: super::mipmaps::level_count(image.width, image.height),
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: eight_bit_format(mode),
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            &levels,
-        );
+            );
+        }
         texture.create_view(&wgpu::TextureViewDescriptor::default())
     }
 }

@@ -1,13 +1,13 @@
-//! A texture's mip chain, built on upload: each level half the size of the one above (at least
-//! 1), each texel the mean of the texels above it that it covers (a 2x2 block, or 3 texels
-//! with a third of a texel's weight each side where a size is odd), averaged in linear light for
-//! an sRGB texture so a minified pattern keeps its brightness. Levels are kept in f32 until
+//! A texture's mip chain: each level half the size of the one above (at least 1), each texel
+//! the mean of the texels above it that it covers (a 2x2 block, or 3 texels with a third of a
+//! texel's weight each side where a size is odd), averaged in linear light for an sRGB texture
+//! so a minified pattern keeps its brightness. Levels are kept in f32 until
 //! each is stored, so rounding does not pile up down the chain; the first is read from the
 //! image's bytes as it is averaged, so no f32 copy of the whole image (16 bytes a texel: 4 GiB
-//! for a 16384-square texture) is ever made.
+//! for a 16384-square texture) is ever made. Pure image arithmetic: the loader builds a scene's
+//! chains as it reads the images (`TextureImage::mip_chain`), so no frame waits on one.
 
 use crate::core::color::{ColorMode, linear_to_srgb, srgb_to_linear};
-use crate::core::texture::TextureImage;
 
 /// How many levels a `width` x `height` texture has, down to 1x1.
 pub fn level_count(width: u32, height: u32) -> u32 {
@@ -33,8 +33,8 @@ fn footprints(n: usize) -> Vec<Vec<(usize, f32)>> {
         .collect()
 }
 
-/// Every level after the first, in order, as RGBA8 rows.
-pub fn smaller_levels(image: &TextureImage, color: ColorMode) -> Vec<Vec<u8>> {
+/// Every level after the first of a `width` x `height` RGBA8 image, in order, as RGBA8 rows.
+pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) -> Vec<Vec<u8>> {
     // Each byte's linear value, looked up: alpha is coverage, never sRGB-encoded.
     let linear = |channel: usize| -> [f32; 256] {
         std::array::from_fn(|v| {
@@ -61,19 +61,19 @@ pub fn smaller_levels(image: &TextureImage, color: ColorMode) -> Vec<Vec<u8>> {
             .collect()
     };
     let mut levels = Vec::new();
-    if level_count(image.width, image.height) < 2 {
+    if level_count(width, height) < 2 {
         return levels;
     }
-    let bytes = &image.rgba;
+    let bytes = rgba;
     let first = |i: usize| {
         let table = if i % 4 < 3 { &colour } else { &alpha };
         table[usize::from(bytes[i])]
     };
-    let (mut above, mut width, mut height) =
-        average_down(first, image.width as usize, image.height as usize);
+    let (mut above, mut below_width, mut below_height) =
+        average_down(first, width as usize, height as usize);
     levels.push(encode(&above));
-    for _ in 2..level_count(image.width, image.height) {
-        (above, width, height) = average_down(|i| above[i], width, height);
+    for _ in 2..level_count(width, height) {
+        (above, below_width, below_height) = average_down(|i| above[i], below_width, below_height);
         levels.push(encode(&above));
     }
     levels
@@ -115,24 +115,14 @@ mod tests {
         // A 4x2 image: black and white columns, then a red texel row.
         let (k, w, r) = ([0, 0, 0, 255], [255, 255, 255, 255], [255, 0, 0, 255]);
         let rgba = [k, w, k, w, r, r, r, r].concat();
-        let image = TextureImage {
-            width: 4,
-            height: 2,
-            rgba,
-        };
-        let direct = smaller_levels(&image, ColorMode::Direct);
+        let direct = smaller_levels(4, 2, &rgba, ColorMode::Direct);
         assert_eq!(direct.len(), 2);
         // Each 2x2 block: a black, a white and two red texels, averaged.
         assert_eq!(direct[0], [[191, 64, 64, 255], [191, 64, 64, 255]].concat());
         assert_eq!(direct[1], vec![191, 64, 64, 255]);
         // In linear light, a half-black, half-white block is 0.5 linear: 188 as sRGB, not 128.
-        let grey = TextureImage {
-            width: 2,
-            height: 1,
-            rgba: [k, w].concat(),
-        };
         assert_eq!(
-            smaller_levels(&grey, ColorMode::Srgb)[0],
+            smaller_levels(2, 1, &[k, w].concat(), ColorMode::Srgb)[0],
             vec![188, 188, 188, 255]
         );
     }
@@ -140,13 +130,9 @@ mod tests {
     #[test]
     fn odd_sizes_are_averaged_over_every_texel() {
         // 3x1 of 0, 90, 255: its one texel below is their mean, 115.
-        let row = TextureImage {
-            width: 3,
-            height: 1,
-            rgba: [[0, 0, 0, 255], [90, 90, 90, 255], [255, 255, 255, 255]].concat(),
-        };
+        let row = [[0, 0, 0, 255], [90, 90, 90, 255], [255, 255, 255, 255]].concat();
         assert_eq!(
-            smaller_levels(&row, ColorMode::Direct),
+            smaller_levels(3, 1, &row, ColorMode::Direct),
             [vec![115, 115, 115, 255]]
         );
         // 5x5 with one white texel among black: every level keeps the mean, 255 / 25 = 10.2,
@@ -156,12 +142,7 @@ mod tests {
         for texel in rgba.chunks_exact_mut(4) {
             texel[3] = 255;
         }
-        let square = TextureImage {
-            width: 5,
-            height: 5,
-            rgba,
-        };
-        let levels = smaller_levels(&square, ColorMode::Direct);
+        let levels = smaller_levels(5, 5, &rgba, ColorMode::Direct);
         assert_eq!(levels.len(), 2);
         let mean = |level: &[u8]| {
             let texels = level.len() / 4;
