@@ -126,7 +126,8 @@ pub fn reload_latency(
     Ok(table)
 }
 
-/// The texture of [`texture_edits`]: its side in pixels, and how many times it is edited.
+/// The texture edits `reload_latency` ends with: the side of the texture in pixels, and how
+/// many times it is written again.
 #[derive(Clone, Copy, Debug)]
 pub struct TextureEdits {
     pub side: u32,
