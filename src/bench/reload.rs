@@ -152,7 +152,7 @@ fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<S
             lights: [Point(position: (0, 1, 2))], objects: [(obj: \"quad.obj\")])",
     )?;
     // Two versions, encoded once: each edit writes the one not there.
-    let versions = [0u32, 1].map(|version| {
+    let encoded = |version: u32| {
         let image = image::RgbaImage::from_fn(side, side, |x, y| {
             let v = ((x ^ y) >> (version + 2)) as u8;
             image::Rgba([v, (x >> 5) as u8, (y >> 5) as u8, 255])
@@ -170,9 +170,8 @@ fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<S
             image::ExtendedColorType::Rgba8,
         )
         .map(|()| png)
-    });
-    let [first, second] = versions;
-    let versions = [first?, second?];
+    };
+    let versions = [encoded(0)?, encoded(1)?];
     std::fs::write(path("map.png"), &versions[0])?;
 
     let mut world = World::new();

@@ -1,11 +1,11 @@
 //! A texture's mip chain: each level half the size of the one above (at least 1), each texel
 //! the mean of the texels above it that it covers (a 2x2 block, or 3 texels with a third of a
 //! texel's weight each side where a size is odd), averaged in linear light for an sRGB texture
-//! so a minified pattern keeps its brightness. Levels are kept in f32 until
-//! each is stored, so rounding does not pile up down the chain; the first is read from the
-//! image's bytes as it is averaged, so no f32 copy of the whole image (16 bytes a texel: 4 GiB
-//! for a 16384-square texture) is ever made. Pure image arithmetic: the loader builds a scene's
-//! chains as it reads the images (`TextureImage::mip_chain`), so no frame waits on one.
+//! so a minified pattern keeps its brightness. Levels are kept in f32 until each is stored, so
+//! rounding does not pile up down the chain; the first is read from the image's bytes as it is
+//! averaged, so no f32 copy of the whole image (16 bytes a texel: 4 GiB for a 16384-square
+//! texture) is ever made. Pure image arithmetic: the loader builds a scene's chains as it reads
+//! the images (`TextureImage::mip_chain`), so no frame waits on one.
 
 use crate::core::color::{ColorMode, linear_to_srgb, srgb_to_linear};
 
@@ -64,10 +64,9 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
     if level_count(width, height) < 2 {
         return levels;
     }
-    let bytes = rgba;
     let first = |i: usize| {
         let table = if i % 4 < 3 { &colour } else { &alpha };
-        table[usize::from(bytes[i])]
+        table[usize::from(rgba[i])]
     };
     let (mut above, mut below_width, mut below_height) =
         average_down(first, width as usize, height as usize);

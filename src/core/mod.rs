@@ -1,7 +1,8 @@
 //! Plain types and maths every other layer shares: transforms and draw matrices, materials and
-//! where they came from, mesh data, texture images and their mip chains, the colour mode, animation curves, the
-//! camera controller, the lighting model (shading, light count), input errors, the filter that
-//! says a repeating message once, and the one way text reaches a terminal.
+//! where they came from, mesh data, texture images and their mip chains, the colour mode,
+//! animation curves, the camera controller, the lighting model (shading, light count), input
+//! errors, the filter that says a repeating message once, and the one way text reaches a
+//! terminal.
 //!
 //! The bottom layer: it imports nothing else of phong, holds no files, no World and no GPU
 //! objects, so every type here can be built and tested on its own (the spirit of rend3's

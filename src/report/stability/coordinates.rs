@@ -5,7 +5,6 @@
 use super::Case;
 use super::probe::{CAMERA, CUBE, LIGHT, QUAD, ensure, matches_reference, object, probe, scene};
 use crate::ecs::components::Light;
-use crate::reference::{ReferenceSettings, render_reference};
 
 pub(super) fn huge_coordinates() -> Case {
     Case {
@@ -58,15 +57,7 @@ pub(super) fn far_from_the_origin() -> Case {
                 scene(&camera, &light, &cube)
             };
             let mut origin = probe(gpu, &[("c.obj", CUBE)], &at(0.0), (64, 64), 0.0)?;
-            let edges = render_reference(
-                &mut origin.world,
-                ReferenceSettings {
-                    width: 64,
-                    height: 64,
-                    samples_per_axis: 2,
-                },
-            )
-            .edges;
+            let edges = origin.reference(2).edges;
             let mut worst = 0.0f32;
             for offset in [1e5, 1e7, 1e9] {
                 let far = probe(gpu, &[("c.obj", CUBE)], &at(offset), (64, 64), 0.0)?;

@@ -7,10 +7,11 @@
 //! One table: `tests/stability.rs` makes a test of each case, `phong report --stability` prints
 //! them as rows, in the order [`cases`] lists them. Each case is a function in the file of what
 //! it stresses: `meshes` (faces and normals as files give them, and no mesh at all),
-//! `coordinates` (extreme sizes, distances, aspect and depth range, and shadows at both extremes), `lighting` (shininess, and
-//! lights at extreme places, strengths and counts), `transforms` (singular, mirrored, stretched
-//! and NaN transforms, and an animation's pose after 1e9 s) and `camera` (views it cannot take,
-//! and its smoothing over extreme frame times). `probe` is the harness they run on.
+//! `coordinates` (extreme sizes, distances, aspect and depth range, and shadows at both
+//! extremes), `lighting` (shininess, and lights at extreme places, strengths and counts),
+//! `transforms` (singular, mirrored, stretched and NaN transforms, and an animation's pose after
+//! 1e9 s) and `camera` (views it cannot take, and its smoothing over extreme frame times).
+//! `probe` is the harness they run on.
 
 mod camera;
 mod coordinates;
