@@ -41,6 +41,8 @@ struct Globals {
     view_proj: mat4x4<f32>,
     eye_high: vec4<f32>,
     eye_low: vec4<f32>,
+    // xy: one pixel across and up, in clip space.
+    pixel: vec4<f32>,
     lights: array<Light, MAX_LIGHTS>,
 }
 
@@ -390,6 +392,53 @@ fn fs_gouraud_textured(in: GouraudOutput, @builtin(front_facing) front_facing: b
 
 // The edges overlay (`--edges`): each triangle's outline, drawn through vs_main with the
 // triangles rasterized as lines, in one colour.
+// Segments and points (OBJ `l` and `p`) are unlit: their material's diffuse colour, times the
+// vertex colour where the mesh has them. A point is a square POINT_PIXELS wide on screen: its
+// vertex comes four times, `corner` (±1 across, ±1 up) telling the copies apart, each moved half
+// the width that way at the point's depth.
+const POINT_PIXELS: f32 = 3.0;
+
+struct UnlitOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) @interpolate(flat) surface: u32,
+    @location(1) color: vec3<f32>,
+}
+
+fn unlit(entity: Entity, position: vec3<f32>, color: vec3<f32>) -> UnlitOutput {
+    let clip = globals.view_proj * vec4<f32>(from_eye(entity, position), 1.0);
+    return UnlitOutput(clip, entity.surface, color);
+}
+
+fn square_corner(point: UnlitOutput, corner: vec2<f32>) -> UnlitOutput {
+    let offset = corner * (0.5 * POINT_PIXELS) * globals.pixel.xy * point.clip.w;
+    return UnlitOutput(point.clip + vec4<f32>(offset, 0.0, 0.0), point.surface, point.color);
+}
+
+@vertex
+fn vs_line(@location(0) position: vec3<f32>, entity: Entity) -> UnlitOutput {
+    return unlit(entity, position, vec3<f32>(1.0));
+}
+
+@vertex
+fn vs_line_colored(@location(0) position: vec3<f32>, @location(12) color: vec3<f32>, entity: Entity) -> UnlitOutput {
+    return unlit(entity, position, color);
+}
+
+@vertex
+fn vs_point(@location(0) position: vec3<f32>, @location(2) corner: vec2<f32>, entity: Entity) -> UnlitOutput {
+    return square_corner(unlit(entity, position, vec3<f32>(1.0)), corner);
+}
+
+@vertex
+fn vs_point_colored(@location(0) position: vec3<f32>, @location(2) corner: vec2<f32>, @location(12) color: vec3<f32>, entity: Entity) -> UnlitOutput {
+    return square_corner(unlit(entity, position, color), corner);
+}
+
+@fragment
+fn fs_unlit(in: UnlitOutput) -> @location(0) vec4<f32> {
+    return vec4<f32>(material_of(in.surface).diffuse.rgb * in.color, 1.0);
+}
+
 @fragment
 fn fs_edge() -> @location(0) vec4<f32> {
     return vec4<f32>(0.02, 0.02, 0.02, 1.0);

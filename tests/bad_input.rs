@@ -1,6 +1,6 @@
 //! The bad-input corpus: every folder of `tests/bad_input/` is a scene with the files it names,
 //! and its `expected` file holds exactly what loading it says: `ok`, each object's reading of
-//! its groups and each part's triangles and material, then its warnings; or every error, each
+//! its groups and each part's triangles (and segments and points) and material, then its warnings; or every error, each
 //! naming the file (and line and byte where there is one) and what is wrong, then the warnings. Files no repository
 //! can hold (a FIFO, a device) are made here.
 //!
@@ -101,10 +101,18 @@ fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> Strin
         Some([r, g, b]) => format!(" vertex colours, first ({r} {g} {b})"),
         None => String::new(),
     };
+    let unlit: String = [
+        (part.mesh.line_count(), "line segments"),
+        (part.mesh.point_count(), "points"),
+    ]
+    .into_iter()
+    .filter(|&(n, _)| n > 0)
+    .map(|(n, what)| format!(", {n} {what}"))
+    .collect();
     let material = &part.material;
     let rgb = |v: glam::Vec3| format!("({} {} {})", v.x, v.y, v.z);
     format!(
-        "  part {:?}: {} triangles, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}{colors}",
+        "  part {:?}: {} triangles{unlit}, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}{colors}",
         part.name,
         part.mesh.triangle_count(),
         material.name,

@@ -369,6 +369,117 @@ fn vertex_colours_multiply_ambient_and_diffuse_interpolated_across_the_face() {
     }
 }
 
+/// Where `p` lands on the screen of a [`SIZE`]² image from (0, 0, `eye_z`) looking at the
+/// origin, in pixels from the top left corner (pixel (x, y) covers x..x+1, y..y+1).
+fn on_screen(eye_z: f64, p: DVec3) -> (f64, f64) {
+    let half = (FOV_Y.to_radians() / 2.0).tan();
+    let ndc = |c: f64| c / ((eye_z - p.z) * half);
+    let size = f64::from(SIZE);
+    ((ndc(p.x) + 1.0) / 2.0 * size, (1.0 - ndc(p.y)) / 2.0 * size)
+}
+
+#[test]
+fn segments_and_points_are_drawn_unlit_where_they_project_hidden_behind_nearer_faces() {
+    // `l` and `p` elements in their material's diffuse colour whatever the light, a coloured
+    // point and segment in their vertex colour; a black quad nearer the eye hides the segment
+    // where it crosses it. Checked against the projection worked here: in each column the
+    // segment crosses, the pixel whose centre lies nearest it; a point, the pixels whose centres
+    // lie inside its 3-pixel square.
+    let plain = "v -0.8 0.3 0\nv 0.8 0.55 0\nv -0.5 -0.5 0\nv 0.35 -0.6 0\nl 1 2\np 3 4\n";
+    let tinted = "v 0 -0.25 0 1 0.5 0.25\nv -0.6 -0.8 0 1 0 0\nv 0.6 -0.8 0 1 0 0\np 1\nl 2 3\n";
+    let cover = "v 0.2 0.2 0.2\nv 0.5 0.2 0.2\nv 0.5 0.8 0.2\nv 0.2 0.8 0.2\nf 1 2 3 4\n";
+    let scene = format!(
+        "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0), fov_y: {FOV_Y}), background: (0.1, 0.1, 0.1),
+            lights: [Point(position: (0, 0, 1), ambient: (0.5, 0.5, 0.5), diffuse: (0.3, 0.3, 0.3), specular: (1, 1, 1), marker: false)],
+            objects: [
+                (obj: \"plain.obj\", material: Inline(ambient: (0.3, 0.3, 0.3), diffuse: (0.8, 0.6, 0.4), specular: (1, 1, 1))),
+                (obj: \"tinted.obj\", material: Inline(ambient: (0, 0, 0), diffuse: (1, 1, 1), specular: (0, 0, 0))),
+                (obj: \"cover.obj\", material: Inline(ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0, 0, 0))),
+            ])"
+    );
+    let dir = folder_with(&[
+        ("plain.obj", plain),
+        ("tinted.obj", tinted),
+        ("cover.obj", cover),
+        ("scene.ron", &scene),
+    ]);
+    let mut renderer = common::renderer(&load(&dir.path().join("scene.ron")), SIZE, SIZE, 1);
+    let image = renderer.render().unwrap();
+    assert_eq!(
+        renderer.world.resource::<PhongRenderer>().pipeline_count(),
+        5,
+        "the quad's, and segments and points each with and without vertex colours"
+    );
+    let background = [0.1; 3];
+    let kd = [0.8, 0.6, 0.4];
+    let at = |x: f64, y: f64, z: f64| on_screen(2.0, DVec3::new(x, y, z));
+    // Each segment: its ends on screen, its colour, and whether it passes behind the quad,
+    // which spans these columns.
+    let (cover_left, cover_right) = (at(0.2, 0.5, 0.2).0, at(0.5, 0.5, 0.2).0);
+    let segments = [
+        (at(-0.8, 0.3, 0.0), at(0.8, 0.55, 0.0), kd, true),
+        (
+            at(-0.6, -0.8, 0.0),
+            at(0.6, -0.8, 0.0),
+            [1.0, 0.0, 0.0],
+            false,
+        ),
+    ];
+    let (mut columns_checked, mut columns_hidden) = (0, 0);
+    for ((x0, y0), (x1, y1), color, behind) in segments {
+        for x in (x0 + 2.0) as u32..(x1 - 2.0) as u32 {
+            let centre = f64::from(x) + 0.5;
+            let y = y0 + (centre - x0) / (x1 - x0) * (y1 - y0);
+            if (y - y.round()).abs() < 0.1 {
+                continue; // between two rows: either may be drawn
+            }
+            let hidden = behind && centre > cover_left + 1.0 && centre < cover_right - 1.0;
+            let near = (centre - cover_left).abs() < 1.0 || (centre - cover_right).abs() < 1.0;
+            if behind && near {
+                continue;
+            }
+            let expected = if hidden { [0.0; 3] } else { color };
+            let what = format!("segment to ({x1:.1}, {y1:.1}) at column {x}");
+            assert_close(pixel(&image, x, y as u32), expected, ONE_LEVEL, &what);
+            columns_checked += 1;
+            columns_hidden += usize::from(hidden);
+        }
+    }
+    assert!(
+        columns_checked > 80 && columns_hidden > 5,
+        "{columns_checked} columns checked, {columns_hidden} hidden"
+    );
+    let points = [
+        (at(-0.5, -0.5, 0.0), kd),
+        (at(0.35, -0.6, 0.0), kd),
+        (at(0.0, -0.25, 0.0), [1.0, 0.5, 0.25]),
+    ];
+    for ((sx, sy), color) in points {
+        let mut inside = 0;
+        for y in sy as u32 - 4..sy as u32 + 5 {
+            for x in sx as u32 - 4..sx as u32 + 5 {
+                let reach = (f64::from(x) + 0.5 - sx)
+                    .abs()
+                    .max((f64::from(y) + 0.5 - sy).abs());
+                let expected = if reach < 1.25 {
+                    inside += 1;
+                    color
+                } else if reach > 1.75 {
+                    background
+                } else {
+                    continue;
+                };
+                let what = format!("point at ({sx:.1}, {sy:.1}), pixel ({x}, {y})");
+                assert_close(pixel(&image, x, y), expected, ONE_LEVEL, &what);
+            }
+        }
+        assert!(
+            inside >= 4,
+            "{inside} pixels inside the point at ({sx:.1}, {sy:.1})"
+        );
+    }
+}
+
 #[test]
 fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
     // The quad lies in z = 0, so scaling z to 0 leaves it covering the centre: were it drawn,

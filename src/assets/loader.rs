@@ -246,8 +246,10 @@ impl Loader<'_> {
             Ok(file) => {
                 self.warnings.extend(file.warnings.iter().cloned());
                 if file.parts.is_empty() {
-                    self.warnings
-                        .push(InputError::new(path, "no faces: nothing to draw"));
+                    self.warnings.push(InputError::new(
+                        path,
+                        "no faces, lines or points: nothing to draw",
+                    ));
                 }
                 Some(file)
             }

@@ -67,10 +67,24 @@ pub struct LoadedScene {
 impl LoadedScene {
     /// The triangles of every part of every object.
     pub fn triangle_count(&self) -> usize {
+        self.sum_over_meshes(MeshData::triangle_count)
+    }
+
+    /// The line segments (of `l` elements) of every part of every object.
+    pub fn line_count(&self) -> usize {
+        self.sum_over_meshes(MeshData::line_count)
+    }
+
+    /// The points (of `p` elements) of every part of every object.
+    pub fn point_count(&self) -> usize {
+        self.sum_over_meshes(MeshData::point_count)
+    }
+
+    fn sum_over_meshes(&self, count: impl Fn(&MeshData) -> usize) -> usize {
         self.objects
             .iter()
             .flat_map(|o| &o.parts)
-            .map(|p| p.mesh.triangle_count())
+            .map(|p| count(&p.mesh))
             .sum()
     }
 }

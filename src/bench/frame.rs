@@ -181,7 +181,7 @@ impl OneDraw {
             .unwrap_or_default();
         let globals = GlobalsRaw::new(
             &camera,
-            size.0 as f32 / size.1 as f32,
+            size,
             lights.iter().map(|(light, at)| (light, *at, None)),
         );
         let (merged, surface, solid) = merged_in_world(world)?;

@@ -119,9 +119,9 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
                 let indices = (0..vertices.len() as u32).collect();
                 return MeshData {
                     vertices,
-                    colors: Vec::new(),
                     indices,
                     has_uvs,
+                    ..MeshData::default()
                 };
             }
             let vertices = (0..mesh.positions.len() / 3)
@@ -133,9 +133,9 @@ fn tobj_meshes(path: &Path) -> anyhow::Result<Vec<MeshData>> {
                 .collect();
             MeshData {
                 vertices,
-                colors: Vec::new(),
                 indices: mesh.indices,
                 has_uvs,
+                ..MeshData::default()
             }
         })
         .collect())

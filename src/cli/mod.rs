@@ -377,11 +377,12 @@ fn check_command(scene: Option<&Path>, strict: bool) -> Result<(), Failure> {
     let triangles = loaded.triangle_count();
     let parts: usize = loaded.objects.iter().map(|o| o.parts.len()).sum();
     terminal::print(&format!(
-        "{}: ok ({}, {}, {}, {}, {})",
+        "{}: ok ({}, {}, {}{}, {}, {})",
         loaded.path.display(),
         tables::count(loaded.objects.len(), "object"),
         tables::count(parts, "part"),
         tables::count(triangles, "triangle"),
+        tables::lines_and_points(loaded.line_count(), loaded.point_count()),
         tables::count(loaded.desc.lights.len(), "light"),
         tables::count(loaded.warnings.len(), "warning"),
     ));

@@ -59,6 +59,16 @@ pub(super) fn count(n: usize, thing: &str) -> String {
     }
 }
 
+/// ", 7 line segments, 8 points" after a triangle count, each where there are any: nothing for
+/// a mesh of triangles alone.
+pub(super) fn lines_and_points(lines: usize, points: usize) -> String {
+    [(lines, "line segment"), (points, "point")]
+        .into_iter()
+        .filter(|&(n, _)| n > 0)
+        .map(|(n, thing)| format!(", {}", count(n, thing)))
+        .collect()
+}
+
 /// The scene's objects, one line per drawn entity (read from the World the scene spawns), the
 /// textures and their uses, then the lights as the scene file writes them. Numbers are shown to six
 /// significant digits: what the scene said, not its f32 rounding.
@@ -128,9 +138,10 @@ fn write_entities(out: &mut String, scene: &LoadedScene) {
         } else {
             ", vertex colours"
         };
+        let unlit = lines_and_points(mesh.line_count(), mesh.point_count());
         let _ = writeln!(
             out,
-            "{:<22} {:<16} {:>9}  {:<18} {}{colored}",
+            "{:<22} {:<16} {:>9}  {:<18} {}{colored}{unlit}",
             shown(&name.as_str()),
             shown(&object.map_or("", |o| o.0.as_str())),
             mesh.triangle_count(),

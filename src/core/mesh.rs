@@ -1,4 +1,5 @@
-//! Triangle meshes as plain CPU data, ready to copy into a vertex buffer.
+//! Meshes as plain CPU data, ready to copy into a vertex buffer: triangles, and the line
+//! segments and points an OBJ file's `l` and `p` elements draw.
 
 use std::collections::HashMap;
 
@@ -16,14 +17,20 @@ pub struct Vertex {
     pub uv: [f32; 2],
 }
 
-/// An indexed triangle list.
+/// An indexed triangle list, with line segments and points over the same vertices.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
     pub vertices: Vec<Vertex>,
     /// A colour per vertex (`v x y z r g b`), as written: it multiplies the ambient and diffuse
     /// colour. Empty for a mesh without colours, which then costs nothing for them.
     pub colors: Vec<[f32; 3]>,
+    /// The triangles, three vertex indices each.
     pub indices: Vec<u32>,
+    /// Line segments, two vertex indices each: drawn one pixel wide, unlit. Their vertices'
+    /// normals are a placeholder.
+    pub lines: Vec<u32>,
+    /// Points, one vertex index each: drawn as small squares on screen, unlit.
+    pub points: Vec<u32>,
     /// Whether any vertex carries real texture coordinates.
     pub has_uvs: bool,
 }
@@ -54,6 +61,19 @@ pub fn box_under(lo: Vec3, hi: Vec3, model: glam::DMat4) -> (glam::DVec3, glam::
 impl MeshData {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
+    }
+
+    pub fn line_count(&self) -> usize {
+        self.lines.len() / 2
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether it has no triangle, segment or point.
+    pub fn draws_nothing(&self) -> bool {
+        self.indices.is_empty() && self.lines.is_empty() && self.points.is_empty()
     }
 
     /// Makes vertices that are the same in every bit (position, normal, uv, colour) one,
@@ -89,7 +109,10 @@ impl MeshData {
         if kept.len() == self.vertices.len() {
             return;
         }
-        for index in &mut self.indices {
+        for index in (self.indices.iter_mut())
+            .chain(&mut self.lines)
+            .chain(&mut self.points)
+        {
             *index = became[*index as usize];
         }
         self.vertices = kept.iter().map(|&k| self.vertices[k as usize]).collect();

@@ -44,6 +44,37 @@ fn backends_from_env() -> Result<Option<wgpu::Backends>, RenderError> {
 }
 
 impl Gpu {
+    /// Writes `bytes` into `buffer`, made (larger, for `usage`) first where they do not fit; how
+    /// many buffers it made.
+    pub(crate) fn grow_and_write(
+        &self,
+        buffer: &mut Option<wgpu::Buffer>,
+        label: &str,
+        usage: wgpu::BufferUsages,
+        bytes: &[u8],
+    ) -> u64 {
+        let needed = bytes.len() as u64;
+        if needed == 0 {
+            return 0;
+        }
+        let mut made = 0;
+        if buffer.as_ref().is_none_or(|b| b.size() < needed) {
+            made = 1;
+            // Room to grow, within what one buffer of the device may hold.
+            let largest = self.device.limits().max_buffer_size;
+            *buffer = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: needed.next_power_of_two().min(largest).max(needed),
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        if let Some(buffer) = buffer {
+            self.queue.write_buffer(buffer, 0, bytes);
+        }
+        made
+    }
+
     /// A device for offscreen rendering. `WGPU_BACKEND` (vulkan, gl, ...) picks the backend;
     /// without it Vulkan (and Metal, DX12) is tried first and GL only when none answers, which
     /// also spares the logs the EGL probing noise on machines that have Vulkan.

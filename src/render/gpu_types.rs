@@ -40,6 +40,9 @@ pub struct GlobalsRaw {
     pub(crate) view_proj: [[f32; 4]; 4],
     pub(crate) eye_high: [f32; 4],
     pub(crate) eye_low: [f32; 4],
+    /// xy: how far one pixel reaches across and up, in clip space (2 / size), which a point's
+    /// square is measured in.
+    pub(crate) pixel: [f32; 4],
     pub(crate) lights: [LightRaw; MAX_LIGHTS],
 }
 
@@ -83,17 +86,21 @@ fn split(v: DVec3) -> (Vec3, Vec3) {
 }
 
 impl GlobalsRaw {
+    /// The globals of a frame of `size` pixels.
     pub fn new<'a>(
         camera: &Camera,
-        aspect: f32,
+        size: (u32, u32),
         lights: impl Iterator<Item = (&'a Light, DVec3, Option<ShadowSlot>)>,
     ) -> Self {
         let (eye_high, eye_low) = split(camera.eye);
         let (eye_high, eye_low) = (rgb(eye_high), rgb(eye_low));
+        let (width, height) = (size.0.max(1) as f32, size.1.max(1) as f32);
         let mut raw = Self {
-            view_proj: (camera.projection(aspect) * camera.view_rotation()).to_cols_array_2d(),
+            view_proj: (camera.projection(width / height) * camera.view_rotation())
+                .to_cols_array_2d(),
             eye_high,
             eye_low,
+            pixel: [2.0 / width, 2.0 / height, 0.0, 0.0],
             lights: [LightRaw::zeroed(); MAX_LIGHTS],
         };
         for (slot, (light, position, shadows)) in raw.lights.iter_mut().zip(lights) {

@@ -1,6 +1,7 @@
 //! Faces → one part's triangle mesh: polygons split into triangles (a fan where the fan lies
 //! inside the polygon, ear clipping in the polygon's plane where it would not), normals from the
-//! file or by Newell's method, and vertices shared where every attribute agrees.
+//! file or by Newell's method, and vertices shared where every attribute agrees. `l` and `p`
+//! elements go into the same mesh's segments and points.
 
 use std::collections::HashMap;
 
@@ -96,13 +97,7 @@ impl MeshBuilder {
                     index
                 }
             };
-            // Colours are per position, so a shared vertex already has its own; a new one gets
-            // its corner's (the ones before the file's first colour white).
-            let (vertices, colors) = (&self.mesh.vertices, &mut self.mesh.colors);
-            if colors.len() < vertices.len() && (corner.color.is_some() || !colors.is_empty()) {
-                colors.resize(vertices.len() - 1, [1.0; 3]);
-                colors.push(corner.color.unwrap_or([1.0; 3]));
-            }
+            self.color_new_vertex(corner);
             self.indices.push(index);
         }
         let corners = &self.indices;
@@ -123,6 +118,48 @@ impl MeshBuilder {
             FaceOutcome::NormalRepaired
         } else {
             FaceOutcome::Added
+        }
+    }
+
+    /// Adds an `l` element: a segment between each corner and the next.
+    pub fn add_polyline(&mut self, corners: &[Corner]) {
+        let first = self.mesh.vertices.len() as u32;
+        self.add_unlit_vertices(corners);
+        let last = self.mesh.vertices.len() as u32;
+        self.mesh
+            .lines
+            .extend((first..last - 1).flat_map(|k| [k, k + 1]));
+    }
+
+    /// Adds a `p` element: a point at each corner.
+    pub fn add_points(&mut self, corners: &[Corner]) {
+        let first = self.mesh.vertices.len() as u32;
+        self.add_unlit_vertices(corners);
+        let last = self.mesh.vertices.len() as u32;
+        self.mesh.points.extend(first..last);
+    }
+
+    /// A vertex for each corner of a line or point element: nothing lights or textures them,
+    /// so their normal and texture coordinate are placeholders.
+    fn add_unlit_vertices(&mut self, corners: &[Corner]) {
+        for corner in corners {
+            self.mesh.vertices.push(Vertex {
+                position: corner.position.1.to_array(),
+                normal: [0.0, 0.0, 1.0],
+                uv: [0.0, 0.0],
+            });
+            self.color_new_vertex(corner);
+        }
+    }
+
+    /// Gives the vertex just pushed, if it is new, its corner's colour. Colours are per
+    /// position, so a shared vertex already has its own; vertices made before the file's first
+    /// colour are white.
+    fn color_new_vertex(&mut self, corner: &Corner) {
+        let (vertices, colors) = (&self.mesh.vertices, &mut self.mesh.colors);
+        if colors.len() < vertices.len() && (corner.color.is_some() || !colors.is_empty()) {
+            colors.resize(vertices.len() - 1, [1.0; 3]);
+            colors.push(corner.color.unwrap_or([1.0; 3]));
         }
     }
 }

@@ -20,6 +20,10 @@ pub(super) enum Statement<'a> {
     Normal(Vec3),
     /// The corners as written; [`corners`] reads them.
     Face(&'a [u8]),
+    /// `l`: a polyline's corners as written (`v` or `v/vt`).
+    Line(&'a [u8]),
+    /// `p`: points as written.
+    Points(&'a [u8]),
     /// `g NAME` ("default" when no name is given).
     Group(Name<'a>),
     /// `o NAME`.
@@ -33,8 +37,8 @@ pub(super) enum Statement<'a> {
     /// `s N`: the smoothing group of the faces after it; `s off` and `s 0` are none (0).
     /// `None` for a group that is not a number.
     Smoothing(Option<u32>),
-    /// Any other statement, by its keyword: lines, points, free-form
-    /// geometry, extensions, or words that are not OBJ at all.
+    /// Any other statement, by its keyword: free-form geometry, extensions, or words that are
+    /// not OBJ at all.
     Other(&'a [u8]),
 }
 
@@ -103,6 +107,8 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
             Statement::Normal(Vec3::new(x, y, z))
         }
         b"f" => Statement::Face(rest),
+        b"l" => Statement::Line(rest),
+        b"p" => Statement::Points(rest),
         b"g" if rest.is_empty() => Statement::Group(Name::plain("default")),
         b"g" => Statement::Group(name(line, rest)),
         b"o" => Statement::Object(name(line, rest)),
@@ -135,12 +141,78 @@ pub(super) fn statement(line: &[u8]) -> Result<Statement<'_>, LineError> {
     })
 }
 
-/// The corners of a face's `rest`.
-pub(super) fn corners(rest: &[u8]) -> impl Iterator<Item = Result<RawCorner<'_>, String>> {
-    tokens(rest).map(raw_corner)
+/// The OBJ elements phong draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Element {
+    Face,
+    Line,
+    Points,
 }
 
-fn raw_corner(token: &[u8]) -> Result<RawCorner<'_>, String> {
+impl Element {
+    /// What errors and warnings call one.
+    pub fn noun(self) -> &'static str {
+        match self {
+            Element::Face => "face",
+            Element::Line => "line",
+            Element::Points => "point element",
+        }
+    }
+
+    pub fn fewest_corners(self) -> usize {
+        match self {
+            Element::Face => 3,
+            Element::Line => 2,
+            Element::Points => 1,
+        }
+    }
+}
+
+/// OBJ statements phong reads past: they draw no triangles, but they mark a file as OBJ.
+const OTHER_OBJ_STATEMENTS: &[&[u8]] = &[
+    b"vp",
+    b"cstype",
+    b"deg",
+    b"bmat",
+    b"step",
+    b"curv",
+    b"curv2",
+    b"surf",
+    b"parm",
+    b"trim",
+    b"hole",
+    b"scrv",
+    b"sp",
+    b"end",
+    b"con",
+    b"mg",
+    b"bevel",
+    b"c_interp",
+    b"d_interp",
+    b"lod",
+    b"usemap",
+    b"maplib",
+    b"shadow_obj",
+    b"trace_obj",
+    b"ctech",
+    b"stech",
+];
+
+/// Whether `keyword` is an OBJ statement phong reads past: it draws nothing, but marks a file
+/// as OBJ.
+pub(super) fn is_read_past(keyword: &[u8]) -> bool {
+    OTHER_OBJ_STATEMENTS.contains(&keyword)
+}
+
+/// The corners of an `element`'s `rest`, which errors name.
+pub(super) fn corners(
+    rest: &[u8],
+    element: Element,
+) -> impl Iterator<Item = Result<RawCorner<'_>, String>> {
+    tokens(rest).map(move |token| raw_corner(token, element.noun()))
+}
+
+fn raw_corner<'a>(token: &'a [u8], element: &str) -> Result<RawCorner<'a>, String> {
     let mut fields = token.split(|&b| b == b'/');
     let index = |field: &[u8], what: &str| -> Result<i64, String> {
         parse_index(field).ok_or_else(|| {
@@ -151,7 +223,7 @@ fn raw_corner(token: &[u8]) -> Result<RawCorner<'_>, String> {
                 "is not an integer"
             };
             format!(
-                "face vertex '{}': {what} index '{}' {kind}",
+                "{element} vertex '{}': {what} index '{}' {kind}",
                 String::from_utf8_lossy(token),
                 String::from_utf8_lossy(field)
             )
@@ -168,7 +240,7 @@ fn raw_corner(token: &[u8]) -> Result<RawCorner<'_>, String> {
     };
     if fields.next().is_some() {
         return Err(format!(
-            "face vertex '{}' has more than 3 indices",
+            "{element} vertex '{}' has more than 3 indices",
             String::from_utf8_lossy(token)
         ));
     }
@@ -283,7 +355,7 @@ mod tests {
         let Statement::Face(rest) = statement(b"f 1/2/3 -1//2 4 # a quad").unwrap() else {
             panic!("a face");
         };
-        let read: Vec<_> = corners(rest).map(Result::unwrap).collect();
+        let read: Vec<_> = corners(rest, Element::Face).map(Result::unwrap).collect();
         assert_eq!(
             read,
             [

@@ -1,4 +1,4 @@
-//! Wavefront OBJ → named parts of triangles: `lexer` reads each line into a statement, `naming`
+//! Wavefront OBJ → named parts of triangles, segments and points: `lexer` reads each line into a statement, `naming`
 //! decides which part every run of faces belongs to, and `builder` turns the faces into meshes
 //! as they are read; `stream` cuts the file into pieces as it is read, so that the cores share
 //! the reading (`pieces` holds the two passes over a piece).
@@ -10,7 +10,8 @@
 //! these.
 //!
 //! # Parts
-//! A part is a run of faces with one name and one material; it becomes one entity. Faces that
+//! A part is a run of elements (faces, `l` polylines, `p` points) with one name and one
+//! material; it becomes one entity. Faces that
 //! never get a name take the file's stem. Runs with the same name, material and preset are
 //! merged into one part.
 //!
@@ -50,7 +51,7 @@ use crate::core::error::InputError;
 use crate::core::mesh::MeshData;
 use crate::scene::{Groups, Normals};
 use builder::{FaceOutcome, MeshBuilder, NormalRule};
-use lexer::{RawCorner, Statement};
+use lexer::{Element, RawCorner, Statement};
 use naming::Event;
 pub use naming::Reading;
 use pieces::Counts;
@@ -294,38 +295,6 @@ struct Run {
     face_count: usize,
 }
 
-/// OBJ statements phong reads past: they draw no triangles, but they mark a file as OBJ.
-const OTHER_OBJ_STATEMENTS: &[&[u8]] = &[
-    b"l",
-    b"p",
-    b"vp",
-    b"cstype",
-    b"deg",
-    b"bmat",
-    b"step",
-    b"curv",
-    b"curv2",
-    b"surf",
-    b"parm",
-    b"trim",
-    b"hole",
-    b"scrv",
-    b"sp",
-    b"end",
-    b"con",
-    b"mg",
-    b"bevel",
-    b"c_interp",
-    b"d_interp",
-    b"lod",
-    b"usemap",
-    b"maplib",
-    b"shadow_obj",
-    b"trace_obj",
-    b"ctech",
-    b"stech",
-];
-
 /// What the second pass has made of the file so far: one piece's, or the pieces' joined.
 #[derive(Default)]
 struct ReadSoFar {
@@ -420,7 +389,7 @@ impl ReadSoFar {
             }
             part.mesh = Arc::new(mesh);
         }
-        parts.retain(|part| part.face_count > 0);
+        parts.retain(|part| !part.mesh.draws_nothing());
         ObjFile {
             parts,
             material_libraries: self.material_libraries,
@@ -470,8 +439,7 @@ impl<'a> Reader<'a> {
     }
 
     fn statement(&mut self, statement: Statement<'_>, line: usize) -> Result<(), LineError> {
-        if !matches!(statement, Statement::Other(keyword) if !OTHER_OBJ_STATEMENTS.contains(&keyword))
-        {
+        if !matches!(statement, Statement::Other(keyword) if !lexer::is_read_past(keyword)) {
             self.read.saw_a_statement = true;
         }
         if let Statement::Group(name)
@@ -489,6 +457,8 @@ impl<'a> Reader<'a> {
         match statement {
             Statement::Position(..) | Statement::TexCoord(_) | Statement::Normal(_) => {}
             Statement::Face(rest) => self.face(rest, line)?,
+            Statement::Line(rest) => self.line_or_points(Element::Line, rest, line)?,
+            Statement::Points(rest) => self.line_or_points(Element::Points, rest, line)?,
             Statement::Group(name) => events.push(Event::Group {
                 name: name.text.into_owned(),
                 line,
@@ -542,13 +512,19 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 
-    fn face(&mut self, rest: &[u8], line: usize) -> Result<(), LineError> {
+    /// The corners of an element's `rest`, resolved: an index into attributes the file has
+    /// none of (before this line) leaves that attribute out, with a warning, as trimesh leaves
+    /// it out; indices past those it has are errors.
+    fn corners(
+        &mut self,
+        element: Element,
+        rest: &[u8],
+        line: usize,
+    ) -> Result<Vec<Corner>, LineError> {
         let mut corners = std::mem::take(&mut self.corners);
         corners.clear();
-        // Indices into attributes the file has none of (before this line): that attribute is
-        // left out of the face, as trimesh leaves it out; indices past those it has are errors.
         let mut lacking: Vec<&str> = Vec::new();
-        for corner in lexer::corners(rest) {
+        for corner in lexer::corners(rest, element) {
             let mut corner = corner?;
             let mut lacks = |what| {
                 if !lacking.contains(&what) {
@@ -563,45 +539,84 @@ impl<'a> Reader<'a> {
                 corner.normal = None;
                 lacks("normals");
             }
-            corners.push(self.resolve(corner)?);
+            corners.push(self.resolve(corner, element)?);
         }
         if !lacking.is_empty() {
             self.read.warnings.push(InputError::at_line(
                 self.path,
                 line,
                 format!(
-                    "the face names {}, which the file has none of before it; read without them",
+                    "the {} names {}, which the file has none of before it; read without them",
+                    element.noun(),
                     lacking.join(" and ")
                 ),
             ));
         }
-        // Among good faces, as exporters leave one behind: dropped, as tobj and Blender drop it.
-        if corners.len() < 3 {
+        Ok(corners)
+    }
+
+    /// Whether an element with `count` corners has enough of them; warns that it is dropped
+    /// where it has not, as tobj and Blender drop a face of two among good ones.
+    fn enough_corners(&mut self, element: Element, count: usize, line: usize) -> bool {
+        let needed = element.fewest_corners();
+        if count < needed {
             self.read.warnings.push(InputError::at_line(
                 self.path,
                 line,
                 format!(
-                    "a face needs at least 3 vertices, this one has {}; dropped",
-                    corners.len()
+                    "a {} needs at least {needed} {}, this one has {count}; dropped",
+                    element.noun(),
+                    if needed == 1 { "vertex" } else { "vertices" },
                 ),
             ));
-            self.corners = corners;
-            return Ok(());
         }
-        // A face right after a face joins its run; after any naming line it starts one.
+        count >= needed
+    }
+
+    /// The run the element being read joins: the one before it, unless a naming line came
+    /// between, which starts one.
+    fn current_run(&mut self) -> &mut Run {
         if !matches!(self.read.events.last(), Some(Event::Faces { .. })) {
             self.read.events.push(Event::Faces {
                 run: self.runs.len(),
             });
             self.runs.push(Run::default());
         }
-        let run = self.runs.last_mut().expect("a run was just ensured");
+        self.runs.last_mut().expect("a run was just ensured")
+    }
+
+    /// An `l` or `p` element: its corners join the current run's mesh as segments or points.
+    fn line_or_points(
+        &mut self,
+        element: Element,
+        rest: &[u8],
+        line: usize,
+    ) -> Result<(), LineError> {
+        let corners = self.corners(element, rest, line)?;
+        if self.enough_corners(element, corners.len(), line) {
+            let builder = &mut self.current_run().builder;
+            match element {
+                Element::Line => builder.add_polyline(&corners),
+                _ => builder.add_points(&corners),
+            }
+        }
+        self.corners = corners;
+        Ok(())
+    }
+
+    fn face(&mut self, rest: &[u8], line: usize) -> Result<(), LineError> {
+        let corners = self.corners(Element::Face, rest, line)?;
+        if !self.enough_corners(Element::Face, corners.len(), line) {
+            self.corners = corners;
+            return Ok(());
+        }
         let rule = NormalRule {
             use_file: self.normals != Normals::Flat,
             smoothing_group: matches!(self.normals, Normals::Smooth(_))
                 .then_some(self.smoothing_group),
             unlit: self.unlit,
         };
+        let run = self.current_run();
         let outcome = run.builder.add_face(&corners, rule);
         if !matches!(outcome, FaceOutcome::NoArea) {
             run.face_count += 1;
@@ -622,12 +637,13 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 
-    fn resolve(&self, corner: RawCorner<'_>) -> Result<Corner, String> {
+    fn resolve(&self, corner: RawCorner<'_>, element: Element) -> Result<Corner, String> {
         let defined = &self.defined;
         let resolve = |index: i64, count: usize, what: &str| {
             resolve_index(index, count, what).map_err(|problem| {
                 format!(
-                    "face vertex '{}': {problem}",
+                    "{} vertex '{}': {problem}",
+                    element.noun(),
                     String::from_utf8_lossy(corner.token)
                 )
             })

@@ -217,6 +217,10 @@ fn joined_mesh(segments: Vec<MeshData>) -> MeshData {
         grow_for(&mut mesh.indices, segment.indices.len(), index_count);
         mesh.indices
             .extend(segment.indices.iter().map(|index| index + base));
+        mesh.lines
+            .extend(segment.lines.iter().map(|index| index + base));
+        mesh.points
+            .extend(segment.points.iter().map(|index| index + base));
         mesh.has_uvs |= segment.has_uvs;
     }
     mesh

@@ -271,6 +271,102 @@ fn soft_problems_read_on_with_a_warning_each() {
     assert!(error.to_string().starts_with("broken.obj:5: "), "{error}");
 }
 
+/// The positions of `indices`' vertices in `mesh`.
+fn positions_of(mesh: &MeshData, indices: &[u32]) -> Vec<[f32; 3]> {
+    (indices.iter())
+        .map(|&i| mesh.vertices[i as usize].position)
+        .collect()
+}
+
+#[test]
+fn lines_and_points_join_their_parts_mesh_as_segments_and_points() {
+    // A triangle, a closed polyline round it by negative indices and with texture coordinates
+    // (read past: nothing textures a line), and two points, in one group; then a group of a
+    // point alone.
+    let obj = parse(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nv 0 0 9 1 0 0\n\
+         g shape\nf 1 2 3\nl -4/1 -3/1 -2/1 -4/1\np 1 3\ng marker\np 4\n",
+    );
+    assert_eq!(names(&obj), ["shape", "marker"]);
+    let shape = &obj.parts[0].mesh;
+    assert_eq!((shape.triangle_count(), shape.line_count()), (1, 3));
+    assert_eq!(
+        positions_of(shape, &shape.lines),
+        [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0]
+        ]
+    );
+    assert_eq!(
+        positions_of(shape, &shape.points),
+        [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    );
+    let marker = &obj.parts[1].mesh;
+    assert_eq!(obj.parts[1].face_count, 0);
+    assert!(!marker.draws_nothing() && marker.triangle_count() == 0);
+    assert_eq!(positions_of(marker, &marker.points), [[0.0, 0.0, 9.0]]);
+    assert_eq!(
+        marker.colors,
+        [[1.0, 0.0, 0.0]],
+        "a point keeps its vertex colour"
+    );
+    assert!(obj.warnings.is_empty(), "{:?}", obj.warnings);
+}
+
+#[test]
+fn short_lines_are_dropped_with_a_warning_and_bad_indices_are_errors() {
+    let obj = parse("v 0 0 0\nv 1 0 0\nl 1\np\nl 1 2\n");
+    let warnings: Vec<String> = obj.warnings.iter().map(ToString::to_string).collect();
+    assert_eq!(
+        warnings,
+        [
+            "test.obj:3: a line needs at least 2 vertices, this one has 1; dropped",
+            "test.obj:4: a point element needs at least 1 vertex, this one has 0; dropped",
+        ]
+    );
+    assert_eq!(obj.parts[0].mesh.line_count(), 1);
+    for (text, message) in [
+        (
+            "v 0 0 0\nl 1 2\n",
+            "line vertex '2': vertex index 2 is out of range",
+        ),
+        (
+            "v 0 0 0\np 1 x\n",
+            "point element vertex 'x': vertex index 'x' is not an integer",
+        ),
+    ] {
+        let err = parse_obj(text.as_bytes(), Path::new("bad.obj"), Groups::Auto).unwrap_err();
+        assert_eq!(err.line, Some(2), "{text:?}");
+        assert!(err.message.contains(message), "{text:?}: {}", err.message);
+    }
+}
+
+#[test]
+fn welding_a_smoothed_part_keeps_its_segments_on_their_positions() {
+    let smooth = ReadOptions {
+        groups: Groups::Auto,
+        normals: Normals::Smooth(60.0),
+        unlit: false,
+    };
+    let text = format!("{QUAD}f 1 2 3\nf 1 3 4\nl 1 2 3 4\np 2\n");
+    let obj = read_as(text.as_bytes(), Path::new("test.obj"), smooth).unwrap();
+    let mesh = &obj.parts[0].mesh;
+    let corners: Vec<[f32; 3]> = [1, 2, 3, 4, 2]
+        .map(|k| {
+            let v = QUAD.lines().nth(k - 1).unwrap();
+            let n: Vec<f32> = v[2..].split(' ').map(|x| x.parse().unwrap()).collect();
+            [n[0], n[1], n[2]]
+        })
+        .to_vec();
+    let expected_lines: Vec<[f32; 3]> = [0, 1, 1, 2, 2, 3].iter().map(|&k| corners[k]).collect();
+    assert_eq!(positions_of(mesh, &mesh.lines), expected_lines);
+    assert_eq!(positions_of(mesh, &mesh.points), [corners[4]]);
+}
+
 #[test]
 fn a_stream_that_fails_part_way_is_an_error_naming_the_file() {
     // Several pieces in flight on the workers when the read fails: the reading stops, and

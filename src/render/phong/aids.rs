@@ -133,8 +133,7 @@ impl Aids {
     /// Writes this frame's grid (see [`grid_lines`]).
     pub fn write_grid(&mut self, gpu: &Gpu, lines: &[LineVertex]) {
         self.grid_vertices = lines.len() as u32;
-        super::grow_and_write(
-            gpu,
+        gpu.grow_and_write(
             &mut self.grid_lines,
             "grid lines",
             wgpu::BufferUsages::VERTEX,

@@ -6,6 +6,11 @@
 //! already held are copied on the GPU into the new buffers, only new ones come from the CPU,
 //! and no gap is left where a mesh went away.
 //!
+//! A mesh's triangles, segments and points lie one after another in the index buffer. A point
+//! is drawn as a small square on screen, so its vertex is held four times, after the mesh's
+//! own vertices, each copy with its corner in the texture coordinate (which nothing textures a
+//! point with); the square's two triangles index them.
+//!
 //! Where a mesh has vertex colours, a third buffer holds a colour for every vertex of the arena
 //! (white for meshes without), as lighting reads it in the scene's colour mode; a scene without
 //! coloured meshes makes none.
@@ -23,18 +28,30 @@ const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
 const INDEX_BYTES: u64 = std::mem::size_of::<u32>() as u64;
 const COLOR_BYTES: u64 = std::mem::size_of::<[f32; 3]>() as u64;
 
+/// A run of the index buffer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct IndexRun {
+    pub first: u32,
+    pub count: u32,
+}
+
 /// Where one mesh lies in the arena.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct GpuMesh {
     /// Its first vertex: its indices count from there.
     pub base_vertex: i32,
-    pub first_index: u32,
-    pub index_count: u32,
+    pub triangles: IndexRun,
+    /// Two indices a segment.
+    pub lines: IndexRun,
+    /// Six indices a point: the two triangles of its square.
+    pub points: IndexRun,
     /// The mesh's own bounds: what its entities' culling spheres and the shadow maps' fit are
     /// made from.
     pub bounds: Option<(Vec3, Vec3)>,
     /// Whether the mesh is solid ([`MeshData::is_solid`]): its draws may leave back faces out.
     pub solid: bool,
+    /// Whether it has vertex colours, which its draws read from the colour buffer.
+    pub colored: bool,
 }
 
 pub(super) struct ArenaBuffers {
@@ -69,9 +86,7 @@ impl MeshArena {
 
     /// Whether mesh `mesh` has vertex colours (and is drawn with them).
     pub fn has_colors(&self, mesh: u32) -> bool {
-        self.meshes
-            .get(mesh as usize)
-            .is_some_and(|(mesh, place)| place.is_some() && !mesh.colors.is_empty())
+        self.get(mesh).is_some_and(|place| place.colored)
     }
 
     /// Whether the arena holds vertex colours stored for another mode than `mode`.
@@ -187,9 +202,10 @@ impl MeshArena {
                 continue;
             };
             let vertex_at = place.base_vertex as u64 * VERTEX_BYTES;
-            let index_at = u64::from(place.first_index) * INDEX_BYTES;
-            let vertex_bytes = mesh.vertices.len() as u64 * VERTEX_BYTES;
-            let index_bytes = mesh.indices.len() as u64 * INDEX_BYTES;
+            let index_at = u64::from(place.triangles.first) * INDEX_BYTES;
+            let (vertex_count, index_count) = held_counts(mesh);
+            let vertex_bytes = vertex_count * VERTEX_BYTES;
+            let index_bytes = index_count * INDEX_BYTES;
             match (held.get(&Arc::as_ptr(mesh)), old) {
                 (Some(was), Some(old)) => {
                     let mut copy =
@@ -207,7 +223,7 @@ impl MeshArena {
                     );
                     copy(
                         &old.indices,
-                        u64::from(was.first_index) * INDEX_BYTES,
+                        u64::from(was.triangles.first) * INDEX_BYTES,
                         &buffers.indices,
                         index_at,
                         index_bytes,
@@ -224,6 +240,28 @@ impl MeshArena {
                         &buffers.indices,
                         index_at,
                         bytemuck::cast_slice(&mesh.indices),
+                    );
+                    let (corners, squares) = point_squares(mesh);
+                    let write_after = |buffer, at, bytes: &[u8]| {
+                        if !bytes.is_empty() {
+                            queue.write_buffer(buffer, at, bytes);
+                        }
+                    };
+                    let lines_at = index_at + mesh.indices.len() as u64 * INDEX_BYTES;
+                    write_after(
+                        &buffers.indices,
+                        lines_at,
+                        bytemuck::cast_slice(&mesh.lines),
+                    );
+                    write_after(
+                        &buffers.vertices,
+                        vertex_at + mesh.vertices.len() as u64 * VERTEX_BYTES,
+                        bytemuck::cast_slice(&corners),
+                    );
+                    write_after(
+                        &buffers.indices,
+                        lines_at + mesh.lines.len() as u64 * INDEX_BYTES,
+                        bytemuck::cast_slice(&squares),
                     );
                     written += 1;
                 }
@@ -246,8 +284,10 @@ fn write_colors(
     let mut all = Vec::new();
     for (mesh, place) in meshes {
         if place.is_some() {
+            let corners = mesh.points.iter().flat_map(|&k| [k as usize; 4]);
             all.extend(
                 (0..mesh.vertices.len())
+                    .chain(corners)
                     .map(|k| mode.linear(glam::Vec3::from(mesh.color(k))).to_array()),
             );
         }
@@ -269,9 +309,8 @@ fn lay_out(
     let places = wanted
         .iter()
         .map(|mesh| {
-            let vertices = mesh.vertices.len() as u64;
-            let indices = mesh.indices.len() as u64;
-            let needed = mesh.largest_buffer_bytes();
+            let (vertices, indices) = held_counts(mesh);
+            let needed = (vertices * VERTEX_BYTES).max(indices * INDEX_BYTES);
             if needed > limit {
                 problems.push(format!(
                     "a mesh of {vertices} vertices needs a {needed}-byte buffer, more than the {limit} bytes the device holds in one; it is not drawn"
@@ -289,12 +328,19 @@ fn lay_out(
                 return None;
             }
             let was = held.get(&Arc::as_ptr(mesh));
+            let run = |first: usize, count: usize| IndexRun {
+                first: (index_count as usize + first) as u32,
+                count: count as u32,
+            };
+            let (triangles, lines) = (mesh.indices.len(), mesh.lines.len());
             let place = GpuMesh {
                 base_vertex: vertex_count as i32,
-                first_index: index_count as u32,
-                index_count: indices as u32,
+                triangles: run(0, triangles),
+                lines: run(triangles, lines),
+                points: run(triangles + lines, 6 * mesh.points.len()),
                 bounds: was.map_or_else(|| mesh.bounds(), |was| was.bounds),
                 solid: was.map_or_else(|| mesh.is_solid(), |was| was.solid),
+                colored: !mesh.colors.is_empty(),
             };
             vertex_count += vertices;
             index_count += indices;
@@ -302,6 +348,36 @@ fn lay_out(
         })
         .collect();
     (places, vertex_count, index_count)
+}
+
+/// How many vertices and indices `mesh` takes in the arena: its own, and for each point four
+/// corners and the six indices of their square.
+fn held_counts(mesh: &MeshData) -> (u64, u64) {
+    let points = mesh.points.len() as u64;
+    (
+        mesh.vertices.len() as u64 + 4 * points,
+        (mesh.indices.len() + mesh.lines.len()) as u64 + 6 * points,
+    )
+}
+
+/// The corners of `mesh`'s point squares, which follow its vertices, and the indices of their
+/// triangles (counted, as the mesh's own, from its first vertex). A corner is its point's vertex
+/// with the corner's side, ±1 across and up, where the texture coordinate goes.
+fn point_squares(mesh: &MeshData) -> (Vec<Vertex>, Vec<u32>) {
+    const SIDES: [[f32; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+    let corners = (mesh.points.iter())
+        .flat_map(|&k| {
+            SIDES.map(|uv| Vertex {
+                uv,
+                ..mesh.vertices[k as usize]
+            })
+        })
+        .collect();
+    let first = mesh.vertices.len() as u32;
+    let squares = (0..mesh.points.len() as u32)
+        .flat_map(|k| [0, 1, 2, 0, 2, 3].map(|corner| first + 4 * k + corner))
+        .collect();
+    (corners, squares)
 }
 
 fn arena_buffer(gpu: &Gpu, label: &str, usage: wgpu::BufferUsages, bytes: u64) -> wgpu::Buffer {

@@ -1,5 +1,6 @@
 //! A pass's draw calls, worked out when what they draw changes and kept otherwise: one indexed
-//! draw per batch, from the mesh arena. Where the device takes indirect draws that name their
+//! draw per batch and kind of element its mesh has (triangles, segments, points), from the mesh
+//! arena; the segments and points after every batch's triangles, so a pipeline is bound once. Where the device takes indirect draws that name their
 //! first instance, each run of batches sharing pipeline and maps is one multi-draw, its
 //! arguments in a buffer; elsewhere each batch is a direct draw with its instances bound at
 //! their offset.
@@ -8,9 +9,9 @@ use std::ops::Range;
 
 use wgpu::util::DrawIndexedIndirectArgs;
 
-use super::arena::MeshArena;
+use super::BatchKey;
+use super::arena::{GpuMesh, IndexRun, MeshArena};
 use super::pipelines::{Sides, Variant};
-use super::{BatchKey, grow_and_write};
 use crate::core::material::Maps;
 use crate::render::Gpu;
 
@@ -24,6 +25,26 @@ pub(super) struct DrawGroup {
     pub maps: Option<Maps<u32>>,
     /// Its draws in [`DrawCalls`]' arguments.
     draws: Range<u32>,
+}
+
+/// Which of its meshes' elements a pass draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Elements {
+    /// What casts shadows.
+    Triangles,
+    /// Triangles, segments and points.
+    All,
+}
+
+/// What drawing `mesh` as `variant` draws: its triangles so, then its segments and points with
+/// their pipelines, which read the colour buffer where the mesh has colours. A run may be empty.
+pub(super) fn element_runs(variant: Variant, mesh: &GpuMesh) -> [(Variant, IndexRun); 3] {
+    let colored = mesh.colored;
+    [
+        (variant, mesh.triangles),
+        (Variant::Lines { colored }, mesh.lines),
+        (Variant::Points { colored }, mesh.points),
+    ]
 }
 
 #[derive(Default)]
@@ -45,45 +66,39 @@ impl DrawCalls {
     }
 
     /// Works the calls out again: a draw for each batch (its key, the faces it shows and its
-    /// run of the instance buffer) that has instances and a mesh in `arena`. Returns the
-    /// buffers made.
+    /// run of the instance buffer) that has instances and a mesh in `arena`, of each of the
+    /// mesh's `elements`. Returns the buffers made.
     pub fn rebuild(
         &mut self,
         gpu: &Gpu,
         multi_draw: bool,
         batches: impl Iterator<Item = (BatchKey, Sides, Range<u32>)>,
         arena: &MeshArena,
+        elements: Elements,
         made_for: (u64, u64),
     ) -> u64 {
         self.made_for = Some(made_for);
         self.args.clear();
         self.groups.clear();
-        for (key, sides, run) in batches {
-            let Some(mesh) = arena.get(key.mesh).filter(|_| !run.is_empty()) else {
-                continue;
-            };
-            let at = self.args.len() as u32;
-            match self.groups.last_mut() {
-                Some(group)
-                    if (group.variant, group.sides, group.maps)
-                        == (key.variant, sides, key.maps) =>
-                {
-                    group.draws.end = at + 1;
+        let drawn: Vec<(BatchKey, Sides, Range<u32>, &GpuMesh)> = batches
+            .filter(|(_, _, run)| !run.is_empty())
+            .filter_map(|(key, sides, run)| Some((key, sides, run, arena.get(key.mesh)?)))
+            .collect();
+        let kinds = if elements == Elements::All { 3 } else { 1 };
+        for kind in 0..kinds {
+            for (key, sides, run, mesh) in &drawn {
+                let (variant, indices) = element_runs(key.variant, mesh)[kind];
+                if indices.count == 0 {
+                    continue;
                 }
-                _ => self.groups.push(DrawGroup {
-                    variant: key.variant,
-                    sides,
-                    maps: key.maps,
-                    draws: at..at + 1,
-                }),
+                // Segments and points bind no maps, and have no back to leave out.
+                let (sides, maps) = if kind == 0 {
+                    (*sides, key.maps)
+                } else {
+                    (Sides::Both, None)
+                };
+                self.push(variant, sides, maps, mesh.base_vertex, indices, run.clone());
             }
-            self.args.push(DrawIndexedIndirectArgs {
-                index_count: mesh.index_count,
-                instance_count: run.len() as u32,
-                first_index: mesh.first_index,
-                base_vertex: mesh.base_vertex,
-                first_instance: run.start,
-            });
         }
         if !multi_draw {
             // `record` draws directly only while there is no argument buffer.
@@ -96,13 +111,44 @@ impl DrawCalls {
             .flat_map(|a| a.as_bytes())
             .copied()
             .collect();
-        grow_and_write(
-            gpu,
+        gpu.grow_and_write(
             &mut self.indirect,
             "draw arguments",
             wgpu::BufferUsages::INDIRECT,
             &bytes,
         )
+    }
+
+    /// Adds a draw of `indices` for the instances `run`, to the last group where it binds the
+    /// same.
+    fn push(
+        &mut self,
+        variant: Variant,
+        sides: Sides,
+        maps: Option<Maps<u32>>,
+        base_vertex: i32,
+        indices: IndexRun,
+        run: Range<u32>,
+    ) {
+        let at = self.args.len() as u32;
+        match self.groups.last_mut() {
+            Some(group) if (group.variant, group.sides, group.maps) == (variant, sides, maps) => {
+                group.draws.end = at + 1;
+            }
+            _ => self.groups.push(DrawGroup {
+                variant,
+                sides,
+                maps,
+                draws: at..at + 1,
+            }),
+        }
+        self.args.push(DrawIndexedIndirectArgs {
+            index_count: indices.count,
+            instance_count: run.len() as u32,
+            first_index: indices.first,
+            base_vertex,
+            first_instance: run.start,
+        });
     }
 
     /// How many instances the groups drawing `sides` hold.

@@ -78,7 +78,7 @@ fn check_layouts(source: &str) {
             cone,
             shadow
         ),
-        layout!(GlobalsRaw: view_proj, eye_high, eye_low, lights),
+        layout!(GlobalsRaw: view_proj, eye_high, eye_low, pixel, lights),
         layout!(MaterialRaw: ambient, diffuse, specular, emission),
     ];
     for (rust_name, size, fields) in rust {

@@ -48,7 +48,7 @@ use crate::ecs::components::{
     Camera, Light, LightMarker, MeshId, SceneLook, Surface, ViewAids, WorldMatrices,
 };
 use arena::MeshArena;
-use draws::DrawCalls;
+use draws::{DrawCalls, Elements};
 pub use pipelines::Lighting;
 // The one-draw path of `phong bench frame` draws with the engine's own shader, specialised as
 // the pass specialises it.
@@ -385,7 +385,7 @@ impl PhongRenderer {
             .copied()
             .unwrap_or_default();
         let (lights, shadow_layers) =
-            self.prepare_lights(world, camera.as_ref(), aspect, look.shading);
+            self.prepare_lights(world, camera.as_ref(), size, look.shading);
         self.update_draw_list(world);
         if let Some(camera) = &camera {
             self.cull(camera, aspect);
@@ -408,12 +408,12 @@ impl PhongRenderer {
 
     /// The scene's lights with their positions, and each one's shadow layers. The pipelines
     /// are specialised to them and shadow maps made to hold their layers; with a camera, the
-    /// globals (camera and lights) are written.
+    /// globals (camera and lights, for a frame of `size`) are written.
     fn prepare_lights(
         &mut self,
         world: &mut World,
         camera: Option<&Camera>,
-        aspect: f32,
+        size: (u32, u32),
         shading: Shading,
     ) -> (Vec<(Light, DVec3)>, Vec<Option<ShadowSlot>>) {
         let lights: Vec<(Light, DVec3)> = world
@@ -431,7 +431,7 @@ impl PhongRenderer {
         if let Some(camera) = camera {
             let globals = GlobalsRaw::new(
                 camera,
-                aspect,
+                size,
                 lights
                     .iter()
                     .zip(&shadow_layers)
@@ -458,10 +458,28 @@ impl PhongRenderer {
         for maps in colored {
             self.prepare_maps(maps);
         }
-        // Every batch's, in view or not, so one coming into view finds its pipeline built.
-        let mut wanted: Vec<(Variant, Sides)> = (self.draw_list.batches.iter())
-            .map(|batch| (batch.key.variant, self.draw_list.sides_from_outside(batch)))
-            .collect();
+        // Every batch's, in view or not, so one coming into view finds its pipeline built: for
+        // each kind of element its mesh has.
+        let mut wanted: Vec<(Variant, Sides)> = Vec::new();
+        for batch in &self.draw_list.batches {
+            let Some(mesh) = self.meshes.get(batch.key.mesh) else {
+                continue;
+            };
+            let sides = self.draw_list.sides_from_outside(batch);
+            let runs = draws::element_runs(batch.key.variant, mesh);
+            wanted.extend(
+                runs.into_iter()
+                    .filter(|(_, run)| run.count > 0)
+                    .map(|(variant, _)| {
+                        let sides = if variant.draws_triangles() {
+                            sides
+                        } else {
+                            Sides::Both
+                        };
+                        (variant, sides)
+                    }),
+            );
+        }
         wanted.sort_unstable();
         wanted.dedup();
         for (variant, sides) in wanted {
@@ -502,9 +520,14 @@ impl PhongRenderer {
                 };
                 (batch.key, sides, seen.instances.clone())
             });
-        self.stats.buffers +=
-            self.main_draws
-                .rebuild(&self.gpu, self.multi_draw, draws, &self.meshes, made_for);
+        self.stats.buffers += self.main_draws.rebuild(
+            &self.gpu,
+            self.multi_draw,
+            draws,
+            &self.meshes,
+            Elements::All,
+            made_for,
+        );
     }
 
     /// The main pass: `background`, then (with a camera) every visible batch with its pipeline
@@ -553,7 +576,7 @@ impl PhongRenderer {
         }
         if let Some(edges) = self.aids.edges().filter(|_| asked.edges) {
             pass.set_pipeline(edges);
-            for group in &self.main_draws.groups {
+            for group in (self.main_draws.groups.iter()).filter(|g| g.variant.draws_triangles()) {
                 self.main_draws.record(&mut pass, group, instances);
             }
         }
@@ -602,8 +625,13 @@ impl PhongRenderer {
             .iter(world)
             .filter_map(|(entity, mesh, surface, marker)| {
                 let slot = self.objects.slot_of.get(entity)?;
-                let colored = self.meshes.has_colors(mesh.0);
-                let maps = (colored || !surface.maps.is_empty())
+                // Maps are for triangles: segments and points alone take none.
+                let triangles = self
+                    .meshes
+                    .get(mesh.0)
+                    .is_some_and(|m| m.triangles.count > 0);
+                let colored = triangles && self.meshes.has_colors(mesh.0);
+                let maps = (triangles && (colored || !surface.maps.is_empty()))
                     .then(|| surface.maps.map(|_, t| Some(t.0)));
                 let variant = match (colored, maps.is_some()) {
                     (true, _) => Variant::Colored,
@@ -635,7 +663,7 @@ impl PhongRenderer {
             let per_instance = self
                 .meshes
                 .get(batch.key.mesh)
-                .map_or(0, |m| m.index_count / 3);
+                .map_or(0, |m| m.triangles.count / 3);
             batch.instances.len() * per_instance as usize
         };
         let solid_triangles: usize = (batches.iter().filter(|b| b.key.solid))
@@ -730,35 +758,4 @@ fn begin_main_pass<'e>(
         occlusion_query_set: None,
         multiview_mask: None,
     })
-}
-
-/// Writes `bytes` into `buffer`, made (larger, for `usage`) first where they do not fit; how
-/// many buffers it made.
-fn grow_and_write(
-    gpu: &Gpu,
-    buffer: &mut Option<wgpu::Buffer>,
-    label: &str,
-    usage: wgpu::BufferUsages,
-    bytes: &[u8],
-) -> u64 {
-    let needed = bytes.len() as u64;
-    if needed == 0 {
-        return 0;
-    }
-    let mut made = 0;
-    if buffer.as_ref().is_none_or(|b| b.size() < needed) {
-        made = 1;
-        // Room to grow, within what one buffer of the device may hold.
-        let largest = gpu.device.limits().max_buffer_size;
-        *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: needed.next_power_of_two().min(largest).max(needed),
-            usage: usage | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        }));
-    }
-    if let Some(buffer) = buffer {
-        gpu.queue.write_buffer(buffer, 0, bytes);
-    }
-    made
 }

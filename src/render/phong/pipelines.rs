@@ -37,18 +37,37 @@ pub(crate) fn shadowed_shader_source() -> String {
     )
 }
 
-/// Draws with the plain pipeline, the textured one, or the one for meshes with vertex colours
-/// (which binds the maps too, blank where a part has none, and the arena's colour buffer).
+/// Draws triangles with the plain pipeline, the textured one, or the one for meshes with vertex
+/// colours (which binds the maps too, blank where a part has none, and the arena's colour
+/// buffer); or a mesh's segments or points, unlit, with the colour buffer where the mesh has
+/// colours. The segment and point pipelines are built only for a scene that has them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(super) enum Variant {
     Untextured,
     Textured,
     Colored,
+    Lines { colored: bool },
+    Points { colored: bool },
 }
 
 impl Variant {
     pub fn binds_maps(self) -> bool {
-        self != Variant::Untextured
+        matches!(self, Variant::Textured | Variant::Colored)
+    }
+
+    /// Whether it draws a mesh's triangles, lit.
+    pub fn draws_triangles(self) -> bool {
+        matches!(
+            self,
+            Variant::Untextured | Variant::Textured | Variant::Colored
+        )
+    }
+
+    fn reads_colors(self) -> bool {
+        matches!(
+            self,
+            Variant::Colored | Variant::Lines { colored: true } | Variant::Points { colored: true }
+        )
     }
 }
 
@@ -299,7 +318,8 @@ impl PipelineLibrary {
             .variant
             .binds_maps()
             .then(|| self.texture_layout(device));
-        let shadows = key.shadowed.then(|| self.shadows(gpu));
+        // Segments and points are unlit: they read no shadow maps.
+        let shadows = (key.shadowed && key.variant.draws_triangles()).then(|| self.shadows(gpu));
         let shadow_layout = shadows.as_ref().map(|s| &s.main_layout);
         let layouts = [
             Some(&self.globals_layout),
@@ -320,28 +340,8 @@ impl PipelineLibrary {
             immediate_size: 0,
         });
         let module = shadows.as_ref().map_or(&self.shader, |s| &s.shader);
-        // An untextured part's vertices are read without their texture coordinates.
-        let (vertex_entry, fragment_entry, vertices) = match (key.lighting, key.variant) {
-            (Lighting::PerFragment, Variant::Untextured) => {
-                ("vs_main", "fs_untextured", untextured_vertex_layout())
-            }
-            (Lighting::PerFragment, Variant::Textured) => {
-                ("vs_textured", "fs_textured", vertex_layout())
-            }
-            (Lighting::PerVertex, Variant::Untextured) => {
-                ("vs_gouraud", "fs_gouraud_untextured", vertex_layout())
-            }
-            (Lighting::PerVertex, Variant::Textured) => {
-                ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
-            }
-            (Lighting::PerFragment, Variant::Colored) => {
-                ("vs_colored", "fs_colored", vertex_layout())
-            }
-            (Lighting::PerVertex, Variant::Colored) => {
-                ("vs_gouraud_colored", "fs_gouraud_textured", vertex_layout())
-            }
-        };
-        let colors = (key.variant == Variant::Colored).then(color_layout);
+        let (vertex_entry, fragment_entry, vertices) = entry_points(key.lighting, key.variant);
+        let colors = key.variant.reads_colors().then(color_layout);
         let constants = key.lights.constants();
         let specialised = wgpu::PipelineCompilationOptions {
             constants: &constants,
@@ -358,7 +358,10 @@ impl PipelineLibrary {
             },
             // Two-sided, the shader turns back faces' normals around; or front faces only.
             primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
+                topology: match key.variant {
+                    Variant::Lines { .. } => wgpu::PrimitiveTopology::LineList,
+                    _ => wgpu::PrimitiveTopology::TriangleList,
+                },
                 front_face: wgpu::FrontFace::Ccw,
                 cull_mode: (key.sides == Sides::Front).then_some(wgpu::Face::Back),
                 ..Default::default()
@@ -388,6 +391,56 @@ impl PipelineLibrary {
             multiview_mask: None,
             cache: None,
         })
+    }
+}
+
+/// The vertex and fragment entry points `variant` draws with in `lighting`, and the vertex
+/// buffer as they read it.
+fn entry_points(
+    lighting: Lighting,
+    variant: Variant,
+) -> (
+    &'static str,
+    &'static str,
+    wgpu::VertexBufferLayout<'static>,
+) {
+    // An untextured part's vertices are read without their texture coordinates.
+    match (lighting, variant) {
+        (Lighting::PerFragment, Variant::Untextured) => {
+            ("vs_main", "fs_untextured", untextured_vertex_layout())
+        }
+        (Lighting::PerFragment, Variant::Textured) => {
+            ("vs_textured", "fs_textured", vertex_layout())
+        }
+        (Lighting::PerVertex, Variant::Untextured) => {
+            ("vs_gouraud", "fs_gouraud_untextured", vertex_layout())
+        }
+        (Lighting::PerVertex, Variant::Textured) => {
+            ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
+        }
+        (Lighting::PerFragment, Variant::Colored) => ("vs_colored", "fs_colored", vertex_layout()),
+        (Lighting::PerVertex, Variant::Colored) => {
+            ("vs_gouraud_colored", "fs_gouraud_textured", vertex_layout())
+        }
+        (_, Variant::Lines { colored }) => (
+            if colored {
+                "vs_line_colored"
+            } else {
+                "vs_line"
+            },
+            "fs_unlit",
+            untextured_vertex_layout(),
+        ),
+        // A point's corner comes in the texture coordinate (see `arena`).
+        (_, Variant::Points { colored }) => (
+            if colored {
+                "vs_point_colored"
+            } else {
+                "vs_point"
+            },
+            "fs_unlit",
+            vertex_layout(),
+        ),
     }
 }
 

@@ -9,7 +9,7 @@ use glam::{DVec3, Mat4};
 
 use super::arena::MeshArena;
 use super::culling::{Frustum, seen_runs, sights};
-use super::draws::DrawCalls;
+use super::draws::{DrawCalls, Elements};
 use super::instances::{InstanceRecords, Sent};
 use super::pipelines::{Sides, Variant};
 use super::shadows::LayerSource;
@@ -192,6 +192,7 @@ impl LayerCasters {
             multi_draw,
             runs,
             meshes,
+            Elements::Triangles,
             (self.version, meshes.generation),
         );
         Sent {
