@@ -481,6 +481,90 @@ fn segments_and_points_are_drawn_unlit_where_they_project_hidden_behind_nearer_f
 }
 
 #[test]
+fn a_replaced_texture_is_streamed_over_frames_the_old_one_drawn_until_the_new_one_is_whole() {
+    use phong::core::texture::TextureImage;
+    use phong::ecs::components::Textures;
+    use std::sync::Arc;
+    // A hot reload hands the World a new image at the old one's place. Of the same size, it is
+    // written a share at a time, and every frame until it is whole draws the old one; of
+    // another size, it is another texture, written whole at once.
+    let tiny = {
+        let mut png = Vec::new();
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([255; 4]))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        png
+    };
+    let dir = folder_with(&[
+        ("quad.obj", &format!("mtllib quad.mtl\nusemtl m\n{QUAD_OBJ}")),
+        ("quad.mtl", "newmtl m\nKa 1 1 1\nKd 1 1 1\nmap_Kd tex.png\n"),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 2), target: (0, 0, 0)),
+                lights: [Point(position: (0, 0, 1), marker: false)], objects: [(obj: \"quad.obj\")])",
+        ),
+    ]);
+    std::fs::write(dir.path().join("tex.png"), tiny).unwrap();
+    let scene = load(&dir.path().join("scene.ron"));
+    let side = 256;
+    let solid = |side, rgb: [u8; 3]| {
+        let texel = [rgb[0], rgb[1], rgb[2], 255];
+        Arc::new(TextureImage::new(
+            side,
+            side,
+            texel.repeat((side * side) as usize),
+        ))
+    };
+    let place = |r: &mut SceneRenderer, image| r.world.resource_mut::<Textures>().0[0] = image;
+    let (old, new) = (solid(side, [200, 100, 50]), solid(side, [10, 20, 30]));
+    let settings = RenderSettings::sized(32, 32, 1);
+    let drawn_with = |image: &Arc<TextureImage>| {
+        let mut fresh = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+        place(&mut fresh, image.clone());
+        fresh.render().unwrap()
+    };
+    let (showing_old, showing_new) = (drawn_with(&old), drawn_with(&new));
+    assert!(showing_old != showing_new);
+
+    let mut renderer = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();
+    let share = 64 << 10;
+    renderer
+        .world
+        .resource_mut::<PhongRenderer>()
+        .set_stream_share(share);
+    place(&mut renderer, old.clone());
+    assert!(
+        renderer.render().unwrap() == showing_old,
+        "another size: drawn at once"
+    );
+    place(&mut renderer, new.clone());
+    let mut frames_showing_old = 0;
+    loop {
+        let frame = renderer.render().unwrap();
+        if frame != showing_old {
+            assert!(
+                frame == showing_new,
+                "frame {frames_showing_old}: neither image"
+            );
+            break;
+        }
+        frames_showing_old += 1;
+        let pending = renderer.world.resource::<PhongRenderer>().uploads_pending();
+        assert!(
+            pending && frames_showing_old < 100,
+            "the old image drawn with nothing to wait for"
+        );
+    }
+    // Every level, 4 bytes a texel: 256² and a third more.
+    let bytes: u64 = (0..9).map(|level| 4 * (256u64 >> level).pow(2)).sum();
+    assert!(
+        frames_showing_old >= bytes.div_ceil(share),
+        "{frames_showing_old} frames for {bytes} bytes at {share} a frame"
+    );
+    assert!(!renderer.world.resource::<PhongRenderer>().uploads_pending());
+}
+
+#[test]
 fn a_singular_transform_skips_the_part_and_the_rest_still_draws() {
     // The quad lies in z = 0, so scaling z to 0 leaves it covering the centre: were it drawn,
     // the centre would be ruby, not the green quad behind it.

@@ -9,7 +9,7 @@ use bevy_ecs::prelude::*;
 use super::{ms, percentile};
 use crate::assets::source::FileKind;
 use crate::reload::{ReloadOutcome, Reloader};
-use crate::render::{Gpu, RenderSettings, SceneRenderer};
+use crate::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// Latencies of one kind of edit, in milliseconds.
 struct Series {
@@ -87,10 +87,12 @@ pub fn reload_latency(
         |i| std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n")),
     )?;
 
-    let [frames_meanwhile, applying_frames] = frames_while_loading(
+    // An OBJ edit streams no image: the third series stays empty.
+    let [frames_meanwhile, applying_frames, _] = frames_while_loading(
         [
             "frame while the OBJ is parsed again",
             "the frame that applies the parsed OBJ",
+            "",
         ],
         edits,
         &mut reloader,
@@ -184,10 +186,11 @@ fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<S
     let mut renderer = SceneRenderer::with_world(gpu, world, RenderSettings::sized(800, 600, 4))?;
     renderer.render()?;
     let baseline = unedited_frames(&mut renderer, edits)?;
-    let [frames_meanwhile, applying_frames] = frames_while_loading(
+    let [frames_meanwhile, applying_frames, streaming_frames] = frames_while_loading(
         [
             "frame while the texture is read again",
             "the frame that applies the new texture",
+            "frame while it is streamed, the old one drawn",
         ],
         edits,
         &mut reloader,
@@ -202,7 +205,7 @@ fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<S
     write_rows(
         &mut table,
         &baseline,
-        &[&frames_meanwhile, &applying_frames],
+        &[&frames_meanwhile, &applying_frames, &streaming_frames],
     );
     Ok(table)
 }
@@ -222,15 +225,16 @@ fn unedited_frames(renderer: &mut SceneRenderer, frames: usize) -> anyhow::Resul
 }
 
 /// The viewer's loop while a load runs on the loader thread, for each of `edits` edits made by
-/// `edit(i)`: apply what finished, draw. The slowest frame drawn before the load is applied, and
-/// the frame that applies it, named by `names`.
+/// `edit(i)`: apply what finished, draw. The slowest frame drawn before the load is applied, the
+/// frame that applies it, and the slowest of the frames after it that stream its images (none
+/// where it brings none), named by `names`.
 fn frames_while_loading(
-    [meanwhile, applying]: [&str; 2],
+    [meanwhile, applying, streaming]: [&str; 3],
     edits: usize,
     reloader: &mut Reloader,
     renderer: &mut SceneRenderer,
     mut edit: impl FnMut(usize) -> std::io::Result<()>,
-) -> anyhow::Result<[Series; 2]> {
+) -> anyhow::Result<[Series; 3]> {
     let mut frames_meanwhile = Series {
         name: format!("{meanwhile} (slowest of each edit)"),
         samples: Vec::new(),
@@ -239,6 +243,11 @@ fn frames_while_loading(
         name: applying.into(),
         samples: Vec::new(),
     };
+    let mut streaming_frames = Series {
+        name: streaming.into(),
+        samples: Vec::new(),
+    };
+    let (mut streamed, mut edits_streamed) = (0, 0);
     for i in 0..edits {
         edit(i)?;
         let deadline = Instant::now() + Duration::from_secs(30);
@@ -259,6 +268,12 @@ fn frames_while_loading(
                 .any(|o| matches!(o, ReloadOutcome::Applied { .. }))
             {
                 applying_frames.samples.push(took);
+                let frames = stream_uploads(renderer)?;
+                streamed += frames.len();
+                edits_streamed += usize::from(!frames.is_empty());
+                streaming_frames
+                    .samples
+                    .extend(frames.into_iter().reduce(f64::max));
                 break;
             }
             slowest = slowest.max(took);
@@ -268,7 +283,27 @@ fn frames_while_loading(
         }
         frames_meanwhile.samples.push(slowest);
     }
-    Ok([frames_meanwhile, applying_frames])
+    if edits_streamed > 0 {
+        streaming_frames.name = format!(
+            "{streaming} (slowest of each edit; {:.1} frames an edit)",
+            streamed as f64 / edits_streamed as f64
+        );
+    }
+    Ok([frames_meanwhile, applying_frames, streaming_frames])
+}
+
+/// Draws until no image is left to stream; each frame's milliseconds.
+fn stream_uploads(renderer: &mut SceneRenderer) -> anyhow::Result<Vec<f64>> {
+    let mut frames = Vec::new();
+    while renderer.world.resource::<PhongRenderer>().uploads_pending() {
+        let started = Instant::now();
+        renderer.render()?;
+        frames.push(ms(started.elapsed()));
+        if frames.len() > 10_000 {
+            anyhow::bail!("an image still streams after 10,000 frames");
+        }
+    }
+    Ok(frames)
 }
 
 /// A row for the baseline and one for each of `others`, both ratios against the baseline's p50.

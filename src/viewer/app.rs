@@ -188,7 +188,8 @@ impl Viewer {
     }
 
     /// Whether the next frame must come without waiting for input: a scripted run, moving
-    /// animation, or a camera still gliding to where the user sent it.
+    /// animation, a camera still gliding to where the user sent it, or an image still written
+    /// over frames after a reload.
     pub fn wants_frames(&mut self) -> bool {
         let playing = !self.world.resource::<Playback>().is_paused()
             && self
@@ -205,6 +206,8 @@ impl Viewer {
             || gliding
             || self.pacing.previewed
             || self.input.fly_move() != Vec3::ZERO
+            || (self.world.get_resource::<PhongRenderer>())
+                .is_some_and(PhongRenderer::uploads_pending)
     }
 
     pub fn frame(&mut self) -> Result<FrameResult, ViewerError> {

@@ -27,6 +27,7 @@ mod pipelines;
 mod shadow_pass;
 mod shadows;
 mod slots;
+mod streams;
 mod uploads;
 
 use std::collections::HashMap;
@@ -181,8 +182,13 @@ pub struct PhongRenderer {
     /// The arena generation the slots' bounding spheres were made with: a reload that changes a
     /// mesh changes no entity, yet their spheres must follow the mesh.
     spheres_generation: u64,
-    /// The colour mode changed: every surface's maps are made again on the next upload.
+    /// The colour mode changed, or a streamed image became whole: every surface's maps are made
+    /// again on the next upload.
     maps_outdated: bool,
+    /// Images being written over frames, their stand-ins drawn meanwhile.
+    streams: Vec<streams::Stream>,
+    /// How many bytes of them a frame writes.
+    stream_share: u64,
 }
 
 impl PhongRenderer {
@@ -250,6 +256,8 @@ impl PhongRenderer {
             fresh: true,
             spheres_generation: 0,
             maps_outdated: false,
+            streams: Vec::new(),
+            stream_share: streams::BYTES_PER_FRAME,
         })
     }
 
@@ -273,6 +281,9 @@ impl PhongRenderer {
             for (_, image) in &mut self.textures {
                 image.forget_colour_copy();
             }
+            // A colour copy streamed in the old mode is of no use in the new one.
+            self.streams
+                .retain(|stream| stream.copy != GpuImage::copy_index(true));
             self.blank = None;
             self.map_groups.clear();
             self.maps_outdated = true;
@@ -283,6 +294,12 @@ impl PhongRenderer {
     pub fn with_lighting(mut self, lighting: Lighting) -> Self {
         self.pipelines.set_lighting(lighting);
         self
+    }
+
+    /// Chooses how many bytes of a replaced image a frame writes while its stand-in is drawn
+    /// (32 MB unless told): a frame writes at least a row.
+    pub fn set_stream_share(&mut self, bytes_per_frame: u64) {
+        self.stream_share = bytes_per_frame;
     }
 
     /// Chooses whether textures are filtered anisotropically (the default); before the first

@@ -5,13 +5,11 @@ use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
 
-use super::PhongRenderer;
+use super::{PhongRenderer, streams};
 use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
-use crate::core::mipmaps;
 use crate::core::texture::TextureImage;
 use crate::ecs::components::{MeshId, Meshes, Surface, Textures, WorldMatrices};
-use crate::render::target::eight_bit_format;
 
 /// How much the renderer has copied to the GPU and made there since it was made: what tests and
 /// benchmarks read to tell that unchanged data is not uploaded again and that a frame makes no
@@ -37,11 +35,14 @@ pub struct UploadStats {
 #[derive(Default)]
 pub(super) struct GpuImage {
     pub copies: [Option<Option<wgpu::TextureView>>; 2],
+    /// The copies of the image this one replaced in a reload, where it had them and was the
+    /// same size: drawn in their place while they are streamed (see `streams`).
+    stand_ins: [Option<wgpu::TextureView>; 2],
 }
 
 impl GpuImage {
     /// Where in `copies` the image read as colour (or as data) goes.
-    fn copy_index(colour: bool) -> usize {
+    pub fn copy_index(colour: bool) -> usize {
         usize::from(!colour)
     }
 
@@ -49,34 +50,26 @@ impl GpuImage {
     /// it.
     pub fn forget_colour_copy(&mut self) {
         self.copies[Self::copy_index(true)] = None;
+        self.stand_ins[Self::copy_index(true)] = None;
     }
-}
 
-/// Brings `uploaded` in step with `wanted`, by position: an entry whose `Arc` is already there
-/// is kept, any other is made by `upload`. Returns how many were uploaded.
-fn sync_by_identity<T, G>(
-    uploaded: &mut Vec<(Arc<T>, G)>,
-    wanted: &[Arc<T>],
-    mut upload: impl FnMut(&T) -> G,
-) -> u64 {
-    uploaded.truncate(wanted.len());
-    let mut count = 0;
-    for (i, item) in wanted.iter().enumerate() {
-        if uploaded
-            .get(i)
-            .is_some_and(|(known, _)| Arc::ptr_eq(known, item))
-        {
-            continue;
-        }
-        let entry = (item.clone(), upload(item));
-        count += 1;
-        if i < uploaded.len() {
-            uploaded[i] = entry;
-        } else {
-            uploaded.push(entry);
+    /// The entry of `image`, which replaces `replaced` (of `replaced_image`) at its place: its
+    /// copies stand in where the two are the same size, as an edited texture is. An image of
+    /// another size is another texture: drawing it meanwhile would show the wrong one.
+    fn replacing(image: &TextureImage, replaced_image: &TextureImage, replaced: GpuImage) -> Self {
+        let same_size =
+            (image.width, image.height) == (replaced_image.width, replaced_image.height);
+        let [colour, data] = [0, 1].map(|copy| {
+            let whole = replaced.copies[copy].clone().flatten();
+            whole
+                .or(replaced.stand_ins[copy].clone())
+                .filter(|_| same_size)
+        });
+        Self {
+            copies: [None, None],
+            stand_ins: [colour, data],
         }
     }
-    count
 }
 
 impl PhongRenderer {
@@ -87,13 +80,63 @@ impl PhongRenderer {
     }
 
     /// Keeps each image's GPU copies while the image stays; a new or changed image gets an
-    /// empty entry, which the maps that use it fill.
+    /// empty entry, which the maps that use it fill, with the copies of the one it replaced
+    /// standing in (see [`GpuImage::replacing`]).
     fn sync_textures(&mut self, textures: &Textures) {
         let mut kept = std::mem::take(&mut self.textures);
-        sync_by_identity(&mut kept, &textures.0, |_| GpuImage::default());
+        kept.truncate(textures.0.len());
+        for (i, image) in textures.0.iter().enumerate() {
+            match kept.get_mut(i) {
+                Some((known, _)) if Arc::ptr_eq(known, image) => {}
+                Some(entry) => {
+                    let replaced = std::mem::take(&mut entry.1);
+                    *entry = (
+                        image.clone(),
+                        GpuImage::replacing(image, &entry.0, replaced),
+                    );
+                    // A stream into the place is of an image no longer there.
+                    self.streams.retain(|stream| stream.image != i);
+                }
+                None => kept.push((image.clone(), GpuImage::default())),
+            }
+        }
+        self.streams.retain(|stream| stream.image < kept.len());
         self.textures = kept;
         // Groups name images by index, and the indices may now be other images.
         self.map_groups.clear();
+    }
+
+    /// Whether an image is still being written over frames: the frames after it must come,
+    /// still or not, until it is whole and drawn.
+    pub fn uploads_pending(&self) -> bool {
+        !self.streams.is_empty()
+    }
+
+    /// Writes this frame's share of the streamed images; an image now whole takes its
+    /// stand-in's place, and every set of maps is made again.
+    fn advance_streams(&mut self) {
+        let mut budget = self.stream_share;
+        let mut whole = Vec::new();
+        for (k, stream) in self.streams.iter_mut().enumerate() {
+            if budget == 0 {
+                break;
+            }
+            budget -= stream.advance(&self.gpu, budget).min(budget);
+            if stream.is_whole() {
+                whole.push(k);
+            }
+        }
+        for k in whole.into_iter().rev() {
+            let stream = self.streams.swap_remove(k);
+            let view = stream
+                .texture
+                .create_view(&wgpu::TextureViewDescriptor::default());
+            let entry = &mut self.textures[stream.image].1;
+            entry.copies[stream.copy] = Some(Some(view));
+            entry.stand_ins[stream.copy] = None;
+            self.map_groups.clear();
+            self.maps_outdated = true;
+        }
     }
 
     /// Makes the bind group of one set of maps, uploading the images it needs.
@@ -148,12 +191,23 @@ impl PhongRenderer {
     }
 
     /// The image at `index` on the GPU, as colour or as data, uploaded the first time; `None`
-    /// (reported) where the device cannot hold it.
+    /// (reported) where the device cannot hold it. Where a copy stands in for it, that is
+    /// drawn while the image is streamed.
     fn image_view(&mut self, index: u32, colour: bool) -> Option<wgpu::TextureView> {
         let (image, copies) = self.textures.get(index as usize)?;
         let copy = GpuImage::copy_index(colour);
         if let Some(made) = &copies.copies[copy] {
             return made.clone();
+        }
+        if let Some(stand_in) = copies.stand_ins[copy].clone() {
+            let place = (index as usize, copy);
+            if !self.streams.iter().any(|s| (s.image, s.copy) == place) {
+                let mode = self.mode(colour);
+                let stream = streams::Stream::new(&self.gpu, place, image.clone(), mode);
+                self.streams.push(stream);
+                self.stats.textures += 1;
+            }
+            return Some(stand_in);
         }
         let image = image.clone();
         let made = self.upload_texture(&image, colour);
@@ -215,56 +269,21 @@ impl PhongRenderer {
             .ok()
     }
 
-    /// A colour image is stored as the scene's colour pipeline reads colour (sRGB-decoded in
-    /// Srgb mode); a data image (a specular map's strengths) as it is. Its levels below come
-    /// from the image, where the loader made them off the frame thread.
-    fn create_texture(&mut self, image: &TextureImage, colour: bool) -> wgpu::TextureView {
-        let mode = if colour {
+    /// How an image is stored: as colour, the way the scene's colour pipeline reads colour
+    /// (sRGB-decoded in Srgb mode); as data (a specular map's strengths), as it is.
+    fn mode(&self, colour: bool) -> ColorMode {
+        if colour {
             self.color_mode
         } else {
             ColorMode::Direct
-        };
-        let chain = image.mip_chain(mode);
-        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("map"),
-            size: wgpu::Extent3d {
-                width: image.width,
-                height: image.height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: mipmaps::level_count(image.width, image.height),
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: eight_bit_format(mode),
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        let levels = std::iter::once(&image.rgba).chain(chain.iter());
-        for (level, texels) in (0u32..).zip(levels) {
-            let (width, height) = (
-                (image.width >> level).max(1),
-                (image.height >> level).max(1),
-            );
-            self.gpu.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: level,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                texels,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(width * 4),
-                    rows_per_image: Some(height),
-                },
-                wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-            );
         }
+    }
+
+    /// The image on the GPU, all its levels written now.
+    fn create_texture(&mut self, image: &TextureImage, colour: bool) -> wgpu::TextureView {
+        let mode = self.mode(colour);
+        let texture = streams::map_texture(&self.gpu, image, mode);
+        streams::write_whole(&self.gpu, &texture, image, mode);
         texture.create_view(&wgpu::TextureViewDescriptor::default())
     }
 }
@@ -301,6 +320,7 @@ pub fn upload_textures(
     if textures.0.is_empty() {
         return;
     }
+    renderer.advance_streams();
     let everything =
         textures.is_changed() || renderer.fresh || std::mem::take(&mut renderer.maps_outdated);
     if everything {
