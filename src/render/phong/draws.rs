@@ -1,9 +1,9 @@
 //! A pass's draw calls, worked out when what they draw changes and kept otherwise: one indexed
 //! draw per batch and kind of element its mesh has (triangles, segments, points), from the mesh
-//! arena; the segments and points after every batch's triangles, so a pipeline is bound once. Where the device takes indirect draws that name their
-//! first instance, each run of batches sharing pipeline and maps is one multi-draw, its
-//! arguments in a buffer; elsewhere each batch is a direct draw with its instances bound at
-//! their offset.
+//! arena, every batch's segments and points after all the triangles so each pipeline is bound
+//! once. Where the device takes indirect draws that name their first instance, each run of
+//! batches sharing pipeline and maps is one multi-draw, its arguments in a buffer; elsewhere
+//! each batch is a direct draw with its instances bound at their offset.
 
 use std::ops::Range;
 
@@ -92,7 +92,7 @@ impl DrawCalls {
                     continue;
                 }
                 // Segments and points bind no maps, and have no back to leave out.
-                let (sides, maps) = if kind == 0 {
+                let (sides, maps) = if variant.draws_triangles() {
                     (*sides, key.maps)
                 } else {
                     (Sides::Both, None)

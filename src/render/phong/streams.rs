@@ -6,7 +6,7 @@
 //!
 //! One frame still pays more: wgpu zero-fills a level before the first write that covers only
 //! part of it (WebGPU forbids reading what was never written, and wgpu tracks it per level). A
-//! GPU does that in well under a millisecond; lavapipe's is a CPU memset, 190 ms for an 8192²
+//! GPU does that in well under a millisecond; on lavapipe it is CPU work, 190 ms for an 8192²
 //! level 0. wgpu 30 cannot be told a texture will be written whole before it is read
 //! (`Texture::mark_externally_initialized` came later), and the ways round it measured worse
 //! here: copying the stand-in over the new texture first (230 ms), writing level 0 whole
