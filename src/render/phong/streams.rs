@@ -6,11 +6,12 @@
 //!
 //! One frame still pays more: wgpu zero-fills a level before the first write that covers only
 //! part of it (WebGPU forbids reading what was never written, and wgpu tracks it per level). A
-//! GPU does that in well under a millisecond; on lavapipe it is CPU work, 190 ms for an 8192²
-//! level 0. wgpu 30 cannot be told a texture will be written whole before it is read
-//! (`Texture::mark_externally_initialized` came later), and the ways round it measured worse
-//! here: copying the stand-in over the new texture first (230 ms), writing level 0 whole
-//! (370 ms), or a texture wgpu clears with a render pass (750 ms).
+//! GPU does that in well under a millisecond; on lavapipe it is CPU work, and the frame that
+//! starts an 8192² image took 200–240 ms against 40. wgpu 30 cannot be told a texture will be
+//! written whole before it is read (`Texture::mark_externally_initialized` came later), and the
+//! ways round it made a worse frame here: copying the stand-in over the new texture first
+//! (285 ms), writing level 0 whole (422 ms), or a texture wgpu clears with a render pass
+//! (792 ms).
 
 use std::sync::Arc;
 
