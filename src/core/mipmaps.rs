@@ -46,18 +46,19 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
         })
     };
     let (colour, alpha) = (linear(0), linear(3));
-    let encode = |level: &[f32]| -> Vec<u8> {
-        let byte = |v: f32, channel: usize| {
-            let v = match color {
-                ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
-                _ => f64::from(v),
-            };
-            (v * 255.0).round().clamp(0.0, 255.0) as u8
+    let byte = |v: f32, channel: usize| {
+        let v = match color {
+            ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
+            _ => f64::from(v),
         };
+        (v * 255.0).round().clamp(0.0, 255.0) as u8
+    };
+    let steps = [0, 3].map(|channel| ByteSteps::of(|v| byte(v, channel)));
+    let encode = |level: &[f32]| -> Vec<u8> {
         level
             .iter()
             .enumerate()
-            .map(|(i, &v)| byte(v, i % 4))
+            .map(|(i, &v)| steps[usize::from(i % 4 == 3)].byte(v))
             .collect()
     };
     let mut levels = Vec::new();
@@ -76,6 +77,35 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
         levels.push(encode(&above));
     }
     levels
+}
+
+/// Where a monotonic map from channel values to bytes steps up: for each byte from 1 to 255,
+/// the least value that it maps to that byte or above. A value's byte is then found among the
+/// 255 steps (8 comparisons) rather than worked out: `powf` and `round` were half the time of
+/// averaging an image down, and the bytes are the map's own, to the bit.
+struct ByteSteps([f32; 255]);
+
+impl ByteSteps {
+    fn of(byte: impl Fn(f32) -> u8) -> Self {
+        Self(std::array::from_fn(|below| {
+            let wanted = below as u8 + 1;
+            // Non-negative floats sort as their bits do: search the bits up to infinity.
+            let (mut lo, mut hi) = (0u32, f32::INFINITY.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if byte(f32::from_bits(mid)) >= wanted {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            f32::from_bits(lo)
+        }))
+    }
+
+    fn byte(&self, v: f32) -> u8 {
+        self.0.partition_point(|&step| step <= v) as u8
+    }
 }
 
 /// The level below a `width` x `height` one whose texel channel `i` (RGBA, row by row) is
@@ -124,6 +154,29 @@ mod tests {
             smaller_levels(2, 1, &[k, w].concat(), ColorMode::Srgb)[0],
             vec![188, 188, 188, 255]
         );
+    }
+
+    #[test]
+    fn bytes_found_among_the_steps_are_the_bytes_worked_out() {
+        for color in [ColorMode::Direct, ColorMode::Srgb] {
+            let byte = |v: f32| {
+                let v = match color {
+                    ColorMode::Srgb => linear_to_srgb(f64::from(v)),
+                    ColorMode::Direct => f64::from(v),
+                };
+                (v * 255.0).round().clamp(0.0, 255.0) as u8
+            };
+            let steps = ByteSteps::of(byte);
+            let spread = (0..=1_000_000).map(|k| k as f32 / 800_000.0 - 0.1);
+            // And each step with the floats on either side of it.
+            let at_steps = steps.0.iter().flat_map(|step| {
+                let bits = step.to_bits();
+                (bits.saturating_sub(3)..=bits + 3).map(f32::from_bits)
+            });
+            for v in spread.chain(at_steps).chain([f32::INFINITY, -0.0, 2.0]) {
+                assert_eq!(steps.byte(v), byte(v), "{color:?} at {v:e}");
+            }
+        }
     }
 
     #[test]
