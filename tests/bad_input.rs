@@ -1,8 +1,9 @@
 //! The bad-input corpus: every folder of `tests/bad_input/` is a scene with the files it names,
 //! and its `expected` file holds exactly what loading it says: `ok`, each object's reading of
-//! its groups and each part's triangles (and segments and points) and material, then its warnings; or every error, each
-//! naming the file (and line and byte where there is one) and what is wrong, then the warnings. Files no repository
-//! can hold (a FIFO, a device) are made here.
+//! its groups and each part's triangles (and segments and points) and material, then its
+//! warnings; or every error, each naming the file (and line and byte where there is one) and
+//! what is wrong, then the warnings. Files no repository can hold (a FIFO, a device) are made
+//! here.
 //!
 //! Each line is shown as a terminal shows it (control characters escaped). The `terminal-*`
 //! cases, whose names and paths hold bytes a terminal acts on, also keep in `printed` exactly

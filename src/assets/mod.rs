@@ -182,8 +182,8 @@ pub fn load_scene_with(
 
 /// Makes each image's mip chain as the scene's parts read it (colour maps in the scene's
 /// colour mode, data maps as stored), images over the cores: an upload then copies levels, and
-/// no frame waits while an 8192² image is averaged down (0.35 s of a core here). A chain outlives the
-/// load with its image, which the cache keeps while the file is unchanged.
+/// no frame waits while an 8192² image is averaged down (0.35 s of a core here). A chain
+/// outlives the load with its image, which the cache keeps while the file is unchanged.
 fn make_mip_chains(scene: &LoadedScene) {
     let mut wanted: Vec<(usize, ColorMode)> = scene
         .objects

@@ -1,7 +1,7 @@
-//! Wavefront OBJ → named parts of triangles, segments and points: `lexer` reads each line into a statement, `naming`
-//! decides which part every run of faces belongs to, and `builder` turns the faces into meshes
-//! as they are read; `stream` cuts the file into pieces as it is read, so that the cores share
-//! the reading (`pieces` holds the two passes over a piece).
+//! Wavefront OBJ → named parts of triangles, segments and points: `lexer` reads each line into
+//! a statement, `naming` decides which part every run of elements belongs to, and `builder`
+//! turns them into meshes as they are read; `stream` cuts the file into pieces as it is read,
+//! so that the cores share the reading (`pieces` holds the two passes over a piece).
 //!
 //! The statements are read here rather than through `tobj` because parts depend on *where* each
 //! `g` line sits among the faces (two conventions meet in real files, see `naming`), the original
