@@ -488,15 +488,8 @@ fn a_replaced_texture_is_streamed_over_frames_the_old_one_drawn_until_the_new_on
     // A hot reload hands the World a new image at the old one's place. Of the same size, it is
     // written a share at a time, and every frame until it is whole draws the old one; of
     // another size, it is another texture, written whole at once.
-    let tiny = {
-        let mut png = Vec::new();
-        image::RgbaImage::from_pixel(2, 2, image::Rgba([255; 4]))
-            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-            .unwrap();
-        png
-    };
     let dir = folder_with(&[
-        ("quad.obj", &format!("mtllib quad.mtl\nusemtl m\n{QUAD_OBJ}")),
+        ("quad.obj", MAPPED_QUAD_OBJ),
         ("quad.mtl", "newmtl m\nKa 1 1 1\nKd 1 1 1\nmap_Kd tex.png\n"),
         (
             "scene.ron",
@@ -504,10 +497,12 @@ fn a_replaced_texture_is_streamed_over_frames_the_old_one_drawn_until_the_new_on
                 lights: [Point(position: (0, 0, 1), marker: false)], objects: [(obj: \"quad.obj\")])",
         ),
     ]);
-    std::fs::write(dir.path().join("tex.png"), tiny).unwrap();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([255; 4]))
+        .save(dir.path().join("tex.png"))
+        .unwrap();
     let scene = load(&dir.path().join("scene.ron"));
     let side = 256;
-    let solid = |side, rgb: [u8; 3]| {
+    let solid = |rgb: [u8; 3]| {
         let texel = [rgb[0], rgb[1], rgb[2], 255];
         Arc::new(TextureImage::new(
             side,
@@ -516,7 +511,7 @@ fn a_replaced_texture_is_streamed_over_frames_the_old_one_drawn_until_the_new_on
         ))
     };
     let place = |r: &mut SceneRenderer, image| r.world.resource_mut::<Textures>().0[0] = image;
-    let (old, new) = (solid(side, [200, 100, 50]), solid(side, [10, 20, 30]));
+    let (old, new) = (solid([200, 100, 50]), solid([10, 20, 30]));
     let settings = RenderSettings::sized(32, 32, 1);
     let drawn_with = |image: &Arc<TextureImage>| {
         let mut fresh = SceneRenderer::new(Gpu::headless().unwrap(), &scene, settings).unwrap();

@@ -87,12 +87,11 @@ pub fn reload_latency(
         |i| std::fs::write(&obj_path, format!("{obj_text}\n# edit {i}\n")),
     )?;
 
-    // An OBJ edit streams no image: the third series stays empty.
-    let [frames_meanwhile, applying_frames, _] = frames_while_loading(
+    let [frames_meanwhile, applying_frames, streaming_frames] = frames_while_loading(
         [
             "frame while the OBJ is parsed again",
             "the frame that applies the parsed OBJ",
-            "",
+            "frame while its images are streamed",
         ],
         edits,
         &mut reloader,
@@ -121,6 +120,7 @@ pub fn reload_latency(
             &obj_edits,
             &frames_meanwhile,
             &applying_frames,
+            &streaming_frames,
         ],
     );
     table.push('\n');
@@ -138,7 +138,8 @@ pub struct TextureEdits {
 
 /// A hot reload of a large texture: the frames a viewer draws while a `side`² PNG on a quad
 /// loads again on the loader thread (read, decoded and averaged down there), the slowest of
-/// each edit and the frame that applies it, against the frame with no edit.
+/// each edit, the frame that applies it and the slowest of those that stream it to the GPU,
+/// against the frame with no edit.
 fn texture_edits(TextureEdits { side, edits }: TextureEdits) -> anyhow::Result<String> {
     let dir = tempfile::tempdir()?;
     let path = |name: &str| dir.path().join(name);
@@ -307,9 +308,11 @@ fn stream_uploads(renderer: &mut SceneRenderer) -> anyhow::Result<Vec<f64>> {
 }
 
 /// A row for the baseline and one for each of `others`, both ratios against the baseline's p50.
+/// A series with no samples (no image streamed after an OBJ edit) has no row.
 fn write_rows(table: &mut String, baseline: &Series, others: &[&Series]) {
     let base = baseline.percentile(50.0);
-    for series in std::iter::once(baseline).chain(others.iter().copied()) {
+    let others = others.iter().copied().filter(|s| !s.samples.is_empty());
+    for series in std::iter::once(baseline).chain(others) {
         let _ = writeln!(
             table,
             "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",

@@ -7,6 +7,8 @@
 //! texture) is ever made. Pure image arithmetic: the loader builds a scene's chains as it reads
 //! the images (`TextureImage::mip_chain`), so no frame waits on one.
 
+use std::sync::OnceLock;
+
 use crate::core::color::{ColorMode, linear_to_srgb, srgb_to_linear};
 
 /// How many levels a `width` x `height` texture has, down to 1x1.
@@ -45,15 +47,15 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
             }) as f32
         })
     };
+    let mut levels = Vec::new();
+    if level_count(width, height) < 2 {
+        return levels;
+    }
     let (colour, alpha) = (linear(0), linear(3));
-    let byte = |v: f32, channel: usize| {
-        let v = match color {
-            ColorMode::Srgb if channel < 3 => linear_to_srgb(f64::from(v)),
-            _ => f64::from(v),
-        };
-        (v * 255.0).round().clamp(0.0, 255.0) as u8
-    };
-    let steps = [0, 3].map(|channel| ByteSteps::of(|v| byte(v, channel)));
+    let steps = [
+        ByteSteps::of(color == ColorMode::Srgb),
+        ByteSteps::of(false),
+    ];
     let encode = |level: &[f32]| -> Vec<u8> {
         level
             .iter()
@@ -61,10 +63,6 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
             .map(|(i, &v)| steps[usize::from(i % 4 == 3)].byte(v))
             .collect()
     };
-    let mut levels = Vec::new();
-    if level_count(width, height) < 2 {
-        return levels;
-    }
     let first = |i: usize| {
         let table = if i % 4 < 3 { &colour } else { &alpha };
         table[usize::from(rgba[i])]
@@ -79,14 +77,31 @@ pub fn smaller_levels(width: u32, height: u32, rgba: &[u8], color: ColorMode) ->
     levels
 }
 
-/// Where a monotonic map from channel values to bytes steps up: for each byte from 1 to 255,
-/// the least value that it maps to that byte or above. A value's byte is then found among the
-/// 255 steps (8 comparisons) rather than worked out: `powf` and `round` were half the time of
-/// averaging an image down, and the bytes are the map's own, to the bit.
+/// The byte a channel value is stored as: sRGB-encoded for a colour channel of an sRGB image,
+/// as it is otherwise.
+fn stored_byte(v: f32, srgb: bool) -> u8 {
+    let v = if srgb {
+        linear_to_srgb(f64::from(v))
+    } else {
+        f64::from(v)
+    };
+    (v * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+/// Where [`stored_byte`] steps up: for each byte from 1 to 255, the least value stored as that
+/// byte or above. A value's byte is then found among the 255 steps (8 comparisons) rather than
+/// worked out: `powf` and `round` were half the time of averaging an image down, and the bytes
+/// are the same, to the bit.
 struct ByteSteps([f32; 255]);
 
 impl ByteSteps {
-    fn of(byte: impl Fn(f32) -> u8) -> Self {
+    /// The steps of sRGB-encoded bytes or of bytes as they are, found once for the process.
+    fn of(srgb: bool) -> &'static Self {
+        static STEPS: [OnceLock<ByteSteps>; 2] = [OnceLock::new(), OnceLock::new()];
+        STEPS[usize::from(srgb)].get_or_init(|| Self::find(|v| stored_byte(v, srgb)))
+    }
+
+    fn find(byte: impl Fn(f32) -> u8) -> Self {
         Self(std::array::from_fn(|below| {
             let wanted = below as u8 + 1;
             // Non-negative floats sort as their bits do: search the bits up to infinity.
@@ -158,15 +173,8 @@ mod tests {
 
     #[test]
     fn bytes_found_among_the_steps_are_the_bytes_worked_out() {
-        for color in [ColorMode::Direct, ColorMode::Srgb] {
-            let byte = |v: f32| {
-                let v = match color {
-                    ColorMode::Srgb => linear_to_srgb(f64::from(v)),
-                    ColorMode::Direct => f64::from(v),
-                };
-                (v * 255.0).round().clamp(0.0, 255.0) as u8
-            };
-            let steps = ByteSteps::of(byte);
+        for srgb in [false, true] {
+            let steps = ByteSteps::of(srgb);
             let spread = (0..=1_000_000).map(|k| k as f32 / 800_000.0 - 0.1);
             // And each step with the floats on either side of it.
             let at_steps = steps.0.iter().flat_map(|step| {
@@ -174,7 +182,7 @@ mod tests {
                 (bits.saturating_sub(3)..=bits + 3).map(f32::from_bits)
             });
             for v in spread.chain(at_steps).chain([f32::INFINITY, -0.0, 2.0]) {
-                assert_eq!(steps.byte(v), byte(v), "{color:?} at {v:e}");
+                assert_eq!(steps.byte(v), stored_byte(v, srgb), "sRGB {srgb} at {v:e}");
             }
         }
     }

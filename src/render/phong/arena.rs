@@ -230,39 +230,37 @@ impl MeshArena {
                     );
                 }
                 _ => {
-                    let queue = &gpu.queue;
-                    queue.write_buffer(
-                        &buffers.vertices,
-                        vertex_at,
-                        bytemuck::cast_slice(&mesh.vertices),
-                    );
-                    queue.write_buffer(
-                        &buffers.indices,
-                        index_at,
-                        bytemuck::cast_slice(&mesh.indices),
-                    );
                     let (corners, squares) = point_squares(mesh);
-                    let write_after = |buffer, at, bytes: &[u8]| {
-                        if !bytes.is_empty() {
-                            queue.write_buffer(buffer, at, bytes);
-                        }
-                    };
+                    let corners_at = vertex_at + mesh.vertices.len() as u64 * VERTEX_BYTES;
                     let lines_at = index_at + mesh.indices.len() as u64 * INDEX_BYTES;
-                    write_after(
-                        &buffers.indices,
-                        lines_at,
-                        bytemuck::cast_slice(&mesh.lines),
-                    );
-                    write_after(
-                        &buffers.vertices,
-                        vertex_at + mesh.vertices.len() as u64 * VERTEX_BYTES,
-                        bytemuck::cast_slice(&corners),
-                    );
-                    write_after(
-                        &buffers.indices,
-                        lines_at + mesh.lines.len() as u64 * INDEX_BYTES,
-                        bytemuck::cast_slice(&squares),
-                    );
+                    let squares_at = lines_at + mesh.lines.len() as u64 * INDEX_BYTES;
+                    let writes: [(&wgpu::Buffer, u64, &[u8]); 5] = [
+                        (
+                            &buffers.vertices,
+                            vertex_at,
+                            bytemuck::cast_slice(&mesh.vertices),
+                        ),
+                        (
+                            &buffers.vertices,
+                            corners_at,
+                            bytemuck::cast_slice(&corners),
+                        ),
+                        (
+                            &buffers.indices,
+                            index_at,
+                            bytemuck::cast_slice(&mesh.indices),
+                        ),
+                        (
+                            &buffers.indices,
+                            lines_at,
+                            bytemuck::cast_slice(&mesh.lines),
+                        ),
+                        (&buffers.indices, squares_at, bytemuck::cast_slice(&squares)),
+                    ];
+                    // wgpu passes over a write of no bytes.
+                    for (buffer, at, bytes) in writes {
+                        gpu.queue.write_buffer(buffer, at, bytes);
+                    }
                     written += 1;
                 }
             }
