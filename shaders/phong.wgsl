@@ -9,7 +9,9 @@
 // scaled by its cone: 1 within the inner angle, 0 beyond the outer, and in between
 // (cos(angle) - cos(outer)) / (cos(inner) - cos(outer)), LearnOpenGL's soft edge. A diffuse map
 // multiplies Ka and Kd, a specular map Ks, an emission map Ke; a textured part without one of
-// them binds white in its place. Surfaces are two-sided: seen from behind, the normal is turned
+// them binds white in its place. An alpha map (MTL `map_d`) cuts the surface out where its red
+// channel is below one half, in pipelines built with CUT_OUT; the fragment's alpha is the
+// material's opacity, which the pipelines of blended parts blend by. Surfaces are two-sided: seen from behind, the normal is turned
 // toward the viewer. Per fragment by default; the vs_gouraud entry points evaluate the same
 // terms per vertex instead.
 
@@ -63,6 +65,7 @@ struct Entity {
 // A material, shared by index between the entities that have it.
 struct Material {
     ambient: vec4<f32>,
+    // w: the opacity.
     diffuse: vec4<f32>,
     // w: the Phong exponent.
     specular: vec4<f32>,
@@ -81,6 +84,8 @@ override LIGHT_COUNT: u32 = 1u;
 override SPOTS: bool = true;
 override FALLOFF: bool = true;
 override BLINN: bool = false;
+// The parts drawn have an alpha map: fragments it covers less than half are left out.
+override CUT_OUT: bool = false;
 
 fn material_of(surface: u32) -> Material {
     return materials[surface / 2u];
@@ -94,6 +99,7 @@ fn mirrors(surface: u32) -> bool {
 @group(2) @binding(1) var map_sampler: sampler;
 @group(2) @binding(2) var specular_map: texture_2d<f32>;
 @group(2) @binding(3) var emission_map: texture_2d<f32>;
+@group(2) @binding(4) var alpha_map: texture_2d<f32>;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -285,16 +291,28 @@ fn untinted() -> Tints {
     return Tints(vec3<f32>(1.0), vec3<f32>(1.0), vec3<f32>(1.0));
 }
 
+// Leaves the fragment out where the alpha map covers less than half of it. Sampled only in the
+// pipelines of parts that have one; CUT_OUT is a constant, so the control flow stays uniform.
+fn cut_out(uv: vec2<f32>) {
+    if (CUT_OUT) {
+        if (textureSample(alpha_map, map_sampler, uv).r < 0.5) {
+            discard;
+        }
+    }
+}
+
 fn sample_maps(uv: vec2<f32>) -> Tints {
-    return Tints(
+    let tints = Tints(
         textureSample(diffuse_map, map_sampler, uv).rgb,
         textureSample(specular_map, map_sampler, uv).rgb,
         textureSample(emission_map, map_sampler, uv).rgb,
     );
+    cut_out(uv);
+    return tints;
 }
 
 fn combine(material: Material, ambient_diffuse: vec3<f32>, specular: vec3<f32>, tints: Tints) -> vec4<f32> {
-    return vec4<f32>(material.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, 1.0);
+    return vec4<f32>(material.emission.rgb * tints.emission + ambient_diffuse * tints.diffuse + specular * tints.specular, material.diffuse.w);
 }
 
 fn shade(surface: u32, position: vec3<f32>, interpolated_normal: vec3<f32>, front_facing: bool, tints: Tints) -> vec4<f32> {

@@ -85,6 +85,7 @@ fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> Strin
         ("map_Kd", maps.diffuse),
         ("map_Ks", maps.specular),
         ("map_Ke", maps.emission),
+        ("map_d", maps.alpha),
     ]
     .into_iter()
     .filter_map(|(role, index)| {
@@ -112,8 +113,13 @@ fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> Strin
     .collect();
     let material = &part.material;
     let rgb = |v: glam::Vec3| format!("({} {} {})", v.x, v.y, v.z);
+    let opacity = if material.opacity < 1.0 {
+        format!(" d {}", material.opacity)
+    } else {
+        String::new()
+    };
     format!(
-        "  part {:?}: {} triangles{unlit}, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{shown}{colors}",
+        "  part {:?}: {} triangles{unlit}, material {:?} from {}: Ka {} Kd {} Ks {} Ns {} Ke {}{opacity}{shown}{colors}",
         part.name,
         part.mesh.triangle_count(),
         material.name,

@@ -404,3 +404,35 @@ fn a_narrow_spot_and_a_point_light_beside_its_caster_shadow_as_shadow_rays_do() 
     assert!(psnr >= 45.0, "point: {psnr:.1} dB");
     assert!(darker > 300, "point: only {darker} pixels in shadow");
 }
+
+#[test]
+fn blended_and_cut_out_parts_on_the_gpu_agree_with_the_reference_from_either_side() {
+    // Three overlapping quads blended by `d`, `Tr` and `d`, a transparent box, and two quads
+    // cut out by `map_d` (a grey mask, and a texture's alpha), over an opaque floor.
+    let obj = common::repo().join("assets/translucent/translucent.obj");
+    let dir = tempfile::tempdir().unwrap();
+    // From the front, from behind (the blended order reversed), and beside the box, whose far
+    // side must be drawn before its near one: views where no two parts interleave in depth, so
+    // the order by part is the order at every pixel (from (3, 0.6, 1.5) the box's far side lies
+    // behind the green quad and its near side in front: 40 dB).
+    let views = [
+        ("(0.8, 0.9, 4)", "(0, 0, 0)"),
+        ("(-1.2, 1.1, -4)", "(0, 0, 0)"),
+        ("(4.2, 0.5, 0.4)", "(1.8, -0.6, -0.2)"),
+    ];
+    for color in ["Direct", "Srgb"] {
+        for (eye, target) in views {
+            let scene = format!(
+                "Scene(camera: (eye: {eye}, target: {target}), color: {color},
+                    lights: [Point(position: (1, 2, 3), ambient: (0.4, 0.4, 0.4), diffuse: (0.8, 0.8, 0.8), specular: (1, 1, 1))],
+                    objects: [(obj: {obj:?})])"
+            );
+            std::fs::write(dir.path().join("scene.ron"), scene).unwrap();
+            let loaded = load(&dir.path().join("scene.ron"));
+            assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+            let masked = gpu_against_reference(&loaded, 200, 150, 4);
+            eprintln!("{color} from {eye}: {masked:?}");
+            assert!(masked.psnr_db >= 45.0, "{color} from {eye}: {masked:?}");
+        }
+    }
+}

@@ -24,7 +24,8 @@ pub struct AssetCache {
     /// By path and the reading of its groups, which decides the parts.
     pub(super) objs: HashMap<(PathBuf, ReadOptions), (u64, Arc<ObjFile>)>,
     pub(super) mtls: HashMap<PathBuf, (u64, Arc<MtlFile>)>,
-    pub(super) textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
+    /// By path and whether it is read as a coverage mask (`map_d`).
+    pub(super) textures: HashMap<(PathBuf, bool), (u64, Arc<TextureImage>)>,
     pub(super) last_files: Vec<PathBuf>,
     /// What the last load saw of each file it read: the hash of its bytes, or `None` where it
     /// could not be read.
@@ -156,7 +157,7 @@ impl AssetCache {
     pub fn keep_only(&mut self, keep: &HashSet<PathBuf>) {
         self.objs.retain(|(path, _), _| keep.contains(path));
         self.mtls.retain(|path, _| keep.contains(path));
-        self.textures.retain(|path, _| keep.contains(path));
+        self.textures.retain(|(path, _), _| keep.contains(path));
     }
 
     /// A cache whose loads read `files` (path, bytes) instead of the disk; other paths are

@@ -117,7 +117,7 @@ struct Loader<'a> {
     mtls: HashMap<PathBuf, Arc<mtl::MtlFile>>,
     /// Each image read so far in this load, by file: its index in `textures`, or `None` where it
     /// failed (reported once, for the first material naming it, and not read again).
-    texture_index: HashMap<PathBuf, Option<usize>>,
+    texture_index: HashMap<(PathBuf, bool), Option<usize>>,
     textures: Vec<Arc<TextureImage>>,
     problems: Vec<InputError>,
     warnings: Vec<InputError>,
@@ -383,10 +383,12 @@ impl Loader<'_> {
                     specular: inline.specular.into(),
                     shininess: inline.shininess,
                     emission: inline.emission.into(),
+                    opacity: inline.opacity,
                     maps: Maps {
                         diffuse: inline.texture.clone(),
                         specular: inline.specular_texture.clone(),
                         emission: inline.emission_texture.clone(),
+                        alpha: inline.alpha_texture.clone(),
                     }
                     .map(|_, t| Some(source::normalize(&self.scene_folder.join(t)))),
                 },
@@ -456,8 +458,12 @@ impl Loader<'_> {
         Ok((bytes, hash))
     }
 
+    /// The image `path` names for `role`, loaded once a scene: an alpha map is the image's
+    /// coverage mask, a second image beside the one other maps read.
     fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
-        if let Some(&known) = self.texture_index.get(path) {
+        let mask = role == MapRole::Alpha;
+        let key = (path.to_path_buf(), mask);
+        if let Some(&known) = self.texture_index.get(&key) {
             return known;
         }
         self.list(path);
@@ -471,32 +477,30 @@ impl Loader<'_> {
                 ))
             })
             .and_then(|bytes| {
-                cached(
-                    &mut self.cache.textures,
-                    &path.to_path_buf(),
-                    bytes,
-                    |bytes| texture::decode_texture(bytes, path, &limits),
-                )
+                cached(&mut self.cache.textures, &key, bytes, |bytes| {
+                    let image = texture::decode_texture(bytes, path, &limits)?;
+                    Ok(if mask { image.coverage_mask() } else { image })
+                })
             });
         let of = format!("{role} texture of material '{material_name}'");
         match loaded {
             Ok(image) => {
                 self.textures.push(image);
                 self.texture_index
-                    .insert(path.to_path_buf(), Some(self.textures.len() - 1));
+                    .insert(key, Some(self.textures.len() - 1));
                 Some(self.textures.len() - 1)
             }
             Err(TextureRefusal::TooLarge(mut e)) => {
                 e.message = format!("{} ({of})", e.message);
                 self.problems.push(e);
-                self.texture_index.insert(path.to_path_buf(), None);
+                self.texture_index.insert(key, None);
                 None
             }
             // Drawn without it, as peers draw a model whose texture is missing or unreadable.
             Err(TextureRefusal::Unreadable(mut e)) => {
                 e.message = format!("{} ({of}); drawn without it", e.message);
                 self.warnings.push(e);
-                self.texture_index.insert(path.to_path_buf(), None);
+                self.texture_index.insert(key, None);
                 None
             }
         }

@@ -2,11 +2,12 @@
 //!
 //! Read here rather than through tobj, which panics on a legal one-value colour (`Kd 0.5`, grey),
 //! names no line in its errors, and refuses a whole file for one byte that is not UTF-8.
-//! Read: `newmtl`, `Ka`, `Kd`, `Ks`, `Ke`, `Ns`, `illum` (0 and 1 have no highlight) and the
-//! maps `map_Kd`, `map_Ks`, `map_Ke`. Every other statement that changes a surface's look
-//! elsewhere (transparency, bump and normal maps, PBR extensions, words no MTL reader knows) is
-//! read past with a warning, once a file for each keyword; those that mean nothing to an opaque
-//! Phong surface (`Ni`, `Tf`, `Kt`, `sharpness`, `d 1`, `Tr 0`) without one.
+//! Read: `newmtl`, `Ka`, `Kd`, `Ks`, `Ke`, `Ns`, `illum` (0 and 1 have no highlight), the
+//! opacity `d` (or `Tr`, its complement, where no `d` is given) and the maps `map_Kd`, `map_Ks`,
+//! `map_Ke` and `map_d` (a cut-out mask). Every other statement that changes a surface's look
+//! elsewhere (bump and normal maps, PBR extensions, words no MTL reader knows) is read past with
+//! a warning, once a file for each keyword; those that mean nothing to a Phong surface (`Ni`,
+//! `Tf`, `Kt`, `sharpness`) without one.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -59,13 +60,8 @@ pub fn parse_mtl(bytes: &[u8], path: &Path) -> Result<MtlFile, InputError> {
 }
 
 /// What phong reads past that changes how a surface looks in other renderers, by keyword: said
-/// once a file, at its first line. Statements that mean nothing to a Phong surface without
-/// transparency (`Ni`, `Tf`, `Kt`, `sharpness`) are read past without a word, and so are `d 1`
-/// and `Tr 0`, which say the surface is opaque.
+/// once a file, at its first line.
 const NOT_DRAWN: &[(&[u8], &str)] = &[
-    (b"d", "dissolve (transparency)"),
-    (b"Tr", "transparency"),
-    (b"map_d", "an alpha map"),
     (b"map_Bump", "a bump map"),
     (b"map_bump", "a bump map"),
     (b"bump", "a bump map"),
@@ -77,20 +73,8 @@ const NOT_DRAWN: &[(&[u8], &str)] = &[
     (b"refl", "a reflection map"),
 ];
 
-/// Read past without a word: nothing a Phong surface shows.
+/// Read past without a word: nothing a Phong surface shows (refraction, transmission filters).
 const NOTHING_TO_DRAW: &[&[u8]] = &[b"Ni", b"Tf", b"Kt", b"sharpness"];
-
-/// Whether a `d` or `Tr` line says the surface is fully opaque.
-fn opaque(keyword: &[u8], rest: &[u8]) -> bool {
-    let Ok([value]) = lines::numbers::<1>(rest, "value") else {
-        return false;
-    };
-    match keyword {
-        b"d" => value >= 1.0,
-        b"Tr" => value <= 0.0,
-        _ => false,
-    }
-}
 
 /// The state of one file's reading: the material being defined, and what to warn of.
 #[derive(Default)]
@@ -98,6 +82,9 @@ struct Reading {
     current: Option<Material>,
     /// The current material's `illum`, applied when it is finished (it may come before `Ks`).
     illum: Option<f32>,
+    /// The current material's `d` and `Tr`, as read: `d` wins where both are given.
+    dissolve: Option<f32>,
+    transparency: Option<f32>,
     warnings: Vec<LineError>,
     /// Keywords read past and warned of already.
     said: Vec<Vec<u8>>,
@@ -110,6 +97,10 @@ impl Reading {
     fn finish(&mut self) -> Option<Material> {
         let mut material = self.current.take()?;
         let illum = self.illum.take();
+        let (dissolve, transparency) = (self.dissolve.take(), self.transparency.take());
+        if let Some(opacity) = dissolve.or(transparency.map(|tr| 1.0 - tr)) {
+            material.opacity = opacity;
+        }
         if illum.is_some_and(|model| model < 2.0) || material.shininess == 0.0 {
             material.specular = Vec3::ZERO;
         }
@@ -134,6 +125,7 @@ impl Reading {
                 done.insert(finished.name.clone(), finished);
             }
             self.current = Some(new_material(&name.text));
+            (self.dissolve, self.transparency) = (None, None);
             return Ok(());
         }
         let keyword_text = String::from_utf8_lossy(keyword);
@@ -174,31 +166,18 @@ impl Reading {
                 let [model] = lines::numbers::<1>(rest, "illum")?;
                 self.illum = Some(model);
             }
-            b"map_Kd" | b"map_Ks" | b"map_Ke" => {
-                let value = name(line, rest);
-                self.warnings.extend(value.not_utf8);
-                let value = value.text;
-                let keyword = String::from_utf8_lossy(keyword);
-                let mut file = texture_file_name(&value).ok_or_else(|| {
-                    format!("{keyword} '{value}' names options but no image file")
-                })?;
-                if let Some(separated) =
-                    crate::assets::source::with_backslashes_as_separators(&file)
-                {
-                    self.warnings.push(
-                        format!("{keyword} '{file}': read with its backslashes as folder separators, as '{separated}'")
-                            .into(),
-                    );
-                    file = separated;
-                }
-                let role = match keyword.as_ref() {
-                    "map_Kd" => MapRole::Diffuse,
-                    "map_Ks" => MapRole::Specular,
-                    _ => MapRole::Emission,
+            b"d" | b"Tr" => self.opacity(keyword == b"d", rest)?,
+            b"map_Kd" | b"map_Ks" | b"map_Ke" | b"map_d" => {
+                let role = match keyword {
+                    b"map_Kd" => MapRole::Diffuse,
+                    b"map_Ks" => MapRole::Specular,
+                    b"map_Ke" => MapRole::Emission,
+                    _ => MapRole::Alpha,
                 };
-                *material.maps.get_mut(role) = Some(PathBuf::from(file));
+                let file = map_file(line, rest, &keyword_text, &mut self.warnings)?;
+                *material.maps.get_mut(role) = Some(file);
             }
-            other if NOTHING_TO_DRAW.contains(&other) || opaque(other, rest) => {}
+            other if NOTHING_TO_DRAW.contains(&other) => {}
             other => {
                 if !self.said.iter().any(|k| k == other) {
                     self.said.push(other.to_vec());
@@ -217,6 +196,77 @@ impl Reading {
         }
         Ok(())
     }
+
+    /// Reads a `d` (`dissolve`) or `Tr` line: one number in 0..=1, after `-halo` where a `d`
+    /// has it (a halo is not drawn). Where a material gives both, `d` is taken, as
+    /// tinyobjloader takes it: some exporters (3ds Max's) write `Tr` meaning `d`, and `d` is
+    /// the one the format defines; they are warned of where they disagree.
+    fn opacity(&mut self, dissolve: bool, rest: &[u8]) -> Result<(), LineError> {
+        let keyword = if dissolve { "d" } else { "Tr" };
+        let rest = match rest.strip_prefix(b"-halo") {
+            Some(after) if dissolve => after,
+            _ => rest,
+        };
+        let [written] = lines::floats::<1>(rest, keyword)?;
+        let value = written.clamp(0.0, 1.0);
+        if value != written {
+            self.warnings
+                .push(format!("{keyword} {written} is outside 0..=1; read as {value}").into());
+        }
+        let opacity = if dissolve { value } else { 1.0 - value };
+        let other = if dissolve {
+            self.transparency.map(|tr| 1.0 - tr)
+        } else {
+            self.dissolve
+        };
+        if other.is_some_and(|other| other != opacity) {
+            let other = if dissolve { "Tr" } else { "d" };
+            self.warnings.push(
+                format!("{keyword} {written}: this material's {other} says otherwise; d is taken, as tinyobjloader takes it").into(),
+            );
+        }
+        // A Tr after a d changes nothing.
+        let taken = dissolve || self.dissolve.is_none();
+        if opacity == 0.0 && taken {
+            let hint = if dissolve {
+                ""
+            } else {
+                " (some exporters write Tr meaning d; a d line overrides it)"
+            };
+            self.warnings.push(
+                format!("{keyword} {written} makes the surface wholly transparent, so it is not seen{hint}").into(),
+            );
+        }
+        if dissolve {
+            self.dissolve = Some(value);
+        } else {
+            self.transparency = Some(value);
+        }
+        Ok(())
+    }
+}
+
+/// The image file a map line (`rest`, of `line`, after `keyword`) names, its options skipped and
+/// backslashes read as separators, each what was read past warned of in `warnings`.
+fn map_file(
+    line: &[u8],
+    rest: &[u8],
+    keyword: &str,
+    warnings: &mut Vec<LineError>,
+) -> Result<PathBuf, LineError> {
+    let value = name(line, rest);
+    warnings.extend(value.not_utf8);
+    let value = value.text;
+    let mut file = texture_file_name(&value)
+        .ok_or_else(|| format!("{keyword} '{value}' names options but no image file"))?;
+    if let Some(separated) = crate::assets::source::with_backslashes_as_separators(&file) {
+        warnings.push(
+            format!("{keyword} '{file}': read with its backslashes as folder separators, as '{separated}'")
+                .into(),
+        );
+        file = separated;
+    }
+    Ok(PathBuf::from(file))
 }
 
 fn new_material(name: &str) -> Material {
@@ -227,6 +277,7 @@ fn new_material(name: &str) -> Material {
         specular: Vec3::ZERO,
         shininess: DEFAULT_SHININESS,
         emission: Vec3::ZERO,
+        opacity: 1.0,
         maps: Maps::default(),
     }
 }
@@ -368,6 +419,52 @@ mod tests {
         let spectral = parse("newmtl a\nKd spectral d.rfl\n").unwrap();
         assert_eq!(spectral.materials["a"].diffuse, DEFAULT_DIFFUSE);
         assert_eq!(spectral.warnings.len(), 1);
+    }
+
+    #[test]
+    fn opacity_is_d_or_one_less_tr_and_d_wins_where_both_are_given() {
+        let file = parse(
+            "newmtl d\nd 0.25\nnewmtl tr\nTr 0.25\nnewmtl halo\nd -halo 0.6\n\
+             newmtl tr_then_d\nTr 0.9\nd 0.8\nnewmtl d_then_tr\nd 0.8\nTr 0.9\n\
+             newmtl plain\nKd 1 1 1\nnewmtl cut\nmap_d -clamp on leaf mask.png\n",
+        )
+        .unwrap();
+        let opacity = |name: &str| file.materials[name].opacity;
+        assert_eq!(opacity("d"), 0.25);
+        assert_eq!(opacity("tr"), 0.75);
+        assert_eq!(opacity("halo"), 0.6);
+        assert_eq!(opacity("tr_then_d"), 0.8);
+        assert_eq!(opacity("d_then_tr"), 0.8);
+        assert_eq!(opacity("plain"), 1.0);
+        assert!(!file.materials["plain"].is_blended() && file.materials["d"].is_blended());
+        let cut = &file.materials["cut"];
+        assert_eq!(cut.maps.alpha, Some(PathBuf::from("leaf mask.png")));
+        assert_eq!((cut.opacity, cut.maps.diffuse.as_ref()), (1.0, None));
+        let warned: Vec<String> = file.warnings.iter().map(|w| w.to_string()).collect();
+        assert_eq!(
+            warned,
+            [
+                "m.mtl:9: d 0.8: this material's Tr says otherwise; d is taken, as tinyobjloader takes it",
+                "m.mtl:12: Tr 0.9: this material's d says otherwise; d is taken, as tinyobjloader takes it",
+            ]
+        );
+        for (text, expected) in [
+            (
+                "newmtl a\nd 1.5\n",
+                "m.mtl:2: d 1.5 is outside 0..=1; read as 1",
+            ),
+            (
+                "newmtl a\nd 0\n",
+                "m.mtl:2: d 0 makes the surface wholly transparent, so it is not seen",
+            ),
+        ] {
+            let file = parse(text).unwrap();
+            assert_eq!(file.warnings[0].to_string(), expected, "{text:?}");
+        }
+        assert_eq!(
+            parse("newmtl a\nTr x\n").unwrap_err().to_string(),
+            "m.mtl:2: Tr component 'x' is not a number"
+        );
     }
 
     #[test]

@@ -139,9 +139,17 @@ fn write_entities(out: &mut String, scene: &LoadedScene) {
             ", vertex colours"
         };
         let unlit = lines_and_points(mesh.line_count(), mesh.point_count());
+        let mut coverage = String::new();
+        if surface.material.is_blended() {
+            let opacity = significant(f64::from(surface.material.opacity));
+            let _ = write!(coverage, ", blended (opacity {opacity})");
+        }
+        if surface.maps.alpha.is_some() {
+            coverage.push_str(", cut out by its alpha map");
+        }
         let _ = writeln!(
             out,
-            "{:<22} {:<16} {:>9}  {:<18} {}{colored}{unlit}",
+            "{:<22} {:<16} {:>9}  {:<18} {}{colored}{unlit}{coverage}",
             shown(&name.as_str()),
             shown(&object.map_or("", |o| o.0.as_str())),
             mesh.triangle_count(),

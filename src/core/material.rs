@@ -1,8 +1,8 @@
 //! The Phong material and the 24 classic OpenGL presets.
 //!
-//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, their texture maps), where a part's
-//! material was decided, and the preset table, which is `assets/materials.tsv` (the original
-//! program's table) compiled in.
+//! Owns the numbers of a surface (Ka, Kd, Ks, shininess, Ke, opacity, their texture maps), where
+//! a part's material was decided, and the preset table, which is `assets/materials.tsv` (the
+//! original program's table) compiled in.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -29,6 +29,9 @@ pub struct Material {
     /// The Phong exponent (already multiplied by 128 for presets).
     pub shininess: f32,
     pub emission: Vec3,
+    /// How much of what lies behind it the surface hides, 0..=1 (MTL `d`, or 1 − `Tr`): below 1
+    /// it is blended over what is behind it.
+    pub opacity: f32,
     /// Images multiplying its terms, resolved to paths by the loader.
     pub maps: Maps<PathBuf>,
 }
@@ -43,6 +46,9 @@ pub struct Maps<T> {
     pub specular: Option<T>,
     /// Multiplies Ke (`map_Ke`).
     pub emission: Option<T>,
+    /// Cuts the surface out where it is below one half (`map_d`): read as a mask whose red
+    /// channel is the coverage (see `TextureImage::coverage_mask`).
+    pub alpha: Option<T>,
 }
 
 /// Which term a map multiplies.
@@ -51,15 +57,22 @@ pub enum MapRole {
     Diffuse,
     Specular,
     Emission,
+    Alpha,
 }
 
 impl MapRole {
-    pub const ALL: [MapRole; 3] = [MapRole::Diffuse, MapRole::Specular, MapRole::Emission];
+    pub const ALL: [MapRole; 4] = [
+        MapRole::Diffuse,
+        MapRole::Specular,
+        MapRole::Emission,
+        MapRole::Alpha,
+    ];
 
     /// Whether the map holds colours, stored sRGB-encoded like any image, or data: a specular
-    /// map's values are strengths, which only Srgb mode could misread.
+    /// map's values are strengths and an alpha map's coverage, which only Srgb mode could
+    /// misread.
     pub fn is_colour(self) -> bool {
-        self != MapRole::Specular
+        matches!(self, MapRole::Diffuse | MapRole::Emission)
     }
 }
 
@@ -69,6 +82,7 @@ impl fmt::Display for MapRole {
             MapRole::Diffuse => "diffuse",
             MapRole::Specular => "specular",
             MapRole::Emission => "emission",
+            MapRole::Alpha => "alpha",
         })
     }
 }
@@ -79,6 +93,7 @@ impl<T> Default for Maps<T> {
             diffuse: None,
             specular: None,
             emission: None,
+            alpha: None,
         }
     }
 }
@@ -89,6 +104,7 @@ impl<T> Maps<T> {
             MapRole::Diffuse => self.diffuse.as_ref(),
             MapRole::Specular => self.specular.as_ref(),
             MapRole::Emission => self.emission.as_ref(),
+            MapRole::Alpha => self.alpha.as_ref(),
         }
     }
 
@@ -97,6 +113,7 @@ impl<T> Maps<T> {
             MapRole::Diffuse => &mut self.diffuse,
             MapRole::Specular => &mut self.specular,
             MapRole::Emission => &mut self.emission,
+            MapRole::Alpha => &mut self.alpha,
         }
     }
 
@@ -115,6 +132,12 @@ impl<T> Maps<T> {
 }
 
 impl Material {
+    /// Whether what lies behind the surface shows through it: it is then drawn after every
+    /// opaque part, blended.
+    pub fn is_blended(&self) -> bool {
+        self.opacity < 1.0
+    }
+
     /// The material with its colours read in `mode` (see [`ColorMode::linear`]); the exponent
     /// is not a colour.
     pub fn in_linear(&self, mode: ColorMode) -> Self {
@@ -137,6 +160,7 @@ impl Material {
             specular: Vec3::ZERO,
             shininess: 1.0,
             emission: Vec3::ZERO,
+            opacity: 1.0,
             maps: Maps::default(),
         }
     }
@@ -150,6 +174,7 @@ impl Material {
             specular: Vec3::ZERO,
             shininess: 1.0,
             emission: colour,
+            opacity: 1.0,
             maps: Maps::default(),
         }
     }
@@ -212,6 +237,7 @@ fn parse_preset_table(table: &str) -> Vec<Material> {
                 specular: rgb(6),
                 shininess: numbers[9] * SHININESS_SCALE,
                 emission: Vec3::ZERO,
+                opacity: 1.0,
                 maps: Maps::default(),
             }
         })

@@ -47,6 +47,27 @@ impl TextureImage {
             .clone()
     }
 
+    /// The image as a mask of how much of a surface it covers, in red, green and blue (opaque):
+    /// its alpha channel where some pixel is not opaque, else its grey level (the mean of red,
+    /// green and blue), as masks without alpha are drawn. A map reads it as data.
+    pub fn coverage_mask(&self) -> Self {
+        let has_alpha = self.rgba.chunks_exact(4).any(|texel| texel[3] < 255);
+        let rgba = self
+            .rgba
+            .chunks_exact(4)
+            .flat_map(|texel| {
+                let coverage = if has_alpha {
+                    texel[3]
+                } else {
+                    ((u16::from(texel[0]) + u16::from(texel[1]) + u16::from(texel[2]) + 1) / 3)
+                        as u8
+                };
+                [coverage, coverage, coverage, 255]
+            })
+            .collect();
+        Self::new(self.width, self.height, rgba)
+    }
+
     /// Whether the levels for `mode` are made already.
     pub fn has_mip_chain(&self, mode: ColorMode) -> bool {
         self.chains[Self::chain_index(mode)].get().is_some()
@@ -74,6 +95,20 @@ impl PartialEq for TextureImage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_coverage_mask_is_the_alpha_channel_or_else_the_grey_level() {
+        let with_alpha = TextureImage::new(2, 1, vec![10, 20, 30, 0, 200, 200, 200, 128]);
+        assert_eq!(
+            with_alpha.coverage_mask().rgba,
+            [0, 0, 0, 255, 128, 128, 128, 255]
+        );
+        let opaque = TextureImage::new(2, 1, vec![10, 20, 30, 255, 255, 0, 1, 255]);
+        assert_eq!(
+            opaque.coverage_mask().rgba,
+            [20, 20, 20, 255, 85, 85, 85, 255]
+        );
+    }
 
     #[test]
     fn a_chain_is_made_once_per_mode_and_not_carried_by_a_copy() {

@@ -47,6 +47,7 @@ impl SharedMaterials {
             specular,
             shininess,
             emission,
+            opacity,
             maps,
         } = material;
         let mut hasher = self.hashing.build_hasher();
@@ -55,6 +56,7 @@ impl SharedMaterials {
             colour.to_array().map(f32::to_bits).hash(&mut hasher);
         }
         shininess.to_bits().hash(&mut hasher);
+        opacity.to_bits().hash(&mut hasher);
         maps.hash(&mut hasher);
         hasher.finish()
     }

@@ -2,6 +2,9 @@
 //! and perspective, triangles and normals, Phong terms, lights, attenuation, emission, two-sided
 //! rule and trilinear (mipmapped) texture sampling) with N×N supersampling per pixel. Depth is
 //! compared in f64 with a standard projection: the GPU's reversed-Z buffer sorts the same.
+//! Blended surfaces are composited over the nearest opaque one at each sample, sorted by depth
+//! there, which the GPU's order by part matches wherever parts do not interleave; a surface's
+//! alpha map cuts it out where it is below one half, and neither casts shadows.
 //!
 //! It reads the same World the renderer reads (components and resources) and shares no code with
 //! the wgpu path or the shader, so agreeing with it is an independent check of both. Tiles of the
@@ -25,7 +28,9 @@ use crate::core::material::{MapRole, Maps};
 use crate::core::mesh::MeshData;
 use crate::core::transform::Transform;
 use crate::ecs::components::*;
-use raster::{Corner, Hit, ScreenTriangle, clip, perspective_weights, screen_weights, to_screen};
+use raster::{
+    Corner, Hit, SampleHits, ScreenTriangle, clip, perspective_weights, screen_weights, to_screen,
+};
 use textures::ImageChains;
 
 /// Size and supersampling of a reference render.
@@ -124,6 +129,7 @@ struct Material {
     specular: DVec3,
     shininess: f64,
     emission: DVec3,
+    opacity: f64,
     maps: Maps<usize>,
     mirrored: bool,
 }
@@ -137,7 +143,8 @@ struct SceneSnapshot {
     shading: Shading,
     lights: Vec<Light>,
     materials: Vec<Material>,
-    /// Each image's mip chain, read as colour and as data (a specular map's strengths).
+    /// Each image's mip chain, read as colour and as data (a specular map's strengths, an alpha
+    /// map's coverage).
     textures: Vec<ImageChains>,
     /// What shadow rays are traced against: only gathered when some light casts shadows.
     occluders: Vec<[DVec3; 3]>,
@@ -182,8 +189,12 @@ impl SceneSnapshot {
             .iter()
             .enumerate()
             .map(|(i, image)| {
-                let specular = materials.iter().any(|m| m.maps.specular == Some(i));
-                ImageChains::new(image, look.color, specular)
+                let data = (materials.iter()).any(|m| {
+                    MapRole::ALL
+                        .iter()
+                        .any(|&role| !role.is_colour() && m.maps.get(role) == Some(&i))
+                });
+                ImageChains::new(image, look.color, data)
             })
             .collect();
         Self {
@@ -218,42 +229,93 @@ impl SceneSnapshot {
             })
             .collect();
         let samples = (n * n) as usize;
-        let mut hits: Vec<Option<Hit>> = vec![None; (tw * th) as usize * samples];
+        let mut hits = SampleHits::new((tw * th) as usize * samples);
         for &index in &candidates {
-            self.rasterize(index, x0, y0, tw, th, &mut hits);
+            self.rasterize(index, (x0, y0), tw, th, &mut hits, |hit| self.covers(hit));
         }
-        let pixels = hits
+        let pixels = (hits
+            .opaque
             .chunks(samples)
-            .map(|pixel_hits| {
-                let mut sum = DVec3::ZERO;
-                let first =
-                    pixel_hits[0].map_or(BACKGROUND, |h| self.triangles[h.triangle].surface);
-                let mut mixed = false;
-                for hit in pixel_hits {
-                    let surface = hit.map_or(BACKGROUND, |h| self.triangles[h.triangle].surface);
-                    mixed |= surface != first;
-                    let colour = hit.map_or(self.background, |h| self.shade(&h));
-                    // An 8-bit target clamps each sample before the resolve averages them.
-                    sum += colour.clamp(DVec3::ZERO, DVec3::ONE);
-                }
-                let mean = sum / samples as f64;
-                let out = match self.color {
-                    ColorMode::Direct => mean,
-                    ColorMode::Srgb => DVec3::new(
-                        srgb_encode(mean.x),
-                        srgb_encode(mean.y),
-                        srgb_encode(mean.z),
-                    ),
-                };
-                (out.to_array(), mixed)
-            })
-            .collect();
+            .zip(hits.blended.chunks(samples)))
+        .map(|(opaque, blended)| {
+            let mut sum = DVec3::ZERO;
+            let mut first = None;
+            let mut mixed = false;
+            for (opaque, blended) in opaque.iter().zip(blended) {
+                let (colour, seen) = self.composite(*opaque, blended);
+                mixed |= *first.get_or_insert(seen) != seen;
+                sum += colour;
+            }
+            let mean = sum / samples as f64;
+            let out = match self.color {
+                ColorMode::Direct => mean,
+                ColorMode::Srgb => DVec3::new(
+                    srgb_encode(mean.x),
+                    srgb_encode(mean.y),
+                    srgb_encode(mean.z),
+                ),
+            };
+            (out.to_array(), mixed)
+        })
+        .collect();
         Tile {
             x0,
             y0,
             width: tw,
             pixels,
         }
+    }
+
+    /// What one sample shows: the `opaque` hit (or the background), with the `blended` hits in
+    /// front of it blended over it farthest first, each colour clamped as an 8-bit target
+    /// stores it; and what it sees, as a number that differs where the surfaces seen differ.
+    fn composite(&self, opaque: Option<Hit>, blended: &[Hit]) -> (DVec3, u64) {
+        let surface = |hit: Option<&Hit>| {
+            hit.map_or(BACKGROUND, |h| self.triangles[h.triangle].surface) as u64
+        };
+        let mut seen = surface(opaque.as_ref());
+        let mut colour = opaque
+            .map_or(self.background, |h| self.shade(&h))
+            .clamp(DVec3::ZERO, DVec3::ONE);
+        let mut in_front: Vec<&Hit> = (blended.iter())
+            .filter(|b| opaque.is_none_or(|o| b.depth < o.depth))
+            .collect();
+        in_front.sort_by(|a, b| b.depth.total_cmp(&a.depth));
+        for hit in in_front {
+            let alpha = self.materials[self.triangles[hit.triangle].material].opacity;
+            let over = self.shade(hit).clamp(DVec3::ZERO, DVec3::ONE);
+            colour = over * alpha + colour * (1.0 - alpha);
+            seen = seen
+                .wrapping_mul(1_000_003)
+                .wrapping_add(surface(Some(hit)));
+        }
+        (colour, seen)
+    }
+
+    /// Where on its surface `hit` is: the texture coordinate, and its change one pixel right
+    /// and one down, on the triangle's plane, as the GPU takes it between neighbouring pixels.
+    fn uv_at(&self, hit: &Hit) -> (DVec2, DVec2, DVec2) {
+        let t = &self.triangles[hit.triangle];
+        let uv_of =
+            |w: [f64; 3]| w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
+        let uv = uv_of(hit.weights);
+        let step = |dx: f64, dy: f64| {
+            let p = DVec3::new(hit.at.x + dx, hit.at.y + dy, 0.0);
+            uv_of(perspective_weights(t, screen_weights(t, p))) - uv
+        };
+        (uv, step(1.0, 0.0), step(0.0, 1.0))
+    }
+
+    /// Whether the surface is there at `hit`: not where its alpha map is below one half.
+    fn covers(&self, hit: &Hit) -> bool {
+        let m = &self.materials[self.triangles[hit.triangle].material];
+        m.maps.alpha.is_none_or(|image| {
+            let (uv, per_x, per_y) = self.uv_at(hit);
+            self.textures[image]
+                .sample(MapRole::Alpha, uv, per_x, per_y)
+                .x
+                >= 0.5
+        })
     }
 
     /// The shader's lighting, in f64.
@@ -270,16 +332,7 @@ impl SceneSnapshot {
         if t.front_facing == m.mirrored {
             normal = -normal;
         }
-        let uv_of =
-            |w: [f64; 3]| w[0] * t.corners[0].uv + w[1] * t.corners[1].uv + w[2] * t.corners[2].uv;
-        let uv = uv_of(w);
-        // The change of uv one pixel right and one down, on the triangle's plane, as the GPU
-        // takes it between neighbouring pixels.
-        let step = |dx: f64, dy: f64| {
-            let p = DVec3::new(hit.at.x + dx, hit.at.y + dy, 0.0);
-            uv_of(perspective_weights(t, screen_weights(t, p))) - uv
-        };
-        let (per_x, per_y) = (step(1.0, 0.0), step(0.0, 1.0));
+        let (uv, per_x, per_y) = self.uv_at(hit);
         // What each map multiplies its term by; one where the part has none.
         let tint = |role: MapRole| {
             m.maps.get(role).map_or(DVec3::ONE, |&i| {
@@ -456,13 +509,17 @@ fn view_projection(camera: &Camera, settings: ReferenceSettings) -> DMat4 {
     ) * glam::dcamera::rh::view::look_at_mat4(camera.eye, camera.target, camera.up.as_dvec3())
 }
 
-/// Every triangle that can shadow, in world space: on screen or not, a light's marker aside
-/// (it would hide its own light).
+/// Every triangle that can shadow, in world space: on screen or not, but for a light's marker
+/// (it would hide its own light) and blended or cut-out parts.
 fn occluders(world: &mut World, meshes: &[Arc<MeshData>]) -> Vec<[DVec3; 3]> {
     let mut occluders = Vec::new();
-    let mut casting = world.query_filtered::<(&MeshId, &WorldMatrices), Without<LightMarker>>();
-    for (mesh, matrices) in casting.iter(world) {
+    let mut casting =
+        world.query_filtered::<(&MeshId, &WorldMatrices, &Surface), Without<LightMarker>>();
+    for (mesh, matrices, surface) in casting.iter(world) {
         let Ok(matrices) = matrices.0 else { continue };
+        if surface.material.opacity < 1.0 || surface.maps.alpha.is_some() {
+            continue;
+        }
         let model = matrices.model();
         let mesh = &meshes[mesh.0 as usize];
         let at = |i: u32| {
@@ -502,6 +559,7 @@ fn surfaces(
             specular: m.specular.as_dvec3(),
             shininess: f64::from(m.shininess),
             emission: m.emission.as_dvec3(),
+            opacity: f64::from(m.opacity),
             maps: surface.maps.map(|_, t| Some(t.0 as usize)),
             mirrored: normal_matrix.determinant() < 0.0,
         });
@@ -528,8 +586,8 @@ fn surfaces(
                 if let Some(triangle) = to_screen(
                     [polygon[0], polygon[i], polygon[i + 1]],
                     settings,
-                    surface_index,
-                    material,
+                    (surface_index, material),
+                    m.opacity < 1.0,
                 ) {
                     triangles.push(triangle);
                 }

@@ -1,7 +1,8 @@
 //! Triangles from the vertex stage to the samples they cover: clipped to the near and far
-//! planes, projected to pixels, and each sample of a tile given the nearest surface over it,
-//! with the weights its attributes are interpolated with (perspective-correct). What a surface
-//! looks like is not known here: that is the shading's, in the parent module.
+//! planes, projected to pixels, and each sample of a tile given the nearest opaque surface over
+//! it and every blended one, with the weights its attributes are interpolated with
+//! (perspective-correct). What a surface looks like is not known here, only whether it is
+//! blended and whether it covers a sample: that is the shading's, in the parent module.
 
 use glam::{DVec2, DVec3, DVec4};
 
@@ -39,14 +40,16 @@ pub(super) struct ScreenTriangle {
     pub front_facing: bool,
     pub surface: usize,
     pub material: usize,
+    /// What lies behind it shows through: it is blended over the nearest opaque surface.
+    pub blended: bool,
     pub min: DVec2,
     pub max: DVec2,
 }
 
-/// What the nearest surface at one sample is.
+/// What a surface at one sample is.
 #[derive(Clone, Copy)]
 pub(super) struct Hit {
-    depth: f64,
+    pub depth: f64,
     pub triangle: usize,
     pub weights: [f64; 3],
     /// Where on screen the sample is, in pixels: textures take their level of detail from how
@@ -54,17 +57,35 @@ pub(super) struct Hit {
     pub at: DVec2,
 }
 
+/// What a tile's samples see, by pixel, then sample.
+pub(super) struct SampleHits {
+    /// The nearest opaque surface.
+    pub opaque: Vec<Option<Hit>>,
+    /// Every blended surface, in no order.
+    pub blended: Vec<Vec<Hit>>,
+}
+
+impl SampleHits {
+    pub fn new(samples: usize) -> Self {
+        Self {
+            opaque: vec![None; samples],
+            blended: vec![Vec::new(); samples],
+        }
+    }
+}
+
 impl SceneSnapshot {
     /// Tests every sample of the tile at (`x0`, `y0`), `tw` by `th` pixels, against triangle
-    /// `index`, keeping in `hits` (by pixel, then sample) the nearest surface each sees.
+    /// `index`, keeping in `hits` what each sample sees of it where `covers` says the surface
+    /// is there (not cut out).
     pub(super) fn rasterize(
         &self,
         index: usize,
-        x0: u32,
-        y0: u32,
+        (x0, y0): (u32, u32),
         tw: u32,
         th: u32,
-        hits: &mut [Option<Hit>],
+        hits: &mut SampleHits,
+        covers: impl Fn(&Hit) -> bool,
     ) {
         let t = &self.triangles[index];
         let n = self.settings.samples_per_axis;
@@ -91,15 +112,23 @@ impl SceneSnapshot {
                             as usize)
                             * (n * n) as usize
                             + (sy * n + sx) as usize;
-                        if hits[slot].is_some_and(|h| h.depth <= depth) {
+                        if !t.blended && hits.opaque[slot].is_some_and(|h| h.depth <= depth) {
                             continue;
                         }
-                        hits[slot] = Some(Hit {
+                        let hit = Hit {
                             depth,
                             triangle: index,
                             weights: perspective_weights(t, l),
                             at: DVec2::new(p.x, p.y),
-                        });
+                        };
+                        if !covers(&hit) {
+                            continue;
+                        }
+                        if t.blended {
+                            hits.blended[slot].push(hit);
+                        } else {
+                            hits.opaque[slot] = Some(hit);
+                        }
                     }
                 }
             }
@@ -160,8 +189,8 @@ pub(super) fn clip(triangle: [Corner; 3]) -> Vec<Corner> {
 pub(super) fn to_screen(
     corners: [Corner; 3],
     settings: ReferenceSettings,
-    surface: usize,
-    material: usize,
+    (surface, material): (usize, usize),
+    blended: bool,
 ) -> Option<ScreenTriangle> {
     let (w, h) = (f64::from(settings.width), f64::from(settings.height));
     let mut screen = [DVec3::ZERO; 3];
@@ -192,6 +221,7 @@ pub(super) fn to_screen(
         front_facing: area < 0.0,
         surface,
         material,
+        blended,
         min,
         max,
     })

@@ -10,19 +10,20 @@ use crate::core::color::ColorMode;
 use crate::core::material::MapRole;
 use crate::core::texture::TextureImage;
 
-/// An image's mip chain as colour, and as data where it differs (a specular map in Srgb mode).
+/// An image's mip chain as colour, and as data where it differs (a specular or alpha map in
+/// Srgb mode).
 pub(super) struct ImageChains {
     colour: Vec<MipLevel>,
     data: Option<Vec<MipLevel>>,
 }
 
 impl ImageChains {
-    /// `image`'s chains in `color` mode; `specular` where a specular map reads it, which in
-    /// Srgb mode reads its texels as data, undecoded.
-    pub fn new(image: &TextureImage, color: ColorMode, specular: bool) -> Self {
+    /// `image`'s chains in `color` mode; `data` where a specular or alpha map reads it, which
+    /// in Srgb mode reads its texels as data, undecoded.
+    pub fn new(image: &TextureImage, color: ColorMode, data: bool) -> Self {
         Self {
             colour: MipLevel::chain(image, color),
-            data: (color == ColorMode::Srgb && specular)
+            data: (color == ColorMode::Srgb && data)
                 .then(|| MipLevel::chain(image, ColorMode::Direct)),
         }
     }

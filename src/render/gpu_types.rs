@@ -199,7 +199,7 @@ impl MaterialRaw {
         let m = &surface.material;
         Self {
             ambient: rgb(m.ambient),
-            diffuse: rgb(m.diffuse),
+            diffuse: m.diffuse.extend(m.opacity).to_array(),
             specular: m.specular.extend(m.shininess).to_array(),
             emission: rgb(m.emission),
         }

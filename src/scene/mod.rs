@@ -383,11 +383,21 @@ pub struct InlineMaterial {
     /// An image multiplying the emission.
     #[serde(default)]
     pub emission_texture: Option<PathBuf>,
+    /// How much of what is behind the surface it hides, 0..=1: below 1 it is blended over it.
+    #[serde(default = "default_opacity")]
+    pub opacity: f32,
+    /// A mask cutting the surface out where it is below one half (its alpha channel where it
+    /// has one, else its grey level), as MTL's `map_d`.
+    #[serde(default)]
+    pub alpha_texture: Option<PathBuf>,
 }
 
 /// The original program's clear colour.
 pub const DEFAULT_BACKGROUND: Rgb = [0.05; 3];
 
+fn default_opacity() -> f32 {
+    1.0
+}
 fn default_background() -> Rgb {
     DEFAULT_BACKGROUND
 }

@@ -244,6 +244,13 @@ fn check_object(checks: &mut Checks, i: usize, object: &ObjectDesc) {
                     m.shininess
                 )
             });
+            checks.check((0.0..=1.0).contains(&m.opacity), || {
+                format!(
+                    "{at} {} opacity {} must be within 0..=1",
+                    field(),
+                    m.opacity
+                )
+            });
         }
     }
 }

@@ -4,14 +4,16 @@
 //!
 //! Spheres are taken relative to the eye, in f64 until the subtraction, so culling holds a
 //! billion units from the origin as it does at it. The visible list is worked out again only
-//! when the view, a slot or the draw list changed: a still frame reuses it.
+//! when the view, a slot or the draw list changed: a still frame reuses it, and so does the
+//! order the blended instances in view are drawn in, farthest first.
 
 use std::ops::Range;
 
 use bevy_tasks::{ComputeTaskPool, ParallelSlice, TaskPool};
 use glam::{DVec3, Mat4, Vec3, Vec4};
 
-use super::{Batch, PhongRenderer};
+use super::PhongRenderer;
+use super::draw_list::Batch;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::Camera;
 
@@ -156,11 +158,51 @@ pub(super) fn seen_runs<'a>(
     (kept, runs)
 }
 
+/// A blended instance in view: its batch, its place among the visible instances, and whether
+/// its matrix mirrors (which swaps its sides on screen).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct BlendedInstance {
+    pub batch: usize,
+    pub place: u32,
+    pub mirrors: bool,
+}
+
+/// The blended instances of `ranges` (the visible runs of `batches`, whose slots `visible`
+/// lists), sorted by their `depth` (what the view sees of a slot, the larger the farther),
+/// farthest first, so each is blended over those behind it; `mirrors` says whose matrix
+/// mirrors. Equal depths keep batch order. By part, not by triangle: two parts that cut
+/// through each other blend in one order everywhere, as in three.js and Bevy.
+pub(super) fn back_to_front(
+    batches: &[Batch],
+    ranges: &[SeenRun],
+    visible: &[u32],
+    depth: impl Fn(u32) -> f64,
+    mirrors: impl Fn(u32) -> bool,
+) -> Vec<BlendedInstance> {
+    let mut blended: Vec<(f64, BlendedInstance)> = (batches.iter().zip(ranges).enumerate())
+        .filter(|(_, (batch, _))| batch.key.coverage.blended)
+        .flat_map(|(index, (_, run))| run.instances.clone().map(move |place| (index, place)))
+        .map(|(batch, place)| {
+            let slot = visible[place as usize];
+            let instance = BlendedInstance {
+                batch,
+                place,
+                mirrors: mirrors(slot),
+            };
+            (depth(slot), instance)
+        })
+        .collect();
+    blended.sort_by(|(a, _), (b, _)| b.total_cmp(a));
+    blended.into_iter().map(|(_, instance)| instance).collect()
+}
+
 /// The instances the main pass draws, batch by batch, and what they were worked out from.
 #[derive(Default)]
 pub(super) struct Visible {
     /// Each batch's visible instances, in the batches' order.
     pub ranges: Vec<SeenRun>,
+    /// The blended ones, in the order they are drawn.
+    pub back_to_front: Vec<BlendedInstance>,
     /// Their records, in that order.
     pub instances: super::instances::InstanceRecords,
     pub count: usize,
@@ -196,6 +238,17 @@ impl PhongRenderer {
         let seen = sights(&self.draw_list.slots, &sight);
         let (visible, ranges) =
             seen_runs(self.draw_list.batches.iter(), &self.draw_list.slots, &seen);
+        // How far along the view each bounding sphere's centre lies.
+        let forward = (camera.target - camera.eye).normalize_or_zero();
+        let depth = |slot| {
+            objects
+                .sphere(slot)
+                .map_or(0.0, |(center, _)| (center - camera.eye).dot(forward))
+        };
+        self.visible.back_to_front =
+            back_to_front(&self.draw_list.batches, &ranges, &visible, depth, |slot| {
+                objects.mirrors(slot)
+            });
         self.visible.ranges = ranges;
         self.visible.count = visible.len();
         let sent = self.visible.instances.update(

@@ -1,7 +1,7 @@
 //! A pass's draw calls, worked out when what they draw changes and kept otherwise: one indexed
 //! draw per batch and kind of element its mesh has (triangles, segments, points), from the mesh
-//! arena, every batch's segments and points after all the triangles so each pipeline is bound
-//! once. Where the device takes indirect draws that name their first instance, each run of
+//! arena, every batch's segments and points after all the opaque triangles so each pipeline is
+//! bound once, and last the blended parts' triangles, far parts first. Where the device takes indirect draws that name their first instance, each run of
 //! batches sharing pipeline and maps is one multi-draw, its arguments in a buffer; elsewhere
 //! each batch is a direct draw with its instances bound at their offset.
 
@@ -9,9 +9,9 @@ use std::ops::Range;
 
 use wgpu::util::DrawIndexedIndirectArgs;
 
-use super::BatchKey;
 use super::arena::{GpuMesh, IndexRun, MeshArena};
-use super::pipelines::{Sides, Variant};
+use super::draw_list::BatchKey;
+use super::pipelines::{Coverage, Sides, Variant};
 use crate::core::material::Maps;
 use crate::render::Gpu;
 
@@ -22,9 +22,19 @@ const INSTANCE_BYTES: u64 = std::mem::size_of::<crate::render::gpu_types::Instan
 pub(super) struct DrawGroup {
     pub variant: Variant,
     pub sides: Sides,
+    pub coverage: Coverage,
     pub maps: Option<Maps<u32>>,
     /// Its draws in [`DrawCalls`]' arguments.
     draws: Range<u32>,
+}
+
+/// What a draw binds: the pipeline's variant, faces and coverage, and the maps.
+type Look = (Variant, Sides, Coverage, Option<Maps<u32>>);
+
+impl DrawGroup {
+    fn look(&self) -> Look {
+        (self.variant, self.sides, self.coverage, self.maps)
+    }
 }
 
 /// Which of its meshes' elements a pass draws.
@@ -65,14 +75,19 @@ impl DrawCalls {
         self.made_for == Some(made_for)
     }
 
-    /// Works the calls out again: a draw for each batch (its key, the faces it shows and its
-    /// run of the instance buffer) that has instances and a mesh in `arena`, of each of the
-    /// mesh's `elements`. Returns the buffers made.
+    /// Works the calls out again: a draw for each of `batches` (its key, the faces it shows and
+    /// its run of the instance buffer) that has instances and a mesh in `arena`, of each of the
+    /// mesh's `elements`, then one for each of `blended` (the blended batches' triangles, an
+    /// instance and a side at a time, in the order they are to be drawn). Returns the buffers
+    /// made.
     pub fn rebuild(
         &mut self,
         gpu: &Gpu,
         multi_draw: bool,
-        batches: impl Iterator<Item = (BatchKey, Sides, Range<u32>)>,
+        (batches, blended): (
+            impl Iterator<Item = (BatchKey, Sides, Range<u32>)>,
+            impl Iterator<Item = (BatchKey, Sides, Range<u32>)>,
+        ),
         arena: &MeshArena,
         elements: Elements,
         made_for: (u64, u64),
@@ -80,25 +95,33 @@ impl DrawCalls {
         self.made_for = Some(made_for);
         self.args.clear();
         self.groups.clear();
-        let drawn: Vec<(BatchKey, Sides, Range<u32>, &GpuMesh)> = batches
-            .filter(|(_, _, run)| !run.is_empty())
-            .filter_map(|(key, sides, run)| Some((key, sides, run, arena.get(key.mesh)?)))
-            .collect();
+        let with_mesh = |(key, sides, run): (BatchKey, Sides, Range<u32>)| {
+            let mesh = arena.get(key.mesh).filter(|_| !run.is_empty())?;
+            Some((key, sides, run, mesh))
+        };
+        let drawn: Vec<(BatchKey, Sides, Range<u32>, &GpuMesh)> =
+            batches.filter_map(with_mesh).collect();
         let kinds = if elements == Elements::All { 3 } else { 1 };
         for kind in 0..kinds {
             for (key, sides, run, mesh) in &drawn {
                 let (variant, indices) = element_runs(key.variant, mesh)[kind];
-                if indices.count == 0 {
+                // A blended batch's triangles come in `blended`.
+                if indices.count == 0 || (kind == 0 && key.coverage.blended) {
                     continue;
                 }
-                // Segments and points bind no maps, and have no back to leave out.
-                let (sides, maps) = if variant.draws_triangles() {
-                    (*sides, key.maps)
+                // Segments and points bind no maps, have no back to leave out, and are opaque.
+                let (sides, coverage, maps) = if variant.draws_triangles() {
+                    (*sides, key.coverage, key.maps)
                 } else {
-                    (Sides::Both, None)
+                    (Sides::Both, Coverage::default(), None)
                 };
-                self.push(variant, sides, maps, mesh.base_vertex, indices, run.clone());
+                let look = (variant, sides, coverage, maps);
+                self.push(look, mesh.base_vertex, indices, run.clone());
             }
+        }
+        for (key, sides, run, mesh) in blended.filter_map(with_mesh) {
+            let look = (key.variant, sides, key.coverage, key.maps);
+            self.push(look, mesh.base_vertex, mesh.triangles, run);
         }
         if !multi_draw {
             // `record` draws directly only while there is no argument buffer.
@@ -120,27 +143,24 @@ impl DrawCalls {
     }
 
     /// Adds a draw of `indices` for the instances `run`, to the last group where it binds the
-    /// same.
-    fn push(
-        &mut self,
-        variant: Variant,
-        sides: Sides,
-        maps: Option<Maps<u32>>,
-        base_vertex: i32,
-        indices: IndexRun,
-        run: Range<u32>,
-    ) {
+    /// same pipeline and maps (`look`).
+    fn push(&mut self, look: Look, base_vertex: i32, indices: IndexRun, run: Range<u32>) {
+        if indices.count == 0 {
+            return;
+        }
         let at = self.args.len() as u32;
         match self.groups.last_mut() {
-            Some(group) if (group.variant, group.sides, group.maps) == (variant, sides, maps) => {
-                group.draws.end = at + 1;
+            Some(group) if group.look() == look => group.draws.end = at + 1,
+            _ => {
+                let (variant, sides, coverage, maps) = look;
+                self.groups.push(DrawGroup {
+                    variant,
+                    sides,
+                    coverage,
+                    maps,
+                    draws: at..at + 1,
+                });
             }
-            _ => self.groups.push(DrawGroup {
-                variant,
-                sides,
-                maps,
-                draws: at..at + 1,
-            }),
         }
         self.args.push(DrawIndexedIndirectArgs {
             index_count: indices.count,
@@ -151,11 +171,12 @@ impl DrawCalls {
         });
     }
 
-    /// How many instances the groups drawing `sides` hold.
+    /// How many instances the opaque groups drawing `sides` hold (a blended instance is drawn a
+    /// side at a time).
     pub fn instances_showing(&self, sides: Sides) -> usize {
         self.groups
             .iter()
-            .filter(|group| group.sides == sides)
+            .filter(|group| group.sides == sides && !group.coverage.blended)
             .flat_map(|group| &self.args[group.draws.start as usize..group.draws.end as usize])
             .map(|draw| draw.instance_count as usize)
             .sum()

@@ -7,18 +7,20 @@
 //! written only where an entity changed; draws read records as instance-rate vertex
 //! attributes from instance buffers (`instances`) holding them in draw order, and the
 //! materials, which entities share by that index, from one storage buffer. Entities that
-//! share pipeline, maps and mesh are drawn as one instanced draw: the draw list (one run of
-//! instances per batch) is built when entities join, leave or change mesh or maps, and kept
-//! otherwise; the main pass draws only the instances of it the camera sees (`culling`). Every
-//! mesh lies in one vertex and one index buffer (`arena`), so the batches sharing pipeline and
-//! maps go to the device as one multi-draw (`draws`) where it has them: a still frame makes no
-//! buffer and records a call per pipeline and maps however many entities and meshes there are
-//! (else a call per batch in view). The grid and edges (`aids`) are drawn over the scene only
-//! when asked.
+//! share pipeline, maps and mesh are drawn as one instanced draw: the draw list (`draw_list`,
+//! one run of instances per batch) is built when entities join, leave or change mesh or maps,
+//! and kept otherwise; the main pass draws only the instances of it the camera sees
+//! (`culling`), the blended ones last, farthest first. Every mesh lies in one vertex and one
+//! index buffer (`arena`), so the batches sharing pipeline and maps go to the device as one
+//! multi-draw (`draws`) where it has them: a still frame makes no buffer and records a call per
+//! pipeline and maps however many entities and meshes there are (else a call per batch in
+//! view). The grid and edges (`aids`) are drawn over the scene only when asked.
 
 mod aids;
 mod arena;
+mod bindings;
 mod culling;
+mod draw_list;
 mod draws;
 mod instances;
 #[cfg(test)]
@@ -46,9 +48,10 @@ use crate::core::mesh::box_under;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::ecs::components::{
-    Camera, Light, LightMarker, MeshId, SceneLook, Surface, ViewAids, WorldMatrices,
+    Camera, Light, LightMarker, MeshId, SceneLook, ViewAids, WorldMatrices,
 };
 use arena::MeshArena;
+use draw_list::DrawList;
 use draws::{DrawCalls, Elements};
 pub use pipelines::Lighting;
 // The one-draw path of `phong bench frame` draws with the engine's own shader, specialised as
@@ -57,7 +60,7 @@ pub use pipelines::Lighting;
 pub(crate) use pipelines::shader_source;
 #[cfg(test)]
 pub(crate) use pipelines::shadowed_shader_source;
-use pipelines::{Pipelines, Sides, Variant};
+use pipelines::{Coverage, Pipelines, Sides, Variant};
 use slots::ObjectSlots;
 use uploads::GpuImage;
 pub use uploads::{UploadStats, upload_meshes, upload_objects, upload_textures};
@@ -71,32 +74,6 @@ pub(crate) fn shader_constants<'a>(
     pipelines::LightFeatures::of(lights, shading).constants()
 }
 
-/// How many triangles of solid meshes make up for building the one-sided pipeline beside the
-/// two-sided one, where other meshes need that. On lavapipe the pipeline costs 0.13-0.15 s once,
-/// and leaving out the back half of 106,668 triangles (10,000 cubes, 800x600, 4x MSAA) saved
-/// 25-35 ms a frame: a viewer gains it back within a few frames. A scene of solids alone draws
-/// with the one-sided pipeline only.
-const FRONT_ONLY_WORTH_A_PIPELINE: usize = 100_000;
-
-/// What entities must share to be drawn as instances of one draw, in the order batches are
-/// drawn: by pipeline, then maps, so binds change least.
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-struct BatchKey {
-    variant: Variant,
-    /// Its mesh is solid: drawn front faces only while every instance is seen from outside.
-    solid: bool,
-    maps: Option<Maps<u32>>,
-    /// A light's marker casts no shadow: it would hide its own light.
-    casts_shadows: bool,
-    mesh: u32,
-}
-
-/// One instanced draw: `instances` indexes the instance buffer.
-struct Batch {
-    key: BatchKey,
-    instances: std::ops::Range<u32>,
-}
-
 /// The bounds of every drawn part, which shadow maps and the grid are fitted to, and the counts
 /// of slot writes, draw lists and mesh uploads they were taken at: taken again only when an
 /// entity moved, came or went, or a mesh changed.
@@ -104,29 +81,6 @@ struct Batch {
 struct SceneBounds {
     taken_at: (u64, u64, u64),
     bounds: Option<(DVec3, DVec3)>,
-}
-
-/// The frame's draws, built when they change.
-struct DrawList {
-    batches: Vec<Batch>,
-    /// Entities joined, left or changed mesh or maps since the list was built.
-    stale: bool,
-    /// Every batch's instances, each an entity's slot, in batch order.
-    slots: Vec<u32>,
-    /// Whether its solid batches draw front faces only while seen from outside: see
-    /// [`FRONT_ONLY_WORTH_A_PIPELINE`].
-    one_sided: bool,
-}
-
-impl DrawList {
-    /// The faces `batch` shows while every instance of it in view is seen from outside.
-    fn sides_from_outside(&self, batch: &Batch) -> Sides {
-        if self.one_sided && batch.key.solid {
-            Sides::Front
-        } else {
-            Sides::Both
-        }
-    }
 }
 
 /// Everything the pass keeps on the GPU. A resource of the World, so the upload systems can see
@@ -477,31 +431,31 @@ impl PhongRenderer {
         }
         // Every batch's, in view or not, so one coming into view finds its pipeline built: for
         // each kind of element its mesh has.
-        let mut wanted: Vec<(Variant, Sides)> = Vec::new();
+        let mut wanted: Vec<(Variant, Sides, Coverage)> = Vec::new();
         for batch in &self.draw_list.batches {
             let Some(mesh) = self.meshes.get(batch.key.mesh) else {
                 continue;
             };
-            let sides = self.draw_list.sides_from_outside(batch);
+            let coverage = batch.key.coverage;
+            let sides: &[Sides] = if coverage.blended {
+                &[Sides::Back, Sides::Front]
+            } else {
+                &[self.draw_list.sides_from_outside(batch)]
+            };
             let runs = draws::element_runs(batch.key.variant, mesh);
-            wanted.extend(
-                runs.into_iter()
-                    .filter(|(_, run)| run.count > 0)
-                    .map(|(variant, _)| {
-                        let sides = if variant.draws_triangles() {
-                            sides
-                        } else {
-                            Sides::Both
-                        };
-                        (variant, sides)
-                    }),
-            );
+            for (variant, _) in runs.into_iter().filter(|(_, run)| run.count > 0) {
+                if variant.draws_triangles() {
+                    wanted.extend(sides.iter().map(|&sides| (variant, sides, coverage)));
+                } else {
+                    wanted.push((variant, Sides::Both, Coverage::default()));
+                }
+            }
         }
         wanted.sort_unstable();
         wanted.dedup();
-        for (variant, sides) in wanted {
+        for (variant, sides, coverage) in wanted {
             self.problems
-                .extend(self.pipelines.prepare(&self.gpu, variant, sides));
+                .extend(self.pipelines.prepare(&self.gpu, variant, sides, coverage));
         }
     }
 
@@ -516,10 +470,9 @@ impl PhongRenderer {
         // A solid batch seen from within draws both sides, which `prepare_batches` may not
         // have foreseen.
         for group in &self.main_draws.groups {
-            self.problems.extend(
-                self.pipelines
-                    .prepare(&self.gpu, group.variant, group.sides),
-            );
+            let (variant, sides, coverage) = (group.variant, group.sides, group.coverage);
+            self.problems
+                .extend(self.pipelines.prepare(&self.gpu, variant, sides, coverage));
         }
     }
 
@@ -537,10 +490,21 @@ impl PhongRenderer {
                 };
                 (batch.key, sides, seen.instances.clone())
             });
+        // Each blended instance's far side, then its near side.
+        let blended = self.visible.back_to_front.iter().flat_map(|instance| {
+            let key = list.batches[instance.batch].key;
+            let sides = if instance.mirrors {
+                [Sides::Front, Sides::Back]
+            } else {
+                [Sides::Back, Sides::Front]
+            };
+            let place = instance.place;
+            sides.map(|sides| (key, sides, place..place + 1))
+        });
         self.stats.buffers += self.main_draws.rebuild(
             &self.gpu,
             self.multi_draw,
-            draws,
+            (draws, blended),
             &self.meshes,
             Elements::All,
             made_for,
@@ -573,10 +537,11 @@ impl PhongRenderer {
             return;
         }
         pass.set_bind_group(1, &self.objects.bind_group, &[]);
-        let mut bound: Option<(Variant, Sides)> = None;
+        let mut bound: Option<(Variant, Sides, Coverage)> = None;
         for group in &self.main_draws.groups {
+            let look = (group.variant, group.sides, group.coverage);
             // What the device refused is left out (and was reported when it was refused).
-            let Some(pipeline) = self.pipelines.get(group.variant, group.sides) else {
+            let Some(pipeline) = self.pipelines.get(look.0, look.1, look.2) else {
                 continue;
             };
             if let Some(maps) = &group.maps {
@@ -585,9 +550,9 @@ impl PhongRenderer {
                     None => continue,
                 }
             }
-            if bound != Some((group.variant, group.sides)) {
+            if bound != Some(look) {
                 pass.set_pipeline(pipeline);
-                bound = Some((group.variant, group.sides));
+                bound = Some(look);
             }
             self.draw_calls += self.main_draws.record(&mut pass, group, instances);
         }
@@ -625,71 +590,6 @@ impl PhongRenderer {
     /// How many pipelines the grid and edges hold: none until asked for.
     pub fn aid_pipeline_count(&self) -> usize {
         self.aids.pipeline_count()
-    }
-
-    /// Builds the draw list again where entities joined, left or changed mesh or maps: every
-    /// entity with a slot, sorted into batches; the instance buffers follow in `cull` and
-    /// `draw_shadows`.
-    fn update_draw_list(&mut self, world: &mut World) {
-        if !self.draw_list.stale && !self.objects.membership_changed {
-            return;
-        }
-        self.draw_list.stale = false;
-        self.objects.membership_changed = false;
-        self.stats.draw_lists += 1;
-        let mut entries: Vec<(BatchKey, u32)> = world
-            .query::<(Entity, &MeshId, &Surface, Has<LightMarker>)>()
-            .iter(world)
-            .filter_map(|(entity, mesh, surface, marker)| {
-                let slot = self.objects.slot_of.get(entity)?;
-                // Maps are for triangles: segments and points alone take none.
-                let triangles = self
-                    .meshes
-                    .get(mesh.0)
-                    .is_some_and(|m| m.triangles.count > 0);
-                let colored = triangles && self.meshes.has_colors(mesh.0);
-                let maps = (triangles && (colored || !surface.maps.is_empty()))
-                    .then(|| surface.maps.map(|_, t| Some(t.0)));
-                let variant = match (colored, maps.is_some()) {
-                    (true, _) => Variant::Colored,
-                    (false, true) => Variant::Textured,
-                    (false, false) => Variant::Untextured,
-                };
-                let key = BatchKey {
-                    variant,
-                    solid: self.meshes.is_solid(mesh.0),
-                    maps,
-                    casts_shadows: !marker,
-                    mesh: mesh.0,
-                };
-                Some((key, slot))
-            })
-            .collect();
-        entries.sort_unstable_by_key(|&(key, slot)| (key, slot));
-        let mut batches = Vec::new();
-        let mut start = 0;
-        for run in entries.chunk_by(|a, b| a.0 == b.0) {
-            let end = start + run.len() as u32;
-            batches.push(Batch {
-                key: run[0].0,
-                instances: start..end,
-            });
-            start = end;
-        }
-        let triangles = |batch: &Batch| {
-            let per_instance = self
-                .meshes
-                .get(batch.key.mesh)
-                .map_or(0, |m| m.triangles.count / 3);
-            batch.instances.len() * per_instance as usize
-        };
-        let solid_triangles: usize = (batches.iter().filter(|b| b.key.solid))
-            .map(triangles)
-            .sum();
-        self.draw_list.one_sided =
-            batches.iter().all(|b| b.key.solid) || solid_triangles >= FRONT_ONLY_WORTH_A_PIPELINE;
-        self.draw_list.batches = batches;
-        self.draw_list.slots = entries.iter().map(|&(_, slot)| slot).collect();
     }
 
     /// The bounds of every drawn part but the light markers, taken again only when an entity

@@ -1,15 +1,18 @@
-//! The pass's bind group layouts and its pipelines, built on first use and shared by every
-//! renderer on the device: an untextured scene never builds the textured pipeline, nor the
-//! texture bind group layout.
+//! The pass's pipelines and the bind group layouts they share (as `bindings` describes them),
+//! built on first use and shared by every renderer on the device: an untextured scene never
+//! builds the textured pipeline, nor the texture bind group layout, and an opaque one no
+//! blending or cut-out pipeline.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
+use super::bindings::{
+    color_layout, instance_layout, shadow_layouts, texture_layout, untextured_vertex_layout,
+    vertex_layout,
+};
 use crate::core::lighting::{MAX_LIGHTS, Shading};
-use crate::core::mesh::Vertex;
 use crate::ecs::components::{Light, LightKind};
 use crate::render::Gpu;
-use crate::render::gpu_types::InstanceRaw;
 use crate::render::target::{DEPTH_FORMAT, TargetFormat};
 
 const SHADER: &str = include_str!("../../../shaders/phong.wgsl");
@@ -80,6 +83,19 @@ pub(super) enum Sides {
     /// back faces all lie behind its front ones. The device skips the back faces before it
     /// rasterizes them (a million cubes: a quarter less memory, a fifth less time).
     Front,
+    /// Only those wound clockwise on screen: a blended part's far side, drawn before its near
+    /// side (`Front`), so a convex part blends its layers in the order they lie.
+    Back,
+}
+
+/// How a draw's fragments cover what lies behind them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(super) struct Coverage {
+    /// Blended over what is behind by the material's opacity, writing no depth: drawn after
+    /// every opaque part, back to front. First, so such batches sort last.
+    pub blended: bool,
+    /// Left out where the alpha map is below one half (`CUT_OUT` in the shader).
+    pub cut_out: bool,
 }
 
 /// Where the Phong terms are evaluated.
@@ -97,6 +113,7 @@ pub enum Lighting {
 struct PipelineKey {
     variant: Variant,
     sides: Sides,
+    coverage: Coverage,
     lighting: Lighting,
     target: TargetFormat,
     shadowed: bool,
@@ -342,7 +359,8 @@ impl PipelineLibrary {
         let module = shadows.as_ref().map_or(&self.shader, |s| &s.shader);
         let (vertex_entry, fragment_entry, vertices) = entry_points(key.lighting, key.variant);
         let colors = key.variant.reads_colors().then(color_layout);
-        let constants = key.lights.constants();
+        let mut constants = key.lights.constants().to_vec();
+        constants.push(("CUT_OUT", f64::from(u8::from(key.coverage.cut_out))));
         let specialised = wgpu::PipelineCompilationOptions {
             constants: &constants,
             ..Default::default()
@@ -363,12 +381,17 @@ impl PipelineLibrary {
                     _ => wgpu::PrimitiveTopology::TriangleList,
                 },
                 front_face: wgpu::FrontFace::Ccw,
-                cull_mode: (key.sides == Sides::Front).then_some(wgpu::Face::Back),
+                cull_mode: match key.sides {
+                    Sides::Both => None,
+                    Sides::Front => Some(wgpu::Face::Back),
+                    Sides::Back => Some(wgpu::Face::Front),
+                },
                 ..Default::default()
             },
+            // What is blended hides nothing behind it: what comes after is blended over it.
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
+                depth_write_enabled: Some(!key.coverage.blended),
                 // Reversed Z (near at depth 1, far at 0): see `Camera::projection`.
                 depth_compare: Some(wgpu::CompareFunction::Greater),
                 stencil: Default::default(),
@@ -384,7 +407,10 @@ impl PipelineLibrary {
                 compilation_options: specialised,
                 targets: &[Some(wgpu::ColorTargetState {
                     format: key.target.color,
-                    blend: None,
+                    blend: key
+                        .coverage
+                        .blended
+                        .then_some(wgpu::BlendState::ALPHA_BLENDING),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
@@ -550,10 +576,11 @@ impl Pipelines {
         self.library.count()
     }
 
-    fn key(&self, variant: Variant, sides: Sides) -> PipelineKey {
+    fn key(&self, variant: Variant, sides: Sides, coverage: Coverage) -> PipelineKey {
         PipelineKey {
             variant,
             sides,
+            coverage,
             lighting: self.lighting,
             target: self.target,
             shadowed: self.shadows.is_some(),
@@ -570,11 +597,17 @@ impl Pipelines {
             .get_or_insert_with(|| self.library.texture_layout(device).clone())
     }
 
-    /// Takes the pipeline for `variant` drawing `sides` unless this renderer tried it,
-    /// building it if no renderer on the device did; returns the device's error if it is
-    /// refused.
-    pub fn prepare(&mut self, gpu: &Gpu, variant: Variant, sides: Sides) -> Option<String> {
-        let key = self.key(variant, sides);
+    /// Takes the pipeline for `variant` drawing `sides` with `coverage` unless this renderer
+    /// tried it, building it if no renderer on the device did; returns the device's error if
+    /// it is refused.
+    pub fn prepare(
+        &mut self,
+        gpu: &Gpu,
+        variant: Variant,
+        sides: Sides,
+        coverage: Coverage,
+    ) -> Option<String> {
+        let key = self.key(variant, sides, coverage);
         if self.taken.contains_key(&key) {
             return None;
         }
@@ -584,136 +617,17 @@ impl Pipelines {
         let pipeline = self.library.pipeline(gpu, key);
         let error = pipeline.as_ref().err().cloned();
         self.taken.insert(key, pipeline);
-        error.map(|e| format!("the {variant:?} pipeline ({sides:?} faces): {e}"))
+        error.map(|e| format!("the {variant:?} pipeline ({sides:?} faces, {coverage:?}): {e}"))
     }
 
     /// A pipeline [`Self::prepare`] has taken, `None` where the device refused it.
-    pub fn get(&self, variant: Variant, sides: Sides) -> Option<&wgpu::RenderPipeline> {
-        self.taken.get(&self.key(variant, sides))?.as_ref().ok()
+    pub fn get(
+        &self,
+        variant: Variant,
+        sides: Sides,
+        coverage: Coverage,
+    ) -> Option<&wgpu::RenderPipeline> {
+        let key = self.key(variant, sides, coverage);
+        self.taken.get(&key)?.as_ref().ok()
     }
-}
-
-/// The vertex buffer as an untextured draw reads it: position and normal, the uv left out.
-fn untextured_vertex_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRIBUTES: [wgpu::VertexAttribute; 2] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-    wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<Vertex>() as u64,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &ATTRIBUTES,
-    }
-}
-
-/// The vertex buffer: position, normal, uv, as `core::mesh::Vertex` lays them out.
-fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRIBUTES: [wgpu::VertexAttribute; 3] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-    wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<Vertex>() as u64,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &ATTRIBUTES,
-    }
-}
-
-/// The arena's colour buffer: one colour a vertex, beside the vertex buffer (slot 2).
-fn color_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![12 => Float32x3];
-    wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<[f32; 3]>() as u64,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &ATTRIBUTES,
-    }
-}
-
-/// The instance buffer: each instance's entity, as `InstanceRaw` lays it out.
-fn instance_layout() -> wgpu::VertexBufferLayout<'static> {
-    static ATTRIBUTES: OnceLock<[wgpu::VertexAttribute; 6]> = OnceLock::new();
-    wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-        step_mode: wgpu::VertexStepMode::Instance,
-        attributes: ATTRIBUTES.get_or_init(|| InstanceRaw::attributes(3)),
-    }
-}
-
-/// Group 3 of a scene with shadows: as the main pass reads it, the maps (0), their comparison
-/// sampler (1) and the light matrices (2); as the shadow pass reads it, the matrices and the
-/// index of the layer it draws into (3), picked by dynamic offset.
-fn shadow_layouts(device: &wgpu::Device) -> [wgpu::BindGroupLayout; 2] {
-    let matrices = wgpu::BindGroupLayoutEntry {
-        binding: 2,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let main_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("shadow maps"),
-        entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Depth,
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                count: None,
-            },
-            matrices,
-        ],
-    });
-    let pass_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("shadow pass"),
-        entries: &[
-            matrices,
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: true,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-        ],
-    });
-    [main_layout, pass_layout]
-}
-
-/// The maps: diffuse (0), their sampler (1), specular (2), emission (3).
-fn texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let image = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("maps"),
-        entries: &[
-            image(0),
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            image(2),
-            image(3),
-        ],
-    })
 }

@@ -9,12 +9,13 @@ use glam::{DVec3, Mat4};
 
 use super::arena::MeshArena;
 use super::culling::{Frustum, seen_runs, sights};
+use super::draw_list::{BatchKey, DrawList};
 use super::draws::{DrawCalls, Elements};
 use super::instances::{InstanceRecords, Sent};
 use super::pipelines::{Sides, Variant};
 use super::shadows::LayerSource;
 use super::slots::ObjectSlots;
-use super::{BatchKey, DrawList, PhongRenderer, shadows};
+use super::{PhongRenderer, shadows};
 use crate::ecs::components::{Camera, Light};
 use crate::render::Gpu;
 use crate::render::gpu_types::ShadowSlot;
@@ -190,7 +191,7 @@ impl LayerCasters {
         let made = self.draws.rebuild(
             gpu,
             multi_draw,
-            runs,
+            (runs, std::iter::empty()),
             meshes,
             Elements::Triangles,
             (self.version, meshes.generation),

@@ -152,41 +152,29 @@ impl PhongRenderer {
             };
             views.push(view);
         }
-        let group = match views.as_slice() {
-            [Some(diffuse), Some(specular), Some(emission)] => {
-                let sampler = self.sampler();
-                let (diffuse, specular, emission) =
-                    (diffuse.clone(), specular.clone(), emission.clone());
-                Some(
-                    self.gpu
-                        .device
-                        .create_bind_group(&wgpu::BindGroupDescriptor {
-                            label: Some("maps"),
-                            layout: self.pipelines.texture_layout(&self.gpu.device),
-                            entries: &[
-                                wgpu::BindGroupEntry {
-                                    binding: 0,
-                                    resource: wgpu::BindingResource::TextureView(&diffuse),
-                                },
-                                wgpu::BindGroupEntry {
-                                    binding: 1,
-                                    resource: wgpu::BindingResource::Sampler(&sampler),
-                                },
-                                wgpu::BindGroupEntry {
-                                    binding: 2,
-                                    resource: wgpu::BindingResource::TextureView(&specular),
-                                },
-                                wgpu::BindGroupEntry {
-                                    binding: 3,
-                                    resource: wgpu::BindingResource::TextureView(&emission),
-                                },
-                            ],
-                        }),
-                )
-            }
-            // An image the device refused was reported: the parts using it are not drawn.
-            _ => None,
-        };
+        // An image the device refused was reported: the parts using it are not drawn.
+        let group = views.into_iter().collect::<Option<Vec<_>>>().map(|views| {
+            let sampler = self.sampler();
+            // The bindings of `texture_layout`: the sampler at 1, the maps about it.
+            let bindings = [0, 2, 3, 4];
+            let mut entries: Vec<wgpu::BindGroupEntry> = (bindings.iter().zip(&views))
+                .map(|(&binding, view)| wgpu::BindGroupEntry {
+                    binding,
+                    resource: wgpu::BindingResource::TextureView(view),
+                })
+                .collect();
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            });
+            self.gpu
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("maps"),
+                    layout: self.pipelines.texture_layout(&self.gpu.device),
+                    entries: &entries,
+                })
+        });
         self.map_groups.insert(maps, group);
     }
 
