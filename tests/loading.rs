@@ -115,15 +115,15 @@ fn built_in_scene_applies_the_demo_materials_and_keeps_mtl_colours() {
     let parts = &scene.objects[0].parts;
     let by_name = |name: &str| parts.iter().find(|p| p.name == name).unwrap();
     assert_eq!(
-        &by_name("backWall").material,
+        &*by_name("backWall").material,
         material::preset("chrome").unwrap()
     );
     assert_eq!(
-        &by_name("tallBox").material,
+        &*by_name("tallBox").material,
         material::preset("gold").unwrap()
     );
     assert_eq!(
-        &by_name("shortBox").material,
+        &*by_name("shortBox").material,
         material::preset("ruby").unwrap()
     );
     let left = by_name("leftWall");
@@ -145,7 +145,7 @@ fn seed_scene_takes_presets_from_the_obj_material_lines() {
     let scene = load(&repo().join("scenes/seed_cornell_box.ron"));
     let parts = &scene.objects[0].parts;
     let right = parts.iter().find(|p| p.name == "rightWall").unwrap();
-    assert_eq!(&right.material, material::preset("chrome").unwrap());
+    assert_eq!(&*right.material, material::preset("chrome").unwrap());
     assert!(
         matches!(
             right.material_source,
@@ -686,4 +686,25 @@ fn a_drawn_load_makes_each_images_mip_chain_as_its_parts_read_it_and_a_check_mak
     for image in &checked.textures {
         assert!(!image.has_mip_chain(ColorMode::Srgb) && !image.has_mip_chain(ColorMode::Direct));
     }
+}
+
+#[test]
+fn parts_with_equal_materials_share_one_copy_of_it() {
+    // A million parts in four presets hold four materials, not a million (the peak of `phong
+    // bench entities` at a million).
+    let objects: String = ["gold", "ruby", "gold", "gold", "ruby"]
+        .iter()
+        .map(|preset| format!("(obj: \"q.obj\", material: Preset(\"{preset}\")),"))
+        .collect();
+    let scene = format!(
+        "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), lights: [Point(position: (0, 0, 2))], objects: [{objects}])"
+    );
+    let dir = folder_with(&[("q.obj", common::QUAD_OBJ), ("scene.ron", &scene)]);
+    let loaded = load(&dir.path().join("scene.ron"));
+    let material = |i: usize| &loaded.objects[i].parts[0].material;
+    assert!(std::sync::Arc::ptr_eq(material(0), material(2)));
+    assert!(std::sync::Arc::ptr_eq(material(0), material(3)));
+    assert!(std::sync::Arc::ptr_eq(material(1), material(4)));
+    assert!(!std::sync::Arc::ptr_eq(material(0), material(1)));
+    assert_eq!(material(1).name, "ruby");
 }

@@ -12,7 +12,7 @@ use super::source::{FileKind, ReadError};
 use super::texture::TextureRefusal;
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
-use crate::core::material::{self, MapRole, Maps, Material, MaterialSource};
+use crate::core::material::{self, MapRole, Maps, Material, MaterialSource, SharedMaterials};
 use crate::core::texture::TextureImage;
 use crate::scene::{self, MaterialDesc, Normals, ObjectDesc, SceneDesc};
 use LibraryRefusal::{Broken, Unread};
@@ -50,6 +50,7 @@ fn load_with(
         files: vec![scene_path.to_path_buf()],
         listed: HashSet::from([scene_path.to_path_buf()]),
         objs: HashMap::new(),
+        materials: SharedMaterials::default(),
         libraries: HashMap::new(),
         mtls: HashMap::new(),
         texture_index: HashMap::new(),
@@ -111,6 +112,8 @@ struct Loader<'a> {
     /// Each OBJ read so far in this load (`None`: it failed, and that is reported): a scene of
     /// a thousand copies of one model reads it once.
     objs: HashMap<(PathBuf, ReadOptions), Option<Arc<ObjFile>>>,
+    /// One copy of each material the parts take (a million parts in four presets: four).
+    materials: SharedMaterials,
     libraries: HashMap<PathBuf, Libraries>,
     /// Each MTL file read so far in this load: many OBJs naming one library read it once, and
     /// its warnings are reported once.
@@ -195,7 +198,7 @@ impl Loader<'_> {
                 name: part.name.clone(),
                 face_count: part.face_count,
                 mesh: part.mesh.clone(),
-                material,
+                material: self.materials.share(material),
                 material_source,
                 maps,
             })

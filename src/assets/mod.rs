@@ -109,7 +109,8 @@ pub struct LoadedPart {
     pub name: String,
     pub face_count: usize,
     pub mesh: Arc<MeshData>,
-    pub material: Material,
+    /// Shared by every part of the load whose material is equal.
+    pub material: Arc<Material>,
     pub material_source: MaterialSource,
     /// Indices into [`LoadedScene::textures`].
     pub maps: Maps<usize>,

@@ -4,9 +4,10 @@
 //! a part's material was decided, and the preset table, which is `assets/materials.tsv` (the
 //! original program's table) compiled in.
 
+use std::collections::HashMap;
 use std::fmt;
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
 
@@ -177,6 +178,51 @@ impl Material {
             opacity: 1.0,
             maps: Maps::default(),
         }
+    }
+}
+
+/// One `Arc` for every equal material, found by a hash of its fields: a scene of a million parts
+/// in a few presets holds a few materials, not a million.
+#[derive(Default)]
+pub struct SharedMaterials {
+    hashing: std::collections::hash_map::RandomState,
+    by_hash: HashMap<u64, Vec<Arc<Material>>>,
+}
+
+impl SharedMaterials {
+    pub fn share(&mut self, material: Material) -> Arc<Material> {
+        let equal = self.by_hash.entry(self.hash_of(&material)).or_default();
+        if let Some(shared) = equal.iter().find(|m| ***m == material) {
+            return shared.clone();
+        }
+        let shared = Arc::new(material);
+        equal.push(shared.clone());
+        shared
+    }
+
+    /// Hashes what [`Material`]'s equality compares: the name, the numbers by their bits (equal
+    /// numbers have equal bits but for ±0, which costs only a second copy) and the maps.
+    fn hash_of(&self, material: &Material) -> u64 {
+        use std::hash::{BuildHasher, Hash, Hasher};
+        let Material {
+            name,
+            ambient,
+            diffuse,
+            specular,
+            shininess,
+            emission,
+            opacity,
+            maps,
+        } = material;
+        let mut hasher = self.hashing.build_hasher();
+        name.hash(&mut hasher);
+        for colour in [ambient, diffuse, specular, emission] {
+            colour.to_array().map(f32::to_bits).hash(&mut hasher);
+        }
+        shininess.to_bits().hash(&mut hasher);
+        opacity.to_bits().hash(&mut hasher);
+        maps.hash(&mut hasher);
+        hasher.finish()
     }
 }
 

@@ -12,55 +12,11 @@ use super::components::*;
 use crate::assets::LoadedScene;
 use crate::core::animation::{self, Animation};
 use crate::core::color::ColorMode;
-use crate::core::material::{Maps, Material, MaterialSource};
+use crate::core::material::{Maps, Material, MaterialSource, SharedMaterials};
 use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::core::transform::Transform;
 use crate::scene::{CameraDesc, LightDesc};
-
-/// One `Arc` for every equal material of a sync, found by a hash of its fields.
-#[derive(Default)]
-struct SharedMaterials {
-    hashing: std::collections::hash_map::RandomState,
-    by_hash: HashMap<u64, Vec<Arc<Material>>>,
-}
-
-impl SharedMaterials {
-    fn share(&mut self, material: Material) -> Arc<Material> {
-        let equal = self.by_hash.entry(self.hash_of(&material)).or_default();
-        if let Some(shared) = equal.iter().find(|m| ***m == material) {
-            return shared.clone();
-        }
-        let shared = Arc::new(material);
-        equal.push(shared.clone());
-        shared
-    }
-
-    /// Hashes what [`Material`]'s equality compares: the name, the numbers by their bits (equal
-    /// numbers have equal bits but for ±0, which costs only a second copy) and the maps.
-    fn hash_of(&self, material: &Material) -> u64 {
-        use std::hash::{BuildHasher, Hash, Hasher};
-        let Material {
-            name,
-            ambient,
-            diffuse,
-            specular,
-            shininess,
-            emission,
-            opacity,
-            maps,
-        } = material;
-        let mut hasher = self.hashing.build_hasher();
-        name.hash(&mut hasher);
-        for colour in [ambient, diffuse, specular, emission] {
-            colour.to_array().map(f32::to_bits).hash(&mut hasher);
-        }
-        shininess.to_bits().hash(&mut hasher);
-        opacity.to_bits().hash(&mut hasher);
-        maps.hash(&mut hasher);
-        hasher.finish()
-    }
-}
 
 /// The marker cube's half size as a share of the scene's bounding-box diagonal, so it reads the
 /// same in a scene one unit or one kilometre across.

@@ -358,7 +358,8 @@ pub enum MaterialDesc {
     Mtl,
     /// One of the 24 presets (`phong materials` lists them).
     Preset(String),
-    Inline(InlineMaterial),
+    /// Boxed: a scene of a million objects holds a million descriptions, most of them a preset.
+    Inline(Box<InlineMaterial>),
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
