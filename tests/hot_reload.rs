@@ -371,3 +371,47 @@ fn the_first_scene_starts_its_time_when_it_arrives_not_when_the_viewer_started()
     assert_eq!(playback.scene_seconds(Duration::from_secs(10)), 2.0);
     assert_eq!(playback.scene_seconds(Duration::from_secs(11)), 3.0);
 }
+
+#[test]
+fn an_mtl_edit_that_makes_a_part_transparent_or_cut_out_updates_it_in_place() {
+    let obj = format!("mtllib glass.mtl\nusemtl glass\n{QUAD_OBJ}");
+    let dir = folder_with(&[
+        ("glass.obj", &obj),
+        ("glass.mtl", "newmtl glass\nKd 0.2 0.4 0.9\n"),
+        (
+            "scene.ron",
+            "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), objects: [(obj: \"glass.obj\")])",
+        ),
+    ]);
+    write_png(&dir.path().join("mask.png"), [255, 255, 255]);
+    let mut world = World::new();
+    let mut reloader = Reloader::start(
+        &dir.path().join("scene.ron"),
+        Limits::default(),
+        &mut world,
+        || {},
+    );
+    let glass = |world: &mut World| {
+        let mut query = world.query::<(Entity, &Surface)>();
+        let (entity, surface) = query.single(world).unwrap();
+        (entity, surface.clone())
+    };
+    let (entity, surface) = glass(&mut world);
+    assert!(!surface.material.is_blended() && surface.maps.alpha.is_none());
+    let mtl = dir.path().join("glass.mtl");
+    save_like_an_editor(&mtl, "newmtl glass\nKd 0.2 0.4 0.9\nTr 0.6\n");
+    reload_until(&mut reloader, &mut world, "Tr 0.6", |_, world| {
+        (glass(world).1.material.opacity - 0.4).abs() < 1e-6
+    });
+    assert_eq!(
+        glass(&mut world).0,
+        entity,
+        "updated in place, not respawned"
+    );
+    save_like_an_editor(&mtl, "newmtl glass\nKd 0.2 0.4 0.9\nmap_d mask.png\n");
+    reload_until(&mut reloader, &mut world, "map_d", |_, world| {
+        let (_, surface) = glass(world);
+        !surface.material.is_blended() && surface.maps.alpha.is_some()
+    });
+    assert_eq!(glass(&mut world).0, entity);
+}
