@@ -415,17 +415,20 @@ fn blended_and_cut_out_parts_on_the_gpu_agree_with_the_reference_from_either_sid
     // side must be drawn before its near one: views where no two parts interleave in depth, so
     // the order by part is the order at every pixel (from (3, 0.6, 1.5) the box's far side lies
     // behind the green quad and its near side in front: 40 dB).
+    // Last, the same seen in a mirror (x scaled by -1), which turns every part's winding round
+    // on screen, so the box's far side is the one its front faces show.
     let views = [
-        ("(0.8, 0.9, 4)", "(0, 0, 0)"),
-        ("(-1.2, 1.1, -4)", "(0, 0, 0)"),
-        ("(4.2, 0.5, 0.4)", "(1.8, -0.6, -0.2)"),
+        ("(0.8, 0.9, 4)", "(0, 0, 0)", 1),
+        ("(-1.2, 1.1, -4)", "(0, 0, 0)", 1),
+        ("(4.2, 0.5, 0.4)", "(1.8, -0.6, -0.2)", 1),
+        ("(-4.2, 0.5, 0.4)", "(-1.8, -0.6, -0.2)", -1),
     ];
     for color in ["Direct", "Srgb"] {
-        for (eye, target) in views {
+        for (eye, target, x_scale) in views {
             let scene = format!(
                 "Scene(camera: (eye: {eye}, target: {target}), color: {color},
                     lights: [Point(position: (1, 2, 3), ambient: (0.4, 0.4, 0.4), diffuse: (0.8, 0.8, 0.8), specular: (1, 1, 1))],
-                    objects: [(obj: {obj:?})])"
+                    objects: [(obj: {obj:?}, transform: (scale: ({x_scale}, 1, 1)))])"
             );
             std::fs::write(dir.path().join("scene.ron"), scene).unwrap();
             let loaded = load(&dir.path().join("scene.ron"));
