@@ -11,9 +11,9 @@
 // multiplies Ka and Kd, a specular map Ks, an emission map Ke; a textured part without one of
 // them binds white in its place. An alpha map (MTL `map_d`) cuts the surface out where its red
 // channel is below one half, in pipelines built with CUT_OUT; the fragment's alpha is the
-// material's opacity, which the pipelines of blended parts blend by. Surfaces are two-sided: seen from behind, the normal is turned
-// toward the viewer. Per fragment by default; the vs_gouraud entry points evaluate the same
-// terms per vertex instead.
+// material's opacity, which the pipelines of blended parts blend by. Surfaces are two-sided:
+// seen from behind, the normal is turned toward the viewer. Per fragment by default; the
+// vs_gouraud entry points evaluate the same terms per vertex instead.
 
 // MAX_LIGHTS, the length of the light array, is written before this file by the renderer
 // from the one number the Rust side holds (core::lighting::MAX_LIGHTS); LIGHT_COUNT, how many of them

@@ -220,9 +220,9 @@ impl Reading {
             self.dissolve
         };
         if other.is_some_and(|other| other != opacity) {
-            let other = if dissolve { "Tr" } else { "d" };
+            let other_keyword = if dissolve { "Tr" } else { "d" };
             self.warnings.push(
-                format!("{keyword} {written}: this material's {other} says otherwise; d is taken, as tinyobjloader takes it").into(),
+                format!("{keyword} {written}: this material's {other_keyword} says otherwise; d is taken, as tinyobjloader takes it").into(),
             );
         }
         // A Tr after a d changes nothing.

@@ -517,7 +517,7 @@ fn occluders(world: &mut World, meshes: &[Arc<MeshData>]) -> Vec<[DVec3; 3]> {
         world.query_filtered::<(&MeshId, &WorldMatrices, &Surface), Without<LightMarker>>();
     for (mesh, matrices, surface) in casting.iter(world) {
         let Ok(matrices) = matrices.0 else { continue };
-        if surface.material.opacity < 1.0 || surface.maps.alpha.is_some() {
+        if surface.material.is_blended() || surface.maps.alpha.is_some() {
             continue;
         }
         let model = matrices.model();
@@ -587,7 +587,7 @@ fn surfaces(
                     [polygon[0], polygon[i], polygon[i + 1]],
                     settings,
                     (surface_index, material),
-                    m.opacity < 1.0,
+                    m.is_blended(),
                 ) {
                     triangles.push(triangle);
                 }

@@ -3,6 +3,7 @@
 
 use std::sync::OnceLock;
 
+use crate::core::material::MapRole;
 use crate::core::mesh::Vertex;
 use crate::render::gpu_types::InstanceRaw;
 
@@ -103,7 +104,20 @@ pub(super) fn shadow_layouts(device: &wgpu::Device) -> [wgpu::BindGroupLayout; 2
     [main_layout, pass_layout]
 }
 
-/// The maps: diffuse (0), their sampler (1), specular (2), emission (3), alpha (4).
+/// Where a map is bound in the maps group (the shader's group 2), its sampler at
+/// [`MAP_SAMPLER_BINDING`].
+pub(super) fn map_binding(role: MapRole) -> u32 {
+    match role {
+        MapRole::Diffuse => 0,
+        MapRole::Specular => 2,
+        MapRole::Emission => 3,
+        MapRole::Alpha => 4,
+    }
+}
+
+pub(super) const MAP_SAMPLER_BINDING: u32 = 1;
+
+/// The maps, each at its [`map_binding`], and their sampler.
 pub(super) fn texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let image = |binding| wgpu::BindGroupLayoutEntry {
         binding,
@@ -115,19 +129,15 @@ pub(super) fn texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
+    let mut entries = MapRole::ALL.map(|role| image(map_binding(role))).to_vec();
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: MAP_SAMPLER_BINDING,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    });
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("maps"),
-        entries: &[
-            image(0),
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            image(2),
-            image(3),
-            image(4),
-        ],
+        entries: &entries,
     })
 }

@@ -29,7 +29,18 @@ pub(super) struct DrawGroup {
 }
 
 /// What a draw binds: the pipeline's variant, faces and coverage, and the maps.
-type Look = (Variant, Sides, Coverage, Option<Maps<u32>>);
+pub(super) type Look = (Variant, Sides, Coverage, Option<Maps<u32>>);
+
+/// What a draw of the `variant` elements of a batch keyed `key`, showing `sides`, binds: its
+/// triangles take the batch's faces, coverage and maps; its segments and points bind no maps,
+/// have no back to leave out, and are opaque.
+pub(super) fn look(variant: Variant, sides: Sides, key: &BatchKey) -> Look {
+    if variant.draws_triangles() {
+        (variant, sides, key.coverage, key.maps)
+    } else {
+        (variant, Sides::Both, Coverage::default(), None)
+    }
+}
 
 impl DrawGroup {
     fn look(&self) -> Look {
@@ -106,21 +117,15 @@ impl DrawCalls {
             for (key, sides, run, mesh) in &drawn {
                 let (variant, indices) = element_runs(key.variant, mesh)[kind];
                 // A blended batch's triangles come in `blended`.
-                if indices.count == 0 || (kind == 0 && key.coverage.blended) {
+                if kind == 0 && key.coverage.blended {
                     continue;
                 }
-                // Segments and points bind no maps, have no back to leave out, and are opaque.
-                let (sides, coverage, maps) = if variant.draws_triangles() {
-                    (*sides, key.coverage, key.maps)
-                } else {
-                    (Sides::Both, Coverage::default(), None)
-                };
-                let look = (variant, sides, coverage, maps);
+                let look = look(variant, *sides, key);
                 self.push(look, mesh.base_vertex, indices, run.clone());
             }
         }
         for (key, sides, run, mesh) in blended.filter_map(with_mesh) {
-            let look = (key.variant, sides, key.coverage, key.maps);
+            let look = look(key.variant, sides, &key);
             self.push(look, mesh.base_vertex, mesh.triangles, run);
         }
         if !multi_draw {

@@ -436,18 +436,16 @@ impl PhongRenderer {
             let Some(mesh) = self.meshes.get(batch.key.mesh) else {
                 continue;
             };
-            let coverage = batch.key.coverage;
-            let sides: &[Sides] = if coverage.blended {
+            let sides: &[Sides] = if batch.key.coverage.blended {
                 &[Sides::Back, Sides::Front]
             } else {
                 &[self.draw_list.sides_from_outside(batch)]
             };
             let runs = draws::element_runs(batch.key.variant, mesh);
             for (variant, _) in runs.into_iter().filter(|(_, run)| run.count > 0) {
-                if variant.draws_triangles() {
-                    wanted.extend(sides.iter().map(|&sides| (variant, sides, coverage)));
-                } else {
-                    wanted.push((variant, Sides::Both, Coverage::default()));
+                for &sides in sides {
+                    let (variant, sides, coverage, _) = draws::look(variant, sides, &batch.key);
+                    wanted.push((variant, sides, coverage));
                 }
             }
         }

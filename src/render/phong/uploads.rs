@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
 
+use super::bindings::{MAP_SAMPLER_BINDING, map_binding};
 use super::{PhongRenderer, streams};
 use crate::core::color::ColorMode;
 use crate::core::material::{MapRole, Maps};
@@ -155,16 +156,14 @@ impl PhongRenderer {
         // An image the device refused was reported: the parts using it are not drawn.
         let group = views.into_iter().collect::<Option<Vec<_>>>().map(|views| {
             let sampler = self.sampler();
-            // The bindings of `texture_layout`: the sampler at 1, the maps about it.
-            let bindings = [0, 2, 3, 4];
-            let mut entries: Vec<wgpu::BindGroupEntry> = (bindings.iter().zip(&views))
-                .map(|(&binding, view)| wgpu::BindGroupEntry {
-                    binding,
+            let mut entries: Vec<wgpu::BindGroupEntry> = (MapRole::ALL.iter().zip(&views))
+                .map(|(&role, view)| wgpu::BindGroupEntry {
+                    binding: map_binding(role),
                     resource: wgpu::BindingResource::TextureView(view),
                 })
                 .collect();
             entries.push(wgpu::BindGroupEntry {
-                binding: 1,
+                binding: MAP_SAMPLER_BINDING,
                 resource: wgpu::BindingResource::Sampler(&sampler),
             });
             self.gpu
