@@ -11,7 +11,9 @@
 // multiplies Ka and Kd, a specular map Ks, an emission map Ke; a textured part without one of
 // them binds white in its place. An alpha map (MTL `map_d`) cuts the surface out where its red
 // channel is below one half, in pipelines built with CUT_OUT; the fragment's alpha is the
-// material's opacity, which the pipelines of blended parts blend by. Surfaces are two-sided:
+// material's opacity, which the pipelines of blended parts blend by. A normal map (MTL `norm`,
+// or `bump` made one at load) turns the normal per fragment in MikkTSpace's tangent space, as
+// mikktspace.com gives its pixel shader. Surfaces are two-sided:
 // seen from behind, the normal is turned toward the viewer. Per fragment by default; the
 // vs_gouraud entry points evaluate the same terms per vertex instead.
 
@@ -100,6 +102,7 @@ fn mirrors(surface: u32) -> bool {
 @group(2) @binding(2) var specular_map: texture_2d<f32>;
 @group(2) @binding(3) var emission_map: texture_2d<f32>;
 @group(2) @binding(4) var alpha_map: texture_2d<f32>;
+@group(2) @binding(5) var normal_map: texture_2d<f32>;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -119,6 +122,23 @@ struct ColoredVertexInput {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(12) color: vec3<f32>,
+}
+
+// A normal-mapped mesh's vertex: its tangent, and in w the sign its bitangent takes, come from
+// a buffer of their own, which only scenes with normal maps make.
+struct NormalMappedVertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(13) tangent: vec4<f32>,
+}
+
+struct NormalMappedColoredVertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(12) color: vec3<f32>,
+    @location(13) tangent: vec4<f32>,
 }
 
 struct VertexOutput {
@@ -146,6 +166,17 @@ struct ColoredVertexOutput {
     @location(4) color: vec3<f32>,
 }
 
+// The normal and tangent are unit length at each vertex and interpolated as they are.
+struct NormalMappedOutput {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) surface: u32,
+    @location(4) color: vec3<f32>,
+    @location(5) tangent: vec4<f32>,
+}
+
 // Where a vertex is relative to the eye.
 fn from_eye(entity: Entity, position: vec3<f32>) -> vec3<f32> {
     let offset = (entity.translation_high - globals.eye_high.xyz)
@@ -163,12 +194,16 @@ fn largest_magnitude(v: vec3<f32>) -> f32 {
 // scaled first so their largest entry is 1, keeping the products in f32's range at any scale.
 // Worked out here rather than sent: an instance record a third smaller.
 fn normal_in_world(entity: Entity, normal: vec3<f32>) -> vec3<f32> {
-    let largest = max(max(largest_magnitude(entity.linear_x), largest_magnitude(entity.linear_y)), largest_magnitude(entity.linear_z));
-    let a = entity.linear_x / largest;
-    let b = entity.linear_y / largest;
-    let c = entity.linear_z / largest;
+    let linear = scaled_linear(entity);
     let side = select(1.0, -1.0, mirrors(entity.surface));
-    return mat3x3<f32>(cross(b, c), cross(c, a), cross(a, b)) * normal * side;
+    return mat3x3<f32>(cross(linear[1], linear[2]), cross(linear[2], linear[0]), cross(linear[0], linear[1])) * normal * side;
+}
+
+// The model's 3x3, scaled so its largest entry is 1: directions it turns keep their way and
+// stay in f32's range at any scale.
+fn scaled_linear(entity: Entity) -> mat3x3<f32> {
+    let largest = max(max(largest_magnitude(entity.linear_x), largest_magnitude(entity.linear_y)), largest_magnitude(entity.linear_z));
+    return mat3x3<f32>(entity.linear_x / largest, entity.linear_y / largest, entity.linear_z / largest);
 }
 
 // Where a vertex lands, relative to the eye and on screen, and its normal.
@@ -197,6 +232,26 @@ fn vs_textured(in: TexturedVertexInput, entity: Entity) -> TexturedVertexOutput 
 fn vs_colored(in: ColoredVertexInput, entity: Entity) -> ColoredVertexOutput {
     let placed = place(entity, in.position, in.normal);
     return ColoredVertexOutput(placed.clip, placed.world_position, placed.normal, in.uv, placed.surface, in.color);
+}
+
+// A tangent goes with the surface, as positions do; a mirroring matrix turns the bitangent,
+// which the fragment makes as a cross product, so its sign turns too.
+fn normal_mapped(entity: Entity, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, tangent: vec4<f32>, color: vec3<f32>) -> NormalMappedOutput {
+    let placed = place(entity, position, normal);
+    let world_normal = safe_normalize(placed.normal, vec3<f32>(0.0, 0.0, 1.0));
+    let world_tangent = safe_normalize(scaled_linear(entity) * tangent.xyz, vec3<f32>(0.0));
+    let side = select(1.0, -1.0, mirrors(entity.surface));
+    return NormalMappedOutput(placed.clip, placed.world_position, world_normal, uv, placed.surface, color, vec4<f32>(world_tangent, tangent.w * side));
+}
+
+@vertex
+fn vs_normal_mapped(in: NormalMappedVertexInput, entity: Entity) -> NormalMappedOutput {
+    return normal_mapped(entity, in.position, in.normal, in.uv, in.tangent, vec3<f32>(1.0));
+}
+
+@vertex
+fn vs_normal_mapped_colored(in: NormalMappedColoredVertexInput, entity: Entity) -> NormalMappedOutput {
+    return normal_mapped(entity, in.position, in.normal, in.uv, in.tangent, in.color);
 }
 
 // normalize() of a zero vector is NaN; a fallback keeps every pixel finite.
@@ -342,6 +397,25 @@ fn fs_colored(in: ColoredVertexOutput, @builtin(front_facing) front_facing: bool
     var tints = sample_maps(in.uv);
     tints.diffuse *= in.color;
     return shade(in.surface, in.world_position, in.normal, front_facing, tints);
+}
+
+// The normal map's direction in the tangent space at the fragment: the tangent and normal as
+// interpolated, unnormalised, and the bitangent their cross product times the sign, as MikkTSpace
+// bakes it. The fragment's own normal where the map says nothing (a texel at the zero vector).
+fn mapped_normal(in: NormalMappedOutput) -> vec3<f32> {
+    let written = textureSample(normal_map, map_sampler, in.uv).xyz * 2.0 - 1.0;
+    let bitangent = in.tangent.w * cross(in.normal, in.tangent.xyz);
+    let turned = written.x * in.tangent.xyz + written.y * bitangent + written.z * in.normal;
+    return safe_normalize(turned, in.normal);
+}
+
+@fragment
+fn fs_normal_mapped(in: NormalMappedOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    // Sampled before the alpha map may leave the fragment out, in uniform control flow.
+    let normal = mapped_normal(in);
+    var tints = sample_maps(in.uv);
+    tints.diffuse *= in.color;
+    return shade(in.surface, in.world_position, normal, front_facing, tints);
 }
 
 // Per-vertex (Gouraud) lighting: the same terms at each vertex, for both sides of the surface,

@@ -86,6 +86,7 @@ fn part_line(part: &assets::LoadedPart, textures: &[Arc<TextureImage>]) -> Strin
         ("map_Ks", maps.specular),
         ("map_Ke", maps.emission),
         ("map_d", maps.alpha),
+        ("norm", maps.normal),
     ]
     .into_iter()
     .filter_map(|(role, index)| {

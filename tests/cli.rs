@@ -384,6 +384,22 @@ fn inspect_lists_entities_with_materials_and_their_sources() {
         .find(|l| l.starts_with("cube "))
         .unwrap_or_default();
     assert!(part.ends_with(", vertex colours"), "{text}");
+    // Normal-mapped parts say so, and a height map says it was made a normal map.
+    let bumpy = common::repo().join("scenes/normal_maps.ron");
+    let text = stdout(&phong(dir.path(), &["inspect", bumpy.to_str().unwrap()]));
+    for part in ["bumps ", "grooves ", "Sphere "] {
+        let line = text.lines().find(|l| l.starts_with(part));
+        assert!(
+            line.is_some_and(|l| l.ends_with(", normal-mapped")),
+            "{part}: {text}"
+        );
+    }
+    assert!(
+        text.contains(
+            "grooves.png: 128x128, height map (bump, times 4) made the normal map of grooves"
+        ),
+        "{text}"
+    );
 }
 
 #[test]

@@ -439,3 +439,118 @@ fn blended_and_cut_out_parts_on_the_gpu_agree_with_the_reference_from_either_sid
         }
     }
 }
+
+/// `scenes/normal_maps.ron` seen from `eye`, in `color` mode, mirrored in x where `x_scale` is
+/// -1; without its maps where `maps` is false.
+fn normal_mapped_scene(eye: &str, color: &str, x_scale: i32, maps: bool) -> String {
+    let folder = common::repo().join("assets");
+    let plaques = folder.join("normal_maps/plaques.obj");
+    let sphere = folder.join("sphere/sphere-cylcoords-1k.obj");
+    let bumps = folder.join("normal_maps/bumps.png");
+    let plaques_material = if maps {
+        String::new()
+    } else {
+        ", material: Preset(\"bronze\")".to_string()
+    };
+    let normal_texture = if maps {
+        format!("normal_texture: {bumps:?}")
+    } else {
+        String::new()
+    };
+    format!(
+        "Scene(camera: (eye: {eye}, target: (0, 0.8, 0)), color: {color},
+            lights: [Point(position: (-2, 2.5, 3), ambient: (0.3, 0.3, 0.3), diffuse: (0.9, 0.9, 0.9), specular: (1, 1, 1))],
+            objects: [
+                (obj: {plaques:?}, transform: (scale: ({x_scale}, 1, 1)){plaques_material}),
+                (obj: {sphere:?}, transform: (translate: (0, 2, 0), scale: ({}, 0.006, 0.006)),
+                    material: Inline(ambient: (0.2, 0.2, 0.2), diffuse: (0.7, 0.7, 0.7), specular: (0.8, 0.8, 0.8), shininess: 60, {normal_texture})),
+            ])",
+        0.006 * f64::from(x_scale)
+    )
+}
+
+#[test]
+fn normal_and_bump_maps_on_the_gpu_agree_with_the_reference() {
+    // A quad with a tangent-space map of bumps (`norm`), one with a height map of grooves
+    // (`bump -bm 4`) made a normal map at load, and a sphere with the bumps as an inline
+    // normal_texture: from the front, at a slant, and in a mirror (which turns the bitangent).
+    let dir = tempfile::tempdir().unwrap();
+    let scene_at = |text: String| {
+        std::fs::write(dir.path().join("scene.ron"), text).unwrap();
+        load(&dir.path().join("scene.ron"))
+    };
+    for color in ["Direct", "Srgb"] {
+        for (eye, x_scale) in [
+            ("(0, 0.9, 6)", 1),
+            ("(3.5, 2.5, 4)", 1),
+            ("(-2, 0.4, 5)", -1),
+        ] {
+            let loaded = scene_at(normal_mapped_scene(eye, color, x_scale, true));
+            assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+            let parts = loaded.objects.iter().flat_map(|o| &o.parts);
+            for part in parts {
+                assert!(part.maps.normal.is_some(), "{}", part.name);
+                assert_eq!(part.mesh.tangents.len(), part.mesh.vertices.len());
+            }
+            // Shading that changes within a pixel (a highlight on a bump is a pixel or two
+            // wide) is where multisampling and supersampling part: the GPU shades a pixel once,
+            // at its centre, so the reference shades there too (1 sample), and takes the edges
+            // from 4x4 samples.
+            let centres = reference_of(&loaded, 200, 150, 1);
+            let edges = reference_of(&loaded, 200, 150, 4).edges;
+            let masked =
+                ErrorStats::between(&gpu_image(&loaded, 200, 150), &centres, |i| !edges[i]);
+            eprintln!("{color} from {eye}: {masked:?}");
+            assert!(masked.psnr_db >= 45.0, "{color} from {eye}: {masked:?}");
+        }
+    }
+    // The maps are seen: without them the reference's own image is far from its image with them.
+    let with = scene_at(normal_mapped_scene("(0, 0.9, 6)", "Direct", 1, true));
+    let with = reference_of(&with, 200, 150, 2);
+    let without = scene_at(normal_mapped_scene("(0, 0.9, 6)", "Direct", 1, false));
+    let without = reference_of(&without, 200, 150, 2);
+    let apart = ErrorStats::between(&without.pixels, &with, |_| true);
+    assert!(apart.psnr_db < 30.0, "{apart:?}");
+}
+
+#[test]
+fn a_tilted_normal_map_lights_a_quad_as_its_tilted_normal_would() {
+    // A quad facing the eye, `vt` u along x and v along y, lit by a directional light from the
+    // side: a map whose every texel tilts the normal toward +u (or +v) must light it as that
+    // normal would, Kd · max(N·L, 0), also mirrored in x (which sends u along -x, and leaves v).
+    let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n";
+    let mtl = "newmtl m\nKa 0 0 0\nKd 1 1 1\nKs 0 0 0\nnorm tilt.png\n";
+    let dir = folder_with(&[("quad.obj", obj), ("quad.mtl", mtl)]);
+    let tilt = std::f64::consts::FRAC_PI_6;
+    for (tilted_along, light_from) in [("u", [1.0, 0.0, 1.0]), ("v", [0.0, 1.0, 1.0])] {
+        let written = match tilted_along {
+            "u" => [tilt.sin(), 0.0, tilt.cos()],
+            _ => [0.0, tilt.sin(), tilt.cos()],
+        };
+        let texel = written.map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8);
+        image::RgbaImage::from_pixel(8, 8, image::Rgba([texel[0], texel[1], texel[2], 255]))
+            .save(dir.path().join("tilt.png"))
+            .unwrap();
+        let stored = glam::DVec3::from(texel.map(|c| f64::from(c) / 255.0 * 2.0 - 1.0));
+        for x_scale in [1.0, -1.0] {
+            let [lx, ly, lz] = light_from;
+            let scene = format!(
+                "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), background: (0, 0, 0),
+                    lights: [Directional(direction: ({}, {}, {}), ambient: (0, 0, 0), diffuse: (1, 1, 1), specular: (0, 0, 0))],
+                    objects: [(obj: \"quad.obj\", transform: (scale: ({x_scale}, 1, 1)))])",
+                -lx, -ly, -lz
+            );
+            std::fs::write(dir.path().join("scene.ron"), scene).unwrap();
+            let image = common::render(&load(&dir.path().join("scene.ron")), 64, 64, 1);
+            // In the world, u runs along x times the scale, v along y.
+            let normal = glam::DVec3::new(stored.x * x_scale, stored.y, stored.z).normalize();
+            let l = glam::DVec3::from(light_from).normalize();
+            let expected = normal.dot(l).max(0.0) * 255.0;
+            let centre = f64::from(image.get_pixel(32, 32)[0]);
+            assert!(
+                (centre - expected).abs() <= 1.0,
+                "tilted along {tilted_along}, x scaled by {x_scale}: {centre} against {expected:.1}"
+            );
+        }
+    }
+}

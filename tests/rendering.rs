@@ -1087,6 +1087,7 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
     assert!(!phong.has_texture_resources());
     assert!(!phong.has_shadow_resources(), "no light asks for shadows");
     assert!(!phong.has_color_resources(), "no mesh has vertex colours");
+    assert!(!phong.has_tangent_resources(), "no part has a normal map");
     assert_eq!(phong.pipeline_count(), 1);
 
     let crates = load(&common::repo().join("scenes/textured_crates.ron"));
@@ -1098,6 +1099,43 @@ fn an_untextured_scene_builds_no_texture_work_and_one_pipeline() {
         phong.pipeline_count(),
         2,
         "textured crates and the untextured light marker"
+    );
+    assert!(
+        !phong.has_tangent_resources(),
+        "a diffuse map needs no tangents"
+    );
+    // Only the meshes of normal-mapped parts hold tangents, and only they take the
+    // normal-mapped pipeline: the sphere and one plaque of scenes/normal_maps.ron, beside a
+    // plain sphere and the light marker.
+    let dir = tempfile::tempdir().unwrap();
+    let assets = common::repo().join("assets");
+    let scene = format!(
+        "Scene(camera: (eye: (0, 1, 6), target: (0, 1, 0)), lights: [Point(position: (0, 3, 3))],
+            objects: [
+                (obj: {:?}, parts: {{\"grooves\": Preset(\"jade\")}}),
+                (obj: {:?}, transform: (scale: 0.006), material: Inline(texture: {:?})),
+            ])",
+        assets.join("normal_maps/plaques.obj"),
+        assets.join("sphere/sphere-cylcoords-1k.obj"),
+        assets.join("crate/crate.png"),
+    );
+    std::fs::write(dir.path().join("scene.ron"), scene).unwrap();
+    let bumpy = load(&dir.path().join("scene.ron"));
+    let meshes: Vec<_> = bumpy.objects.iter().flat_map(|o| &o.parts).collect();
+    let with_tangents: Vec<_> = meshes.iter().map(|p| !p.mesh.tangents.is_empty()).collect();
+    assert_eq!(
+        with_tangents,
+        [true, false, false],
+        "bumps, grooves (jade), sphere"
+    );
+    let mut renderer = common::renderer(&bumpy, 32, 24, 1);
+    renderer.render().unwrap();
+    let phong = renderer.world.resource::<PhongRenderer>();
+    assert!(phong.has_tangent_resources());
+    assert_eq!(
+        phong.pipeline_count(),
+        3,
+        "normal-mapped (bumps), textured (the sphere) and untextured (grooves, the marker)"
     );
 }
 

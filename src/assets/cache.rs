@@ -9,6 +9,7 @@ use std::sync::Arc;
 use super::mtl::MtlFile;
 use super::obj::{self, ObjFile, ReadOptions};
 use super::source::{self, FileKind, ReadError, Source};
+use super::texture::ImageUse;
 use super::{Limits, LoadProgress};
 use crate::core::error::InputError;
 use crate::core::texture::TextureImage;
@@ -24,8 +25,8 @@ pub struct AssetCache {
     /// By path and the reading of its groups, which decides the parts.
     pub(super) objs: HashMap<(PathBuf, ReadOptions), (u64, Arc<ObjFile>)>,
     pub(super) mtls: HashMap<PathBuf, (u64, Arc<MtlFile>)>,
-    /// By path and whether it is read as a coverage mask (`map_d`).
-    pub(super) textures: HashMap<(PathBuf, bool), (u64, Arc<TextureImage>)>,
+    /// By path and how a map reads it.
+    pub(super) textures: HashMap<(PathBuf, ImageUse), (u64, Arc<TextureImage>)>,
     pub(super) last_files: Vec<PathBuf>,
     /// What the last load saw of each file it read: the hash of its bytes, or `None` where it
     /// could not be read.

@@ -9,10 +9,11 @@ use std::sync::Arc;
 use super::cache::{AssetCache, ObjError, cached};
 use super::obj::{self, ObjFile, ObjPart, ReadOptions};
 use super::source::{FileKind, ReadError};
-use super::texture::TextureRefusal;
+use super::texture::{ImageUse, TextureRefusal};
 use super::{Limits, LoadedObject, LoadedPart, LoadedScene, mtl, source, texture};
 use crate::core::error::{InputError, Problems};
 use crate::core::material::{self, MapRole, Maps, Material, MaterialSource, SharedMaterials};
+use crate::core::mesh::MeshData;
 use crate::core::texture::TextureImage;
 use crate::scene::{self, MaterialDesc, Normals, ObjectDesc, SceneDesc};
 use LibraryRefusal::{Broken, Unread};
@@ -54,6 +55,8 @@ fn load_with(
         libraries: HashMap::new(),
         mtls: HashMap::new(),
         texture_index: HashMap::new(),
+        with_tangents: HashMap::new(),
+        placeless_normal_maps: HashSet::new(),
         textures: Vec::new(),
         problems: Vec::new(),
         unknown_materials_warned: HashSet::new(),
@@ -120,8 +123,12 @@ struct Loader<'a> {
     mtls: HashMap<PathBuf, Arc<mtl::MtlFile>>,
     /// Each image read so far in this load, by file: its index in `textures`, or `None` where it
     /// failed (reported once, for the first material naming it, and not read again).
-    texture_index: HashMap<(PathBuf, bool), Option<usize>>,
+    texture_index: HashMap<(PathBuf, ImageUse), Option<usize>>,
     textures: Vec<Arc<TextureImage>>,
+    /// By the mesh read (its address, while the load holds it): the mesh with tangents.
+    with_tangents: HashMap<usize, Arc<MeshData>>,
+    /// The meshes whose parts' normal maps were dropped for want of texture coordinates.
+    placeless_normal_maps: HashSet<usize>,
     problems: Vec<InputError>,
     warnings: Vec<InputError>,
     /// The `usemtl` lines warned of, by OBJ and line: parts that share one are told of once.
@@ -191,13 +198,14 @@ impl Loader<'_> {
                 &libraries,
                 libraries_complete,
             )?;
-            let maps = material
+            let mut maps = material
                 .maps
-                .map(|role, path| self.texture(path, &material.name, role));
+                .map(|role, path| self.texture(path, &material, role));
+            let mesh = self.mesh_for(part, &mut maps, &obj_path, &material.name);
             Some(LoadedPart {
                 name: part.name.clone(),
                 face_count: part.face_count,
-                mesh: part.mesh.clone(),
+                mesh,
                 material: self.materials.share(material),
                 material_source,
                 maps,
@@ -213,6 +221,43 @@ impl Loader<'_> {
             part_animations: desc.part_animations.clone(),
             parts,
         })
+    }
+
+    /// The mesh `part` is drawn with: with tangents where a normal map turns its normals,
+    /// made once a load for each mesh (and not for a load nothing is drawn from). A part
+    /// without texture coordinates cannot place a normal map: it is drawn without one, with a
+    /// warning (once for each mesh).
+    fn mesh_for(
+        &mut self,
+        part: &ObjPart,
+        maps: &mut Maps<usize>,
+        obj_path: &Path,
+        material_name: &str,
+    ) -> Arc<MeshData> {
+        if maps.normal.is_none() {
+            return part.mesh.clone();
+        }
+        // The mesh's address, while the load holds it.
+        let mesh = Arc::as_ptr(&part.mesh) as usize;
+        if !part.mesh.has_uvs {
+            maps.normal = None;
+            if self.placeless_normal_maps.insert(mesh) {
+                self.warnings.push(InputError::new(
+                    obj_path,
+                    format!(
+                        "part '{}' has no texture coordinates to place the normal map of material '{material_name}' by; drawn without it",
+                        part.name
+                    ),
+                ));
+            }
+            return part.mesh.clone();
+        }
+        if self.cache.unlit {
+            return part.mesh.clone();
+        }
+        (self.with_tangents.entry(mesh))
+            .or_insert_with(|| Arc::new(part.mesh.with_tangents()))
+            .clone()
     }
 
     /// The OBJ at `path` read as `reading` says: from this load's own list when another object
@@ -392,8 +437,10 @@ impl Loader<'_> {
                         specular: inline.specular_texture.clone(),
                         emission: inline.emission_texture.clone(),
                         alpha: inline.alpha_texture.clone(),
+                        normal: inline.normal_texture.clone(),
                     }
                     .map(|_, t| Some(source::normalize(&self.scene_folder.join(t)))),
+                    height_scale: None,
                 },
                 MaterialSource::Inline,
             )),
@@ -461,11 +508,16 @@ impl Loader<'_> {
         Ok((bytes, hash))
     }
 
-    /// The image `path` names for `role`, loaded once a scene: an alpha map is the image's
-    /// coverage mask, a second image beside the one other maps read.
-    fn texture(&mut self, path: &Path, material_name: &str, role: MapRole) -> Option<usize> {
-        let mask = role == MapRole::Alpha;
-        let key = (path.to_path_buf(), mask);
+    /// The image `path` names for `role` of `material`, loaded once a scene for each way maps
+    /// read it (see [`ImageUse`]).
+    fn texture(&mut self, path: &Path, material: &Material, role: MapRole) -> Option<usize> {
+        let material_name = &material.name;
+        let usage = ImageUse::of(role, material.height_scale);
+        let role = match usage {
+            ImageUse::HeightsToNormals(_) => "bump".to_string(),
+            _ => role.to_string(),
+        };
+        let key = (path.to_path_buf(), usage);
         if let Some(&known) = self.texture_index.get(&key) {
             return known;
         }
@@ -481,8 +533,7 @@ impl Loader<'_> {
             })
             .and_then(|bytes| {
                 cached(&mut self.cache.textures, &key, bytes, |bytes| {
-                    let image = texture::decode_texture(bytes, path, &limits)?;
-                    Ok(if mask { image.coverage_mask() } else { image })
+                    Ok(usage.apply(texture::decode_texture(bytes, path, &limits)?))
                 })
             });
         let of = format!("{role} texture of material '{material_name}'");

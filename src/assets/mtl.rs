@@ -4,10 +4,12 @@
 //! names no line in its errors, and refuses a whole file for one byte that is not UTF-8.
 //! Read: `newmtl`, `Ka`, `Kd`, `Ks`, `Ke`, `Ns`, `illum` (0 and 1 have no highlight), the
 //! opacity `d` (or `Tr`, its complement, where no `d` is given) and the maps `map_Kd`, `map_Ks`,
-//! `map_Ke` and `map_d` (a cut-out mask). Every other statement that changes a surface's look
-//! elsewhere (bump and normal maps, PBR extensions, words no MTL reader knows) is read past with
-//! a warning, once a file for each keyword; those that mean nothing to a Phong surface (`Ni`,
-//! `Tf`, `Kt`, `sharpness`) without one.
+//! `map_Ke`, `map_d` (a cut-out mask), `norm` (a tangent-space normal map) and `bump` or
+//! `map_Bump` (a height map, with its `-bm` multiplier; `norm` is taken where a material has
+//! both). Every other statement that changes a surface's look elsewhere (displacement,
+//! reflection and PBR maps, words no MTL reader knows) is read past with a warning, once a file
+//! for each keyword; those that mean nothing to a Phong surface (`Ni`, `Tf`, `Kt`,
+//! `sharpness`) without one.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -62,10 +64,6 @@ pub fn parse_mtl(bytes: &[u8], path: &Path) -> Result<MtlFile, InputError> {
 /// What phong reads past that changes how a surface looks in other renderers, by keyword: said
 /// once a file, at its first line.
 const NOT_DRAWN: &[(&[u8], &str)] = &[
-    (b"map_Bump", "a bump map"),
-    (b"map_bump", "a bump map"),
-    (b"bump", "a bump map"),
-    (b"norm", "a normal map"),
     (b"disp", "a displacement map"),
     (b"decal", "a decal map"),
     (b"map_Ka", "an ambient map"),
@@ -177,6 +175,14 @@ impl Reading {
                 let file = map_file(line, rest, &keyword_text, &mut self.warnings)?;
                 *material.maps.get_mut(role) = Some(file);
             }
+            b"norm" | b"bump" | b"map_Bump" | b"map_bump" => {
+                let height_scale = (keyword != b"norm")
+                    .then(|| bump_multiplier(rest))
+                    .transpose()?;
+                let file = map_file(line, rest, &keyword_text, &mut self.warnings)?;
+                let said = normal_map(material, file, height_scale, &keyword_text);
+                self.warnings.extend(said);
+            }
             other if NOTHING_TO_DRAW.contains(&other) => {}
             other => {
                 if !self.said.iter().any(|k| k == other) {
@@ -269,6 +275,39 @@ fn map_file(
     Ok(PathBuf::from(file))
 }
 
+/// Gives `material` the normal map `file` (a height map where it has a `height_scale`),
+/// unless it has a `norm` map already and this is a height map: a map made to be one beats one
+/// made from heights. What is not taken is warned of.
+fn normal_map(
+    material: &mut Material,
+    file: PathBuf,
+    height_scale: Option<f32>,
+    keyword: &str,
+) -> Option<LineError> {
+    let had = material.maps.normal.is_some();
+    let had_norm = had && material.height_scale.is_none();
+    if had_norm && height_scale.is_some() {
+        return Some(
+            format!("{keyword}: this material has a norm map, which is taken over a bump map")
+                .into(),
+        );
+    }
+    material.maps.normal = Some(file);
+    material.height_scale = height_scale;
+    (had && height_scale.is_none()).then(|| "norm: taken over this material's bump map".into())
+}
+
+/// A bump map's `-bm` multiplier, 1 where it has none.
+fn bump_multiplier(rest: &[u8]) -> Result<f32, LineError> {
+    let mut words = tokens(rest);
+    if words.by_ref().any(|word| word == b"-bm") {
+        let after = words.next().unwrap_or_default();
+        let [multiplier] = lines::floats::<1>(after, "-bm")?;
+        return Ok(multiplier);
+    }
+    Ok(1.0)
+}
+
 fn new_material(name: &str) -> Material {
     Material {
         name: name.to_string(),
@@ -279,6 +318,7 @@ fn new_material(name: &str) -> Material {
         emission: Vec3::ZERO,
         opacity: 1.0,
         maps: Maps::default(),
+        height_scale: None,
     }
 }
 
@@ -419,6 +459,35 @@ mod tests {
         let spectral = parse("newmtl a\nKd spectral d.rfl\n").unwrap();
         assert_eq!(spectral.materials["a"].diffuse, DEFAULT_DIFFUSE);
         assert_eq!(spectral.warnings.len(), 1);
+    }
+
+    #[test]
+    fn norm_is_a_normal_map_and_bump_a_height_map_with_its_multiplier() {
+        let file = parse(
+            "newmtl n\nnorm -clamp on n.png\nnewmtl b\nbump -bm 0.5 -clamp on h.png\n\
+             newmtl plain_bump\nmap_Bump h.png\nnewmtl norm_first\nnorm n.png\nmap_bump h.png\n\
+             newmtl bump_first\nbump -bm 2 h.png\nnorm n.png\n",
+        )
+        .unwrap();
+        let map = |name: &str| {
+            let m = &file.materials[name];
+            (m.maps.normal.clone(), m.height_scale)
+        };
+        let (normals, heights) = (Some(PathBuf::from("n.png")), Some(PathBuf::from("h.png")));
+        assert_eq!(map("n"), (normals.clone(), None));
+        assert_eq!(map("b"), (heights.clone(), Some(0.5)));
+        assert_eq!(map("plain_bump"), (heights, Some(1.0)));
+        // Where a material has both, the normal map is taken, in either order, with a warning.
+        assert_eq!(map("norm_first"), (normals.clone(), None));
+        assert_eq!(map("bump_first"), (normals, None));
+        let said: Vec<String> = file.warnings.iter().map(|w| w.to_string()).collect();
+        assert_eq!(
+            said,
+            [
+                "m.mtl:9: map_bump: this material has a norm map, which is taken over a bump map",
+                "m.mtl:12: norm: taken over this material's bump map",
+            ]
+        );
     }
 
     #[test]

@@ -1,13 +1,45 @@
-//! Texture images (diffuse, specular and emission maps), decoded to RGBA8 by `image` under the
-//! device's limits: the size is read from the image's header and refused before any pixel is
-//! decoded.
+//! Texture images (the maps of every role), decoded to RGBA8 by `image` under the device's
+//! limits: the size is read from the image's header and refused before any pixel is decoded.
+//! Then made into what the map reads, where that is not the image as written (a coverage
+//! mask, a normal map from heights).
 
 use std::io::Cursor;
 use std::path::Path;
 
 use super::Limits;
 use crate::core::error::InputError;
+use crate::core::material::MapRole;
 use crate::core::texture::TextureImage;
+
+/// How a map reads its image file; images are cached by file and use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(super) enum ImageUse {
+    AsWritten,
+    /// An alpha map (`map_d`): see [`TextureImage::coverage_mask`].
+    CoverageMask,
+    /// A bump map: its heights, times the scale (held by its bits), made a normal map (see
+    /// [`TextureImage::normals_from_heights`]).
+    HeightsToNormals(u32),
+}
+
+impl ImageUse {
+    /// What a map of `role` reads; `height_scale` is its material's (see `Material`).
+    pub fn of(role: MapRole, height_scale: Option<f32>) -> Self {
+        match (role, height_scale) {
+            (MapRole::Alpha, _) => Self::CoverageMask,
+            (MapRole::Normal, Some(scale)) => Self::HeightsToNormals(scale.to_bits()),
+            _ => Self::AsWritten,
+        }
+    }
+
+    pub fn apply(self, image: TextureImage) -> TextureImage {
+        match self {
+            Self::AsWritten => image,
+            Self::CoverageMask => image.coverage_mask(),
+            Self::HeightsToNormals(scale) => image.normals_from_heights(f32::from_bits(scale)),
+        }
+    }
+}
 
 /// Why an image was not taken.
 #[derive(Clone, Debug, PartialEq)]

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use super::{ms, peak_rss_mb, percentile, reset_peak_rss};
 use crate::ecs::components::ViewAids;
+use crate::render::scene_renderer::release_freed_memory;
 use crate::render::{Gpu, PhongRenderer, RenderSettings, SceneRenderer};
 
 /// What one count measured.
@@ -27,7 +28,8 @@ struct Row {
 /// CPU (systems, uploads, recording, submit) and to the GPU's end. The baseline is the same
 /// triangles drawn by the one-draw path (see `frame`), so wall / one-draw is what the
 /// entities cost beyond their pixels. Peak memory is the process's from the load to the last
-/// engine frame, the baseline's own copy of the triangles left out.
+/// engine frame, the baseline's own copy of the triangles and what earlier counts freed left
+/// out.
 pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Result<String> {
     let gpu = Gpu::headless()?;
     let settings = RenderSettings::sized(800, 600, 4);
@@ -57,6 +59,9 @@ pub fn entities(counts: &[usize], animated: bool, frames: usize) -> anyhow::Resu
         let peak_mb = peak_rss_mb();
         let draw_calls = renderer.world.resource::<PhongRenderer>().draw_calls();
         let baseline_ms = super::frame::one_draw_frame_ms(&mut renderer, frames)?;
+        // What this count freed goes back to the system, so the next count's peak is its own.
+        drop(renderer);
+        release_freed_memory();
         rows.push(Row {
             count,
             triangles,

@@ -29,7 +29,14 @@ fn write_textures(out: &mut String, scene: &LoadedScene) {
                     continue;
                 };
                 let (_, uses) = images.entry(index).or_insert((path, Vec::new()));
-                let used = format!("{role} map of {}", part.material.name);
+                let used = match (role, part.material.height_scale) {
+                    (material::MapRole::Normal, Some(scale)) => format!(
+                        "height map (bump, times {}) made the normal map of {}",
+                        significant(f64::from(scale)),
+                        part.material.name
+                    ),
+                    _ => format!("{role} map of {}", part.material.name),
+                };
                 if !uses.contains(&used) {
                     uses.push(used);
                 }
@@ -146,6 +153,9 @@ fn write_entities(out: &mut String, scene: &LoadedScene) {
         }
         if surface.maps.alpha.is_some() {
             coverage.push_str(", cut out by its alpha map");
+        }
+        if surface.maps.normal.is_some() {
+            coverage.push_str(", normal-mapped");
         }
         let _ = writeln!(
             out,

@@ -35,6 +35,10 @@ pub struct Material {
     pub opacity: f32,
     /// Images multiplying its terms, resolved to paths by the loader.
     pub maps: Maps<PathBuf>,
+    /// Where its normal map is a height map (MTL `bump`), what the heights are multiplied by
+    /// (`-bm`, in texels of relief per unit of height): the loader makes it a normal map.
+    /// `None` for a normal map proper (`norm`).
+    pub height_scale: Option<f32>,
 }
 
 /// The images a surface's terms are multiplied by, each by what names it: a file, a loaded
@@ -50,6 +54,9 @@ pub struct Maps<T> {
     /// Cuts the surface out where it is below one half (`map_d`): read as a mask whose red
     /// channel is the coverage (see `TextureImage::coverage_mask`).
     pub alpha: Option<T>,
+    /// Turns the shading normal (`norm`, or `bump` made one at load): a tangent-space normal
+    /// map, its red, green and blue the tangent, bitangent and normal parts from 0 (−1) to 1.
+    pub normal: Option<T>,
 }
 
 /// Which term a map multiplies.
@@ -59,19 +66,21 @@ pub enum MapRole {
     Specular,
     Emission,
     Alpha,
+    Normal,
 }
 
 impl MapRole {
-    pub const ALL: [MapRole; 4] = [
+    pub const ALL: [MapRole; 5] = [
         MapRole::Diffuse,
         MapRole::Specular,
         MapRole::Emission,
         MapRole::Alpha,
+        MapRole::Normal,
     ];
 
     /// Whether the map holds colours, stored sRGB-encoded like any image, or data: a specular
-    /// map's values are strengths and an alpha map's coverage, which only Srgb mode could
-    /// misread.
+    /// map's values are strengths, an alpha map's coverage and a normal map's directions, which
+    /// only Srgb mode could misread.
     pub fn is_colour(self) -> bool {
         matches!(self, MapRole::Diffuse | MapRole::Emission)
     }
@@ -84,6 +93,7 @@ impl fmt::Display for MapRole {
             MapRole::Specular => "specular",
             MapRole::Emission => "emission",
             MapRole::Alpha => "alpha",
+            MapRole::Normal => "normal",
         })
     }
 }
@@ -95,6 +105,7 @@ impl<T> Default for Maps<T> {
             specular: None,
             emission: None,
             alpha: None,
+            normal: None,
         }
     }
 }
@@ -106,6 +117,7 @@ impl<T> Maps<T> {
             MapRole::Specular => self.specular.as_ref(),
             MapRole::Emission => self.emission.as_ref(),
             MapRole::Alpha => self.alpha.as_ref(),
+            MapRole::Normal => self.normal.as_ref(),
         }
     }
 
@@ -115,6 +127,7 @@ impl<T> Maps<T> {
             MapRole::Specular => &mut self.specular,
             MapRole::Emission => &mut self.emission,
             MapRole::Alpha => &mut self.alpha,
+            MapRole::Normal => &mut self.normal,
         }
     }
 
@@ -163,6 +176,7 @@ impl Material {
             emission: Vec3::ZERO,
             opacity: 1.0,
             maps: Maps::default(),
+            height_scale: None,
         }
     }
 
@@ -177,6 +191,7 @@ impl Material {
             emission: colour,
             opacity: 1.0,
             maps: Maps::default(),
+            height_scale: None,
         }
     }
 }
@@ -213,6 +228,7 @@ impl SharedMaterials {
             emission,
             opacity,
             maps,
+            height_scale,
         } = material;
         let mut hasher = self.hashing.build_hasher();
         name.hash(&mut hasher);
@@ -222,6 +238,7 @@ impl SharedMaterials {
         shininess.to_bits().hash(&mut hasher);
         opacity.to_bits().hash(&mut hasher);
         maps.hash(&mut hasher);
+        height_scale.map(f32::to_bits).hash(&mut hasher);
         hasher.finish()
     }
 }
@@ -285,6 +302,7 @@ fn parse_preset_table(table: &str) -> Vec<Material> {
                 emission: Vec3::ZERO,
                 opacity: 1.0,
                 maps: Maps::default(),
+                height_scale: None,
             }
         })
         .collect()

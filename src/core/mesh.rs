@@ -24,6 +24,10 @@ pub struct MeshData {
     /// A colour per vertex (`v x y z r g b`), as written: it multiplies the ambient and diffuse
     /// colour. Empty for a mesh without colours, which then costs nothing for them.
     pub colors: Vec<[f32; 3]>,
+    /// A MikkTSpace tangent per vertex (xyz, and in w the sign the bitangent takes, as
+    /// `sign · normal × tangent`), made only for the parts with a normal map (see
+    /// `core::tangents`); empty for every other mesh.
+    pub tangents: Vec<[f32; 4]>,
     /// The triangles, three vertex indices each.
     pub indices: Vec<u32>,
     /// Line segments, two vertex indices each: drawn one pixel wide, unlit. Their vertices'
@@ -76,14 +80,15 @@ impl MeshData {
         self.indices.is_empty() && self.lines.is_empty() && self.points.is_empty()
     }
 
-    /// Makes vertices that are the same in every bit (position, normal, uv, colour) one,
+    /// Makes vertices that are the same in every bit (position, normal, uv, colour, tangent) one,
     /// keeping the first of each in its order: what smoothing leaves, a vertex per face corner
     /// that agrees with its neighbours', becomes about a vertex per position. Draws the same
     /// triangles.
     pub fn weld(&mut self) {
-        let bits = |k: usize| -> ([u32; 8], [u32; 3]) {
+        let bits = |k: usize| -> ([u32; 8], [u32; 3], [u32; 4]) {
             let color = self.colors.get(k).map_or([0; 3], |c| bytemuck::cast(*c));
-            (bytemuck::cast(self.vertices[k]), color)
+            let tangent = self.tangents.get(k).map_or([0; 4], |t| bytemuck::cast(*t));
+            (bytemuck::cast(self.vertices[k]), color, tangent)
         };
         let hasher = foldhash::fast::FixedState::default();
         let hash = |k: usize| std::hash::BuildHasher::hash_one(&hasher, bits(k));
@@ -118,6 +123,9 @@ impl MeshData {
         self.vertices = kept.iter().map(|&k| self.vertices[k as usize]).collect();
         if !self.colors.is_empty() {
             self.colors = kept.iter().map(|&k| self.colors[k as usize]).collect();
+        }
+        if !self.tangents.is_empty() {
+            self.tangents = kept.iter().map(|&k| self.tangents[k as usize]).collect();
         }
     }
 

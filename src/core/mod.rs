@@ -1,5 +1,5 @@
 //! Plain types and maths every other layer shares: transforms and draw matrices, materials and
-//! where they came from, mesh data, texture images and their mip chains, the colour mode,
+//! where they came from, mesh data and its tangents, texture images and their mip chains, the colour mode,
 //! animation curves, the camera controller, the lighting model (shading, light count), input
 //! errors, the filter that says a repeating message once, and the one way text reaches a
 //! terminal.
@@ -17,6 +17,7 @@ pub mod material;
 pub mod mesh;
 pub mod mipmaps;
 pub mod repeats;
+pub mod tangents;
 pub mod terminal;
 pub mod texture;
 pub mod transform;

@@ -19,7 +19,7 @@ mod textures;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use glam::{DMat4, DVec2, DVec3};
+use glam::{DMat4, DVec2, DVec3, DVec4};
 use rayon::prelude::*;
 
 use crate::core::color::ColorMode;
@@ -328,11 +328,22 @@ impl SceneSnapshot {
         };
         let position = blend(|c| c.world);
         let view = safe_normalize(self.eye - position, DVec3::Z);
-        let mut normal = safe_normalize(blend(|c| c.normal), view);
+        let (uv, per_x, per_y) = self.uv_at(hit);
+        let interpolated = blend(|c| c.normal);
+        let mut normal = match m.maps.normal {
+            Some(image) if t.corners[0].tangent != DVec4::ZERO => {
+                let tangent = w[0] * t.corners[0].tangent
+                    + w[1] * t.corners[1].tangent
+                    + w[2] * t.corners[2].tangent;
+                let written = self.textures[image].sample(MapRole::Normal, uv, per_x, per_y);
+                turned_by_map(written, interpolated, tangent)
+            }
+            _ => interpolated,
+        };
+        normal = safe_normalize(normal, view);
         if t.front_facing == m.mirrored {
             normal = -normal;
         }
-        let (uv, per_x, per_y) = self.uv_at(hit);
         // What each map multiplies its term by; one where the part has none.
         let tint = |role: MapRole| {
             m.maps.get(role).map_or(DVec3::ONE, |&i| {
@@ -565,19 +576,36 @@ fn surfaces(
         });
         let material = materials.len() - 1;
         let mesh = &meshes[mesh.0 as usize];
+        let normal_mapped = surface.maps.normal.is_some() && !mesh.tangents.is_empty();
+        let linear = matrices.linear_f64();
+        let side = if normal_matrix.determinant() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let corner = |index: u32| {
             let v = &mesh.vertices[index as usize];
             let world = model.transform_point3(glam::Vec3::from(v.position).as_dvec3());
             let written = DVec3::from(mesh.color(index as usize).map(f64::from));
+            let normal = normal_matrix * glam::Vec3::from(v.normal).as_dvec3();
+            // A tangent goes with the surface; mirrored, the bitangent's cross product turns.
+            let tangent = normal_mapped.then(|| {
+                let t = glam::Vec4::from(mesh.tangents[index as usize]).as_dvec4();
+                safe_normalize(linear * t.truncate(), DVec3::ZERO).extend(t.w * side)
+            });
             Corner {
                 clip: view_proj * world.extend(1.0),
                 world,
-                normal: normal_matrix * glam::Vec3::from(v.normal).as_dvec3(),
+                normal: match tangent {
+                    Some(_) => safe_normalize(normal, DVec3::Z),
+                    None => normal,
+                },
                 uv: glam::Vec2::from(v.uv).as_dvec2(),
                 color: match color {
                     ColorMode::Direct => written,
                     ColorMode::Srgb => written.map(srgb_decode),
                 },
+                tangent: tangent.unwrap_or(DVec4::ZERO),
             }
         };
         for t in mesh.indices.chunks_exact(3) {
@@ -595,6 +623,17 @@ fn surfaces(
         }
     }
     (materials, triangles)
+}
+
+/// The normal a normal map's texel `written` (0..1 a channel) gives a surface whose normal
+/// and tangent are interpolated as `normal` and `tangent` (w the bitangent's sign): in
+/// MikkTSpace's tangent space, the bitangent the sign times normal × tangent, neither
+/// normalised first. The surface's own normal where the texel says nothing.
+fn turned_by_map(written: DVec3, normal: DVec3, tangent: DVec4) -> DVec3 {
+    let n = written * 2.0 - DVec3::ONE;
+    let t = tangent.truncate();
+    let bitangent = tangent.w * normal.cross(t);
+    safe_normalize(n.x * t + n.y * bitangent + n.z * normal, normal)
 }
 
 /// The sRGB transfer function, written here again rather than taken from `core::color`: the

@@ -17,6 +17,9 @@ pub(super) struct Corner {
     pub uv: DVec2,
     /// The vertex colour, as lighting reads it (white where the mesh has none).
     pub color: DVec3,
+    /// The unit tangent in the world, and in w the sign its bitangent takes; zero where no
+    /// normal map is drawn (whose parts' normals are then unit too).
+    pub tangent: DVec4,
 }
 
 impl Corner {
@@ -27,6 +30,7 @@ impl Corner {
             normal: self.normal.lerp(other.normal, t),
             uv: self.uv.lerp(other.uv, t),
             color: self.color.lerp(other.color, t),
+            tangent: self.tangent.lerp(other.tangent, t),
         }
     }
 }

@@ -330,7 +330,7 @@ pub fn render_scene_at(
 /// Hands the memory freed so far back to the system. A loaded scene is millions of small
 /// allocations; freed, most of them stay with the C allocator, which would count toward the
 /// peak again when the GPU driver (lavapipe's, on the CPU) asks the system for its own.
-fn release_freed_memory() {
+pub(crate) fn release_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim takes a byte count to keep and touches only the allocator's free
     // lists, which it locks.

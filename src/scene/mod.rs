@@ -391,6 +391,10 @@ pub struct InlineMaterial {
     /// has one, else its grey level), as MTL's `map_d`.
     #[serde(default)]
     pub alpha_texture: Option<PathBuf>,
+    /// A tangent-space normal map (as MTL's `norm`): turns the shading normal where the part
+    /// has texture coordinates.
+    #[serde(default)]
+    pub normal_texture: Option<PathBuf>,
 }
 
 /// The original program's clear colour.

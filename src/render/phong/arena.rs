@@ -13,7 +13,8 @@
 //!
 //! Where a mesh has vertex colours, a third buffer holds a colour for every vertex of the arena
 //! (white for meshes without), as lighting reads it in the scene's colour mode; a scene without
-//! coloured meshes makes none.
+//! coloured meshes makes none. So with tangents: a fourth buffer, only where a normal-mapped
+//! part's mesh has them.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -27,6 +28,7 @@ use crate::render::Gpu;
 const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
 const INDEX_BYTES: u64 = std::mem::size_of::<u32>() as u64;
 const COLOR_BYTES: u64 = std::mem::size_of::<[f32; 3]>() as u64;
+const TANGENT_BYTES: u64 = std::mem::size_of::<[f32; 4]>() as u64;
 
 /// A run of the index buffer.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -52,6 +54,8 @@ pub(super) struct GpuMesh {
     pub solid: bool,
     /// Whether it has vertex colours, which its draws read from the colour buffer.
     pub colored: bool,
+    /// Whether it has tangents, which its normal-mapped draws read from the tangent buffer.
+    pub tangents: bool,
 }
 
 pub(super) struct ArenaBuffers {
@@ -60,6 +64,8 @@ pub(super) struct ArenaBuffers {
     /// Where a mesh has vertex colours: one per vertex of the arena, in the colour mode kept beside
     /// it.
     pub colors: Option<(wgpu::Buffer, ColorMode)>,
+    /// Where a mesh has tangents: one per vertex of the arena (zero for meshes without).
+    pub tangents: Option<wgpu::Buffer>,
 }
 
 #[derive(Default)]
@@ -87,6 +93,11 @@ impl MeshArena {
     /// Whether mesh `mesh` has vertex colours (and is drawn with them).
     pub fn has_colors(&self, mesh: u32) -> bool {
         self.get(mesh).is_some_and(|place| place.colored)
+    }
+
+    /// Whether mesh `mesh` has tangents, for a normal map.
+    pub fn has_tangents(&self, mesh: u32) -> bool {
+        self.get(mesh).is_some_and(|place| place.tangents)
     }
 
     /// Whether the arena holds vertex colours stored for another mode than `mode`.
@@ -162,6 +173,20 @@ impl MeshArena {
                         );
                         write_colors(gpu, &colors, &self.meshes, color_mode);
                         (colors, color_mode)
+                    }),
+                tangents: self
+                    .meshes
+                    .iter()
+                    .any(|(mesh, place)| place.is_some() && !mesh.tangents.is_empty())
+                    .then(|| {
+                        let tangents = arena_buffer(
+                            gpu,
+                            "mesh tangents",
+                            wgpu::BufferUsages::VERTEX,
+                            vertex_count * TANGENT_BYTES,
+                        );
+                        write_tangents(gpu, &tangents, &self.meshes);
+                        tangents
                     }),
             };
             let written = self.fill(gpu, &buffers, &held, old.as_ref());
@@ -294,6 +319,24 @@ fn write_colors(
         .write_buffer(colors, 0, bytemuck::cast_slice(&all));
 }
 
+/// Writes every placed mesh's tangents into `tangents` at its vertices' places, zero for a
+/// mesh without (which no normal-mapped draw reads).
+fn write_tangents(gpu: &Gpu, tangents: &wgpu::Buffer, meshes: &[(Arc<MeshData>, Option<GpuMesh>)]) {
+    let mut all: Vec<[f32; 4]> = Vec::new();
+    for (mesh, place) in meshes {
+        if place.is_some() {
+            let (vertices, _) = held_counts(mesh);
+            all.extend_from_slice(&mesh.tangents);
+            all.resize(
+                all.len() + vertices as usize - mesh.tangents.len(),
+                [0.0; 4],
+            );
+        }
+    }
+    gpu.queue
+        .write_buffer(tangents, 0, bytemuck::cast_slice(&all));
+}
+
 /// Each mesh's place, one after another, and the vertices and indices of all of them; a mesh
 /// that does not fit in one buffer of `limit` bytes, alone or after those before it, gets
 /// none (said in `problems`).
@@ -339,6 +382,7 @@ fn lay_out(
                 bounds: was.map_or_else(|| mesh.bounds(), |was| was.bounds),
                 solid: was.map_or_else(|| mesh.is_solid(), |was| was.solid),
                 colored: !mesh.colors.is_empty(),
+                tangents: !mesh.tangents.is_empty(),
             };
             vertex_count += vertices;
             index_count += indices;

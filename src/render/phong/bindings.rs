@@ -1,5 +1,5 @@
 //! What the pass's pipelines read, and how it is laid out: the vertex buffers (vertex, vertex
-//! colour, instance) and the bind group layouts of the maps and of the shadow maps.
+//! colour, tangent, instance) and the bind group layouts of the maps and of the shadow maps.
 
 use std::sync::OnceLock;
 
@@ -34,6 +34,16 @@ pub(super) fn color_layout() -> wgpu::VertexBufferLayout<'static> {
     const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![12 => Float32x3];
     wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<[f32; 3]>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
+    }
+}
+
+/// The arena's tangent buffer: one tangent a vertex, with its bitangent's sign (slot 3).
+pub(super) fn tangent_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![13 => Float32x4];
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<[f32; 4]>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes: &ATTRIBUTES,
     }
@@ -112,6 +122,7 @@ pub(super) fn map_binding(role: MapRole) -> u32 {
         MapRole::Specular => 2,
         MapRole::Emission => 3,
         MapRole::Alpha => 4,
+        MapRole::Normal => 5,
     }
 }
 

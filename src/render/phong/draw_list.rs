@@ -84,10 +84,13 @@ impl PhongRenderer {
                 let colored = triangles && self.meshes.has_colors(mesh.0);
                 let maps = (triangles && (colored || !surface.maps.is_empty()))
                     .then(|| surface.maps.map(|_, t| Some(t.0)));
-                let variant = match (colored, maps.is_some()) {
-                    (true, _) => Variant::Colored,
-                    (false, true) => Variant::Textured,
-                    (false, false) => Variant::Untextured,
+                let normal_mapped = maps.is_some_and(|maps| maps.normal.is_some())
+                    && self.meshes.has_tangents(mesh.0);
+                let variant = match (normal_mapped, colored, maps.is_some()) {
+                    (true, _, _) => Variant::NormalMapped { colored },
+                    (false, true, _) => Variant::Colored,
+                    (false, false, true) => Variant::Textured,
+                    (false, false, false) => Variant::Untextured,
                 };
                 let coverage = Coverage {
                     blended: triangles && surface.material.is_blended(),

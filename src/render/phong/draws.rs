@@ -235,6 +235,9 @@ impl DrawCalls {
         if let Some((colors, _)) = &buffers.colors {
             pass.set_vertex_buffer(2, colors.slice(..));
         }
+        if let Some(tangents) = &buffers.tangents {
+            pass.set_vertex_buffer(3, tangents.slice(..));
+        }
         pass.set_index_buffer(buffers.indices.slice(..), wgpu::IndexFormat::Uint32);
         if self.indirect.is_some() {
             pass.set_vertex_buffer(1, instances.slice(..));

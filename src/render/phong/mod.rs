@@ -338,6 +338,14 @@ impl PhongRenderer {
             .is_some_and(|buffers| buffers.colors.is_some())
     }
 
+    /// Whether a buffer of tangents was made (only for a scene with normal-mapped parts).
+    pub fn has_tangent_resources(&self) -> bool {
+        self.meshes
+            .buffers
+            .as_ref()
+            .is_some_and(|buffers| buffers.tangents.is_some())
+    }
+
     /// Records the pass into `encoder`; `frame` must match the target the renderer was made for.
     /// The shadow pass comes first where a light casts shadows, then the main pass with the
     /// aids asked for.

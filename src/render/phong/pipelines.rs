@@ -7,8 +7,8 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
 use super::bindings::{
-    color_layout, instance_layout, shadow_layouts, texture_layout, untextured_vertex_layout,
-    vertex_layout,
+    color_layout, instance_layout, shadow_layouts, tangent_layout, texture_layout,
+    untextured_vertex_layout, vertex_layout,
 };
 use crate::core::lighting::{MAX_LIGHTS, Shading};
 use crate::ecs::components::{Light, LightKind};
@@ -40,36 +40,48 @@ pub(crate) fn shadowed_shader_source() -> String {
     )
 }
 
-/// Draws triangles with the plain pipeline, the textured one, or the one for meshes with vertex
+/// Draws triangles with the plain pipeline, the textured one, the one for meshes with vertex
 /// colours (which binds the maps too, blank where a part has none, and the arena's colour
-/// buffer); or a mesh's segments or points, unlit, with the colour buffer where the mesh has
-/// colours. The segment and point pipelines are built only for a scene that has them.
+/// buffer), or the normal-mapped one (the maps and the tangent buffer, and the colours where
+/// the mesh has them); or a mesh's segments or points, unlit, with the colour buffer where the
+/// mesh has colours. The segment, point and normal-mapped pipelines are built only for a scene
+/// that has them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(super) enum Variant {
     Untextured,
     Textured,
     Colored,
+    NormalMapped { colored: bool },
     Lines { colored: bool },
     Points { colored: bool },
 }
 
 impl Variant {
     pub fn binds_maps(self) -> bool {
-        matches!(self, Variant::Textured | Variant::Colored)
+        matches!(
+            self,
+            Variant::Textured | Variant::Colored | Variant::NormalMapped { .. }
+        )
     }
 
     /// Whether it draws a mesh's triangles, lit.
     pub fn draws_triangles(self) -> bool {
         matches!(
             self,
-            Variant::Untextured | Variant::Textured | Variant::Colored
+            Variant::Untextured
+                | Variant::Textured
+                | Variant::Colored
+                | Variant::NormalMapped { .. }
         )
     }
 
     fn reads_colors(self) -> bool {
         matches!(
             self,
-            Variant::Colored | Variant::Lines { colored: true } | Variant::Points { colored: true }
+            Variant::Colored
+                | Variant::NormalMapped { colored: true }
+                | Variant::Lines { colored: true }
+                | Variant::Points { colored: true }
         )
     }
 }
@@ -359,6 +371,11 @@ impl PipelineLibrary {
         let module = shadows.as_ref().map_or(&self.shader, |s| &s.shader);
         let (vertex_entry, fragment_entry, vertices) = entry_points(key.lighting, key.variant);
         let colors = key.variant.reads_colors().then(color_layout);
+        // Lit per vertex, a normal map has no fragment to turn the normal of: its parts are
+        // drawn as textured ones.
+        let tangents = (matches!(key.variant, Variant::NormalMapped { .. })
+            && key.lighting == Lighting::PerFragment)
+            .then(tangent_layout);
         let mut constants = key.lights.constants().to_vec();
         constants.push(("CUT_OUT", f64::from(u8::from(key.coverage.cut_out))));
         let specialised = wgpu::PipelineCompilationOptions {
@@ -372,7 +389,7 @@ impl PipelineLibrary {
                 module,
                 entry_point: Some(vertex_entry),
                 compilation_options: specialised.clone(),
-                buffers: &[Some(vertices), Some(instance_layout()), colors],
+                buffers: &[Some(vertices), Some(instance_layout()), colors, tangents],
             },
             // Two-sided, the shader turns back faces' normals around; or front faces only.
             primitive: wgpu::PrimitiveState {
@@ -445,9 +462,21 @@ fn entry_points(
             ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
         }
         (Lighting::PerFragment, Variant::Colored) => ("vs_colored", "fs_colored", vertex_layout()),
-        (Lighting::PerVertex, Variant::Colored) => {
+        (Lighting::PerVertex, Variant::Colored | Variant::NormalMapped { colored: true }) => {
             ("vs_gouraud_colored", "fs_gouraud_textured", vertex_layout())
         }
+        (Lighting::PerVertex, Variant::NormalMapped { colored: false }) => {
+            ("vs_gouraud", "fs_gouraud_textured", vertex_layout())
+        }
+        (Lighting::PerFragment, Variant::NormalMapped { colored }) => (
+            if colored {
+                "vs_normal_mapped_colored"
+            } else {
+                "vs_normal_mapped"
+            },
+            "fs_normal_mapped",
+            vertex_layout(),
+        ),
         (_, Variant::Lines { colored }) => (
             if colored {
                 "vs_line_colored"
