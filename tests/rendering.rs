@@ -1471,7 +1471,8 @@ fn many_entities_draw_as_one_batch_per_mesh_and_frames_make_no_buffers() {
         .world
         .get_mut::<phong::ecs::components::Surface>(entity)
         .unwrap();
-    std::sync::Arc::make_mut(&mut surface.material).diffuse = glam::Vec3::new(0.1, 0.9, 0.1);
+    let look = std::sync::Arc::make_mut(&mut surface.0);
+    std::sync::Arc::make_mut(&mut look.material).diffuse = glam::Vec3::new(0.1, 0.9, 0.1);
     renderer.render().unwrap();
     let edited = stats(&renderer);
     assert_eq!(edited.object_slots, after.object_slots + 1);

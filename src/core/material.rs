@@ -244,7 +244,7 @@ impl SharedMaterials {
 }
 
 /// Where a part's material was decided, as `inspect` reports it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum MaterialSource {
     /// `usemtl` naming a material of an MTL file.
     Mtl(PathBuf),

@@ -44,15 +44,26 @@ pub struct MeshId(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct TextureId(pub u32);
 
-/// A part's material.
+/// A part's look, shared by every part that looks the same: a million cubes in a few presets
+/// hold a few looks, not a million (and each entity a pointer, not 88 bytes).
 #[derive(Component, Clone, Debug, PartialEq)]
-pub struct Surface {
-    /// Shared by every part whose material is equal: a million cubes in a few presets hold a
-    /// few materials, not a million.
+pub struct Surface(pub Arc<Look>);
+
+/// What a [`Surface`] holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Look {
     pub material: Arc<Material>,
     /// The images its terms are multiplied by; none for an untextured part.
     pub maps: Maps<TextureId>,
     pub source: MaterialSource,
+}
+
+impl std::ops::Deref for Surface {
+    type Target = Look;
+
+    fn deref(&self) -> &Look {
+        &self.0
+    }
 }
 
 /// A light; point and spot lights take their position from the entity's [`Transform`].

@@ -104,6 +104,7 @@ fn plan_parts(
     mut apply: impl FnMut(String, Desired),
 ) -> Option<(DVec3, DVec3)> {
     let mut bounds: Option<(DVec3, DVec3)> = None;
+    let mut looks = SharedLooks::default();
     for object in &scene.objects {
         let base = object.transform.transform();
         // A group split by material gives parts of one name: each still needs its own key.
@@ -130,11 +131,11 @@ fn plan_parts(
                 part_of: Some(PartOf(object.name.clone())),
                 transform: Some(transform),
                 mesh: Some(meshes.id(&part.mesh)),
-                surface: Some(Surface {
-                    material: materials.share(part.material.in_linear(scene.desc.color)),
-                    maps: part.maps.map(|_, &t| Some(TextureId(t as u32))),
-                    source: part.material_source.clone(),
-                }),
+                surface: Some(looks.share(
+                    materials.share(part.material.in_linear(scene.desc.color)),
+                    part.maps.map(|_, &t| Some(TextureId(t as u32))),
+                    &part.material_source,
+                )),
                 animated,
                 ..Desired::default()
             };
@@ -142,6 +143,32 @@ fn plan_parts(
         }
     }
     bounds
+}
+
+/// One [`Surface`] for all the parts of a sync that look the same: same material (shared
+/// already), maps and source.
+#[derive(Default)]
+struct SharedLooks<'a> {
+    by_look: HashMap<(*const Material, Maps<TextureId>, &'a MaterialSource), Surface>,
+}
+
+impl<'a> SharedLooks<'a> {
+    fn share(
+        &mut self,
+        material: Arc<Material>,
+        maps: Maps<TextureId>,
+        source: &'a MaterialSource,
+    ) -> Surface {
+        (self.by_look.entry((Arc::as_ptr(&material), maps, source)))
+            .or_insert_with(|| {
+                Surface(Arc::new(Look {
+                    material,
+                    maps,
+                    source: source.clone(),
+                }))
+            })
+            .clone()
+    }
 }
 
 /// One entity per light, and a marker cube beside each point or spot light that wants one.
@@ -170,11 +197,11 @@ fn plan_lights(
                     ..transform
                 }),
                 mesh: Some(meshes.id(marker_cube())),
-                surface: Some(Surface {
+                surface: Some(Surface(Arc::new(Look {
                     material: Arc::new(Material::unlit("light marker", marker_colour(&component))),
                     maps: Maps::default(),
                     source: MaterialSource::Fallback,
-                }),
+                }))),
                 marker_of: Some(key.clone()),
                 ..Desired::default()
             };
