@@ -517,7 +517,8 @@ fn normal_and_bump_maps_on_the_gpu_agree_with_the_reference() {
 fn a_tilted_normal_map_lights_a_quad_as_its_tilted_normal_would() {
     // A quad facing the eye, `vt` u along x and v along y, lit by a directional light from the
     // side: a map whose every texel tilts the normal toward +u (or +v) must light it as that
-    // normal would, Kd · max(N·L, 0), also mirrored in x (which sends u along -x, and leaves v).
+    // normal would, Kd · max(N·L, 0), also stretched and mirrored in x (which sends u along -x,
+    // and leaves v), and 1e-18 and 1e18 times the size.
     let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n";
     let mtl = "newmtl m\nKa 0 0 0\nKd 1 1 1\nKs 0 0 0\nnorm tilt.png\n";
     let dir = folder_with(&[("quad.obj", obj), ("quad.mtl", mtl)]);
@@ -532,13 +533,25 @@ fn a_tilted_normal_map_lights_a_quad_as_its_tilted_normal_would() {
             .save(dir.path().join("tilt.png"))
             .unwrap();
         let stored = glam::DVec3::from(texel.map(|c| f64::from(c) / 255.0 * 2.0 - 1.0));
-        for x_scale in [1.0, -1.0] {
+        // Stretched along x, and at scales where the tangent's product with the model's 3x3
+        // is too short to normalise in f32 unless the 3x3 is rescaled first (at 1e-18 the
+        // tangent fell back to zero: 180 levels against 246).
+        let stretches = [1.0, -1.0]
+            .into_iter()
+            .flat_map(|x| [(x, 1e-18), (x, 1.0), (x, 1e18)]);
+        for (x_scale, size) in stretches {
             let [lx, ly, lz] = light_from;
             let scene = format!(
-                "Scene(camera: (eye: (0, 0, 3), target: (0, 0, 0)), background: (0, 0, 0),
+                "Scene(camera: (eye: (0, 0, {}), target: (0, 0, 0), near: {}, far: {}), background: (0, 0, 0),
                     lights: [Directional(direction: ({}, {}, {}), ambient: (0, 0, 0), diffuse: (1, 1, 1), specular: (0, 0, 0))],
-                    objects: [(obj: \"quad.obj\", transform: (scale: ({x_scale}, 1, 1)))])",
-                -lx, -ly, -lz
+                    objects: [(obj: \"quad.obj\", transform: (scale: ({}, {size}, {size})))])",
+                3.0 * size,
+                0.01 * size,
+                100.0 * size,
+                -lx,
+                -ly,
+                -lz,
+                3.0 * x_scale * size,
             );
             std::fs::write(dir.path().join("scene.ron"), scene).unwrap();
             let image = common::render(&load(&dir.path().join("scene.ron")), 64, 64, 1);
@@ -549,7 +562,7 @@ fn a_tilted_normal_map_lights_a_quad_as_its_tilted_normal_would() {
             let centre = f64::from(image.get_pixel(32, 32)[0]);
             assert!(
                 (centre - expected).abs() <= 1.0,
-                "tilted along {tilted_along}, x scaled by {x_scale}: {centre} against {expected:.1}"
+                "tilted along {tilted_along}, x scaled by {x_scale}, size {size}: {centre} against {expected:.1}"
             );
         }
     }
