@@ -1937,3 +1937,41 @@ fn each_face_of_a_point_lights_cube_draws_only_the_casters_on_its_side() {
     assert_eq!(pass.shadow_layers_drawn(), 6);
     assert_eq!(pass.shadow_casters_drawn(), 6, "one caster a face");
 }
+
+#[test]
+fn a_normal_map_a_reload_brings_or_takes_away_draws_as_a_fresh_renderer_does() {
+    // The plaques of scenes/normal_maps.ron, first in a preset (no maps, no tangents), then
+    // with their MTL's normal and bump maps, then in the preset again: a renderer that lives
+    // through the two syncs draws what a renderer made for each scene draws, and holds tangents
+    // only while a part has a normal map.
+    let plaques = common::repo().join("assets/normal_maps/plaques.obj");
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |material: &str| {
+        let text = format!(
+            "Scene(camera: (eye: (0.5, 0.3, 4), target: (0, 0, 0)), lights: [Point(position: (-2, 2.5, 3))],
+                objects: [(obj: {plaques:?}{material})])"
+        );
+        std::fs::write(dir.path().join("scene.ron"), text).unwrap();
+        load(&dir.path().join("scene.ron"))
+    };
+    let (plain, mapped) = (scene(", material: Preset(\"jade\")"), scene(""));
+    let gpu = Gpu::headless().unwrap();
+    let settings = RenderSettings::sized(96, 64, 4);
+    let fresh = |scene| {
+        SceneRenderer::new(gpu.clone(), scene, settings)
+            .unwrap()
+            .render()
+            .unwrap()
+    };
+    let mut renderer = SceneRenderer::new(gpu.clone(), &plain, settings).unwrap();
+    renderer.render().unwrap();
+    let tangents = |r: &SceneRenderer| r.world.resource::<PhongRenderer>().has_tangent_resources();
+    assert!(!tangents(&renderer));
+    for (scene, with_tangents) in [(&mapped, true), (&plain, false)] {
+        phong::ecs::sync::sync_scene(&mut renderer.world, scene);
+        let image = renderer.render().unwrap();
+        assert_eq!(tangents(&renderer), with_tangents);
+        assert!(image == fresh(scene), "with tangents: {with_tangents}");
+    }
+    assert!(fresh(&mapped) != fresh(&plain), "and the maps show");
+}
