@@ -304,6 +304,27 @@ fn write_colors(
     meshes: &[(Arc<MeshData>, Option<GpuMesh>)],
     mode: ColorMode,
 ) {
+    write_per_vertex(gpu, colors, meshes, |mesh, k| {
+        mode.linear(glam::Vec3::from(mesh.color(k))).to_array()
+    });
+}
+
+/// Writes every placed mesh's tangents into `tangents` at its vertices' places, zero for a
+/// mesh without (which no normal-mapped draw reads).
+fn write_tangents(gpu: &Gpu, tangents: &wgpu::Buffer, meshes: &[(Arc<MeshData>, Option<GpuMesh>)]) {
+    write_per_vertex(gpu, tangents, meshes, |mesh, k| {
+        mesh.tangents.get(k).copied().unwrap_or([0.0; 4])
+    });
+}
+
+/// Writes `value(mesh, k)` for every vertex the arena holds of each placed mesh, in its order:
+/// the mesh's own vertices, then each point square's four corners, which take their point's.
+fn write_per_vertex<T: bytemuck::Pod>(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    meshes: &[(Arc<MeshData>, Option<GpuMesh>)],
+    value: impl Fn(&MeshData, usize) -> T,
+) {
     let mut all = Vec::new();
     for (mesh, place) in meshes {
         if place.is_some() {
@@ -311,30 +332,12 @@ fn write_colors(
             all.extend(
                 (0..mesh.vertices.len())
                     .chain(corners)
-                    .map(|k| mode.linear(glam::Vec3::from(mesh.color(k))).to_array()),
+                    .map(|k| value(mesh, k)),
             );
         }
     }
     gpu.queue
-        .write_buffer(colors, 0, bytemuck::cast_slice(&all));
-}
-
-/// Writes every placed mesh's tangents into `tangents` at its vertices' places, zero for a
-/// mesh without (which no normal-mapped draw reads).
-fn write_tangents(gpu: &Gpu, tangents: &wgpu::Buffer, meshes: &[(Arc<MeshData>, Option<GpuMesh>)]) {
-    let mut all: Vec<[f32; 4]> = Vec::new();
-    for (mesh, place) in meshes {
-        if place.is_some() {
-            let (vertices, _) = held_counts(mesh);
-            all.extend_from_slice(&mesh.tangents);
-            all.resize(
-                all.len() + vertices as usize - mesh.tangents.len(),
-                [0.0; 4],
-            );
-        }
-    }
-    gpu.queue
-        .write_buffer(tangents, 0, bytemuck::cast_slice(&all));
+        .write_buffer(buffer, 0, bytemuck::cast_slice(&all));
 }
 
 /// Each mesh's place, one after another, and the vertices and indices of all of them; a mesh
