@@ -33,8 +33,8 @@ struct Light {
     spot_direction: vec4<f32>,
     // x: cos(inner angle), y: cos(outer angle).
     cone: vec4<f32>,
-    // x: the light's first shadow layer, or -1 when it casts no shadows; y: 1 for a point
-    // light's cube of six layers.
+    // x: the light's first shadow layer, or -1 when it casts no shadows; y: 0 for one layer, 1
+    // for a cube of six (a point light), 2 for cascades (a directional light), z of them.
     shadow: vec4<f32>,
 }
 

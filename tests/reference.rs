@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{QUAD_OBJ, folder_with, load};
+use common::{CUBE_ON_FLOOR_OBJ, QUAD_OBJ, folder_with, load};
 use phong::assets::source::builtin_scene_path;
 use phong::reference::{ReferenceSettings, render_reference};
 use phong::render::{Gpu, RenderSettings, SceneRenderer};
@@ -284,25 +284,6 @@ fn culled_instances_leave_nothing_in_view_undrawn() {
         image.len()
     );
 }
-
-/// A unit cube from (-0.5, 0, -0.5) to (0.5, 1, 0.5), standing on y = 0, faces outward.
-const CUBE_ON_FLOOR_OBJ: &str = "\
-v -0.5 0 -0.5
-v 0.5 0 -0.5
-v 0.5 1 -0.5
-v -0.5 1 -0.5
-v -0.5 0 0.5
-v 0.5 0 0.5
-v 0.5 1 0.5
-v -0.5 1 0.5
-g cube
-f 1 4 3 2
-f 5 6 7 8
-f 1 5 8 4
-f 2 3 7 6
-f 4 8 7 3
-f 1 2 6 5
-";
 
 #[test]
 fn a_solid_mesh_shows_only_its_front_faces_from_outside_and_both_from_within_or_mirrored() {

@@ -1819,8 +1819,8 @@ fn shadow_maps_follow_a_caster_that_moved() {
     );
 }
 
-/// A floor and a small caster over it, lit by a directional light (one shadow layer) and a
-/// point light straight above the caster (six): seven layers in all.
+/// A floor and a small caster over it, lit by a spot light (one shadow layer) and a point light
+/// straight above the caster (six): seven layers in all.
 fn two_shadowing_lights() -> tempfile::TempDir {
     folder_with(&[
         ("quad.obj", QUAD_OBJ),
@@ -1828,7 +1828,7 @@ fn two_shadowing_lights() -> tempfile::TempDir {
             "scene.ron",
             "Scene(camera: (eye: (0.5, -2.5, 2.5), target: (0, 0, 0)), background: (0, 0, 0),
                 lights: [
-                    Directional(direction: (-1, 0.3, -1), diffuse: (0.4, 0.4, 0.4), shadows: true),
+                    Spot(position: (2, -0.6, 2), direction: (-1, 0.3, -1), inner_degrees: 40, outer_degrees: 45, diffuse: (0.4, 0.4, 0.4), shadows: true),
                     Point(position: (0, 0, 2), diffuse: (0.6, 0.6, 0.6), shadows: true),
                 ],
                 objects: [
@@ -1882,7 +1882,7 @@ fn a_camera_moving_round_a_still_shadowed_scene_draws_no_shadow_layer_again() {
 }
 
 /// A caster that moves has the layers that see it drawn again, and only those: here the
-/// directional light's, and the face of the point light's cube that looks down on it.
+/// spot light's, and the face of the point light's cube that looks down on it.
 #[test]
 fn a_moving_caster_draws_again_only_the_shadow_layers_that_see_it() {
     let dir = two_shadowing_lights();

@@ -11,9 +11,11 @@
 //! image are rendered in parallel with rayon.
 //!
 //! Here: what is read from the World, the tiles, and the shading of each sample; `raster` clips
-//! triangles and finds the surface each sample sees, `textures` samples the maps.
+//! triangles and finds the surface each sample sees, `textures` samples the maps, `rays` traces
+//! shadow rays.
 
 mod raster;
+mod rays;
 mod textures;
 
 use std::sync::Arc;
@@ -31,6 +33,7 @@ use crate::ecs::components::*;
 use raster::{
     Corner, Hit, SampleHits, ScreenTriangle, clip, perspective_weights, screen_weights, to_screen,
 };
+use rays::Occluders;
 use textures::ImageChains;
 
 /// Size and supersampling of a reference render.
@@ -147,7 +150,7 @@ struct SceneSnapshot {
     /// map's coverage).
     textures: Vec<ImageChains>,
     /// What shadow rays are traced against: only gathered when some light casts shadows.
-    occluders: Vec<[DVec3; 3]>,
+    occluders: Occluders,
     triangles: Vec<ScreenTriangle>,
 }
 
@@ -178,11 +181,11 @@ impl SceneSnapshot {
             .iter(world)
             .map(|(light, transform)| Light::new(light, transform.translation))
             .collect();
-        let occluders = if lights.iter().any(|l| l.shadows) {
+        let occluders = Occluders::new(if lights.iter().any(|l| l.shadows) {
             occluders(world, &meshes)
         } else {
             Vec::new()
-        };
+        });
         let view_proj = view_projection(&camera, settings);
         let (materials, triangles) = surfaces(world, &meshes, view_proj, look.color, settings);
         let textures = images
@@ -437,30 +440,7 @@ impl SceneSnapshot {
         } else {
             -normal
         };
-        self.blocked(position + off * lift, ray, reach)
-    }
-
-    /// Whether any occluder meets the ray `origin + t · ray` for t in (0, reach) (Möller and
-    /// Trumbore's test).
-    fn blocked(&self, origin: DVec3, ray: DVec3, reach: f64) -> bool {
-        self.occluders.iter().any(|[a, b, c]| {
-            let (e1, e2) = (*b - *a, *c - *a);
-            let p = ray.cross(e2);
-            let det = e1.dot(p);
-            if det.abs() < 1e-300 {
-                return false;
-            }
-            let s = origin - *a;
-            let u = s.dot(p) / det;
-            let q = s.cross(e1);
-            let v = ray.dot(q) / det;
-            let t = e2.dot(q) / det;
-            (0.0..=1.0).contains(&u)
-                && v >= 0.0
-                && u + v <= 1.0
-                && t > 1e-9
-                && t < reach * (1.0 - 1e-9)
-        })
+        self.occluders.blocked(position + off * lift, ray, reach)
     }
 }
 

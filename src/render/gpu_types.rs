@@ -13,12 +13,43 @@ use crate::core::lighting::MAX_LIGHTS;
 use crate::core::transform::DrawMatrices;
 use crate::ecs::components::{Camera, Light, LightKind, Surface};
 
-/// Where a light's shadows are kept.
+/// Where a light's shadows are kept: its layers from `first_layer` on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ShadowSlot {
     pub first_layer: u32,
-    /// Six layers, one per axis direction, where true; else one.
-    pub cube: bool,
+    pub layout: LayerLayout,
+}
+
+/// How a light's shadow layers cover what it lights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayerLayout {
+    /// One view: a spot light's cone.
+    Single,
+    /// Six views, one per axis direction: a point light, or a spot too wide for one.
+    Cube,
+    /// This many views of a directional light, each fitted to a slice of the camera's view,
+    /// nearest first.
+    Cascades(u32),
+}
+
+impl LayerLayout {
+    pub fn layers(self) -> u32 {
+        match self {
+            LayerLayout::Single => 1,
+            LayerLayout::Cube => 6,
+            LayerLayout::Cascades(count) => count,
+        }
+    }
+
+    /// The shader's code for it (`shadow.y`: 0 one view, 1 a cube, 2 cascades) and the count of
+    /// cascades (`shadow.z`).
+    fn code(self) -> (f32, f32) {
+        match self {
+            LayerLayout::Single => (0.0, 0.0),
+            LayerLayout::Cube => (1.0, 0.0),
+            LayerLayout::Cascades(count) => (2.0, count as f32),
+        }
+    }
 }
 
 #[repr(C)]
@@ -146,12 +177,10 @@ impl LightRaw {
             attenuation,
             spot_direction,
             cone,
-            shadow: [
-                shadows.map_or(-1.0, |s| s.first_layer as f32),
-                f32::from(u8::from(shadows.is_some_and(|s| s.cube))),
-                0.0,
-                0.0,
-            ],
+            shadow: shadows.map_or([-1.0, 0.0, 0.0, 0.0], |s| {
+                let (layout, cascades) = s.layout.code();
+                [s.first_layer as f32, layout, cascades, 0.0]
+            }),
         }
     }
 }

@@ -174,3 +174,22 @@ pub fn inside_polygon(outline: &[[f64; 2]], p: [f64; 2]) -> (bool, f64) {
     }
     (inside, nearest)
 }
+
+/// A unit cube from (-0.5, 0, -0.5) to (0.5, 1, 0.5), standing on y = 0, faces outward.
+pub const CUBE_ON_FLOOR_OBJ: &str = "\
+v -0.5 0 -0.5
+v 0.5 0 -0.5
+v 0.5 1 -0.5
+v -0.5 1 -0.5
+v -0.5 0 0.5
+v 0.5 0 0.5
+v 0.5 1 0.5
+v -0.5 1 0.5
+g cube
+f 1 4 3 2
+f 5 6 7 8
+f 1 5 8 4
+f 2 3 7 6
+f 4 8 7 3
+f 1 2 6 5
+";

@@ -19,6 +19,7 @@
 mod aids;
 mod arena;
 mod bindings;
+mod cascades;
 mod culling;
 mod draw_list;
 mod draws;
@@ -371,7 +372,11 @@ impl PhongRenderer {
         }
         self.prepare_batches();
         if let Some(camera) = &camera {
-            self.draw_shadows(world, encoder, camera, &lights, &shadow_layers);
+            let view = cascades::CameraView {
+                camera,
+                aspect: f64::from(aspect),
+            };
+            self.draw_shadows(world, encoder, view, &lights, &shadow_layers);
         }
         let asked = world
             .get_resource::<ViewAids>()
@@ -406,7 +411,7 @@ impl PhongRenderer {
                 lights.iter().map(|(light, _)| light),
                 shading,
             ));
-        self.prepare_shadows(layer_count);
+        self.prepare_shadows((layer_count, shadows::map_size(&shadow_layers)));
         if let Some(camera) = camera {
             let globals = GlobalsRaw::new(
                 camera,

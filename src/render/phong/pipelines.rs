@@ -202,7 +202,52 @@ pub(super) struct ShadowPipelines {
     shader: wgpu::ShaderModule,
     pub main_layout: wgpu::BindGroupLayout,
     pub pass_layout: wgpu::BindGroupLayout,
-    pub depth: Result<wgpu::RenderPipeline, String>,
+    pub depth: Result<DepthPipelines, String>,
+}
+
+/// The shadow pass's pipelines, apart by the depth bias their layers' projection asks for.
+pub(super) struct DepthPipelines {
+    pub perspective: wgpu::RenderPipeline,
+    pub cascades: wgpu::RenderPipeline,
+}
+
+/// A depth-only pipeline of the shadow pass, its depth biased by `(constant, slope_scale)`.
+fn depth_pipeline(
+    device: &wgpu::Device,
+    (layout, shader): (&wgpu::PipelineLayout, &wgpu::ShaderModule),
+    label: &str,
+    (constant, slope_scale): (i32, f32),
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_shadow"),
+            compilation_options: Default::default(),
+            buffers: &[Some(vertex_layout()), Some(instance_layout())],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: super::shadows::SHADOW_DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState {
+                constant,
+                slope_scale,
+                clamp: 0.0,
+            },
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 impl PipelineLibrary {
@@ -300,38 +345,20 @@ impl PipelineLibrary {
                 ],
                 immediate_size: 0,
             });
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("shadow pass"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_shadow"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout()), Some(instance_layout())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: super::shadows::SHADOW_DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    // Slope-scaled: a surface lit at a grazing angle needs more room before
-                    // it shadows itself.
-                    bias: wgpu::DepthBiasState {
-                        constant: 4,
-                        slope_scale: 3.0,
-                        clamp: 0.0,
-                    },
-                }),
-                multisample: Default::default(),
-                fragment: None,
-                multiview_mask: None,
-                cache: None,
-            })
+            // Slope-scaled: a surface lit at a grazing angle needs more room before it shadows
+            // itself. Each chosen by measurement against shadow rays (README, "Shadows").
+            let pipeline = |label, constant, slope_scale| {
+                depth_pipeline(device, (&layout, &shader), label, (constant, slope_scale))
+            };
+            DepthPipelines {
+                // A point light's cube and a spot's view: at 2 and 2 the cube beside its
+                // caster shows acne (33 dB against 45).
+                perspective: pipeline("shadow pass", 4, 3.0),
+                // 2 and 2 put 99.9 % of the conference room's shadow edges within 2 pixels
+                // where 4 and 3, which leak light under ledges, put 98.6 %; an offset along the
+                // normal did worse with either.
+                cascades: pipeline("shadow pass, cascades", 2, 2.0),
+            }
         });
         ShadowPipelines {
             shader,

@@ -8,6 +8,7 @@ use bevy_ecs::prelude::*;
 use glam::{DVec3, Mat4};
 
 use super::arena::MeshArena;
+use super::cascades::{CameraView, CascadeFit};
 use super::culling::{Frustum, seen_runs, sights};
 use super::draw_list::{BatchKey, DrawList};
 use super::draws::{DrawCalls, Elements};
@@ -16,16 +17,16 @@ use super::pipelines::{Sides, Variant};
 use super::shadows::LayerSource;
 use super::slots::ObjectSlots;
 use super::{PhongRenderer, shadows};
-use crate::ecs::components::{Camera, Light};
+use crate::ecs::components::Light;
 use crate::render::Gpu;
 use crate::render::gpu_types::ShadowSlot;
 
 impl PhongRenderer {
     /// Shadow maps and pipelines exist exactly while some light casts shadows (`layers` of
-    /// them in all).
+    /// them in all, `size` texels a side).
     /// A device that refuses the shadow pipeline or maps leaves the scene drawn without
     /// shadows (said once), rather than dark or broken.
-    pub(super) fn prepare_shadows(&mut self, layers: u32) {
+    pub(super) fn prepare_shadows(&mut self, (layers, size): (u32, u32)) {
         let wanted = layers > 0 && !self.shadows_refused;
         if let Some(refused) = self.pipelines.set_shadowed(&self.gpu, wanted) {
             self.refuse_shadows(refused);
@@ -34,7 +35,7 @@ impl PhongRenderer {
         let fits = self
             .shadow_maps
             .as_ref()
-            .is_some_and(|maps| maps.layer_count() == layers);
+            .is_some_and(|maps| maps.layer_count() == layers && maps.size == size);
         if !wanted {
             self.shadow_maps = None;
         } else if !fits && let Some(pipelines) = self.pipelines.shadows() {
@@ -42,7 +43,7 @@ impl PhongRenderer {
                 shadows::ShadowMaps::new(
                     &self.gpu.device,
                     self.gpu.adapter.get_info().backend,
-                    layers,
+                    (layers, size),
                     &pipelines.main_layout,
                     &pipelines.pass_layout,
                 )
@@ -64,18 +65,21 @@ impl PhongRenderer {
         self.pipelines.set_shadowed(&self.gpu, false);
     }
 
-    /// Fits each shadow-casting light's views to the scene and draws the casters' depth into
-    /// its layers (`first_layers`, by light): those not drawn yet, those whose source changed,
-    /// and those that see a caster that moved this frame. Each layer draws only the casters
-    /// whose bounding sphere reaches into its view: a point light's face, those on its side.
+    /// Fits each shadow-casting light's views to the scene (a directional light's to `view`
+    /// too) and draws the casters' depth into its layers (`first_layers`, by light): those not
+    /// drawn yet, those whose source changed (a cascade's fit among it), and those that see a
+    /// caster that moved this frame. Each layer draws only the casters whose bounding sphere
+    /// reaches into its view: a point light's face, those on its side; a cascade, those over
+    /// its slice.
     pub(super) fn draw_shadows(
         &mut self,
         world: &mut World,
         encoder: &mut wgpu::CommandEncoder,
-        camera: &Camera,
+        view: CameraView,
         lights: &[(Light, DVec3)],
         first_layers: &[Option<ShadowSlot>],
     ) {
+        let camera = view.camera;
         if self.shadow_maps.is_none() {
             return;
         }
@@ -86,15 +90,20 @@ impl PhongRenderer {
         else {
             return;
         };
-        let Ok(pipeline) = &pipelines.depth else {
+        let Ok(depth) = &pipelines.depth else {
             return;
         };
-        let matrices = layer_matrices(lights, first_layers, camera.eye, bounds);
+        let casters = (self.stats.draw_lists, self.meshes.generation);
+        let (matrices, sources) = layer_views(
+            lights,
+            first_layers,
+            view,
+            (bounds, casters),
+            (&maps.drawn_from, maps.size),
+        );
         self.gpu
             .queue
             .write_buffer(&maps.matrices, 0, bytemuck::cast_slice(&matrices));
-        let casters = (self.stats.draw_lists, self.meshes.generation);
-        let sources = layer_sources(lights, first_layers, bounds, casters, maps.drawn_from.len());
         self.shadow_casters
             .resize_with(maps.drawn_from.len(), Default::default);
         for (layer, source) in sources.into_iter().enumerate() {
@@ -129,7 +138,11 @@ impl PhongRenderer {
                 && in_view.count > 0
                 && in_view.draws.bind(&mut pass, &self.meshes, instances)
             {
-                pass.set_pipeline(pipeline);
+                pass.set_pipeline(if source.fit.is_some() {
+                    &depth.cascades
+                } else {
+                    &depth.perspective
+                });
                 pass.set_bind_group(0, &self.globals_bind_group, &[]);
                 pass.set_bind_group(1, &self.objects.bind_group, &[]);
                 pass.set_bind_group(3, &maps.pass_group, &[maps.layer_offset(layer as u32)]);
@@ -203,50 +216,40 @@ impl LayerCasters {
     }
 }
 
-/// What each layer is drawn from, by layer: `None` for a layer no light uses.
-fn layer_sources(
+/// Every layer's light matrix, as the maps' matrix buffer holds them (the identity in layers no
+/// light uses), and what each is drawn from (`None` for a layer no light uses): each
+/// shadow-casting light's views at its first layer on, a cascade kept at the fit it was last
+/// drawn with (`drawn_from`) while that serves.
+fn layer_views(
     lights: &[(Light, DVec3)],
     first_layers: &[Option<ShadowSlot>],
-    bounds: (DVec3, DVec3),
-    casters: (u64, u64),
-    layers: usize,
-) -> Vec<Option<LayerSource>> {
-    let mut sources = vec![None; layers];
+    view: CameraView,
+    (bounds, casters): ((DVec3, DVec3), (u64, u64)),
+    (drawn_from, map_size): (&[Option<LayerSource>], u32),
+) -> (Vec<[[f32; 4]; 4]>, Vec<Option<LayerSource>>) {
+    let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
+    let mut sources = vec![None; drawn_from.len()];
     for ((light, at), slot) in lights.iter().zip(first_layers) {
-        if let Some(slot) = slot {
-            let count = if slot.cube { 6 } else { 1 };
-            let first = slot.first_layer as usize;
-            sources[first..first + count].fill(Some(LayerSource {
+        let Some(slot) = slot else { continue };
+        let first = slot.first_layer as usize;
+        let layers = first..first + slot.layout.layers() as usize;
+        let previous: Vec<Option<CascadeFit>> = drawn_from[layers]
+            .iter()
+            .map(|source| source.and_then(|s| s.fit))
+            .collect();
+        let views = shadows::light_views(light, *at, view, bounds, (&previous, map_size));
+        for (k, (matrix, fit)) in views.into_iter().enumerate() {
+            matrices[first + k] = matrix.to_cols_array_2d();
+            sources[first + k] = Some(LayerSource {
                 kind: light.kind,
                 at: *at,
                 bounds,
                 casters,
-            }));
+                fit,
+            });
         }
     }
-    sources
-}
-
-/// Every layer's light matrix, as the maps' matrix buffer holds them: each shadow-casting
-/// light's views at its first layer on, the identity in layers no light uses.
-fn layer_matrices(
-    lights: &[(Light, DVec3)],
-    first_layers: &[Option<ShadowSlot>],
-    eye: DVec3,
-    bounds: (DVec3, DVec3),
-) -> Vec<[[f32; 4]; 4]> {
-    let mut matrices = vec![Mat4::IDENTITY.to_cols_array_2d(); shadows::MAX_SHADOW_LAYERS];
-    for ((light, at), slot) in lights.iter().zip(first_layers) {
-        if let Some(slot) = slot {
-            for (k, view) in shadows::light_views(light, *at, eye, bounds)
-                .into_iter()
-                .enumerate()
-            {
-                matrices[slot.first_layer as usize + k] = view.to_cols_array_2d();
-            }
-        }
-    }
-    matrices
+    (matrices, sources)
 }
 
 /// A depth-only pass into one layer of the maps, cleared to the far plane.

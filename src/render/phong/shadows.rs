@@ -1,21 +1,31 @@
-//! Shadow maps, made only in a scene where some light casts shadows: one depth layer per
-//! directional light or spot of at most 60°, six per point light or wider spot (a cube, one
-//! face per axis direction). Each
-//! frame the layers' light matrices are worked out relative to the eye, in f64 as every position
-//! is, and the parts' depth is drawn (by `shadow_pass`) into each layer whose light, bounds or
-//! casters changed ([`LayerSource`]) before the main pass reads them.
+//! Shadow maps, made only in a scene where some light casts shadows: one depth layer per spot
+//! of at most 60°, six per point light or wider spot (a cube, one face per axis direction), and
+//! a few cascades per directional light (`cascades`). Each frame the layers' light matrices are
+//! worked out relative to the eye, in f64 as every position is, and the parts' depth is drawn
+//! (by `shadow_pass`) into each layer whose light, bounds, fit or casters changed
+//! ([`LayerSource`]) before the main pass reads them.
 
 use glam::{DMat4, DVec3, Mat4};
+
+use crate::core::mesh::box_corners;
 use wgpu::util::DeviceExt;
 
+use super::cascades::{CASCADES, CameraView, CascadeFit, cascade_views};
 use crate::core::lighting::MAX_LIGHTS;
 use crate::ecs::components::{Light, LightKind};
-use crate::render::gpu_types::ShadowSlot;
+use crate::render::gpu_types::{LayerLayout, ShadowSlot};
 
 /// Layers enough for every light to be a point light.
 pub const MAX_SHADOW_LAYERS: usize = MAX_LIGHTS * 6;
 /// Texels a side of each layer.
 pub const SHADOW_MAP_SIZE: u32 = 1024;
+/// Texels a side of each layer in a scene where a directional light casts shadows: its
+/// cascades spread a map over the whole depth of the view, where a point light's face covers
+/// a room at most. At 1024 the conference room seen from inside has 94.3 % of its shadow
+/// edges within 2 pixels of shadow rays' (the blinds and picture frames at the far wall lose
+/// theirs); at 2048, 98.6 % with the old bias and 99.8 % with the cascades' own (README,
+/// "Shadows").
+pub const CASCADE_MAP_SIZE: u32 = 2048;
 pub const SHADOW_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// A spot light wider than this many degrees (its outer half angle) is given a cube, as a
@@ -23,14 +33,27 @@ pub const SHADOW_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth3
 /// could not hold the cone at all.
 const WIDEST_SINGLE_MAP_SPOT_DEGREES: f32 = 60.0;
 
-/// Whether a shadow-casting light needs a cube of layers.
-fn uses_cube(light: &Light) -> bool {
+/// How a shadow-casting light's layers cover what it lights.
+fn layout(light: &Light) -> LayerLayout {
     match light.kind {
-        LightKind::Point { .. } => true,
-        LightKind::Spot { cos_outer, .. } => {
-            cos_outer < WIDEST_SINGLE_MAP_SPOT_DEGREES.to_radians().cos()
+        LightKind::Point { .. } => LayerLayout::Cube,
+        LightKind::Spot { cos_outer, .. }
+            if cos_outer < WIDEST_SINGLE_MAP_SPOT_DEGREES.to_radians().cos() =>
+        {
+            LayerLayout::Cube
         }
-        LightKind::Directional { .. } => false,
+        LightKind::Spot { .. } => LayerLayout::Single,
+        LightKind::Directional { .. } => LayerLayout::Cascades(CASCADES),
+    }
+}
+
+/// The texels a side of the layers of lights in `slots`.
+pub fn map_size(slots: &[Option<ShadowSlot>]) -> u32 {
+    let cascades = |slot: &ShadowSlot| matches!(slot.layout, LayerLayout::Cascades(_));
+    if slots.iter().flatten().any(cascades) {
+        CASCADE_MAP_SIZE
+    } else {
+        SHADOW_MAP_SIZE
     }
 }
 
@@ -45,9 +68,9 @@ pub fn assign_layers<'a>(
             light.shadows.then(|| {
                 let slot = ShadowSlot {
                     first_layer: next,
-                    cube: uses_cube(light),
+                    layout: layout(light),
                 };
-                next += if slot.cube { 6 } else { 1 };
+                next += slot.layout.layers();
                 slot
             })
         })
@@ -55,17 +78,27 @@ pub fn assign_layers<'a>(
     (slots, next)
 }
 
-/// The light's views of the scene, each a projection of positions relative to the eye: one for a
-/// directional light or a spot of at most 60°, six for a point light or a wider spot. `at` is the
-/// light's position, `bounds` those of every part, both in world space.
-pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3)) -> Vec<Mat4> {
+/// The light's views of the scene, each a projection of positions relative to the eye, and
+/// for a directional light each cascade's fit: one view for a spot of at most 60°, six for a
+/// point light or a wider spot, a few cascades fitted to `view` for a directional light (its
+/// fits kept from `previous`, by cascade, while they serve, each snapped to a layer of
+/// `map_size` texels a side). `at` is the light's position, `bounds` those of every part, both
+/// in world space.
+pub fn light_views(
+    light: &Light,
+    at: DVec3,
+    view: CameraView,
+    bounds: (DVec3, DVec3),
+    (previous, map_size): (&[Option<CascadeFit>], u32),
+) -> Vec<(Mat4, Option<CascadeFit>)> {
+    let eye = view.camera.eye;
     let (lo, hi) = bounds;
     let centre = (lo + hi) * 0.5 - eye;
     let radius = ((hi - lo).length() * 0.5).max(1e-9);
     let from = at - eye;
-    // The farthest the scene reaches from a light at `from`.
-    let reach = |from: DVec3| (from - centre).length() + radius;
-    let view = |from: DVec3, towards: DVec3| {
+    // The farthest the scene reaches from the light.
+    let far = (from - centre).length() + radius;
+    let look = |towards: DVec3| {
         let up = if towards.normalize().y.abs() < 0.99 {
             DVec3::Y
         } else {
@@ -73,11 +106,30 @@ pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3))
         };
         glam::dcamera::rh::view::look_at_mat4(from, from + towards, up)
     };
-    let cube = |from: DVec3| {
-        let far = reach(from);
-        let projection =
-            glam::dcamera::rh::proj::directx::perspective(90f64.to_radians(), 1.0, far * 1e-4, far);
-        [
+    let perspective =
+        |fov: f64| glam::dcamera::rh::proj::directx::perspective(fov, 1.0, far * 1e-4, far);
+    let views: Vec<(DMat4, Option<CascadeFit>)> = match (light.kind, layout(light)) {
+        (LightKind::Directional { direction }, _) => {
+            cascade_views(direction, view, bounds, (previous, map_size))
+                .into_iter()
+                .map(|(matrix, fit)| (matrix, Some(fit)))
+                .collect()
+        }
+        (
+            LightKind::Spot {
+                direction,
+                cos_outer,
+                ..
+            },
+            LayerLayout::Single,
+        ) => {
+            let axis = direction.as_dvec3().normalize();
+            let corners = box_corners(lo - eye, hi - eye);
+            let fov = spot_field_of_view(from, axis, cos_outer, &corners);
+            vec![(perspective(fov) * look(axis), None)]
+        }
+        // Point lights, and spot lights too wide for one map.
+        _ => [
             DVec3::X,
             DVec3::NEG_X,
             DVec3::Y,
@@ -86,39 +138,36 @@ pub fn light_views(light: &Light, at: DVec3, eye: DVec3, bounds: (DVec3, DVec3))
             DVec3::NEG_Z,
         ]
         .iter()
-        .map(|&axis| projection * view(from, axis))
+        .map(|&axis| (perspective(cube_face_fov(map_size)) * look(axis), None))
+        .collect(),
+    };
+    views
+        .into_iter()
+        .map(|(matrix, fit)| (matrix.as_mat4(), fit))
         .collect()
-    };
-    let views: Vec<DMat4> = match light.kind {
-        LightKind::Directional { direction } => {
-            let d = direction.as_dvec3();
-            let from = centre - d * 2.0 * radius;
-            let projection = glam::dcamera::rh::proj::directx::orthographic(
-                -radius,
-                radius,
-                -radius,
-                radius,
-                0.5 * radius,
-                3.5 * radius,
-            );
-            vec![projection * view(from, d)]
-        }
-        LightKind::Spot {
-            direction,
-            cos_outer,
-            ..
-        } if !uses_cube(light) => {
-            let far = reach(from);
-            // A little wider than the cone, so PCF at its edge reads inside the map.
-            let fov = 2.0 * f64::from(cos_outer).acos() * 1.05;
-            let projection =
-                glam::dcamera::rh::proj::directx::perspective(fov, 1.0, far * 1e-4, far);
-            vec![projection * view(from, direction.as_dvec3())]
-        }
-        // Point lights, and spot lights too wide for one map.
-        _ => cube(from),
-    };
-    views.iter().map(DMat4::as_mat4).collect()
+}
+
+/// A spot light's field of view: its cone, or where the scene's bounds (their `corners`) lie
+/// wholly ahead of the light within a narrower angle, that angle; a little wider than either,
+/// so PCF at its edge reads inside the map. `from` is the light's position, `axis` its unit
+/// direction.
+fn spot_field_of_view(from: DVec3, axis: DVec3, cos_outer: f32, corners: &[DVec3; 8]) -> f64 {
+    let cone = f64::from(cos_outer).acos();
+    let mut angles = corners.iter().map(|&c| {
+        let towards = c - from;
+        let along = towards.dot(axis);
+        (along > 0.0).then(|| (along / towards.length()).clamp(-1.0, 1.0).acos())
+    });
+    let widest = angles.try_fold(0.0f64, |widest, angle| Some(widest.max(angle?)));
+    2.0 * widest.map_or(cone, |widest| cone.min(widest)) * 1.05
+}
+
+/// The field of view of a cube face `map_size` texels a side: wider than 90° by what puts a
+/// point at the face's border (45° off its axis) two texels inside its edge, so the filter
+/// around it reads depth the face drew.
+fn cube_face_fov(map_size: u32) -> f64 {
+    let border = 1.0 - 4.0 / f64::from(map_size);
+    2.0 * (1.0 / border).atan()
 }
 
 /// The layers the maps' texture is made with for `layers` in use. wgpu's GL backend guesses a
@@ -145,6 +194,8 @@ pub struct ShadowMaps {
     /// layer k binds it at `layer_offset(k)`.
     pub pass_group: wgpu::BindGroup,
     layer_stride: u32,
+    /// Texels a side of each layer.
+    pub size: u32,
     /// What each layer's depth was last drawn from (`None`: not drawn yet).
     pub drawn_from: Vec<Option<LayerSource>>,
 }
@@ -162,21 +213,23 @@ pub struct LayerSource {
     pub bounds: (DVec3, DVec3),
     /// The draw list and mesh arena the casters were drawn from, by their counts.
     pub casters: (u64, u64),
+    /// A cascade's fit to the view.
+    pub fit: Option<CascadeFit>,
 }
 
 impl ShadowMaps {
     pub fn new(
         device: &wgpu::Device,
         backend: wgpu::Backend,
-        layers: u32,
+        (layers, size): (u32, u32),
         main_layout: &wgpu::BindGroupLayout,
         pass_layout: &wgpu::BindGroupLayout,
     ) -> Self {
         let maps = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow maps"),
             size: wgpu::Extent3d {
-                width: SHADOW_MAP_SIZE,
-                height: SHADOW_MAP_SIZE,
+                width: size,
+                height: size,
                 depth_or_array_layers: allocated_layers(layers, backend),
             },
             mip_level_count: 1,
@@ -237,6 +290,7 @@ impl ShadowMaps {
             main_group,
             pass_group,
             layer_stride,
+            size,
             drawn_from: vec![None; layers as usize],
         }
     }
@@ -306,7 +360,7 @@ mod tests {
     }
 
     #[test]
-    fn lights_take_one_layer_or_a_cube_of_six_and_none_without_shadows() {
+    fn lights_take_one_layer_a_cube_of_six_or_cascades_and_none_without_shadows() {
         let point = light(LightKind::Point { attenuation: None }, true);
         let sun = light(
             LightKind::Directional {
@@ -324,28 +378,52 @@ mod tests {
             },
             true,
         );
-        let (slots, total) = assign_layers([&sun, &plain, &point, &sun, &wide_spot].into_iter());
-        let first: Vec<Option<(u32, bool)>> = slots
+        let narrow_spot = light(
+            LightKind::Spot {
+                direction: glam::Vec3::NEG_Y,
+                cos_inner: 0.9,
+                cos_outer: 0.8,
+                attenuation: None,
+            },
+            true,
+        );
+        let lights = [&sun, &plain, &point, &sun, &wide_spot, &narrow_spot];
+        let (slots, total) = assign_layers(lights.into_iter());
+        let first: Vec<Option<(u32, LayerLayout)>> = slots
             .iter()
-            .map(|s| s.map(|s| (s.first_layer, s.cube)))
+            .map(|s| s.map(|s| (s.first_layer, s.layout)))
             .collect();
+        let cascades = LayerLayout::Cascades(CASCADES);
         assert_eq!(
             first,
             [
-                Some((0, false)),
+                Some((0, cascades)),
                 None,
-                Some((1, true)),
-                Some((7, false)),
-                Some((8, true))
+                Some((4, LayerLayout::Cube)),
+                Some((10, cascades)),
+                Some((14, LayerLayout::Cube)),
+                Some((20, LayerLayout::Single)),
             ]
         );
-        assert_eq!(total, 14);
+        assert_eq!(total, 21);
     }
 
     #[test]
     fn every_point_of_the_scene_lies_inside_the_view_that_sees_it() {
         let bounds = (DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 2.0, 1.0));
-        let eye = DVec3::new(0.3, 1.0, 5.0);
+        let camera = crate::ecs::components::Camera {
+            eye: DVec3::new(0.3, 1.0, 5.0),
+            target: DVec3::new(0.0, 1.0, 0.0),
+            up: glam::Vec3::Y,
+            fov_y_degrees: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let eye = camera.eye;
+        let view = CameraView {
+            camera: &camera,
+            aspect: 1.0,
+        };
         let inside = |m: &Mat4, p: DVec3| {
             let clip = m.as_dmat4() * (p - eye).extend(1.0);
             let ndc = clip.truncate() / clip.w;
@@ -357,21 +435,26 @@ mod tests {
                 && ndc.y.abs() <= edge
                 && (0.0..=1.0).contains(&ndc.z)
         };
-        let corners = crate::core::mesh::box_corners(bounds.0, bounds.1);
+        let corners = box_corners(bounds.0, bounds.1);
         let sun = light(
             LightKind::Directional {
                 direction: glam::Vec3::new(0.3, -1.0, 0.2).normalize(),
             },
             true,
         );
-        let [view] = light_views(&sun, DVec3::ZERO, eye, bounds)[..] else {
-            panic!("one view");
-        };
-        assert!(corners.iter().all(|&c| inside(&view, c)));
+        // The whole box is in the camera's view: each corner lies in some cascade.
+        let cascades = light_views(&sun, DVec3::ZERO, view, bounds, (&[], 1024));
+        assert_eq!(cascades.len(), CASCADES as usize);
+        for c in corners {
+            assert!(
+                cascades.iter().any(|(m, _)| inside(m, c)),
+                "{c} is in no cascade"
+            );
+        }
         // A point light in the box: each corner is in the face of its largest axis from it.
         let lamp = light(LightKind::Point { attenuation: None }, true);
         let at = DVec3::new(0.0, 1.5, 0.0);
-        let faces = light_views(&lamp, at, eye, bounds);
+        let faces = light_views(&lamp, at, view, bounds, (&[], 1024));
         for c in corners {
             let d = c - at;
             let a = d.abs();
@@ -382,7 +465,61 @@ mod tests {
             } else {
                 4 + usize::from(d.z <= 0.0)
             };
-            assert!(inside(&faces[face], c), "{c} is not in face {face}");
+            assert!(inside(&faces[face].0, c), "{c} is not in face {face}");
+        }
+    }
+
+    #[test]
+    fn a_spot_wider_than_the_scene_narrows_its_view_to_the_scene() {
+        let axis = DVec3::new(0.0, -1.0, 0.0);
+        let cos_outer = 55f32.to_radians().cos();
+        // A box 1 across, 10 below the light: 4° off the axis at most.
+        let corners = box_corners(DVec3::new(-0.5, -11.0, -0.5), DVec3::new(0.5, -10.0, 0.5));
+        let fov = spot_field_of_view(DVec3::ZERO, axis, cos_outer, &corners);
+        let widest = (0.5f64 * 2f64.sqrt() / 10.0).atan();
+        assert!(
+            (fov - 2.0 * widest * 1.05).abs() < 1e-12,
+            "{fov} against {widest}"
+        );
+        // The light within the scene's bounds: the cone.
+        let around = box_corners(DVec3::splat(-5.0), DVec3::splat(5.0));
+        let fov = spot_field_of_view(DVec3::ZERO, axis, cos_outer, &around);
+        assert!(
+            (fov - 2.0 * 55f64.to_radians() * 1.05).abs() < 1e-6,
+            "{fov}"
+        );
+    }
+
+    #[test]
+    fn a_cube_face_holds_the_filter_around_a_point_at_its_border() {
+        // Points 45° off a face's axis (on the border with the next face, so either may be
+        // chosen), seen by the face: two texels inside its edge, where the filter's taps (a
+        // texel out at most) read what the face drew.
+        let lamp = light(LightKind::Point { attenuation: None }, true);
+        let camera = crate::ecs::components::Camera {
+            eye: DVec3::new(0.0, 0.0, 5.0),
+            target: DVec3::ZERO,
+            up: glam::Vec3::Y,
+            fov_y_degrees: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let view = CameraView {
+            camera: &camera,
+            aspect: 1.0,
+        };
+        let bounds = (DVec3::splat(-3.0), DVec3::splat(3.0));
+        let faces = light_views(&lamp, DVec3::ZERO, view, bounds, (&[], 1024));
+        let texel = 1.0 / 1024.0;
+        // The -y face (3) and the +x face (0) meet where x = -y.
+        for (face, p) in [
+            (3, DVec3::new(2.0, -2.0, 0.7)),
+            (0, DVec3::new(2.0, -2.0, -0.3)),
+        ] {
+            let ndc = faces[face].0.as_dmat4().project_point3(p - camera.eye);
+            let uv = DVec3::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, ndc.z);
+            let inside = |c: f64| (1.5 * texel..=1.0 - 1.5 * texel).contains(&c);
+            assert!(inside(uv.x) && inside(uv.y), "{p} at {uv} in face {face}");
         }
     }
 }
