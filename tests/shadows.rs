@@ -282,3 +282,36 @@ fn a_wide_spot_over_a_small_scene_shadows_it_as_shadow_rays_do() {
     assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
     assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
 }
+
+/// The shadowed Cornell box, whose point light grazes the side walls: no acne where the walls
+/// are lit (a GPU shadow the rays do not cast), no light under the boxes' edges (the reverse).
+#[test]
+fn the_shadowed_cornell_box_is_shadowed_where_shadow_rays_find_it() {
+    let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
+    let agreement = agreement_of(&scene, (320, 240));
+    assert!(agreement.shadowed > 2_000, "{agreement:?}");
+    assert!(agreement.differ <= 0.01, "{agreement:?}");
+    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
+    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+}
+
+/// A box on a floor, seen from close by at its base corner, under a point light low beside it:
+/// the shadow starts where the box meets the floor, with no lit line between them.
+#[test]
+fn a_box_corner_on_the_floor_lets_no_light_under_it() {
+    let scene = "Scene(camera: (eye: (0.9, 0.35, 0.9), target: (0.45, 0, 0.45), fov_y: 60, near: 0.01),
+        lights: [Point(position: (-1.5, 0.6, -1.0), ambient: (0.2, 0.2, 0.2), specular: (0, 0, 0), shadows: true, marker: false)],
+        objects: [
+            (obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -90), scale: 3)),
+            (obj: \"cube.obj\", transform: (scale: 0.8))])";
+    let dir = folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        ("cube.obj", CUBE_ON_FLOOR_OBJ),
+        ("scene.ron", scene),
+    ]);
+    let agreement = agreement_of(&load(&dir.path().join("scene.ron")), (320, 240));
+    assert!(agreement.shadowed > 5_000, "{agreement:?}");
+    assert!(agreement.differ <= 0.01, "{agreement:?}");
+    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
+    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+}
