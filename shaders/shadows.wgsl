@@ -31,8 +31,8 @@ fn shadow_factor(light: Light, position: vec3<f32>, to_light: vec3<f32>) -> f32 
     if (light.shadow.y == 2.0) {
         // The finest cascade that holds the point with the filter's reach around it; nearer
         // the eye, its cascade holds it, and past the scene none does, where nothing is in
-        // the way. Found first and read once after: a software rasterizer samples for every
-        // pass through a loop that any pixel of its group takes.
+        // the way. Found first, then read in one place whichever cascade it is (on lavapipe
+        // no faster than reading inside the loop: 3.81 against 3.95 shadowed/unshadowed).
         let reach = 2.0 / f32(textureDimensions(shadow_maps).x);
         var cascade = -1;
         var at = vec3<f32>(0.0);

@@ -144,6 +144,32 @@ fn agreement_of(scene: &phong::assets::LoadedScene, size: (u32, u32)) -> Agreeme
     agreement
 }
 
+/// A folder holding the RON `scene` as `scene.ron`, beside the `quad.obj` and `cube.obj` it
+/// may name.
+fn floor_and_cube(scene: &str) -> tempfile::TempDir {
+    folder_with(&[
+        ("quad.obj", QUAD_OBJ),
+        ("cube.obj", CUBE_ON_FLOOR_OBJ),
+        ("scene.ron", scene),
+    ])
+}
+
+/// The agreement, at 320x240, of the scene in `dir`'s `scene.ron`.
+fn agreement_in(dir: &tempfile::TempDir) -> Agreement {
+    agreement_of(&load(&dir.path().join("scene.ron")), (320, 240))
+}
+
+impl Agreement {
+    /// More than `shadowed` pixels in the rays' shadow, at most a share `differ` of the
+    /// classified pixels classed otherwise, and 99 % of each side's edges met by the other's.
+    fn assert_within(&self, shadowed: usize, differ: f64) {
+        assert!(self.shadowed > shadowed, "{self:?}");
+        assert!(self.differ <= differ, "{self:?}");
+        assert!(self.reference_edges_met >= 0.99, "{self:?}");
+        assert!(self.gpu_edges_met >= 0.99, "{self:?}");
+    }
+}
+
 /// The conference room (McGuire's `conference.obj`, 27 MB, not in this repository: the test
 /// reads it from `PHONG_CONFERENCE`) with its ceiling (group `mesh5`) left out, seen from
 /// inside and lit by a slanting sun that casts shadows.
@@ -169,13 +195,8 @@ fn the_conference_room_under_a_sun_is_shadowed_where_shadow_rays_find_it() {
         objects: [(obj: \"room.obj\", material: Preset(\"pearl\"))])";
     let dir = folder_with(&[("room.obj", &without_ceiling), ("scene.ron", scene)]);
     let agreement = agreement_of(&load(&dir.path().join("scene.ron")), (800, 600));
-    assert!(
-        agreement.shadowed > 20_000 && agreement.classified > 200_000,
-        "{agreement:?}"
-    );
-    assert!(agreement.differ <= 0.01, "{agreement:?}");
-    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
-    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+    assert!(agreement.classified > 200_000, "{agreement:?}");
+    agreement.assert_within(20_000, 0.01);
 }
 
 /// A floor 200 units across with two rows of posts 0.6 wide running away from the camera, lit
@@ -201,21 +222,13 @@ fn posts_under_a_sun() -> tempfile::TempDir {
                 {}])",
         posts.join(",\n")
     );
-    folder_with(&[
-        ("quad.obj", QUAD_OBJ),
-        ("cube.obj", CUBE_ON_FLOOR_OBJ),
-        ("scene.ron", &scene),
-    ])
+    floor_and_cube(&scene)
 }
 
 #[test]
 fn cascades_give_near_and_far_shadows_the_edges_of_shadow_rays() {
-    let dir = posts_under_a_sun();
-    let agreement = agreement_of(&load(&dir.path().join("scene.ron")), (320, 240));
-    assert!(agreement.shadowed > 2_000, "{agreement:?}");
-    assert!(agreement.differ <= 0.01, "{agreement:?}");
-    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
-    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+    let agreement = agreement_in(&posts_under_a_sun());
+    agreement.assert_within(2_000, 0.01);
 }
 
 fn layers_drawn(renderer: &SceneRenderer) -> u64 {
@@ -271,16 +284,8 @@ fn a_wide_spot_over_a_small_scene_shadows_it_as_shadow_rays_do() {
             (obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -90), scale: 2)),
             (obj: \"cube.obj\", transform: (rotate: (axis: (0, 1, 0), degrees: 30), scale: (0.5, 1.2, 0.3))),
             (obj: \"cube.obj\", transform: (translate: (-1, 0, 0.8), scale: (0.2, 0.5, 0.2)))])";
-    let dir = folder_with(&[
-        ("quad.obj", QUAD_OBJ),
-        ("cube.obj", CUBE_ON_FLOOR_OBJ),
-        ("scene.ron", scene),
-    ]);
-    let agreement = agreement_of(&load(&dir.path().join("scene.ron")), (320, 240));
-    assert!(agreement.shadowed > 800, "{agreement:?}");
-    assert!(agreement.differ <= 0.001, "{agreement:?}");
-    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
-    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+    let agreement = agreement_in(&floor_and_cube(scene));
+    agreement.assert_within(800, 0.001);
 }
 
 /// The shadowed Cornell box, whose point light grazes the side walls: no acne where the walls
@@ -289,10 +294,7 @@ fn a_wide_spot_over_a_small_scene_shadows_it_as_shadow_rays_do() {
 fn the_shadowed_cornell_box_is_shadowed_where_shadow_rays_find_it() {
     let scene = load(&common::repo().join("scenes/shadowed_cornell_box.ron"));
     let agreement = agreement_of(&scene, (320, 240));
-    assert!(agreement.shadowed > 2_000, "{agreement:?}");
-    assert!(agreement.differ <= 0.01, "{agreement:?}");
-    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
-    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+    agreement.assert_within(2_000, 0.01);
 }
 
 /// A box on a floor, seen from close by at its base corner, under a point light low beside it:
@@ -304,14 +306,6 @@ fn a_box_corner_on_the_floor_lets_no_light_under_it() {
         objects: [
             (obj: \"quad.obj\", transform: (rotate: (axis: (1, 0, 0), degrees: -90), scale: 3)),
             (obj: \"cube.obj\", transform: (scale: 0.8))])";
-    let dir = folder_with(&[
-        ("quad.obj", QUAD_OBJ),
-        ("cube.obj", CUBE_ON_FLOOR_OBJ),
-        ("scene.ron", scene),
-    ]);
-    let agreement = agreement_of(&load(&dir.path().join("scene.ron")), (320, 240));
-    assert!(agreement.shadowed > 5_000, "{agreement:?}");
-    assert!(agreement.differ <= 0.01, "{agreement:?}");
-    assert!(agreement.reference_edges_met >= 0.99, "{agreement:?}");
-    assert!(agreement.gpu_edges_met >= 0.99, "{agreement:?}");
+    let agreement = agreement_in(&floor_and_cube(scene));
+    agreement.assert_within(5_000, 0.01);
 }
